@@ -1,0 +1,45 @@
+# Two commands do everything on a fresh Debian 12 / Python 3.11 machine:
+#   make demo   - the main job
+#   make test   - every unit test, the integration tests and the install-layout check
+# Both share `make build`: .venv (pinned requirements) + colcon build into install/.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+PACKAGES := $(wildcard src/*/package.xml)
+SOURCES := $(shell find src -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -name '*.cfg' | grep -v '/test/')
+
+.PHONY: build demo test lint bench clean
+
+$(STAMP): requirements.txt requirements-dev.txt
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements-dev.txt
+	@touch $@
+
+install/.built: $(STAMP) $(SOURCES)
+	source $(VENV)/bin/activate && colcon --log-base build/log build --base-paths src \
+	    --build-base build --install-base install --event-handlers console_direct- \
+	    2>&1 | tail -n 3
+	@touch $@
+
+build: install/.built
+
+demo: build
+	source $(VENV)/bin/activate && source install/setup.bash && \
+	    $(PY) scripts/demo.py
+
+test: build
+	source $(VENV)/bin/activate && source install/setup.bash && \
+	    $(PY) -m pytest
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check src tests bench scripts
+
+bench: build
+	source $(VENV)/bin/activate && source install/setup.bash && \
+	    for b in bench/bench_*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+clean:
+	rm -rf build install log

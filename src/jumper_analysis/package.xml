@@ -1,0 +1,30 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>jumper_analysis</name>
+  <version>0.1.0</version>
+  <description>Jump analysis of the bistable jumper: contact force, liftoff, jump height, reports, sweeps, bags and plots.</description>
+  <maintainer email="maintainers@jumper.invalid">jumper maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>jumper_description</exec_depend>
+  <exec_depend>jumper_actuation</exec_depend>
+  <exec_depend>jumper_sim_node</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rosbags</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,669 @@
+"""Load, validate and freeze the design description of the bistable jumper.
+
+The YAML names its units in its keys (``length_mm``, ``moment_Nmm``); the objects built here
+hold SI values only (m, kg, s, N, N m, rad). One :class:`Description` flows through every
+model, node and analysis; it is immutable (frozen dataclasses, tuples).
+
+``load_description(path=None, overrides=None)`` reads the default design
+(``config/santer2010.yaml``, from the installed share directory or the source checkout),
+deep-merges a partial YAML file given as ``path`` on top of it, then applies ``overrides``
+(``{'corner.alpha_deg': 50}`` or ``['corner.alpha_deg=50']``), and validates the result. Every
+problem raises :class:`DescriptionError` naming the key path and the reason.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+import yaml
+
+PACKAGE = 'jumper_description'
+DEFAULT_FILE = 'santer2010.yaml'
+SCHEMA_VERSION = 1
+
+
+class DescriptionError(ValueError):
+    """A design description that cannot be used; the message names the key path."""
+
+    def __init__(self, key: str, reason: str):
+        self.key = key
+        self.reason = reason
+        super().__init__(f'{key}: {reason}' if key else reason)
+
+
+# ----------------------------------------------------------------------------------------
+# Schema: every key, its type, its SI factor and its admissible range.
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Field:
+    kind: str                   # 'float' | 'int' | 'str' | 'floats'
+    factor: float = 1.0         # multiply by this to get SI
+    low: float | None = None    # admissible range (in YAML units)
+    high: float | None = None
+    low_open: bool = True       # True: value must be > low; False: >= low
+    high_open: bool = True
+    choices: tuple = ()
+
+
+MM = 1e-3
+G = 1e-3
+DEG = math.pi / 180.0
+NMM = 1e-3          # N mm -> N m
+NMM2 = 1e-6         # N mm^2 -> N m^2
+PER_MM = 1e3        # N/mm -> N/m, 1/mm -> 1/m
+
+_POS = dict(low=0.0)
+_NONNEG = dict(low=0.0, low_open=False)
+
+SCHEMA: dict[str, Any] = {
+    'schema_version': _Field('int', low=SCHEMA_VERSION, high=SCHEMA_VERSION,
+                             low_open=False, high_open=False),
+    'name': _Field('str'),
+    'material': {
+        'youngs_modulus_GPa': _Field('float', 1e9, **_POS),
+        'poisson_ratio': _Field('float', low=-1.0, high=0.5),
+        'density_kg_m3': _Field('float', **_POS),
+    },
+    'leaf_spring': {
+        'length_mm': _Field('float', MM, **_POS),
+        'thickness_mm': _Field('float', MM, **_POS),
+        'depth_mm': _Field('float', MM, **_POS),
+        'bending_stiffness_Nmm2': _Field('float', NMM2, **_POS),
+        'bending_stiffness_source': _Field('str', choices=('printed', 'derived')),
+    },
+    'tape_spring': {
+        'length_mm': _Field('float', MM, **_POS),
+        'arc_length_mm': _Field('float', MM, **_POS),
+        'radius_mm': _Field('float', MM, **_POS),
+        'subtended_angle_deg': _Field('float', DEG, low=0.0, high=360.0),
+    },
+    'corner': {
+        'alpha_deg': _Field('float', DEG, low=0.0, high=90.0),
+        'actuator_offset_L1_mm': _Field('float', MM, **_POS),
+        'foot_length_L2_mm': _Field('float', MM, **_POS),
+    },
+    'mass': {
+        'total_g': _Field('float', G, **_POS),
+        'corner_piece_g': _Field('float', G, **_POS),
+    },
+    'tape_law': {
+        'lock_moment_Nmm': _Field('float', NMM, **_POS),
+        'post_buckled_moment_Nmm': _Field('float', NMM, **_POS),
+        'regain_stiffness_deg': _Field('float', DEG, low=0.0, high=90.0),
+        'rotation_deg': _Field('floats', DEG, low=-90.0, high=90.0, low_open=False,
+                               high_open=False),
+        'moment_Nmm': _Field('floats', NMM),
+    },
+    'actuators': {
+        'unstretched_length_mm': _Field('float', MM, **_POS),
+        'free_stroke_mm': _Field('float', MM, **_POS),
+        'blocked_force_N': _Field('float', **_POS),
+        'hot_stiffness_N_per_mm': _Field('float', PER_MM, **_POS),
+        'cold_plateau_N': _Field('float', **_NONNEG),
+        'cold_decay_per_mm': _Field('float', PER_MM, **_POS),
+        'cold_stiffness_N_per_mm': _Field('float', PER_MM, **_NONNEG),
+        'f2_springs_per_half': _Field('int', low=0, high=2, low_open=False, high_open=False),
+        'f1_share_per_half': _Field('float', low=0.0, high=1.0, high_open=False),
+        'heating_time_constant_s': _Field('float', **_POS),
+        'cooling_time_constant_s': _Field('float', **_POS),
+    },
+    'snap': {
+        'start_angle_deg': _Field('float', DEG, low=0.0, high=90.0),
+    },
+    'beam_model': {
+        'hht_alpha': _Field('float', low=0.0, high=1.0 / 3.0, low_open=False,
+                            high_open=False),
+        'leaf_elements': _Field('int', low=2, high=2000, low_open=False, high_open=False),
+    },
+    'environment': {
+        'gravity_m_s2': _Field('float', **_NONNEG),
+    },
+    'full_cycle': {
+        'structural_damping_ratio': _Field('float', low=0.0, high=1.0, low_open=False),
+        'touchdown_restitution': _Field('float', low=0.0, high=1.0, low_open=False,
+                                        high_open=False),
+    },
+}
+
+
+# ----------------------------------------------------------------------------------------
+# The frozen description (SI units).
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Material:
+    youngs_modulus: float      # Pa
+    poisson_ratio: float
+    density: float             # kg/m^3
+
+
+@dataclass(frozen=True)
+class LeafSpring:
+    length: float              # a, m
+    thickness: float           # m
+    depth: float               # m
+    bending_stiffness_printed: float   # N m^2, as printed in the paper
+    bending_stiffness_derived: float   # N m^2, E * depth * thickness^3 / 12
+    bending_stiffness_source: str      # 'printed' | 'derived'
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI in use, N m^2."""
+        if self.bending_stiffness_source == 'derived':
+            return self.bending_stiffness_derived
+        return self.bending_stiffness_printed
+
+    @property
+    def bending_stiffness_difference(self) -> float:
+        """(derived - printed) / printed."""
+        return self.bending_stiffness_derived / self.bending_stiffness_printed - 1.0
+
+
+@dataclass(frozen=True)
+class TapeSpring:
+    length: float              # b, m
+    arc_length: float          # m
+    radius: float              # m
+    subtended_angle: float     # rad (as printed)
+
+
+@dataclass(frozen=True)
+class Corner:
+    alpha: float               # rad, angle between tape and leaf
+    l1: float                  # m, F2 attachment offset beyond the corner
+    l2: float                  # m, foot length
+
+
+@dataclass(frozen=True)
+class Masses:
+    total: float               # kg
+    corner_piece: float        # kg, detailed model
+    leaf_each: float           # kg, rho * a * t * d
+    tape_each: float           # kg, what remains of the total for each tape spring
+
+    @property
+    def lumped(self) -> float:
+        """m of the 1-DOF model: a quarter of the total, kg."""
+        return self.total / 4.0
+
+
+@dataclass(frozen=True)
+class TapeLaw:
+    """Tape spring moment (N m) as a piecewise-linear function of corner rotation (rad)."""
+
+    rotation: tuple            # rad, strictly increasing
+    moment: tuple              # N m
+    lock_moment: float         # M_lock, N m
+    post_buckled_moment: float  # M*, N m
+    regain_stiffness_rotation: float  # rad
+
+    @property
+    def lock_rotation(self) -> float:
+        """Rotation of the peak moment (onset of buckling), rad."""
+        return float(self.rotation[int(np.argmax(self.moment))])
+
+    def _slopes(self):
+        r = np.asarray(self.rotation)
+        m = np.asarray(self.moment)
+        return r, m, np.diff(m) / np.diff(r)
+
+    def moment_at(self, theta):
+        """M_tape(theta), N m; vectorised. Linear continuation below the first point,
+        constant beyond the last."""
+        r, m, k = self._slopes()
+        th = np.asarray(theta, dtype=float)
+        out = np.interp(th, r, m)
+        below = th < r[0]
+        if np.any(below):
+            out = np.where(below, m[0] + k[0] * (th - r[0]), out)
+        return out if out.ndim else float(out)
+
+    def stiffness_at(self, theta):
+        """dM_tape/dtheta, N m/rad (the slope of the segment holding theta)."""
+        r, _, k = self._slopes()
+        th = np.asarray(theta, dtype=float)
+        idx = np.clip(np.searchsorted(r, th, side='right') - 1, 0, len(k) - 1)
+        out = np.where(th >= r[-1], 0.0, k[idx])
+        return out if out.ndim else float(out)
+
+    def energy_at(self, theta):
+        """Strain energy of one tape end, integral of M_tape from rotation[0] to theta, J."""
+        r, m, k = self._slopes()
+        th = np.asarray(theta, dtype=float)
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(r))])
+        idx = np.clip(np.searchsorted(r, th, side='right') - 1, 0, len(r) - 1)
+        seg_k = np.where(idx < len(k), k[np.minimum(idx, len(k) - 1)], 0.0)
+        seg_k = np.where(th < r[0], k[0], seg_k)
+        dth = th - r[idx]
+        out = cum[idx] + m[idx] * dth + 0.5 * seg_k * dth * dth
+        return out if out.ndim else float(out)
+
+
+@dataclass(frozen=True)
+class NitiSpring:
+    """Coefficients of the NiTi spring laws (Eqs. 1-2) in SI; the laws live in
+    jumper_actuation."""
+
+    unstretched_length: float  # L0, m
+    free_stroke: float         # m
+    blocked_force: float       # N
+    hot_stiffness: float       # N/m
+    cold_plateau: float        # N
+    cold_decay: float          # 1/m
+    cold_stiffness: float      # N/m
+    heating_time_constant: float   # s (assumption)
+    cooling_time_constant: float   # s (assumption)
+
+
+@dataclass(frozen=True)
+class Actuation:
+    niti: NitiSpring
+    f2_springs_per_half: int   # 1 = physically consistent default, 2 = paper's literal Eq. 4
+    f1_share_per_half: float   # 0.5: F1 lies on the symmetry axis
+
+
+@dataclass(frozen=True)
+class Snap:
+    start_angle: float         # rad, absolute corner rotation at release
+
+
+@dataclass(frozen=True)
+class BeamModel:
+    hht_alpha: float
+    leaf_elements: int
+
+
+@dataclass(frozen=True)
+class Environment:
+    gravity: float             # m/s^2
+
+
+@dataclass(frozen=True)
+class FullCycle:
+    structural_damping_ratio: float
+    touchdown_restitution: float
+
+
+@dataclass(frozen=True)
+class Description:
+    name: str
+    source: str                # where it came from (files, overrides)
+    material: Material
+    leaf: LeafSpring
+    tape: TapeSpring
+    corner: Corner
+    masses: Masses
+    tape_law: TapeLaw
+    actuation: Actuation
+    snap: Snap
+    beam: BeamModel
+    environment: Environment
+    full_cycle: FullCycle
+    raw: tuple                 # the merged YAML as sorted (key path, value) pairs
+
+    @property
+    def straight_leaf_angle(self) -> float:
+        """Corner rotation at which the leaf is straight: pi/2 - alpha, rad."""
+        return math.pi / 2.0 - self.corner.alpha
+
+    def leaf_turning_angle(self, theta):
+        """phi = pi - 2 alpha - 2 theta, rad (0 = straight leaf)."""
+        return math.pi - 2.0 * self.corner.alpha - 2.0 * np.asarray(theta, dtype=float)
+
+    def chord(self, theta):
+        """Chord of the circular leaf, c = 2a/phi sin(phi/2) (a at phi = 0), m."""
+        phi = np.asarray(self.leaf_turning_angle(theta), dtype=float)
+        a = self.leaf.length
+        safe = np.where(np.abs(phi) < 1e-8, 1.0, phi)
+        out = np.where(np.abs(phi) < 1e-8, a * (1.0 - phi * phi / 24.0),
+                       2.0 * a / safe * np.sin(safe / 2.0))
+        return out if out.ndim else float(out)
+
+    def as_dict(self) -> dict:
+        """The merged YAML as a nested dict (YAML units)."""
+        out: dict = {}
+        for key, value in self.raw:
+            node = out
+            parts = key.split('.')
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = list(value) if isinstance(value, tuple) else value
+        return out
+
+    def with_overrides(self, overrides) -> 'Description':
+        """A new description: this one's YAML with ``overrides`` applied and validated."""
+        return build_description(self.as_dict(), overrides, source=self.source)
+
+
+# ----------------------------------------------------------------------------------------
+# Loading.
+# ----------------------------------------------------------------------------------------
+def default_description_path() -> Path:
+    """The default YAML: installed share directory first, then the source checkout."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        share = Path(get_package_share_directory(PACKAGE)) / 'config' / DEFAULT_FILE
+        if share.is_file():
+            return share
+    except Exception:  # noqa: BLE001 - not installed / no ament index: use the source tree
+        pass
+    here = Path(__file__).resolve().parent
+    # source checkout: src/<pkg>/<pkg>/ -> src/<pkg>/config;
+    # install prefix: <prefix>/lib/pythonX.Y/site-packages/<pkg>/ -> <prefix>/share/<pkg>/config
+    candidates = [here.parent / 'config' / DEFAULT_FILE]
+    if len(here.parents) > 3:
+        candidates.append(here.parents[3] / 'share' / PACKAGE / 'config' / DEFAULT_FILE)
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate
+    raise DescriptionError('', f'default description {DEFAULT_FILE} not found '
+                               f'(neither installed share/{PACKAGE}/config nor source tree)')
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise DescriptionError('', f'cannot read description file {path}: '
+                                   f'{exc.strerror or exc}') from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' (line {mark.line + 1})' if mark is not None else ''
+        raise DescriptionError('', f'{path} is not valid YAML{where}') from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise DescriptionError('', f'{path}: top level must be a mapping of sections')
+    return data
+
+
+def _merge(base: dict, top: Mapping, schema: Mapping, prefix: str = '') -> dict:
+    out = copy.deepcopy(base)
+    for key, value in top.items():
+        path = f'{prefix}{key}'
+        if not isinstance(key, str) or key not in schema:
+            raise DescriptionError(path, f'unknown key (known: {", ".join(sorted(schema))})')
+        sub = schema[key]
+        if isinstance(sub, dict):
+            if not isinstance(value, Mapping):
+                raise DescriptionError(path, 'must be a mapping of keys')
+            out[key] = _merge(out.get(key, {}) if isinstance(out.get(key), dict) else {},
+                              value, sub, path + '.')
+        else:
+            out[key] = value
+    return out
+
+
+def parse_overrides(overrides) -> dict:
+    """``['a.b=1', ...]`` or ``{'a.b': 1}`` -> nested dict. Values are parsed as YAML."""
+    if overrides is None:
+        return {}
+    if isinstance(overrides, Mapping):
+        items = list(overrides.items())
+    else:
+        items = []
+        for text in overrides:
+            if not isinstance(text, str) or '=' not in text:
+                raise DescriptionError(str(text), 'override must look like key.path=value')
+            key, _, value = text.partition('=')
+            try:
+                parsed = yaml.safe_load(value) if value.strip() else None
+            except yaml.YAMLError:
+                raise DescriptionError(key.strip(), f'value {value!r} is not valid YAML') \
+                    from None
+            items.append((key.strip(), parsed))
+    nested: dict = {}
+    for key, value in items:
+        parts = str(key).split('.')
+        if not all(parts):
+            raise DescriptionError(str(key), 'empty key path in override')
+        node = nested
+        for part in parts[:-1]:
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise DescriptionError(str(key), 'conflicting overrides')
+            node = nxt
+        node[parts[-1]] = value
+    return nested
+
+
+def load_description(path=None, overrides=None) -> Description:
+    """The default design, with a partial YAML ``path`` and ``overrides`` applied on top."""
+    default = default_description_path()
+    base = _read_yaml(default)
+    sources = [str(default)]
+    if path is not None and Path(path).resolve() != default.resolve():
+        base = _merge(base, _read_yaml(Path(path)), SCHEMA)
+        sources.append(str(path))
+    if overrides:
+        sources.append('overrides: ' + ', '.join(
+            f'{k}={v}' for k, v in _flatten(parse_overrides(overrides))))
+    return build_description(base, overrides, source=' + '.join(sources))
+
+
+def _flatten(tree: Mapping, prefix: str = '') -> Iterable[tuple[str, Any]]:
+    for key, value in tree.items():
+        if isinstance(value, Mapping):
+            yield from _flatten(value, f'{prefix}{key}.')
+        else:
+            yield f'{prefix}{key}', value
+
+
+# ----------------------------------------------------------------------------------------
+# Validation and conversion.
+# ----------------------------------------------------------------------------------------
+def _check_number(path: str, value, spec: _Field):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise DescriptionError(path, f'must be a number, got {type(value).__name__} {value!r}')
+    if not math.isfinite(value):
+        raise DescriptionError(path, f'must be finite, got {value!r}')
+    if spec.low is not None:
+        bad = value <= spec.low if spec.low_open else value < spec.low
+        if bad:
+            op = '>' if spec.low_open else '>='
+            raise DescriptionError(path, f'must be {op} {spec.low:g}, got {value!r}')
+    if spec.high is not None:
+        bad = value >= spec.high if spec.high_open else value > spec.high
+        if bad:
+            op = '<' if spec.high_open else '<='
+            raise DescriptionError(path, f'must be {op} {spec.high:g}, got {value!r}')
+    return float(value)
+
+
+def _check_field(path: str, value, spec: _Field):
+    if spec.kind == 'str':
+        if not isinstance(value, str) or not value:
+            raise DescriptionError(path, f'must be a non-empty string, got {value!r}')
+        if spec.choices and value not in spec.choices:
+            raise DescriptionError(path, f'must be one of {", ".join(spec.choices)}, '
+                                         f'got {value!r}')
+        return value
+    if spec.kind == 'int':
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise DescriptionError(path, f'must be an integer, got {value!r}')
+        _check_number(path, value, spec)
+        return int(value)
+    if spec.kind == 'float':
+        return _check_number(path, value, spec)
+    if spec.kind == 'floats':
+        if not isinstance(value, (list, tuple)) or len(value) < 2:
+            raise DescriptionError(path, 'must be a list of at least two numbers')
+        return tuple(_check_number(f'{path}[{i}]', v, spec) for i, v in enumerate(value))
+    raise AssertionError(spec.kind)
+
+
+def _validated_tree(tree: Mapping, schema: Mapping, prefix: str = '') -> dict:
+    out = {}
+    for key, sub in schema.items():
+        path = f'{prefix}{key}'
+        if key not in tree:
+            raise DescriptionError(path, 'missing key')
+        if isinstance(sub, dict):
+            if not isinstance(tree[key], Mapping):
+                raise DescriptionError(path, 'must be a mapping of keys')
+            out[key] = _validated_tree(tree[key], sub, path + '.')
+        else:
+            out[key] = _check_field(path, tree[key], sub)
+    for key in tree:
+        if key not in schema:
+            raise DescriptionError(f'{prefix}{key}',
+                                   f'unknown key (known: {", ".join(sorted(schema))})')
+    return out
+
+
+def _si(tree: Mapping, section: str, key: str):
+    spec = SCHEMA[section][key]
+    value = tree[section][key]
+    if isinstance(value, tuple):
+        return tuple(v * spec.factor for v in value)
+    return value * spec.factor
+
+
+def build_description(tree: Mapping, overrides=None, source: str = '') -> Description:
+    """Validate a full YAML tree (YAML units) plus overrides into a :class:`Description`."""
+    if overrides:
+        tree = _merge(dict(tree), parse_overrides(overrides), SCHEMA)
+    v = _validated_tree(tree, SCHEMA)
+
+    def s(section, key):
+        return _si(v, section, key)
+
+    material = Material(s('material', 'youngs_modulus_GPa'), v['material']['poisson_ratio'],
+                        v['material']['density_kg_m3'])
+    thick, depth = s('leaf_spring', 'thickness_mm'), s('leaf_spring', 'depth_mm')
+    leaf = LeafSpring(
+        length=s('leaf_spring', 'length_mm'), thickness=thick, depth=depth,
+        bending_stiffness_printed=s('leaf_spring', 'bending_stiffness_Nmm2'),
+        bending_stiffness_derived=material.youngs_modulus * depth * thick ** 3 / 12.0,
+        bending_stiffness_source=v['leaf_spring']['bending_stiffness_source'])
+    if thick >= depth:
+        raise DescriptionError('leaf_spring.thickness_mm', 'must be smaller than depth_mm')
+    tape = TapeSpring(s('tape_spring', 'length_mm'), s('tape_spring', 'arc_length_mm'),
+                      s('tape_spring', 'radius_mm'), s('tape_spring', 'subtended_angle_deg'))
+    corner = Corner(s('corner', 'alpha_deg'), s('corner', 'actuator_offset_L1_mm'),
+                    s('corner', 'foot_length_L2_mm'))
+    if corner.l1 >= tape.length / 2.0:
+        raise DescriptionError('corner.actuator_offset_L1_mm',
+                               'must be shorter than half the tape length')
+
+    total, piece = s('mass', 'total_g'), s('mass', 'corner_piece_g')
+    leaf_each = material.density * leaf.length * thick * depth
+    tape_each = (total - 4.0 * piece - 2.0 * leaf_each) / 2.0
+    if tape_each <= 0.0:
+        raise DescriptionError('mass.corner_piece_g',
+                               f'4 corner pieces + 2 leaves ({(4 * piece + 2 * leaf_each) * 1e3:.2f}'
+                               f' g) leave no mass for the tapes out of total_g '
+                               f'({total * 1e3:.2f} g)')
+    masses = Masses(total, piece, leaf_each, tape_each)
+
+    tape_law = _tape_law(v)
+
+    act = v['actuators']
+    niti = NitiSpring(
+        unstretched_length=s('actuators', 'unstretched_length_mm'),
+        free_stroke=s('actuators', 'free_stroke_mm'),
+        blocked_force=act['blocked_force_N'],
+        hot_stiffness=s('actuators', 'hot_stiffness_N_per_mm'),
+        cold_plateau=act['cold_plateau_N'],
+        cold_decay=s('actuators', 'cold_decay_per_mm'),
+        cold_stiffness=s('actuators', 'cold_stiffness_N_per_mm'),
+        heating_time_constant=act['heating_time_constant_s'],
+        cooling_time_constant=act['cooling_time_constant_s'])
+    if niti.cold_plateau == 0.0 and niti.cold_stiffness == 0.0:
+        raise DescriptionError('actuators.cold_plateau_N',
+                               'cold law is identically zero: set cold_plateau_N or '
+                               'cold_stiffness_N_per_mm > 0 (use the model switch for '
+                               'the "without reset actuation" case)')
+    if niti.cold_stiffness >= niti.hot_stiffness:
+        raise DescriptionError('actuators.cold_stiffness_N_per_mm',
+                               'must be below hot_stiffness_N_per_mm (hot NiTi is stiffer)')
+    actuation = Actuation(niti, act['f2_springs_per_half'], act['f1_share_per_half'])
+
+    snap = Snap(s('snap', 'start_angle_deg'))
+    straight = math.pi / 2.0 - corner.alpha
+    if straight <= snap.start_angle:
+        raise DescriptionError(
+            'snap.start_angle_deg',
+            f'must be below the straight-leaf angle 90 - alpha = {math.degrees(straight):.3f}'
+            f' deg, got {math.degrees(snap.start_angle):.3f} deg')
+    if tape_law.lock_rotation >= straight:
+        raise DescriptionError('tape_law.rotation_deg',
+                               'the peak moment must lie below the straight-leaf angle '
+                               f'{math.degrees(straight):.3f} deg')
+
+    raw = tuple(sorted(_flatten(v)))
+    return Description(
+        name=v['name'], source=source, material=material, leaf=leaf, tape=tape,
+        corner=corner, masses=masses, tape_law=tape_law, actuation=actuation, snap=snap,
+        beam=BeamModel(v['beam_model']['hht_alpha'], v['beam_model']['leaf_elements']),
+        environment=Environment(v['environment']['gravity_m_s2']),
+        full_cycle=FullCycle(v['full_cycle']['structural_damping_ratio'],
+                             v['full_cycle']['touchdown_restitution']),
+        raw=raw)
+
+
+def _tape_law(v: Mapping) -> TapeLaw:
+    law = v['tape_law']
+    rot_deg, mom_nmm = law['rotation_deg'], law['moment_Nmm']
+    key = 'tape_law.'
+    if len(rot_deg) != len(mom_nmm):
+        raise DescriptionError(key + 'moment_Nmm',
+                               f'has {len(mom_nmm)} values but rotation_deg has {len(rot_deg)}')
+    diffs = np.diff(rot_deg)
+    if np.any(diffs <= 0.0):
+        i = int(np.argmax(diffs <= 0.0)) + 1
+        raise DescriptionError(f'{key}rotation_deg[{i}]',
+                               'rotations must strictly increase (the law must be a '
+                               'single-valued function of rotation)')
+    lock, star = law['lock_moment_Nmm'], law['post_buckled_moment_Nmm']
+    if star >= lock:
+        raise DescriptionError(key + 'post_buckled_moment_Nmm',
+                               f'M* ({star:g}) must be below the locking moment ({lock:g})')
+    peak = max(mom_nmm)
+    if abs(peak - lock) > 1e-6 * lock:
+        raise DescriptionError(key + 'lock_moment_Nmm',
+                               f'must equal the peak of moment_Nmm ({peak:g}), got {lock:g}')
+    if abs(mom_nmm[-1] - star) > 1e-6 * lock:
+        raise DescriptionError(key + 'moment_Nmm',
+                               f'last value ({mom_nmm[-1]:g}) must be the post-buckled '
+                               f'moment M* ({star:g})')
+    ipk = int(np.argmax(mom_nmm))
+    if any(m < 0 for m in mom_nmm[ipk:]) or any(m < 0 for m in mom_nmm[:ipk]):
+        raise DescriptionError(key + 'moment_Nmm', 'moments must be >= 0')
+    if any(np.diff(mom_nmm[:ipk + 1]) <= 0):
+        raise DescriptionError(key + 'moment_Nmm',
+                               'must rise strictly up to the locking moment')
+    regain = law['regain_stiffness_deg']
+    if not rot_deg[ipk] < regain <= rot_deg[-1]:
+        raise DescriptionError(key + 'regain_stiffness_deg',
+                               f'must lie after the peak ({rot_deg[ipk]:g} deg) and within the '
+                               f'table (<= {rot_deg[-1]:g} deg), got {regain:g}')
+    m_regain = float(np.interp(regain, rot_deg, mom_nmm))
+    if abs(m_regain - star) > 0.05 * star + 1e-9:
+        raise DescriptionError(key + 'regain_stiffness_deg',
+                               f'the law gives {m_regain:.4g} N mm there, not M* ({star:g})')
+    after = [m for r, m in zip(rot_deg, mom_nmm) if r >= regain]
+    if any(np.diff(after) < 0):
+        raise DescriptionError(key + 'moment_Nmm',
+                               'must not decrease after regain_stiffness_deg '
+                               '(positive stiffness is regained there)')
+    return TapeLaw(rotation=_si(v, 'tape_law', 'rotation_deg'),
+                   moment=_si(v, 'tape_law', 'moment_Nmm'),
+                   lock_moment=lock * NMM, post_buckled_moment=star * NMM,
+                   regain_stiffness_rotation=regain * DEG)
+
+
+__all__ = [
+    'Actuation', 'BeamModel', 'Corner', 'Description', 'DescriptionError', 'Environment',
+    'FullCycle', 'LeafSpring', 'Masses', 'Material', 'NitiSpring', 'SCHEMA', 'Snap',
+    'TapeLaw', 'TapeSpring', 'build_description', 'default_description_path',
+    'load_description', 'parse_overrides',
+]

@@ -1,0 +1,37 @@
+"""Shared fixtures of the cross-package integration tests (tests/)."""
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+INSTALL = REPO / 'install'
+
+
+def readme_executables() -> list[tuple[str, str]]:
+    """(package, executable) rows of the README's executables table."""
+    text = (REPO / 'README.md').read_text()
+    block = text.split('<!-- executables:begin -->')[1].split('<!-- executables:end -->')[0]
+    rows = []
+    for line in block.splitlines():
+        m = re.match(r'\|\s*`?(jumper_\w+)`?\s*\|\s*`?([\w-]+)`?\s*\|', line)
+        if m:
+            rows.append((m.group(1), m.group(2)))
+    return rows
+
+
+def executable(package: str, name: str) -> Path:
+    """Path of a colcon-installed executable: what `ros2 run package name` runs."""
+    return INSTALL / package / 'lib' / package / name
+
+
+@pytest.fixture(scope='session')
+def installed():
+    if not (INSTALL / 'setup.bash').is_file():
+        pytest.fail('install/ is missing: run `make build` (make test does it)')
+    if 'AMENT_PREFIX_PATH' not in os.environ:
+        pytest.fail('install/setup.bash is not sourced: run through `make test`')
+    return INSTALL
