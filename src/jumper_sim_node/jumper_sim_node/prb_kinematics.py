@@ -1,0 +1,124 @@
+"""Kinematics of the pseudo-rigid-body (PRB) half model, Santer Sec. 3.4, Eqs. 6-12.
+
+The configuration is the absolute corner rotation ``theta`` = psi_eq + psi (rad, from the
+horizontal; 0 = tapes straight). psi_eq only shifts origins and cancels from the dynamics
+(shared/physics-notes.md), so every quantity here is a function of theta, with its exact
+first and second derivatives (no finite differences).
+
+Half model (cut on the vertical symmetry axis): two lumped masses m (top and bottom
+corner), one leaf spring (circular arc, turning angle phi = pi - 2 alpha - 2 theta), two tape
+halves hinged on the axis, ONE F2 spring by default and half of F1 (both counts explicit).
+Heights are measured from the foot tip, which is the tape line extended L2 beyond the
+bottom corner:
+
+    x_b(theta) = L2 sin(theta)                     (Eq. 9 up to a constant)
+    x_t(theta) = L2 sin(theta) + c(theta)          (Eq. 10 up to a constant)
+    y(theta)   = -(b/2) cos(theta)                 (Eq. 11 up to a constant)
+    c(theta)   = 2a/phi sin(phi/2)                 (Eq. 8, the leaf chord)
+    x1(theta)  = c - b sin(theta) - L0             (Eq. 6, F1 between the tape midpoints)
+    x2(theta)  = c + 2 L1 sin(theta) - L0          (Eq. 7, F2 between the attachment points)
+    M_ls       = EI phi / a                        (Eq. 12)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from jumper_description.description import Description
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The numbers of the description that the PRB kinematics use (SI)."""
+
+    a: float        # leaf length
+    b: float        # tape length
+    alpha: float    # corner angle
+    l1: float       # F2 attachment offset
+    l2: float       # foot length
+    l0: float       # NiTi unstretched length
+    ei: float       # leaf bending stiffness
+    m: float        # lumped corner mass (total / 4)
+
+    @classmethod
+    def from_description(cls, d: Description) -> 'Geometry':
+        return cls(a=d.leaf.length, b=d.tape.length, alpha=d.corner.alpha, l1=d.corner.l1,
+                   l2=d.corner.l2, l0=d.actuation.niti.unstretched_length,
+                   ei=d.leaf.bending_stiffness, m=d.masses.lumped)
+
+    @property
+    def straight_leaf_angle(self) -> float:
+        return 0.5 * math.pi - self.alpha
+
+
+def _sinc_and_derivatives(u):
+    """S(u) = sin(u)/u and its first two derivatives, accurate through u = 0."""
+    u = np.asarray(u, dtype=float)
+    small = np.abs(u) < 1e-3
+    us = np.where(small, 1.0, u)
+    s, co = np.sin(us), np.cos(us)
+    S = np.where(small, 1.0 - u * u / 6.0 + u ** 4 / 120.0, s / us)
+    S1 = np.where(small, -u / 3.0 + u ** 3 / 30.0, (us * co - s) / us ** 2)
+    S2 = np.where(small, -1.0 / 3.0 + u * u / 10.0,
+                  (-us * us * s - 2.0 * us * co + 2.0 * s) / us ** 3)
+    return S, S1, S2
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Values and exact theta-derivatives (``_d`` first, ``_dd`` second) at theta."""
+
+    theta: np.ndarray
+    phi: np.ndarray
+    c: np.ndarray
+    c_d: np.ndarray
+    c_dd: np.ndarray
+    xb: np.ndarray
+    xb_d: np.ndarray
+    xb_dd: np.ndarray
+    xt: np.ndarray
+    xt_d: np.ndarray
+    xt_dd: np.ndarray
+    y: np.ndarray
+    y_d: np.ndarray
+    y_dd: np.ndarray
+    x1: np.ndarray
+    x1_d: np.ndarray
+    x2: np.ndarray
+    x2_d: np.ndarray
+    m_leaf: np.ndarray      # M_ls, N m (Eq. 12)
+
+
+def kinematics(g: Geometry, theta) -> Kinematics:
+    """All PRB kinematic quantities at theta (scalar or array)."""
+    th = np.asarray(theta, dtype=float)
+    phi = math.pi - 2.0 * g.alpha - 2.0 * th
+    S, S1, S2 = _sinc_and_derivatives(0.5 * phi)       # du/dtheta = -1
+    c, c_d, c_dd = g.a * S, -g.a * S1, g.a * S2
+    sn, cs = np.sin(th), np.cos(th)
+    xb, xb_d, xb_dd = g.l2 * sn, g.l2 * cs, -g.l2 * sn
+    return Kinematics(
+        theta=th, phi=phi, c=c, c_d=c_d, c_dd=c_dd,
+        xb=xb, xb_d=xb_d, xb_dd=xb_dd,
+        xt=xb + c, xt_d=xb_d + c_d, xt_dd=xb_dd + c_dd,
+        y=-0.5 * g.b * cs, y_d=0.5 * g.b * sn, y_dd=0.5 * g.b * cs,
+        x1=c - g.b * sn - g.l0, x1_d=c_d - g.b * cs,
+        x2=c + 2.0 * g.l1 * sn - g.l0, x2_d=c_d + 2.0 * g.l1 * cs,
+        m_leaf=g.ei * phi / g.a)
+
+
+def generalized_mass(g: Geometry, k: Kinematics):
+    """A(theta) and B(theta) of Eq. 14 for the half model (two corner masses m):
+    A = m (xb'^2 + xt'^2 + 2 y'^2), B = m (xb' xb'' + xt' xt'' + 2 y' y'')."""
+    A = g.m * (k.xb_d ** 2 + k.xt_d ** 2 + 2.0 * k.y_d ** 2)
+    B = g.m * (k.xb_d * k.xb_dd + k.xt_d * k.xt_dd + 2.0 * k.y_d * k.y_dd)
+    return A, B
+
+
+def leaf_energy(g: Geometry, theta):
+    """Strain energy of the one leaf of the half model, EI phi^2 / (2a), J; its theta
+    derivative is -2 M_ls (two corners)."""
+    phi = math.pi - 2.0 * g.alpha - 2.0 * np.asarray(theta, dtype=float)
+    return g.ei * phi * phi / (2.0 * g.a)
