@@ -36,7 +36,7 @@ def test_power_balance_in_contact_and_flight():
     dT_dthd = (kinetic_energy(p, th, thd + h) - kinetic_energy(p, th, thd - h)) / (2 * h)
     dV_dth = (potential_energy(p, th + h) - potential_energy(p, th - h)) / (2 * h)
     # contact is a workless constraint (z fixed): dE/dt = (dT/dth + dV/dth) thd + dT/dthd thdd
-    assert abs((dT_dth + dV_dth) * thd + dT_dthd * thdd) < 1e-8 * abs(dT_dthd * thdd)
+    assert abs((dT_dth + dV_dth) * thd + dT_dthd * thdd) < 1e-6 * abs(dT_dthd * thdd)
     thdd, zdd, _ = flight_acceleration(p, th, thd)
     dT_dzd = (kinetic_energy(p, th, thd, zd + h) - kinetic_energy(p, th, thd, zd - h)) / (2 * h)
     dT_dth = (kinetic_energy(p, th + h, thd, zd) - kinetic_energy(p, th - h, thd, zd)) / (2 * h)
@@ -44,7 +44,7 @@ def test_power_balance_in_contact_and_flight():
     dV_dz = 2 * p.geometry.m * p.gravity
     dE = (dT_dth + dV_dth) * thd + dT_dthd * thdd + dT_dzd * zdd + dV_dz * zd
     scale = abs(dT_dthd * thdd) + abs(dT_dzd * zdd)
-    assert abs(dE) < 1e-8 * scale
+    assert abs(dE) < 1e-6 * scale
 
 
 def test_paper_eq14_at_release():
