@@ -35,7 +35,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-
+            'sma_driver = jumper_actuation.sma_driver_node:main',
+            'sequencer = jumper_actuation.sequencer_node:main',
         ],
     },
 )

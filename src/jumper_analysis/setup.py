@@ -35,7 +35,12 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-
+            'report = jumper_analysis.report:main',
+            'sweep = jumper_analysis.sweep:main',
+            'analysis_node = jumper_analysis.analysis_node:main',
+            'recorder = jumper_analysis.recorder:main',
+            'player = jumper_analysis.player:main',
+            'analyze_bag = jumper_analysis.analyze_bag:main',
         ],
     },
 )

@@ -35,7 +35,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-
+            'sim_node = jumper_sim_node.sim_node:main',
         ],
     },
 )
