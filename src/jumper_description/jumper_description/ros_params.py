@@ -1,0 +1,237 @@
+"""Shared shell of the jumper nodes: declared + validated parameters and a clean main().
+
+Every node declares its parameters from a list of :class:`Param` specs. Each becomes a
+``ParameterDescriptor`` with a ``FloatingPointRange``/``IntegerRange`` (or a list of choices
+in ``additional_constraints``); a value out of range is refused
+
+* at start-up (``--ros-args -p``, ``--params-file``): :class:`ParameterError`, which
+  :func:`run_node` prints as one line on stderr before exiting with code 2;
+* at run time (``set_parameters``): ``SetParametersResult(successful=False, reason=...)``.
+
+:func:`run_node` also gives every executable ``--help`` (usage, exit 0, ROS is not started)
+and a clean exit on SIGINT/SIGTERM (``KeyboardInterrupt``/``ExternalShutdownException``
+around spin; ``destroy_node`` and ``rclpy.try_shutdown`` in ``finally``).
+
+rclpy is imported lazily: importing this module (e.g. to read the specs for the README or
+to print ``--help``) does not need ROS.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+
+class ParameterError(ValueError):
+    """A parameter value the node cannot use (name and reason in the message)."""
+
+
+@dataclass(frozen=True)
+class Param:
+    name: str
+    default: Any                       # its type fixes the parameter type
+    description: str
+    low: float | None = None           # inclusive range (FloatingPointRange/IntegerRange)
+    high: float | None = None
+    choices: tuple = ()                # for strings
+    read_only: bool = False            # cannot change after start-up
+    constraints: str = ''              # extra text for additional_constraints
+
+    def constraint_text(self) -> str:
+        parts = []
+        if self.low is not None or self.high is not None:
+            lo = '-inf' if self.low is None else f'{self.low:g}'
+            hi = 'inf' if self.high is None else f'{self.high:g}'
+            parts.append(f'{lo} <= {self.name} <= {hi}')
+        if self.choices:
+            parts.append('one of ' + ', '.join(repr(c) for c in self.choices))
+        if self.constraints:
+            parts.append(self.constraints)
+        if self.read_only:
+            parts.append('read-only after start-up')
+        return '; '.join(parts)
+
+    def check(self, value) -> str | None:
+        """None when ``value`` is admissible, else the reason."""
+        d = self.default
+        if isinstance(d, bool):
+            if not isinstance(value, bool):
+                return f'{self.name} must be a bool, got {value!r}'
+            return None
+        if isinstance(d, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                return f'{self.name} must be a number, got {value!r}'
+            if isinstance(d, int) and not isinstance(d, bool) and not isinstance(value, int):
+                return f'{self.name} must be an integer, got {value!r}'
+            if not math.isfinite(float(value)):
+                return f'{self.name} must be finite, got {value!r}'
+            if self.low is not None and value < self.low:
+                return f'{self.name} must be >= {self.low:g}, got {value!r}'
+            if self.high is not None and value > self.high:
+                return f'{self.name} must be <= {self.high:g}, got {value!r}'
+            return None
+        if isinstance(d, str):
+            if not isinstance(value, str):
+                return f'{self.name} must be a string, got {value!r}'
+            if self.choices and value not in self.choices:
+                return (f'{self.name} must be one of {", ".join(self.choices)}, '
+                        f'got {value!r}')
+        return None
+
+
+def _descriptor(spec: Param):
+    from rcl_interfaces.msg import (FloatingPointRange, IntegerRange,
+                                    ParameterDescriptor, ParameterType)
+    d = spec.default
+    kw = dict(name=spec.name, description=spec.description,
+              additional_constraints=spec.constraint_text(), read_only=spec.read_only)
+    if isinstance(d, bool):
+        kw['type'] = ParameterType.PARAMETER_BOOL
+    elif isinstance(d, int):
+        kw['type'] = ParameterType.PARAMETER_INTEGER
+        if spec.low is not None or spec.high is not None:
+            kw['integer_range'] = [IntegerRange(
+                from_value=int(spec.low if spec.low is not None else -2 ** 62),
+                to_value=int(spec.high if spec.high is not None else 2 ** 62), step=0)]
+    elif isinstance(d, float):
+        kw['type'] = ParameterType.PARAMETER_DOUBLE
+        if spec.low is not None or spec.high is not None:
+            kw['floating_point_range'] = [FloatingPointRange(
+                from_value=float(spec.low if spec.low is not None else -math.inf),
+                to_value=float(spec.high if spec.high is not None else math.inf), step=0.0)]
+    elif isinstance(d, str):
+        kw['type'] = ParameterType.PARAMETER_STRING
+    return ParameterDescriptor(**kw)
+
+
+def declare_params(node, specs: Sequence[Param],
+                   on_change: Callable[[str, Any], None] | None = None) -> dict:
+    """Declare ``specs`` on ``node`` and return {name: value}.
+
+    Raises :class:`ParameterError` (one line, naming the parameter) when a start-up value
+    is out of range or of the wrong type. Later ``set_parameters`` calls are checked by the
+    same rules and refused with a reason; accepted changes are passed to ``on_change``.
+    """
+    from rclpy.exceptions import (InvalidParameterTypeException,
+                                  InvalidParameterValueException)
+    from rcl_interfaces.msg import SetParametersResult
+
+    by_name = {s.name: s for s in specs}
+    values = {}
+    for spec in specs:
+        default = float(spec.default) if isinstance(spec.default, float) else spec.default
+        try:
+            param = node.declare_parameter(spec.name, default, _descriptor(spec))
+        except InvalidParameterValueException:
+            value = _override_value(node, spec.name)
+            raise ParameterError(spec.check(value) or
+                                 f'{spec.name}: value {value!r} out of range '
+                                 f'({spec.constraint_text()})') from None
+        except InvalidParameterTypeException as exc:
+            raise ParameterError(f'{spec.name} must be of type {type(spec.default).__name__}'
+                                 f' ({exc.args[-1] if exc.args else ""})'.rstrip(' ()')) \
+                from None
+        except Exception as exc:  # noqa: BLE001 - one clear line for any other refusal
+            raise ParameterError(f'{spec.name}: {exc}') from None
+        value = param.value
+        if isinstance(spec.default, float) and isinstance(value, int) \
+                and not isinstance(value, bool):
+            value = float(value)
+        reason = spec.check(value)
+        if reason:
+            raise ParameterError(reason)
+        values[spec.name] = value
+
+    def _on_set(params):
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            value = p.value
+            if isinstance(spec.default, float) and isinstance(value, int) \
+                    and not isinstance(value, bool):
+                value = float(value)
+            reason = spec.check(value)
+            if reason:
+                return SetParametersResult(successful=False, reason=reason)
+        if on_change is not None:
+            for p in params:
+                if p.name in by_name:
+                    try:
+                        on_change(p.name, p.value)
+                    except ParameterError as exc:
+                        return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(_on_set)
+    return values
+
+
+def _override_value(node, name):
+    """The value that was passed for ``name`` at start-up (for the error message)."""
+    try:
+        ov = node._parameter_overrides.get(name)  # noqa: SLF001 - message only
+        return None if ov is None else ov.value
+    except Exception:  # noqa: BLE001
+        return None
+
+
+def usage_text(prog: str, summary: str, specs: Sequence[Param], extra: str = '') -> str:
+    lines = [f'usage: {prog} [--help] [--ros-args -p NAME:=VALUE ... '
+             f'[--params-file FILE] [-r __node:=NAME]]', '', summary, '', 'parameters:']
+    for s in specs:
+        lines.append(f'  {s.name} (default {s.default!r}): {s.description}'
+                     + (f' [{s.constraint_text()}]' if s.constraint_text() else ''))
+    if extra:
+        lines += ['', extra]
+    return '\n'.join(lines)
+
+
+def run_node(prog: str, summary: str, specs: Sequence[Param], make_node: Callable,
+             argv=None, *, multithreaded: bool = False, extra_help: str = '') -> int:
+    """main() of a node executable: ``--help``, start-up errors as one line + exit 2,
+    spin until SIGINT/SIGTERM, clean shutdown. ``make_node()`` builds the node after
+    ``rclpy.init`` and may raise :class:`ParameterError` (or ``ValueError``)."""
+    argv = list(sys.argv if argv is None else argv)
+    ros_start = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    user_args = argv[1:ros_start]
+    if '-h' in user_args or '--help' in user_args:
+        print(usage_text(prog, summary, specs, extra_help))
+        return 0
+    if user_args:
+        print(f'{prog}: error: unexpected arguments {" ".join(user_args)} '
+              f'(parameters go after --ros-args, see --help)', file=sys.stderr)
+        return 2
+
+    import rclpy
+    from rclpy.executors import (ExternalShutdownException, MultiThreadedExecutor,
+                                 SingleThreadedExecutor)
+
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # noqa: BLE001 - bad --ros-args
+        print(f'{prog}: error: {exc}'.splitlines()[0], file=sys.stderr)
+        return 2
+    node = None
+    try:
+        try:
+            node = make_node()
+        except (ParameterError, ValueError) as exc:
+            print(f'{prog}: error: {exc}'.splitlines()[0], file=sys.stderr)
+            return 2
+        executor = MultiThreadedExecutor(num_threads=3) if multithreaded \
+            else SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        return 0
+    finally:
+        if node is not None:
+            try:
+                node.destroy_node()
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
+        rclpy.try_shutdown()
