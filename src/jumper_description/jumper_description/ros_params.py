@@ -235,3 +235,42 @@ def run_node(prog: str, summary: str, specs: Sequence[Param], make_node: Callabl
             except Exception:  # noqa: BLE001 - shutting down anyway
                 pass
         rclpy.try_shutdown()
+
+
+def default_use_sim_time(node, default: bool = True) -> bool:
+    """Give ``use_sim_time`` the default ``default`` unless it was set at start-up
+    (``-p use_sim_time:=...`` or a params file). Returns the value in use."""
+    from rclpy.parameter import Parameter
+    given = getattr(node, '_parameter_overrides', {})  # start-up values (CLI/params file)
+    if 'use_sim_time' not in given:
+        node.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, default)])
+    return bool(node.get_parameter('use_sim_time').value)
+
+
+def load_node_description(path: str):
+    """The description from a ``description_file`` parameter ('' = default), with a
+    :class:`ParameterError` (one line) instead of a DescriptionError."""
+    from .description import DescriptionError, load_description
+    try:
+        return load_description(path or None)
+    except DescriptionError as exc:
+        raise ParameterError(f'description_file {path!r}: {exc}') from None
+
+
+QOS_DEPTH_STREAM = 1000
+
+
+def qos_latched():
+    """Transient local, reliable, depth 1: state that late joiners must see."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def qos_stream(depth: int = QOS_DEPTH_STREAM):
+    """Reliable, deep history, volatile: no sample may be lost."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)

@@ -1,0 +1,280 @@
+"""Launch-free node-graph harness for the integration tests, the demo and the bench.
+
+Each node runs as its own process from the colcon-installed executable
+(``install/<pkg>/lib/<pkg>/<exe>``: what ``ros2 run`` runs), in its own process group,
+with a DDS environment isolated per session (unique ROS_DOMAIN_ID, localhost discovery,
+ROS_LOG_DIR in a temp dir, the fast-discovery Fast DDS profile next to this file). It is
+stopped by SIGINT to its process group, then SIGTERM, then SIGKILL after timeouts.
+
+:class:`Probe` is a test-side rclpy node spun in a background thread: it calls services
+(``call_async`` + wait with a timeout), collects topics and waits on conditions with
+timeouts (a condition variable notified by every callback: no sleeps as synchronisation).
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+INSTALL = REPO / 'install'
+PROFILE = HERE / 'fastdds_profile.xml'
+
+#: Node executables of the graph: key -> (package, executable, extra ros args).
+NODES = {
+    'sim': ('jumper_sim_node', 'sim_node', ()),
+    'f1': ('jumper_actuation', 'sma_driver', ('-r', '__node:=f1')),
+    'f2_left': ('jumper_actuation', 'sma_driver', ('-r', '__node:=f2_left')),
+    'f2_right': ('jumper_actuation', 'sma_driver', ('-r', '__node:=f2_right')),
+    'sequencer': ('jumper_actuation', 'sequencer', ()),
+    'analysis': ('jumper_analysis', 'analysis_node', ()),
+}
+
+
+def session_domain_id(low: int = 10, high: int = 59) -> int:
+    """A ROS_DOMAIN_ID in [low, high] derived from the pid (one per test session)."""
+    return low + os.getpid() % (high - low + 1)
+
+
+def dds_environment(domain_id: int, log_dir: str) -> dict:
+    """The variables that isolate one session's DDS traffic."""
+    return {
+        'ROS_DOMAIN_ID': str(domain_id),
+        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+        'ROS_LOG_DIR': log_dir,
+        'FASTRTPS_DEFAULT_PROFILES_FILE': str(PROFILE),
+        'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
+        'PYTHONUNBUFFERED': '1',
+    }
+
+
+def setup_environment(domain_id: int | None = None, log_dir: str | None = None) -> dict:
+    """Apply the isolated DDS environment to this process (before rclpy.init) and return it."""
+    if domain_id is None:
+        domain_id = session_domain_id()
+    if log_dir is None:
+        log_dir = tempfile.mkdtemp(prefix='jumper-ros-log-')
+    env = dds_environment(domain_id, log_dir)
+    os.environ.update(env)
+    os.environ.pop('FASTDDS_BUILTIN_TRANSPORTS', None)
+    return env
+
+
+def executable(package: str, name: str) -> Path:
+    return INSTALL / package / 'lib' / package / name
+
+
+class Proc:
+    """One node process in its own process group; output goes to a log file."""
+
+    def __init__(self, key: str, argv: list, log_path: Path):
+        self.key = key
+        self.argv = argv
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')
+        self.popen = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True)
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def output(self) -> str:
+        self._log.flush()
+        try:
+            return self.log_path.read_text(errors='replace')
+        except OSError:
+            return ''
+
+    def stop(self, timeout: float = 5.0) -> int | None:
+        """SIGINT to the process group, then SIGTERM, then SIGKILL. Returns the exit code."""
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if self.popen.poll() is not None:
+                break
+            try:
+                os.killpg(self.popen.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.popen.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                continue
+        rc = self.popen.poll()
+        self._log.close()
+        return rc
+
+
+class Graph:
+    """Starts node processes and stops every one of them (also on error)."""
+
+    def __init__(self, log_dir: Path | str | None = None):
+        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='jumper-graph-'))
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.procs: dict[str, Proc] = {}
+
+    def start(self, key: str, params: dict | None = None, params_file: str | None = None,
+              package: str | None = None, exe: str | None = None, extra=()) -> Proc:
+        pkg, name, base = NODES.get(key, (package, exe, ()))
+        if package:
+            pkg = package
+        if exe:
+            name = exe
+        argv = [str(executable(pkg, name)), '--ros-args', *base]
+        for k, v in (params or {}).items():
+            argv += ['-p', f'{k}:={_param_text(v)}']
+        if params_file:
+            argv += ['--params-file', str(params_file)]
+        argv += list(extra)
+        proc = Proc(key, argv, self.log_dir / f'{key}.log')
+        self.procs[key] = proc
+        return proc
+
+    def start_graph(self, sim_params=None, driver_params=None, sequencer_params=None,
+                    analysis_params=None, keys=tuple(NODES)) -> None:
+        per_key = {'sim': sim_params, 'sequencer': sequencer_params,
+                   'analysis': analysis_params}
+        for key in keys:
+            params = per_key.get(key, driver_params) if key in per_key else driver_params
+            self.start(key, params)
+
+    def stop(self, key: str, timeout: float = 5.0):
+        proc = self.procs.pop(key, None)
+        return None if proc is None else proc.stop(timeout)
+
+    def stop_all(self, timeout: float = 5.0) -> dict:
+        codes = {}
+        for key in list(self.procs):
+            codes[key] = self.stop(key, timeout)
+        return codes
+
+    def dead(self) -> dict:
+        """{key: output tail} of processes that have exited."""
+        return {k: p.output()[-2000:] for k, p in self.procs.items() if not p.alive()}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.stop_all()
+
+
+def _param_text(v) -> str:
+    if isinstance(v, bool):
+        return 'true' if v else 'false'
+    if isinstance(v, str):
+        return v if v else "''"
+    return repr(v)
+
+
+class Probe:
+    """Test-side rclpy node in a background thread."""
+
+    def __init__(self, name: str = 'probe'):
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.executors import MultiThreadedExecutor
+        from rclpy.node import Node
+        self._rclpy = rclpy
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = Node(name, namespace='jumper_test', context=self.context)
+        self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
+        self.executor.add_node(self.node)
+        self.cond = threading.Condition()
+        self.topics: dict[str, list] = {}
+        self._clients = {}
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self):
+        try:
+            self.executor.spin()
+        except Exception:  # noqa: BLE001 - shutting down
+            pass
+
+    def notify(self):
+        with self.cond:
+            self.cond.notify_all()
+
+    # ------------------------------------------------------------------ waiting
+    def wait_for(self, predicate, timeout: float, what: str = 'condition'):
+        """Block until ``predicate()`` is truthy (re-checked on every callback and at
+        least every 50 ms); AssertionError naming ``what`` after ``timeout`` s."""
+        deadline = time.monotonic() + timeout
+        with self.cond:
+            while True:
+                value = predicate()
+                if value:
+                    return value
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
+                self.cond.wait(min(left, 0.05))
+
+    # ------------------------------------------------------------------ topics
+    def collect(self, topic: str, msg_type, qos=10, transform=None) -> list:
+        """Append every message (or ``transform(msg)``) of ``topic`` to a list."""
+        store = self.topics.setdefault(topic, [])
+
+        def cb(msg):
+            store.append(msg if transform is None else transform(msg))
+            self.notify()
+
+        self.node.create_subscription(msg_type, topic, cb, qos)
+        return store
+
+    def latest(self, topic: str):
+        store = self.topics.get(topic) or []
+        return store[-1] if store else None
+
+    # ------------------------------------------------------------------ services
+    def call(self, srv_type, name: str, request=None, timeout: float = 5.0):
+        """Call a service and return its response (AssertionError on timeout)."""
+        client = self._clients.get(name)
+        if client is None:
+            client = self.node.create_client(srv_type, name)
+            self._clients[name] = client
+        if not client.wait_for_service(timeout_sec=timeout):
+            raise AssertionError(f'service {name} not available after {timeout:g} s')
+        future = client.call_async(request if request is not None else srv_type.Request())
+        future.add_done_callback(lambda _f: self.notify())
+        self.wait_for(future.done, timeout, f'response of {name}')
+        return future.result()
+
+    def trigger(self, name: str, timeout: float = 5.0):
+        from std_srvs.srv import Trigger
+        return self.call(Trigger, name, Trigger.Request(), timeout)
+
+    def set_parameters(self, node_name: str, params: dict, timeout: float = 5.0):
+        """SetParameters on ``node_name`` (fully qualified); list of SetParametersResult."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        req = SetParameters.Request()
+        req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in params.items()]
+        return self.call(SetParameters, f'{node_name}/set_parameters', req, timeout).results
+
+    def close(self):
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+        except Exception:  # noqa: BLE001
+            pass
+        try:
+            self.node.destroy_node()
+        except Exception:  # noqa: BLE001
+            pass
+        self._rclpy.try_shutdown(context=self.context)
+        self._thread.join(timeout=2.0)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
