@@ -1,0 +1,238 @@
+"""``analyze_bag <bag> [--json] [--plots DIR]``: offline jump analysis of a recorded run.
+
+No DDS: nothing on this path imports rclpy. The bag is validated first (every message read,
+per-topic counts equal to metadata.yaml, else one line naming the file and exit 2). The
+rows of ``/jumper/kinematics`` rebuild the run's :class:`Trajectory`, with the design from
+``/jumper/sim/info`` (model, case, description source/overrides, release time), and the
+SAME analysis core as the live analysis node and the report
+(``jumper_analysis.jump_metrics.jump_metrics``) gives the jump results. The live
+``/jumper/jump`` recorded in the bag, when there is one, is printed next to them with the
+largest difference.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import bag_io
+from .bag_io import BagError
+
+JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m',
+             'jump_height_com_m', 'peak_contact_force_n')
+
+
+def description_of(info: dict):
+    """The Description a run used, from its /jumper/sim/info JSON.
+
+    Recognised keys: ``description_path`` (or ``description`` as a path string) and
+    ``overrides`` (dict ``{'a.b': v}`` or list ``['a.b=v']``). A path that does not exist
+    here falls back to the default design with the overrides (reported in ``notes``)."""
+    from jumper_description.description import load_description
+    path = info.get('description_path')
+    if path is None and isinstance(info.get('description'), str):
+        path = info['description']
+    overrides = info.get('overrides') or None
+    notes = []
+    if path and not Path(path).is_file():
+        notes.append(f'description file {path} not found here: default design used')
+        path = None
+    return load_description(path, overrides), notes
+
+
+def trajectory_of(rows, info: dict, desc):
+    from jumper_sim_node.trajectory import Trajectory
+    tape_b = desc.tape.length
+    l2 = desc.corner.l2
+    return Trajectory.from_stream_rows(
+        rows, model=str(info.get('model', 'prb')), case=str(info.get('case', 'with')),
+        total_mass=desc.masses.total, corner_mass=desc.masses.lumped,
+        gravity=float(info.get('gravity', desc.environment.gravity)),
+        eq15_factor=tape_b / (tape_b + 2.0 * l2),
+        release_time=float(info.get('release_time', 0.0)))
+
+
+def analyze(path) -> dict:
+    """Validated analysis of one bag: {'bag', 'counts', 'info', 'result', 'live', 'max_abs_diff',
+    'notes'}. Raises BagError."""
+    from jumper_sim_node.trajectory import STREAM_FIELDS
+
+    from .jump_metrics import G_EQ17, jump_metrics
+    bag = bag_io.open_bag(path)
+    if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
+        raise BagError(f'{bag.path}: no {bag_io.KINEMATICS_TOPIC} messages to analyse')
+    info = bag_io.sim_info(bag.path)
+    try:
+        desc, notes = description_of(info)
+    except Exception as exc:  # noqa: BLE001 (DescriptionError, ...)
+        raise BagError(f'{bag.path}: the run description does not load: '
+                       f'{" ".join(str(exc).split())}') from None
+    rows = bag_io.kinematics_rows(bag.path, STREAM_FIELDS)
+    traj = trajectory_of(rows, info, desc)
+    g = float(info.get('g_eq17', G_EQ17))
+    res = jump_metrics(traj, model=traj.model, case=traj.case, g=g)
+    result = res.as_dict() if res is not None else None
+    live = bag_io.diagnostic_values(bag.path) if bag_io.JUMP_TOPIC in bag.counts else None
+    diff = None
+    if result is not None and live:
+        d = [abs(result[k] - live[k]) for k in JUMP_KEYS
+             if isinstance(live.get(k), float) and math.isfinite(live[k])]
+        diff = max(d) if d else None
+    return {'bag': str(bag.path), 'counts': bag.counts, 'info': info, 'samples': len(traj),
+                'result': result, 'live': live, 'max_abs_diff': diff, 'notes': notes,
+                '_traj': traj}
+
+
+# ------------------------------------------------------------------------------- plots
+
+def _t(series_):
+    return np.array([t for t, _ in series_], dtype=float) * 1e-9
+
+
+def write_plots(path, out_dir, traj) -> list[str]:
+    """PNGs of the run next to each other in ``out_dir``; returns the written paths."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    from .jump_metrics import contact_force_eq15, contact_force_momentum
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    t_ms = np.asarray(traj.t) * 1e3
+
+    def save(fig, name):
+        p = out / name
+        fig.tight_layout()
+        fig.savefig(p, dpi=100)
+        plt.close(fig)
+        written.append(str(p))
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(t_ms, contact_force_momentum(traj), label='momentum balance, per foot')
+    ax.plot(t_ms, contact_force_eq15(traj), label='Eq. 15 R (with its sign)')
+    ax.axhline(0.0, color='k', lw=0.5)
+    ax.set_xlabel('t (ms)')
+    ax.set_ylabel('contact force (N)')
+    ax.legend()
+    ax.set_title('Contact force by both definitions')
+    save(fig, 'contact_force.png')
+
+    js = bag_io.series(path, '/jumper/joint_states')
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if js:
+        names = list(js[0][1].name)
+        pos = np.array([np.resize(np.asarray(m.position, dtype=float), len(names))
+                        for _, m in js])
+        for i, n in enumerate(names):
+            ax.plot(_t(js) * 1e3, np.degrees(pos[:, i]), label=n)
+        ax.legend(fontsize=7)
+    else:
+        ax.text(0.5, 0.5, 'no /jumper/joint_states in this bag', ha='center',
+                transform=ax.transAxes)
+    ax.set_xlabel('t (ms)')
+    ax.set_ylabel('rotation (deg)')
+    ax.set_title('Corner rotations')
+    save(fig, 'corner_rotations.png')
+
+    fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    any_act = False
+    for name in ('f1', 'f2_left', 'f2_right'):
+        st = bag_io.series(path, f'/jumper/{name}/state')
+        if st:
+            any_act = True
+            t = _t(st)
+            for k, (ax, label) in enumerate(zip(axs[:2], ('extension (mm)', 'force (N)'))):
+                vals = []
+                for _, m in st:
+                    arr = np.asarray(m.position if k == 0 else m.effort, dtype=float)
+                    vals.append(arr[0] if arr.size else np.nan)
+                scale = 1e3 if k == 0 else 1.0
+                ax.plot(t, np.asarray(vals) * scale, label=name)
+                ax.set_ylabel(label)
+        fr = bag_io.series(path, f'/jumper/{name}/fraction')
+        if fr:
+            any_act = True
+            axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
+    axs[2].set_ylabel('martensite/austenite fraction')
+    axs[2].set_xlabel('t (s)')
+    for ax in axs:
+        if ax.lines:
+            ax.legend(fontsize=7)
+    if not any_act:
+        axs[0].text(0.5, 0.5, 'no actuator topics in this bag', ha='center',
+                    transform=axs[0].transAxes)
+    axs[0].set_title('Actuators: extension, force, fraction')
+    save(fig, 'actuators.png')
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ke = np.asarray(traj.ke_vertical)
+    ke_com = 0.5 * traj.total_mass * np.asarray(traj.v_com) ** 2
+    ax.plot(t_ms, ke * 1e3, label='vertical KE, all masses (Eq. 16)')
+    ax.plot(t_ms, ke_com * 1e3, label='centre-of-mass KE')
+    ax.plot(t_ms, (ke - ke_com) * 1e3, label='internal (vibration) part')
+    ax.set_xlabel('t (ms)')
+    ax.set_ylabel('energy (mJ)')
+    ax.legend()
+    ax.set_title('Energy split')
+    save(fig, 'energy_split.png')
+    return written
+
+
+# --------------------------------------------------------------------------------- CLI
+
+def _fmt(result: dict, live: dict | None) -> str:
+    lines = [f'{"quantity":24s} {"from bag rows":>16s} {"live /jumper/jump":>18s}']
+    for k in JUMP_KEYS:
+        lv = live.get(k) if live else None
+        lvs = f'{lv:18.9g}' if isinstance(lv, float) else f'{"-":>18s}'
+        lines.append(f'{k:24s} {result[k]:16.9g} {lvs}')
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(
+        prog='analyze_bag',
+        description='Offline jump analysis of a recorded bag (no DDS): validates the bag, '
+                    'rebuilds the trajectory from /jumper/kinematics and runs the analysis '
+                    'core; prints the results next to the recorded /jumper/jump.')
+    ap.add_argument('bag', help='bag directory (or its .mcap file)')
+    ap.add_argument('--json', action='store_true', help='print one JSON object')
+    ap.add_argument('--plots', metavar='DIR', help='write PNG plots into DIR')
+    args = ap.parse_args(argv)
+    try:
+        out = analyze(args.bag)
+        traj = out.pop('_traj')
+        if args.plots:
+            out['plots'] = write_plots(out['bag'], args.plots, traj)
+    except BagError as exc:
+        print(f'analyze_bag: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'analyze_bag: error: {exc.filename or args.bag}: {exc.strerror or exc}',
+              file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(out, indent=2, sort_keys=True, default=str))
+    else:
+        print(f'bag: {out["bag"]}  ({out["samples"]} samples; model {traj.model}, '
+              f'case {traj.case})')
+        for n in out['notes']:
+            print(f'note: {n}')
+        if out['result'] is None:
+            print('no liftoff in this run')
+        else:
+            print(_fmt(out['result'], out['live']))
+            if out['max_abs_diff'] is not None:
+                print(f'largest |bag - live| difference: {out["max_abs_diff"]:.3g}')
+        for p in out.get('plots', []):
+            print(f'plot: {p}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,564 @@
+"""Bag reading and writing shared by the recorder, the player and analyze_bag (no rclpy here).
+
+Every bag of the project is a rosbag2 directory, metadata version 9, one MCAP file, CDR,
+written by rosbags (``Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)``, typestore
+``Stores.ROS2_JAZZY``) with the publisher's offered QoS stored per connection.
+
+Writing: :class:`BagWriter` wraps the rosbags writer so that an I/O error (full disk, file
+size limit) in the middle of a run loses only the messages of the chunk being written: the
+MCAP file is cut back to the end of the last complete chunk, the counters are rolled back to
+that chunk and the summary and ``metadata.yaml`` are written, so what was written stays a
+readable bag whose counts agree with its metadata. A small ballast file, removed on error,
+keeps room for that summary on a disk that filled up.
+
+Reading: :func:`open_bag` / :func:`read_messages` refuse, with one :class:`BagError` line
+naming the file, a bag that is missing, truncated, garbled, or whose per-topic message
+counts disagree with its ``metadata.yaml`` (the counts are checked by reading every message,
+not by trusting the summary).
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: Topic of the simulator's kinematic stream and of its run description.
+KINEMATICS_TOPIC = '/jumper/kinematics'
+SIM_INFO_TOPIC = '/jumper/sim/info'
+JUMP_TOPIC = '/jumper/jump'
+BALLAST_NAME = '.ballast'
+BALLAST_BYTES = 256 * 1024
+INFINITE_SEC = 2147483647
+INFINITE_NSEC = 4294967295
+
+
+class BagError(Exception):
+    """A bag that cannot be used; str() is one line naming the file."""
+
+
+_TYPESTORE = None
+
+
+def typestore():
+    """The rosbags Jazzy typestore (built once)."""
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        from rosbags.typesys import Stores, get_typestore
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+# ---------------------------------------------------------------------------------- QoS
+
+@dataclass(frozen=True)
+class QosSpec:
+    """The parts of a QoS profile the project stores and replays (rmw enum values)."""
+    history: int = 1          # 1 KEEP_LAST, 2 KEEP_ALL
+    depth: int = 10
+    reliability: int = 1      # 1 RELIABLE, 2 BEST_EFFORT
+    durability: int = 2       # 1 TRANSIENT_LOCAL, 2 VOLATILE
+    liveliness: int = 1       # 1 AUTOMATIC
+
+    @property
+    def transient_local(self) -> bool:
+        return self.durability == 1
+
+    @property
+    def best_effort(self) -> bool:
+        return self.reliability == 2
+
+
+def _qostime(ns):
+    from rosbags.interfaces import QosTime
+    if ns >= INFINITE_SEC * 10**9:
+        return QosTime(INFINITE_SEC, INFINITE_NSEC)
+    return QosTime(int(ns // 10**9), int(ns % 10**9))
+
+
+def to_rosbags_qos(spec: QosSpec, *, deadline_ns=0, lifespan_ns=0, lease_ns=0):
+    """rosbags ``Qos`` of a :class:`QosSpec` (0 durations = 'infinite' as rmw reports it)."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+    infinite = QosTime(INFINITE_SEC, INFINITE_NSEC)
+    return Qos(history=QosHistory(spec.history), depth=int(spec.depth),
+               reliability=QosReliability(spec.reliability),
+               durability=QosDurability(spec.durability),
+               deadline=_qostime(deadline_ns) if deadline_ns else infinite,
+               lifespan=_qostime(lifespan_ns) if lifespan_ns else infinite,
+               liveliness=QosLiveliness(spec.liveliness),
+               liveliness_lease_duration=_qostime(lease_ns) if lease_ns else infinite,
+               avoid_ros_namespace_conventions=False)
+
+
+def from_rosbags_qos(qos) -> QosSpec:
+    return QosSpec(history=qos.history.value, depth=int(qos.depth),
+                   reliability=qos.reliability.value, durability=qos.durability.value,
+                   liveliness=qos.liveliness.value)
+
+
+# ------------------------------------------------------------------------------ writing
+
+class BagWriter:
+    """A rosbags MCAP v9 writer that survives I/O errors with a readable, consistent bag.
+
+    ``add(topic, msgtype, qos_profiles)`` returns a connection; ``write(conn, t_ns, raw)``
+    appends a CDR message; ``close()`` finishes the bag. After an ``OSError`` in ``write``
+    the writer is ``failed`` (the error is re-raised once); ``close()`` then saves what the
+    last complete chunk held. ``counts`` are the per-topic messages that are in the bag.
+    """
+
+    def __init__(self, path, *, ballast: bool = True):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        self.path = Path(path)
+        parent = self.path.parent
+        if not parent.is_dir():
+            try:
+                parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise BagError(f'{parent}: cannot create output directory: '
+                               f'{exc.strerror or exc}') from None
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise BagError(f'{parent}: output directory is not writable')
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        try:
+            self._writer.open()
+        except Exception as exc:  # noqa: BLE001
+            raise BagError(f'{self.path}: cannot open bag for writing: {exc}') from None
+        self._ballast = None
+        if ballast:
+            b = self.path / BALLAST_NAME
+            try:
+                with open(b, 'wb') as fh:
+                    fh.write(b'\0' * BALLAST_BYTES)
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                self._ballast = b
+            except OSError as exc:
+                self._abort_quietly()
+                raise BagError(f'{self.path}: cannot write (disk full?): '
+                               f'{exc.strerror or exc}') from None
+        self._storage = self._writer.storage
+        self._conns = {}
+        self.failed: OSError | None = None
+        self.closed = False
+        self._snapshot()
+        # observe chunk closes to keep a consistent rollback point
+        orig_close_chunk = self._storage.close_chunk
+
+        def close_chunk():
+            orig_close_chunk()
+            self._storage.bio.flush()
+            self._snapshot()
+        self._storage.close_chunk = close_chunk
+
+    # rollback point: file offset after the last complete chunk, and the counters then
+    def _snapshot(self):
+        s, _w = self._storage, self._writer
+        # (the storage counters already include the message that closed the chunk; the
+        # writer's are updated after storage.write returns)
+        self._good = {'offset': s.bio.tell(), 'chunks': len(s.chunks),
+                          'stats': dict(s.channel_stats), 'counts': dict(s.channel_stats),
+                          'mst': s.message_start_time, 'met': s.message_end_time,
+                          'mint': s.message_start_time, 'maxt': s.message_end_time}
+
+    def add(self, topic: str, msgtype: str, qos_profiles=()):
+        """Connection for ``topic`` (``msgtype`` like 'std_msgs/msg/String'); rosbags Qos list."""
+        if topic in self._conns:
+            return self._conns[topic]
+        conn = self._writer.add_connection(topic, msgtype, typestore=typestore(),
+                                           offered_qos_profiles=list(qos_profiles))
+        self._conns[topic] = conn
+        return conn
+
+    def write(self, conn, t_ns: int, raw) -> None:
+        if self.failed is not None or self.closed:
+            return
+        try:
+            self._writer.write(conn, int(t_ns), bytes(raw))
+        except OSError as exc:
+            self.failed = exc
+            raise
+
+    @property
+    def counts(self) -> dict:
+        src = self._good['counts'] if self.failed is not None else self._writer.counts
+        return {c.topic: src.get(c.id, 0) for c in self._conns.values()}
+
+    def _rollback(self):
+        """Cut the file back to the last complete chunk and restore the counters."""
+        s, w, g = self._storage, self._writer, self._good
+        from collections import defaultdict
+        from io import BytesIO
+
+        from rosbags.rosbag2.storage_mcap import PendingChunk
+        old = s.bio
+        fd = None
+        with contextlib.suppress(Exception):
+            fd = os.dup(old.fileno())
+        with contextlib.suppress(Exception):
+            os.close(old.fileno())   # drop the unflushed buffer: close() below cannot flush
+        with contextlib.suppress(Exception):
+            old.close()
+        if fd is None:
+            raise OSError(f'{self.path}: lost the bag file handle')
+        os.ftruncate(fd, g['offset'])
+        nb = os.fdopen(fd, 'r+b')
+        nb.seek(g['offset'])
+        s.bio = nb
+        del s.chunks[g['chunks']:]
+        s.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))
+        s.channel_stats = dict(g['stats'])
+        for cid in list(s.channel_stats):
+            s.channel_stats.setdefault(cid, 0)
+        for c in self._conns.values():
+            s.channel_stats.setdefault(c.id, 0)
+        s.message_start_time, s.message_end_time = g['mst'], g['met']
+        w.counts.clear()
+        w.counts.update({c.id: g['counts'].get(c.id, 0) for c in self._conns.values()})
+        w.min_timestamp, w.max_timestamp = g['mint'], g['maxt']
+
+    def close(self) -> dict:
+        """Finish the bag (after a failure: what the last complete chunk held); counts."""
+        if self.closed:
+            return self.counts
+        if self._ballast is not None:
+            with contextlib.suppress(OSError):
+                self._ballast.unlink()
+            self._ballast = None
+        if self.failed is not None:
+            self._rollback()
+        try:
+            self._writer.close()
+        except OSError as exc:
+            if self.failed is None:
+                self.failed = exc
+                self._rollback()
+                self._writer.storage = self._storage
+                self._writer.close()
+            else:
+                raise
+        self.closed = True
+        return self.counts
+
+    def _abort_quietly(self):
+        with contextlib.suppress(Exception):
+            self._writer.abort()
+
+
+# ------------------------------------------------------------------------------ reading
+
+@dataclass
+class TopicInfo:
+    name: str
+    msgtype: str
+    count: int                 # from metadata.yaml
+    qos: list                  # rosbags Qos
+
+
+@dataclass
+class Bag:
+    """A validated bag: metadata and messages checked against each other."""
+    path: Path
+    topics: dict               # name -> TopicInfo
+    counts: dict               # name -> messages actually read
+    start_ns: int
+    end_ns: int
+
+
+def _one_line(exc) -> str:
+    return ' '.join(str(exc).split()) or type(exc).__name__
+
+
+def _reader(path: Path):
+    from rosbags.rosbag2 import Reader
+    return Reader(path)
+
+
+def open_bag(path, *, check_counts: bool = True, deep: bool = True) -> Bag:
+    """Open and validate a bag directory (or its .mcap file): every message is read and
+    counted per topic against metadata.yaml; ``deep``: every message is also DECODED by the
+    independent mcap + mcap-ros2-support readers (CRCs checked where written), which finds
+    garbled records that a raw read passes. Raises :class:`BagError` (one line)."""
+    path = Path(path)
+    if path.is_file() and path.suffix == '.mcap':
+        path = path.parent
+    meta = path / 'metadata.yaml'
+    if not path.exists():
+        raise BagError(f'{path}: no such bag')
+    if not meta.is_file():
+        raise BagError(f'{meta}: missing (not a rosbag2 bag, or the recorder did not close it)')
+    try:
+        reader = _reader(path)
+        reader.open()
+    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
+        raise BagError(f'{_bag_file(path)}: unreadable bag: {_one_line(exc)}') from None
+    try:
+        topics = {}
+        for c in reader.connections:
+            topics[c.topic] = TopicInfo(c.topic, c.msgtype, 0,
+                                        list(getattr(c.ext, 'offered_qos_profiles', [])))
+        meta_counts = _metadata_counts(meta)
+        for name, n in meta_counts.items():
+            if name in topics:
+                topics[name].count = n
+        counts = Counter()
+        start, end = None, None
+        for conn, t, _raw in reader.messages():
+            counts[conn.topic] += 1
+            start = t if start is None else min(start, t)
+            end = t if end is None else max(end, t)
+    except BagError:
+        raise
+    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
+        raise BagError(f'{_bag_file(path)}: truncated or garbled bag: {_one_line(exc)}') from None
+    finally:
+        with contextlib.suppress(Exception):
+            reader.close()
+    if deep:
+        try:
+            decoded = mcap_counts(path)
+        except ImportError:   # the mcap readers are a dev requirement; rosbags alone then
+            decoded = None
+        if decoded is not None and decoded != dict(counts):
+            raise BagError(f'{_bag_file(path)}: garbled bag: the mcap reader decodes '
+                           f'{decoded}, rosbags reads {dict(counts)}')
+    if check_counts:
+        names = set(meta_counts) | set(counts)
+        bad = [f'{n} metadata {meta_counts.get(n, 0)} read {counts.get(n, 0)}'
+               for n in sorted(names) if meta_counts.get(n, 0) != counts.get(n, 0)]
+        if bad:
+            raise BagError(f'{_bag_file(path)}: message counts disagree with metadata.yaml '
+                           f'({"; ".join(bad)})')
+    return Bag(path=path, topics=topics, counts=dict(counts),
+               start_ns=start or 0, end_ns=end or 0)
+
+
+def _bag_file(path: Path) -> Path:
+    files = sorted(path.glob('*.mcap'))
+    return files[0] if len(files) == 1 else path
+
+
+def _metadata_counts(meta: Path) -> dict:
+    import yaml
+    try:
+        data = yaml.safe_load(meta.read_text())
+        info = data['rosbag2_bagfile_information']
+        return {t['topic_metadata']['name']: int(t['message_count'])
+                for t in info['topics_with_message_count']}
+    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
+        raise BagError(f'{meta}: garbled metadata: {_one_line(exc)}') from None
+
+
+def read_messages(path, topics=None):
+    """(topic, msgtype, t_ns, raw bytes) of a bag in time order (no validation: call
+    :func:`open_bag` first). ``topics``: None for all."""
+    path = Path(path)
+    if path.is_file():
+        path = path.parent
+    try:
+        with _reader(path) as reader:
+            conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            if not conns:
+                return
+            for conn, t, raw in reader.messages(connections=conns):
+                yield conn.topic, conn.msgtype, t, raw
+    except BagError:
+        raise
+    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
+        raise BagError(f'{_bag_file(path)}: truncated or garbled bag: {_one_line(exc)}') from None
+
+
+def deserialize(raw, msgtype):
+    return typestore().deserialize_cdr(raw, msgtype)
+
+
+def serialize(msg, msgtype):
+    return typestore().serialize_cdr(msg, msgtype)
+
+
+# ------------------------------------------------------------- project-specific content
+
+def kinematics_rows(path, fields) -> np.ndarray:
+    """All /jumper/kinematics rows of a bag, (n, len(fields)), in stream order. The label of
+    dim[1] must name exactly ``fields`` (else BagError)."""
+    label = ','.join(fields)
+    chunks = []
+    for _topic, msgtype, _t, raw in read_messages(path, [KINEMATICS_TOPIC]):
+        msg = deserialize(raw, msgtype)
+        dims = msg.layout.dim
+        data = np.asarray(msg.data, dtype=float)[msg.layout.data_offset:]
+        if len(dims) >= 2:
+            if dims[1].label != label:
+                raise BagError(f'{_bag_file(Path(path))}: {KINEMATICS_TOPIC} columns '
+                               f'{dims[1].label!r} are not {label!r}')
+            n, m = int(dims[0].size), int(dims[1].size)
+        else:
+            m = len(fields)
+            n = data.size // m
+        if m != len(fields) or data.size < n * m:
+            raise BagError(f'{_bag_file(Path(path))}: {KINEMATICS_TOPIC} message of '
+                           f'{data.size} values does not hold {n} x {len(fields)}')
+        block = data[:n * m].reshape(n, m)
+        if not np.all(np.isfinite(block)):
+            raise BagError(f'{_bag_file(Path(path))}: garbled bag: non-finite values in '
+                           f'{KINEMATICS_TOPIC}')
+        chunks.append(block)
+    if not chunks:
+        return np.zeros((0, len(fields)))
+    return np.vstack(chunks)
+
+
+def last_string(path, topic):
+    """The data of the last std_msgs/String on ``topic``, or None."""
+    out = None
+    for _topic, msgtype, _t, raw in read_messages(path, [topic]):
+        out = deserialize(raw, msgtype).data
+    return out
+
+
+def sim_info(path) -> dict:
+    """The JSON of the last /jumper/sim/info message ({} if none)."""
+    text = last_string(path, SIM_INFO_TOPIC)
+    if text is None:
+        return {}
+    try:
+        info = json.loads(text)
+    except ValueError as exc:
+        raise BagError(f'{_bag_file(Path(path))}: {SIM_INFO_TOPIC} is not JSON: {exc}') from None
+    return info if isinstance(info, dict) else {}
+
+
+def diagnostic_values(path, topic=JUMP_TOPIC):
+    """Key/values of the last DiagnosticStatus on ``topic`` (floats where they parse)."""
+    out = None
+    for _topic, msgtype, _t, raw in read_messages(path, [topic]):
+        msg = deserialize(raw, msgtype)
+        out = {}
+        for kv in msg.values:
+            try:
+                out[kv.key] = float(kv.value)
+            except ValueError:
+                out[kv.key] = kv.value
+    return out
+
+
+def series(path, topic):
+    """Decoded messages of one topic: list of (t_ns, msg). rosbags decodes; where it cannot
+    (rclpy-serialized JointState with an empty last array) the mcap-ros2 decoder does."""
+    try:
+        return [(t, deserialize(raw, msgtype))
+                for _tp, msgtype, t, raw in read_messages(path, [topic])]
+    except Exception:  # noqa: BLE001 (any reader failure = bad bag)
+        from mcap.reader import make_reader
+        from mcap_ros2.decoder import DecoderFactory
+        with open(_bag_file(Path(path)), 'rb') as fh:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            return [(m.log_time, d) for _s, _c, m, d in reader.iter_decoded_messages([topic])]
+
+
+# --------------------------------------------------------- writing synthetic test bags
+
+def float64_multiarray(rows, fields):
+    """A std_msgs/Float64MultiArray (rosbags class) of stream rows."""
+    ts = typestore()
+    M = ts.types['std_msgs/msg/Float64MultiArray']
+    L = ts.types['std_msgs/msg/MultiArrayLayout']
+    D = ts.types['std_msgs/msg/MultiArrayDimension']
+    rows = np.asarray(rows, dtype=float).reshape(-1, len(fields))
+    n, m = rows.shape
+    layout = L(dim=[D(label='sample', size=n, stride=n * m),
+                    D(label=','.join(fields), size=m, stride=m)], data_offset=0)
+    return M(layout=layout, data=rows.reshape(-1).copy())
+
+
+def string_msg(text):
+    return typestore().types['std_msgs/msg/String'](data=text)
+
+
+def diagnostic_status(name, values: dict, message='', level=0):
+    ts = typestore()
+    KV = ts.types['diagnostic_msgs/msg/KeyValue']
+    S = ts.types['diagnostic_msgs/msg/DiagnosticStatus']
+    return S(level=level, name=name, message=message,
+             hardware_id='jumper',
+             values=[KV(key=k, value=repr(float(v)) if isinstance(v, float) else str(v))
+                     for k, v in values.items()])
+
+
+def clock_msg(t_ns):
+    ts = typestore()
+    Time = ts.types['builtin_interfaces/msg/Time']
+    C = ts.types['rosgraph_msgs/msg/Clock']
+    return C(clock=Time(sec=int(t_ns // 10**9), nanosec=int(t_ns % 10**9)))
+
+
+def joint_state_msg(t_ns, names, positions):
+    """sensor_msgs/JointState with every array filled (rosbags' CDR decoder needs that)."""
+    ts = typestore()
+    Time = ts.types['builtin_interfaces/msg/Time']
+    H = ts.types['std_msgs/msg/Header']
+    J = ts.types['sensor_msgs/msg/JointState']
+    n = len(names)
+    return J(header=H(stamp=Time(sec=int(t_ns // 10**9), nanosec=int(t_ns % 10**9)),
+                      frame_id='jumper'),
+             name=list(names), position=np.asarray(positions, dtype=float),
+             velocity=np.zeros(n), effort=np.zeros(n))
+
+
+def write_trajectory_bag(path, traj, info: dict, *, rows_per_msg: int = 10,
+                         jump: dict | None = None) -> dict:
+    """Write a bag of a Trajectory as the simulator streams it (tests, offline runs):
+    /clock per message, /jumper/kinematics in messages of ``rows_per_msg`` rows,
+    /jumper/sim/info (JSON, transient local) and, when given, /jumper/jump (transient
+    local). Returns the per-topic counts written."""
+    from jumper_sim_node.trajectory import STREAM_FIELDS
+    reliable = to_rosbags_qos(QosSpec(depth=1000))
+    latched = to_rosbags_qos(QosSpec(depth=1, durability=1))
+    w = BagWriter(path, ballast=False)
+    c_clock = w.add('/clock', 'rosgraph_msgs/msg/Clock', [to_rosbags_qos(QosSpec(depth=1))])
+    c_info = w.add(SIM_INFO_TOPIC, 'std_msgs/msg/String', [latched])
+    c_kin = w.add(KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray', [reliable])
+    rows = traj.stream_rows()
+    w.write(c_info, 0, serialize(string_msg(json.dumps(info)), 'std_msgs/msg/String'))
+    for i in range(0, len(rows), rows_per_msg):
+        block = rows[i:i + rows_per_msg]
+        t_ns = round(block[-1, 0] * 1e9)
+        w.write(c_clock, t_ns, serialize(clock_msg(t_ns), 'rosgraph_msgs/msg/Clock'))
+        w.write(c_kin, t_ns, serialize(float64_multiarray(block, STREAM_FIELDS),
+                                       'std_msgs/msg/Float64MultiArray'))
+    if jump is not None:
+        c_jump = w.add(JUMP_TOPIC, 'diagnostic_msgs/msg/DiagnosticStatus', [latched])
+        t_ns = round(rows[-1, 0] * 1e9)
+        w.write(c_jump, t_ns, serialize(diagnostic_status('jump', jump),
+                                        'diagnostic_msgs/msg/DiagnosticStatus'))
+    return w.close()
+
+
+def mcap_counts(path) -> dict:
+    """Per-topic counts by the independent ``mcap`` + ``mcap-ros2-support`` readers, every
+    message DECODED (dev requirement; raises BagError naming the file on any failure)."""
+    from mcap.reader import make_reader  # ImportError passes through
+    from mcap_ros2.decoder import DecoderFactory
+    path = Path(path)
+    f = path if path.is_file() else _bag_file(path)
+    counts = Counter()
+    try:
+        with open(f, 'rb') as fh:
+            reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
+            for _schema, channel, _message, decoded in reader.iter_decoded_messages():
+                assert decoded is not None
+                counts[channel.topic] += 1
+    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
+        raise BagError(f'{f}: mcap reader: {_one_line(exc)}') from None
+    return dict(counts)

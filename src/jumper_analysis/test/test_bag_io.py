@@ -1,0 +1,228 @@
+"""Bag I/O and offline analysis without DDS: synthetic trajectories written with rosbags, read
+back by rosbags AND the independent mcap readers, analysed by analyze_bag."""
+from __future__ import annotations
+
+import errno
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from jumper_analysis.bag_io import BagError
+from jumper_analysis.jump_metrics import jump_metrics
+from jumper_description.description import load_description
+from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
+
+from jumper_analysis import analyze_bag, bag_io
+
+W = 2 * math.pi * 40.0     # rad/s: a_com = A cos(W t) crosses zero at t = pi / (2 W)
+A = 300.0                  # m/s^2
+DT = 5e-5                  # 20 kHz
+
+
+def synthetic_traj(n=400, gravity=0.0) -> Trajectory:
+    """Closed-form kinematics: a_com = A cos(W t) - g, so the momentum-balance force
+    M (a_com + g) / 2 crosses zero at t = pi / (2 W) and v_com = A/W sin(W t) - g t."""
+    d = load_description()
+    t = np.arange(n) * DT
+    a = A * np.cos(W * t) - gravity
+    v = A / W * np.sin(W * t) - gravity * t
+    z = A / W**2 * (1 - np.cos(W * t)) - 0.5 * gravity * t * t
+    ke = 0.5 * d.masses.total * v * v * 1.25   # 25 % internal vibration on top
+    b, l2 = d.tape.length, d.corner.l2
+    return Trajectory(model='prb', case='with', t=t, contact=t < math.pi / (2 * W),
+                      z_bottom=0 * z, v_bottom=0 * v, a_bottom=0.5 * a,
+                      z_top=2 * z, v_top=2 * v, a_top=1.5 * a,
+                      z_com=z, v_com=v, a_com=a, ke_vertical=ke,
+                      total_mass=d.masses.total, corner_mass=d.masses.lumped,
+                      gravity=gravity, eq15_factor=b / (b + 2 * l2))
+
+
+INFO = {'model': 'prb', 'case': 'with', 'release_time': 0.0, 'gravity': 0.0}
+
+
+@pytest.fixture()
+def bag(tmp_path):
+    traj = synthetic_traj()
+    jump = jump_metrics(traj).as_dict()
+    live = {k: jump[k] for k in analyze_bag.JUMP_KEYS}
+    live['model'] = 'prb'
+    path = tmp_path / 'run'
+    counts = bag_io.write_trajectory_bag(path, traj, INFO, rows_per_msg=10, jump=live)
+    return path, counts, traj
+
+
+def test_written_counts_read_by_both_readers(bag):
+    path, counts, traj = bag
+    assert counts == {'/clock': 40, '/jumper/sim/info': 1, '/jumper/kinematics': 40,
+                      '/jumper/jump': 1}
+    assert bag_io.open_bag(path).counts == counts
+    assert bag_io.mcap_counts(path) == counts
+    rows = bag_io.kinematics_rows(path, STREAM_FIELDS)
+    np.testing.assert_array_equal(rows, traj.stream_rows())
+
+
+def test_offered_qos_stored(bag):
+    path, _, _ = bag
+    topics = bag_io.open_bag(path).topics
+    qos = bag_io.from_rosbags_qos(topics['/jumper/jump'].qos[0])
+    assert qos.transient_local and not qos.best_effort
+    assert not bag_io.from_rosbags_qos(topics['/jumper/kinematics'].qos[0]).transient_local
+
+
+def test_analyze_equals_core_and_closed_form(bag):
+    path, _, traj = bag
+    out = analyze_bag.analyze(path)
+    ref = jump_metrics(traj).as_dict()
+    for k in analyze_bag.JUMP_KEYS:
+        assert out['result'][k] == pytest.approx(ref[k], abs=1e-12)
+    assert out['max_abs_diff'] <= 1e-9
+    # closed form: liftoff at pi/(2W), v_com = A/W there; linear interpolation between
+    # samples of a cosine: error <= (A W^2 DT^2 / 8) / |a'| ~ W DT^2 / 8 in time
+    assert out['result']['liftoff_time_s'] == pytest.approx(math.pi / (2 * W), abs=W * DT**2)
+    v = A / W
+    assert out['result']['jump_height_com_m'] == pytest.approx(v * v / (2 * 9.81), rel=1e-5)
+
+
+def test_cli_json_and_plots(bag, tmp_path):
+    path, _, _ = bag
+    plots = tmp_path / 'plots'
+    assert analyze_bag.main([str(path), '--plots', str(plots)]) == 0
+    names = sorted(p.name for p in plots.glob('*.png'))
+    assert names == ['actuators.png', 'contact_force.png', 'corner_rotations.png',
+                     'energy_split.png']
+    assert all((plots / n).stat().st_size > 5000 for n in names)
+
+
+def _cli(path):
+    """analyze_bag as a process: (rc, stdout, stderr). Proves the no-rclpy path too."""
+    code = ('import sys, jumper_analysis.analyze_bag as a; rc = a.main(sys.argv[1:]); '
+            'assert "rclpy" not in sys.modules; sys.exit(rc)')
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(sys.path)
+    p = subprocess.run([sys.executable, '-c', code, str(path), '--json'], check=False,
+                       capture_output=True,
+                       text=True, env=env, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_cli_process_json_without_rclpy(bag):
+    path, _, traj = bag
+    rc, out, err = _cli(path)
+    assert rc == 0, err
+    data = json.loads(out)
+    assert data['result']['vertical_ke_j'] == pytest.approx(jump_metrics(traj).vertical_ke_j,
+                                                            abs=1e-12)
+
+
+def test_truncated_bag_is_refused_naming_the_file(bag):
+    path, _, _ = bag
+    mcap = next(path.glob('*.mcap'))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[:len(data) // 2])
+    with pytest.raises(BagError) as e:
+        bag_io.open_bag(path)
+    assert str(mcap) in str(e.value) and '\n' not in str(e.value)
+    rc, out, err = _cli(path)
+    assert rc == 2 and out == ''
+    assert err.count('\n') == 1 and str(mcap) in err and 'Traceback' not in err
+
+
+@pytest.mark.parametrize('where', ['header', 'schema', 'data', 'summary', 'footer'])
+def test_garbled_bag_is_refused(bag, where):
+    path, _, _ = bag
+    mcap = next(path.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    mid = {'header': 8, 'schema': 500, 'data': len(data) // 2, 'summary': len(data) - 500,
+           'footer': len(data) - 40}[where]
+    data[mid:mid + 64] = b'\xff' * 64
+    mcap.write_bytes(bytes(data))
+    with pytest.raises(BagError, match=str(mcap)):
+        analyze_bag.analyze(path)
+
+
+def test_missing_metadata_is_refused(bag):
+    path, _, _ = bag
+    (path / 'metadata.yaml').unlink()
+    with pytest.raises(BagError, match='metadata.yaml'):
+        bag_io.open_bag(path)
+
+
+def test_count_mismatch_with_metadata_is_refused(bag):
+    path, _, _ = bag
+    meta = path / 'metadata.yaml'
+    text = meta.read_text()
+    assert 'message_count: 40' in text
+    meta.write_text(text.replace('message_count: 40', 'message_count: 41', 1))
+    with pytest.raises(BagError, match='disagree with metadata.yaml'):
+        analyze_bag.analyze(path)
+    rc, out, err = _cli(path)
+    assert rc == 2 and out == '' and 'disagree' in err
+
+
+class _FullDisk:
+    """File proxy that fails with ENOSPC once ``limit`` bytes went through it."""
+
+    def __init__(self, inner, limit):
+        self._inner, self._left = inner, limit
+
+    def write(self, b):
+        if len(b) > self._left:
+            raise OSError(errno.ENOSPC, 'No space left on device')
+        self._left -= len(b)
+        return self._inner.write(b)
+
+    def __getattr__(self, name):
+        return getattr(self._inner, name)
+
+
+def test_full_disk_mid_run_leaves_a_readable_consistent_bag(tmp_path):
+    path = tmp_path / 'full'
+    w = bag_io.BagWriter(path)
+    conn = w.add(bag_io.KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray',
+                 [bag_io.to_rosbags_qos(bag_io.QosSpec())])
+    w._storage.bio = _FullDisk(w._storage.bio, 3 * 2**20 + 12345)
+    raw = bag_io.serialize(bag_io.float64_multiarray(np.ones((100, len(STREAM_FIELDS))),
+                                                     STREAM_FIELDS),
+                           'std_msgs/msg/Float64MultiArray')
+    written = 0
+    with pytest.raises(OSError):
+        for i in range(10000):
+            w.write(conn, i * 1000, raw)
+            written += 1
+    w.write(conn, 10**12, raw)       # after the failure: ignored, no exception
+    counts = w.close()
+    n = counts[bag_io.KINEMATICS_TOPIC]
+    assert 0 < n < written           # the messages of the chunk in flight are lost
+    assert bag_io.open_bag(path).counts == counts
+    assert bag_io.mcap_counts(path) == counts
+    assert not (path / bag_io.BALLAST_NAME).exists()
+
+
+def test_unwritable_output_directory(tmp_path):
+    ro = tmp_path / 'ro'
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        if os.access(ro, os.W_OK):
+            pytest.skip('running as root: permissions are not enforced')
+        with pytest.raises(BagError, match='not writable'):
+            bag_io.BagWriter(ro / 'bag')
+    finally:
+        ro.chmod(0o700)
+
+
+def test_no_rclpy_in_offline_modules():
+    src = Path(bag_io.__file__).read_text() + Path(analyze_bag.__file__).read_text()
+    assert 'import rclpy' not in src
+
+
+def test_output_directory_that_cannot_exist(tmp_path):
+    blocker = tmp_path / 'a_file'
+    blocker.write_text('not a directory')
+    with pytest.raises(BagError, match='cannot create output directory'):
+        bag_io.BagWriter(blocker / 'bags' / 'run')
