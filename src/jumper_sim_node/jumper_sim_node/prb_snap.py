@@ -1,0 +1,705 @@
+"""The paper's 1-DOF dynamic snap (Santer Sec. 3.4, Eqs. 13-17) and a vectorised batch kernel.
+
+The structure is released at rest from ``desc.snap.start_angle`` (absolute theta), F1 exerts
+no force (the folds outrun the contracting actuator), the F2 spring(s) resist by Eq. 2
+('with' reset actuation) or not at all ('without', F_cold = 0). The feet stay on the ground
+until liftoff: the first crossing of the ground force per foot
+
+    lam = m (xdd_b + xdd_t) + 2 m g          (prb_dynamics.contact_acceleration)
+
+from positive to zero (with g = 0 this is Eq. 15's R = -(b/(b+2 L2)) m (xdd_b + xdd_t)
+rising from negative to zero). ``gravity=0.0`` reproduces the paper's Eq. 4 exactly; the twin
+passes ``desc.environment.gravity``.
+
+Integrators
+-----------
+* ``'rk4'``: the paper's fixed-step classical Runge-Kutta. The liftoff is located INSIDE the
+  step: the root in s of lam(RK4 step of length s from the last accepted state), by Brent's
+  method, so the located state is itself an RK4 state (same order of accuracy as the steps).
+* ``'adaptive'``: scipy's DOP853 with tight tolerances and a terminal event on lam, as a
+  cross-check.
+
+One formulation: the equations of motion are those of prb_dynamics. The hot loop of the
+scalar RK4 uses :func:`scalar_model`, a plain-``math`` specialisation of
+prb_dynamics.contact_acceleration / flight_acceleration for the snap (f1 inactive, fixed
+fractions xi = 0, no damping) that the tests hold equal to prb_dynamics to 1e-12; every
+output series is recomputed from the integrated states with prb_dynamics itself.
+:func:`batch_snap` calls prb_dynamics.contact_acceleration directly on arrays of designs.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from jumper_description.description import Description, NitiSpring, TapeLaw
+
+from . import prb_dynamics as dyn
+from .prb_kinematics import Geometry, kinematics
+from .trajectory import Trajectory, vertical_kinetic_energy
+
+#: Default RK4 step, s: the coarsest power-of-ten-ish step at which the whole-structure
+#: energy T + V is conserved to 1e-9 (relative to the kinetic energy at liftoff) in both
+#: cases (see README "Paper-mode snap"; the liftoff time and KE converge to 0.1 % at far
+#: coarser steps, see bench/bench_prb_snap.py).
+DEFAULT_DT = 5e-5
+#: Default step of batch_snap, s (t_lift and KE within ~1e-5 of converged; bench).
+DEFAULT_BATCH_DT = 1e-4
+#: Tolerances of the adaptive cross-check.
+ADAPTIVE_RTOL = 1e-12
+ADAPTIVE_ATOL = 1e-14
+
+
+class SnapError(ValueError):
+    """A design (or request) for which the paper-mode snap has no liftoff."""
+
+
+# ------------------------------------------------------------------------------------------
+# Parameters and the scalar fast path
+# ------------------------------------------------------------------------------------------
+def snap_parameters(desc: Description, case: str = 'with', *, gravity: float = 0.0,
+                    f2_springs_per_half: float | None = None) -> dyn.PrbParameters:
+    """PrbParameters of the paper-mode snap (no damping; F1 off is a call argument)."""
+    if case not in ('with', 'without'):
+        raise SnapError(f"case must be 'with' or 'without', got {case!r}")
+    if not (isinstance(gravity, (int, float)) and math.isfinite(gravity) and gravity >= 0.0):
+        raise SnapError(f'gravity must be a finite number >= 0, got {gravity!r}')
+    if f2_springs_per_half is not None and not (
+            isinstance(f2_springs_per_half, (int, float)) and f2_springs_per_half >= 0):
+        raise SnapError(f'f2_springs_per_half must be >= 0, got {f2_springs_per_half!r}')
+    return dyn.PrbParameters.from_description(desc, case=case, gravity=float(gravity),
+                                              f2_springs_per_half=f2_springs_per_half)
+
+
+def _tape_moment_function(law: TapeLaw):
+    """Scalar M_tape(theta) equal to TapeLaw.moment_at (np.interp, linear below the first
+    point, constant beyond the last)."""
+    r = [float(v) for v in law.rotation]
+    mo = [float(v) for v in law.moment]
+    k = [(mo[i + 1] - mo[i]) / (r[i + 1] - r[i]) for i in range(len(r) - 1)]
+    r0, r_last, m_last = r[0], r[-1], mo[-1]
+
+    def moment(th: float) -> float:
+        if th >= r_last:
+            return m_last
+        if th < r0:
+            return mo[0] + k[0] * (th - r0)
+        i = bisect.bisect_right(r, th) - 1
+        return mo[i] + k[i] * (th - r[i])
+    return moment
+
+
+def scalar_model(p: dyn.PrbParameters):
+    """(contact, flight): plain-float accelerations of the snap (F1 off, xi = 0, no damping).
+
+    ``contact(theta, theta_dot) -> (theta_ddot, lam)`` and
+    ``flight(theta, theta_dot) -> (theta_ddot, z_ddot)``, the same equations as
+    prb_dynamics.contact_acceleration / flight_acceleration with ``f1_active=False``.
+    """
+    g = p.geometry
+    a, b, alpha, l1, l2, l0, ei, m = (float(g.a), float(g.b), float(g.alpha), float(g.l1),
+                                      float(g.l2), float(g.l0), float(g.ei), float(g.m))
+    grav, n2 = float(p.gravity), float(p.f2_count)
+    if p.damping != 0.0:
+        raise SnapError('the paper-mode snap has no damping')
+    spring: NitiSpring = p.niti
+    cold = not p.unilateral and n2 != 0.0     # 'without': xi = 0 -> no force at all
+    P, lam_c, k_c = spring.cold_plateau, spring.cold_decay, spring.cold_stiffness
+    pi_2a = math.pi - 2.0 * alpha
+    half_b, two_l1, ei_a2 = 0.5 * b, 2.0 * l1, 2.0 * ei / a
+    moment = _tape_moment_function(p.tape_law)
+    sin, cos, expm1 = math.sin, math.cos, math.expm1
+    two_m, mg2 = 2.0 * m, 2.0 * m * grav
+
+    def core(th, thd):
+        phi = pi_2a - 2.0 * th
+        u = 0.5 * phi
+        if abs(u) < 1e-3:
+            uu = u * u
+            S = 1.0 - uu / 6.0 + uu * uu / 120.0
+            S1 = -u / 3.0 + u * uu / 30.0
+            S2 = -1.0 / 3.0 + uu / 10.0
+        else:
+            s, co = sin(u), cos(u)
+            S = s / u
+            S1 = (u * co - s) / (u * u)
+            S2 = (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)
+        c_d, c_dd = -a * S1, a * S2
+        sn, cs = sin(th), cos(th)
+        xb_d, xb_dd = l2 * cs, -l2 * sn
+        xt_d, xt_dd = xb_d + c_d, xb_dd + c_dd
+        y_d, y_dd = half_b * sn, half_b * cs
+        A = m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d)
+        B = m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd)
+        q = ei_a2 * phi - 2.0 * moment(th)
+        if cold:
+            x2 = a * S + two_l1 * sn - l0
+            if x2 > 0.0:
+                q -= n2 * (-P * expm1(-lam_c * x2) + k_c * x2) * (c_d + two_l1 * cs)
+        sd = xb_d + xt_d
+        q -= m * grav * sd
+        return A, B, q, sd, xb_dd + xt_dd
+
+    def contact(th, thd):
+        A, B, q, sd, sdd = core(th, thd)
+        w2 = thd * thd
+        thdd = (q - B * w2) / A
+        return thdd, m * (sd * thdd + sdd * w2) + mg2
+
+    def flight(th, thd):
+        A, B, q, sd, sdd = core(th, thd)
+        w2 = thd * thd
+        D = m * sd
+        r1 = q - B * w2
+        r2 = -mg2 - m * sdd * w2
+        det = A * two_m - D * D
+        return (r1 * two_m - D * r2) / det, (A * r2 - D * r1) / det
+
+    return contact, flight
+
+
+# ------------------------------------------------------------------------------------------
+# Results
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Liftoff:
+    """State at the located liftoff (half-model corner velocities; KE of the whole
+    structure, Eq. 16)."""
+
+    t: float             # s from release
+    theta: float         # rad
+    theta_dot: float     # rad/s
+    v_bottom: float      # m/s
+    v_top: float         # m/s
+    ke_vertical: float   # J, Eq. 16: m (v_t^2 + v_b^2)
+    total_mass: float    # kg, 4 m
+
+    @property
+    def v_com(self) -> float:
+        return 0.5 * (self.v_bottom + self.v_top)
+
+    def eq17_height(self, g: float = 9.81) -> float:
+        """Eq. 17: U_KE / (4 m g), m (all vertical KE into height)."""
+        return self.ke_vertical / (self.total_mass * g)
+
+    def com_height(self, g: float = 9.81) -> float:
+        """Ballistic centre-of-mass height v_com^2 / (2 g), m."""
+        return self.v_com ** 2 / (2.0 * g)
+
+
+@dataclass(frozen=True)
+class SnapResult:
+    trajectory: Trajectory
+    liftoff: Liftoff
+    steps: int                 # integrator steps (RK4: fixed steps incl. the located one)
+    integrator: str            # 'rk4' | 'adaptive'
+    dt: float                  # RK4 step, s (nan for adaptive)
+    case: str
+    gravity: float
+    f2_springs_per_half: float
+    kinetic_energy: np.ndarray    # J, whole structure, at trajectory.t
+    potential_energy: np.ndarray  # J, whole structure (leaves, tapes, F2 springs, gravity)
+
+    @property
+    def energy_drift(self) -> float:
+        """max |E - E0| over the contact samples / KE at liftoff (E = T + V)."""
+        c = np.asarray(self.trajectory.contact, dtype=bool)
+        e = self.kinetic_energy[c] + self.potential_energy[c]
+        ke = float(self.kinetic_energy[c][-1])
+        return float(np.max(np.abs(e - e[0])) / ke)
+
+
+# ------------------------------------------------------------------------------------------
+# simulate_snap
+# ------------------------------------------------------------------------------------------
+def _rk4(acc, th, w, a1, h):
+    """One classical RK4 step for theta'' = acc(theta, theta')[0]; a1 = acc at the start."""
+    hh = 0.5 * h
+    w2 = w + hh * a1
+    a2 = acc(th + hh * w, w2)[0]
+    w3 = w + hh * a2
+    a3 = acc(th + hh * w2, w3)[0]
+    w4 = w + h * a3
+    a4 = acc(th + h * w3, w4)[0]
+    h6 = h / 6.0
+    return th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4), w + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+
+
+def _rk4_flight(flight, y, h):
+    """One RK4 step of the flight state (theta, theta_dot, z, z_dot)."""
+    def f(s):
+        thdd, zdd = flight(s[0], s[1])
+        return (s[1], thdd, s[3], zdd)
+    k1 = f(y)
+    k2 = f(tuple(y[i] + 0.5 * h * k1[i] for i in range(4)))
+    k3 = f(tuple(y[i] + 0.5 * h * k2[i] for i in range(4)))
+    k4 = f(tuple(y[i] + h * k3[i] for i in range(4)))
+    return tuple(y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                 for i in range(4))
+
+
+def _fly(flight, y, duration, dt):
+    n = max(1, math.ceil(duration / dt - 1e-9))
+    h = duration / n
+    for _ in range(n):
+        y = _rk4_flight(flight, y, h)
+    return y
+
+
+class _Checker:
+    """The validity checks shared by both integrators (one-line SnapError messages)."""
+
+    def __init__(self, th0, t_end, straight):
+        self.th0, self.t_end, self.straight = th0, t_end, straight
+
+    def state(self, t, th, w):
+        if not (math.isfinite(th) and math.isfinite(w)):
+            raise SnapError(f'the snap state became non-finite at t = {t * 1e3:.3f} ms')
+        if th < self.th0 - 1e-12:
+            raise SnapError(f'the structure reversed below the start angle '
+                            f'{math.degrees(self.th0):.3f} deg at t = {t * 1e3:.3f} ms '
+                            'before lifting off: no jump')
+        if th >= 0.5 * math.pi:
+            raise SnapError(f'theta passed 90 deg at t = {t * 1e3:.3f} ms without liftoff')
+
+    def timeout(self):
+        raise SnapError(f'no liftoff before t_end = {self.t_end * 1e3:.3f} ms')
+
+
+def simulate_snap(desc: Description, case: str = 'without', *, integrator: str = 'rk4',
+                  dt: float | None = None, gravity: float = 0.0,
+                  f2_springs_per_half: float | None = None,
+                  sample_rate_hz: float | None = None, t_end: float = 0.03) -> SnapResult:
+    """The paper-mode dynamic snap from release at rest to the located liftoff.
+
+    ``case``: 'without' (F_cold = 0 on the F2 springs) or 'with' (Eq. 2). ``gravity``: 0
+    is the paper's Eq. 4; pass ``desc.environment.gravity`` for the twin.
+    ``f2_springs_per_half``: None = the description's count (1); 2 = the paper's literal
+    2*F2. ``sample_rate_hz``: sample the trajectory on t = k / rate up to and including the
+    first sample after liftoff (integrated exactly to the grid points; after liftoff the
+    flight equations run); None: the integrator's own steps, ending at the liftoff.
+    Raises SnapError for a design or request without a liftoff.
+    """
+    p = snap_parameters(desc, case, gravity=gravity, f2_springs_per_half=f2_springs_per_half)
+    if integrator not in ('rk4', 'adaptive'):
+        raise SnapError(f"integrator must be 'rk4' or 'adaptive', got {integrator!r}")
+    if dt is None:
+        dt = DEFAULT_DT
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0.0 < dt):
+        raise SnapError(f'dt must be a positive number, got {dt!r}')
+    if not (isinstance(t_end, (int, float)) and t_end > 0.0 and math.isfinite(t_end)):
+        raise SnapError(f't_end must be a positive number, got {t_end!r}')
+    if sample_rate_hz is not None and not (
+            isinstance(sample_rate_hz, (int, float)) and math.isfinite(sample_rate_hz)
+            and sample_rate_hz > 0.0):
+        raise SnapError(f'sample_rate_hz must be a positive number, got {sample_rate_hz!r}')
+    contact, flight = scalar_model(p)
+    th0 = float(desc.snap.start_angle)
+    a0, lam0 = contact(th0, 0.0)
+    if not a0 > 0.0:
+        m_ls = desc.leaf.bending_stiffness * desc.leaf_turning_angle(th0) / desc.leaf.length
+        raise SnapError(f'no motion: at release the leaf moment (2 M_ls = {2e3 * m_ls:.1f} N mm)'
+                        ' does not beat the tape and actuator resistance '
+                        f'(theta_ddot = {a0:.3g} rad/s^2)')
+    if not lam0 > 0.0:
+        raise SnapError(f'the feet are not pressed on the ground at release (lam = {lam0:.3g}'
+                        ' N): the paper-mode snap needs a compressive ground force')
+    check = _Checker(th0, float(t_end), desc.straight_leaf_angle)
+    if integrator == 'rk4':
+        t, th, w, z, zd, cont, lift, steps = _run_rk4(contact, flight, th0, a0, lam0, float(dt),
+                                                    float(t_end), sample_rate_hz, check)
+        used_dt = float(dt)
+    else:
+        t, th, w, z, zd, cont, lift, steps = _run_adaptive(contact, flight, th0, float(dt),
+                                                         float(t_end), sample_rate_hz, check)
+        used_dt = float('nan')
+    return _result(desc, p, case, integrator, used_dt, steps, t, th, w, z, zd, cont, lift)
+
+
+def _run_rk4(contact, flight, th0, a0, lam0, dt, t_end, rate, check):
+    ts, ths, ws, zs, zds, cs = [0.0], [th0], [0.0], [0.0], [0.0], [True]
+    th, w, a = th0, 0.0, a0
+    steps = 0
+
+    def locate(h):
+        """Root in s of lam after an RK4 step of length s from (th, w): (s, th, w)."""
+        def f(s):
+            ths_, ws_ = _rk4(contact, th, w, a, s)
+            return contact(ths_, ws_)[1]
+        if f(h) == 0.0:
+            s = h
+        else:
+            s = brentq(f, 0.0, h, xtol=1e-16, rtol=4 * np.finfo(float).eps, maxiter=200)
+        th_l, w_l = _rk4(contact, th, w, a, s)
+        return s, th_l, w_l
+
+    if rate is None:
+        n = 0
+        while True:
+            t0 = n * dt
+            if t0 >= t_end:
+                check.timeout()
+            th1, w1 = _rk4(contact, th, w, a, dt)
+            a1, lam1 = contact(th1, w1)
+            steps += 1
+            if lam1 <= 0.0:
+                s, th_l, w_l = locate(dt)
+                check.state(t0 + s, th_l, w_l)
+                tl = t0 + s
+                ts.append(tl), ths.append(th_l), ws.append(w_l)
+                zs.append(0.0), zds.append(0.0), cs.append(True)
+                return ts, ths, ws, zs, zds, cs, (tl, th_l, w_l), steps
+            check.state(t0 + dt, th1, w1)
+            th, w, a = th1, w1, a1
+            n += 1
+            ts.append(n * dt), ths.append(th), ws.append(w)
+            zs.append(0.0), zds.append(0.0), cs.append(True)
+    period = 1.0 / rate
+    nsub = max(1, math.ceil(period / dt - 1e-9))
+    k = 0
+    while True:
+        tk = k / rate
+        if tk >= t_end:
+            check.timeout()
+        h = ((k + 1) / rate - tk) / nsub
+        for j in range(nsub):
+            t0 = tk + j * h
+            th1, w1 = _rk4(contact, th, w, a, h)
+            a1, lam1 = contact(th1, w1)
+            steps += 1
+            if lam1 <= 0.0:
+                s, th_l, w_l = locate(h)
+                tl = t0 + s
+                check.state(tl, th_l, w_l)
+                # first grid point strictly after the liftoff, reached in flight
+                kn = k + 1
+                while kn / rate <= tl:
+                    kn += 1
+                y = _fly(flight, (th_l, w_l, 0.0, 0.0), kn / rate - tl, dt)
+                ts.append(kn / rate), ths.append(y[0]), ws.append(y[1])
+                zs.append(y[2]), zds.append(y[3]), cs.append(False)
+                return ts, ths, ws, zs, zds, cs, (tl, th_l, w_l), steps
+            check.state(t0 + h, th1, w1)
+            th, w, a = th1, w1, a1
+        k += 1
+        ts.append(k / rate), ths.append(th), ws.append(w)
+        zs.append(0.0), zds.append(0.0), cs.append(True)
+
+
+def _run_adaptive(contact, flight, th0, dt, t_end, rate, check):
+    def rhs(_t, y):
+        return (y[1], contact(y[0], y[1])[0])
+
+    def lift(_t, y):
+        return contact(y[0], y[1])[1]
+    lift.terminal, lift.direction = True, -1.0
+
+    def below(_t, y):
+        return y[0] - (check.th0 - 1e-9)
+    below.terminal, below.direction = True, -1.0
+
+    def vertical(_t, y):
+        return y[0] - 0.5 * math.pi
+    vertical.terminal, vertical.direction = True, 1.0
+
+    sol = solve_ivp(rhs, (0.0, t_end), (th0, 0.0), method='DOP853', rtol=ADAPTIVE_RTOL,
+                    atol=ADAPTIVE_ATOL, events=(lift, below, vertical),
+                    dense_output=rate is not None)
+    if sol.status == -1:
+        raise SnapError(f'adaptive integration failed: {sol.message}')
+    if len(sol.t_events[1]) or len(sol.t_events[2]):
+        te = sol.t[-1]
+        check.state(te, (check.th0 - 1.0) if len(sol.t_events[1]) else 2.0, 0.0)
+    if not len(sol.t_events[0]):
+        check.timeout()
+    tl = float(sol.t_events[0][0])
+    yl = sol.y_events[0][0]
+    steps = len(sol.t) - 1
+    if rate is None:
+        ts = list(sol.t[:-1]) + [tl]
+        ths = list(sol.y[0, :-1]) + [float(yl[0])]
+        ws = list(sol.y[1, :-1]) + [float(yl[1])]
+        n = len(ts)
+        return ts, ths, ws, [0.0] * n, [0.0] * n, [True] * n, (tl, yl[0], yl[1]), steps
+    kmax = 0
+    while (kmax + 1) / rate <= tl:
+        kmax += 1
+    tg = np.arange(kmax + 1) / rate
+    yg = sol.sol(tg)
+    ts, ths, ws = list(tg), list(yg[0]), list(yg[1])
+    tn = (kmax + 1) / rate
+
+    def frhs(_t, y):
+        thdd, zdd = flight(y[0], y[1])
+        return (y[1], thdd, y[3], zdd)
+    fs = solve_ivp(frhs, (tl, tn), (float(yl[0]), float(yl[1]), 0.0, 0.0), method='DOP853',
+                   rtol=ADAPTIVE_RTOL, atol=ADAPTIVE_ATOL)
+    y = fs.y[:, -1]
+    n = len(ts)
+    return (ts + [tn], ths + [float(y[0])], ws + [float(y[1])], [0.0] * n + [float(y[2])],
+            [0.0] * n + [float(y[3])], [True] * n + [False], (tl, yl[0], yl[1]), steps)
+
+
+def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
+            ) -> SnapResult:
+    t, th, w = np.asarray(t, float), np.asarray(th, float), np.asarray(w, float)
+    z, zd, cont = np.asarray(z, float), np.asarray(zd, float), np.asarray(cont, bool)
+    g = p.geometry
+    m = g.m
+    k = kinematics(g, th)
+    thdd_c, lam, _ = dyn.contact_acceleration(p, th, w, 0.0, 0.0, f1_active=False)
+    thdd_f, zdd_f, _ = dyn.flight_acceleration(p, th, w, 0.0, 0.0, f1_active=False)
+    thdd = np.where(cont, thdd_c, thdd_f)
+    zdd = np.where(cont, 0.0, zdd_f)
+    lam = np.where(cont, lam, 0.0)
+    z_b, z_t = z + k.xb, z + k.xt
+    v_b, v_t = zd + k.xb_d * w, zd + k.xt_d * w
+    a_b = zdd + k.xb_d * thdd + k.xb_dd * w * w
+    a_t = zdd + k.xt_d * thdd + k.xt_dd * w * w
+    ke_v = vertical_kinetic_energy([2.0 * m, 2.0 * m], np.column_stack([v_b, v_t]))
+    kin = 2.0 * dyn.kinetic_energy(p, th, w, zd)
+    pot = 2.0 * dyn.potential_energy(p, th, z, 0.0, 0.0, f1_active=False)
+    factor = g.b / (g.b + 2.0 * g.l2)
+    traj = Trajectory(
+        model='prb', case=case, t=t, contact=cont,
+        z_bottom=z_b, v_bottom=v_b, a_bottom=a_b, z_top=z_t, v_top=v_t, a_top=a_t,
+        z_com=0.5 * (z_b + z_t), v_com=0.5 * (v_b + v_t), a_com=0.5 * (a_b + a_t),
+        ke_vertical=ke_v, total_mass=4.0 * m, corner_mass=m, gravity=p.gravity,
+        eq15_factor=factor, release_time=0.0, event_liftoff_time=float(lift[0]),
+        extras={'theta': th, 'theta_dot': w, 'theta_ddot': thdd, 'z_feet': z,
+                'ground_force_per_foot': lam,
+                'eq15_R': np.where(cont, -factor * m * (a_b + a_t), 0.0),
+                'kinetic_energy': kin, 'potential_energy': pot,
+                'integrator': integrator, 'f2_springs_per_half': float(p.f2_count)})
+    tl, thl, wl = (float(v) for v in lift)
+    kl = kinematics(g, thl)
+    vb, vt = float(kl.xb_d * wl), float(kl.xt_d * wl)
+    lo = Liftoff(t=tl, theta=thl, theta_dot=wl, v_bottom=vb, v_top=vt,
+                   ke_vertical=float(m * (vb * vb + vt * vt)), total_mass=4.0 * m)
+    return SnapResult(trajectory=traj, liftoff=lo, steps=int(steps), integrator=integrator,
+                      dt=dt, case=case, gravity=float(p.gravity),
+                      f2_springs_per_half=float(p.f2_count), kinetic_energy=kin,
+                      potential_energy=pot)
+
+
+# ------------------------------------------------------------------------------------------
+# batch_snap
+# ------------------------------------------------------------------------------------------
+#: batch_snap status codes (BatchSnapResult.status) and their meaning.
+BATCH_STATUS = {
+    0: 'lifted off',
+    1: 'no motion: the leaf moment does not beat the tape and actuator resistance',
+    2: 'the feet are not pressed on the ground at release',
+    3: 'no liftoff before t_end',
+    4: 'theta left the valid range (below the start angle, past 90 deg or non-finite)',
+}
+
+
+@dataclass(frozen=True)
+class BatchSnapResult:
+    """Per-design results of batch_snap (arrays of shape (N,); NaN where not success)."""
+
+    t_liftoff: np.ndarray     # s
+    theta: np.ndarray         # rad, at liftoff (or where the design stopped)
+    theta_dot: np.ndarray     # rad/s
+    v_bottom: np.ndarray      # m/s
+    v_top: np.ndarray         # m/s
+    ke_vertical: np.ndarray   # J, Eq. 16 for the whole structure
+    v_com: np.ndarray         # m/s
+    total_mass: np.ndarray    # kg, 4 m
+    success: np.ndarray       # bool
+    status: np.ndarray        # int, keys of BATCH_STATUS
+    steps: int                # time steps taken
+    dt: float
+
+    def eq17_height(self, g: float = 9.81) -> np.ndarray:
+        return self.ke_vertical / (self.total_mass * g)
+
+    def com_height(self, g: float = 9.81) -> np.ndarray:
+        return self.v_com ** 2 / (2.0 * g)
+
+
+def stack_geometries(geometries) -> Geometry:
+    """One Geometry whose fields are (N,) arrays, from N scalar Geometries."""
+    geometries = list(geometries)
+    if not geometries:
+        raise SnapError('stack_geometries needs at least one Geometry')
+    return Geometry(**{f.name: np.array([getattr(g, f.name) for g in geometries], dtype=float)
+                       for f in fields(Geometry)})
+
+
+def _take(p: dyn.PrbParameters, idx) -> dyn.PrbParameters:
+    g = Geometry(**{f.name: getattr(p.geometry, f.name)[idx] for f in fields(Geometry)})
+    return replace(p, geometry=g, f2_count=np.asarray(p.f2_count)[idx])
+
+
+def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
+               case: str = 'with', f2_count=1, gravity: float = 0.0, start_angle=None,
+               dt: float = DEFAULT_BATCH_DT, t_end: float = 0.03) -> BatchSnapResult:
+    """Paper-mode snaps of N designs at once: vectorised fixed-step RK4 on
+    prb_dynamics.contact_acceleration (F1 off, xi = 0, no damping).
+
+    ``geometry``: a Geometry whose fields are scalars or arrays broadcasting to (N,) (see
+    :func:`stack_geometries`, or ``Geometry.from_description(d)`` with fields replaced by
+    arrays); ``tape_law`` and ``niti`` are shared by all designs; ``f2_count`` (F2 springs
+    per half) and ``start_angle`` (rad; default the tape law's regain-stiffness angle, the
+    paper's 5.075 deg) may be arrays too. ``case`` 'with' | 'without' as in simulate_snap.
+    Liftoff is located inside its step for every design (vectorised Illinois root of lam on
+    the re-integrated sub-step). Designs without liftoff get ``success=False``, a status
+    code (BATCH_STATUS) and NaN results; nothing raises for a bad design.
+    """
+    if case not in ('with', 'without'):
+        raise SnapError(f"case must be 'with' or 'without', got {case!r}")
+    if not (dt > 0.0 and t_end > 0.0):
+        raise SnapError(f'dt and t_end must be > 0, got dt={dt!r}, t_end={t_end!r}')
+    if start_angle is None:
+        start_angle = tape_law.regain_stiffness_rotation
+    names = [f.name for f in fields(Geometry)]
+    arrays = [np.asarray(getattr(geometry, n), dtype=float) for n in names]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays), np.shape(f2_count),
+                                np.shape(start_angle))
+    if len(shape) > 1:
+        raise SnapError(f'batch_snap takes 1-D design arrays, got shape {shape}')
+    n_des = int(np.prod(shape)) if shape else 1
+    geo = Geometry(**{n: np.broadcast_to(a, (n_des,)).copy() for n, a in zip(names, arrays)})
+    p = dyn.PrbParameters(geometry=geo, tape_law=tape_law, niti=niti,
+                          f2_count=np.broadcast_to(np.asarray(f2_count, float),
+                                                   (n_des,)).copy(),
+                          f1_share=0.5, gravity=float(gravity),
+                          unilateral=(case == 'without'), damping=0.0)
+    th0 = np.broadcast_to(np.asarray(start_angle, float), (n_des,)).copy()
+
+    def acc(th, w, pp=p):
+        thdd, lam, _ = dyn.contact_acceleration(pp, th, w, 0.0, 0.0, f1_active=False)
+        return thdd, lam
+
+    def rk4(th, w, a1, h, pp=p):
+        hh = 0.5 * h
+        w2 = w + hh * a1
+        a2 = acc(th + hh * w, w2, pp)[0]
+        w3 = w + hh * a2
+        a3 = acc(th + hh * w2, w3, pp)[0]
+        w4 = w + h * a3
+        a4 = acc(th + h * w3, w4, pp)[0]
+        h6 = h / 6.0
+        return (th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4),
+                w + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+
+    with np.errstate(all='ignore'):
+        th, w = th0.copy(), np.zeros(n_des)
+        a, lam = acc(th, w)
+        status = np.full(n_des, -1, dtype=int)        # -1: still running
+        status[~(a > 0.0)] = 1
+        status[(status == -1) & ~(lam > 0.0)] = 2
+        t0 = np.zeros(n_des)                          # start time of the crossing step
+        steps = 0
+        n_max = math.ceil(t_end / dt - 1e-9)
+        # working set: the designs still in contact; compacted as designs lift off so the
+        # cost per step follows the number of running designs (no per-design Python loop)
+        idx = np.flatnonzero(status == -1)
+        q, ths, ws, as_, th0s = _take(p, idx), th[idx], w[idx], a[idx], th0[idx]
+        run = np.ones(idx.size, dtype=bool)
+        while idx.size and steps < n_max:
+            th1, w1 = rk4(ths, ws, as_, dt, q)
+            a1, lam1 = acc(th1, w1, q)
+            crossed = run & (lam1 <= 0.0)
+            bad = run & ~crossed & ~((th1 >= th0s - 1e-12) & (th1 < 0.5 * math.pi)
+                                     & np.isfinite(th1) & np.isfinite(w1))
+            if np.any(crossed):          # keep the step-start state: located below
+                gi = idx[crossed]
+                status[gi], t0[gi] = 0, steps * dt
+                th[gi], w[gi], a[gi] = ths[crossed], ws[crossed], as_[crossed]
+            if np.any(bad):
+                gi = idx[bad]
+                status[gi], th[gi], w[gi] = 4, th1[bad], w1[bad]
+            run &= ~(crossed | bad)
+            ths = np.where(run, th1, ths)
+            ws = np.where(run, w1, ws)
+            as_ = np.where(run, a1, as_)
+            steps += 1
+            if run.sum() < 0.75 * run.size:
+                keep = np.flatnonzero(run)
+                idx, ths, ws, as_, th0s = idx[keep], ths[keep], ws[keep], as_[keep], th0s[keep]
+                q = _take(q, keep)
+                run = np.ones(idx.size, dtype=bool)
+        gi = idx[run]
+        status[gi], th[gi], w[gi] = 3, ths[run], ws[run]
+
+        ok = np.flatnonzero(status == 0)
+        out_th = np.where(status == 0, np.nan, th)
+        out_w = np.where(status == 0, np.nan, w)
+        out_t = np.full(n_des, np.nan)
+        if ok.size:
+            s = _locate_batch(acc, rk4, _take(p, ok), th[ok], w[ok], a[ok], float(dt))
+            out_t[ok] = t0[ok] + s
+            out_th[ok], out_w[ok] = rk4(th[ok], w[ok], a[ok], s, _take(p, ok))
+        k = kinematics(geo, out_th)
+        vb, vt = k.xb_d * out_w, k.xt_d * out_w
+        ke = geo.m * (vb * vb + vt * vt)
+        success = status == 0
+        nan = np.where(success, 1.0, np.nan)
+    return BatchSnapResult(
+        t_liftoff=out_t, theta=out_th, theta_dot=out_w, v_bottom=vb * nan, v_top=vt * nan,
+        ke_vertical=ke * nan, v_com=0.5 * (vb + vt) * nan, total_mass=4.0 * geo.m,
+        success=success, status=status, steps=steps, dt=float(dt))
+
+
+def _locate_batch(acc, rk4, q, ths, ws, as_, dt, max_iter=50):
+    """Vectorised Illinois (modified regula falsi) root in s in [0, dt] of
+    lam(RK4 step of length s) for designs with lam(0) > 0 >= lam(dt); each design stops
+    iterating when its bracket is below 1e-12 dt or its estimate has settled."""
+    n = ths.size
+    lo, hi = np.zeros(n), np.full(n, dt)
+    flo = acc(ths, ws, q)[1]
+    fhi = acc(*rk4(ths, ws, as_, dt, q), q)[1]
+    s = np.where(fhi == 0.0, dt, 0.5 * dt)
+    side = np.zeros(n, dtype=int)
+    todo = np.flatnonzero(fhi != 0.0)
+    tol = 1e-12 * dt
+    for _ in range(max_iter):
+        if not todo.size:
+            break
+        qq = _take(q, todo)
+        l, h, fl, fh, sd = lo[todo], hi[todo], flo[todo], fhi[todo], side[todo]
+        den = fl - fh
+        sn = np.where(den > 0.0, (l * (-fh) + h * fl) / np.where(den > 0.0, den, 1.0),
+                      0.5 * (l + h))
+        sn = np.clip(sn, l, h)
+        fs = acc(*rk4(ths[todo], ws[todo], as_[todo], sn, qq), qq)[1]
+        right = fs <= 0.0                      # root in [l, sn]
+        fl = np.where(~right, fs, np.where(sd == 1, 0.5 * fl, fl))
+        fh = np.where(right, fs, np.where(sd == -1, 0.5 * fh, fh))
+        l, h = np.where(right, l, sn), np.where(right, sn, h)
+        settled = (np.abs(sn - s[todo]) <= tol) | (h - l <= tol) | (fs == 0.0)
+        lo[todo], hi[todo], flo[todo], fhi[todo] = l, h, fl, fh
+        side[todo], s[todo] = np.where(right, 1, -1), sn
+        todo = todo[~settled]
+    return s
+
+
+def batch_snap_description(desc: Description, n: int = 1, *, case: str = 'with',
+                           gravity: float = 0.0, f2_springs_per_half=None,
+                           **overrides) -> BatchSnapResult:
+    """Convenience: batch_snap over ``desc`` with Geometry fields replaced by the arrays
+    in ``overrides`` (e.g. ``alpha=np.radians(np.linspace(50, 60, 100))``)."""
+    g = Geometry.from_description(desc)
+    unknown = set(overrides) - {f.name for f in fields(Geometry)} - {'dt', 't_end'}
+    if unknown:
+        raise SnapError(f'unknown Geometry field(s): {", ".join(sorted(unknown))}')
+    kw = {k: overrides.pop(k) for k in ('dt', 't_end') if k in overrides}
+    g = replace(g, **{k: np.asarray(v, float) for k, v in overrides.items()})
+    if n > 1:
+        g = replace(g, a=np.full(n, g.a) if np.ndim(g.a) == 0 else g.a)
+    f2 = desc.actuation.f2_springs_per_half if f2_springs_per_half is None \
+        else f2_springs_per_half
+    return batch_snap(g, desc.tape_law, desc.actuation.niti, case=case, f2_count=f2,
+                      gravity=gravity, start_angle=desc.snap.start_angle, **kw)
+
+
+__all__ = ['BATCH_STATUS', 'DEFAULT_BATCH_DT', 'DEFAULT_DT', 'BatchSnapResult', 'Liftoff',
+           'SnapError', 'SnapResult', 'batch_snap', 'batch_snap_description', 'scalar_model',
+           'simulate_snap', 'snap_parameters', 'stack_geometries']
