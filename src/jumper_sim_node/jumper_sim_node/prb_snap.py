@@ -253,8 +253,8 @@ def _fly(flight, y, duration, dt):
 class _Checker:
     """The validity checks shared by both integrators (one-line SnapError messages)."""
 
-    def __init__(self, th0, t_end, straight):
-        self.th0, self.t_end, self.straight = th0, t_end, straight
+    def __init__(self, th0, t_end):
+        self.th0, self.t_end = th0, t_end
 
     def state(self, t, th, w):
         if not (math.isfinite(th) and math.isfinite(w)):
@@ -308,7 +308,7 @@ def simulate_snap(desc: Description, case: str = 'without', *, integrator: str =
     if not lam0 > 0.0:
         raise SnapError(f'the feet are not pressed on the ground at release (lam = {lam0:.3g}'
                         ' N): the paper-mode snap needs a compressive ground force')
-    check = _Checker(th0, float(t_end), desc.straight_leaf_angle)
+    check = _Checker(th0, float(t_end))
     if integrator == 'rk4':
         t, th, w, z, zd, cont, lift, steps = _run_rk4(contact, flight, th0, a0, lam0, float(dt),
                                                     float(t_end), sample_rate_hz, check)
@@ -681,23 +681,22 @@ def _locate_batch(acc, rk4, q, ths, ws, as_, dt, max_iter=50):
     return s
 
 
-def batch_snap_description(desc: Description, n: int = 1, *, case: str = 'with',
-                           gravity: float = 0.0, f2_springs_per_half=None,
-                           **overrides) -> BatchSnapResult:
-    """Convenience: batch_snap over ``desc`` with Geometry fields replaced by the arrays
-    in ``overrides`` (e.g. ``alpha=np.radians(np.linspace(50, 60, 100))``)."""
-    g = Geometry.from_description(desc)
-    unknown = set(overrides) - {f.name for f in fields(Geometry)} - {'dt', 't_end'}
+def batch_snap_description(desc: Description, *, case: str = 'with', gravity: float = 0.0,
+                           f2_springs_per_half=None, dt: float = DEFAULT_BATCH_DT,
+                           t_end: float = 0.03, **geometry_arrays) -> BatchSnapResult:
+    """batch_snap over ``desc`` with Geometry fields (SI) replaced by arrays, e.g.
+    ``batch_snap_description(d, case='with', alpha=np.radians(np.linspace(50, 60, 101)))``."""
+    names = {f.name for f in fields(Geometry)}
+    unknown = set(geometry_arrays) - names
     if unknown:
-        raise SnapError(f'unknown Geometry field(s): {", ".join(sorted(unknown))}')
-    kw = {k: overrides.pop(k) for k in ('dt', 't_end') if k in overrides}
-    g = replace(g, **{k: np.asarray(v, float) for k, v in overrides.items()})
-    if n > 1:
-        g = replace(g, a=np.full(n, g.a) if np.ndim(g.a) == 0 else g.a)
-    f2 = desc.actuation.f2_springs_per_half if f2_springs_per_half is None \
-        else f2_springs_per_half
+        raise SnapError(f'unknown Geometry field(s) {", ".join(sorted(unknown))} '
+                        f'(known: {", ".join(sorted(names))})')
+    g = replace(Geometry.from_description(desc),
+                **{k: np.asarray(v, dtype=float) for k, v in geometry_arrays.items()})
+    f2 = (desc.actuation.f2_springs_per_half if f2_springs_per_half is None
+          else f2_springs_per_half)
     return batch_snap(g, desc.tape_law, desc.actuation.niti, case=case, f2_count=f2,
-                      gravity=gravity, start_angle=desc.snap.start_angle, **kw)
+                      gravity=gravity, start_angle=desc.snap.start_angle, dt=dt, t_end=t_end)
 
 
 __all__ = ['BATCH_STATUS', 'DEFAULT_BATCH_DT', 'DEFAULT_DT', 'BatchSnapResult', 'Liftoff',

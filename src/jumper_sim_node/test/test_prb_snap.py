@@ -11,7 +11,7 @@ from jumper_description import load_description
 from jumper_sim_node import prb_dynamics as dyn
 from jumper_sim_node.prb_kinematics import Geometry
 from jumper_sim_node.prb_snap import (
-    DEFAULT_DT, SnapError, batch_snap, scalar_model, simulate_snap, snap_parameters,
+    DEFAULT_DT, SnapError, batch_snap, batch_snap_description, scalar_model, simulate_snap, snap_parameters,
     stack_geometries)
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
@@ -220,3 +220,13 @@ def test_batch_many_designs_each_matches_its_own_snap():
                        t_end=0.004)
     assert set(short.status.tolist()) <= {0, 3} and 3 in short.status
     assert np.all(np.isnan(short.t_liftoff[short.status == 3]))
+
+
+def test_batch_snap_description_sweeps_a_geometry_field():
+    alpha = np.radians([52.0, 55.0, 58.0])
+    b = batch_snap_description(D, case='without', alpha=alpha)
+    assert b.success.all() and b.t_liftoff.shape == (3,)
+    mid = simulate_snap(D, 'without', dt=b.dt).liftoff
+    assert b.t_liftoff[1] == pytest.approx(mid.t, rel=1e-11)
+    with pytest.raises(SnapError, match='unknown Geometry field'):
+        batch_snap_description(D, beta=alpha)
