@@ -282,6 +282,10 @@ def simulate_snap(desc: Description, case: str = 'without', *, integrator: str =
     2*F2. ``sample_rate_hz``: sample the trajectory on t = k / rate up to and including the
     first sample after liftoff (integrated exactly to the grid points; after liftoff the
     flight equations run); None: the integrator's own steps, ending at the liftoff.
+    ``dt`` is the RK4 step (ignored by 'adaptive'). Trajectory extras (arrays at t):
+    theta, theta_dot, theta_ddot, z_feet (foot height, > 0 in flight), ground_force_per_foot
+    (lam, the vertical momentum balance), eq15_R (Eq. 15 with its moment factor), and
+    kinetic_energy / potential_energy of the whole structure.
     Raises SnapError for a design or request without a liftoff.
     """
     p = snap_parameters(desc, case, gravity=gravity, f2_springs_per_half=f2_springs_per_half)
@@ -473,8 +477,7 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
         extras={'theta': th, 'theta_dot': w, 'theta_ddot': thdd, 'z_feet': z,
                 'ground_force_per_foot': lam,
                 'eq15_R': np.where(cont, -factor * m * (a_b + a_t), 0.0),
-                'kinetic_energy': kin, 'potential_energy': pot,
-                'integrator': integrator, 'f2_springs_per_half': float(p.f2_count)})
+                'kinetic_energy': kin, 'potential_energy': pot})
     tl, thl, wl = (float(v) for v in lift)
     kl = kinematics(g, thl)
     vb, vt = float(kl.xb_d * wl), float(kl.xt_d * wl)
