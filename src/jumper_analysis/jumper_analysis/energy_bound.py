@@ -31,9 +31,10 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from jumper_actuation import niti
 from jumper_description.description import Description
 from jumper_sim_node.prb_kinematics import Geometry, kinematics, leaf_energy
+
+from jumper_actuation import niti
 
 from .equilibria import equilibria
 
@@ -122,5 +123,12 @@ def counting_table(desc: Description) -> list[dict]:
     return rows
 
 
-__all__ = ['COUNTINGS', 'EnergyBound', 'PAPER_KE', 'PAPER_S_EN', 'counting_table',
-           'energy_bound', 'strain_energy_released']
+__all__ = [
+    'COUNTINGS',
+    'PAPER_KE',
+    'PAPER_S_EN',
+    'EnergyBound',
+    'counting_table',
+    'energy_bound',
+    'strain_energy_released',
+]

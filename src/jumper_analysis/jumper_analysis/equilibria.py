@@ -19,11 +19,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from jumper_description.description import Description
+from jumper_sim_node.prb_kinematics import kinematics
 from scipy.optimize import brentq
 
-from jumper_description.description import Description
 from jumper_sim_node import prb_dynamics
-from jumper_sim_node.prb_kinematics import kinematics
 
 
 class EquilibriumError(ValueError):

@@ -32,7 +32,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
 G_EQ17 = 9.81   # m/s^2, default gravity of the energy-to-height conversion (Eq. 17)

@@ -29,11 +29,11 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from jumper_description.description import Description, NitiSpring, TapeLaw
+from jumper_sim_node.prb_kinematics import Geometry, kinematics
 
 from jumper_actuation import niti
-from jumper_description.description import Description, NitiSpring, TapeLaw
 from jumper_sim_node import prb_dynamics
-from jumper_sim_node.prb_kinematics import Geometry, kinematics
 
 READINGS = ('consistent', 'literal')
 

@@ -1,12 +1,15 @@
 """Contact force, liftoff and jump metrics (jumper_analysis.jump_metrics)."""
-import math
 
 import numpy as np
 import pytest
-
-from jumper_analysis.jump_metrics import (JumpResult, LiftoffDetector, contact_force_eq15,
-                                          contact_force_momentum, jump_metrics,
-                                          locate_liftoff)
+from jumper_analysis.jump_metrics import (
+    JumpResult,
+    LiftoffDetector,
+    contact_force_eq15,
+    contact_force_momentum,
+    jump_metrics,
+    locate_liftoff,
+)
 from jumper_description.description import load_description
 from jumper_sim_node.trajectory import Trajectory
 

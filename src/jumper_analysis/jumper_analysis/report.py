@@ -1,0 +1,346 @@
+"""``report [--description FILE] [--set k=v ...] [--json] [--out DIR] [--sample-rate HZ]``:
+Table 1 of the paper beside what the models give, the reset margin, and the figures.
+
+Rows (each for the cases 'without' and 'with' reset actuation):
+
+* ``perfect transfer``: the upper bound of Eq. 3 (energy_bound, default actuator counting
+  'snap'); no transition time, no centre-of-mass height.
+* ``analytic model``: the paper's 1-DOF snap, Eq. 4 (gravity 0), RK4 with the liftoff
+  located inside the step (``prb_snap.simulate_snap(...).liftoff``).
+* ``analytic model + gravity (the twin)``: the same snap with the description's gravity,
+  SAMPLED at ``--sample-rate`` (default 20000 Hz, the simulator node's snap publish rate) and
+  analysed by ``jump_metrics`` exactly as the live analysis node does on /jumper/kinematics.
+  The node-graph test compares /jumper/jump with this row. The row also carries
+  ``event_located`` (the integrator's own liftoff) and the sampled-vs-event relative errors.
+* beam rows, when ``jumper_analysis.beam_report`` is importable (hook below).
+
+JSON (``--json``): ``{"description": ..., "sample_rate_hz": ..., "rows": [row, ...],
+"reset": {...}, "equilibria": {...}, "one_tape_bent": {...}, "upper_bound_countings": [...],
+"figures": [...], "notes": [...]}`` with each row
+``{"row": name, "source": text, "cases": {"without": CASE, "with": CASE}}`` and
+``CASE = {"vertical_ke_j", "jump_height_eq17_m", "jump_height_com_m", "transition_time_s",
+"paper": {same four keys or null}, "rel_diff": {same keys: model / paper - 1 or null}}``
+(null where a quantity does not apply). Units: J, m, s.
+
+Beam hook (``jumper_analysis.beam_report``, another module): ``rows(desc, sample_rate_hz)``
+returns a list of row dicts in the format above (``row``, ``source``, ``cases`` with the four
+keys per case; ``paper`` and ``rel_diff`` are filled in here from the row name when it is a
+Table 1 row, e.g. 'simplified FEA', 'full FEA'); ``figures(desc, out_dir)`` returns a list of
+PNG paths it wrote. Either may be missing; an exception inside them becomes a note, not a
+crash.
+
+Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_moment_rotation.png,
+fig5a_contact_force.png, fig8_reset.png, full_cycle.png (only when
+``jumper_sim_node.prb_cycle.run_full_cycle`` exists), plus the beam figures.
+Bad input or an impossible design (no S2, no liftoff): one line on stderr, exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+from jumper_description.description import (
+    Description,
+    DescriptionError,
+    load_description,
+)
+
+from . import energy_bound as eb
+from . import equilibria as eqm
+from . import reset as rs
+from .jump_metrics import contact_force_eq15, jump_metrics
+
+DEFAULT_OUT = 'reports/latest'
+DEFAULT_SAMPLE_RATE_HZ = 20000.0
+CASES = ('without', 'with')
+KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
+
+#: Table 1 of the paper: (vertical KE J, s m, t s) per row and case; None = not given.
+PAPER_TABLE1 = {
+    'perfect transfer': {'without': (0.382, 0.556, None), 'with': (0.219, 0.319, None)},
+    'analytic model': {'without': (0.174, 0.254, 0.0061), 'with': (0.100, 0.146, 0.0072)},
+    'simplified FEA': {'without': (0.132, 0.193, 0.0064), 'with': (0.074, 0.107, 0.0074)},
+    'full FEA': {'without': (0.237, 0.345, 0.0068), 'with': (0.153, 0.222, 0.0078)},
+    'physical model': {'without': (None, 0.163, None), 'with': (None, 0.145, None)},
+}
+#: rows compared with another Table 1 row's values
+PAPER_ALIAS = {'analytic model + gravity (the twin)': 'analytic model',
+               'distributed mass': 'full FEA'}
+
+
+class ReportError(ValueError):
+    """An impossible design or request (one line)."""
+
+
+def _paper(row_name: str, case: str):
+    ref = PAPER_TABLE1.get(PAPER_ALIAS.get(row_name, row_name))
+    if ref is None:
+        return None
+    ke, s, t = ref[case]
+    return {'vertical_ke_j': ke, 'jump_height_eq17_m': s, 'jump_height_com_m': None,
+            'transition_time_s': t}
+
+
+def _finish(row: dict) -> dict:
+    """Fill paper values and relative differences into a row dict."""
+    for case, vals in row['cases'].items():
+        for k in KEYS:
+            vals.setdefault(k, None)
+        paper = _paper(row['row'], case)
+        vals['paper'] = paper
+        vals['rel_diff'] = None if paper is None else {
+            k: (vals[k] / paper[k] - 1.0 if vals.get(k) is not None and paper[k] else None)
+            for k in KEYS}
+    return row
+
+
+def _clean(x):
+    """JSON-safe: numpy scalars to float, NaN to None."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _snap_module():
+    try:
+        from jumper_sim_node import prb_snap
+    except ImportError as exc:   # pragma: no cover - present in the workspace
+        raise ReportError(f'jumper_sim_node.prb_snap is not available: {exc}') from None
+    return prb_snap
+
+
+def _simulate(desc, case, **kw):
+    prb_snap = _snap_module()
+    try:
+        return prb_snap.simulate_snap(desc, case, **kw)
+    except prb_snap.SnapError as exc:
+        raise ReportError(f'{case} reset actuation: {exc}') from None
+
+
+def upper_bound_row(desc: Description) -> dict:
+    cases = {}
+    for case in CASES:
+        b = eb.energy_bound(desc, case)
+        cases[case] = {'vertical_ke_j': b.energy, 'jump_height_eq17_m': b.height,
+                       'u_eps_j': b.u_eps, 'u_act_j': b.u_act}
+    return _finish({'row': 'perfect transfer',
+                    'source': "Eq. 3, U_act counted from the snap start to S2 (counting "
+                              "'snap'), 2 F2 springs", 'cases': cases})
+
+
+def analytic_row(desc: Description, snaps: dict | None = None) -> dict:
+    g = desc.environment.gravity
+    cases = {}
+    for case in CASES:
+        res = snaps[case] if snaps else _simulate(desc, case, gravity=0.0)
+        lo = res.liftoff
+        cases[case] = {'vertical_ke_j': lo.ke_vertical, 'jump_height_eq17_m': lo.eq17_height(g),
+                       'jump_height_com_m': lo.com_height(g), 'transition_time_s': lo.t}
+    return _finish({'row': 'analytic model',
+                    'source': 'prb_snap.simulate_snap, Eq. 4 (gravity 0), RK4, liftoff '
+                              'located in the step', 'cases': cases})
+
+
+def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) -> dict:
+    g = desc.environment.gravity
+    cases = {}
+    for case in CASES:
+        res = _simulate(desc, case, gravity=g, sample_rate_hz=sample_rate_hz)
+        r = jump_metrics(res.trajectory, g=g)
+        if r is None:
+            raise ReportError(f'{case} reset actuation: the sampled twin trajectory has no '
+                              'liftoff')
+        lo = res.liftoff
+        ev = {'vertical_ke_j': lo.ke_vertical, 'jump_height_eq17_m': lo.eq17_height(g),
+              'jump_height_com_m': lo.com_height(g), 'transition_time_s': lo.t}
+        vals = {'vertical_ke_j': r.vertical_ke_j, 'jump_height_eq17_m': r.jump_height_eq17_m,
+                'jump_height_com_m': r.jump_height_com_m,
+                'transition_time_s': r.transition_time_s,
+                'peak_contact_force_n': r.peak_contact_force_n, 'event_located': ev,
+                'sampled_vs_event': {k: (vals_k / ev[k] - 1.0) for k, vals_k in (
+                    ('vertical_ke_j', r.vertical_ke_j),
+                    ('transition_time_s', r.transition_time_s))}}
+        cases[case] = vals
+    return _finish({'row': 'analytic model + gravity (the twin)',
+                    'source': f'prb_snap.simulate_snap with g = {g:g} m/s^2, sampled at '
+                              f'{sample_rate_hz:g} Hz, jump_metrics', 'cases': cases})
+
+
+def beam_hook(desc: Description, sample_rate_hz: float, out_dir, notes: list):
+    """(rows, figures) from jumper_analysis.beam_report if importable."""
+    try:
+        from . import beam_report
+    except ImportError:
+        notes.append('beam rows skipped: jumper_analysis.beam_report not available')
+        return [], []
+    rows, figs = [], []
+    try:
+        if hasattr(beam_report, 'rows'):
+            rows = [_finish(dict(r, cases={c: dict(v) for c, v in r['cases'].items()}))
+                    for r in beam_report.rows(desc, sample_rate_hz)]
+    except Exception as exc:  # noqa: BLE001 - another model's failure becomes a note
+        notes.append(f'beam rows failed: {type(exc).__name__}: {exc}')
+    try:
+        if out_dir is not None and hasattr(beam_report, 'figures'):
+            figs = [str(p) for p in beam_report.figures(desc, out_dir)]
+    except Exception as exc:  # noqa: BLE001
+        notes.append(f'beam figures failed: {type(exc).__name__}: {exc}')
+    return rows, figs
+
+
+def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list) -> list:
+    from . import plots
+    out = Path(out_dir)
+    law = desc.tape_law
+    theta = np.unique(np.concatenate([np.linspace(-0.5 * eq.s1.theta, desc.straight_leaf_angle,
+                                                  3000), np.asarray(law.rotation)]))
+    theta = theta[theta <= desc.straight_leaf_angle]
+    m_t = np.asarray(law.moment_at(theta))
+    unstable = np.asarray(law.stiffness_at(theta)) < 0.0
+    paths = [plots.fig1a(out / 'fig1a_moment_rotation.png', theta, m_t,
+                         eqm.leaf_moment(desc, theta), ~unstable,
+                         [('S1', eq.s1.theta, eq.s1.moment), ('U', eq.u.theta, eq.u.moment),
+                          ('S2', eq.s2.theta, eq.s2.moment)],
+                         (law.lock_rotation, law.lock_moment))]
+    series = []
+    for case in CASES:
+        tr = snaps[case].trajectory
+        series.append((f'{case} reset actuation', tr.t - tr.release_time,
+                       contact_force_eq15(tr)))
+    paths.append(plots.fig5a(out / 'fig5a_contact_force.png', series))
+    paths.append(plots.fig8(out / 'fig8_reset.png',
+                            [(r.reading, r.theta, r.required, r.available) for r in reset_list]))
+    try:
+        from jumper_sim_node import prb_cycle
+        run = prb_cycle.run_full_cycle
+    except (ImportError, AttributeError):
+        notes.append('full-cycle plot skipped: jumper_sim_node.prb_cycle.run_full_cycle not '
+                     'available')
+        return paths
+    try:
+        res = run(desc)
+        traj = getattr(res, 'trajectory', res)
+        paths.append(plots.full_cycle(out / 'full_cycle.png', traj))
+    except Exception as exc:  # noqa: BLE001 - another module's failure becomes a note
+        notes.append(f'full-cycle plot failed: {type(exc).__name__}: {exc}')
+    return paths
+
+
+def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
+                 out_dir=DEFAULT_OUT, plots: bool = True) -> dict:
+    """Everything the CLI prints, as a JSON-safe dict. Raises ReportError / EquilibriumError
+    for an impossible design."""
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ReportError(f'--sample-rate must be a positive number, got {sample_rate_hz!r}')
+    notes: list = []
+    eq = eqm.equilibria(desc)
+    snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
+    rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
+    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None, notes)
+    rows += beam_rows
+    resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
+    figs = figures(desc, out_dir, snaps, resets, eq, notes) + beam_figs if plots else []
+    return _clean({
+        'description': desc.source, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
+        'reset': {r.reading: r.as_dict() for r in resets},
+        'equilibria': eq.as_dict(), 'one_tape_bent': eqm.one_tape_bent_check(desc).as_dict(),
+        'upper_bound_countings': eb.counting_table(desc), 'figures': figs, 'notes': notes})
+
+
+def _fmt(v, scale=1.0, digits=4):
+    return '-' if v is None else f'{v * scale:.{digits}g}'
+
+
+def _pct(v):
+    return '' if v is None else f'({100 * v:+.1f}%)'
+
+
+def format_report(rep: dict) -> str:
+    lines = ['Table 1 (model vs paper, relative difference):', '']
+    head = f'{"row":<38} {"case":<8} {"KE (J)":>18} {"s Eq.17 (m)":>18} {"s com (m)":>10} ' \
+           f'{"t (ms)":>16}'
+    lines += [head, '-' * len(head)]
+    for row in rep['rows']:
+        for case in CASES:
+            v = row['cases'].get(case)
+            if v is None:
+                continue
+            rd = v.get('rel_diff') or {}
+            lines.append(
+                f'{row["row"]:<38} {case:<8} '
+                f'{_fmt(v["vertical_ke_j"]) + " " + _pct(rd.get("vertical_ke_j")):>18} '
+                f'{_fmt(v["jump_height_eq17_m"]) + " " + _pct(rd.get("jump_height_eq17_m")):>18} '
+                f'{_fmt(v["jump_height_com_m"]):>10} '
+                f'{_fmt(v["transition_time_s"], 1e3) + " " + _pct(rd.get("transition_time_s")):>16}')
+    lines.append('')
+    for reading, r in rep['reset'].items():
+        lines.append(f'reset ({reading}: {r["f2_springs_per_half"]:g} F2 per half, F1 share '
+                     f'{r["f1_share_per_half"]:g}): min margin {r["min_margin_n"]:.3f} N at '
+                     f'{r["theta_min_margin_deg"]:.3f} deg, max required '
+                     f'{r["max_required_n"]:.3f} N -> '
+                     f'{"possible" if r["possible"] else "NOT possible"}')
+    eq = rep['equilibria']
+    lines.append(f'equilibria: S1 {eq["S1"]["theta_deg"]:.3f} deg, U {eq["U"]["theta_deg"]:.3f} '
+                 f'deg, S2 {eq["S2"]["theta_deg"]:.3f} deg')
+    ob = rep['one_tape_bent']
+    lines.append(f'one tape bent (Sec. 2.2): leaf moment on the straight tape '
+                 f'{ob["moment_on_straight_nmm"]:.1f} N mm vs M_lock {ob["lock_moment_nmm"]:.0f}'
+                 f' N mm -> {"no stable one-bent state" if ob["passes"] else "FAILS"}')
+    for c in rep['upper_bound_countings']:
+        lines.append(f'upper bound "with", counting {c["counting"]:<10}: {c["s_en_m"]:.3f} m '
+                     f'({100 * c["rel_diff"]:+.1f}% vs 0.319 m)')
+    for f in rep['figures']:
+        lines.append(f'figure: {f}')
+    for n in rep['notes']:
+        lines.append(f'note: {n}')
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog='report', description='Table 1 of Santer (2010) beside the models, the reset '
+                                   'margin and the figures (PNG).')
+    parser.add_argument('--description', metavar='FILE',
+                        help='partial or full description YAML on top of santer2010.yaml')
+    parser.add_argument('--set', dest='overrides', action='append', default=[],
+                        metavar='KEY=VALUE', help='override one description key (repeatable)')
+    parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
+    parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
+                        help=f'directory for the PNG figures (default {DEFAULT_OUT})')
+    parser.add_argument('--no-plots', action='store_true', help='write no figures')
+    parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
+                        metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
+                                           'the simulator node\'s snap publish rate)')
+    args = parser.parse_args(argv)
+    try:
+        desc = load_description(args.description, args.overrides or None)
+        rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
+                           plots=not args.no_plots)
+    except (DescriptionError, ReportError, eqm.EquilibriumError) as exc:
+        print(f'report: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'report: error: cannot write figures to {args.out}: {exc.strerror or exc}',
+              file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(rep, indent=1))
+    else:
+        print(format_report(rep))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
