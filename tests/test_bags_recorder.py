@@ -1,0 +1,174 @@
+"""Recorder and player against a test publisher with known counts (no simulator needed).
+
+A Probe node publishes known numbers of messages (latched ones before the recorder starts);
+the installed recorder records them; the bag is read completely by rosbags AND by the
+independent mcap + mcap-ros2-support readers, with counts equal to those published. The
+player then replays the bag onto a fresh subscriber.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from graph import Graph, Probe, Proc, executable, session_domain_id, setup_environment
+
+pytestmark = pytest.mark.integration
+
+N_CLOCK, N_KIN, N_JS = 60, 240, 120
+ROWS = 5
+
+
+@pytest.fixture(scope='module')
+def dds(tmp_path_factory):
+    setup_environment(domain_id=session_domain_id(60, 74),
+                      log_dir=str(tmp_path_factory.mktemp('ros-log')))
+
+
+def _publish_run(probe):
+    """Publishers on the probe: latched /jumper/phase and /jumper/sim/info, reliable /clock,
+    /jumper/kinematics and /jumper/joint_states, and one topic outside /jumper."""
+    from jumper_sim_node.trajectory import STREAM_FIELDS
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node = probe.node
+    pubs = {
+        '/jumper/phase': node.create_publisher(String, '/jumper/phase', latched),
+        '/jumper/sim/info': node.create_publisher(String, '/jumper/sim/info', latched),
+        '/clock': node.create_publisher(Clock, '/clock', 100),
+        '/jumper/kinematics': node.create_publisher(Float64MultiArray, '/jumper/kinematics',
+                                                    1000),
+        '/jumper/joint_states': node.create_publisher(JointState, '/jumper/joint_states', 1000),
+        '/not_jumper': node.create_publisher(String, '/not_jumper', 10),
+    }
+    pubs['/jumper/phase'].publish(String(data='snap'))
+    pubs['/jumper/sim/info'].publish(String(data=json.dumps({'model': 'prb', 'case': 'with'})))
+
+    def run():
+        m = len(STREAM_FIELDS)
+        for i in range(N_KIN):
+            if i % (N_KIN // N_CLOCK) == 0:
+                c = Clock()
+                c.clock.sec, c.clock.nanosec = 0, (i + 1) * 100_000
+                pubs['/clock'].publish(c)
+            msg = Float64MultiArray()
+            msg.layout.dim = [MultiArrayDimension(label='sample', size=ROWS, stride=ROWS * m),
+                              MultiArrayDimension(label=','.join(STREAM_FIELDS), size=m,
+                                                  stride=m)]
+            msg.data = (np.arange(ROWS * m, dtype=float) + i * ROWS * m).tolist()
+            pubs['/jumper/kinematics'].publish(msg)
+            if i % 2 == 0:
+                js = JointState()
+                js.header.stamp.sec, js.header.stamp.nanosec = 0, (i + 1) * 100_000 + 7
+                js.name = ['corner_bottom', 'corner_top']
+                js.position, js.velocity, js.effort = [0.1 * i, 0.2], [0.0, 0.0], [0.0, 0.0]
+                pubs['/jumper/joint_states'].publish(js)
+            if i % 50 == 0:
+                pubs['/not_jumper'].publish(String(data='x'))
+        from rclpy.duration import Duration
+        for p in pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=10))
+    return pubs, run
+
+
+EXPECTED = {'/jumper/phase': 1, '/jumper/sim/info': 1, '/clock': N_CLOCK,
+            '/jumper/kinematics': N_KIN, '/jumper/joint_states': N_JS}
+
+
+def _record(tmp_path, stop_with):
+    from jumper_analysis import bag_io
+    out = tmp_path / 'bags'
+    with Graph(tmp_path / 'logs') as g, Probe('pub') as probe:
+        pubs, run = _publish_run(probe)
+        rec = g.start('recorder', {'output_dir': str(out), 'label': 'known'},
+                      package='jumper_analysis', exe='recorder')
+        probe.wait_for(lambda: all(p.get_subscription_count() >= 1 for k, p in pubs.items()
+                                   if k != '/not_jumper') or not rec.alive(), 30,
+                       'the recorder to subscribe every /jumper topic and /clock')
+        assert rec.alive(), rec.output()
+        run()
+        if stop_with == 'service':
+            assert probe.trigger('/jumper/recorder/stop').success
+            rc = rec.popen.wait(timeout=30)
+        else:
+            rc = g.stop('recorder', timeout=30)
+        text = rec.log_path.read_text()
+    assert rc == 0, text
+    bags = sorted(p for p in out.iterdir() if p.is_dir())
+    assert len(bags) == 1 and bags[0].name.endswith('_known')
+    assert f'bag: {bags[0]}' in text
+    return bags[0], bag_io
+
+
+@pytest.mark.parametrize('stop_with', ['service', 'sigint'])
+def test_recorder_counts_both_readers(installed, dds, tmp_path, stop_with):
+    path, bag_io = _record(tmp_path, stop_with)
+    bag = bag_io.open_bag(path)
+    assert bag.counts == EXPECTED
+    assert bag_io.mcap_counts(path) == EXPECTED
+    # offered QoS stored: the latched topics are transient local, the stream is not
+    assert bag_io.from_rosbags_qos(bag.topics['/jumper/phase'].qos[0]).transient_local
+    assert not bag_io.from_rosbags_qos(bag.topics['/jumper/kinematics'].qos[0]).transient_local
+    # message times: header stamps where there is a header, else the latest /clock; monotone
+    times = {}
+    for topic, _type, t, _raw in bag_io.read_messages(path):
+        times.setdefault(topic, []).append(t)
+    for topic, ts in times.items():
+        assert all(b >= a for a, b in zip(ts, ts[1:])), topic
+    js = [t for t, _m in bag_io.series(path, '/jumper/joint_states')]
+    assert js == [(i + 1) * 100_000 + 7 for i in range(0, N_KIN, 2)]
+    assert max(times['/jumper/kinematics']) == max(times['/clock'])
+    rows = bag_io.kinematics_rows(path, __import__('jumper_sim_node.trajectory', fromlist=['x'])
+                                  .STREAM_FIELDS)
+    assert rows.shape == (N_KIN * ROWS, 12)
+    np.testing.assert_array_equal(rows.reshape(-1), np.arange(rows.size, dtype=float))
+
+
+def test_recorder_unwritable_output_is_one_line_exit_2(installed, dds, tmp_path):
+    blocker = tmp_path / 'file'
+    blocker.write_text('x')
+    with Graph(tmp_path / 'logs') as g:
+        rec = g.start('recorder', {'output_dir': str(blocker / 'bags')},
+                      package='jumper_analysis', exe='recorder')
+        rc = rec.popen.wait(timeout=60)
+        text = rec.output()
+    assert rc == 2, text
+    err = [ln for ln in text.splitlines() if 'error' in ln]
+    assert len(err) == 1 and str(blocker) in err[0] and 'Traceback' not in text
+
+
+def test_player_replays_counts_and_clock(installed, dds, tmp_path):
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+    path, bag_io = _record(tmp_path, 'service')
+    with Graph(tmp_path / 'logs2') as g, Probe('sink') as probe:
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        got = {
+            '/clock': probe.collect('/clock', Clock, 1000,
+                                    lambda m: m.clock.sec * 10**9 + m.clock.nanosec),
+            '/jumper/kinematics': probe.collect('/jumper/kinematics', Float64MultiArray, 1000),
+            '/jumper/joint_states': probe.collect('/jumper/joint_states', JointState, 1000),
+            '/jumper/phase': probe.collect('/jumper/phase', String, latched),
+        }
+        pl = Proc('player', [str(executable('jumper_analysis', 'player')), str(path),
+                             '--rate', '1', '--wait-for-subscribers', '3'],
+                  g.log_dir / 'player.log')
+        g.procs['player'] = pl
+        rc = pl.popen.wait(timeout=60)
+        assert rc == 0, pl.output()
+        probe.wait_for(lambda: len(got['/jumper/kinematics']) >= N_KIN
+                       and len(got['/jumper/joint_states']) >= N_JS
+                       and len(got['/jumper/phase']) >= 1, 10, 'the replayed messages')
+    assert len(got['/jumper/kinematics']) == N_KIN
+    assert len(got['/jumper/joint_states']) == N_JS
+    assert got['/jumper/phase'][-1].data == 'snap'
+    clock = got['/clock']
+    assert all(b >= a for a, b in zip(clock, clock[1:]))
+    assert clock[-1] == bag_io.open_bag(path).end_ns
+    assert [m.header.stamp.nanosec for m in got['/jumper/joint_states']] == \
+        [(i + 1) * 100_000 + 7 for i in range(0, N_KIN, 2)]
