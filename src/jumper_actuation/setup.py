@@ -30,7 +30,7 @@ setup(
     zip_safe=True,
     maintainer='jumper maintainers',
     maintainer_email='maintainers@jumper.invalid',
-    description='NiTi SMA actuator laws (Santer Eqs. 1-2) with a thermal transition, SMA driver nodes and the snap/reset sequencer.',
+    description='NiTi SMA laws, SMA driver nodes and the snap/reset sequencer.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

@@ -30,7 +30,7 @@ setup(
     zip_safe=True,
     maintainer='jumper maintainers',
     maintainer_email='maintainers@jumper.invalid',
-    description='Jump analysis of the bistable jumper: contact force, liftoff, jump height, reports, sweeps, bags and plots.',
+    description='Contact force, liftoff, jump height, reports, sweeps, bags, plots.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

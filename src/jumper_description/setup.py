@@ -30,7 +30,7 @@ setup(
     zip_safe=True,
     maintainer='jumper maintainers',
     maintainer_email='maintainers@jumper.invalid',
-    description='Design description of the actuated bistable jumping structure: validated YAML with units, loaded into one immutable object.',
+    description='Validated, immutable design description of the bistable jumper.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

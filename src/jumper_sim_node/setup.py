@@ -30,7 +30,7 @@ setup(
     zip_safe=True,
     maintainer='jumper maintainers',
     maintainer_email='maintainers@jumper.invalid',
-    description='Structure simulator of the bistable jumper: pseudo-rigid 1-DOF model and nonlinear beam model on sim time.',
+    description='Structure simulator: pseudo-rigid 1-DOF and nonlinear beam models.',
     license='Apache-2.0',
     tests_require=['pytest'],
     entry_points={

@@ -1,1 +1,1 @@
-"""jumper_actuation: NiTi SMA laws (Eqs. 1-2), thermal transition, SMA driver and sequencer nodes."""
+"""jumper_actuation: NiTi SMA laws (Eqs. 1-2), thermal transition, SMA drivers, sequencer."""

@@ -559,8 +559,8 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
     tape_each = (total - 4.0 * piece - 2.0 * leaf_each) / 2.0
     if tape_each <= 0.0:
         raise DescriptionError('mass.corner_piece_g',
-                               f'4 corner pieces + 2 leaves ({(4 * piece + 2 * leaf_each) * 1e3:.2f}'
-                               f' g) leave no mass for the tapes out of total_g '
+                               '4 corner pieces + 2 leaves '
+                               f'({(4 * piece + 2 * leaf_each) * 1e3:.2f} g) leave no mass for the tapes out of total_g '
                                f'({total * 1e3:.2f} g)')
     masses = Masses(total, piece, leaf_each, tape_each)
 

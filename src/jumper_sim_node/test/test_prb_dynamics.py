@@ -53,5 +53,6 @@ def test_paper_eq14_at_release():
     th = D.snap.start_angle
     thdd, lam, k = contact_acceleration(p, th, 0.0, f1_active=False)
     A = p.geometry.m * (k.xb_d ** 2 + k.xt_d ** 2 + 2 * k.y_d ** 2)
-    assert A * thdd - 2 * k.m_leaf + 2 * D.tape_law.post_buckled_moment == pytest.approx(0, abs=1e-12)
+    m_star = D.tape_law.post_buckled_moment
+    assert A * thdd - 2 * k.m_leaf + 2 * m_star == pytest.approx(0, abs=1e-12)
     assert lam > 0   # the foot pushes on the ground: Eq. 15's R = -(..) m (xdd_b + xdd_t) < 0
