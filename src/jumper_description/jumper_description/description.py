@@ -560,8 +560,8 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
     if tape_each <= 0.0:
         raise DescriptionError('mass.corner_piece_g',
                                '4 corner pieces + 2 leaves '
-                               f'({(4 * piece + 2 * leaf_each) * 1e3:.2f} g) leave no mass for the tapes out of total_g '
-                               f'({total * 1e3:.2f} g)')
+                               f'({(4 * piece + 2 * leaf_each) * 1e3:.2f} g) leave no mass '
+                               f'for the tapes out of total_g ({total * 1e3:.2f} g)')
     masses = Masses(total, piece, leaf_each, tape_each)
 
     tape_law = _tape_law(v)
