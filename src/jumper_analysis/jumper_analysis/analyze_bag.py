@@ -27,45 +27,62 @@ JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_heigh
 
 
 def description_of(info: dict):
-    """The Description a run used, from its /jumper/sim/info JSON.
-
-    Recognised keys: ``description_path`` (or ``description`` as a path string) and
-    ``overrides`` (dict ``{'a.b': v}`` or list ``['a.b=v']``). A path that does not exist
-    here falls back to the default design with the overrides (reported in ``notes``)."""
+    """The Description a run used, from its /jumper/sim/info JSON: ``description`` is the
+    source string of ``load_description`` ('<default> + <file> + overrides: k=v, ...').
+    A file that does not exist here falls back to the default design (noted)."""
     from jumper_description.description import load_description
-    path = info.get('description_path')
-    if path is None and isinstance(info.get('description'), str):
-        path = info['description']
-    overrides = info.get('overrides') or None
+    src = str(info.get('description') or '')
+    parts = [p.strip() for p in src.split(' + ') if p.strip()]
+    files = [p for p in parts if not p.startswith('overrides:')]
+    overrides = [kv.strip() for p in parts if p.startswith('overrides:')
+                 for kv in p[len('overrides:'):].split(', ') if kv.strip()]
+    path = files[-1] if len(files) > 1 else None
     notes = []
     if path and not Path(path).is_file():
         notes.append(f'description file {path} not found here: default design used')
         path = None
-    return load_description(path, overrides), notes
+    return load_description(path, overrides or None), notes
+
+
+def run_info(infos: list, live: dict | None) -> dict:
+    """The /jumper/sim/info message of the analysed snap: the one whose release time is the
+    live /jumper/jump's, else the last one with a release time, else the last one."""
+    released = [i for i in infos if i.get('release_time_s') is not None]
+    if live and isinstance(live.get('release_time_s'), float):
+        for i in reversed(released):
+            if float(i['release_time_s']) == live['release_time_s']:
+                return i
+    if released:
+        return released[-1]
+    return infos[-1] if infos else {}
 
 
 def trajectory_of(rows, info: dict, desc):
+    """The run's Trajectory; masses, gravity and the Eq. 15 factor as the simulator
+    announced them in /jumper/sim/info (the description's where it did not)."""
     from jumper_sim_node.trajectory import Trajectory
-    tape_b = desc.tape.length
-    l2 = desc.corner.l2
+    b, l2 = desc.tape.length, desc.corner.l2
+    release = info.get('release_time_s')
     return Trajectory.from_stream_rows(
         rows, model=str(info.get('model', 'prb')), case=str(info.get('case', 'with')),
-        total_mass=desc.masses.total, corner_mass=desc.masses.lumped,
-        gravity=float(info.get('gravity', desc.environment.gravity)),
-        eq15_factor=tape_b / (tape_b + 2.0 * l2),
-        release_time=float(info.get('release_time', 0.0)))
+        total_mass=float(info.get('total_mass_kg', desc.masses.total)),
+        corner_mass=float(info.get('corner_mass_kg', desc.masses.lumped)),
+        gravity=float(info.get('gravity_m_s2', desc.environment.gravity)),
+        eq15_factor=float(info.get('eq15_factor', b / (b + 2.0 * l2))),
+        release_time=0.0 if release is None else float(release))
 
 
 def analyze(path) -> dict:
-    """Validated analysis of one bag: {'bag', 'counts', 'info', 'result', 'live', 'max_abs_diff',
-    'notes'}. Raises BagError."""
+    """Validated analysis of one bag: {'bag', 'counts', 'info', 'samples', 'result', 'live',
+    'max_abs_diff', 'notes'} (+ '_traj'). Raises BagError."""
     from jumper_sim_node.trajectory import STREAM_FIELDS
 
     from .jump_metrics import G_EQ17, jump_metrics
     bag = bag_io.open_bag(path)
     if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
         raise BagError(f'{bag.path}: no {bag_io.KINEMATICS_TOPIC} messages to analyse')
-    info = bag_io.sim_info(bag.path)
+    live = bag_io.diagnostic_values(bag.path) if bag_io.JUMP_TOPIC in bag.counts else None
+    info = run_info(bag_io.sim_infos(bag.path), live)
     try:
         desc, notes = description_of(info)
     except Exception as exc:  # noqa: BLE001 (DescriptionError, ...)
@@ -73,18 +90,16 @@ def analyze(path) -> dict:
                        f'{" ".join(str(exc).split())}') from None
     rows = bag_io.kinematics_rows(bag.path, STREAM_FIELDS)
     traj = trajectory_of(rows, info, desc)
-    g = float(info.get('g_eq17', G_EQ17))
-    res = jump_metrics(traj, model=traj.model, case=traj.case, g=g)
+    res = jump_metrics(traj, model=traj.model, case=traj.case, g=G_EQ17)
     result = res.as_dict() if res is not None else None
-    live = bag_io.diagnostic_values(bag.path) if bag_io.JUMP_TOPIC in bag.counts else None
     diff = None
     if result is not None and live:
         d = [abs(result[k] - live[k]) for k in JUMP_KEYS
              if isinstance(live.get(k), float) and math.isfinite(live[k])]
         diff = max(d) if d else None
     return {'bag': str(bag.path), 'counts': bag.counts, 'info': info, 'samples': len(traj),
-                'result': result, 'live': live, 'max_abs_diff': diff, 'notes': notes,
-                '_traj': traj}
+            'result': result, 'live': live, 'max_abs_diff': diff, 'notes': notes,
+            '_traj': traj}
 
 
 # ------------------------------------------------------------------------------- plots

@@ -427,16 +427,24 @@ def last_string(path, topic):
     return out
 
 
+def sim_infos(path) -> list:
+    """The JSON objects of every /jumper/sim/info message, in bag order."""
+    out = []
+    for _topic, msgtype, _t, raw in read_messages(path, [SIM_INFO_TOPIC]):
+        try:
+            info = json.loads(deserialize(raw, msgtype).data)
+        except ValueError as exc:
+            raise BagError(f'{_bag_file(Path(path))}: {SIM_INFO_TOPIC} is not JSON: '
+                           f'{exc}') from None
+        if isinstance(info, dict):
+            out.append(info)
+    return out
+
+
 def sim_info(path) -> dict:
     """The JSON of the last /jumper/sim/info message ({} if none)."""
-    text = last_string(path, SIM_INFO_TOPIC)
-    if text is None:
-        return {}
-    try:
-        info = json.loads(text)
-    except ValueError as exc:
-        raise BagError(f'{_bag_file(Path(path))}: {SIM_INFO_TOPIC} is not JSON: {exc}') from None
-    return info if isinstance(info, dict) else {}
+    infos = sim_infos(path)
+    return infos[-1] if infos else {}
 
 
 def diagnostic_values(path, topic=JUMP_TOPIC):

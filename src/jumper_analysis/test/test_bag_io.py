@@ -42,7 +42,7 @@ def synthetic_traj(n=400, gravity=0.0) -> Trajectory:
                       gravity=gravity, eq15_factor=b / (b + 2 * l2))
 
 
-INFO = {'model': 'prb', 'case': 'with', 'release_time': 0.0, 'gravity': 0.0}
+INFO = {'model': 'prb', 'case': 'with', 'release_time_s': 0.0, 'gravity_m_s2': 0.0}
 
 
 @pytest.fixture()
@@ -226,3 +226,13 @@ def test_output_directory_that_cannot_exist(tmp_path):
     blocker.write_text('not a directory')
     with pytest.raises(BagError, match='cannot create output directory'):
         bag_io.BagWriter(blocker / 'bags' / 'run')
+
+
+def test_description_from_sim_info_source_string():
+    base = load_description(overrides=['corner.alpha_deg=50'])
+    desc, notes = analyze_bag.description_of({'description': base.source})
+    assert desc.corner.alpha == pytest.approx(math.radians(50.0), rel=1e-12)
+    assert notes == []
+    desc, notes = analyze_bag.description_of(
+        {'description': base.source.split(' + ')[0] + ' + /nonexistent/design.yaml'})
+    assert desc.corner.alpha == pytest.approx(load_description().corner.alpha) and notes
