@@ -1,0 +1,73 @@
+"""sweep: vectorised grid equals the scalar analyses; NaN + reason for impossible designs."""
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from jumper_analysis import equilibria as eqm
+from jumper_analysis import reset as rs
+from jumper_analysis import sweep
+from jumper_description.description import load_description
+
+prb_snap = pytest.importorskip('jumper_sim_node.prb_snap')
+
+
+@pytest.fixture(scope='module')
+def desc():
+    return load_description()
+
+
+def test_grid_point_equals_the_scalar_models(desc):
+    axes = [sweep.parse_vary('alpha_deg=50,55,60'), sweep.parse_vary('corner.foot_length_L2_mm=25')]
+    out = sweep.run_sweep(desc, axes, case='with')
+    assert out['shape'] == (3, 1)
+    i = 1                                   # alpha 55, L2 25: the paper's design
+    snap = prb_snap.simulate_snap(desc, 'with', gravity=0.0)
+    assert out['transition_time_s'][i] == pytest.approx(snap.liftoff.t, rel=1e-4)
+    assert out['vertical_ke_j'][i] == pytest.approx(snap.liftoff.ke_vertical, rel=1e-3)
+    assert out['jump_height_eq17_m'][i] == pytest.approx(snap.liftoff.eq17_height(9.81),
+                                                          rel=1e-3)
+    eq = eqm.equilibria(desc)
+    assert out['theta_s1_deg'][i] == pytest.approx(math.degrees(eq.s1.theta), abs=1e-9)
+    assert out['theta_s2_deg'][i] == pytest.approx(math.degrees(eq.s2.theta), abs=1e-9)
+    r = rs.reset_analysis(desc)
+    assert out['reset_min_margin_n'][i] == pytest.approx(r.min_margin, rel=1e-6)
+    # other points: the scalar models on the overridden description
+    d60 = desc.with_overrides({'corner.alpha_deg': 60})
+    s60 = prb_snap.simulate_snap(d60, 'with', gravity=0.0)
+    assert out['transition_time_s'][2] == pytest.approx(s60.liftoff.t, rel=1e-4)
+    assert out['reset_min_margin_n'][2] == pytest.approx(
+        rs.reset_analysis(d60).min_margin, rel=1e-6)
+
+
+def test_impossible_designs_get_nan_and_a_reason(desc):
+    axes = [sweep.parse_vary('ei_nmm2=3000,47000')]
+    out = sweep.run_sweep(desc, axes, case='without')
+    assert np.isnan(out['jump_height_eq17_m'][0]) and 'no S2' in out['reason'][0]
+    assert np.isfinite(out['jump_height_eq17_m'][1]) and out['reason'][1] == ''
+    out = sweep.run_sweep(desc, [sweep.parse_vary('start_deg=5.075,40')])
+    assert np.isnan(out['transition_time_s'][1]) and 'start angle' in out['reason'][1]
+
+
+def test_cli_writes_csv_and_png(tmp_path, capsys):
+    rc = sweep.main(['--vary', 'alpha_deg=50:60:3', '--vary', 'l2_mm=20:30:2', '--out',
+                     str(tmp_path)])
+    assert rc == 0
+    rows = list(csv.DictReader(open(tmp_path / 'sweep.csv')))
+    assert len(rows) == 6 and 'reason' in rows[0] and 'reset_min_margin_n' in rows[0]
+    assert (tmp_path / 'sweep_height.png').read_bytes()[:4] == b'\x89PNG'
+    cap = capsys.readouterr()
+    assert '6 designs' in cap.out and '6/6' in cap.err
+
+
+@pytest.mark.parametrize('argv, needle', [
+    ([], '--vary'),
+    (['--vary', 'colour=1:2:3'], 'not a sweepable key'),
+    (['--vary', 'alpha_deg=1:2'], 'LO:HI:N'),
+    (['--vary', 'alpha_deg=50', '--set', 'corner.alpha_deg=100'], 'corner.alpha_deg'),
+])
+def test_cli_errors_exit_2(tmp_path, capsys, argv, needle):
+    assert sweep.main(argv + ['--out', str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and needle in err
