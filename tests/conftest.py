@@ -35,3 +35,35 @@ def installed():
     if 'AMENT_PREFIX_PATH' not in os.environ:
         pytest.fail('install/setup.bash is not sourced: run through `make test`')
     return INSTALL
+
+
+# ---------------------------------------------------------------------------------------
+# Node-graph fixtures (tests/graph.py): isolated DDS per session, processes per test.
+# ---------------------------------------------------------------------------------------
+@pytest.fixture(scope='session')
+def ros_env(installed, tmp_path_factory):
+    """DDS isolation of this test session (domain id from the pid in 10-59)."""
+    import graph as graph_mod
+    return graph_mod.setup_environment(log_dir=str(tmp_path_factory.mktemp('ros_log')))
+
+
+@pytest.fixture
+def graph(ros_env, tmp_path):
+    """A :class:`graph.Graph` whose processes are all stopped after the test."""
+    import graph as graph_mod
+    g = graph_mod.Graph(tmp_path / 'nodes')
+    try:
+        yield g
+    finally:
+        g.stop_all()
+
+
+@pytest.fixture
+def probe(ros_env):
+    """A test-side rclpy node spun in a background thread."""
+    import graph as graph_mod
+    p = graph_mod.Probe()
+    try:
+        yield p
+    finally:
+        p.close()

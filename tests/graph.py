@@ -278,3 +278,90 @@ class Probe:
 
     def __exit__(self, *exc):
         self.close()
+
+
+# ------------------------------------------------------------------------------------------
+# The jumper graph: start, watch, read results
+# ------------------------------------------------------------------------------------------
+#: Short thermal time constants (sim s) for tests, demo and bench: a full cycle in a few
+#: simulated seconds. The structure's parameters stay the paper's.
+FAST_THERMAL = {'actuators': {'heating_time_constant_s': 0.2,
+                              'cooling_time_constant_s': 0.3}}
+
+
+def write_description(path, tree: dict = FAST_THERMAL) -> Path:
+    """A partial description YAML (applied on top of the default) for every node."""
+    import yaml
+    path = Path(path)
+    path.write_text(yaml.safe_dump(tree, sort_keys=True))
+    return path
+
+
+def start_jumper(graph: Graph, description_file='', *, start='s1', case='with', model='prb',
+                 realtime_factor=0.0, sim_extra=None, sequencer_extra=None,
+                 keys=tuple(NODES)) -> None:
+    """Start the six nodes (sim, three drivers, sequencer, analysis)."""
+    desc = {'description_file': str(description_file)}
+    sim = dict(desc, model=model, start=start, case=case, realtime_factor=realtime_factor,
+               marker_rate_hz=10.0, **(sim_extra or {}))
+    for key in keys:
+        if key == 'sim':
+            graph.start('sim', sim)
+        elif key == 'sequencer':
+            graph.start('sequencer', dict(sequencer_extra or {}))
+        else:
+            graph.start(key, dict(desc))
+
+
+def watch(probe: Probe) -> dict:
+    """Collect the graph's state topics; returns {name: list} of their values."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from std_msgs.msg import String
+    import rclpy.qos as q
+    latched = q.QoSProfile(depth=1, reliability=q.ReliabilityPolicy.RELIABLE,
+                           durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
+    return {
+        'state': probe.collect('/jumper/sequencer/state', String, latched, lambda m: m.data),
+        'status': probe.collect('/jumper/sequencer/status', DiagnosticStatus, latched,
+                                lambda m: (m.name, m.message)),
+        'phase': probe.collect('/jumper/phase', String, latched, lambda m: m.data),
+        'jump': probe.collect('/jumper/jump', DiagnosticStatus, latched, jump_values),
+        'info': probe.collect('/jumper/sim/info', String, latched,
+                              lambda m: __import__('json').loads(m.data)),
+    }
+
+
+def jump_values(msg) -> dict:
+    """KeyValues of a /jumper/jump DiagnosticStatus: floats where they parse."""
+    out = {}
+    for kv in msg.values:
+        try:
+            out[kv.key] = float(kv.value)
+        except ValueError:
+            out[kv.key] = kv.value
+    return out
+
+
+def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Graph = None):
+    """Wait until the sequencer's latest state is ``state``."""
+    def ok():
+        if graph is not None and graph.dead():
+            raise AssertionError(f'node(s) died: {graph.dead()}')
+        return seen['state'] and seen['state'][-1] == state
+    try:
+        return probe.wait_for(ok, timeout, f'sequencer state {state}')
+    except AssertionError as exc:
+        raise AssertionError(f'{exc}; states {seen["state"]}, status '
+                             f'{seen["status"][-1:] }, phases {seen["phase"]}') from None
+
+
+def reference_jump(description_file='', case='with', rate=20000.0) -> dict:
+    """The report's "analytic model + gravity" row computed in-process: the same function
+    (jump_metrics) on the paper-mode snap with gravity on the same sample grid."""
+    from jumper_analysis.jump_metrics import jump_metrics
+    from jumper_description.description import load_description
+    from jumper_sim_node.prb_snap import simulate_snap
+    desc = load_description(str(description_file) or None)
+    traj = simulate_snap(desc, case, gravity=desc.environment.gravity,
+                         sample_rate_hz=rate).trajectory
+    return jump_metrics(traj, model='prb', case=case).as_dict()

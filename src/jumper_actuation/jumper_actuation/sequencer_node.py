@@ -93,7 +93,7 @@ def make_node():
             self.create_service(Trigger, '/jumper/sequencer/clear_fault',
                                 self._srv(self.seq.clear_fault))
             self.create_timer(1.0 / p['tick_rate_hz'], self._on_tick, clock=self.steady)
-            self._published = None
+            self._published = -1
             self._publish_state()
 
         # -------------------------------------------------------------- helpers
@@ -138,19 +138,23 @@ def make_node():
             self._run(self.seq.call_result(cmd, ok, getattr(res, 'message', '')))
 
         def _publish_state(self):
-            key = (self.seq.state, self.seq.reason)
-            if key == self._published:
-                return
-            self._published = key
-            self.pub_state.publish(self.msgs['String'](data=self.seq.state))
-            st = self.msgs['DiagnosticStatus'](
-                level=(DiagnosticStatus.ERROR if self.seq.state == 'FAULT'
-                       else DiagnosticStatus.OK),
-                name=self.seq.state, message=self.seq.reason, hardware_id='sequencer')
-            self.pub_status.publish(st)
-            log = self.get_logger().error if self.seq.state == 'FAULT' \
-                else self.get_logger().info
-            log(f'{self.seq.state}: {self.seq.reason}')
+            """Publish every transition since the last call, in order."""
+            history = self.seq.history
+            entries = history[self._published:]
+            if self._published < 0:           # start-up: the initial state
+                entries = [(self.seq.state, self.seq.reason)] + list(history)
+            for state, reason in entries:
+                self.pub_state.publish(self.msgs['String'](data=state))
+                st = self.msgs['DiagnosticStatus'](
+                    level=(DiagnosticStatus.ERROR if state == 'FAULT'
+                           else DiagnosticStatus.OK),
+                    name=state, message=reason, hardware_id='sequencer')
+                self.pub_status.publish(st)
+                if state == 'FAULT':
+                    self.get_logger().error(f'{state}: {reason}')
+                else:
+                    self.get_logger().info(f'{state}: {reason}')
+            self._published = len(history)
 
         def _srv(self, request_fn):
             def handler(_request, response):

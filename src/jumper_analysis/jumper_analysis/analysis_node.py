@@ -1,0 +1,215 @@
+"""Live analysis node (/jumper/analysis): contact force and jump metrics from the stream.
+
+Everything is computed by ``jumper_analysis.jump_metrics`` (the functions the report and the
+offline bag analysis use): ``contact_force_momentum`` / ``contact_force_eq15`` on each
+message's rows (rebuilt as a ``Trajectory``), and ``LiftoffDetector`` fed the rows in order,
+which gives the same ``JumpResult`` as ``jump_metrics`` on the same rows.
+
+* subscribes ``/jumper/kinematics`` (std_msgs/Float64MultiArray, rows of
+  ``trajectory.STREAM_FIELDS``; reliable, deep history) and ``/jumper/sim/info`` (the
+  release time of each snap, model, case);
+* publishes ``/jumper/contact_force`` (geometry_msgs/WrenchStamped, force.z = ground force
+  per foot by the vertical momentum balance, N) and ``/jumper/contact_force_eq15`` (same
+  type, Eq. 15 with its sign), at most ``force_rate_hz`` of sim time (every sample of a slower stream);
+* after each liftoff ``/jumper/jump`` (diagnostic_msgs/DiagnosticStatus, transient local)
+  with KeyValues liftoff_time_s, transition_time_s, vertical_ke_j, jump_height_eq17_m,
+  jump_height_com_m, peak_contact_force_n, model (values as ``repr`` so they round-trip),
+  plus case, release_time_s, snap and the sample count received during the snap against
+  the count the publish rate implies.
+
+Masses, gravity and the Eq. 15 factor come from the node's own ``description_file`` (it
+must describe the same design as the simulator's; a mismatch is logged).
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections import deque
+
+import numpy as np
+
+from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
+                                           load_node_description, qos_latched, qos_stream,
+                                           run_node)
+from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
+
+from .jump_metrics import (LiftoffDetector, contact_force_eq15, contact_force_momentum)
+
+JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m',
+             'jump_height_com_m', 'peak_contact_force_n', 'model')
+
+PARAMS = (
+    Param('description_file', '', "partial or full description YAML ('' = default)",
+          read_only=True),
+    Param('force_rate_hz', 2000.0, 'sim-time rate of the contact force topics (every '
+          'sample when the stream is slower)', low=1.0, high=1.0e6),
+    Param('buffer_samples', 400000, 'rows kept to analyse a snap whose release time '
+          'arrives after its samples', low=1000, high=10000000, read_only=True),
+)
+
+SUMMARY = ('Live jump analysis (node /jumper/analysis): /jumper/contact_force, '
+           '/jumper/contact_force_eq15 and /jumper/jump from /jumper/kinematics.')
+
+
+def result_values(result, extra: dict) -> list:
+    """(key, value text) pairs of a JumpResult: floats as repr (they round-trip)."""
+    d = result.as_dict()
+    out = []
+    for k in JUMP_KEYS + tuple(k for k in d if k not in JUMP_KEYS):
+        v = d[k]
+        out.append((k, repr(float(v)) if isinstance(v, float) else str(v)))
+    for k, v in extra.items():
+        out.append((k, repr(v) if isinstance(v, float) else str(v)))
+    return out
+
+
+def make_node():
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.node import Node
+    from std_msgs.msg import Float64MultiArray, String
+
+    class AnalysisNode(Node):
+        def __init__(self):
+            super().__init__('analysis', namespace='jumper')
+            default_use_sim_time(self)
+            p = declare_params(self, PARAMS, self._on_param)
+            self.desc = load_node_description(p['description_file'])
+            d = self.desc
+            self.total_mass = d.masses.total
+            self.corner_mass = d.masses.lumped
+            self.gravity = d.environment.gravity
+            self.eq15 = d.tape.length / (d.tape.length + 2.0 * d.corner.l2)
+            self.force_period = 1.0 / p['force_rate_hz']
+            self.next_force_t = -math.inf
+            self.buffer = deque(maxlen=p['buffer_samples'])
+            self.info = {}
+            self.model = 'prb'
+            self.case = 'with'
+            self.rate = 20000.0
+            self.detector = None
+            self.snap_key = None                  # (snap_count, release_time) analysed
+            self.count = 0
+            self.M = dict(DiagnosticStatus=DiagnosticStatus, KeyValue=KeyValue,
+                          WrenchStamped=WrenchStamped)
+            self.pub_force = self.create_publisher(WrenchStamped, '/jumper/contact_force', 100)
+            self.pub_eq15 = self.create_publisher(WrenchStamped, '/jumper/contact_force_eq15',
+                                                  100)
+            self.pub_jump = self.create_publisher(DiagnosticStatus, '/jumper/jump',
+                                                  qos_latched())
+            self.create_subscription(Float64MultiArray, '/jumper/kinematics',
+                                     self._on_kinematics, qos_stream())
+            self.create_subscription(String, '/jumper/sim/info', self._on_info, qos_latched())
+
+        def _on_param(self, name, value):
+            if name == 'force_rate_hz':
+                self.force_period = 1.0 / float(value)
+
+        def _on_info(self, msg):
+            try:
+                info = json.loads(msg.data)
+            except ValueError:
+                self.get_logger().warning('unreadable /jumper/sim/info')
+                return
+            self.info = info
+            self.model = str(info.get('model', self.model))
+            self.case = str(info.get('case', self.case))
+            self.rate = float(info.get('publish_rate_hz', self.rate))
+            for key, mine in (('total_mass_kg', self.total_mass),
+                              ('gravity_m_s2', self.gravity)):
+                theirs = info.get(key)
+                if theirs is not None and not math.isclose(float(theirs), mine,
+                                                           rel_tol=1e-12):
+                    self.get_logger().warning(
+                        f'simulator {key} {theirs} differs from this node\'s description '
+                        f'({mine}): check description_file')
+            release = info.get('release_time_s')
+            if release is None:
+                return
+            key = (info.get('snap_count'), float(release))
+            if key == self.snap_key:
+                return
+            self.snap_key = key
+            self.detector = LiftoffDetector(total_mass=self.total_mass, gravity=self.gravity,
+                                            release_time=float(release), model=self.model,
+                                            case=self.case)
+            self.snap_rows = 0
+            # rows that arrived before the release time did: feed them in order
+            tail = []
+            for row in reversed(self.buffer):
+                tail.append(row)
+                if row[0] < float(release):
+                    break
+            self._feed(tail[::-1])
+
+        def _feed(self, rows):
+            det = self.detector
+            if det is None or det.done or len(rows) == 0:
+                return
+            for row in rows:
+                if row[0] >= det.release_time:
+                    self.snap_rows += 1
+                result = det.feed(row)
+                if result is not None:
+                    self._publish_jump(result)
+                    return
+
+        def _publish_jump(self, result):
+            det = self.detector
+            span = result.liftoff_time_s - det.release_time
+            expected = int(math.floor(span * self.rate + 1e-6)) + 1
+            extra = dict(case=self.case, release_time_s=float(det.release_time),
+                         snap=self.snap_key[0],
+                         snap_samples_received=self.snap_rows - 1,
+                         snap_samples_expected=expected)
+            kv = self.M['KeyValue']
+            st = self.M['DiagnosticStatus'](
+                level=self.M['DiagnosticStatus'].OK, name='jumper/jump',
+                message=(f'liftoff after {1e3 * result.transition_time_s:.4f} ms, '
+                         f'Eq. 17 height {1e3 * result.jump_height_eq17_m:.2f} mm'),
+                hardware_id=self.model)
+            st.values = [kv(key=k, value=v) for k, v in result_values(result, extra)]
+            self.pub_jump.publish(st)
+            self.get_logger().info(st.message)
+
+        def _on_kinematics(self, msg):
+            w = len(STREAM_FIELDS)
+            data = np.asarray(msg.data, dtype=float)
+            if data.size == 0 or data.size % w:
+                self.get_logger().warning(f'kinematics message of {data.size} values is not '
+                                          f'rows of {w} fields: ignored')
+                return
+            rows = data.reshape(-1, w)
+            self.buffer.extend(rows)
+            self._publish_forces(rows)
+            self._feed(rows)
+
+        def _publish_forces(self, rows):
+            traj = Trajectory.from_stream_rows(
+                rows, model=self.model, case=self.case, total_mass=self.total_mass,
+                corner_mass=self.corner_mass, gravity=self.gravity, eq15_factor=self.eq15)
+            fm = contact_force_momentum(traj)
+            fe = contact_force_eq15(traj)
+            for i in range(len(rows)):
+                if rows[i, 0] < self.next_force_t:
+                    continue
+                self.next_force_t = rows[i, 0] + self.force_period * (1.0 - 1e-9)
+                ns = int(round(rows[i, 0] * 1e9))
+                for pub, f, frame in ((self.pub_force, fm[i], 'momentum_balance'),
+                                      (self.pub_eq15, fe[i], 'eq15')):
+                    m = self.M['WrenchStamped']()
+                    m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+                    m.header.frame_id = frame
+                    m.wrench.force.z = float(f)
+                    pub.publish(m)
+
+    return AnalysisNode()
+
+
+def main(argv=None) -> int:
+    return run_node('analysis_node', SUMMARY, PARAMS, make_node, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
