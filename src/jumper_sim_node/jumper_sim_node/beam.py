@@ -1,0 +1,435 @@
+"""Geometrically nonlinear planar beam model of the snap (Santer Sec. 3.5: the FE rows).
+
+Each leaf spring is a chain of corotational beam elements that represent constant curvature
+exactly (:mod:`jumper_sim_node.beam_core`); tape halves, corner pieces and feet are rigid and
+ride on the leaf's end nodes. Geometry as the PRB model (prb_kinematics, Fig. 4): corner
+rotation theta from the horizontal, the tape line through the corner carries the F2
+attachment point L1 beyond it and the foot tip L2 beyond it; tape halves of length b/2 end
+on the vertical symmetry axis, where they are hinged and loaded by the post-buckled tape
+moment M* (energy M* theta per tape half, the paper's "moment applied to the two nodes on
+the vertical symmetry axis").
+
+Half model (default): one leaf (node 0 = bottom corner, node N = top corner), bottom and top
+tape halves; supports: foot tip on the ground (z = 0, free to slide), both tape midpoints on
+the axis (x = 0, free vertically, free to rotate). Full model (``full=True``): both leaves and
+both tapes, the two halves of each tape joined by a hinge whose moment acts on the fold
+angle; both feet on the ground, both tape midpoints on the axis. It verifies the symmetry
+argument (same results).
+
+Masses: 'simplified' (Sec. 3.5, first model): total/4 lumped at each corner, massless leaves;
+'distributed' (second model, approximated in a planar beam model): steel density on the leaf
+(lumped at the nodes), ``corner_piece`` at each corner node, and the tape mass
+``tape_each`` on the rigid tape links (a uniform rod from the corner to the axis, with its
+rotary inertia).
+
+Loads: M* at the tape hinges; the cold F2 springs (Eq. 2, jumper_actuation.niti, count per
+half ``f2_springs_per_half``) between their attachment points along the deformed line of
+action ('with'); F_cold = 0 ('without'); gravity optional (default 0 as in the paper).
+
+Procedure (as the paper): assemble with straight leaves (theta = pi/2 - alpha), place
+quasistatically by rotation control (Newton, load steps) to ``snap.start_angle``, release at
+rest, integrate with HHT-alpha (SAMCEF convention) with Newton on the consistent tangent and
+automated time steps (local error estimate of Newmark, h^2 (beta - 1/6) |a_{n+1} - a_n|,
+relative to the leaf length <= ``tol``), monitor the foot reaction and stop at the first
+step after liftoff (vertical momentum force crossing zero, the criterion of
+jumper_analysis.jump_metrics). The samples after the crossing are computed with the feet
+still held (the reaction turns to tension); they only bracket the crossing and are flagged
+``contact = False``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from jumper_actuation import niti
+from jumper_description.description import Description
+
+from .beam_core import (AttachedMass, BeamError, HhtState, LinearConstraint, Point,
+                        PointConstraint, Spring, System, consistent_acceleration, hht_step)
+from .trajectory import Trajectory, vertical_kinetic_energy
+
+__all__ = ['BeamError', 'BeamSnapResult', 'BeamStructure', 'build_structure',
+           'place_structure', 'simulate_beam_snap', 'DEFAULT_TOL']
+
+#: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
+#: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
+DEFAULT_TOL = 1e-6
+
+
+@dataclass
+class BeamStructure:
+    """The assembled jumper and the bookkeeping to read it."""
+
+    system: System
+    full: bool
+    n_elements: int
+    theta0: float                     # corner rotation with straight leaves, rad
+    bottom: int                       # node of the (right) bottom corner
+    top: int                          # node of the (right) top corner
+    points: dict                      # name -> Point (foot, mid_bottom, attach_bottom, ...)
+    rotation_constraints: list        # placement constraints (rotation control)
+    foot_constraints: list            # z_foot = 0 constraints
+    copies: float                     # 2 for the half model (mirror half), 1 for full
+    total_mass: float
+    corner_mass: float                # total / 4 (Eq. 15)
+    masses_z: np.ndarray              # per-dof masses for vertical bookkeeping (3n,)
+    leaf_nodes: list                  # node index arrays of each leaf chain
+
+    def theta_bottom(self, u):
+        return self.theta0 - u[3 * self.bottom + 2]
+
+    def theta_top(self, u):
+        return self.theta0 + u[3 * self.top + 2]
+
+
+def _mass_model_check(mass_model):
+    if mass_model not in ('simplified', 'distributed'):
+        raise ValueError(f"mass_model must be 'simplified' or 'distributed', got {mass_model!r}")
+
+
+def build_structure(desc: Description, case: str = 'without', *, mass_model='simplified',
+                    n_elements=None, full=False, gravity=0.0, circular=False) -> BeamStructure:
+    """Assemble the structure with straight leaves. ``circular=True`` adds linear
+    constraints that keep every element's turning angle equal (a constant-curvature leaf:
+    the 1-DOF model's assumption, for verification)."""
+    if case not in ('with', 'without'):
+        raise ValueError(f"case must be 'with' or 'without', got {case!r}")
+    _mass_model_check(mass_model)
+    ne = int(desc.beam.leaf_elements if n_elements is None else n_elements)
+    if ne < 2:
+        raise ValueError(f'n_elements must be >= 2, got {ne}')
+    a, b = desc.leaf.length, desc.tape.length
+    l1, l2 = desc.corner.l1, desc.corner.l2
+    th0 = desc.straight_leaf_angle
+    c0, s0 = math.cos(th0), math.sin(th0)
+    EI = desc.leaf.bending_stiffness
+    EA = desc.material.youngs_modulus * desc.leaf.thickness * desc.leaf.depth
+    xc, zc = 0.5 * b * c0, l2 * s0
+    sides = [1.0, -1.0] if full else [1.0]
+    nn = ne + 1
+    X0 = np.zeros((nn * len(sides), 2))
+    n1, n2 = [], []
+    for k, sx in enumerate(sides):
+        X0[k * nn:(k + 1) * nn, 0] = sx * xc
+        X0[k * nn:(k + 1) * nn, 1] = zc + np.linspace(0.0, a, nn)
+        n1.append(k * nn + np.arange(ne))
+        n2.append(k * nn + np.arange(1, nn))
+    n1, n2 = np.concatenate(n1), np.concatenate(n2)
+    nel = len(n1)
+    n = len(X0)
+    node_mass = np.zeros(n)
+    f_ext = np.zeros(3 * n)
+    attached = []
+    m_total = desc.masses.total
+    m_star = desc.tape_law.post_buckled_moment
+    spring = desc.actuation.niti
+    l0 = spring.unstretched_length
+    if case == 'with':
+        fF, fK, fE = (lambda x: niti.cold_force(spring, x), lambda x: niti.cold_stiffness(spring, x),
+                      lambda x: niti.cold_energy(spring, x))
+    else:
+        fF = fK = fE = (lambda x: 0.0)
+    points, springs, pcs, rot_cs, foot_cs, lcs = {}, [], [], [], [], []
+    leaf_nodes = []
+    for k, sx in enumerate(sides):
+        nb, nt = k * nn, k * nn + ne
+        leaf_nodes.append(np.arange(nb, nt + 1))
+        tag = '' if k == 0 else '_left'
+        mid_b = Point(nb, (-sx * 0.5 * b * c0, 0.5 * b * s0))
+        foot = Point(nb, (sx * l2 * c0, -l2 * s0))
+        att_b = Point(nb, (sx * l1 * c0, -l1 * s0))
+        mid_t = Point(nt, (-sx * 0.5 * b * c0, -0.5 * b * s0))
+        att_t = Point(nt, (sx * l1 * c0, l1 * s0))
+        points.update({'mid_bottom' + tag: mid_b, 'foot' + tag: foot,
+                       'attach_bottom' + tag: att_b, 'mid_top' + tag: mid_t,
+                       'attach_top' + tag: att_t, 'corner_bottom' + tag: Point(nb),
+                       'corner_top' + tag: Point(nt)})
+        # tape moments: theta_b = th0 - sx r_b, theta_t = th0 + sx r_t, V = M* theta
+        f_ext[3 * nb + 2] += sx * m_star
+        f_ext[3 * nt + 2] -= sx * m_star
+        # supports
+        foot_c = PointConstraint([(foot, 1, 1.0)], 0.0, 'foot z' + tag)
+        foot_cs.append(foot_c)
+        pcs.append(foot_c)
+        if k == 0:
+            pcs.append(PointConstraint([(mid_b, 0, 1.0)], 0.0, 'bottom mid x'))
+            pcs.append(PointConstraint([(mid_t, 0, 1.0)], 0.0, 'top mid x'))
+        else:     # hinges: the left halves share the midpoints of the right halves
+            for comp in (0, 1):
+                pcs.append(PointConstraint([(mid_b, comp, 1.0),
+                                            (points['mid_bottom'], comp, -1.0)], 0.0,
+                                           f'bottom hinge {"xz"[comp]}'))
+                pcs.append(PointConstraint([(mid_t, comp, 1.0),
+                                            (points['mid_top'], comp, -1.0)], 0.0,
+                                           f'top hinge {"xz"[comp]}'))
+        # rotation control for the placement: theta_b = theta_t = theta (value set later)
+        rb = LinearConstraint((3 * nb + 2,), (1.0,), 0.0, 'rotation bottom' + tag, active=False)
+        rt = LinearConstraint((3 * nt + 2,), (1.0,), 0.0, 'rotation top' + tag, active=False)
+        rb.side, rt.side = sx, sx
+        rb.which, rt.which = 'bottom', 'top'
+        rot_cs += [rb, rt]
+        lcs += [rb, rt]
+        if circular:
+            ids = np.arange(nb, nt + 1)
+            for i in range(ne - 1):
+                lcs.append(LinearConstraint(
+                    (3 * ids[i] + 2, 3 * ids[i + 1] + 2, 3 * ids[i + 2] + 2),
+                    (1.0, -2.0, 1.0), 0.0, 'constant curvature'))
+        if desc.actuation.f2_springs_per_half > 0:
+            springs.append(Spring(att_b, att_t, l0, fF, fK, fE,
+                                  count=float(desc.actuation.f2_springs_per_half),
+                                  label='F2' + tag))
+        # masses
+        if mass_model == 'simplified':
+            node_mass[nb] += m_total / 4.0
+            node_mass[nt] += m_total / 4.0
+        else:
+            m_leaf = desc.masses.leaf_each
+            node_mass[leaf_nodes[-1]] += m_leaf / ne
+            node_mass[nb] -= 0.5 * m_leaf / ne
+            node_mass[nt] -= 0.5 * m_leaf / ne
+            node_mass[nb] += desc.masses.corner_piece
+            node_mass[nt] += desc.masses.corner_piece
+            m_rod = 0.5 * desc.masses.tape_each
+            j_rod = m_rod * (0.5 * b) ** 2 / 12.0
+            attached.append(AttachedMass(Point(nb, (-sx * 0.25 * b * c0, 0.25 * b * s0)),
+                                         m_rod, j_rod, 'tape bottom' + tag))
+            attached.append(AttachedMass(Point(nt, (-sx * 0.25 * b * c0, -0.25 * b * s0)),
+                                         m_rod, j_rod, 'tape top' + tag))
+    f_ext[1::3] -= node_mass * gravity
+    system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, np.zeros(n),
+                    f_ext, attached=attached, springs=springs, pconstraints=pcs,
+                    lconstraints=lcs, gravity=gravity)
+    masses_z = system.mass_diag.copy()
+    masses_z[0::3] = 0.0
+    masses_z[2::3] = 0.0
+    copies = 1.0 if full else 2.0
+    total = copies * (float(np.sum(node_mass)) + sum(am.m for am in attached))
+    return BeamStructure(system=system, full=full, n_elements=ne, theta0=th0, bottom=0,
+                         top=ne, points=points, rotation_constraints=rot_cs,
+                         foot_constraints=foot_cs, copies=copies, total_mass=total,
+                         corner_mass=m_total / 4.0, masses_z=masses_z, leaf_nodes=leaf_nodes)
+
+
+def place_structure(st: BeamStructure, theta: float, *, load_steps: int = 10):
+    """Quasistatic rotation control from straight leaves to corner rotation ``theta``;
+    returns (u, lam) with the rotation constraints still active."""
+    sys = st.system
+    for c in st.rotation_constraints:
+        c.active = True
+    u = np.zeros(sys.ndof)
+    lam = None
+    for k in range(1, load_steps + 1):
+        th = st.theta0 + (theta - st.theta0) * k / load_steps
+        for c in st.rotation_constraints:
+            # bottom: theta = th0 - side r ; top: theta = th0 + side r
+            c.value = (st.theta0 - th) * c.side if c.which == 'bottom' else (th - st.theta0) * c.side
+        u, lam, _ = sys.solve_static(u, lam, where=f' in the placement (load step {k}, '
+                                               f'theta {math.degrees(th):.3f} deg)')
+    return u, lam
+
+
+@dataclass
+class BeamSnapResult:
+    trajectory: Trajectory
+    liftoff_shape: dict               # deformed geometry at liftoff (see _shape)
+    liftoff_time: float               # s after release, from the integrator's own crossing
+    reaction_liftoff_time: float      # s, crossing of the foot multiplier (Lagrange)
+    steps: int                        # accepted HHT steps
+    rejected_steps: int
+    newton_iterations: int            # total over accepted and rejected steps
+    max_newton_iterations: int
+    hht_alpha: float
+    tol: float
+    n_elements: int
+    mass_model: str
+    full: bool
+    case: str
+    release_shape: dict = field(default_factory=dict)
+
+    @property
+    def mean_newton_iterations(self) -> float:
+        return self.newton_iterations / max(self.steps + self.rejected_steps, 1)
+
+
+def _shape(st: BeamStructure, u):
+    """Node coordinates (n, 2) and the rigid points of the deformed structure."""
+    sys = st.system
+    nodes = sys.X0 + np.column_stack([u[0::3], u[1::3]])
+    pts = {name: sys.point_state(u, p)[0] for name, p in st.points.items()}
+    return {'nodes': nodes, 'points': pts, 'leaves': [np.asarray(x) for x in st.leaf_nodes],
+            'full': st.full}
+
+
+def _record(st: BeamStructure, s: HhtState, scale: float, foot_idx: list):
+    """One row of the series: corner z/v/a, com, vertical KE split, energies, reaction."""
+    sys = st.system
+    u, v, a = s.u, s.v, s.a
+    b, t = st.bottom, st.top
+    mz = st.masses_z
+    m_half = float(np.sum(mz)) + sum(am.m for am in sys.attached)
+    zc = float(mz @ _heights(sys, u))
+    vz = v[1::3]
+    az = a[1::3]
+    mzn = mz[1::3]
+    num_z, num_v, num_a = zc, float(mzn @ vz), float(mzn @ az)
+    ke_nodes = vertical_kinetic_energy(mzn, vz)
+    ke_top = 0.5 * mzn[t] * vz[t] ** 2
+    ke_bottom = 0.5 * mzn[b] * vz[b] ** 2
+    ke_att = 0.0
+    for am in sys.attached:
+        pos, pv, pa = sys.point_kinematics(u, v, a, am.point)
+        om = v[3 * am.point.node + 2]
+        _, w, _ = sys.point_state(u, am.point)
+        # vertical KE of a uniform rod: translation of its centre + rotation about it
+        wl = math.hypot(*w)
+        cosang = w[0] / wl if wl > 0 else 1.0
+        k = 0.5 * am.m * pv[1] ** 2 + 0.5 * am.J * om * om * cosang * cosang
+        ke_att += k
+        if am.point.node == t:
+            ke_top += k
+        elif am.point.node == b:
+            ke_bottom += k
+        num_z += am.m * pos[1]
+        num_v += am.m * pv[1]
+        num_a += am.m * pa[1]
+    lam_phys = s.lam * scale
+    reaction = float(-np.sum(lam_phys[foot_idx])) / len(foot_idx)
+    copies = st.copies
+    return dict(
+        t=s.t, z_bottom=u[3 * b + 1] + sys.X0[b, 1], v_bottom=v[3 * b + 1], a_bottom=a[3 * b + 1],
+        z_top=u[3 * t + 1] + sys.X0[t, 1], v_top=v[3 * t + 1], a_top=a[3 * t + 1],
+        z_com=num_z / m_half, v_com=num_v / m_half, a_com=num_a / m_half,
+        ke_vertical=copies * (ke_nodes + ke_att),
+        ke_vertical_top=2.0 * ke_top,          # both top corners (symmetric structure)
+        ke_vertical_bottom=2.0 * ke_bottom,
+        momentum_force=(num_a + m_half * sys.gravity) * (copies / 2.0),
+        reaction=reaction,
+        energy=sys.potential_energy(u) + sys.kinetic_energy(u, v),
+        theta_bottom=st.theta_bottom(u), theta_top=st.theta_top(u),
+    )
+
+
+def _heights(sys: System, u):
+    """Per-dof vector whose z entries are the node heights (x, r entries 0)."""
+    out = np.zeros(sys.ndof)
+    out[1::3] = sys.X0[:, 1] + u[1::3]
+    return out
+
+
+def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='simplified',
+                       n_elements=None, full=False, hht_alpha=None, tol=DEFAULT_TOL,
+                       gravity=0.0, sample_rate_hz=None, circular=False, h_init=1e-6,
+                       h_max=2e-4, t_max=0.05, max_steps=200000) -> BeamSnapResult:
+    """Snap from ``desc.snap.start_angle`` at rest to just after liftoff (see module doc).
+
+    Raises BeamError (naming time, step and residual) on Newton failure, step collapse or
+    no liftoff before ``t_max``; ValueError on bad arguments."""
+    alpha = float(desc.beam.hht_alpha if hht_alpha is None else hht_alpha)
+    if not 0.0 <= alpha <= 1.0 / 3.0 + 1e-12:
+        raise ValueError(f'hht_alpha must be in [0, 1/3] (SAMCEF convention), got {alpha}')
+    if not tol > 0.0:
+        raise ValueError(f'tol must be > 0, got {tol}')
+    if sample_rate_hz is not None and not sample_rate_hz > 0.0:
+        raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
+    st = build_structure(desc, case, mass_model=mass_model, n_elements=n_elements, full=full,
+                         gravity=gravity, circular=circular)
+    sys = st.system
+    u, _ = place_structure(st, desc.snap.start_angle)
+    release_shape = _shape(st, u)
+    for c in st.rotation_constraints:
+        c.active = False
+    scale = sys.constraint_scale()
+    state = consistent_acceleration(sys, u, scale, where=' at release')
+    P = sys._build_pattern()
+    foot_idx = [P['pcs'].index(c) for c in st.foot_constraints]
+    rows = [_record(st, state, scale, foot_idx)]
+    if not rows[0]['momentum_force'] > 0.0:
+        raise BeamError(f'the feet do not press on the ground at release (momentum force '
+                        f'{rows[0]["momentum_force"]:.4g} N): no snap to lift off from')
+    states = [state]
+    h = h_init
+    beta = 0.25 * (1.0 + alpha) ** 2
+    err_c = abs(beta - 1.0 / 6.0)
+    massive = np.zeros(sys.ndof, dtype=bool)
+    massive[0::3] = sys.mass_diag[0::3] > 0
+    massive[1::3] = sys.mass_diag[1::3] > 0
+    for am in sys.attached:
+        massive[3 * am.point.node:3 * am.point.node + 3] = True
+    lref = desc.leaf.length
+    n_acc = n_rej = n_newton = max_newton = 0
+    t_lift = t_lift_r = math.nan
+    t_stop = math.inf
+    h_min = 1e-9 * h_init
+    while state.t < t_stop:
+        if n_acc + n_rej >= max_steps:
+            raise BeamError(f'step limit {max_steps} reached at t = {state.t:.6e} s')
+        if state.t > t_max:
+            raise BeamError(f'no liftoff within {t_max} s after release (t = {state.t:.4e} s, '
+                            f'momentum force {rows[-1]["momentum_force"]:.4g} N)')
+        new, its = hht_step(sys, state, h, alpha, scale=scale)
+        n_newton += its
+        max_newton = max(max_newton, its)
+        if new is None:
+            n_rej += 1
+            h *= 0.25
+            if h < h_min:
+                raise BeamError(f'Newton failed and the step collapsed at t = {state.t:.6e} s '
+                                f'(step {n_acc + 1}, h = {h:.3e} s, {its} iterations without '
+                                'convergence)')
+            continue
+        err = err_c * h * h * float(np.max(np.abs((new.a - state.a)[massive]))) / lref
+        if err > tol and h > h_min * 10:
+            n_rej += 1
+            h *= max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0))
+            continue
+        row = _record(st, new, scale, foot_idx)
+        n_acc += 1
+        prev = rows[-1]
+        if math.isnan(t_lift) and prev['momentum_force'] > 0.0 >= row['momentum_force']:
+            f0, f1 = prev['momentum_force'], row['momentum_force']
+            t_lift = prev['t'] + f0 / (f0 - f1) * (row['t'] - prev['t'])
+            t_stop = row['t'] + (2.0 / sample_rate_hz if sample_rate_hz else 0.0)
+        if math.isnan(t_lift_r) and prev['reaction'] > 0.0 >= row['reaction']:
+            f0, f1 = prev['reaction'], row['reaction']
+            t_lift_r = prev['t'] + f0 / (f0 - f1) * (row['t'] - prev['t'])
+        rows.append(row)
+        states.append(new)
+        state = new
+        fac = 0.9 * (tol / max(err, 1e-300)) ** (1.0 / 3.0)
+        h = min(h * min(2.0, max(0.5, fac)), h_max)
+    # liftoff shape: interpolate the two states around the crossing
+    i = next(k for k in range(1, len(rows)) if rows[k]['t'] >= t_lift)
+    w = (t_lift - rows[i - 1]['t']) / (rows[i]['t'] - rows[i - 1]['t'])
+    u_lift = (1.0 - w) * states[i - 1].u + w * states[i].u
+    traj = _trajectory(st, rows, t_lift, case, mass_model, gravity, desc, sample_rate_hz)
+    return BeamSnapResult(
+        trajectory=traj, liftoff_shape=_shape(st, u_lift), liftoff_time=t_lift,
+        reaction_liftoff_time=t_lift_r, steps=n_acc, rejected_steps=n_rej,
+        newton_iterations=n_newton, max_newton_iterations=max_newton, hht_alpha=alpha,
+        tol=tol, n_elements=st.n_elements, mass_model=mass_model, full=full, case=case,
+        release_shape=release_shape)
+
+
+_SERIES = ('z_bottom', 'v_bottom', 'a_bottom', 'z_top', 'v_top', 'a_top', 'z_com', 'v_com',
+           'a_com', 'ke_vertical')
+_EXTRAS = ('ke_vertical_top', 'ke_vertical_bottom', 'momentum_force', 'reaction', 'energy',
+           'theta_bottom', 'theta_top')
+
+
+def _trajectory(st, rows, t_lift, case, mass_model, gravity, desc, sample_rate_hz):
+    t = np.array([r['t'] for r in rows])
+    cols = {k: np.array([r[k] for r in rows]) for k in _SERIES + _EXTRAS}
+    if sample_rate_hz:
+        tt = np.arange(0.0, t[-1] + 1e-15, 1.0 / sample_rate_hz)
+        cols = {k: np.interp(tt, t, v) for k, v in cols.items()}
+        t = tt
+    contact = t <= t_lift
+    b, l2 = desc.tape.length, desc.corner.l2
+    return Trajectory(
+        model=f'beam-{mass_model}', case=case, t=t, contact=contact,
+        **{k: cols[k] for k in _SERIES}, total_mass=st.total_mass, corner_mass=st.corner_mass,
+        gravity=gravity, eq15_factor=b / (b + 2.0 * l2), release_time=0.0,
+        event_liftoff_time=t_lift, extras={k: cols[k] for k in _EXTRAS})
