@@ -318,7 +318,7 @@ def watch(probe: Probe) -> dict:
     from diagnostic_msgs.msg import DiagnosticStatus
     from std_msgs.msg import String
     import rclpy.qos as q
-    latched = q.QoSProfile(depth=1, reliability=q.ReliabilityPolicy.RELIABLE,
+    latched = q.QoSProfile(depth=100, reliability=q.ReliabilityPolicy.RELIABLE,
                            durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
     return {
         'state': probe.collect('/jumper/sequencer/state', String, latched, lambda m: m.data),
@@ -356,12 +356,9 @@ def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Grap
 
 
 def reference_jump(description_file='', case='with', rate=20000.0) -> dict:
-    """The report's "analytic model + gravity" row computed in-process: the same function
-    (jump_metrics) on the paper-mode snap with gravity on the same sample grid."""
-    from jumper_analysis.jump_metrics import jump_metrics
+    """The report's "analytic model + gravity (the twin)" row for ``case``, computed
+    in-process by the report's own function (``report --json`` prints the same row)."""
+    from jumper_analysis.report import twin_row
     from jumper_description.description import load_description
-    from jumper_sim_node.prb_snap import simulate_snap
     desc = load_description(str(description_file) or None)
-    traj = simulate_snap(desc, case, gravity=desc.environment.gravity,
-                         sample_rate_hz=rate).trajectory
-    return jump_metrics(traj, model='prb', case=case).as_dict()
+    return twin_row(desc, sample_rate_hz=rate)['cases'][case]

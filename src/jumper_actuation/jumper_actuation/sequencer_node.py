@@ -75,9 +75,10 @@ def make_node():
             self.msgs = dict(String=String, DiagnosticStatus=DiagnosticStatus,
                              SetBool=SetBool, Trigger=Trigger)
             latched = qos_latched()
-            self.pub_state = self.create_publisher(String, '/jumper/sequencer/state', latched)
+            self.pub_state = self.create_publisher(String, '/jumper/sequencer/state',
+                                                   qos_latched(20))
             self.pub_status = self.create_publisher(DiagnosticStatus,
-                                                    '/jumper/sequencer/status', latched)
+                                                    '/jumper/sequencer/status', qos_latched(20))
             self.heat = {d: self.create_client(SetBool, f'/jumper/{d}/set_heating')
                          for d in DRIVERS}
             self.release = self.create_client(Trigger, '/jumper/sim/release')

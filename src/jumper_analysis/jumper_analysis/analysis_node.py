@@ -133,7 +133,7 @@ def make_node():
             self.snap_key = key
             self.detector = LiftoffDetector(total_mass=self.total_mass, gravity=self.gravity,
                                             release_time=float(release), model=self.model,
-                                            case=self.case)
+                                            case=self.case, g=self.gravity)
             self.snap_rows = 0
             # rows that arrived before the release time did: feed them in order
             tail = []

@@ -260,10 +260,11 @@ def load_node_description(path: str):
 QOS_DEPTH_STREAM = 1000
 
 
-def qos_latched():
-    """Transient local, reliable, depth 1: state that late joiners must see."""
+def qos_latched(depth: int = 1):
+    """Transient local, reliable (depth 1 by default): state that late joiners must see.
+    A deeper history keeps every transition of a fast sequence for a slow reader."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

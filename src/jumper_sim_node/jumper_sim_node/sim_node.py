@@ -288,7 +288,7 @@ def make_node():
             self.pub_kin = self.create_publisher(Float64MultiArray, '/jumper/kinematics',
                                                  qos_stream())
             self.pub_joints = self.create_publisher(JointState, '/jumper/joint_states', 10)
-            self.pub_phase = self.create_publisher(String, '/jumper/phase', latched)
+            self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
             self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
             self.pub_ext = {d: self.create_publisher(JointState, f'/jumper/{d}/extension', 10)
                             for d in DRIVERS}
