@@ -8,6 +8,7 @@ player then replays the bag onto a fresh subscriber.
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -21,8 +22,14 @@ ROWS = 5
 
 @pytest.fixture(scope='module')
 def dds(tmp_path_factory):
+    """This module's DDS domain (60-74, apart from the node-graph tests' 10-59); the
+    session's environment is restored afterwards."""
+    saved = dict(os.environ)
     setup_environment(domain_id=session_domain_id(60, 74),
                       log_dir=str(tmp_path_factory.mktemp('ros-log')))
+    yield
+    os.environ.clear()
+    os.environ.update(saved)
 
 
 def _publish_run(probe):

@@ -18,7 +18,8 @@ rosbags, through :class:`jumper_analysis.bag_io.BagWriter`.
 * Callbacks only append to an in-memory queue; a dedicated thread writes the bag.
 * Stop: SIGINT, SIGTERM or the ``/jumper/recorder/stop`` service (std_srvs/Trigger). The
   recorder then drains what is already delivered (until the subscriptions are quiet for
-  ``drain_quiet_s``), closes the bag, logs the per-topic counts and prints ``bag: <path>``.
+  ``drain_quiet_s``, at most ``drain_max_s``), closes the bag, logs the per-topic counts
+  and prints ``bag: <path>``.
 * An output directory that cannot be written: one line on stderr, exit 2. An I/O error
   while recording (full disk): logged, writing stops, the bag is closed at once with what
   the last complete chunk held (readable, counts equal to metadata.yaml), exit 1 on stop.
@@ -41,6 +42,7 @@ from .bag_io import BagError, QosSpec
 DESCRIPTION = ('Record /clock and every /jumper topic into <output_dir>/<UTC time>_<label>/ '
                '(rosbag2 v9 MCAP). Parameters (--ros-args -p name:=value): label (run), '
                'output_dir (bags), discovery_period_s (0.2), drain_quiet_s (0.3), '
+               'drain_max_s (1.0), '
                'queue_depth (10000). Stop with SIGINT/SIGTERM or /jumper/recorder/stop.')
 
 
@@ -140,11 +142,13 @@ def _make_node(rclpy_mod):
             self.declare_parameter('output_dir', 'bags')
             self.declare_parameter('discovery_period_s', 0.2)
             self.declare_parameter('drain_quiet_s', 0.3)
+            self.declare_parameter('drain_max_s', 1.0)
             self.declare_parameter('queue_depth', 10000)
             gp = self.get_parameter
             self.label = str(gp('label').value)
             self.output_dir = Path(str(gp('output_dir').value)).expanduser()
             self.drain_quiet_s = float(gp('drain_quiet_s').value)
+            self.drain_max_s = float(gp('drain_max_s').value)
             self.depth = int(gp('queue_depth').value)
             period = float(gp('discovery_period_s').value)
             if period <= 0 or self.depth < 1 or self.drain_quiet_s < 0:
@@ -273,7 +277,7 @@ def main(argv=None) -> int:
             while not node.stop_requested.is_set():
                 ex.spin_once(timeout_sec=0.1)
             # drain what DDS already delivered: spin until the subscriptions are quiet
-            deadline = time.monotonic() + 5.0
+            deadline = time.monotonic() + node.drain_max_s
             node.last_rx = time.monotonic()
             while (time.monotonic() - node.last_rx < node.drain_quiet_s
                    and time.monotonic() < deadline):
