@@ -179,3 +179,40 @@ def test_player_replays_counts_and_clock(installed, dds, tmp_path):
     assert clock[-1] == bag_io.open_bag(path).end_ns
     assert [m.header.stamp.nanosec for m in got['/jumper/joint_states']] == \
         [(i + 1) * 100_000 + 7 for i in range(0, N_KIN, 2)]
+
+
+def test_recorder_full_disk_keeps_a_readable_bag(installed, dds, tmp_path):
+    """A file-size limit (ulimit -f: writes beyond it fail with EFBIG, as on a full disk)
+    hits the recorder mid-run: it logs one error, stops writing, and the bag it closes is
+    read completely by both readers with counts equal to its metadata."""
+    from rclpy.duration import Duration
+    from std_msgs.msg import Float64MultiArray
+
+    from jumper_analysis import bag_io
+    out = tmp_path / 'bags'
+    exe = executable('jumper_analysis', 'recorder')
+    with Graph(tmp_path / 'logs') as g, Probe('pub_full') as probe:
+        pub = probe.node.create_publisher(Float64MultiArray, '/jumper/kinematics', 1000)
+        # 2,600,000 bytes: the limit falls between the second and third 1 MiB MCAP chunk
+        rec = Proc('recorder', ['bash', '-c', f'ulimit -f 2540 && exec {exe} --ros-args '
+                                f'-p output_dir:={out} -p label:=full'],
+                   g.log_dir / 'recorder.log')
+        g.procs['recorder'] = rec
+        probe.wait_for(lambda: pub.get_subscription_count() >= 1 or not rec.alive(), 30,
+                       'the recorder')
+        msg = Float64MultiArray(data=[0.25] * 480)      # ~3.9 kB
+        sent = 0
+        while rec.alive() and sent < 2000:            # ~7.7 MB offered
+            pub.publish(msg)
+            sent += 1
+            if sent % 100 == 0:
+                pub.wait_for_all_acked(Duration(seconds=10))
+        rc = rec.popen.wait(timeout=60)
+        text = rec.output()
+    assert rc == 1, text
+    errors = [ln for ln in text.splitlines() if ln.startswith('recorder: error:')]
+    assert len(errors) == 1 and 'write failed' in errors[0], text
+    bag = next(p for p in out.iterdir() if p.is_dir())
+    counts = bag_io.open_bag(bag).counts          # validated against metadata.yaml
+    assert bag_io.mcap_counts(bag) == counts
+    assert 400 < counts['/jumper/kinematics'] < sent
