@@ -94,7 +94,8 @@ def energy_bound(desc: Description, case: str = 'without', *, counting: str = 's
     eq = equilibria(desc)
     s1, s2 = eq.s1.theta, eq.s2.theta
     if f2_springs_total is None:
-        f2_springs_total = 4.0 if counting == 'literal' else 2.0 * desc.actuation.f2_springs_per_half
+        f2_springs_total = (4.0 if counting == 'literal'
+                            else 2.0 * desc.actuation.f2_springs_per_half)
     theta_from = desc.snap.start_angle if counting == 'snap' else s1
     geo = Geometry.from_description(desc)
     x_from = float(kinematics(geo, theta_from).x2)

@@ -31,7 +31,8 @@ crash.
 
 Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_moment_rotation.png,
 fig5a_contact_force.png, fig8_reset.png, full_cycle.png (only when
-``jumper_sim_node.prb_cycle.run_full_cycle`` exists), plus the beam figures.
+``jumper_sim_node.prb_cycle.run_full_cycle`` exists and ``--no-cycle`` is not given; the
+full cycle takes tens of seconds), plus the beam figures.
 Bad input or an impossible design (no S2, no liftoff): one line on stderr, exit 2.
 """
 from __future__ import annotations
@@ -200,7 +201,8 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, notes: list):
     return rows, figs
 
 
-def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list) -> list:
+def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list,
+            full_cycle: bool = True) -> list:
     from . import plots
     out = Path(out_dir)
     law = desc.tape_law
@@ -222,6 +224,9 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     paths.append(plots.fig5a(out / 'fig5a_contact_force.png', series))
     paths.append(plots.fig8(out / 'fig8_reset.png',
                             [(r.reading, r.theta, r.required, r.available) for r in reset_list]))
+    if not full_cycle:
+        notes.append('full-cycle plot skipped (--no-cycle)')
+        return paths
     try:
         from jumper_sim_node import prb_cycle
         run = prb_cycle.run_full_cycle
@@ -232,6 +237,7 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     try:
         res = run(desc)
         traj = getattr(res, 'trajectory', res)
+        traj = traj() if callable(traj) else traj     # CycleResult.trajectory() is a method
         paths.append(plots.full_cycle(out / 'full_cycle.png', traj))
     except Exception as exc:  # noqa: BLE001 - another module's failure becomes a note
         notes.append(f'full-cycle plot failed: {type(exc).__name__}: {exc}')
@@ -239,7 +245,7 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
 
 
 def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
-                 out_dir=DEFAULT_OUT, plots: bool = True) -> dict:
+                 out_dir=DEFAULT_OUT, plots: bool = True, full_cycle: bool = True) -> dict:
     """Everything the CLI prints, as a JSON-safe dict. Raises ReportError / EquilibriumError
     for an impossible design."""
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
@@ -251,7 +257,8 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None, notes)
     rows += beam_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
-    figs = figures(desc, out_dir, snaps, resets, eq, notes) + beam_figs if plots else []
+    figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
+            if plots else [])
     return _clean({
         'description': desc.source, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
         'reset': {r.reading: r.as_dict() for r in resets},
@@ -278,12 +285,10 @@ def format_report(rep: dict) -> str:
             if v is None:
                 continue
             rd = v.get('rel_diff') or {}
-            lines.append(
-                f'{row["row"]:<38} {case:<8} '
-                f'{_fmt(v["vertical_ke_j"]) + " " + _pct(rd.get("vertical_ke_j")):>18} '
-                f'{_fmt(v["jump_height_eq17_m"]) + " " + _pct(rd.get("jump_height_eq17_m")):>18} '
-                f'{_fmt(v["jump_height_com_m"]):>10} '
-                f'{_fmt(v["transition_time_s"], 1e3) + " " + _pct(rd.get("transition_time_s")):>16}')
+            cells = [_fmt(v[k], 1e3 if k == 'transition_time_s' else 1.0) + ' '
+                     + _pct(rd.get(k)) for k in KEYS]
+            lines.append(f'{row["row"]:<38} {case:<8} {cells[0]:>18} {cells[1]:>18} '
+                         f'{_fmt(v["jump_height_com_m"]):>10} {cells[3]:>16}')
     lines.append('')
     for reading, r in rep['reset'].items():
         lines.append(f'reset ({reading}: {r["f2_springs_per_half"]:g} F2 per half, F1 share '
@@ -320,6 +325,8 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                         help=f'directory for the PNG figures (default {DEFAULT_OUT})')
     parser.add_argument('--no-plots', action='store_true', help='write no figures')
+    parser.add_argument('--no-cycle', action='store_true',
+                        help='skip the full-cycle simulation and its plot (it takes tens of s)')
     parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
                         metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
                                            'the simulator node\'s snap publish rate)')
@@ -327,7 +334,7 @@ def main(argv=None) -> int:
     try:
         desc = load_description(args.description, args.overrides or None)
         rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
-                           plots=not args.no_plots)
+                           plots=not args.no_plots, full_cycle=not args.no_cycle)
     except (DescriptionError, ReportError, eqm.EquilibriumError) as exc:
         print(f'report: error: {exc}', file=sys.stderr)
         return 2

@@ -17,7 +17,7 @@ def rep_json(tmp_path_factory):
     import io
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        rc = report.main(['--json', '--out', str(out)])
+        rc = report.main(['--json', '--no-cycle', '--out', str(out)])
     assert rc == 0
     return json.loads(buf.getvalue()), out
 
@@ -82,3 +82,13 @@ def test_errors_exit_2_with_one_line(capsys, tmp_path, argv, needle):
     assert report.main(argv + ['--no-plots', '--out', str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and needle in err and 'Traceback' not in err
+
+
+def test_full_cycle_plot_from_a_trajectory(tmp_path):
+    from jumper_analysis import plots
+    from jumper_description.description import load_description
+    from jumper_sim_node import prb_snap
+    traj = prb_snap.simulate_snap(load_description(), 'with', gravity=9.81,
+                                  sample_rate_hz=5000.0).trajectory
+    path = plots.full_cycle(tmp_path / 'cycle.png', traj)
+    assert open(path, 'rb').read(4) == b'\x89PNG'
