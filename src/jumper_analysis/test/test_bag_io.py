@@ -236,3 +236,25 @@ def test_description_from_sim_info_source_string():
     desc, notes = analyze_bag.description_of(
         {'description': base.source.split(' + ')[0] + ' + /nonexistent/design.yaml'})
     assert desc.corner.alpha == pytest.approx(load_description().corner.alpha) and notes
+
+
+def test_player_refuses_bad_bags_and_unknown_topics(bag, capsys):
+    from jumper_analysis import player
+    path, _, _ = bag
+    assert player.main([str(path), '--topics', '/jumper/nope']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and '/jumper/nope' in err
+    assert player.main([str(path), '--rate', '-1']) == 2
+    (path / 'metadata.yaml').write_text((path / 'metadata.yaml').read_text()
+                                        .replace('message_count: 40', 'message_count: 39', 1))
+    assert player.main([str(path)]) == 2
+    assert 'disagree' in capsys.readouterr().err
+
+
+def test_player_schedule_and_default_topics():
+    from jumper_analysis import player
+    assert player.schedule([10**9, 2 * 10**9, 4 * 10**9], 2.0, 10**9) == [0.0, 0.5, 1.5]
+    assert player.schedule([5, 6], 0.0, 5) == [0.0, 0.0]
+    recorded = ['/clock', '/jumper/kinematics', '/jumper/jump', '/jumper/contact_force',
+                '/jumper/contact_force_eq15', '/jumper/phase']
+    assert player.default_topics(recorded) == ['/jumper/kinematics', '/jumper/phase']
