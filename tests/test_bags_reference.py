@@ -69,7 +69,7 @@ def test_reference_bag_equals_live_jump_and_report_row(installed):
     assert out['info']['model'] == 'prb' and out['info']['start'] == 'paper'
     for key in KEYS:
         assert res[key] == pytest.approx(live[key], abs=1e-9), key
-    r = subprocess.run([str(exe / 'report'), '--json', '--no-plots'], check=False,
+    r = subprocess.run([str(exe / 'report'), '--json', '--no-plots', '--no-cycle'], check=False,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     rows = {row['row']: row for row in json.loads(r.stdout)['rows']}
