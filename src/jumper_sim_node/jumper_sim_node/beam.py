@@ -91,9 +91,11 @@ def _mass_model_check(mass_model):
 
 def build_structure(desc: Description, case: str = 'without', *, mass_model='simplified',
                     n_elements=None, full=False, gravity=0.0, circular=False) -> BeamStructure:
-    """Assemble the structure with straight leaves. ``circular=True`` adds linear
-    constraints that keep every element's turning angle equal (a constant-curvature leaf:
-    the 1-DOF model's assumption, for verification)."""
+    """Assemble the structure with straight leaves. ``circular=True`` makes each leaf an
+    inextensible circular arc (the 1-DOF model's assumption, for verification): linear
+    constraints keep every element's turning angle equal and every element is held on the
+    arc (S = 0, eps = 0 as constraints), so the leaf shape is a function of its end
+    rotations only."""
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
     _mass_model_check(mass_model)
@@ -169,8 +171,11 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
         rt = LinearConstraint((3 * nt + 2,), (1.0,), 0.0, 'rotation top' + tag, active=False)
         rb.side, rt.side = sx, sx
         rb.which, rt.which = 'bottom', 'top'
-        rot_cs += [rb, rt]
-        lcs += [rb, rt]
+        # rotation control: not where it is redundant (the left bottom body is fixed by the
+        # bottom hinge and its foot; a circular leaf fixes its top end)
+        for c in ([rb] if k == 0 else []) + ([] if circular else [rt]):
+            rot_cs.append(c)
+            lcs.append(c)
         if circular:
             ids = np.arange(nb, nt + 1)
             for i in range(ne - 1):
@@ -201,7 +206,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     f_ext[1::3] -= node_mass * gravity
     system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, np.zeros(n),
                     f_ext, attached=attached, springs=springs, pconstraints=pcs,
-                    lconstraints=lcs, gravity=gravity)
+                    lconstraints=lcs, gravity=gravity, rigid_arcs=circular)
     masses_z = system.mass_diag.copy()
     masses_z[0::3] = 0.0
     masses_z[2::3] = 0.0
@@ -322,8 +327,15 @@ def _heights(sys: System, u):
 def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='simplified',
                        n_elements=None, full=False, hht_alpha=None, tol=DEFAULT_TOL,
                        gravity=0.0, sample_rate_hz=None, circular=False, h_init=1e-6,
-                       h_max=2e-4, t_max=0.05, max_steps=200000) -> BeamSnapResult:
+                       h_max=2e-4, t_max=0.05, max_steps=200000,
+                       fixed_step=None) -> BeamSnapResult:
     """Snap from ``desc.snap.start_angle`` at rest to just after liftoff (see module doc).
+
+    ``fixed_step`` (s) switches the automated step control off (constant h). Use it with
+    ``hht_alpha = 0``: the trapezoidal rule has no numerical damping, and on a constrained
+    (index-3) system with changing steps its accelerations and multipliers grow an
+    alternating oscillation (Cardona and Geradin), which the acceleration-based error
+    estimate feeds back into ever smaller steps; at constant h it stays bounded.
 
     Raises BeamError (naming time, step and residual) on Newton failure, step collapse or
     no liftoff before ``t_max``; ValueError on bad arguments."""
@@ -350,7 +362,9 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
         raise BeamError(f'the feet do not press on the ground at release (momentum force '
                         f'{rows[0]["momentum_force"]:.4g} N): no snap to lift off from')
     states = [state]
-    h = h_init
+    if fixed_step is not None and not fixed_step > 0.0:
+        raise ValueError(f'fixed_step must be > 0, got {fixed_step}')
+    h = h_init if fixed_step is None else float(fixed_step)
     beta = 0.25 * (1.0 + alpha) ** 2
     err_c = abs(beta - 1.0 / 6.0)
     massive = np.zeros(sys.ndof, dtype=bool)
@@ -374,6 +388,9 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
         max_newton = max(max_newton, its)
         if new is None:
             n_rej += 1
+            if fixed_step is not None:
+                raise BeamError(f'Newton failed at t = {state.t:.6e} s (step {n_acc + 1}, '
+                                f'fixed h = {h:.3e} s, {its} iterations)')
             h *= 0.25
             if h < h_min:
                 raise BeamError(f'Newton failed and the step collapsed at t = {state.t:.6e} s '
@@ -381,7 +398,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
                                 'convergence)')
             continue
         err = err_c * h * h * float(np.max(np.abs((new.a - state.a)[massive]))) / lref
-        if err > tol and h > h_min * 10:
+        if fixed_step is None and err > tol and h > h_min * 10:
             n_rej += 1
             h *= max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0))
             continue
@@ -398,8 +415,9 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
         rows.append(row)
         states.append(new)
         state = new
-        fac = 0.9 * (tol / max(err, 1e-300)) ** (1.0 / 3.0)
-        h = min(h * min(2.0, max(0.5, fac)), h_max)
+        if fixed_step is None:
+            fac = 0.9 * (tol / max(err, 1e-300)) ** (1.0 / 3.0)
+            h = min(h * min(2.0, max(0.5, fac)), h_max)
     # liftoff shape: interpolate the two states around the crossing
     i = next(k for k in range(1, len(rows)) if rows[k]['t'] >= t_lift)
     w = (t_lift - rows[i - 1]['t']) / (rows[i]['t'] - rows[i - 1]['t'])

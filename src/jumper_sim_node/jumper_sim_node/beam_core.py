@@ -127,6 +127,7 @@ class System:
     pconstraints: list = field(default_factory=list)
     lconstraints: list = field(default_factory=list)
     gravity: float = 0.0
+    rigid_arcs: bool = False       # constrain S = 0 and eps = 0 in every element
 
     def __post_init__(self):
         self.X0 = np.asarray(self.X0, dtype=float)
@@ -204,8 +205,10 @@ class System:
         return float(np.sum(0.5 * self.EA * self.L * eps * eps + 0.5 * self.EI * D * D / self.L
                             + 1.5 * self.EI * S * S / self.L))
 
-    def element_force_tangent(self, u, want_k=True):
-        """Element internal forces (ne, 6) and tangents (ne, 6, 6)."""
+    def element_force_tangent(self, u, want_k=True, mu=None):
+        """Element internal forces (ne, 6) and tangents (ne, 6, 6). With ``mu`` (scaled
+        multipliers of the rigid-arc constraints S = 0, eps = 0, shape (2, ne)) their forces
+        and Hessians are included and (f, K, gS, geps, dS, de) is returned."""
         l, c, s, D, S, g, g1, g2, eps = self.element_strains(u)
         ne = len(l)
         L, EA, EI = self.L, self.EA, self.EI
@@ -220,7 +223,11 @@ class System:
         kD = EI / L
         kS = 3.0 * EI / L
         f = (L * N)[:, None] * de + (kD * D)[:, None] * dD + (kS * S)[:, None] * dS
+        if mu is not None:
+            f = f + mu[0][:, None] * dS + mu[1][:, None] * de
         if not want_k:
+            if mu is not None:
+                return f, None, S, eps, dS, de
             return f, None
         # second derivatives of l and beta (translational block pattern [[A,-A],[-A,A]])
         A = np.empty((ne, 2, 2))
@@ -246,6 +253,9 @@ class System:
              + kD[:, None, None] * (dD[:, :, None] * dD[:, None, :])
              + kS[:, None, None] * (dS[:, :, None] * dS[:, None, :])
              - (2.0 * kS * S)[:, None, None] * ddb)
+        if mu is not None:
+            K = K - (2.0 * mu[0])[:, None, None] * ddb + mu[1][:, None, None] * dde
+            return f, K, S, eps, dS, de
         return f, K
 
     # ---------------------------------------------------------------- energies
@@ -312,6 +322,15 @@ class System:
             rows.append(dofs)
             cols.append(np.full(len(dofs), m))
             lc_pos.append(dofs)
+        ne = len(self.n1)
+        if self.rigid_arcs:
+            base = ndof + len(pcs) + len(lcs)
+            for k in range(2):
+                m = np.repeat(base + k * ne + np.arange(ne), 6)
+                rows += [m, self.edofs.ravel()]
+                cols += [self.edofs.ravel(), m]
+            nc += 2 * ne
+            ntot += 2 * ne
         rows = np.concatenate(rows)
         cols = np.concatenate(cols)
         mat = scipy.sparse.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(ntot, ntot))
@@ -339,7 +358,14 @@ class System:
         P = self._build_pattern()
         pcs, lcs = P['pcs'], P['lcs']
         ndof = self.ndof
-        fe, Ke = self.element_force_tangent(u, want_k)
+        ne = len(self.n1)
+        npl = len(pcs) + len(lcs)
+        if self.rigid_arcs:
+            mu = (np.zeros((2, ne)) if lam is None
+                  else scale * np.asarray(lam[npl:npl + 2 * ne]).reshape(2, ne))
+            fe, Ke, gS, geps, dS, de = self.element_force_tangent(u, want_k, mu=mu)
+        else:
+            fe, Ke = self.element_force_tangent(u, want_k)
         F = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=ndof)
         F -= self.f_ext
         ns = len(P['sdofs'])
@@ -439,6 +465,9 @@ class System:
             if lam is not None:
                 np.add.at(F, dofs, lam[k] * scale * co)
             G_vals.append(co)
+        if self.rigid_arcs:
+            gval[npl:npl + ne] = gS
+            gval[npl + ne:npl + 2 * ne] = geps
         if not want_k:
             return F, Fi, gval, None, P
         # band assembly (order as in _build_pattern)
@@ -449,6 +478,10 @@ class System:
         for j, grad in enumerate(G_vals):
             parts.append(scale * np.asarray(grad))           # constraint row: s * G
             parts.append((kstat if kcol is None else kcol) * scale * np.asarray(grad))
+        if self.rigid_arcs:
+            kc = kstat if kcol is None else kcol
+            for dg in (dS, de):
+                parts += [scale * dg.ravel(), kc * scale * dg.ravel()]
         vals = np.concatenate(parts)
         ab = np.bincount(P['flat'], weights=vals, minlength=P['shape'][0] * P['shape'][1])
         return F, Fi, gval, ab.reshape(P['shape']), P
