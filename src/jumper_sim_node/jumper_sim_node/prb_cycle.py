@@ -104,6 +104,20 @@ GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a tim
 MAX_EVENTS_PER_CALL = 10000
 
 
+class _LazyDense:
+    """The step's dense output, built on first use (it costs DOP853 three evaluations)."""
+
+    __slots__ = ('_solver', '_sol')
+
+    def __init__(self, solver):
+        self._solver, self._sol = solver, None
+
+    def __call__(self, t):
+        if self._sol is None:
+            self._sol = self._solver.dense_output()
+        return self._sol(t)
+
+
 class CycleError(RuntimeError):
     """A request the cycle cannot honour (one-line message)."""
 
@@ -149,6 +163,9 @@ class CycleSample:
 
 
 SAMPLE_FIELDS = tuple(f.name for f in fields(CycleSample))
+_NUMERIC = ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot', 'z_ddot', 'z_bottom', 'v_bottom',
+            'a_bottom', 'z_top', 'v_top', 'a_top', 'z_com', 'v_com', 'a_com', 'ke_vertical',
+            'lam', 'x1', 'x1_dot', 'f1_force', 'x2', 'x2_dot', 'f2_force', 'm_tape', 'm_leaf')
 
 
 # ------------------------------------------------------------------------------------------
@@ -346,9 +363,9 @@ class PrbCycle:
         p = self._p_free
         return leaf_energy(p.geometry, theta) + 2.0 * p.tape_law.energy_at(theta)
 
-    def _act_energy(self, theta, xi1, xi2, slack):
+    def _act_energy(self, theta, xi1, xi2, slack, k=None):
         p = self._p_free
-        k = kinematics(p.geometry, theta)
+        k = kinematics(p.geometry, theta) if k is None else k
         e = p.f2_count * actuator_energy(p, k.x2, xi2)
         if not slack:
             e = e + p.f1_share * actuator_energy(p, k.x1, xi1)
@@ -358,18 +375,22 @@ class PrbCycle:
         p = self._p_free
         return p.f1_share * actuator_energy(p, kinematics(p.geometry, theta).x1, xi1)
 
+    def _energy_parts(self, y):
+        """Half-model energies of state(s) y (5,) or (5, n) at the current fractions."""
+        p = self._p_free
+        th = np.asarray(y[0], dtype=float)
+        k = kinematics(p.geometry, th)
+        return {
+            'strain': self._strain(th),
+            'actuator_elastic': self._act_energy(th, *self._xi, self._f1_slack, k),
+            'kinetic': kinetic_energy(p, th, y[1], y[3]),
+            'gravity': self._m * self._g * (2.0 * np.asarray(y[2]) + k.xb + k.xt),
+        }
+
     def _energies(self, y=None) -> dict:
         y = self._y if y is None else y
-        th, thd, z, zd = (float(v) for v in y[:4])
-        p = self._p_free
-        k = kinematics(p.geometry, th)
-        half = {
-            'strain': float(self._strain(th)),
-            'actuator_elastic': float(self._act_energy(th, *self._xi, self._f1_slack)),
-            'kinetic': float(kinetic_energy(p, th, thd, zd)),
-            'gravity': float(self._m * self._g * (2.0 * z + k.xb + k.xt)),
-        }
-        out = {key: 2.0 * v for key, v in half.items()}
+        half = self._energy_parts(y)
+        out = {key: 2.0 * float(v) for key, v in half.items()}
         out['mechanical'] = sum(out.values())
         out['damping_dissipated'] = 2.0 * float(y[4])
         return out
@@ -393,13 +414,13 @@ class PrbCycle:
 
     # -- bookkeeping ---------------------------------------------------------------------
     def _event(self, name, **info):
-        self.events.append({'name': name, 't': self._t, 'phase': self._phase,
+        self.events.append({'name': name, 't': float(self._t), 'phase': self._phase,
                             'theta': float(self._y[0]), **info})
 
     def _set_phase(self, phase, t=None):
         if phase != self._phase:
             self._phase = phase
-            self.phase_log.append((phase, self._t if t is None else t))
+            self.phase_log.append((phase, float(self._t if t is None else t)))
 
     def _set_slack(self, slack: bool):
         if slack == self._f1_slack:
@@ -414,8 +435,9 @@ class PrbCycle:
             return
         th = self._y[0]
         slack = self._f1_slack
-        before = float(self._act_energy(th, *self._xi, slack))
-        after = float(self._act_energy(th, xi1, xi2, slack))
+        k = kinematics(self._p_free.geometry, th)
+        before = float(self._act_energy(th, *self._xi, slack, k))
+        after = float(self._act_energy(th, xi1, xi2, slack, k))
         self._w_act += after - before
         self._xi = (xi1, xi2)
 
@@ -470,26 +492,28 @@ class PrbCycle:
                            else actuator_force(p, k.x1, xi1) + 0.0 * th)
         out['f2_force'] = actuator_force(p, k.x2, xi2) + 0.0 * th
         out['m_tape'] = p.tape_law.moment_at(th) + 0.0 * th
+        out['z_com'] = 0.5 * (out['z_bottom'] + out['z_top'])
+        out['v_com'] = 0.5 * (out['v_bottom'] + out['v_top'])
+        out['a_com'] = 0.5 * (out['a_bottom'] + out['a_top'])
+        out['x1'], out['x2'], out['m_leaf'] = k.x1, k.x2, k.m_leaf
+        out['x1_dot'] = k.x1_d * thd
+        out['x2_dot'] = k.x2_d * thd
         return out
 
     def _sample(self, ev, i, t) -> CycleSample:
-        k = ev['k']
-        thd = float(ev['theta_dot'][i])
-        return CycleSample(
-            float(t), self._phase, bool(self._contact),
-            float(ev['theta'][i]), thd, float(ev['theta_ddot'][i]),
-            float(ev['z'][i]), float(ev['z_dot'][i]), float(ev['z_ddot'][i]),
-            float(ev['z_bottom'][i]), float(ev['v_bottom'][i]), float(ev['a_bottom'][i]),
-            float(ev['z_top'][i]), float(ev['v_top'][i]), float(ev['a_top'][i]),
-            0.5 * (float(ev['z_bottom'][i]) + float(ev['z_top'][i])),
-            0.5 * (float(ev['v_bottom'][i]) + float(ev['v_top'][i])),
-            0.5 * (float(ev['a_bottom'][i]) + float(ev['a_top'][i])),
-            float(ev['ke_vertical'][i]), float(ev['lam'][i]),
-            float(k.x1[i]), float(k.x1_d[i]) * thd, float(ev['f1_force'][i]),
-            float(k.x2[i]), float(k.x2_d[i]) * thd, float(ev['f2_force'][i]),
-            float(ev['m_tape'][i]), float(k.m_leaf[i]),
-            self._xi[0], self._xi[1], self._f1_slack, self.quasistatic,
-            float(ev['ke_total'][i]))
+        return self._build(ev, [i], [t], [self._phase])[0]
+
+    def _build(self, ev, idx, times, phases) -> list:
+        """CycleSamples for the evaluated points idx (times, phases)."""
+        n = len(ev['theta'])
+        cols = [np.broadcast_to(np.asarray(ev[key], dtype=float), (n,)).tolist()
+                for key in _NUMERIC]
+        ke = np.broadcast_to(np.asarray(ev['ke_total'], dtype=float), (n,)).tolist()
+        c, xi1, xi2 = bool(self._contact), float(self._xi[0]), float(self._xi[1])
+        slack, qs = self._f1_slack, self.quasistatic
+        return [CycleSample(float(t), ph, c, *[col[i] for col in cols], xi1, xi2, slack, qs,
+                            ke[i])
+                for i, t, ph in zip(idx, times, phases)]
 
     # -- grid ----------------------------------------------------------------------------
     def _grid(self, ta, tb):
@@ -571,24 +595,25 @@ class PrbCycle:
             return False
         th, self._qs_k = found
         new = np.array([th, 0.0, 0.0, 0.0, y[4]])
-        e_before = self._energies(y)['mechanical']
-        e_after = self._energies(new)['mechanical']
-        self._w_relax += 0.5 * (e_before - e_after)
+        both = self._energy_parts(np.column_stack([y, new]))
+        e = sum(both.values())
+        self._w_relax += float(e[0] - e[1])
         self._y = new
         return True
 
     def _static(self, ta, tb, out):
         """Samples of the unchanging (held or projected) state on (ta, tb]."""
         js = self._grid(ta, tb)
-        if len(js):
-            ev = self._evaluate(self._y.reshape(5, 1))
-            th = float(self._y[0])
-            for j in js:
-                t = j / self.sample_rate_hz
-                self._classify(t, th, True, 0.0, 0.0)
-                if j % self._ratio == 0:
-                    out.append(self._sample(ev, 0, t))
-        self._t = tb
+        ev = None
+        th = float(self._y[0])
+        for j in js:
+            t = j / self.sample_rate_hz
+            self._classify(t, th, True, 0.0, 0.0)
+            if j % self._ratio == 0:
+                if ev is None:
+                    ev = self._evaluate(self._y.reshape(5, 1))
+                out.append(self._sample(ev, 0, t))
+        self._t = float(tb)
 
     def _classify(self, t, th, contact, inertia, thd):
         """Settle / reset transitions at grid time t (no change of physics)."""
@@ -684,7 +709,7 @@ class PrbCycle:
                     raise CycleError(f'integration failed at t = {solver.t:.6f} s '
                                      f'(phase {self._phase})')
                 ta, tb = solver.t_old, solver.t
-                sol = solver.dense_output()
+                sol = _LazyDense(solver)
                 g_new = self._event_values(solver.y)
                 hit = None
                 for name, gb in g_new.items():
@@ -702,7 +727,7 @@ class PrbCycle:
                 h_next = getattr(solver, 'h_abs', None) or solver.step_size
                 if h_next:
                     self._h = float(h_next)
-                self._t, self._y = t_end, np.array(y_end, dtype=float)
+                self._t, self._y = float(t_end), np.array(y_end, dtype=float)
                 if hit:
                     n_events += 1
                     if n_events > MAX_EVENTS_PER_CALL:
@@ -725,17 +750,21 @@ class PrbCycle:
         tt = js / self.sample_rate_hz
         yy = sol(tt).reshape(5, -1)
         ev = self._evaluate(yy)
-        for i, j in enumerate(js):
-            t = float(tt[i])
-            settled = self._classify(t, float(yy[0, i]), self._contact,
-                                     float(ev['inertia'][i]), float(yy[1, i]))
-            out.append(self._sample(ev, i, t))
+        t_l, th_l, thd_l = tt.tolist(), yy[0].tolist(), yy[1].tolist()
+        in_l = np.asarray(ev['inertia'], dtype=float).tolist()
+        phases = []
+        contact = self._contact
+        for i, t in enumerate(t_l):
+            settled = self._classify(t, th_l[i], contact, in_l[i], thd_l[i])
+            phases.append(self._phase)
             if settled and self._phase in ('S1', 'S2', 'RESETTING'):
                 self._qs_k = None
                 if self._project(yy[:, i]):
+                    out.extend(self._build(ev, range(i + 1), t_l, phases))
                     self._qs = True
                     self._t = t
                     return t
+        out.extend(self._build(ev, range(len(t_l)), t_l, phases))
         return None
 
     def _apply(self, name):
@@ -901,7 +930,7 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
                    f2_heat_below: float = 0.05, f2_cool_to: float = 0.01,
                    max_time: float = 80.0, stage_timeout_tau: float = 8.0,
                    sample_rate_hz: float = 20000.0, quasistatic_rate_hz: float = 200.0,
-                   dynamic_chunk_s: float = 1e-3) -> CycleResult:
+                   dynamic_chunk_s: float = 5e-3) -> CycleResult:
     """The whole cycle with a built-in actuation schedule.
 
     Heat F1 from ``heat_f1_at`` until S2 is reached; cool F1; once xi1 < ``f2_heat_below``
