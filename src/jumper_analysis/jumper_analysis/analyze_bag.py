@@ -173,7 +173,7 @@ def write_plots(path, out_dir, traj) -> list[str]:
         if fr:
             any_act = True
             axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
-    axs[2].set_ylabel('martensite/austenite fraction')
+    axs[2].set_ylabel('thermal fraction (hot share)')
     axs[2].set_xlabel('t (s)')
     for ax in axs:
         if ax.lines:
