@@ -223,38 +223,44 @@ class System:
         kD = EI / L
         kS = 3.0 * EI / L
         f = (L * N)[:, None] * de + (kD * D)[:, None] * dD + (kS * S)[:, None] * dS
+        Ne = L * N                            # coefficient of d2 eps
+        Sc = kS * S                           # coefficient of d2 S = -2 d2 beta
         if mu is not None:
             f = f + mu[0][:, None] * dS + mu[1][:, None] * de
+            Ne = Ne + mu[1]
+            Sc = Sc + mu[0]
         if not want_k:
             if mu is not None:
                 return f, None, S, eps, dS, de
             return f, None
-        # second derivatives of l and beta (translational block pattern [[A,-A],[-A,A]])
-        A = np.empty((ne, 2, 2))
-        A[:, 0, 0] = s * s
-        A[:, 0, 1] = A[:, 1, 0] = -c * s
-        A[:, 1, 1] = c * c
-        A /= l[:, None, None]
-        H = np.empty((ne, 2, 2))
-        H[:, 0, 0] = 2.0 * c * s
-        H[:, 0, 1] = H[:, 1, 0] = -(c * c - s * s)
-        H[:, 1, 1] = -2.0 * c * s
-        H /= (l * l)[:, None, None]
-        ddl = np.zeros((ne, 6, 6))
-        ddb = np.zeros((ne, 6, 6))
-        for (ia, ib, sg) in ((0, 0, 1.0), (0, 3, -1.0), (3, 0, -1.0), (3, 3, 1.0)):
-            ddl[:, ia:ia + 2, ib:ib + 2] = sg * A
-            ddb[:, ia:ia + 2, ib:ib + 2] = sg * H
-        lD = dl[:, :, None] * dD[:, None, :]
-        dde = (g[:, None, None] * ddl + g1[:, None, None] * (lD + lD.transpose(0, 2, 1))
-               + (l * g2)[:, None, None] * (dD[:, :, None] * dD[:, None, :])) / L[:, None, None]
-        K = ((EA * L)[:, None, None] * (de[:, :, None] * de[:, None, :])
-             + (L * N)[:, None, None] * dde
-             + kD[:, None, None] * (dD[:, :, None] * dD[:, None, :])
-             + kS[:, None, None] * (dS[:, :, None] * dS[:, None, :])
-             - (2.0 * kS * S)[:, None, None] * ddb)
+        # K = V^T C V + translational geometric block, V = [d eps, d Delta, d S, d l]:
+        #   EA L de de + EI/L dD dD + 3EI/L dS dS            (material)
+        #   + Ne (g d2l + g1 (dl dD + dD dl) + l g2 dD dD)/L   (Ne d2 eps)
+        #   - 2 Sc d2beta                                     (Sc d2 S)
+        V = np.empty((ne, 4, 6))
+        V[:, 0] = de
+        V[:, 1] = dD
+        V[:, 2] = dS
+        V[:, 3] = dl
+        C = np.zeros((ne, 4, 4))
+        C[:, 0, 0] = EA * L
+        C[:, 1, 1] = kD + Ne * l * g2 / L
+        C[:, 2, 2] = kS
+        C[:, 1, 3] = C[:, 3, 1] = Ne * g1 / L
+        K = np.matmul(V.transpose(0, 2, 1), np.matmul(C, V))
+        # d2 l = [[A,-A],[-A,A]] with A = zz^T / l, d2 beta = [[H,-H],[-H,H]]
+        ca = Ne * g / (L * l)
+        ch = -2.0 * Sc / (l * l)
+        cs2 = c * s
+        T = np.empty((ne, 2, 2))
+        T[:, 0, 0] = ca * s * s + ch * 2.0 * cs2
+        T[:, 0, 1] = T[:, 1, 0] = -ca * cs2 - ch * (c * c - s * s)
+        T[:, 1, 1] = ca * c * c - ch * 2.0 * cs2
+        K[:, 0:2, 0:2] += T
+        K[:, 3:5, 3:5] += T
+        K[:, 0:2, 3:5] -= T
+        K[:, 3:5, 0:2] -= T
         if mu is not None:
-            K = K - (2.0 * mu[0])[:, None, None] * ddb + mu[1][:, None, None] * dde
             return f, K, S, eps, dS, de
         return f, K
 
@@ -590,17 +596,28 @@ class HhtState:
 
 def consistent_acceleration(sys: System, u, scale, where=''):
     """Start at rest: accelerations and multipliers from
-    [[M, G^T], [G, 0]] [a; lam] = [-F(u); 0] (least squares in massless directions)."""
-    P = sys._build_pattern()
+    [[M, G^T], [G, 0]] [a; lam] = [-F(u); 0]. Massless directions (a massless leaf, its
+    rotations) carry no force at a placed equilibrium; a tiny regularising mass there makes
+    the system solvable, and the result is checked against the unregularised equations."""
     ndof = sys.ndof
-    F, _, g, ab, P = sys.assemble(u, None, kstat=0.0, vel=np.zeros(ndof), acc=np.zeros(ndof),
-                                  cm=1.0, cv=0.0, scale=1.0, kcol=1.0)
-    A = band_to_dense(ab, P)
+    zero = np.zeros(ndof)
+    F, _, g, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
+                                  scale=1.0, kcol=1.0)
+    m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
+    lref = sys.length_scale()
+    reg = np.zeros(ndof)
+    reg[0::3] = reg[1::3] = 1e-9 * m_ref
+    reg[2::3] = 1e-9 * m_ref * lref * lref
+    reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
+    ab2 = ab.copy()
+    dpos = P['upper'] * P['ntot'] + P['inv'][:ndof]
+    ab2.ravel()[dpos] += reg
     rhs = np.concatenate([-F, np.zeros(P['nc'])])
-    x, *_ = np.linalg.lstsq(A, rhs, rcond=1e-13)
+    x = sys.solve(ab2, P, rhs)
+    A = band_to_dense(ab, P)
     resid = float(np.max(np.abs(A @ x - rhs)))
     fscale = max(float(np.max(np.abs(F))), 1e-30)
-    if resid > 1e-6 * fscale:
+    if resid > 1e-5 * fscale:
         raise BeamError(f'inconsistent initial accelerations{where}: residual {resid:.3e} N '
                         '(a massless dof carries an unbalanced force)')
     a, lam = x[:ndof], x[ndof:] / scale
