@@ -84,6 +84,10 @@ class BeamStructure:
         return self.theta0 + u[3 * self.top + 2]
 
 
+def _zero(x):
+    return 0.0
+
+
 def _mass_model_check(mass_model):
     if mass_model not in ('simplified', 'distributed'):
         raise ValueError(f"mass_model must be 'simplified' or 'distributed', got {mass_model!r}")
@@ -129,10 +133,10 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     spring = desc.actuation.niti
     l0 = spring.unstretched_length
     if case == 'with':
-        fF, fK, fE = (lambda x: niti.cold_force(spring, x), lambda x: niti.cold_stiffness(spring, x),
-                      lambda x: niti.cold_energy(spring, x))
+        fF, fK, fE = [lambda x, law=law: law(spring, x)
+                      for law in (niti.cold_force, niti.cold_stiffness, niti.cold_energy)]
     else:
-        fF = fK = fE = (lambda x: 0.0)
+        fF = fK = fE = _zero
     points, springs, pcs, rot_cs, foot_cs, lcs = {}, [], [], [], [], []
     leaf_nodes = []
     for k, sx in enumerate(sides):
@@ -230,7 +234,8 @@ def place_structure(st: BeamStructure, theta: float, *, load_steps: int = 10):
         th = st.theta0 + (theta - st.theta0) * k / load_steps
         for c in st.rotation_constraints:
             # bottom: theta = th0 - side r ; top: theta = th0 + side r
-            c.value = (st.theta0 - th) * c.side if c.which == 'bottom' else (th - st.theta0) * c.side
+            sign = 1.0 if c.which == 'bottom' else -1.0
+            c.value = sign * (st.theta0 - th) * c.side
         u, lam, _ = sys.solve_static(u, lam, where=f' in the placement (load step {k}, '
                                                f'theta {math.degrees(th):.3f} deg)')
     return u, lam
