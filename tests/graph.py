@@ -283,13 +283,15 @@ class Probe:
 # ------------------------------------------------------------------------------------------
 # The jumper graph: start, watch, read results
 # ------------------------------------------------------------------------------------------
-#: Short thermal time constants (sim s) for tests, demo and bench: a full cycle in a few
-#: simulated seconds. The structure's parameters stay the paper's.
-FAST_THERMAL = {'actuators': {'heating_time_constant_s': 0.2,
-                              'cooling_time_constant_s': 0.3}}
+#: Test/demo/bench design: short thermal time constants (sim s) and a stronger structural
+#: damping after landing, so a full cycle takes a few simulated seconds. The snap itself is
+#: undamped (F1 slack) and the paper's structure is unchanged: jump metrics do not move.
+FAST_CYCLE = {'actuators': {'heating_time_constant_s': 0.2,
+                            'cooling_time_constant_s': 0.3},
+              'full_cycle': {'structural_damping_ratio': 0.2}}
 
 
-def write_description(path, tree: dict = FAST_THERMAL) -> Path:
+def write_description(path, tree: dict = FAST_CYCLE) -> Path:
     """A partial description YAML (applied on top of the default) for every node."""
     import yaml
     path = Path(path)

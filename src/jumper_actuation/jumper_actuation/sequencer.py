@@ -155,11 +155,14 @@ class Sequencer:
                 return self._fault(f'{what} timed out: {result} after {limit:g} s sim time')
         return self._progress()
 
-    def call_result(self, command: Command, ok: bool, reason: str = '') -> tuple:
-        """Outcome of a command the node executed (a timeout is ok=False)."""
+    def call_result(self, command: Command, ok: bool, reason: str = '',
+                    issued_in: str | None = None) -> tuple:
+        """Outcome of a command the node executed (a timeout is ok=False); ``issued_in``:
+        the state the command was issued in (default: the current one)."""
         if ok or self.state == FAULT:
             return ()
-        if command.kind == 'set_heating' and not command.value and self.state == WAITING:
+        if command.kind == 'set_heating' and not command.value \
+                and (issued_in or self.state) == WAITING:
             return ()   # switching off at start-up / after clear_fault: best effort
         return self._fault(f'{command.kind} {command.target} failed: {reason}'.replace(
             '  ', ' '))

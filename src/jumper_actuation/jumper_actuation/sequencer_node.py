@@ -116,12 +116,13 @@ def make_node():
             else:
                 client = self.release
                 req = self.msgs['Trigger'].Request()
+            issued_in = self.seq.state
             if not client.service_is_ready():
                 self._run(self.seq.call_result(cmd, False, f'service {client.srv_name} '
-                                                           'not available'))
+                                                           'not available', issued_in))
                 return
             future = client.call_async(req)
-            entry = [future, cmd, self._wall() + self.call_timeout]
+            entry = [future, cmd, self._wall() + self.call_timeout, issued_in]
             self.pending.append(entry)
             future.add_done_callback(lambda f, e=entry: self._on_done(e))
 
@@ -129,14 +130,14 @@ def make_node():
             if entry not in self.pending:
                 return                             # already timed out
             self.pending.remove(entry)
-            future, cmd, _ = entry
+            future, cmd, _, issued_in = entry
             try:
                 res = future.result()
             except Exception as exc:  # noqa: BLE001 - reported as a failed call
-                self._run(self.seq.call_result(cmd, False, str(exc)))
+                self._run(self.seq.call_result(cmd, False, str(exc), issued_in))
                 return
             ok = bool(getattr(res, 'success', False))
-            self._run(self.seq.call_result(cmd, ok, getattr(res, 'message', '')))
+            self._run(self.seq.call_result(cmd, ok, getattr(res, 'message', ''), issued_in))
 
         def _publish_state(self):
             """Publish every transition since the last call, in order."""
@@ -215,12 +216,12 @@ def make_node():
         def _on_tick(self):
             wall = self._wall()
             for entry in list(self.pending):
-                future, cmd, deadline = entry
+                future, cmd, deadline, issued_in = entry
                 if wall > deadline and not future.done():
                     self.pending.remove(entry)
                     future.cancel()
                     self._run(self.seq.call_result(
-                        cmd, False, f'timed out after {self.call_timeout:g} s'))
+                        cmd, False, f'timed out after {self.call_timeout:g} s', issued_in))
             self._run(self.seq.tick(self._sim(), wall))
 
     return SequencerNode()

@@ -29,7 +29,7 @@ NAMES = ('f1', 'f2_left', 'f2_right')
 PARAMS = (
     Param('description_file', '', 'partial or full description YAML (\'\' = default)',
           read_only=True),
-    Param('publish_rate_hz', 200.0, 'sim-time rate of fraction and state', low=1.0,
+    Param('publish_rate_hz', 400.0, 'sim-time rate of fraction and state', low=1.0,
           high=10000.0),
     Param('heartbeat_rate_hz', 10.0, 'steady-clock rate of the liveness heartbeat',
           low=1.0, high=1000.0),

@@ -176,3 +176,18 @@ def test_switch_off_failure_while_waiting_is_tolerated():
     seq = Sequencer()
     assert seq.call_result(Command('set_heating', 'f1', False), False, 'no service') == ()
     assert seq.state == WAITING
+
+
+def test_late_failure_of_a_clear_fault_switch_off_is_tolerated():
+    seq = ready()
+    seq.call_result(Command('set_heating', 'f1', True), False, 'timeout')
+    answer = seq.clear_fault()
+    alive(seq, 0.1, {d: 0.0 for d in DRIVERS})
+    seq.tick(0.0, 0.1)
+    assert seq.state == READY_S1
+    seq.request_snap()
+    # the switch-off sent on clear_fault times out later (a stale driver endpoint)
+    assert seq.call_result(answer.commands[0], False, 'timed out', issued_in=WAITING) == ()
+    assert seq.state == SNAPPING
+    assert seq.call_result(Command('set_heating', 'f1', True), False, 'timed out') != ()
+    assert seq.state == FAULT

@@ -157,8 +157,9 @@ def make_node():
 
         def _publish_jump(self, result):
             det = self.detector
-            span = result.liftoff_time_s - det.release_time
-            expected = int(math.floor(span * self.rate + 1e-6)) + 1
+            # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
+            expected = (math.floor(result.liftoff_time_s * self.rate + 1e-6)
+                        - math.ceil(det.release_time * self.rate - 1e-6) + 1)
             extra = dict(case=self.case, release_time_s=float(det.release_time),
                          snap=self.snap_key[0],
                          snap_samples_received=self.snap_rows - 1,

@@ -36,7 +36,7 @@ CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corn
 TICK_S = 0.001                 # wall period of the stepping timer
 DYNAMIC_CHUNK_S = 0.005        # sim s per tick at realtime_factor 0, dynamic phases
 QUASISTATIC_CHUNK_S = 0.05     # sim s per tick at realtime_factor 0, quasistatic phases
-MAX_DRIVER_LAG_S = 0.02        # sim s the model may run ahead of a live driver's clock
+MAX_DRIVER_LAG_S = 0.01        # sim s the model may run ahead of a live driver's clock
 DRIVER_ALIVE_S = 0.5           # wall s since a driver's last heartbeat/state: live
 MAX_LAG_S = 0.05               # wall s the sim may fall behind before it drops real time
 
@@ -101,6 +101,16 @@ class CycleBackend:
     def advance(self, t_target, xi1, xi2):
         return self.cycle.advance(t_target, xi1, xi2)
 
+    @property
+    def snap_onset(self) -> float:
+        """Backend time of the latest snap onset (release or tape unlock), nan if none."""
+        return float(getattr(self.cycle, 'snap_onset_time', float('nan')))
+
+    def grid_time(self, t) -> float:
+        """The first time of the sample grid at or after t."""
+        r = self.cycle.sample_rate_hz
+        return math.ceil(t * r - 1e-6) / r
+
 
 class ReplayBackend:
     """A precomputed snap trajectory (beam model, paper mode): held until release, then the
@@ -121,6 +131,13 @@ class ReplayBackend:
         self.index = 0
         self.phase = 'S1'
         self._next_hold = 0.0
+
+    @property
+    def snap_onset(self) -> float:
+        return float('nan') if self.released_at is None else self.released_at
+
+    def grid_time(self, t) -> float:
+        return t
 
     def release(self):
         if self.released_at is not None:
@@ -190,7 +207,8 @@ def make_backend(desc, model, start, case, rate, qs_rate):
         except ImportError:
             raise ParameterError("model 'beam' is not available in this build "
                                  '(jumper_sim_node.beam missing)') from None
-        traj = simulate_beam_snap(desc, case, sample_rate_hz=rate).trajectory
+        traj = simulate_beam_snap(desc, case, gravity=desc.environment.gravity,
+                                  sample_rate_hz=rate).trajectory
         return ReplayBackend(traj, qs_rate), traj
     try:
         return CycleBackend(desc, start, case, rate, qs_rate), None
@@ -376,7 +394,9 @@ def make_node():
         def _on_reset(self, _req, res):
             t = self.now()
             self.backend.reset()
-            self.offset = t - self.backend.t
+            # keep the sample grid absolute (k / publish_rate_hz) and /clock monotonic
+            rate = self.p['publish_rate_hz']
+            self.offset = math.ceil((t - self.backend.t) * rate - 1e-6) / rate
             self.release_time = None
             self.left_s1 = False
             self.last_sample = None
@@ -413,6 +433,12 @@ def make_node():
                 res.message = f'release refused: already released (phase {self.phase})'
                 return res
             try:
+                # release on the sample grid, so the snap is sampled at release + k / rate
+                t_grid = self.backend.grid_time(self.backend.t)
+                if t_grid > self.backend.t:
+                    held = self.backend.advance(t_grid, self.fractions['f1'], self._xi2())
+                    if held:
+                        self._publish_samples(held)
                 self.backend.release()
             except Exception as exc:  # noqa: BLE001 - the model's own refusal
                 res.message = f'release refused: {exc}'
@@ -456,9 +482,8 @@ def make_node():
                 if wall - self.clock_wall > 0.02:   # waiting on a driver: remind it
                     self._publish_clock()
                 return
-            xi2 = 0.5 * (self.fractions['f2_left'] + self.fractions['f2_right'])
             try:
-                samples = self.backend.advance(target, self.fractions['f1'], xi2)
+                samples = self.backend.advance(target, self.fractions['f1'], self._xi2())
             except Exception as exc:  # noqa: BLE001 - keep the node alive, say why
                 self.get_logger().error(f'model step failed at t = {self.now():.6f} s: '
                                         f'{exc}; pausing (reset_simulation to recover)')
@@ -483,6 +508,10 @@ def make_node():
                     except ValueError:
                         pass
 
+        def _xi2(self) -> float:
+            """The symmetric half model has one F2: the mean of F2 left and right."""
+            return 0.5 * (self.fractions['f2_left'] + self.fractions['f2_right'])
+
         def _on_driver_state(self, driver, stamp_s, wall):
             self.driver_seen[driver] = wall
             self.driver_time[driver] = max(self.driver_time.get(driver, 0.0), stamp_s)
@@ -491,9 +520,11 @@ def make_node():
             # the snap starts where the model's phase first leaves S1 (s1 mode); in paper
             # mode at the release call
             if self.release_time is None and samples[0].phase == 'SNAPPING':
-                prev = self.last_sample
-                self.release_time = self.offset + (prev.t if prev is not None
-                                                   else samples[0].t)
+                onset = self.backend.snap_onset
+                if not math.isfinite(onset):
+                    prev = self.last_sample
+                    onset = prev.t if prev is not None else samples[0].t
+                self.release_time = self.offset + onset
                 self.snap_count += 1
                 self._publish_info()
             rows = sample_rows(samples, self.offset)

@@ -1,0 +1,106 @@
+"""Full cycle through the node graph (start s1: the sequencer heats F1 to snap and both F2
+to reset), refused calls, and a driver killed mid-reset."""
+from __future__ import annotations
+
+import pytest
+
+import graph as G
+
+pytestmark = pytest.mark.integration
+
+CYCLE_STATES = ['READY_S1', 'SNAPPING', 'COOLING_F1', 'READY_S2', 'RESETTING', 'COOLING_F2',
+                'READY_S1']
+
+
+def _in_order(seq, wanted):
+    """True if ``wanted`` occurs in ``seq`` as a subsequence (in order)."""
+    it = iter(seq)
+    return all(any(x == w for x in it) for w in wanted)
+
+
+@pytest.fixture
+def jumper(graph, probe, tmp_path):
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    seen = G.watch(probe)
+    G.start_jumper(graph, desc, start='s1', case='with')
+    G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
+    return graph, probe, seen
+
+
+def _state(seen):
+    return seen['state'][-1]
+
+
+def test_full_cycle_states_and_phases_in_order(jumper):
+    graph, probe, seen = jumper
+    n0 = len(seen['state'])
+    ans = probe.trigger('/jumper/snap')
+    assert ans.success, ans.message
+    probe.wait_for(lambda: seen['jump'], 30.0, '/jumper/jump')
+    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
+    ans = probe.trigger('/jumper/reset')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'READY_S1', 90.0, graph)
+    assert seen['state'][n0 - 1:] == CYCLE_STATES
+    assert _in_order(seen['phase'], ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
+                                     'RESETTING', 'S1'])
+    jump = seen['jump'][-1]
+    assert jump['model'] == 'prb' and jump['case'] == 'with'
+    assert 0.0 < jump['transition_time_s'] < 0.05
+    assert jump['jump_height_com_m'] < jump['jump_height_eq17_m']
+    assert jump['snap_samples_received'] == jump['snap_samples_expected']
+
+
+def test_refused_calls_change_nothing(jumper):
+    graph, probe, seen = jumper
+    n_states = len(seen['state'])
+    ans = probe.trigger('/jumper/reset')                 # reset in S1
+    assert not ans.success and 'S1' in ans.message
+    assert len(seen['state']) == n_states and _state(seen) == 'READY_S1'
+    ans = probe.trigger('/jumper/sim/release')           # release outside paper mode
+    assert not ans.success and 'paper' in ans.message
+    ans = probe.trigger('/jumper/snap')
+    assert ans.success, ans.message
+    ans = probe.trigger('/jumper/snap')                  # snap twice
+    assert not ans.success and ans.message
+    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
+    n_states = len(seen['state'])
+    ans = probe.trigger('/jumper/snap')                  # snap in S2
+    assert not ans.success and 'S2' in ans.message
+    assert len(seen['state']) == n_states
+    ans = probe.trigger('/jumper/reset')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'RESETTING', 10.0, graph)
+    n_states = len(seen['state'])
+    ans = probe.trigger('/jumper/snap')                  # snap during reset
+    assert not ans.success and 'RESETTING' in ans.message
+    ans = probe.trigger('/jumper/sequencer/clear_fault')  # no fault to clear
+    assert not ans.success
+    assert seen['state'][n_states - 1:] == ['RESETTING']
+
+
+def test_driver_killed_mid_reset_faults_then_recovers(jumper, tmp_path):
+    graph, probe, seen = jumper
+    assert probe.trigger('/jumper/snap').success
+    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
+    assert probe.trigger('/jumper/reset').success
+    G.wait_state(probe, seen, 'RESETTING', 10.0, graph)
+    graph.procs['f2_left'].popen.kill()                  # SIGKILL: no goodbye
+    graph.procs['f2_left'].popen.wait(5.0)
+    graph.stop('f2_left')
+    # FAULT within 1 s (heartbeat timeout 0.5 s wall): the wait's own bound
+    G.wait_state(probe, seen, 'FAULT', 1.0)
+    assert 'f2_left' in seen['status'][-1][1]
+    ans = probe.trigger('/jumper/snap')
+    assert not ans.success and 'FAULT' in ans.message
+    # recovery: driver back, clear the fault, reset the simulation
+    graph.start('f2_left', {'description_file': str(tmp_path / 'fast.yaml')})
+    ans = probe.trigger('/jumper/sequencer/clear_fault')
+    assert ans.success, ans.message
+    ans = probe.trigger('/jumper/sim/reset_simulation')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
+    assert seen['phase'][-1] == 'S1'
+    ans = probe.trigger('/jumper/snap')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'SNAPPING', 5.0, graph)
