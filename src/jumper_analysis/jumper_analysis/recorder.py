@@ -19,7 +19,8 @@ rosbags, through :class:`jumper_analysis.bag_io.BagWriter`.
 * Stop: SIGINT, SIGTERM or the ``/jumper/recorder/stop`` service (std_srvs/Trigger). The
   recorder then drains what is already delivered (until the subscriptions are quiet for
   ``drain_quiet_s``, at most ``drain_max_s``), closes the bag, logs the per-topic counts
-  and prints ``bag: <path>``.
+  and prints ``bag: <path>``. Once every subscribed topic has a matched publisher it prints
+  ``ready: <n> topics matched`` (what :func:`demo_recording` waits for).
 * An output directory that cannot be written: one line on stderr, exit 2. An I/O error
   while recording (full disk): logged, writing stops, the bag is closed at once with what
   the last complete chunk held (readable, counts equal to metadata.yaml), exit 1 on stop.
@@ -160,6 +161,7 @@ def _make_node(rclpy_mod):
             self.bag.start()
             self.stop_requested = threading.Event()
             self.subs = {}
+            self.ready = False
             self.received = {}
             self.last_t = {}
             self.clock_ns = 0
@@ -181,6 +183,13 @@ def _make_node(rclpy_mod):
             return resp
 
         def discover(self):
+            self._subscribe_new()
+            live = [s for s in self.subs.values() if s is not None]
+            if not self.ready and live and all(s.get_publisher_count() > 0 for s in live):
+                self.ready = True
+                print(f'ready: {len(live)} topics matched', flush=True)
+
+        def _subscribe_new(self):
             import importlib
             QoSProfile, History, Rel, Dur = self._qos
             for name, types in self.get_topic_names_and_types():
@@ -247,6 +256,30 @@ def _make_node(rclpy_mod):
             return 1 if self.bag.error else 0
 
     return RecorderNode
+
+
+def demo_recording(graph, run_dir, output_dir='bags', label='demo', timeout=30.0):
+    """Hook for scripts/demo.py (``EXTRA_PROCESSES``): start the recorder in the demo's
+    graph (stopped with it, which closes the bag), wait until it has matched every topic
+    then up, and print the bag's path. Returns the path."""
+    out = Path(output_dir).resolve()
+    rec = graph.start('recorder', {'output_dir': str(out), 'label': label},
+                      package='jumper_analysis', exe='recorder')
+    deadline = time.monotonic() + timeout
+    path = None
+    while time.monotonic() < deadline and rec.alive():
+        text = rec.output()
+        for line in text.splitlines():
+            if line.startswith('recording to '):
+                path = line[len('recording to '):].strip()
+        if path and '\nready: ' in text:
+            break
+        time.sleep(0.05)
+    if not path or not rec.alive():
+        raise RuntimeError(f'recorder did not start: {rec.output()[-500:]}')
+    print(f'recording the run to bag {path} (closed when the demo stops; '
+          f'analyze with: ros2 run jumper_analysis analyze_bag {path})', flush=True)
+    return path
 
 
 def main(argv=None) -> int:
