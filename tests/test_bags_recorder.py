@@ -216,3 +216,17 @@ def test_recorder_full_disk_keeps_a_readable_bag(installed, dds, tmp_path):
     counts = bag_io.open_bag(bag).counts          # validated against metadata.yaml
     assert bag_io.mcap_counts(bag) == counts
     assert 400 < counts['/jumper/kinematics'] < sent
+
+
+def test_demo_recording_hook(installed, dds, tmp_path, capsys):
+    """scripts/demo.py's hook: starts the recorder in a Graph, returns once it has matched
+    every topic (so nothing published afterwards is missed), prints the bag's path."""
+    from jumper_analysis import bag_io
+    from jumper_analysis.recorder import demo_recording
+    with Graph(tmp_path / 'logs') as g, Probe('pub_demo') as probe:
+        pubs, run = _publish_run(probe)
+        path = demo_recording(g, tmp_path, output_dir=str(tmp_path / 'bags'))
+        assert f'recording the run to bag {path}' in capsys.readouterr().out
+        run()
+        assert g.stop('recorder', timeout=30) == 0
+    assert bag_io.open_bag(path).counts == EXPECTED
