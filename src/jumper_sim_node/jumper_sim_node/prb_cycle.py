@@ -569,13 +569,20 @@ class PrbCycle:
         if not kq > 0.0:
             return None
         th = th0
+        q = float(_q(p, th, xi1, xi2, f1))
         for _ in range(12):
-            q = float(_q(p, th, xi1, xi2, f1))
-            if abs(q) < 1e-11 * self._m_ref:
+            if abs(q) < 1e-9 * self._m_ref:
                 break
-            th = th + q / kq
+            step = q / kq
+            th = th + step
             if abs(th - th0) > 10 * QS_MAX_SHIFT:
                 return None
+            q_new = float(_q(p, th, xi1, xi2, f1))
+            if abs(step) > 1e-9:
+                k_sec = -(q_new - q) / step          # secant update of the stiffness
+                if k_sec > 0.0:
+                    kq = k_sec
+            q = q_new
         else:
             return None
         if abs(th - th0) > QS_MAX_SHIFT:
@@ -594,6 +601,8 @@ class PrbCycle:
             self._qs_k = None
             return False
         th, self._qs_k = found
+        if th == y[0] and y[1] == 0.0 and y[3] == 0.0:
+            return True                       # already on the equilibrium
         new = np.array([th, 0.0, 0.0, 0.0, y[4]])
         both = self._energy_parts(np.column_stack([y, new]))
         e = sum(both.values())
