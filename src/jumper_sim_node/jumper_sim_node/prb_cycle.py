@@ -726,7 +726,7 @@ class PrbCycle:
                     if ga is not None and self._crossed(name, ga, gb):
                         te = self._locate(sol, name, ta, tb, ga)
                         if hit is None or te < hit[1]:
-                            hit = (name, te)
+                            hit = (name, te, ga < 0.0)
                 t_end = hit[1] if hit else tb
                 y_end = sol(t_end) if hit else solver.y.copy()
                 t_qs = self._process(sol, ta, t_end, out)
@@ -742,7 +742,7 @@ class PrbCycle:
                     if n_events > MAX_EVENTS_PER_CALL:
                         raise CycleError(f'more than {MAX_EVENTS_PER_CALL} events in one '
                                          f'advance near t = {self._t:.6f} s (chattering)')
-                    self._apply(hit[0])
+                    self._apply(hit[0], hit[2])
                     break
                 g_prev = g_new
                 if solver.status == 'finished':
@@ -776,11 +776,12 @@ class PrbCycle:
         out.extend(self._build(ev, range(len(t_l)), t_l, phases))
         return None
 
-    def _apply(self, name):
-        """The event at self._t (state self._y): change mode, phase, ledger."""
+    def _apply(self, name, rising=True):
+        """The event at self._t (state self._y): change mode, phase, ledger. ``rising``:
+        the event function was negative before the crossing."""
         if isinstance(name, tuple):
             r = self.kinks[name[1]]
-            up = self._y[0] > r
+            up = rising
             kind = 'tape_breakpoint'
             if r == self.lock_rotation:
                 kind = 'tape_unlock' if up else 'tape_lock'

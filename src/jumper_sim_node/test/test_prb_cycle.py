@@ -284,3 +284,25 @@ def test_samples_to_trajectory():
     assert np.allclose(tr.z_com, 0.5 * (tr.z_bottom + tr.z_top))
     ke = M * (tr.v_bottom ** 2 + tr.v_top ** 2)
     assert np.allclose(tr.ke_vertical, ke, rtol=1e-12)
+
+
+def test_node_style_stepping_snaps_from_the_quasistatic_approach():
+    """1 ms chunks with the thermal law (the simulator node's use): the approach to the
+    peak is projected quasistatically, then integrated; the tape unlocks going up."""
+    from jumper_actuation import niti
+    c = PrbCycle(D, case='with')
+    xi1, sp = 0.0, D.actuation.niti
+    seen_qs_heating = False
+    for i in range(1, 501):
+        t = i * 1e-3
+        xi1 = niti.advance_fraction(xi1, t > 0.1, 1e-3, sp)
+        c.advance(t, xi1, 0.0)
+        seen_qs_heating |= (c.quasistatic and xi1 > 0.2)
+        if c.phase == 'AIRBORNE':
+            break
+    assert seen_qs_heating
+    assert [p for p, _ in c.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE']
+    names = [e['name'] for e in c.events]
+    assert names[:4] == ['tape_unlock', 'snap_onset', 'tape_breakpoint', 'f1_slack']
+    assert 'tape_lock' not in names
+    assert c.ledger['relative_residual'] < 1e-6
