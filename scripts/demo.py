@@ -1,23 +1,197 @@
 #!/usr/bin/env python3
-"""`make demo`: the main job. Prints the design description summary (the node graph demo
-replaces this as it lands)."""
+"""`make demo`: the main job. Starts the node graph (sim, three SMA drivers, sequencer,
+analysis) from the installed executables, runs one full cycle through the services
+(snap: heat F1 -> jump -> S2; reset: heat both F2 -> S1), prints the jump result beside the
+report's twin row, writes PNG plots of the run into ``out/demo-<time>/`` and stops every
+process it started (process groups, also on error or Ctrl-C).
+
+Hook for more processes (e.g. a bag recorder): append a function ``f(graph, run_dir)`` to
+``EXTRA_PROCESSES``; it runs after the graph is up and before the cycle starts, and whatever
+it starts with ``graph.start(...)`` is stopped with the rest.
+
+The run uses the default design with short thermal time constants and stronger damping
+after landing (tests/graph.py FAST_CYCLE), so the cycle takes a few simulated seconds.
+"""
 from __future__ import annotations
 
-import subprocess
+import argparse
+import json
 import sys
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / 'tests'))
+
+import graph as G  # noqa: E402  (the launch-free harness shared with the tests)
+
+#: Functions f(graph, run_dir) that start extra processes (recording, ...).
+EXTRA_PROCESSES: list = []
+
+KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
+        'peak_contact_force_n')
 
 
-def run(pkg: str, exe: str, *args: str) -> int:
-    path = REPO / 'install' / pkg / 'lib' / pkg / exe
-    print(f'$ ros2 run {pkg} {exe} {" ".join(args)}'.rstrip(), flush=True)
-    return subprocess.call([str(path), *args])
+def start_extra_processes(graph, run_dir: Path) -> None:
+    for hook in EXTRA_PROCESSES:
+        hook(graph, run_dir)
 
 
-def main() -> int:
-    return run('jumper_description', 'describe')
+def collect_run(probe):
+    """Subscriptions for the plots: kinematic rows, fractions and the state timelines."""
+    import numpy as np
+    from std_msgs.msg import Float64, Float64MultiArray
+    from jumper_description.ros_params import qos_stream
+    clock = {'t': 0.0}
+    rows = probe.collect('/jumper/kinematics', Float64MultiArray, qos_stream(),
+                         lambda m: np.asarray(m.data, dtype=float).reshape(-1, 12))
+
+    def stamp_last(rows_list):
+        if rows_list:
+            clock['t'] = float(rows_list[-1][-1, 0])
+        return clock['t']
+
+    fractions = {d: probe.collect(f'/jumper/{d}/fraction', Float64, 50,
+                                  lambda m, r=rows: (stamp_last(r), m.data))
+                 for d in ('f1', 'f2_left', 'f2_right')}
+    return rows, fractions, lambda: stamp_last(rows)
+
+
+def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from jumper_analysis.jump_metrics import contact_force_eq15, contact_force_momentum
+    from jumper_description.description import load_description
+    from jumper_sim_node.trajectory import Trajectory
+
+    data = np.vstack(rows)
+    data = data[np.argsort(data[:, 0], kind='stable')]
+    d = load_description(str(desc_file))
+    traj = Trajectory.from_stream_rows(
+        data, model='prb', case='with', total_mass=d.masses.total,
+        corner_mass=d.masses.lumped, gravity=d.environment.gravity,
+        eq15_factor=d.tape.length / (d.tape.length + 2.0 * d.corner.l2))
+    t = traj.t
+    out = []
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    for name in ('z_bottom', 'z_top', 'z_com'):
+        ax[0].plot(t, 1e3 * getattr(traj, name), label=name)
+    ax[0].set_ylabel('height above ground (mm)')
+    ax[0].legend()
+    ax[0].set_title('full cycle through the node graph (/jumper/kinematics)')
+    for name, series in fractions.items():
+        if series:
+            s = np.array(series)
+            ax[1].plot(s[:, 0], s[:, 1], label=f'{name} fraction')
+    ax[1].set_xlabel('sim time (s)')
+    ax[1].set_ylabel('transformation fraction')
+    for label, t0 in timeline:
+        ax[1].axvline(t0, color='0.8', lw=0.8)
+        ax[1].text(t0, 1.02, label, rotation=90, fontsize=7, va='bottom')
+    ax[1].legend(loc='center right')
+    fig.tight_layout()
+    path = run_dir / 'cycle.png'
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    out.append(path)
+
+    if jump:
+        t0 = jump['release_time_s']
+        t1 = jump['liftoff_time_s']
+        sel = (t >= t0 - 0.002) & (t <= t1 + 0.003)
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        ax.plot(1e3 * (t[sel] - t0), contact_force_momentum(traj)[sel],
+                label='ground force per foot (momentum balance)')
+        ax.plot(1e3 * (t[sel] - t0), contact_force_eq15(traj)[sel], label='Eq. 15 R')
+        ax.axvline(1e3 * (t1 - t0), color='k', ls='--', lw=0.8, label='liftoff')
+        ax.axhline(0.0, color='0.6', lw=0.6)
+        ax.set_xlabel('time from snap onset (ms)')
+        ax.set_ylabel('force (N)')
+        ax.set_title('contact force during the snap')
+        ax.legend()
+        fig.tight_layout()
+        path = run_dir / 'snap_contact_force.png'
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        out.append(path)
+    return out
+
+
+def print_table(jump: dict, ref: dict) -> None:
+    print()
+    print('jump result (/jumper/jump, start s1: F1 heated until the tape buckles)')
+    print(f'{"quantity":<24} {"node graph":>14} {"report twin row":>16}')
+    for key in KEYS:
+        print(f'{key:<24} {jump[key]:>14.6g} {ref.get(key, float("nan")):>16.6g}')
+    print('report twin row = paper-mode snap (released at rest, F1 slack) with gravity, '
+          'the same jump_metrics on the same 20 kHz grid')
+    print(f'samples received during the snap: {int(jump["snap_samples_received"])} of '
+          f'{int(jump["snap_samples_expected"])}')
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog='demo', description=__doc__.splitlines()[0])
+    parser.add_argument('--out', default=str(REPO / 'out'), help='parent folder of the run')
+    parser.add_argument('--timeout', type=float, default=180.0,
+                        help='wall seconds allowed for each step of the cycle')
+    args = parser.parse_args(argv)
+    run_dir = Path(args.out) / time.strftime('demo-%Y%m%d-%H%M%S')
+    run_dir.mkdir(parents=True, exist_ok=True)
+    env = G.setup_environment(log_dir=str(run_dir / 'ros_log'))
+    print(f'run folder {run_dir} (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]})', flush=True)
+    desc_file = G.write_description(run_dir / 'design.yaml')
+    graph = G.Graph(run_dir / 'nodes')
+    probe = None
+    try:
+        probe = G.Probe('demo')
+        seen = G.watch(probe)
+        rows, fractions, sim_now = collect_run(probe)
+        G.start_jumper(graph, desc_file, start='s1', case='with')
+        print('started: ' + ', '.join(f'{k} (pid {p.pid})' for k, p in graph.procs.items()),
+              flush=True)
+        G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+        start_extra_processes(graph, run_dir)
+        timeline = []
+
+        def step(service, until):
+            ans = probe.trigger(service)
+            print(f'{service}: {ans.message}', flush=True)
+            if not ans.success:
+                raise RuntimeError(f'{service} refused: {ans.message}')
+            timeline.append((service.rsplit('/', 1)[-1], sim_now()))
+            for state in until:
+                G.wait_state(probe, seen, state, args.timeout, graph)
+                timeline.append((state, sim_now()))
+                print(f'  sequencer {state:<11} sim t = {sim_now():8.4f} s', flush=True)
+
+        step('/jumper/snap', ('COOLING_F1', 'READY_S2'))
+        probe.wait_for(lambda: seen['jump'], 10.0, '/jumper/jump')
+        step('/jumper/reset', ('COOLING_F2', 'READY_S1'))
+        jump = seen['jump'][-1]
+        ref = G.reference_jump(desc_file, 'with')
+        print_table(jump, ref)
+        print(f'phases: {" -> ".join(seen["phase"])}')
+        (run_dir / 'jump.json').write_text(json.dumps({'graph': jump, 'twin_row': ref},
+                                                      indent=2, default=str))
+        for path in plot_run(run_dir, list(rows), fractions, timeline, jump, desc_file):
+            print(f'wrote {path}')
+        return 0
+    except (AssertionError, RuntimeError) as exc:
+        print(f'demo: error: {exc}', file=sys.stderr)
+        for key, tail in graph.dead().items():
+            print(f'--- {key} output ---\n{tail}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('demo: interrupted', file=sys.stderr)
+        return 130
+    finally:
+        codes = graph.stop_all()
+        if probe is not None:
+            probe.close()
+        print(f'stopped: {codes}')
 
 
 if __name__ == '__main__':

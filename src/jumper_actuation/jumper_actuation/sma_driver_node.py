@@ -9,8 +9,10 @@ description); the force is ``niti.force`` (Eqs. 1-2).
 * subscribes ``/jumper/<name>/extension`` (sensor_msgs/JointState: position = x from L0 in
   m, velocity = dx/dt in m/s), published by the simulator
 * publishes ``/jumper/<name>/fraction`` (std_msgs/Float64) and ``/jumper/<name>/state``
-  (sensor_msgs/JointState: position = extension m, velocity = rate m/s, effort = force N)
-  at ``publish_rate_hz`` of sim time, and ``/jumper/<name>/heartbeat``
+  (sensor_msgs/JointState, stamped with the sim time of the values: joint ``<name>``:
+  position = extension m, velocity = rate m/s, effort = force N; joint
+  ``<name>_fraction``: position = xi, velocity = d xi/dt 1/s, effort = 1 heating / 0 not)
+  at ``publish_rate_hz`` of sim time and at every heating switch, and ``/jumper/<name>/heartbeat``
   (diagnostic_msgs/DiagnosticStatus) on a steady-clock timer, so a paused sim clock is not
   mistaken for a dead driver.
 """
@@ -139,10 +141,11 @@ def make_node():
             js = self.msgs['JointState']()
             js.header.stamp = stamp
             js.header.frame_id = self.label
-            js.name = [self.label]
-            js.position = [float(self.x)]
-            js.velocity = [float(self.x_dot)]
-            js.effort = [float(self._force())]
+            js.name = [self.label, self.label + '_fraction']
+            js.position = [float(self.x), float(self.xi)]
+            js.velocity = [float(self.x_dot),
+                           float(niti.fraction_rate(self.xi, self.heating, self.spring))]
+            js.effort = [float(self._force()), 1.0 if self.heating else 0.0]
             self.pub_state.publish(js)
 
         def _publish_heating(self):

@@ -11,9 +11,13 @@ the dynamic phases, 50 ms in the quasistatic ones). Sim time is published on /cl
 the data of each chunk, so a subscriber that sees time t has been sent every sample <= t.
 ``reset_simulation`` restarts the model but never turns /clock back.
 
-Actuators: the drivers' fractions (/jumper/<name>/fraction) enter ``PrbCycle.advance``; the
-symmetric half model has ONE F2 per half, so it takes the mean of F2 left and right. The
-latest fraction received is used (at r = 0 the drivers lag by their transport latency).
+Actuators: the drivers' fractions enter ``PrbCycle.advance`` (held over each call: 1 ms of
+sim time while a fraction moves); the symmetric half model has ONE F2 per half, so it takes
+the mean of F2 left and right. Each driver's latest stamped state (/jumper/<name>/state:
+fraction, heating, sim time) is carried to the current sim time with
+``niti.advance_fraction``, so the coupling does not depend on transport latency; the model
+runs at most 10 ms of sim time ahead of a live driver's clock (lockstep), and a driver
+without a heartbeat for 0.5 s wall no longer holds it back.
 """
 from __future__ import annotations
 
@@ -28,6 +32,8 @@ from jumper_description.ros_params import (Param, ParameterError, declare_params
                                            load_node_description, qos_latched, qos_stream,
                                            run_node)
 
+from jumper_actuation import niti
+
 from .trajectory import STREAM_FIELDS
 
 DYNAMIC_PHASES = ('SNAPPING', 'AIRBORNE', 'LANDED')
@@ -36,6 +42,7 @@ CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corn
 TICK_S = 0.001                 # wall period of the stepping timer
 DYNAMIC_CHUNK_S = 0.005        # sim s per tick at realtime_factor 0, dynamic phases
 QUASISTATIC_CHUNK_S = 0.05     # sim s per tick at realtime_factor 0, quasistatic phases
+ACTUATED_CHUNK_S = 0.001       # sim s per tick at realtime_factor 0 while a fraction moves
 MAX_DRIVER_LAG_S = 0.01        # sim s the model may run ahead of a live driver's clock
 DRIVER_ALIVE_S = 0.5           # wall s since a driver's last heartbeat/state: live
 MAX_LAG_S = 0.05               # wall s the sim may fall behind before it drops real time
@@ -313,14 +320,12 @@ def make_node():
             self.pub_markers = self.create_publisher(MarkerArray, '/jumper/markers', 10)
             self.driver_seen = {}
             self.driver_time = {}
+            self.stamped = {}                  # driver -> (sim t, xi, heating)
             for d in DRIVERS:
                 self.create_subscription(Float64, f'/jumper/{d}/fraction',
                                          lambda m, d=d: self._on_fraction(d, m), 10)
-                self.create_subscription(
-                    JointState, f'/jumper/{d}/state',
-                    lambda m, d=d: self._on_driver_state(
-                        d, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
-                        time.monotonic()), 10)
+                self.create_subscription(JointState, f'/jumper/{d}/state',
+                                         lambda m, d=d: self._on_state_msg(d, m), 10)
                 self.create_subscription(
                     DiagnosticStatus, f'/jumper/{d}/heartbeat',
                     lambda m, d=d: self._on_heartbeat(d, m), 10)
@@ -436,7 +441,7 @@ def make_node():
                 # release on the sample grid, so the snap is sampled at release + k / rate
                 t_grid = self.backend.grid_time(self.backend.t)
                 if t_grid > self.backend.t:
-                    held = self.backend.advance(t_grid, self.fractions['f1'], self._xi2())
+                    held = self.backend.advance(t_grid, self._xi('f1'), self._xi2())
                     if held:
                         self._publish_samples(held)
                 self.backend.release()
@@ -475,7 +480,8 @@ def make_node():
             if self.rtf > 0.0:
                 step = min(wall - self.wall_last, MAX_LAG_S) * self.rtf
             else:
-                step = DYNAMIC_CHUNK_S if phase in DYNAMIC_PHASES else QUASISTATIC_CHUNK_S
+                step = DYNAMIC_CHUNK_S if phase in DYNAMIC_PHASES else (
+                    ACTUATED_CHUNK_S if self._heating_any() else QUASISTATIC_CHUNK_S)
             self.wall_last = wall
             target = min(t0 + step, self._driver_limit(wall) - self.offset)
             if target <= t0:
@@ -483,7 +489,7 @@ def make_node():
                     self._publish_clock()
                 return
             try:
-                samples = self.backend.advance(target, self.fractions['f1'], self._xi2())
+                samples = self.backend.advance(target, self._xi('f1'), self._xi2())
             except Exception as exc:  # noqa: BLE001 - keep the node alive, say why
                 self.get_logger().error(f'model step failed at t = {self.now():.6f} s: '
                                         f'{exc}; pausing (reset_simulation to recover)')
@@ -510,7 +516,39 @@ def make_node():
 
         def _xi2(self) -> float:
             """The symmetric half model has one F2: the mean of F2 left and right."""
-            return 0.5 * (self.fractions['f2_left'] + self.fractions['f2_right'])
+            return 0.5 * (self._xi('f2_left') + self._xi('f2_right'))
+
+        def _xi(self, driver) -> float:
+            """The driver's fraction now: its latest stamped (xi, heating), carried to the
+            current sim time by the same exact law the driver runs (niti.advance_fraction),
+            so the coupling does not depend on transport latency."""
+            stamped = self.stamped.get(driver)
+            if stamped is None:
+                return self.fractions[driver]
+            t_s, xi, heating = stamped
+            dt = self.now() - t_s
+            if dt <= 0.0:
+                return xi
+            return niti.advance_fraction(xi, heating, dt, self.desc.actuation.niti)
+
+        def _heating_any(self) -> bool:
+            return any(h for _, _, h in self.stamped.values()) or \
+                any(self._xi(d) > 1e-3 for d in DRIVERS)
+
+        def _on_state_msg(self, driver, msg):
+            t_s = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            self._on_driver_state(driver, t_s, time.monotonic())
+            name = driver + '_fraction'
+            if name in msg.name:
+                i = list(msg.name).index(name)
+                try:
+                    xi = min(max(float(msg.position[i]), 0.0), 1.0)
+                    heating = float(msg.effort[i]) > 0.5
+                except (IndexError, ValueError):
+                    return
+                old = self.stamped.get(driver)
+                if old is None or t_s >= old[0]:
+                    self.stamped[driver] = (t_s, xi, heating)
 
         def _on_driver_state(self, driver, stamp_s, wall):
             self.driver_seen[driver] = wall
@@ -525,6 +563,9 @@ def make_node():
                     prev = self.last_sample
                     onset = prev.t if prev is not None else samples[0].t
                 self.release_time = self.offset + onset
+                self.get_logger().info(
+                    f'snap onset at t = {self.release_time:.6f} s (xi_f1 {self._xi("f1"):.4f}, '
+                    f'xi_f2 {self._xi2():.4f})')
                 self.snap_count += 1
                 self._publish_info()
             rows = sample_rows(samples, self.offset)
