@@ -110,6 +110,17 @@ def _rot(r):
     return c, s
 
 
+# Element kernel in the 4 variables it depends on, q = (dx, dz, r1, r2) with (dx, dz) the
+# chord vector X2 + u2 - X1 - u1: gradient (4,) and Hessian (10 unique entries) per element,
+# expanded to the 6 element dofs (x1, z1, r1, x2, z2, r2) -> q index _MAP6, sign _SG6.
+_PAIR = np.array([[0, 1, 2, 3], [1, 4, 5, 6], [2, 5, 7, 8], [3, 6, 8, 9]])
+_MAP6 = np.array([0, 1, 2, 0, 1, 3])
+_SG6 = np.array([-1.0, -1.0, 1.0, 1.0, 1.0, 1.0])
+_I36, _J36 = np.divmod(np.arange(36), 6)
+_K36 = _PAIR[_MAP6[_I36], _MAP6[_J36]]            # (36,) entry of the 10 unique ones
+_S36 = _SG6[_I36] * _SG6[_J36]                   # (36,) its sign
+
+
 @dataclass
 class System:
     """The assembled structure."""
@@ -131,6 +142,10 @@ class System:
 
     def __post_init__(self):
         self.X0 = np.asarray(self.X0, dtype=float)
+        self.n1 = np.asarray(self.n1, dtype=int)
+        self.n2 = np.asarray(self.n2, dtype=int)
+        self.EA = np.asarray(self.EA, dtype=float)
+        self.EI = np.asarray(self.EI, dtype=float)
         self.n = len(self.X0)
         self.ndof = 3 * self.n
         d = self.X0[self.n2] - self.X0[self.n1]
@@ -144,6 +159,17 @@ class System:
         # element dof map (ne, 6)
         self.edofs = np.column_stack([3 * self.n1, 3 * self.n1 + 1, 3 * self.n1 + 2,
                                       3 * self.n2, 3 * self.n2 + 1, 3 * self.n2 + 2])
+        # element constants of the kernel
+        self._dx0, self._dz0 = d[:, 0].copy(), d[:, 1].copy()
+        self._iL = 1.0 / self.L
+        self._EAL = self.EA * self.L
+        self._kD = self.EI / self.L
+        self._kS = 3.0 * self.EI / self.L
+        self._edofs6 = np.ascontiguousarray(self.edofs.T)          # (6, ne)
+        self._X0l = self.X0.tolist()
+        # convergence weights: |du| / (lref, lref, 1)
+        self._du_w = np.tile([1.0 / self.length_scale(), 1.0 / self.length_scale(), 1.0],
+                             self.n)
         self._pattern = None
 
     # ---------------------------------------------------------------- special nodes
@@ -181,87 +207,111 @@ class System:
         return pos, vel, acc
 
     # ---------------------------------------------------------------- elements
-    def element_strains(self, u):
-        x = self.X0[:, 0] + u[0::3]
-        z = self.X0[:, 1] + u[1::3]
-        r = u[2::3]
-        dx = x[self.n2] - x[self.n1]
-        dz = z[self.n2] - z[self.n1]
+    def _element_geometry(self, u):
+        """Chord (dx, dz), its length l and direction (c, s), D, S of every element."""
+        U3 = u.reshape(-1, 3)
+        q1 = U3[self.n1]
+        q2 = U3[self.n2]
+        dq = q2 - q1
+        dx = self._dx0 + dq[:, 0]
+        dz = self._dz0 + dq[:, 1]
+        r1, r2 = q1[:, 2], q2[:, 2]
         l = np.hypot(dx, dz)
-        c, s = dx / l, dz / l
-        r1, r2 = r[self.n1], r[self.n2]
-        # rigid rotation of the chord, taken on the branch nearest the mean node rotation
+        il = 1.0 / l
+        c, s = dx * il, dz * il
+        # rigid rotation of the chord beta - beta0, taken on the branch nearest the mean node
+        # rotation rm: S = 2 (rm - rho) with rho - rm = wrap(beta - beta0 - rm)
         rm = 0.5 * (r1 + r2)
-        cb, sb = np.cos(self.beta0 + rm), np.sin(self.beta0 + rm)
-        rho = rm + np.arctan2(s * cb - c * sb, c * cb + s * sb)
-        D = r2 - r1
-        S = r1 + r2 - 2.0 * rho
+        dr = np.arctan2(self.c0 * dz - self.s0 * dx, self.c0 * dx + self.s0 * dz) - rm
+        if np.max(np.abs(dr)) > math.pi:
+            dr = np.remainder(dr + math.pi, 2.0 * math.pi) - math.pi
+        S = -2.0 * dr
+        D = dq[:, 2]
+        return l, il, c, s, D, S
+
+    def element_strains(self, u):
+        l, il, c, s, D, S = self._element_geometry(u)
         g, g1, g2 = _arc_factor(D)
-        eps = l * g / self.L - 1.0
+        eps = l * g * self._iL - 1.0
         return l, c, s, D, S, g, g1, g2, eps
 
     def strain_energy(self, u):
         l, c, s, D, S, g, g1, g2, eps = self.element_strains(u)
-        return float(np.sum(0.5 * self.EA * self.L * eps * eps + 0.5 * self.EI * D * D / self.L
-                            + 1.5 * self.EI * S * S / self.L))
+        return float(np.sum(0.5 * self._EAL * eps * eps + 0.5 * self._kD * D * D
+                            + 0.5 * self._kS * S * S))
+
+    def _element_kernel(self, u, want_k=True, mu=None):
+        """Gradient f4 (4, ne) and Hessian entries K10 (10, ne) (None without want_k) of the
+        element energies in q = (dx, dz, r1, r2); with ``mu`` (scaled multipliers of S = 0,
+        eps = 0) their terms included, and (S, eps, dS4, de4) for the rigid-arc rows.
+
+        U = EA L eps^2/2 + kD D^2/2 + kS S^2/2, eps = l g(D)/L - 1, S = r1 + r2 - 2 rho:
+            d eps = (g c/L, g s/L, -l g1/L, l g1/L)     d S = (2s/l, -2c/l, 1, 1)
+            d D = (0, 0, -1, 1)
+            d2 eps: pp g/(L l) m m^T (m = (-s, c)), pD g1/L n, DD l g2/L
+            d2 S: pp -2 d2 beta = [[-4cs, 2(c^2-s^2)], [., 4cs]] / l^2
+        """
+        l, il, c, s, D, S = self._element_geometry(u)
+        g, g1, g2 = _arc_factor(D)
+        iL, EAL, kD, kS = self._iL, self._EAL, self._kD, self._kS
+        lgL = l * iL
+        eps = g * lgL - 1.0
+        Ne = EAL * eps                       # coefficient of d eps (L N)
+        Sc = kS * S                          # coefficient of d S
+        if mu is not None:
+            Ne = Ne + mu[1]
+            Sc = Sc + mu[0]
+        MD = kD * D
+        giL = g * iL
+        ex, ez = giL * c, giL * s
+        e2 = g1 * lgL
+        sx, sz = 2.0 * s * il, -2.0 * c * il
+        Nee2 = Ne * e2
+        f4 = np.array([Ne * ex + Sc * sx, Ne * ez + Sc * sz, Sc - Nee2 - MD, Sc + Nee2 + MD])
+        extra = None
+        if mu is not None:
+            o = np.ones_like(l)
+            extra = (S, eps, np.array([sx, sz, o, o]), np.array([ex, ez, -e2, e2]))
+        if not want_k:
+            return f4, None, extra
+        A = EAL
+        gl = Ne * giL * il
+        tt = Sc * il * il
+        cs4 = 4.0 * tt * c * s
+        Aex, Aez = A * ex, A * ez
+        kSsx, kSsz = kS * sx, kS * sz
+        h1 = Ne * g1 * iL
+        h1c, h1s = h1 * c, h1 * s
+        Aexe2, Aeze2 = Aex * e2, Aez * e2
+        A22 = A * e2 * e2
+        w = Ne * lgL * g2
+        K11 = A22 + kD + kS + w
+        K10 = np.array([
+            Aex * ex + kSsx * sx + gl * s * s - cs4,                     # xx
+            Aex * ez + kSsx * sz - gl * c * s + 2.0 * tt * (c * c - s * s),   # xz
+            kSsx - Aexe2 - h1c,                                          # x r1
+            kSsx + Aexe2 + h1c,                                          # x r2
+            Aez * ez + kSsz * sz + gl * c * c + cs4,                     # zz
+            kSsz - Aeze2 - h1s,                                          # z r1
+            kSsz + Aeze2 + h1s,                                          # z r2
+            K11,                                                         # r1 r1
+            kS - A22 - kD - w,                                           # r1 r2
+            K11,                                                         # r2 r2
+        ])
+        return f4, K10, extra
 
     def element_force_tangent(self, u, want_k=True, mu=None):
         """Element internal forces (ne, 6) and tangents (ne, 6, 6). With ``mu`` (scaled
         multipliers of the rigid-arc constraints S = 0, eps = 0, shape (2, ne)) their forces
         and Hessians are included and (f, K, gS, geps, dS, de) is returned."""
-        l, c, s, D, S, g, g1, g2, eps = self.element_strains(u)
-        ne = len(l)
-        L, EA, EI = self.L, self.EA, self.EI
-        z = np.zeros(ne)
-        o = np.ones(ne)
-        dl = np.stack([-c, -s, z, c, s, z], axis=1)
-        db = np.stack([s / l, -c / l, z, -s / l, c / l, z], axis=1)
-        dD = np.stack([z, z, -o, z, z, o], axis=1)
-        dS = np.stack([z, z, o, z, z, o], axis=1) - 2.0 * db
-        de = (g[:, None] * dl + (l * g1)[:, None] * dD) / L[:, None]
-        N = EA * eps                         # axial force
-        kD = EI / L
-        kS = 3.0 * EI / L
-        f = (L * N)[:, None] * de + (kD * D)[:, None] * dD + (kS * S)[:, None] * dS
-        Ne = L * N                            # coefficient of d2 eps
-        Sc = kS * S                           # coefficient of d2 S = -2 d2 beta
+        f4, K10, extra = self._element_kernel(u, want_k, mu)
+        ne = f4.shape[1]
+        f = (f4[_MAP6] * _SG6[:, None]).T
+        K = None if K10 is None else (K10[_K36] * _S36[:, None]).T.reshape(ne, 6, 6)
         if mu is not None:
-            f = f + mu[0][:, None] * dS + mu[1][:, None] * de
-            Ne = Ne + mu[1]
-            Sc = Sc + mu[0]
-        if not want_k:
-            if mu is not None:
-                return f, None, S, eps, dS, de
-            return f, None
-        # K = V^T C V + translational geometric block, V = [d eps, d Delta, d S, d l]:
-        #   EA L de de + EI/L dD dD + 3EI/L dS dS            (material)
-        #   + Ne (g d2l + g1 (dl dD + dD dl) + l g2 dD dD)/L   (Ne d2 eps)
-        #   - 2 Sc d2beta                                     (Sc d2 S)
-        V = np.empty((ne, 4, 6))
-        V[:, 0] = de
-        V[:, 1] = dD
-        V[:, 2] = dS
-        V[:, 3] = dl
-        C = np.zeros((ne, 4, 4))
-        C[:, 0, 0] = EA * L
-        C[:, 1, 1] = kD + Ne * l * g2 / L
-        C[:, 2, 2] = kS
-        C[:, 1, 3] = C[:, 3, 1] = Ne * g1 / L
-        K = np.matmul(V.transpose(0, 2, 1), np.matmul(C, V))
-        # d2 l = [[A,-A],[-A,A]] with A = zz^T / l, d2 beta = [[H,-H],[-H,H]]
-        ca = Ne * g / (L * l)
-        ch = -2.0 * Sc / (l * l)
-        cs2 = c * s
-        T = np.empty((ne, 2, 2))
-        T[:, 0, 0] = ca * s * s + ch * 2.0 * cs2
-        T[:, 0, 1] = T[:, 1, 0] = -ca * cs2 - ch * (c * c - s * s)
-        T[:, 1, 1] = ca * c * c - ch * 2.0 * cs2
-        K[:, 0:2, 0:2] += T
-        K[:, 3:5, 3:5] += T
-        K[:, 0:2, 3:5] -= T
-        K[:, 3:5, 0:2] -= T
-        if mu is not None:
-            return f, K, S, eps, dS, de
+            S, eps, dS4, de4 = extra
+            return (f, K, S, eps, (dS4[_MAP6] * _SG6[:, None]).T,
+                    (de4[_MAP6] * _SG6[:, None]).T)
         return f, K
 
     # ---------------------------------------------------------------- energies
@@ -287,56 +337,62 @@ class System:
 
     # ---------------------------------------------------------------- sparsity & band
     def _build_pattern(self):
+        """Sparsity, RCM order and LAPACK band layout of the Newton matrix for the active
+        constraints (cached on their identity), with the flat index of every value that
+        :meth:`assemble` writes, in the order it writes them."""
         pcs, lcs = self.active_constraints()
         key = (tuple(id(c) for c in pcs), tuple(id(c) for c in lcs))
         if self._pattern is not None and self._pattern['key'] == key:
             return self._pattern
         ndof = self.ndof
-        nc = len(pcs) + len(lcs)
+        ne = len(self.n1)
+        npl = len(pcs) + len(lcs)
+        nc = npl + (2 * ne if self.rigid_arcs else 0)
         ntot = ndof + nc
         spec = self.special_nodes()
         sdofs = np.array([3 * i + k for i in spec for k in range(3)], dtype=int)
-        rows, cols = [], []
-        # elements
-        rows.append(np.repeat(self.edofs, 6, axis=1).ravel())
-        cols.append(np.tile(self.edofs, (1, 6)).ravel())
-        n_el = rows[-1].size
-        # diagonal
-        diag = np.arange(ndof)
-        rows.append(diag)
-        cols.append(diag)
-        # dense special block
-        rows.append(np.repeat(sdofs, len(sdofs)))
-        cols.append(np.tile(sdofs, len(sdofs)))
-        # constraints: point constraints touch the 3 dofs of their nodes
-        pc_dofs = []
+        ns = len(sdofs)
+        sidx = {int(dof): k for k, dof in enumerate(sdofs)}
+        rows, cols, off = [], [], {}
+
+        def put(name, r, c):
+            off[name] = (sum(x.size for x in rows), sum(x.size for x in rows) + np.size(r))
+            rows.append(np.asarray(r, dtype=int).ravel())
+            cols.append(np.asarray(c, dtype=int).ravel())
+
+        e6 = self._edofs6
+        put('el', e6[_I36], e6[_J36])                      # (36, ne)
+        put('diag', np.arange(ndof), np.arange(ndof))
+        put('spec', np.repeat(sdofs, ns), np.tile(sdofs, ns))
+        # point constraints: the 3 dofs of each node they touch
+        pc_plan, pr, pcc = [], [], []
         for j, pc in enumerate(pcs):
             nodes = sorted({t[0].node for t in pc.terms})
-            dofs = np.array([3 * i + k for i in nodes for k in range(3)], dtype=int)
-            pc_dofs.append((nodes, dofs))
-            m = ndof + j
-            rows.append(np.full(len(dofs), m))
-            cols.append(dofs)
-            rows.append(dofs)
-            cols.append(np.full(len(dofs), m))
-        lc_pos = []
+            dofs = [3 * i + k for i in nodes for k in range(3)]
+            terms = [(pt.node, float(pt.d[0]), float(pt.d[1]), int(comp), float(sign),
+                      3 * nodes.index(pt.node)) for (pt, comp, sign) in pc.terms]
+            pc_plan.append((pc, dofs, terms, [sidx[d] for d in dofs]))
+            pr += [ndof + j] * len(dofs)
+            pcc += dofs
+        pc_dofs = np.array(pcc, dtype=int)
+        put('pc_row', pr, pcc)
+        put('pc_col', pcc, pr)
+        # linear constraints (constant gradients)
+        lr, lcd, lco = [], [], []
         for j, lc in enumerate(lcs):
-            m = ndof + len(pcs) + j
-            dofs = np.asarray(lc.dofs, dtype=int)
-            rows.append(np.full(len(dofs), m))
-            cols.append(dofs)
-            rows.append(dofs)
-            cols.append(np.full(len(dofs), m))
-            lc_pos.append(dofs)
-        ne = len(self.n1)
+            lr += [j] * len(lc.dofs)
+            lcd += [int(x) for x in lc.dofs]
+            lco += [float(x) for x in lc.coefs]
+        lc_row = np.array(lr, dtype=int)
+        lc_dof = np.array(lcd, dtype=int)
+        lc_coef = np.array(lco, dtype=float)
+        put('lc_row', ndof + len(pcs) + lc_row, lc_dof)
+        put('lc_col', lc_dof, ndof + len(pcs) + lc_row)
         if self.rigid_arcs:
-            base = ndof + len(pcs) + len(lcs)
-            for k in range(2):
-                m = np.repeat(base + k * ne + np.arange(ne), 6)
-                rows += [m, self.edofs.ravel()]
-                cols += [self.edofs.ravel(), m]
-            nc += 2 * ne
-            ntot += 2 * ne
+            for k, name in enumerate(('S', 'eps')):
+                m = np.broadcast_to(ndof + npl + k * ne + np.arange(ne), (6, ne))
+                put(name + '_row', m, e6)
+                put(name + '_col', e6, m)
         rows = np.concatenate(rows)
         cols = np.concatenate(cols)
         mat = scipy.sparse.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(ntot, ntot))
@@ -344,14 +400,30 @@ class System:
         perm = reverse_cuthill_mckee(mat, symmetric_mode=True)
         inv = np.empty_like(perm)
         inv[perm] = np.arange(ntot)
-        pr, pc_ = inv[rows], inv[cols]
-        lower = int(np.max(pr - pc_))
-        upper = int(np.max(pc_ - pr))
-        flat = (upper + pr - pc_) * ntot + pc_
-        self._pattern = dict(key=key, ntot=ntot, nc=nc, perm=perm, inv=inv, lower=lower,
-                             upper=upper, flat=flat, n_el=n_el, sdofs=sdofs,
-                             pc_dofs=pc_dofs, lc_dofs=lc_pos, pcs=pcs, lcs=lcs,
-                             shape=(lower + upper + 1, ntot))
+        pr_, pc_ = inv[rows], inv[cols]
+        lower = int(np.max(pr_ - pc_))
+        upper = int(np.max(pc_ - pr_))
+        nrow = 2 * lower + upper + 1       # LAPACK gbsv layout: lower extra rows for fill-in
+        # A[i, j] at ab[lower + upper + i - j, j]; ab Fortran-ordered (column j contiguous)
+        flat = pc_ * nrow + (lower + upper + pr_ - pc_)
+        spring_plan = []
+        for sp in self.springs:
+            ia, ib = sp.a.node, sp.b.node
+            dofs = np.array([3 * ia, 3 * ia + 1, 3 * ia + 2, 3 * ib, 3 * ib + 1, 3 * ib + 2])
+            si = [sidx[int(x)] for x in dofs]
+            spring_plan.append((sp, dofs, np.ix_(si, si), si[2], si[5]))
+        att_plan = []
+        for am in self.attached:
+            i = am.point.node
+            si = [sidx[3 * i + k] for k in range(3)]
+            att_plan.append((am, i, float(am.point.d[0]), float(am.point.d[1]),
+                             np.ix_(si, si), si))
+        self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
+                             lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
+                             nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
+                             pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
+                             pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
+                             shape=(nrow, ntot), rhs=np.empty(ntot))
         return self._pattern
 
     # ---------------------------------------------------------------- assembly
@@ -360,170 +432,187 @@ class System:
         """Static part  F(u, lam) = dV/du - f_ext + G^T lam * scale  (times kstat) and, with
         ``vel``/``acc``, the inertia forces (unweighted), with the tangent
         kstat dF/du + inertia tangent (cm = da/du, cv = dv/du). Returns (F_static,
-        F_inertia, g, band matrix or None, pattern)."""
+        F_inertia, g, band matrix (LAPACK gbsv layout, see _build_pattern) or None,
+        pattern).
+
+        Elements: one vectorised kernel and one bincount each for forces and band. The few
+        springs, attached masses and point constraints: scalar code on Python floats into a
+        small dense block over the special dofs."""
         P = self._build_pattern()
-        pcs, lcs = P['pcs'], P['lcs']
         ndof = self.ndof
         ne = len(self.n1)
-        npl = len(pcs) + len(lcs)
+        npl = P['npl']
+        npc = len(P['pcs'])
+        mu = None
         if self.rigid_arcs:
             mu = (np.zeros((2, ne)) if lam is None
                   else scale * np.asarray(lam[npl:npl + 2 * ne]).reshape(2, ne))
-            fe, Ke, gS, geps, dS, de = self.element_force_tangent(u, want_k, mu=mu)
-        else:
-            fe, Ke = self.element_force_tangent(u, want_k)
-        F = np.bincount(self.edofs.ravel(), weights=fe.ravel(), minlength=ndof)
+        f4, K10, extra = self._element_kernel(u, want_k, mu)
+        F = np.bincount(self._edofs6.ravel(), weights=(f4[_MAP6] * _SG6[:, None]).ravel(),
+                        minlength=ndof)
         F -= self.f_ext
-        ns = len(P['sdofs'])
-        sidx = {int(dof): k for k, dof in enumerate(P['sdofs'])}
-        Ks = np.zeros((ns, ns))          # static tangent on special dofs
-        Ki = np.zeros((ns, ns))          # inertia tangent on special dofs
-        Fi = None
         dynamic = vel is not None
-        if dynamic:
-            Fi = self.mass_diag * acc
+        Fi = self.mass_diag * acc if dynamic else None
+        ns = P['ns']
+        Kx = np.zeros((ns, ns)) if want_k else None     # kstat * static + inertia tangent
+        ul = u.tolist()
+        X0l = self._X0l
         # springs
-        for sp in self.springs:
-            pa, wa, wpa = self.point_state(u, sp.a)
-            pb, wb, wpb = self.point_state(u, sp.b)
-            dvec = pb - pa
-            ln = float(np.hypot(*dvec))
-            nvec = dvec / ln
+        for sp, dofs, ix, sa, sb in P['spring_plan']:
+            ia, ib = sp.a.node, sp.b.node
+            ca, sa_ = math.cos(ul[3 * ia + 2]), math.sin(ul[3 * ia + 2])
+            cb, sb_ = math.cos(ul[3 * ib + 2]), math.sin(ul[3 * ib + 2])
+            dax, daz = sp.a.d
+            dbx, dbz = sp.b.d
+            wax, waz = ca * dax - sa_ * daz, sa_ * dax + ca * daz
+            wbx, wbz = cb * dbx - sb_ * dbz, sb_ * dbx + cb * dbz
+            dxv = X0l[ib][0] + ul[3 * ib] + wbx - X0l[ia][0] - ul[3 * ia] - wax
+            dzv = X0l[ib][1] + ul[3 * ib + 1] + wbz - X0l[ia][1] - ul[3 * ia + 1] - waz
+            ln = math.hypot(dxv, dzv)
+            nx, nz = dxv / ln, dzv / ln
             x = ln - sp.l0
             fo = sp.count * float(sp.force(x))
-            kk = sp.count * float(sp.stiffness(x))
-            # Jacobian of dvec w.r.t. the (up to 6) node dofs
-            ia, ib = sp.a.node, sp.b.node
-            dofs = [3 * ia, 3 * ia + 1, 3 * ia + 2, 3 * ib, 3 * ib + 1, 3 * ib + 2]
-            J = np.zeros((2, 6))
-            J[:, 0:2] = -np.eye(2)
-            J[:, 2] = -wpa
-            J[:, 3:5] = np.eye(2)
-            J[:, 5] = wpb
-            dl = nvec @ J
-            np.add.at(F, dofs, fo * dl)
+            # w_perp = (-wz, wx); columns of d dvec / d dofs: -e_x, -e_z, -wpa, e_x, e_z, wpb
+            nwpa, nwpb = -nx * waz + nz * wax, -nx * wbz + nz * wbx
+            dl = np.array([-nx, -nz, -nwpa, nx, nz, nwpb])
+            F[dofs] += fo * dl
             if want_k:
-                Pm = (np.eye(2) - np.outer(nvec, nvec)) / ln
-                kl = kk * np.outer(dl, dl) + fo * (J.T @ Pm @ J)
-                kl[2, 2] += fo * float(nvec @ wa)       # d2 dvec/dra2 = +wa
-                kl[5, 5] += fo * float(nvec @ (-wb))    # d2 dvec/drb2 = -wb
-                si = [sidx[d] for d in dofs]
-                Ks[np.ix_(si, si)] += kl
+                kk = sp.count * float(sp.stiffness(x))
+                mwpa, mwpb = nz * waz + nx * wax, nz * wbz + nx * wbx   # m = (-nz, nx)
+                jm = np.array([nz, -nx, -mwpa, -nz, nx, mwpb])
+                kl = (kstat * kk) * np.multiply.outer(dl, dl) + \
+                    (kstat * fo / ln) * np.multiply.outer(jm, jm)
+                Kx[ix] += kl
+                Kx[sa, sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
+                Kx[sb, sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
         # attached masses: gravity (static) and inertia (dynamic)
-        for am in self.attached:
-            i = am.point.node
-            pos, w, wp = self.point_state(u, am.point)
-            d3 = [3 * i, 3 * i + 1, 3 * i + 2]
-            si = [sidx[d] for d in d3]
-            if self.gravity:
-                mg = am.m * self.gravity
-                F[3 * i + 1] += mg
-                F[3 * i + 2] += mg * wp[1]
-                if want_k:
-                    Ks[si[2], si[2]] += mg * (-w[1])
-            if dynamic:
-                om, al = vel[3 * i + 2], acc[3 * i + 2]
-                at = acc[3 * i:3 * i + 2]
-                ap = at + al * wp - om * om * w
-                fx = am.m * ap
-                fr = am.m * float(wp @ at) + (am.m * float(w @ w) + am.J) * al
-                Fi[3 * i:3 * i + 2] += fx
-                Fi[3 * i + 2] += fr
-                if want_k:
-                    m = am.m
-                    Kq = np.zeros((3, 3))     # d f / d u (positional, via w)
-                    Kq[0:2, 2] = m * (-al * w - om * om * wp)
-                    Kq[2, 2] = m * float(-w @ at)
-                    Kv = np.zeros((3, 3))
-                    Kv[0:2, 2] = -2.0 * m * om * w
-                    Ka = np.zeros((3, 3))
-                    Ka[0:2, 0:2] = m * np.eye(2)
-                    Ka[0:2, 2] = m * wp
-                    Ka[2, 0:2] = m * wp
-                    Ka[2, 2] = m * float(w @ w) + am.J
-                    Ki[np.ix_(si, si)] += Kq + cv * Kv + cm * Ka
-        # constraints
+        if P['att_plan']:
+            vl = vel.tolist() if dynamic else None
+            al_ = acc.tolist() if dynamic else None
+            grav = self.gravity
+            for am, i, d0, d1, ix, si in P['att_plan']:
+                c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
+                wx, wz = c * d0 - s * d1, s * d0 + c * d1
+                wpx, wpz = -wz, wx
+                m = am.m
+                if grav:
+                    mg = m * grav
+                    F[3 * i + 1] += mg
+                    F[3 * i + 2] += mg * wpz
+                    if want_k:
+                        Kx[si[2], si[2]] += kstat * mg * (-wz)
+                if dynamic:
+                    om, al = vl[3 * i + 2], al_[3 * i + 2]
+                    atx, atz = al_[3 * i], al_[3 * i + 1]
+                    om2 = om * om
+                    Fi[3 * i] += m * (atx + al * wpx - om2 * wx)
+                    Fi[3 * i + 1] += m * (atz + al * wpz - om2 * wz)
+                    ww = wx * wx + wz * wz
+                    Fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * ww + am.J) * al
+                    if want_k:
+                        # d f/d u (via w) + cv d f/d v + cm d f/d a
+                        kq0 = m * (-al * wx - om2 * wpx) + cv * (-2.0 * m * om * wx) \
+                            + cm * m * wpx
+                        kq1 = m * (-al * wz - om2 * wpz) + cv * (-2.0 * m * om * wz) \
+                            + cm * m * wpz
+                        Kx[ix] += np.array([
+                            [cm * m, 0.0, kq0],
+                            [0.0, cm * m, kq1],
+                            [cm * m * wpx, cm * m * wpz,
+                             m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)]])
+        # point constraints (scalar), linear constraints (vectorised)
         nc = P['nc']
-        gval = np.zeros(nc)
-        G_vals = []
-        for j, pc in enumerate(pcs):
-            nodes, dofs = P['pc_dofs'][j]
-            grad = np.zeros(len(dofs))
+        gval = np.empty(nc)
+        grads = []
+        lamrep = []
+        for j, (pc, dofs, terms, sis) in enumerate(P['pc_plan']):
+            grad = [0.0] * len(dofs)
             gv = -pc.value
-            lj = lam[j] * scale if lam is not None else 0.0
-            for (pt, comp, sign) in pc.terms:
-                pos, w, wp = self.point_state(u, pt)
-                gv += sign * pos[comp]
-                k0 = 3 * nodes.index(pt.node)
+            lj = float(lam[j]) * scale if lam is not None else 0.0
+            for (node, d0, d1, comp, sign, k0) in terms:
+                r = ul[3 * node + 2]
+                c, s = math.cos(r), math.sin(r)
+                wc = (c * d0 - s * d1) if comp == 0 else (s * d0 + c * d1)
+                wpc = -(s * d0 + c * d1) if comp == 0 else (c * d0 - s * d1)
+                gv += sign * (X0l[node][comp] + ul[3 * node + comp] + wc)
                 grad[k0 + comp] += sign
-                grad[k0 + 2] += sign * wp[comp]
+                grad[k0 + 2] += sign * wpc
                 if want_k and lj != 0.0:
-                    Ks[sidx[dofs[k0 + 2]], sidx[dofs[k0 + 2]]] += lj * sign * (-w[comp])
+                    Kx[sis[k0 + 2], sis[k0 + 2]] += kstat * lj * sign * (-wc)
             gval[j] = gv
+            grads += grad
+            lamrep += [lj] * len(dofs)
+        gradcat = np.array(grads)
+        if lam is not None and npc:
+            F += np.bincount(P['pc_dofs'], weights=np.array(lamrep) * gradcat, minlength=ndof)
+        lcs = P['lcs']
+        if lcs:
+            lc_row, lc_dof, lc_coef = P['lc_row'], P['lc_dof'], P['lc_coef']
+            gval[npc:npl] = np.bincount(lc_row, weights=lc_coef * u[lc_dof],
+                                        minlength=len(lcs)) - [c.value for c in lcs]
             if lam is not None:
-                np.add.at(F, dofs, lj * grad)
-            G_vals.append(grad)
-        for j, lc in enumerate(lcs):
-            k = len(pcs) + j
-            dofs = P['lc_dofs'][j]
-            co = np.asarray(lc.coefs, dtype=float)
-            gval[k] = float(co @ u[dofs]) - lc.value
-            if lam is not None:
-                np.add.at(F, dofs, lam[k] * scale * co)
-            G_vals.append(co)
+                F += np.bincount(lc_dof, weights=(scale * lc_coef) * lam[npc:npl][lc_row],
+                                 minlength=ndof)
         if self.rigid_arcs:
-            gval[npl:npl + ne] = gS
-            gval[npl + ne:npl + 2 * ne] = geps
+            S, eps, dS4, de4 = extra
+            gval[npl:npl + ne] = S
+            gval[npl + ne:npl + 2 * ne] = eps
         if not want_k:
             return F, Fi, gval, None, P
-        # band assembly (order as in _build_pattern)
-        diag = np.zeros(ndof)
+        # band assembly: every value in the pattern's order, one bincount
+        off = P['off']
+        vals = np.empty(P['nvals'])
+        o0, o1 = off['el']
+        np.multiply(K10[_K36], (kstat * _S36)[:, None], out=vals[o0:o1].reshape(36, ne))
+        o0, o1 = off['diag']
         if dynamic:
-            diag += cm * self.mass_diag
-        parts = [kstat * Ke.ravel(), diag, (kstat * Ks + Ki).ravel()]
-        for j, grad in enumerate(G_vals):
-            parts.append(scale * np.asarray(grad))           # constraint row: s * G
-            parts.append((kstat if kcol is None else kcol) * scale * np.asarray(grad))
+            np.multiply(self.mass_diag, cm, out=vals[o0:o1])
+        else:
+            vals[o0:o1] = 0.0
+        o0, o1 = off['spec']
+        vals[o0:o1] = Kx.ravel()
+        kc = kstat if kcol is None else kcol
+        if npc:
+            vals[slice(*off['pc_row'])] = scale * gradcat
+            vals[slice(*off['pc_col'])] = (kc * scale) * gradcat
+        if lcs:
+            vals[slice(*off['lc_row'])] = scale * P['lc_coef']
+            vals[slice(*off['lc_col'])] = (kc * scale) * P['lc_coef']
         if self.rigid_arcs:
-            kc = kstat if kcol is None else kcol
-            for dg in (dS, de):
-                parts += [scale * dg.ravel(), kc * scale * dg.ravel()]
-        vals = np.concatenate(parts)
-        ab = np.bincount(P['flat'], weights=vals, minlength=P['shape'][0] * P['shape'][1])
-        return F, Fi, gval, ab.reshape(P['shape']), P
+            for name, dg in (('S', dS4), ('eps', de4)):
+                d6 = (dg[_MAP6] * _SG6[:, None]).ravel()
+                vals[slice(*off[name + '_row'])] = scale * d6
+                vals[slice(*off[name + '_col'])] = (kc * scale) * d6
+        ab = np.bincount(P['flat'], weights=vals, minlength=P['nrow'] * P['ntot'])
+        return F, Fi, gval, ab.reshape(P['ntot'], P['nrow']).T, P
 
     def solve(self, ab, P, rhs):
-        rp = rhs[P['perm']]
-        try:
-            x = scipy.linalg.solve_banded((P['lower'], P['upper']), ab, rp,
-                                          overwrite_ab=True, overwrite_b=True,
-                                          check_finite=False)
-        except (np.linalg.LinAlgError, ValueError) as exc:
-            raise BeamError(f'singular tangent ({exc})') from None
-        out = np.empty_like(x)
-        out[P['perm']] = x
-        return out
+        """Solve the band system (overwrites ``ab``) with LAPACK gbsv directly."""
+        _, _, x, info = _gbsv(P['lower'], P['upper'], ab, rhs[P['perm']],
+                              overwrite_ab=1, overwrite_b=1)
+        if info != 0:
+            raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
+        return x[P['inv']]
 
     # ---------------------------------------------------------------- statics
     def solve_static(self, u0, lam0=None, *, tol=1e-11, max_iter=30, scale=None, where=''):
         """Newton on F(u, lam) = 0, g(u) = 0. Returns (u, lam, iterations)."""
         P = self._build_pattern()
         nc = P['nc']
+        ndof = self.ndof
         u = np.array(u0, dtype=float)
         lam = np.zeros(nc) if lam0 is None or len(lam0) != nc else np.array(lam0, dtype=float)
         s = self.constraint_scale() if scale is None else scale
-        lref = self.length_scale()
         res = math.inf
         for it in range(1, max_iter + 1):
             F, _, g, ab, P = self.assemble(u, lam, scale=s)
-            rhs = -np.concatenate([F, s * g])
+            rhs = np.concatenate([F, s * g])
+            np.negative(rhs, out=rhs)
             res = float(np.max(np.abs(rhs)))
             dx = self.solve(ab, P, rhs)
-            u += dx[:self.ndof]
-            lam += dx[self.ndof:]
-            du = np.abs(dx[:self.ndof])
-            if max(np.max(du[0::3]), np.max(du[1::3])) < tol * lref and \
-                    np.max(du[2::3]) < tol:
+            u += dx[:ndof]
+            lam += dx[ndof:]
+            if float(np.max(np.abs(dx[:ndof]) * self._du_w)) < tol:
                 return u, lam, it
         raise BeamError(f'static Newton did not converge{where} after {max_iter} '
                         f'iterations (residual {res:.3e})')
@@ -541,14 +630,21 @@ class System:
         return -(F1 - F0)
 
 
+_gbsv = scipy.linalg.lapack.dgbsv
+
+
 def _arc_factor(D):
     """g(D) = (D/2)/sin(D/2) and its first two derivatives (series near 0)."""
     D = np.asarray(D, dtype=float)
     h = 0.5 * D
+    h2 = h * h
+    if D.size and float(np.max(h2)) < 0.0004:          # all |h| < 0.02: series only
+        return (1.0 + h2 * (1.0 / 6.0 + h2 * (7.0 / 360.0 + h2 * 31.0 / 15120.0)),
+                0.5 * h * (1.0 / 3.0 + h2 * (7.0 / 90.0 + h2 * 31.0 / 2520.0)),
+                0.25 * (1.0 / 3.0 + h2 * (7.0 / 30.0 + h2 * 31.0 / 504.0)))
     small = np.abs(h) < 0.02
     hs = np.where(small, 1.0, h)
     sn, cs = np.sin(hs), np.cos(hs)
-    h2 = h * h
     g = np.where(small, 1.0 + h2 * (1.0 / 6.0 + h2 * (7.0 / 360.0 + h2 * 31.0 / 15120.0)),
                  hs / sn)
     dg_dh = np.where(small, h * (1.0 / 3.0 + h2 * (7.0 / 90.0 + h2 * 31.0 / 2520.0)),
@@ -565,7 +661,7 @@ def band_to_dense(ab, P):
     Ap = np.zeros((n, n))
     for k in range(-up, lo + 1):          # diagonal offsets i - j = k
         j = np.arange(max(0, -k), min(n, n - k))
-        Ap[j + k, j] = ab[up + k, j]
+        Ap[j + k, j] = ab[lo + up + k, j]
     A = np.empty_like(Ap)
     A[np.ix_(P['perm'], P['perm'])] = Ap
     return A
@@ -576,11 +672,17 @@ def inertia_force(sys: System, u, vel, acc):
     fi = sys.mass_diag * acc
     for am in sys.attached:
         i = am.point.node
-        _, w, wp = sys.point_state(u, am.point)
-        om, al = vel[3 * i + 2], acc[3 * i + 2]
-        at = acc[3 * i:3 * i + 2]
-        fi[3 * i:3 * i + 2] += am.m * (at + al * wp - om * om * w)
-        fi[3 * i + 2] += am.m * float(wp @ at) + (am.m * float(w @ w) + am.J) * al
+        r = float(u[3 * i + 2])
+        c, s = math.cos(r), math.sin(r)
+        d0, d1 = am.point.d
+        wx, wz = c * d0 - s * d1, s * d0 + c * d1
+        wpx, wpz = -wz, wx
+        om, al = float(vel[3 * i + 2]), float(acc[3 * i + 2])
+        atx, atz = float(acc[3 * i]), float(acc[3 * i + 1])
+        m = am.m
+        fi[3 * i] += m * (atx + al * wpx - om * om * wx)
+        fi[3 * i + 1] += m * (atz + al * wpz - om * om * wz)
+        fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * (wx * wx + wz * wz) + am.J) * al
     return fi
 
 
@@ -609,9 +711,8 @@ def consistent_acceleration(sys: System, u, scale, where=''):
     reg[0::3] = reg[1::3] = 1e-9 * m_ref
     reg[2::3] = 1e-9 * m_ref * lref * lref
     reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
-    ab2 = ab.copy()
-    dpos = P['upper'] * P['ntot'] + P['inv'][:ndof]
-    ab2.ravel()[dpos] += reg
+    ab2 = ab.copy(order='F')
+    ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
     rhs = np.concatenate([-F, np.zeros(P['nc'])])
     x = sys.solve(ab2, P, rhs)
     A = band_to_dense(ab, P)
@@ -638,30 +739,32 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     gamma = 0.5 + alpha
     cm = 1.0 / (beta * h * h)
     cv = gamma / (beta * h)
+    gh = gamma * h
     ndof = sys.ndof
-    lref = sys.length_scale()
+    w = sys._du_w
     u0, v0, a0 = st.u, st.v, st.a
     base = u0 + h * v0 + h * h * (0.5 - beta) * a0
+    vbase = v0 + h * (1.0 - gamma) * a0
     u = u0 + h * v0 + 0.5 * h * h * a0
     lam = st.lam.copy()
     k1 = 1.0 - alpha
+    aFs = alpha * st.Fs
     for it in range(1, max_iter + 1):
         a = (u - base) * cm
-        v = v0 + h * (1.0 - gamma) * a0 + gamma * h * a
+        v = vbase + gh * a
         Fs, Fi, g, ab, P = sys.assemble(u, lam, kstat=k1, vel=v, acc=a, cm=cm, cv=cv,
                                         scale=scale)
-        R = Fi + k1 * Fs + alpha * st.Fs
-        rhs = np.concatenate([-R, -scale * g])
+        rhs = np.concatenate([Fi + k1 * Fs + aFs, scale * g])
+        np.negative(rhs, out=rhs)
         dx = sys.solve(ab, P, rhs)
         if not np.all(np.isfinite(dx)):
             return None, it
         u = u + dx[:ndof]
         lam = lam + dx[ndof:]
-        du = np.abs(dx[:ndof])
-        if max(np.max(du[0::3]), np.max(du[1::3])) < tol * lref and np.max(du[2::3]) < tol:
+        if float(np.max(np.abs(dx[:ndof]) * w)) < tol:
             a = (u - base) * cm
-            v = v0 + h * (1.0 - gamma) * a0 + gamma * h * a
+            v = vbase + gh * a
             fi = inertia_force(sys, u, v, a)
-            Fs_new = -(fi + alpha * st.Fs) / k1
+            Fs_new = -(fi + aFs) / k1
             return HhtState(st.t + h, u, v, a, lam, Fs_new), it
     return None, max_iter
