@@ -25,8 +25,11 @@ sys.path.insert(0, str(REPO / 'tests'))
 
 import graph as G  # noqa: E402  (the launch-free harness shared with the tests)
 
+from jumper_analysis.recorder import demo_recording  # noqa: E402
+
 #: Functions f(graph, run_dir) that start extra processes (recording, ...).
-EXTRA_PROCESSES: list = []
+#: The recorder records the run into bags/<UTC time>_demo/ and prints the bag's path.
+EXTRA_PROCESSES: list = [lambda graph, run_dir: demo_recording(graph, run_dir, REPO / 'bags')]
 
 KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
         'peak_contact_force_n')
