@@ -135,6 +135,8 @@ def make_node():
                                             release_time=float(release), model=self.model,
                                             case=self.case, g=self.gravity)
             self.snap_rows = 0
+            # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
+            self.first_grid = math.ceil(float(release) * self.rate - 1e-6)
             # rows that arrived before the release time did: feed them in order
             tail = []
             for row in reversed(self.buffer):
@@ -148,7 +150,7 @@ def make_node():
             if det is None or det.done or len(rows) == 0:
                 return
             for row in rows:
-                if row[0] >= det.release_time:
+                if row[0] * self.rate >= self.first_grid - 1e-6:
                     self.snap_rows += 1
                 result = det.feed(row)
                 if result is not None:
@@ -157,9 +159,8 @@ def make_node():
 
         def _publish_jump(self, result):
             det = self.detector
-            # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
-            expected = (math.floor(result.liftoff_time_s * self.rate + 1e-6)
-                        - math.ceil(det.release_time * self.rate - 1e-6) + 1)
+            expected = math.floor(result.liftoff_time_s * self.rate + 1e-6) \
+                - self.first_grid + 1
             extra = dict(case=self.case, release_time_s=float(det.release_time),
                          snap=self.snap_key[0],
                          snap_samples_received=self.snap_rows - 1,
