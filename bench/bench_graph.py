@@ -59,7 +59,7 @@ def main() -> int:
               f'{statistics.median(r["start_to_ready_s"] for r in results):.3f} s (median)')
         print(f'  snap request -> /jumper/jump: median {statistics.median(walls):.3f} s, '
               f'max {max(walls):.3f} s (goal <= 1.5 s)')
-        print(f'  snap samples received       : '
+        print('  snap samples received       : '
               + ', '.join(f'{int(r["received"])}/{int(r["expected"])}' for r in results)
               + f' -> {100 * min(frac):.2f} % min (goal 100 %)')
         jump = results[-1]['jump']

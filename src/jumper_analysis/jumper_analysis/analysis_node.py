@@ -10,7 +10,8 @@ which gives the same ``JumpResult`` as ``jump_metrics`` on the same rows.
   release time of each snap, model, case);
 * publishes ``/jumper/contact_force`` (geometry_msgs/WrenchStamped, force.z = ground force
   per foot by the vertical momentum balance, N) and ``/jumper/contact_force_eq15`` (same
-  type, Eq. 15 with its sign), at most ``force_rate_hz`` of sim time (every sample of a slower stream);
+  type, Eq. 15 with its sign), at most ``force_rate_hz`` of sim time (every sample of a
+  slower stream);
 * after each liftoff ``/jumper/jump`` (diagnostic_msgs/DiagnosticStatus, transient local)
   with KeyValues liftoff_time_s, transition_time_s, vertical_ke_j, jump_height_eq17_m,
   jump_height_com_m, peak_contact_force_n, model (values as ``repr`` so they round-trip),
