@@ -249,7 +249,10 @@ class PrbCycle:
     module docstring) in (t, t_target]."""
 
     def __init__(self, desc: Description, *, start: str = 's1', case: str = 'with',
-                 sample_rate_hz: float = 20000.0, quasistatic_rate_hz: float = 200.0):
+                 sample_rate_hz: float = 20000.0, quasistatic_rate_hz: float = 200.0,
+                 rtol: float = RTOL):
+        """``rtol``: DOP853 relative tolerance (1e-8 takes ~1.8x fewer steps; the ledger
+        then closes to ~1e-8 instead of ~1e-9)."""
         if start not in ('s1', 'paper'):
             raise ValueError(f"start must be 's1' or 'paper', got {start!r}")
         if case not in ('with', 'without'):
@@ -262,6 +265,9 @@ class PrbCycle:
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError('sample_rate_hz must be an integer multiple of quasistatic_rate_hz'
                              f' (got {sample_rate_hz} and {quasistatic_rate_hz})')
+        if not (isinstance(rtol, (int, float)) and 1e-13 <= rtol <= 1e-4):
+            raise ValueError(f'rtol must lie in [1e-13, 1e-4], got {rtol!r}')
+        self.rtol = float(rtol)
         self.desc = desc
         self.case = case
         self.start = start
@@ -321,7 +327,7 @@ class PrbCycle:
         self.touchdown: CycleSample | None = None
         self.snap_onset_time = float('nan')
         self._e0 = self._energies()['mechanical']
-        self._strain_ref = 2.0 * self._strain(self.theta_s1)
+        self._strain_ref = float(2.0 * self._strain(self.theta_s1))
 
     @property
     def t(self) -> float:
@@ -709,8 +715,8 @@ class PrbCycle:
         n_events = 0
         while self._t < t_target - TIME_EPS:
             span = t_target - self._t
-            solver = DOP853(self._rhs(), self._t, self._y.copy(), t_target, rtol=RTOL,
-                            atol=ATOL, first_step=min(self._h, span))
+            solver = DOP853(self._rhs(), self._t, self._y.copy(), t_target, rtol=self.rtol,
+                            atol=ATOL * (self.rtol / RTOL), first_step=min(self._h, span))
             g_prev = self._event_values(self._y)
             while True:
                 solver.step()

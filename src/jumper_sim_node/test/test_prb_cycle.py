@@ -21,9 +21,12 @@ M = D.masses.lumped
 ORDER = ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING', 'S1']
 
 
+RATE = 5000.0      # a lighter grid than the node's 20 kHz: the same physics, fewer samples
+
+
 @pytest.fixture(scope='module')
 def cycle_with():
-    return run_full_cycle(D, case='with')
+    return run_full_cycle(D, case='with', sample_rate_hz=RATE)
 
 
 # -- the whole cycle ---------------------------------------------------------------------
@@ -92,7 +95,7 @@ def test_quasistatic_samples_are_thinned(cycle_with):
     k = t * 200.0
     assert np.allclose(k, np.round(k), atol=1e-6)
     dyn = h['t'][(h['phase'] == 'SNAPPING')]
-    assert np.allclose(np.diff(dyn), 1 / 20000.0, rtol=1e-6)
+    assert np.allclose(np.diff(dyn), 1 / RATE, rtol=1e-6)
 
 
 def test_too_weak_heating_never_snaps_and_says_so():
