@@ -251,8 +251,9 @@ class PrbCycle:
     def __init__(self, desc: Description, *, start: str = 's1', case: str = 'with',
                  sample_rate_hz: float = 20000.0, quasistatic_rate_hz: float = 200.0,
                  rtol: float = RTOL):
-        """``rtol``: DOP853 relative tolerance (1e-8 takes ~1.8x fewer steps; the ledger
-        then closes to ~1e-8 instead of ~1e-9)."""
+        """``rtol``: DOP853 relative tolerance. In 1 ms calls the call, not the tolerance,
+        bounds most steps (1.20 steps/ms at 1e-10, 1.07 at 1e-8 over snap, flight and 1 s of
+        landing), so the default costs little."""
         if start not in ('s1', 'paper'):
             raise ValueError(f"start must be 's1' or 'paper', got {start!r}")
         if case not in ('with', 'without'):
