@@ -229,15 +229,19 @@ def place_structure(st: BeamStructure, theta: float, *, load_steps: int = 10):
     for c in st.rotation_constraints:
         c.active = True
     u = np.zeros(sys.ndof)
-    lam = None
+    lam = u_prev = lam_prev = None
     for k in range(1, load_steps + 1):
         th = st.theta0 + (theta - st.theta0) * k / load_steps
         for c in st.rotation_constraints:
             # bottom: theta = th0 - side r ; top: theta = th0 + side r
             sign = 1.0 if c.which == 'bottom' else -1.0
             c.value = sign * (st.theta0 - th) * c.side
-        u, lam, _ = sys.solve_static(u, lam, where=f' in the placement (load step {k}, '
-                                               f'theta {math.degrees(th):.3f} deg)')
+        # Newton start: linear extrapolation of the last two load steps (secant predictor)
+        u0 = u if u_prev is None else 2.0 * u - u_prev
+        lam0 = lam if lam_prev is None else 2.0 * lam - lam_prev
+        u_prev, lam_prev = u, lam
+        u, lam, _ = sys.solve_static(u0, lam0, where=f' in the placement (load step {k}, '
+                                                 f'theta {math.degrees(th):.3f} deg)')
     return u, lam
 
 

@@ -603,7 +603,7 @@ class System:
         u = np.array(u0, dtype=float)
         lam = np.zeros(nc) if lam0 is None or len(lam0) != nc else np.array(lam0, dtype=float)
         s = self.constraint_scale() if scale is None else scale
-        res = math.inf
+        res = prev = math.inf
         for it in range(1, max_iter + 1):
             F, _, g, ab, P = self.assemble(u, lam, scale=s)
             rhs = np.concatenate([F, s * g])
@@ -612,8 +612,10 @@ class System:
             dx = self.solve(ab, P, rhs)
             u += dx[:ndof]
             lam += dx[ndof:]
-            if float(np.max(np.abs(dx[:ndof]) * self._du_w)) < tol:
+            e = float(np.max(np.abs(dx[:ndof]) * self._du_w))
+            if _converged(e, prev, tol):
                 return u, lam, it
+            prev = e
         raise BeamError(f'static Newton did not converge{where} after {max_iter} '
                         f'iterations (residual {res:.3e})')
 
@@ -631,6 +633,15 @@ class System:
 
 
 _gbsv = scipy.linalg.lapack.dgbsv
+
+
+def _converged(e, prev, tol):
+    """Newton stop on the size e of the last correction (relative to the leaf length for
+    displacements, rad for rotations; prev: the one before): e < tol, or, converging
+    quadratically (e < prev / 10), the next correction e^3 / prev^2 estimated < tol (the
+    iterate's error is that next correction; the estimate is conservative: C = e / prev^2
+    falls as Newton converges). Saves the confirming iteration."""
+    return e < tol or (prev < math.inf and e < 0.1 * prev and e * e * e < tol * prev * prev)
 
 
 def _arc_factor(D):
@@ -749,6 +760,7 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     lam = st.lam.copy()
     k1 = 1.0 - alpha
     aFs = alpha * st.Fs
+    prev = math.inf
     for it in range(1, max_iter + 1):
         a = (u - base) * cm
         v = vbase + gh * a
@@ -761,10 +773,12 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
             return None, it
         u = u + dx[:ndof]
         lam = lam + dx[ndof:]
-        if float(np.max(np.abs(dx[:ndof]) * w)) < tol:
+        e = float(np.max(np.abs(dx[:ndof]) * w))
+        if _converged(e, prev, tol):
             a = (u - base) * cm
             v = vbase + gh * a
             fi = inertia_force(sys, u, v, a)
             Fs_new = -(fi + aFs) / k1
             return HhtState(st.t + h, u, v, a, lam, Fs_new), it
+        prev = e
     return None, max_iter
