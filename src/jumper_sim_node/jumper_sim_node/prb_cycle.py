@@ -618,17 +618,29 @@ class PrbCycle:
         return True
 
     def _static(self, ta, tb, out):
-        """Samples of the unchanging (held or projected) state on (ta, tb]."""
+        """Samples of the unchanging (held or projected) state on (ta, tb]: calm all along,
+        so the classification is solved in closed form instead of point by point."""
         js = self._grid(ta, tb)
-        ev = None
-        th = float(self._y[0])
-        for j in js:
-            t = j / self.sample_rate_hz
-            self._classify(t, th, True, 0.0, 0.0)
-            if j % self._ratio == 0:
-                if ev is None:
-                    ev = self._evaluate(self._y.reshape(5, 1))
-                out.append(self._sample(ev, 0, t))
+        if len(js):
+            r = self.sample_rate_hz
+            th = float(self._y[0])
+            t_first = js[0] / r
+            self._classify(t_first, th, True, 0.0, 0.0)      # starts the calm window
+            t_s1 = None
+            if self._phase == 'RESETTING' and th < self.lock_rotation:
+                j_s1 = math.ceil((self._calm_since + SETTLE_WINDOW_S) * r - GRID_EPS)
+                if j_s1 <= js[-1]:
+                    t_s1 = max(j_s1, int(js[0])) / r
+            emit = js[js % self._ratio == 0]
+            if len(emit):
+                ev = self._evaluate(self._y.reshape(5, 1))
+                times = (emit / r).tolist()
+                phase = self._phase
+                phases = [('S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase)
+                          for t in times]
+                out.extend(self._build(ev, [0] * len(times), times, phases))
+            if t_s1 is not None:
+                self._set_phase('S1', t_s1)
         self._t = float(tb)
 
     def _classify(self, t, th, contact, inertia, thd):
