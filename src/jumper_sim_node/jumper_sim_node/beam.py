@@ -277,60 +277,70 @@ def _shape(st: BeamStructure, u):
             'full': st.full}
 
 
-def _record(st: BeamStructure, s: HhtState, scale: float, foot_idx: list):
-    """One row of the series: corner z/v/a, com, vertical KE split, energies, reaction."""
+def _signals(st: BeamStructure, s: HhtState, scale: float, foot_idx: list, m_half: float):
+    """(t, momentum force, foot reaction) of one state: what the step loop watches."""
     sys = st.system
-    u, v, a = s.u, s.v, s.a
-    b, t = st.bottom, st.top
-    mz = st.masses_z
-    m_half = float(np.sum(mz)) + sum(am.m for am in sys.attached)
-    zc = float(mz @ _heights(sys, u))
-    vz = v[1::3]
-    az = a[1::3]
-    mzn = mz[1::3]
-    num_z, num_v, num_a = zc, float(mzn @ vz), float(mzn @ az)
-    ke_nodes = vertical_kinetic_energy(mzn, vz)
-    ke_top = 0.5 * mzn[t] * vz[t] ** 2
-    ke_bottom = 0.5 * mzn[b] * vz[b] ** 2
-    ke_att = 0.0
+    a = s.a
+    num_a = float(st.masses_z @ a)
     for am in sys.attached:
-        pos, pv, pa = sys.point_kinematics(u, v, a, am.point)
-        om = v[3 * am.point.node + 2]
-        _, w, _ = sys.point_state(u, am.point)
+        i = am.point.node
+        r = float(s.u[3 * i + 2])
+        d0, d1 = am.point.d
+        wx, wz = math.cos(r) * d0 - math.sin(r) * d1, math.sin(r) * d0 + math.cos(r) * d1
+        om, al = float(s.v[3 * i + 2]), float(a[3 * i + 2])
+        num_a += am.m * (float(a[3 * i + 1]) + al * wx - om * om * wz)
+    momentum = (num_a + m_half * sys.gravity) * (st.copies / 2.0)
+    reaction = -float(np.sum(s.lam[foot_idx])) * scale / len(foot_idx)
+    return s.t, momentum, reaction
+
+
+def _series(st: BeamStructure, states: list, signals: list) -> dict:
+    """Every series of the trajectory for the accepted states, in one vectorised pass:
+    corner z/v/a, com, vertical KE split, energies, reaction, corner rotations."""
+    sys = st.system
+    U = np.array([s.u for s in states])
+    V = np.array([s.v for s in states])
+    A = np.array([s.a for s in states])
+    b, t = st.bottom, st.top
+    mzn = st.masses_z[1::3]
+    m_half = float(np.sum(st.masses_z)) + sum(am.m for am in sys.attached)
+    Z = sys.X0[:, 1] + U[:, 1::3]
+    VZ, AZ = V[:, 1::3], A[:, 1::3]
+    num_z, num_v, num_a = Z @ mzn, VZ @ mzn, AZ @ mzn
+    ke_nodes = vertical_kinetic_energy(mzn, VZ)
+    ke_top = 0.5 * mzn[t] * VZ[:, t] ** 2
+    ke_bottom = 0.5 * mzn[b] * VZ[:, b] ** 2
+    ke_att = np.zeros(len(states))
+    for am in sys.attached:
+        i = am.point.node
+        pos, w = sys._points(U, am.point)
+        om, al = V[:, 3 * i + 2], A[:, 3 * i + 2]
+        pvz = V[:, 3 * i + 1] + om * w[0]
+        paz = A[:, 3 * i + 1] + al * w[0] - om * om * w[1]
         # vertical KE of a uniform rod: translation of its centre + rotation about it
-        wl = math.hypot(*w)
-        cosang = w[0] / wl if wl > 0 else 1.0
-        k = 0.5 * am.m * pv[1] ** 2 + 0.5 * am.J * om * om * cosang * cosang
-        ke_att += k
-        if am.point.node == t:
-            ke_top += k
-        elif am.point.node == b:
-            ke_bottom += k
-        num_z += am.m * pos[1]
-        num_v += am.m * pv[1]
-        num_a += am.m * pa[1]
-    lam_phys = s.lam * scale
-    reaction = float(-np.sum(lam_phys[foot_idx])) / len(foot_idx)
-    copies = st.copies
+        wl = np.hypot(w[0], w[1])
+        cosang = np.where(wl > 0, w[0] / np.where(wl > 0, wl, 1.0), 1.0)
+        k = 0.5 * am.m * pvz ** 2 + 0.5 * am.J * om * om * cosang * cosang
+        ke_att = ke_att + k
+        if i == t:
+            ke_top = ke_top + k
+        elif i == b:
+            ke_bottom = ke_bottom + k
+        num_z = num_z + am.m * pos[1]
+        num_v = num_v + am.m * pvz
+        num_a = num_a + am.m * paz
+    sig = np.array(signals)
     return dict(
-        t=s.t, z_bottom=u[3 * b + 1] + sys.X0[b, 1], v_bottom=v[3 * b + 1], a_bottom=a[3 * b + 1],
-        z_top=u[3 * t + 1] + sys.X0[t, 1], v_top=v[3 * t + 1], a_top=a[3 * t + 1],
+        t=sig[:, 0], z_bottom=Z[:, b], v_bottom=VZ[:, b], a_bottom=AZ[:, b],
+        z_top=Z[:, t], v_top=VZ[:, t], a_top=AZ[:, t],
         z_com=num_z / m_half, v_com=num_v / m_half, a_com=num_a / m_half,
-        ke_vertical=copies * (ke_nodes + ke_att),
+        ke_vertical=st.copies * (ke_nodes + ke_att),
         ke_vertical_top=2.0 * ke_top,          # both top corners (symmetric structure)
         ke_vertical_bottom=2.0 * ke_bottom,
-        momentum_force=(num_a + m_half * sys.gravity) * (copies / 2.0),
-        reaction=reaction,
-        energy=sys.potential_energy(u) + sys.kinetic_energy(u, v),
-        theta_bottom=st.theta_bottom(u), theta_top=st.theta_top(u),
+        momentum_force=sig[:, 1], reaction=sig[:, 2],
+        energy=sys.potential_energy(U) + sys.kinetic_energy(U, V),
+        theta_bottom=st.theta0 - U[:, 3 * b + 2], theta_top=st.theta0 + U[:, 3 * t + 2],
     )
-
-
-def _heights(sys: System, u):
-    """Per-dof vector whose z entries are the node heights (x, r entries 0)."""
-    out = np.zeros(sys.ndof)
-    out[1::3] = sys.X0[:, 1] + u[1::3]
-    return out
 
 
 def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='simplified',
@@ -366,10 +376,11 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
     state = consistent_acceleration(sys, u, scale, where=' at release')
     P = sys._build_pattern()
     foot_idx = [P['pcs'].index(c) for c in st.foot_constraints]
-    rows = [_record(st, state, scale, foot_idx)]
-    if not rows[0]['momentum_force'] > 0.0:
+    m_half = float(np.sum(st.masses_z)) + sum(am.m for am in sys.attached)
+    sigs = [_signals(st, state, scale, foot_idx, m_half)]
+    if not sigs[0][1] > 0.0:
         raise BeamError(f'the feet do not press on the ground at release (momentum force '
-                        f'{rows[0]["momentum_force"]:.4g} N): no snap to lift off from')
+                        f'{sigs[0][1]:.4g} N): no snap to lift off from')
     states = [state]
     if fixed_step is not None and not fixed_step > 0.0:
         raise ValueError(f'fixed_step must be > 0, got {fixed_step}')
@@ -381,6 +392,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
     massive[1::3] = sys.mass_diag[1::3] > 0
     for am in sys.attached:
         massive[3 * am.point.node:3 * am.point.node + 3] = True
+    massive = np.flatnonzero(massive)
     lref = desc.leaf.length
     n_acc = n_rej = n_newton = max_newton = 0
     t_lift = t_lift_r = math.nan
@@ -391,7 +403,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
             raise BeamError(f'step limit {max_steps} reached at t = {state.t:.6e} s')
         if state.t > t_max:
             raise BeamError(f'no liftoff within {t_max} s after release (t = {state.t:.4e} s, '
-                            f'momentum force {rows[-1]["momentum_force"]:.4g} N)')
+                            f'momentum force {sigs[-1][1]:.4g} N)')
         new, its = hht_step(sys, state, h, alpha, scale=scale)
         n_newton += its
         max_newton = max(max_newton, its)
@@ -406,32 +418,33 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
                                 f'(step {n_acc + 1}, h = {h:.3e} s, {its} iterations without '
                                 'convergence)')
             continue
-        err = err_c * h * h * float(np.max(np.abs((new.a - state.a)[massive]))) / lref
+        err = err_c * h * h * float(np.max(np.abs(new.a[massive] - state.a[massive]))) / lref
         if fixed_step is None and err > tol and h > h_min * 10:
             n_rej += 1
             h *= max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0))
             continue
-        row = _record(st, new, scale, foot_idx)
+        row = _signals(st, new, scale, foot_idx, m_half)
         n_acc += 1
-        prev = rows[-1]
-        if math.isnan(t_lift) and prev['momentum_force'] > 0.0 >= row['momentum_force']:
-            f0, f1 = prev['momentum_force'], row['momentum_force']
-            t_lift = prev['t'] + f0 / (f0 - f1) * (row['t'] - prev['t'])
-            t_stop = row['t'] + (2.0 / sample_rate_hz if sample_rate_hz else 0.0)
-        if math.isnan(t_lift_r) and prev['reaction'] > 0.0 >= row['reaction']:
-            f0, f1 = prev['reaction'], row['reaction']
-            t_lift_r = prev['t'] + f0 / (f0 - f1) * (row['t'] - prev['t'])
-        rows.append(row)
+        prev = sigs[-1]
+        if math.isnan(t_lift) and prev[1] > 0.0 >= row[1]:
+            f0, f1 = prev[1], row[1]
+            t_lift = prev[0] + f0 / (f0 - f1) * (row[0] - prev[0])
+            t_stop = row[0] + (2.0 / sample_rate_hz if sample_rate_hz else 0.0)
+        if math.isnan(t_lift_r) and prev[2] > 0.0 >= row[2]:
+            f0, f1 = prev[2], row[2]
+            t_lift_r = prev[0] + f0 / (f0 - f1) * (row[0] - prev[0])
+        sigs.append(row)
         states.append(new)
         state = new
         if fixed_step is None:
             fac = 0.9 * (tol / max(err, 1e-300)) ** (1.0 / 3.0)
             h = min(h * min(2.0, max(0.5, fac)), h_max)
     # liftoff shape: interpolate the two states around the crossing
-    i = next(k for k in range(1, len(rows)) if rows[k]['t'] >= t_lift)
-    w = (t_lift - rows[i - 1]['t']) / (rows[i]['t'] - rows[i - 1]['t'])
+    i = next(k for k in range(1, len(states)) if states[k].t >= t_lift)
+    w = (t_lift - states[i - 1].t) / (states[i].t - states[i - 1].t)
     u_lift = (1.0 - w) * states[i - 1].u + w * states[i].u
-    traj = _trajectory(st, rows, t_lift, case, mass_model, gravity, desc, sample_rate_hz)
+    traj = _trajectory(st, _series(st, states, sigs), t_lift, case, mass_model, gravity, desc,
+                       sample_rate_hz)
     return BeamSnapResult(
         trajectory=traj, liftoff_shape=_shape(st, u_lift), liftoff_time=t_lift,
         reaction_liftoff_time=t_lift_r, steps=n_acc, rejected_steps=n_rej,
@@ -446,9 +459,9 @@ _EXTRAS = ('ke_vertical_top', 'ke_vertical_bottom', 'momentum_force', 'reaction'
            'theta_bottom', 'theta_top')
 
 
-def _trajectory(st, rows, t_lift, case, mass_model, gravity, desc, sample_rate_hz):
-    t = np.array([r['t'] for r in rows])
-    cols = {k: np.array([r[k] for r in rows]) for k in _SERIES + _EXTRAS}
+def _trajectory(st, series, t_lift, case, mass_model, gravity, desc, sample_rate_hz):
+    t = series['t']
+    cols = {k: series[k] for k in _SERIES + _EXTRAS}
     if sample_rate_hz:
         tt = np.arange(0.0, t[-1] + 1e-15, 1.0 / sample_rate_hz)
         cols = {k: np.interp(tt, t, v) for k, v in cols.items()}

@@ -209,13 +209,13 @@ class System:
     # ---------------------------------------------------------------- elements
     def _element_geometry(self, u):
         """Chord (dx, dz), its length l and direction (c, s), D, S of every element."""
-        U3 = u.reshape(-1, 3)
-        q1 = U3[self.n1]
-        q2 = U3[self.n2]
+        U3 = u.reshape(u.shape[:-1] + (self.n, 3))        # u: (ndof,) or (m, ndof)
+        q1 = U3[..., self.n1, :]
+        q2 = U3[..., self.n2, :]
         dq = q2 - q1
-        dx = self._dx0 + dq[:, 0]
-        dz = self._dz0 + dq[:, 1]
-        r1, r2 = q1[:, 2], q2[:, 2]
+        dx = self._dx0 + dq[..., 0]
+        dz = self._dz0 + dq[..., 1]
+        r1, r2 = q1[..., 2], q2[..., 2]
         l = np.hypot(dx, dz)
         il = 1.0 / l
         c, s = dx * il, dz * il
@@ -226,7 +226,7 @@ class System:
         if np.max(np.abs(dr)) > math.pi:
             dr = np.remainder(dr + math.pi, 2.0 * math.pi) - math.pi
         S = -2.0 * dr
-        D = dq[:, 2]
+        D = dq[..., 2]
         return l, il, c, s, D, S
 
     def element_strains(self, u):
@@ -236,9 +236,12 @@ class System:
         return l, c, s, D, S, g, g1, g2, eps
 
     def strain_energy(self, u):
+        """Strain energy, J (u: (ndof,) -> float, or (m, ndof) -> (m,))."""
+        u = np.asarray(u, dtype=float)
         l, c, s, D, S, g, g1, g2, eps = self.element_strains(u)
-        return float(np.sum(0.5 * self._EAL * eps * eps + 0.5 * self._kD * D * D
-                            + 0.5 * self._kS * S * S))
+        e = np.sum(0.5 * self._EAL * eps * eps + 0.5 * self._kD * D * D
+                   + 0.5 * self._kS * S * S, axis=-1)
+        return float(e) if u.ndim == 1 else e
 
     def _element_kernel(self, u, want_k=True, mu=None):
         """Gradient f4 (4, ne) and Hessian entries K10 (10, ne) (None without want_k) of the
@@ -315,25 +318,43 @@ class System:
         return f, K
 
     # ---------------------------------------------------------------- energies
+    def _points(self, u, p: Point):
+        """Position (2, m) and w = R(r) d (2, m) of a point in the states u (m, ndof)."""
+        i = p.node
+        r = u[:, 3 * i + 2]
+        c, s = np.cos(r), np.sin(r)
+        w = np.array([c * p.d[0] - s * p.d[1], s * p.d[0] + c * p.d[1]])
+        return self.X0[i][:, None] + u[:, 3 * i:3 * i + 2].T + w, w
+
     def potential_energy(self, u):
-        """Strain + springs + constant loads + gravity of attached masses, J."""
-        v = self.strain_energy(u) - float(self.f_ext @ u)
+        """Strain + springs + constant loads + gravity of attached masses, J
+        (u: (ndof,) -> float, or (m, ndof) -> (m,))."""
+        u = np.asarray(u, dtype=float)
+        U = np.atleast_2d(u)
+        v = self.strain_energy(U) - U @ self.f_ext
         for sp in self.springs:
-            pa, _, _ = self.point_state(u, sp.a)
-            pb, _, _ = self.point_state(u, sp.b)
-            v += sp.count * float(sp.energy(float(np.hypot(*(pb - pa))) - sp.l0))
+            pa, _ = self._points(U, sp.a)
+            pb, _ = self._points(U, sp.b)
+            d = pb - pa
+            v = v + sp.count * np.asarray(sp.energy(np.hypot(d[0], d[1]) - sp.l0), dtype=float)
         for am in self.attached:
-            pos, _, _ = self.point_state(u, am.point)
-            v += am.m * self.gravity * pos[1]
-        return v
+            pos, _ = self._points(U, am.point)
+            v = v + am.m * self.gravity * pos[1]
+        return float(v[0]) if u.ndim == 1 else v
 
     def kinetic_energy(self, u, vel):
-        t = 0.5 * float(np.sum(self.mass_diag * vel * vel))
+        """Kinetic energy, J (u, vel: (ndof,) -> float, or (m, ndof) -> (m,))."""
+        u = np.asarray(u, dtype=float)
+        U, V = np.atleast_2d(u), np.atleast_2d(np.asarray(vel, dtype=float))
+        t = 0.5 * np.sum(self.mass_diag * V * V, axis=-1)
         for am in self.attached:
-            _, pv, _ = self.point_kinematics(u, vel, vel * 0.0, am.point)
-            om = vel[3 * am.point.node + 2]
-            t += 0.5 * am.m * float(pv @ pv) + 0.5 * am.J * om * om
-        return t
+            i = am.point.node
+            _, w = self._points(U, am.point)
+            om = V[:, 3 * i + 2]
+            pvx = V[:, 3 * i] - om * w[1]
+            pvz = V[:, 3 * i + 1] + om * w[0]
+            t = t + 0.5 * am.m * (pvx * pvx + pvz * pvz) + 0.5 * am.J * om * om
+        return float(t[0]) if u.ndim == 1 else t
 
     # ---------------------------------------------------------------- sparsity & band
     def _build_pattern(self):
