@@ -164,8 +164,8 @@ def test_paper_mode_liftoff_matches_the_paper_mode_snap(case):
     except ImportError:
         return
     snap = simulate_snap(D, case, integrator='adaptive', gravity=G)
-    assert t_lift == pytest.approx(snap.liftoff.t, rel=0.02)
-    assert c.liftoff.ke_vertical == pytest.approx(snap.liftoff.ke_vertical, rel=0.02)
+    assert t_lift == pytest.approx(snap.liftoff.t, rel=1e-6)       # measured ~1e-12
+    assert c.liftoff.ke_vertical == pytest.approx(snap.liftoff.ke_vertical, rel=1e-6)
 
 
 def test_chunked_advance_gives_the_same_samples():
