@@ -90,7 +90,9 @@ def test_driver_killed_mid_reset_faults_then_recovers(jumper, tmp_path):
     graph.stop('f2_left')
     # FAULT within 1 s (heartbeat timeout 0.5 s wall): the wait's own bound
     G.wait_state(probe, seen, 'FAULT', 1.0)
-    assert 'f2_left' in seen['status'][-1][1]
+    status = probe.wait_for(lambda: seen['status'] and seen['status'][-1][0] == 'FAULT'
+                            and seen['status'][-1], 2.0, 'FAULT status')
+    assert 'f2_left' in status[1]
     ans = probe.trigger('/jumper/snap')
     assert not ans.success and 'FAULT' in ans.message
     # recovery: driver back, clear the fault, reset the simulation

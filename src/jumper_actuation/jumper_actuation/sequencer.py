@@ -90,6 +90,7 @@ class Sequencer:
     now: float = 0.0                                   # latest sim time seen
     wall: float = 0.0                                  # latest wall time seen
     history: list = field(default_factory=list)        # (state, reason) transitions
+    epoch: int = 0                                     # clear_fault count
 
     # ------------------------------------------------------------------ helpers
     def _go(self, state: str, reason: str) -> None:
@@ -156,14 +157,18 @@ class Sequencer:
         return self._progress()
 
     def call_result(self, command: Command, ok: bool, reason: str = '',
-                    issued_in: str | None = None) -> tuple:
+                    issued_in: str | None = None, epoch: int | None = None) -> tuple:
         """Outcome of a command the node executed (a timeout is ok=False); ``issued_in``:
-        the state the command was issued in (default: the current one)."""
+        the state the command was issued in (default: the current one); ``epoch``: the
+        :attr:`epoch` at issue (a command issued before the last clear_fault is stale: its
+        failure belongs to the fault already cleared)."""
         if ok or self.state == FAULT:
             return ()
+        if epoch is not None and epoch != self.epoch:
+            return ()
         if command.kind == 'set_heating' and not command.value \
-                and (issued_in or self.state) == WAITING:
-            return ()   # switching off at start-up / after clear_fault: best effort
+                and (issued_in or self.state) in (WAITING, FAULT):
+            return ()   # heaters off at start-up, on a fault, after clear_fault: best effort
         return self._fault(f'{command.kind} {command.target} failed: {reason}'.replace(
             '  ', ' '))
 
@@ -187,6 +192,7 @@ class Sequencer:
     def clear_fault(self) -> Answer:
         if self.state != FAULT:
             return Answer(False, f'not in FAULT (state {self.state})')
+        self.epoch += 1
         self._go(WAITING, f'fault cleared; waiting for the drivers and a rest phase '
                           f'(phase {self.phase or "unknown"})')
         return Answer(True, 'fault cleared', tuple(Command('set_heating', d, False)

@@ -116,10 +116,10 @@ def make_node():
             else:
                 client = self.release
                 req = self.msgs['Trigger'].Request()
-            issued_in = self.seq.state
+            issued_in = (self.seq.state, self.seq.epoch)
             if not client.service_is_ready():
                 self._run(self.seq.call_result(cmd, False, f'service {client.srv_name} '
-                                                           'not available', issued_in))
+                                                           'not available', *issued_in))
                 return
             future = client.call_async(req)
             entry = [future, cmd, self._wall() + self.call_timeout, issued_in]
@@ -134,10 +134,10 @@ def make_node():
             try:
                 res = future.result()
             except Exception as exc:  # noqa: BLE001 - reported as a failed call
-                self._run(self.seq.call_result(cmd, False, str(exc), issued_in))
+                self._run(self.seq.call_result(cmd, False, str(exc), *issued_in))
                 return
             ok = bool(getattr(res, 'success', False))
-            self._run(self.seq.call_result(cmd, ok, getattr(res, 'message', ''), issued_in))
+            self._run(self.seq.call_result(cmd, ok, getattr(res, 'message', ''), *issued_in))
 
         def _publish_state(self):
             """Publish every transition since the last call, in order."""
@@ -221,7 +221,7 @@ def make_node():
                     self.pending.remove(entry)
                     future.cancel()
                     self._run(self.seq.call_result(
-                        cmd, False, f'timed out after {self.call_timeout:g} s', issued_in))
+                        cmd, False, f'timed out after {self.call_timeout:g} s', *issued_in))
             self._run(self.seq.tick(self._sim(), wall))
 
     return SequencerNode()

@@ -189,5 +189,25 @@ def test_late_failure_of_a_clear_fault_switch_off_is_tolerated():
     # the switch-off sent on clear_fault times out later (a stale driver endpoint)
     assert seq.call_result(answer.commands[0], False, 'timed out', issued_in=WAITING) == ()
     assert seq.state == SNAPPING
+    # ... and so may the heaters-off sent on entering the fault
+    assert seq.call_result(answer.commands[1], False, 'timed out', issued_in=FAULT) == ()
+    assert seq.state == SNAPPING
     assert seq.call_result(Command('set_heating', 'f1', True), False, 'timed out') != ()
     assert seq.state == FAULT
+
+
+def test_failure_of_a_command_issued_before_clear_fault_is_stale():
+    seq = ready()
+    seq.request_snap()
+    seq.set_phase('S2')
+    seq.fraction('f1', 0.0)
+    heat = seq.request_reset().commands[0]
+    epoch = seq.epoch
+    seq.tick(0.0, 10.0)                     # the drivers vanish: FAULT
+    assert seq.state == FAULT
+    seq.clear_fault()
+    alive(seq, 10.1, {d: 0.0 for d in DRIVERS})
+    seq.tick(0.0, 10.1)
+    assert seq.state == READY_S2
+    assert seq.call_result(heat, False, 'timed out', issued_in=RESETTING, epoch=epoch) == ()
+    assert seq.state == READY_S2
