@@ -156,8 +156,12 @@ class ReplayBackend:
         row = self.rows[i].copy()
         row[0] = t
         sample = _RowSample(row, phase)
-        for name in ('theta', 'theta_dot', 'ground_force_per_foot'):
-            series = self.extras.get(name)
+        for name, key in (('theta', 'theta'), ('theta', 'theta_bottom'),
+                          ('theta_dot', 'theta_dot'), ('z', 'z_feet'),
+                          ('ground_force_per_foot', 'ground_force_per_foot')):
+            if math.isfinite(getattr(sample, name)):
+                continue
+            series = self.extras.get(key)
             if series is not None and len(series) > i:
                 setattr(sample, name, float(series[i]))
         return sample
@@ -196,8 +200,8 @@ class _RowSample:
         self.phase = phase
         self.theta = float('nan')
         self.theta_dot = float('nan')
-        self.z = float(row[STREAM_FIELDS.index('z_bottom')])
-        self.z_dot = float(row[STREAM_FIELDS.index('v_bottom')])
+        self.z = float('nan')                 # foot height: from the extras if any
+        self.z_dot = float('nan')
         for name in ('x1', 'x1_dot', 'f1_force', 'x2', 'x2_dot', 'f2_force', 'm_tape',
                      'm_leaf', 'ground_force_per_foot'):  # not in a Trajectory's rows
             setattr(self, name, float('nan'))
@@ -220,14 +224,7 @@ def make_backend(desc, model, start, case, rate, qs_rate):
     try:
         return CycleBackend(desc, start, case, rate, qs_rate), None
     except ImportError as exc:
-        if start != 'paper':
-            raise ParameterError(f"model 'prb' start 's1' needs jumper_sim_node.prb_cycle "
-                                 f'({exc})') from None
-    # paper mode without the full-cycle model: replay the paper-mode snap (with gravity)
-    from .prb_snap import simulate_snap
-    traj = simulate_snap(desc, case, gravity=desc.environment.gravity,
-                         sample_rate_hz=rate).trajectory
-    return ReplayBackend(traj, qs_rate), traj
+        raise ParameterError(f"model 'prb' is not available in this build ({exc})") from None
 
 
 def sample_rows(samples, offset: float) -> np.ndarray:
