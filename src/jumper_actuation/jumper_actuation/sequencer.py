@@ -202,7 +202,10 @@ class Sequencer:
         if self.state == FAULT:
             return f'{what} refused: in FAULT ({self.reason}); call clear_fault'
         if self.state == WAITING:
-            return f'{what} refused: not ready ({self.reason})'
+            missing = self.missing_drivers(self.wall)
+            why = (f'driver(s) {", ".join(missing)} not alive' if missing else
+                   f'structure not at rest in S1 or S2 (phase {self.phase or "unknown"})')
+            return f'{what} refused: not ready, {why}'
         if self.state in (READY_S1, READY_S2):
             return f'{what} refused: structure is in {self.state[-2:]}, {what} needs ' \
                    f'{needed[-2:]}'

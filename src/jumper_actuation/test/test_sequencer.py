@@ -107,6 +107,8 @@ def test_refusals_change_nothing(state_setup, request_name):
     answer = getattr(seq, request_name)()
     assert not answer.accepted
     assert answer.reason                    # says why
+    if state_setup == 'waiting':
+        assert 'f1' in answer.reason        # names what is missing
     assert answer.commands == ()
     assert snapshot(seq) == before
 
