@@ -266,40 +266,43 @@ class System:
             Sc = Sc + mu[0]
         MD = kD * D
         giL = g * iL
-        ex, ez = giL * c, giL * s
-        e2 = g1 * lgL
-        sx, sz = 2.0 * s * il, -2.0 * c * il
-        Nee2 = Ne * e2
-        f4 = np.array([Ne * ex + Sc * sx, Ne * ez + Sc * sz, Sc - Nee2 - MD, Sc + Nee2 + MD])
+        e2 = g1 * lgL                        # d eps / d r2
+        al = Ne * giL
+        bt = 2.0 * Sc * il
+        Ne2 = Ne * e2 + MD
+        f4 = np.array([al * c + bt * s, al * s - bt * c, Sc - Ne2, Sc + Ne2])
         extra = None
         if mu is not None:
             o = np.ones_like(l)
-            extra = (S, eps, np.array([sx, sz, o, o]), np.array([ex, ez, -e2, e2]))
+            sx, sz = 2.0 * s * il, -2.0 * c * il
+            extra = (S, eps, np.array([sx, sz, o, o]), np.array([giL * c, giL * s, -e2, e2]))
         if not want_k:
             return f4, None, extra
+        # pp block: P n n^T + Q m m^T + T (n m^T + m n^T) with n = (c, s), m = (-s, c)
         A = EAL
-        gl = Ne * giL * il
-        tt = Sc * il * il
-        cs4 = 4.0 * tt * c * s
-        Aex, Aez = A * ex, A * ez
-        kSsx, kSsz = kS * sx, kS * sz
-        h1 = Ne * g1 * iL
-        h1c, h1s = h1 * c, h1 * s
-        Aexe2, Aeze2 = Aex * e2, Aez * e2
-        A22 = A * e2 * e2
-        w = Ne * lgL * g2
-        K11 = A22 + kD + kS + w
+        Pn = A * giL * giL                                # EA L (g/L)^2
+        kSl = kS * il
+        Qm = 4.0 * kSl * il + al * il                     # 4 kS / l^2 + Ne g / (L l)
+        Tt = 2.0 * Sc * il * il                           # -Sc d2 beta cross term
+        cc, ss, cs = c * c, s * s, c * s
+        # p-r blocks: kS dS_p (1, 1) + (EA L e2 g/L + Ne g1/L) n (-1, 1)
+        ks2 = 2.0 * kSl
+        R = (A * giL * e2 + Ne * g1 * iL)
+        Rc, Rs = R * c, R * s
+        ksx, ksz = ks2 * s, -ks2 * c
+        B = A * e2 * e2 + kD + Ne * lgL * g2
+        K11 = B + kS
         K10 = np.array([
-            Aex * ex + kSsx * sx + gl * s * s - cs4,                     # xx
-            Aex * ez + kSsx * sz - gl * c * s + 2.0 * tt * (c * c - s * s),   # xz
-            kSsx - Aexe2 - h1c,                                          # x r1
-            kSsx + Aexe2 + h1c,                                          # x r2
-            Aez * ez + kSsz * sz + gl * c * c + cs4,                     # zz
-            kSsz - Aeze2 - h1s,                                          # z r1
-            kSsz + Aeze2 + h1s,                                          # z r2
-            K11,                                                         # r1 r1
-            kS - A22 - kD - w,                                           # r1 r2
-            K11,                                                         # r2 r2
+            Pn * cc + Qm * ss - 2.0 * Tt * cs,            # xx
+            (Pn - Qm) * cs + Tt * (cc - ss),              # xz
+            ksx - Rc,                                     # x r1
+            ksx + Rc,                                     # x r2
+            Pn * ss + Qm * cc + 2.0 * Tt * cs,            # zz
+            ksz - Rs,                                     # z r1
+            ksz + Rs,                                     # z r2
+            K11,                                          # r1 r1
+            kS - B,                                       # r1 r2
+            K11,                                          # r2 r2
         ])
         return f4, K10, extra
 
@@ -665,12 +668,22 @@ def _converged(e, prev, tol):
     return e < tol or (prev < math.inf and e < 0.1 * prev and e * e * e < tol * prev * prev)
 
 
+# series of g, (dg/dh) / h and (d2g/dh2) / 4 in powers of h^2 (h = D/2)
+_ARC_SERIES = np.array([[1.0, 1.0 / 6.0, 7.0 / 360.0, 31.0 / 15120.0],
+                        [1.0 / 3.0, 7.0 / 90.0, 31.0 / 2520.0, 0.0],
+                        [1.0 / 12.0, 7.0 / 120.0, 31.0 / 2016.0, 0.0]])
+_POW = np.arange(4.0)                    # h2 ** _POW[:, None]: 1, h2, h2^2, h2^3
+
+
 def _arc_factor(D):
     """g(D) = (D/2)/sin(D/2) and its first two derivatives (series near 0)."""
     D = np.asarray(D, dtype=float)
     h = 0.5 * D
     h2 = h * h
     if D.size and float(np.max(h2)) < 0.0004:          # all |h| < 0.02: series only
+        g = _ARC_SERIES @ (h2 ** _POW[:, None]) if D.ndim == 1 else None
+        if g is not None:
+            return g[0], 0.5 * h * g[1], g[2]
         return (1.0 + h2 * (1.0 / 6.0 + h2 * (7.0 / 360.0 + h2 * 31.0 / 15120.0)),
                 0.5 * h * (1.0 / 3.0 + h2 * (7.0 / 90.0 + h2 * 31.0 / 2520.0)),
                 0.25 * (1.0 / 3.0 + h2 * (7.0 / 30.0 + h2 * 31.0 / 504.0)))
