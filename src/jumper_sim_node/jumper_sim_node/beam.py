@@ -84,10 +84,6 @@ class BeamStructure:
         return self.theta0 + u[3 * self.top + 2]
 
 
-def _zero(x):
-    return 0.0
-
-
 def _mass_model_check(mass_model):
     if mass_model not in ('simplified', 'distributed'):
         raise ValueError(f"mass_model must be 'simplified' or 'distributed', got {mass_model!r}")
@@ -132,11 +128,8 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     m_star = desc.tape_law.post_buckled_moment
     spring = desc.actuation.niti
     l0 = spring.unstretched_length
-    if case == 'with':
-        fF, fK, fE = [lambda x, law=law: law(spring, x)
-                      for law in (niti.cold_force, niti.cold_stiffness, niti.cold_energy)]
-    else:
-        fF = fK = fE = _zero
+    fF, fK, fE = [lambda x, law=law: law(spring, x)
+                  for law in (niti.cold_force, niti.cold_stiffness, niti.cold_energy)]
     points, springs, pcs, rot_cs, foot_cs, lcs = {}, [], [], [], [], []
     leaf_nodes = []
     for k, sx in enumerate(sides):
@@ -186,7 +179,9 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                 lcs.append(LinearConstraint(
                     (3 * ids[i] + 2, 3 * ids[i + 1] + 2, 3 * ids[i + 2] + 2),
                     (1.0, -2.0, 1.0), 0.0, 'constant curvature'))
-        if desc.actuation.f2_springs_per_half > 0:
+        # 'without': F_cold = 0, so no spring at all (a zero spring would only couple the
+        # two corners in the Newton matrix and double its bandwidth)
+        if case == 'with' and desc.actuation.f2_springs_per_half > 0:
             springs.append(Spring(att_b, att_t, l0, fF, fK, fE,
                                   count=float(desc.actuation.f2_springs_per_half),
                                   label='F2' + tag))

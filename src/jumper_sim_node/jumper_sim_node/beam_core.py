@@ -387,7 +387,22 @@ class System:
         e6 = self._edofs6
         put('el', e6[_I36], e6[_J36])                      # (36, ne)
         put('diag', np.arange(ndof), np.arange(ndof))
-        put('spec', np.repeat(sdofs, ns), np.tile(sdofs, ns))
+        # special block: only the entries some piece touches (a spring: its two nodes' dofs;
+        # an attached mass: its node's; a point constraint's Hessian: the rotation dof), so
+        # that pieces on different nodes do not couple them in the band
+        blk = np.zeros((ns, ns), dtype=bool)
+        for sp in self.springs:
+            si = [sidx[3 * i + k] for i in (sp.a.node, sp.b.node) for k in range(3)]
+            blk[np.ix_(si, si)] = True
+        for am in self.attached:
+            si = [sidx[3 * am.point.node + k] for k in range(3)]
+            blk[np.ix_(si, si)] = True
+        for pc in pcs:
+            for t in pc.terms:
+                k = sidx[3 * t[0].node + 2]
+                blk[k, k] = True
+        spec_i, spec_j = np.nonzero(blk)
+        put('spec', sdofs[spec_i], sdofs[spec_j])
         # point constraints: the 3 dofs of each node they touch
         pc_plan, pr, pcc = [], [], []
         for j, pc in enumerate(pcs):
@@ -445,6 +460,7 @@ class System:
         self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
                              lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
                              nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
+                             spec_ij=(spec_i, spec_j),
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
                              shape=(nrow, ntot), rhs=np.empty(ntot))
@@ -594,7 +610,7 @@ class System:
         else:
             vals[o0:o1] = 0.0
         o0, o1 = off['spec']
-        vals[o0:o1] = Kx.ravel()
+        vals[o0:o1] = Kx[P['spec_ij']]
         kc = kstat if kcol is None else kcol
         if npc:
             vals[slice(*off['pc_row'])] = scale * gradcat
@@ -803,7 +819,7 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
         rhs = np.concatenate([Fi + k1 * Fs + aFs, scale * g])
         np.negative(rhs, out=rhs)
         dx = sys.solve(ab, P, rhs)
-        if not np.all(np.isfinite(dx)):
+        if not math.isfinite(float(dx.sum())):       # a NaN or inf anywhere
             return None, it
         u = u + dx[:ndof]
         lam = lam + dx[ndof:]
