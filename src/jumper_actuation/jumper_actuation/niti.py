@@ -90,6 +90,50 @@ def energy(spring: NitiSpring, x, xi):
     return _out((1.0 - xi) * cold_energy(spring, x) + xi * hot_energy(spring, x))
 
 
+# -- scalar variants: the same laws on one float with plain math (the simulators' hot loops;
+# tested equal to the vectorised functions above) --------------------------------------------
+def _clip01(xi: float) -> float:
+    return 0.0 if xi < 0.0 else (1.0 if xi > 1.0 else xi)
+
+
+def hot_force_scalar(spring: NitiSpring, x: float) -> float:
+    """Eq. 1 at one extension x (float), N: :func:`hot_force` without numpy."""
+    return spring.hot_stiffness * x if x > 0.0 else 0.0
+
+
+def cold_force_scalar(spring: NitiSpring, x: float) -> float:
+    """Eq. 2 at one extension x (float), N: :func:`cold_force` without numpy."""
+    if not x > 0.0:
+        return 0.0
+    return spring.cold_plateau * -math.expm1(-spring.cold_decay * x) + spring.cold_stiffness * x
+
+
+def force_scalar(spring: NitiSpring, x: float, xi: float) -> float:
+    """:func:`force` at one extension and fraction (floats), N."""
+    xi = _clip01(xi)
+    return (1.0 - xi) * cold_force_scalar(spring, x) + xi * hot_force_scalar(spring, x)
+
+
+def hot_energy_scalar(spring: NitiSpring, x: float) -> float:
+    """:func:`hot_energy` at one extension (float), J."""
+    return 0.5 * spring.hot_stiffness * x * x if x > 0.0 else 0.0
+
+
+def cold_energy_scalar(spring: NitiSpring, x: float) -> float:
+    """:func:`cold_energy` at one extension (float), J."""
+    if not x > 0.0:
+        return 0.0
+    lam = spring.cold_decay
+    return (spring.cold_plateau * (x + math.expm1(-lam * x) / lam)
+            + 0.5 * spring.cold_stiffness * x * x)
+
+
+def energy_scalar(spring: NitiSpring, x: float, xi: float) -> float:
+    """:func:`energy` at one extension and fraction (floats), J."""
+    xi = _clip01(xi)
+    return (1.0 - xi) * cold_energy_scalar(spring, x) + xi * hot_energy_scalar(spring, x)
+
+
 def advance_fraction(xi: float, heating: bool, dt: float, spring: NitiSpring) -> float:
     """Transformation fraction after dt seconds of heating (towards 1) or cooling (towards
     0): exact solution of the first-order law d xi/dt = (target - xi) / tau."""

@@ -18,10 +18,16 @@ is the vertical momentum balance. In flight lam = 0 and both equations are solve
 
 n2 = F2 springs per half (default 1; the paper prints 2), s1 = share of F1 per half (0.5).
 Actuator forces come from jumper_actuation.niti (the one implementation of Eqs. 1-2).
+
+:class:`ScalarPrb` is the same set of functions for one state in plain floats (``math``, no
+numpy): the fast path of every hot loop, held equal to the vectorised functions by the tests.
 """
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -133,3 +139,217 @@ def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active
     if f1_active:
         v = v + p.f1_share * actuator_energy(p, k.x1, xi1)
     return v + p.geometry.m * p.gravity * (2.0 * z + k.xb + k.xt)
+
+
+# ------------------------------------------------------------------------------------------
+# The scalar fast path
+# ------------------------------------------------------------------------------------------
+class ScalarKinematics(NamedTuple):
+    """prb_kinematics.Kinematics at one theta, as plain floats (same fields)."""
+
+    theta: float
+    phi: float
+    c: float
+    c_d: float
+    c_dd: float
+    xb: float
+    xb_d: float
+    xb_dd: float
+    xt: float
+    xt_d: float
+    xt_dd: float
+    y: float
+    y_d: float
+    y_dd: float
+    x1: float
+    x1_d: float
+    x2: float
+    x2_d: float
+    m_leaf: float
+
+
+class ScalarPrb:
+    """This module's functions at one state, in plain floats with ``math`` (no numpy): the
+    one fast path of the hot loops (prb_snap's RK4, prb_cycle's integrator and samples).
+
+    Same equations as generalized_force / contact_acceleration / flight_acceleration /
+    kinetic_energy / potential_energy, for a PrbParameters with scalar fields: the full
+    piecewise tape law (TapeLaw.moment_at / energy_at: linear continuation below the first
+    point, constant beyond the last), F1 and F2 with their fractions and the unilateral
+    switch (jumper_actuation.niti's scalar laws), gravity and damping. The tests hold it equal
+    to the vectorised functions to 1e-12.
+    """
+
+    def __init__(self, p: PrbParameters):
+        g = p.geometry
+        self.p = p
+        self.a, self.b, self.alpha = float(g.a), float(g.b), float(g.alpha)
+        self.l1, self.l2, self.l0 = float(g.l1), float(g.l2), float(g.l0)
+        self.ei, self.m = float(g.ei), float(g.m)
+        self.gravity, self.damping = float(p.gravity), float(p.damping)
+        self.f2_count, self.f1_share = float(p.f2_count), float(p.f1_share)
+        self.unilateral = bool(p.unilateral)
+        self.spring = p.niti
+        r = [float(v) for v in p.tape_law.rotation]
+        mo = [float(v) for v in p.tape_law.moment]
+        self._r, self._mo = r, mo
+        self._k = [(mo[i + 1] - mo[i]) / (r[i + 1] - r[i]) for i in range(len(r) - 1)]
+        cum = [0.0]
+        for i in range(len(r) - 1):
+            cum.append(cum[-1] + 0.5 * (mo[i + 1] + mo[i]) * (r[i + 1] - r[i]))
+        self._cum = cum
+        self._pi_2a = math.pi - 2.0 * self.alpha
+        self._ei_a2 = 2.0 * self.ei / self.a
+
+    # -- laws ----------------------------------------------------------------------------
+    def tape_moment(self, th: float) -> float:
+        """TapeLaw.moment_at(th), N m."""
+        r = self._r
+        if th >= r[-1]:
+            return self._mo[-1]
+        if th < r[0]:
+            return self._mo[0] + self._k[0] * (th - r[0])
+        i = bisect.bisect_right(r, th) - 1
+        return self._mo[i] + self._k[i] * (th - r[i])
+
+    def tape_energy(self, th: float) -> float:
+        """TapeLaw.energy_at(th), J (one tape end)."""
+        r = self._r
+        if th < r[0]:
+            d = th - r[0]
+            return self._mo[0] * d + 0.5 * self._k[0] * d * d
+        i = bisect.bisect_right(r, th) - 1
+        d = th - r[i]
+        if i >= len(self._k):
+            return self._cum[i] + self._mo[i] * d
+        return self._cum[i] + self._mo[i] * d + 0.5 * self._k[i] * d * d
+
+    def actuator_force(self, x: float, xi: float) -> float:
+        """prb_dynamics.actuator_force for floats, N."""
+        if self.unilateral:
+            return niti._clip01(xi) * niti.hot_force_scalar(self.spring, x)
+        return niti.force_scalar(self.spring, x, xi)
+
+    def actuator_energy(self, x: float, xi: float) -> float:
+        """prb_dynamics.actuator_energy for floats, J."""
+        if self.unilateral:
+            return niti._clip01(xi) * niti.hot_energy_scalar(self.spring, x)
+        return niti.energy_scalar(self.spring, x, xi)
+
+    # -- kinematics ----------------------------------------------------------------------
+    def kinematics(self, th: float) -> ScalarKinematics:
+        """prb_kinematics.kinematics at one theta."""
+        phi = self._pi_2a - 2.0 * th
+        S, S1, S2 = _sinc3(0.5 * phi)
+        a = self.a
+        c, c_d, c_dd = a * S, -a * S1, a * S2
+        sn, cs = math.sin(th), math.cos(th)
+        l2 = self.l2
+        xb, xb_d, xb_dd = l2 * sn, l2 * cs, -l2 * sn
+        hb = 0.5 * self.b
+        return ScalarKinematics(
+            th, phi, c, c_d, c_dd, xb, xb_d, xb_dd, xb + c, xb_d + c_d, xb_dd + c_dd,
+            -hb * cs, hb * sn, hb * cs, c - self.b * sn - self.l0, c_d - self.b * cs,
+            c + 2.0 * self.l1 * sn - self.l0, c_d + 2.0 * self.l1 * cs, self.ei * phi / a)
+
+    def generalized_mass(self, k: ScalarKinematics):
+        """(A, B) of Eq. 14 (prb_kinematics.generalized_mass)."""
+        m = self.m
+        A = m * (k.xb_d * k.xb_d + k.xt_d * k.xt_d + 2.0 * k.y_d * k.y_d)
+        B = m * (k.xb_d * k.xb_dd + k.xt_d * k.xt_dd + 2.0 * k.y_d * k.y_dd)
+        return A, B
+
+    # -- the equations of motion ---------------------------------------------------------
+    def _core(self, th, thd, xi1, xi2, f1_active):
+        """(A, B, Q, x_b' + x_t', x_b'' + x_t'') at (th, thd)."""
+        a, m = self.a, self.m
+        phi = self._pi_2a - 2.0 * th
+        u = 0.5 * phi
+        if abs(u) < 1e-3:
+            uu = u * u
+            S = 1.0 - uu / 6.0 + uu * uu / 120.0
+            S1 = -u / 3.0 + u * uu / 30.0
+            S2 = -1.0 / 3.0 + uu / 10.0
+        else:
+            s, co = math.sin(u), math.cos(u)
+            S = s / u
+            S1 = (u * co - s) / (u * u)
+            S2 = (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)
+        c, c_d, c_dd = a * S, -a * S1, a * S2
+        sn, cs = math.sin(th), math.cos(th)
+        l2, hb = self.l2, 0.5 * self.b
+        xb_d, xb_dd = l2 * cs, -l2 * sn
+        xt_d, xt_dd = xb_d + c_d, xb_dd + c_dd
+        y_d, y_dd = hb * sn, hb * cs
+        A = m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d)
+        B = m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd)
+        q = self._ei_a2 * phi - 2.0 * self.tape_moment(th)
+        n2 = self.f2_count
+        if n2 != 0.0:
+            x2 = c + 2.0 * self.l1 * sn - self.l0
+            if x2 > 0.0:
+                q -= n2 * self.actuator_force(x2, xi2) * (c_d + 2.0 * self.l1 * cs)
+        if f1_active:
+            x1 = c - self.b * sn - self.l0
+            if x1 > 0.0:
+                q -= self.f1_share * self.actuator_force(x1, xi1) * (c_d - self.b * cs)
+        sd = xb_d + xt_d
+        q -= m * self.gravity * sd + self.damping * thd
+        return A, B, q, sd, xb_dd + xt_dd
+
+    def generalized_force(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
+                          f1_active: bool = True) -> float:
+        """Q of the theta equation (prb_dynamics.generalized_force), N m."""
+        return self._core(th, thd, xi1, xi2, f1_active)[2]
+
+    def contact(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
+                f1_active: bool = True):
+        """(theta_ddot, lam per foot): prb_dynamics.contact_acceleration."""
+        A, B, q, sd, sdd = self._core(th, thd, xi1, xi2, f1_active)
+        w2 = thd * thd
+        thdd = (q - B * w2) / A
+        m = self.m
+        return thdd, m * (sd * thdd + sdd * w2) + 2.0 * m * self.gravity
+
+    def flight(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
+               f1_active: bool = True):
+        """(theta_ddot, z_ddot): prb_dynamics.flight_acceleration."""
+        A, B, q, sd, sdd = self._core(th, thd, xi1, xi2, f1_active)
+        w2 = thd * thd
+        m = self.m
+        D = m * sd
+        r1 = q - B * w2
+        r2 = -2.0 * m * self.gravity - m * sdd * w2
+        det = A * 2.0 * m - D * D
+        return (r1 * 2.0 * m - D * r2) / det, (A * r2 - D * r1) / det
+
+    # -- energies ------------------------------------------------------------------------
+    def kinetic_energy(self, th: float, thd: float, zd: float = 0.0) -> float:
+        """T of the half model (prb_dynamics.kinetic_energy), J."""
+        k = self.kinematics(th)
+        A, _ = self.generalized_mass(k)
+        m = self.m
+        return 0.5 * A * thd * thd + m * (k.xb_d + k.xt_d) * thd * zd + m * zd * zd
+
+    def strain_energy(self, th: float) -> float:
+        """Leaf + two tape ends of the half model, J."""
+        phi = self._pi_2a - 2.0 * th
+        return self.ei * phi * phi / (2.0 * self.a) + 2.0 * self.tape_energy(th)
+
+    def potential_energy(self, th: float, z: float = 0.0, xi1: float = 0.0, xi2: float = 0.0,
+                         f1_active: bool = True) -> float:
+        """V of the half model (prb_dynamics.potential_energy), J."""
+        k = self.kinematics(th)
+        v = self.strain_energy(th) + self.f2_count * self.actuator_energy(k.x2, xi2)
+        if f1_active:
+            v += self.f1_share * self.actuator_energy(k.x1, xi1)
+        return v + self.m * self.gravity * (2.0 * z + k.xb + k.xt)
+
+
+def _sinc3(u: float):
+    """prb_kinematics' S(u) = sin(u)/u and its two derivatives at one float."""
+    if abs(u) < 1e-3:
+        uu = u * u
+        return 1.0 - uu / 6.0 + uu * uu / 120.0, -u / 3.0 + u * uu / 30.0, -1.0 / 3.0 + uu / 10.0
+    s, co = math.sin(u), math.cos(u)
+    return s / u, (u * co - s) / (u * u), (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)

@@ -20,15 +20,13 @@ Integrators
   cross-check.
 
 One formulation: the equations of motion are those of prb_dynamics. The hot loop of the
-scalar RK4 uses :func:`scalar_model`, a plain-``math`` specialisation of
-prb_dynamics.contact_acceleration / flight_acceleration for the snap (f1 inactive, fixed
-fractions xi = 0, no damping) that the tests hold equal to prb_dynamics to 1e-12; every
-output series is recomputed from the integrated states with prb_dynamics itself.
+scalar RK4 uses :func:`scalar_model`, prb_dynamics.ScalarPrb (the plain-``math`` fast path,
+held equal to the vectorised functions to 1e-12) bound to the snap (F1 inactive, xi = 0);
+every output series is recomputed from the integrated states with prb_dynamics itself.
 :func:`batch_snap` calls prb_dynamics.contact_acceleration directly on arrays of designs.
 """
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass, fields, replace
 
@@ -75,90 +73,22 @@ def snap_parameters(desc: Description, case: str = 'with', *, gravity: float = 0
                                               f2_springs_per_half=f2_springs_per_half)
 
 
-def _tape_moment_function(law: TapeLaw):
-    """Scalar M_tape(theta) equal to TapeLaw.moment_at (np.interp, linear below the first
-    point, constant beyond the last)."""
-    r = [float(v) for v in law.rotation]
-    mo = [float(v) for v in law.moment]
-    k = [(mo[i + 1] - mo[i]) / (r[i + 1] - r[i]) for i in range(len(r) - 1)]
-    r0, r_last, m_last = r[0], r[-1], mo[-1]
-
-    def moment(th: float) -> float:
-        if th >= r_last:
-            return m_last
-        if th < r0:
-            return mo[0] + k[0] * (th - r0)
-        i = bisect.bisect_right(r, th) - 1
-        return mo[i] + k[i] * (th - r[i])
-    return moment
-
-
 def scalar_model(p: dyn.PrbParameters):
-    """(contact, flight): plain-float accelerations of the snap (F1 off, xi = 0, no damping).
+    """(contact, flight): plain-float accelerations of the snap (F1 off, xi = 0), bound from
+    prb_dynamics.ScalarPrb (the one scalar fast path).
 
     ``contact(theta, theta_dot) -> (theta_ddot, lam)`` and
     ``flight(theta, theta_dot) -> (theta_ddot, z_ddot)``, the same equations as
     prb_dynamics.contact_acceleration / flight_acceleration with ``f1_active=False``.
     """
-    g = p.geometry
-    a, b, alpha, l1, l2, l0, ei, m = (float(g.a), float(g.b), float(g.alpha), float(g.l1),
-                                      float(g.l2), float(g.l0), float(g.ei), float(g.m))
-    grav, n2 = float(p.gravity), float(p.f2_count)
-    if p.damping != 0.0:
-        raise SnapError('the paper-mode snap has no damping')
-    spring: NitiSpring = p.niti
-    cold = not p.unilateral and n2 != 0.0     # 'without': xi = 0 -> no force at all
-    P, lam_c, k_c = spring.cold_plateau, spring.cold_decay, spring.cold_stiffness
-    pi_2a = math.pi - 2.0 * alpha
-    half_b, two_l1, ei_a2 = 0.5 * b, 2.0 * l1, 2.0 * ei / a
-    moment = _tape_moment_function(p.tape_law)
-    sin, cos, expm1 = math.sin, math.cos, math.expm1
-    two_m, mg2 = 2.0 * m, 2.0 * m * grav
-
-    def core(th, thd):
-        phi = pi_2a - 2.0 * th
-        u = 0.5 * phi
-        if abs(u) < 1e-3:
-            uu = u * u
-            S = 1.0 - uu / 6.0 + uu * uu / 120.0
-            S1 = -u / 3.0 + u * uu / 30.0
-            S2 = -1.0 / 3.0 + uu / 10.0
-        else:
-            s, co = sin(u), cos(u)
-            S = s / u
-            S1 = (u * co - s) / (u * u)
-            S2 = (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)
-        c_d, c_dd = -a * S1, a * S2
-        sn, cs = sin(th), cos(th)
-        xb_d, xb_dd = l2 * cs, -l2 * sn
-        xt_d, xt_dd = xb_d + c_d, xb_dd + c_dd
-        y_d, y_dd = half_b * sn, half_b * cs
-        A = m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d)
-        B = m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd)
-        q = ei_a2 * phi - 2.0 * moment(th)
-        if cold:
-            x2 = a * S + two_l1 * sn - l0
-            if x2 > 0.0:
-                q -= n2 * (-P * expm1(-lam_c * x2) + k_c * x2) * (c_d + two_l1 * cs)
-        sd = xb_d + xt_d
-        q -= m * grav * sd
-        return A, B, q, sd, xb_dd + xt_dd
+    s = dyn.ScalarPrb(p)
+    c, f = s.contact, s.flight
 
     def contact(th, thd):
-        A, B, q, sd, sdd = core(th, thd)
-        w2 = thd * thd
-        thdd = (q - B * w2) / A
-        return thdd, m * (sd * thdd + sdd * w2) + mg2
+        return c(th, thd, 0.0, 0.0, False)
 
     def flight(th, thd):
-        A, B, q, sd, sdd = core(th, thd)
-        w2 = thd * thd
-        D = m * sd
-        r1 = q - B * w2
-        r2 = -mg2 - m * sdd * w2
-        det = A * two_m - D * D
-        return (r1 * two_m - D * r2) / det, (A * r2 - D * r1) / det
-
+        return f(th, thd, 0.0, 0.0, False)
     return contact, flight
 
 

@@ -6,11 +6,13 @@ import math
 import numpy as np
 import pytest
 
+from jumper_actuation import niti
 from jumper_description import load_description
 from jumper_sim_node.prb_dynamics import (
-    PrbParameters, contact_acceleration, flight_acceleration, generalized_force,
-    kinetic_energy, potential_energy)
-from jumper_sim_node.prb_kinematics import kinematics
+    PrbParameters, ScalarKinematics, ScalarPrb, actuator_energy, actuator_force,
+    contact_acceleration, flight_acceleration, generalized_force, kinetic_energy,
+    potential_energy)
+from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
 
 D = load_description()
 TH = np.linspace(math.radians(3.5), math.radians(33), 60)
@@ -56,3 +58,76 @@ def test_paper_eq14_at_release():
     m_star = D.tape_law.post_buckled_moment
     assert A * thdd - 2 * k.m_leaf + 2 * m_star == pytest.approx(0, abs=1e-12)
     assert lam > 0   # the foot pushes on the ground: Eq. 15's R = -(..) m (xdd_b + xdd_t) < 0
+
+
+# -- the scalar fast path ---------------------------------------------------------------
+def _theta_grid():
+    """Through the straight-leaf angle (sinc series branch), every tape breakpoint (and
+    either side of it), below the first point and beyond the last."""
+    r = np.asarray(D.tape_law.rotation, dtype=float)
+    near = [x + d for x in list(r) + [D.straight_leaf_angle]
+            for d in (-1e-3, -1e-7, 0.0, 1e-7, 1e-3)]
+    return np.concatenate([np.radians(np.linspace(-3.0, 60.0, 127)), near,
+                           [r[0] - 0.2, r[-1] + 0.3]])
+
+
+def _close(x, ref):
+    x, ref = np.asarray(x), np.asarray(ref)
+    return np.all(np.abs(x - ref) <= 1e-12 * (np.abs(ref) + np.max(np.abs(ref)) * 1e-3))
+
+
+@pytest.mark.parametrize('case,gravity,f2,damping', [
+    ('with', None, None, 0.0), ('without', None, None, 0.0), ('with', 0.0, 2, 0.004),
+    ('without', 9.81, 0, 0.004), ('with', 9.81, None, 0.004)])
+def test_scalar_prb_equals_the_vectorised_functions(case, gravity, f2, damping):
+    p = PrbParameters.from_description(D, case=case, gravity=gravity, f2_springs_per_half=f2,
+                                       damping=damping)
+    s = ScalarPrb(p)
+    th = _theta_grid()
+    rng = np.random.default_rng(7)
+    thd = rng.uniform(-60.0, 150.0, th.size)
+    zd = rng.uniform(-2.0, 2.0, th.size)
+    z = rng.uniform(0.0, 0.05, th.size)
+    k = kinematics(p.geometry, th)
+    assert _close([s.tape_moment(a) for a in th], D.tape_law.moment_at(th))
+    assert _close([s.tape_energy(a) for a in th], D.tape_law.energy_at(th))
+    sk = [s.kinematics(a) for a in th]
+    for name in ScalarKinematics._fields:
+        assert _close([getattr(v, name) for v in sk], getattr(k, name)), name
+    A, B = generalized_mass(p.geometry, k)
+    am = np.array([s.generalized_mass(v) for v in sk])
+    assert _close(am[:, 0], A) and _close(am[:, 1], B)
+    assert _close([s.kinetic_energy(a, b, c) for a, b, c in zip(th, thd, zd)],
+                  kinetic_energy(p, th, thd, zd))
+    for xi in [(0.0, 0.0), (0.3, 0.8), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]:
+        for f1 in (True, False):
+            q = generalized_force(p, k, thd, *xi, f1_active=f1)
+            assert _close([s.generalized_force(a, b, *xi, f1) for a, b in zip(th, thd)], q)
+            ct, cl, _ = contact_acceleration(p, th, thd, *xi, f1_active=f1)
+            ft, fz, _ = flight_acceleration(p, th, thd, *xi, f1_active=f1)
+            got = np.array([s.contact(a, b, *xi, f1) for a, b in zip(th, thd)])
+            fgot = np.array([s.flight(a, b, *xi, f1) for a, b in zip(th, thd)])
+            for x, ref in ((got[:, 0], ct), (got[:, 1], cl), (fgot[:, 0], ft),
+                           (fgot[:, 1], fz)):
+                assert _close(x, ref), (xi, f1)
+            v = potential_energy(p, th, z, *xi, f1_active=f1)
+            assert _close([s.potential_energy(a, c, *xi, f1) for a, c in zip(th, z)], v)
+            f = [s.actuator_force(x, xi[1]) for x in k.x2]
+            assert _close(f, actuator_force(p, k.x2, xi[1]))
+            e = [s.actuator_energy(x, xi[0]) for x in k.x1]
+            assert _close(e, actuator_energy(p, k.x1, xi[0]))
+
+
+def test_niti_scalar_laws_equal_the_vectorised_ones():
+    sp = D.actuation.niti
+    x = np.concatenate([np.linspace(-0.01, 0.08, 91), [0.0, 1e-12, -1e-12]])
+    for fs, fv in ((niti.hot_force_scalar, niti.hot_force), (niti.cold_force_scalar,
+                                                               niti.cold_force),
+                   (niti.hot_energy_scalar, niti.hot_energy),
+                   (niti.cold_energy_scalar, niti.cold_energy)):
+        got = np.array([fs(sp, v) for v in x])
+        assert np.allclose(got, fv(sp, x), rtol=1e-14, atol=0.0), fs.__name__
+    for xi in (-0.2, 0.0, 0.37, 1.0, 1.4):
+        for fs, fv in ((niti.force_scalar, niti.force), (niti.energy_scalar, niti.energy)):
+            got = np.array([fs(sp, v, xi) for v in x])
+            assert np.allclose(got, fv(sp, x, xi), rtol=1e-14, atol=0.0), (fs.__name__, xi)
