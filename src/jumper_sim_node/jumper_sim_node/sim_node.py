@@ -124,7 +124,8 @@ class ReplayBackend:
     samples in sim time; after the last sample the structure rests in S2 (the beam model
     covers the snap only)."""
 
-    def __init__(self, traj, qs_rate):
+    def __init__(self, traj, rate, qs_rate):
+        self.rate = float(rate)
         self.traj = traj
         self.rows = traj.stream_rows()
         self.rows[:, 0] -= traj.release_time
@@ -138,19 +139,23 @@ class ReplayBackend:
         self.index = 0
         self.phase = 'S1'
         self._next_hold = 0.0
+        self._last_hold = -math.inf
 
     @property
     def snap_onset(self) -> float:
         return float('nan') if self.released_at is None else self.released_at
 
     def grid_time(self, t) -> float:
-        return t
+        return math.ceil(t * self.rate - 1e-6) / self.rate
 
     def release(self):
         if self.released_at is not None:
             raise RuntimeError('already released')
         self.released_at = self.t
         self.phase = 'SNAPPING'
+        # the row at the release instant is the held state: skip it if already sampled
+        if abs(self._last_hold - self.t) < 1e-9:
+            self.index = int(np.searchsorted(self.rows[:, 0], 1e-12, side='right'))
 
     def _sample(self, i, t, phase):
         row = self.rows[i].copy()
@@ -170,8 +175,9 @@ class ReplayBackend:
         out = []
         if self.released_at is None or self.index >= len(self.rows):
             i = 0 if self.released_at is None else len(self.rows) - 1
-            while self._next_hold <= t_target:
+            while self._next_hold <= t_target + 1e-12:
                 out.append(self._sample(i, self._next_hold, self.phase))
+                self._last_hold = self._next_hold
                 self._next_hold += self.qs_dt
             self.t = t_target
             return out
@@ -220,7 +226,7 @@ def make_backend(desc, model, start, case, rate, qs_rate):
                                  '(jumper_sim_node.beam missing)') from None
         traj = simulate_beam_snap(desc, case, gravity=desc.environment.gravity,
                                   sample_rate_hz=rate).trajectory
-        return ReplayBackend(traj, qs_rate), traj
+        return ReplayBackend(traj, rate, qs_rate), traj
     try:
         return CycleBackend(desc, start, case, rate, qs_rate), None
     except ImportError as exc:
