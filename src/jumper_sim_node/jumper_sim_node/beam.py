@@ -285,7 +285,7 @@ def _signals(st: BeamStructure, s: HhtState, scale: float, foot_idx: list, m_hal
         om, al = float(s.v[3 * i + 2]), float(a[3 * i + 2])
         num_a += am.m * (float(a[3 * i + 1]) + al * wx - om * om * wz)
     momentum = (num_a + m_half * sys.gravity) * (st.copies / 2.0)
-    reaction = -float(np.sum(s.lam[foot_idx])) * scale / len(foot_idx)
+    reaction = -float(s.lam[foot_idx].sum()) * scale / len(foot_idx)
     return s.t, momentum, reaction
 
 
@@ -413,7 +413,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
                                 f'(step {n_acc + 1}, h = {h:.3e} s, {its} iterations without '
                                 'convergence)')
             continue
-        err = err_c * h * h * float(np.max(np.abs(new.a[massive] - state.a[massive]))) / lref
+        err = err_c * h * h * float(np.abs(new.a[massive] - state.a[massive]).max()) / lref
         if fixed_step is None and err > tol and h > h_min * 10:
             n_rej += 1
             h *= max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0))

@@ -166,6 +166,19 @@ class System:
         self._kD = self.EI / self.L
         self._kS = 3.0 * self.EI / self.L
         self._edofs6 = np.ascontiguousarray(self.edofs.T)          # (6, ne)
+        ne = len(self.n1)
+        ar = np.arange(ne)
+        # flat gathers (with signs) of the kernel's f4 (4, ne) -> (6, ne), K10 -> (36, ne)
+        self._f_idx = (_MAP6[:, None] * ne + ar).ravel()
+        self._f_sg = np.repeat(_SG6, ne)
+        self._k_idx = (_K36[:, None] * ne + ar).ravel()
+        self._k_sg = np.repeat(_S36, ne)
+        self._k_sg_scaled = (1.0, self._k_sg)
+        self._DA = np.zeros((2 * ne, self.n))     # node values -> element difference, mean
+        self._DA[np.arange(ne), self.n2] += 1.0
+        self._DA[np.arange(ne), self.n1] -= 1.0
+        self._DA[ne + np.arange(ne), self.n1] += 0.5
+        self._DA[ne + np.arange(ne), self.n2] += 0.5
         self._X0l = self.X0.tolist()
         # convergence weights: |du| / (lref, lref, 1)
         self._du_w = np.tile([1.0 / self.length_scale(), 1.0 / self.length_scale(), 1.0],
@@ -210,23 +223,20 @@ class System:
     def _element_geometry(self, u):
         """Chord (dx, dz), its length l and direction (c, s), D, S of every element."""
         U3 = u.reshape(u.shape[:-1] + (self.n, 3))        # u: (ndof,) or (m, ndof)
-        q1 = U3[..., self.n1, :]
-        q2 = U3[..., self.n2, :]
-        dq = q2 - q1
-        dx = self._dx0 + dq[..., 0]
-        dz = self._dz0 + dq[..., 1]
-        r1, r2 = q1[..., 2], q2[..., 2]
+        q = self._DA @ U3                # rows: u2 - u1 of every element, then (u1 + u2)/2
+        ne = len(self.n1)
+        dx = self._dx0 + q[..., :ne, 0]
+        dz = self._dz0 + q[..., :ne, 1]
         l = np.hypot(dx, dz)
         il = 1.0 / l
         c, s = dx * il, dz * il
         # rigid rotation of the chord beta - beta0, taken on the branch nearest the mean node
         # rotation rm: S = 2 (rm - rho) with rho - rm = wrap(beta - beta0 - rm)
-        rm = 0.5 * (r1 + r2)
-        dr = np.arctan2(self.c0 * dz - self.s0 * dx, self.c0 * dx + self.s0 * dz) - rm
-        if np.max(np.abs(dr)) > math.pi:
+        dr = np.arctan2(dz, dx) - (self.beta0 + q[..., ne:, 2])
+        if np.abs(dr).max() > math.pi:
             dr = np.remainder(dr + math.pi, 2.0 * math.pi) - math.pi
         S = -2.0 * dr
-        D = dq[..., 2]
+        D = q[..., :ne, 2]
         return l, il, c, s, D, S
 
     def element_strains(self, u):
@@ -468,7 +478,7 @@ class System:
 
     # ---------------------------------------------------------------- assembly
     def assemble(self, u, lam, *, kstat=1.0, vel=None, acc=None, cm=0.0, cv=0.0,
-                 scale=1.0, want_k=True, kcol=None):
+                 scale=1.0, want_k=True, kcol=None, pattern=None):
         """Static part  F(u, lam) = dV/du - f_ext + G^T lam * scale  (times kstat) and, with
         ``vel``/``acc``, the inertia forces (unweighted), with the tangent
         kstat dF/du + inertia tangent (cm = da/du, cv = dv/du). Returns (F_static,
@@ -477,8 +487,9 @@ class System:
 
         Elements: one vectorised kernel and one bincount each for forces and band. The few
         springs, attached masses and point constraints: scalar code on Python floats into a
-        small dense block over the special dofs."""
-        P = self._build_pattern()
+        small dense block over the special dofs. ``pattern``: the current
+        :meth:`_build_pattern` (saves its check where the caller holds it)."""
+        P = self._build_pattern() if pattern is None else pattern
         ndof = self.ndof
         ne = len(self.n1)
         npl = P['npl']
@@ -488,7 +499,7 @@ class System:
             mu = (np.zeros((2, ne)) if lam is None
                   else scale * np.asarray(lam[npl:npl + 2 * ne]).reshape(2, ne))
         f4, K10, extra = self._element_kernel(u, want_k, mu)
-        F = np.bincount(self._edofs6.ravel(), weights=(f4[_MAP6] * _SG6[:, None]).ravel(),
+        F = np.bincount(self._edofs6.ravel(), weights=f4.ravel().take(self._f_idx) * self._f_sg,
                         minlength=ndof)
         F -= self.f_ext
         dynamic = vel is not None
@@ -565,10 +576,11 @@ class System:
         gval = np.empty(nc)
         grads = []
         lamrep = []
+        laml = lam[:npc].tolist() if lam is not None else None
         for j, (pc, dofs, terms, sis) in enumerate(P['pc_plan']):
             grad = [0.0] * len(dofs)
             gv = -pc.value
-            lj = float(lam[j]) * scale if lam is not None else 0.0
+            lj = laml[j] * scale if lam is not None else 0.0
             for (node, d0, d1, comp, sign, k0) in terms:
                 r = ul[3 * node + 2]
                 c, s = math.cos(r), math.sin(r)
@@ -603,7 +615,9 @@ class System:
         off = P['off']
         vals = np.empty(P['nvals'])
         o0, o1 = off['el']
-        np.multiply(K10[_K36], (kstat * _S36)[:, None], out=vals[o0:o1].reshape(36, ne))
+        if self._k_sg_scaled[0] != kstat:
+            self._k_sg_scaled = (kstat, kstat * self._k_sg)
+        np.multiply(K10.ravel().take(self._k_idx), self._k_sg_scaled[1], out=vals[o0:o1])
         o0, o1 = off['diag']
         if dynamic:
             np.multiply(self.mass_diag, cm, out=vals[o0:o1])
@@ -645,14 +659,14 @@ class System:
         s = self.constraint_scale() if scale is None else scale
         res = math.inf
         for it in range(1, max_iter + 1):
-            F, _, g, ab, P = self.assemble(u, lam, scale=s)
+            F, _, g, ab, P = self.assemble(u, lam, scale=s, pattern=P)
             rhs = np.concatenate([F, s * g])
             np.negative(rhs, out=rhs)
-            res = float(np.max(np.abs(rhs)))
+            res = float(np.abs(rhs).max())
             dx = self.solve(ab, P, rhs)
             u += dx[:ndof]
             lam += dx[ndof:]
-            if float(np.max(np.abs(dx[:ndof]) * self._du_w)) < tol:
+            if float((np.abs(dx[:ndof]) * self._du_w).max()) < tol:
                 return u, lam, it
         raise BeamError(f'static Newton did not converge{where} after {max_iter} '
                         f'iterations (residual {res:.3e})')
@@ -696,7 +710,7 @@ def _arc_factor(D):
     D = np.asarray(D, dtype=float)
     h = 0.5 * D
     h2 = h * h
-    if D.size and float(np.max(h2)) < 0.0004:          # all |h| < 0.02: series only
+    if D.size and float(h2.max()) < 0.0004:          # all |h| < 0.02: series only
         g = _ARC_SERIES @ (h2 ** _POW[:, None]) if D.ndim == 1 else None
         if g is not None:
             return g[0], 0.5 * h * g[1], g[2]
@@ -811,11 +825,12 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     k1 = 1.0 - alpha
     aFs = alpha * st.Fs
     prev = math.inf
+    P = sys._build_pattern()
     for it in range(1, max_iter + 1):
         a = (u - base) * cm
         v = vbase + gh * a
         Fs, Fi, g, ab, P = sys.assemble(u, lam, kstat=k1, vel=v, acc=a, cm=cm, cv=cv,
-                                        scale=scale)
+                                        scale=scale, pattern=P)
         rhs = np.concatenate([Fi + k1 * Fs + aFs, scale * g])
         np.negative(rhs, out=rhs)
         dx = sys.solve(ab, P, rhs)
@@ -823,7 +838,7 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
             return None, it
         u = u + dx[:ndof]
         lam = lam + dx[ndof:]
-        e = float(np.max(np.abs(dx[:ndof]) * w))
+        e = float((np.abs(dx[:ndof]) * w).max())
         if _converged(e, prev, tol):
             a = (u - base) * cm
             v = vbase + gh * a
