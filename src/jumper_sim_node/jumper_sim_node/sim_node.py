@@ -481,12 +481,16 @@ def make_node():
             t0 = self.backend.t
             phase = self.backend.phase
             if self.rtf > 0.0:
-                step = min(wall - self.wall_last, MAX_LAG_S) * self.rtf
+                # wall_last: the wall time the sim has caught up to; more than MAX_LAG_S
+                # behind, real time is dropped
+                self.wall_last = max(self.wall_last, wall - MAX_LAG_S)
+                step = (wall - self.wall_last) * self.rtf
             else:
                 step = DYNAMIC_CHUNK_S if phase in DYNAMIC_PHASES else (
                     ACTUATED_CHUNK_S if self._heating_any() else QUASISTATIC_CHUNK_S)
-            self.wall_last = wall
             target = min(t0 + step, self._driver_limit(wall) - self.offset)
+            if self.rtf > 0.0 and target > t0:
+                self.wall_last += (target - t0) / self.rtf
             if target <= t0:
                 if wall - self.clock_wall > 0.02:   # waiting on a driver: remind it
                     self._publish_clock()
