@@ -702,7 +702,6 @@ def _converged(e, prev, tol):
 _ARC_SERIES = np.array([[1.0, 1.0 / 6.0, 7.0 / 360.0, 31.0 / 15120.0],
                         [1.0 / 3.0, 7.0 / 90.0, 31.0 / 2520.0, 0.0],
                         [1.0 / 12.0, 7.0 / 120.0, 31.0 / 2016.0, 0.0]])
-_POW = np.arange(4.0)                    # h2 ** _POW[:, None]: 1, h2, h2^2, h2^3
 
 
 def _arc_factor(D):
@@ -711,8 +710,13 @@ def _arc_factor(D):
     h = 0.5 * D
     h2 = h * h
     if D.size and float(h2.max()) < 0.0004:          # all |h| < 0.02: series only
-        g = _ARC_SERIES @ (h2 ** _POW[:, None]) if D.ndim == 1 else None
-        if g is not None:
+        if D.ndim == 1:
+            pw = np.empty((4, D.size))                    # 1, h^2, h^4, h^6
+            pw[0] = 1.0
+            pw[1] = h2
+            np.multiply(h2, h2, out=pw[2])
+            np.multiply(pw[2], h2, out=pw[3])
+            g = _ARC_SERIES @ pw
             return g[0], 0.5 * h * g[1], g[2]
         return (1.0 + h2 * (1.0 / 6.0 + h2 * (7.0 / 360.0 + h2 * 31.0 / 15120.0)),
                 0.5 * h * (1.0 / 3.0 + h2 * (7.0 / 90.0 + h2 * 31.0 / 2520.0)),
