@@ -2,8 +2,10 @@
 
 1. Tolerance sweep of the automated steps (simplified mass, 40 elements, 'without'): the
    coarsest tolerance at which the liftoff time moves < 0.1 % against the next finer one.
-2. Snap-to-liftoff wall time at that tolerance (best of 3; goal <= 0.1 s on 2 cores), both
-   cases, and at the default tolerance.
+2. Snap-to-liftoff wall and CPU time at that tolerance (best of 5 each; goal <= 0.1 s on the
+   2-core machine for the simplified model), both cases and mass models, and at the default
+   tolerance; Newton iterations (total, per attempted step) and the time per iteration. The
+   machine is shared: best-of-N wall time approaches the CPU time when the load allows.
 3. Convergence table: 10/20/40/80 elements at the default tolerance, and the step tolerance
    divided by 8 (about halving the step, the error estimate being O(h^3)).
 """
@@ -22,14 +24,16 @@ from jumper_description import load_description  # noqa: E402
 from jumper_sim_node.beam import DEFAULT_TOL, simulate_beam_snap  # noqa: E402
 
 
-def wall(fn, repeat=3):
-    best = float('inf')
+def wall(fn, repeat=5):
+    """(best wall s, best CPU s, last result) over ``repeat`` runs."""
+    best = cpu = float('inf')
     out = None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         best = min(best, time.perf_counter() - t0)
-    return best, out
+        cpu = min(cpu, time.process_time() - c0)
+    return best, cpu, out
 
 
 def main():
@@ -49,14 +53,17 @@ def main():
         print(f'{tol:8.0e} {r.steps:6d} {r.rejected_steps:4d} {r.liftoff_time * 1e3:10.4f} '
               f'{ke:8.4f} {move:7.3f}')
     print(f'   coarsest converged tolerance: {coarsest:.0e} (default {DEFAULT_TOL:.0e})')
-    print('2. wall time snap-to-liftoff (best of 3, includes assembly and placement)')
+    print('2. snap-to-liftoff time (best of 5; includes assembly, placement and the series)')
     for tol in sorted({coarsest, DEFAULT_TOL}, reverse=True):
         for case in ('without', 'with'):
             for mm in ('simplified', 'distributed'):
-                w, r = wall(lambda: simulate_beam_snap(d, case, mass_model=mm, tol=tol))
-                print(f'   tol {tol:.0e} {case:8s} {mm:12s} {w * 1e3:7.1f} ms  steps {r.steps:4d} '
-                      f'Newton/step {r.mean_newton_iterations:.2f}  t_lift '
-                      f'{r.liftoff_time * 1e3:.4f} ms  (goal <= 100 ms)')
+                w, c, r = wall(lambda: simulate_beam_snap(d, case, mass_model=mm, tol=tol))
+                print(f'   tol {tol:.0e} {case:8s} {mm:12s} wall {w * 1e3:6.1f} ms  cpu '
+                      f'{c * 1e3:6.1f} ms  steps {r.steps:4d}+{r.rejected_steps:<3d} Newton '
+                      f'{r.newton_iterations:4d} ({r.mean_newton_iterations:.2f}/step, '
+                      f'{c / r.newton_iterations * 1e6:4.0f} us each)  t_lift '
+                      f'{r.liftoff_time * 1e3:.4f} ms' + ('  (goal <= 100 ms)'
+                                                        if mm == 'simplified' else ''))
     print('3. convergence (simplified, without | with): t_lift ms, vertical KE J')
     for ne in (10, 20, 40, 80):
         cells = []

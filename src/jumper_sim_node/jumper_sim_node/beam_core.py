@@ -541,7 +541,7 @@ class System:
             vl = vel.tolist() if dynamic else None
             al_ = acc.tolist() if dynamic else None
             grav = self.gravity
-            for am, i, d0, d1, ix, si in P['att_plan']:
+            for am, i, d0, d1, _, si in P['att_plan']:
                 c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
                 wx, wz = c * d0 - s * d1, s * d0 + c * d1
                 wpx, wpz = -wz, wx
@@ -566,11 +566,15 @@ class System:
                             + cm * m * wpx
                         kq1 = m * (-al * wz - om2 * wpz) + cv * (-2.0 * m * om * wz) \
                             + cm * m * wpz
-                        Kx[ix] += np.array([
-                            [cm * m, 0.0, kq0],
-                            [0.0, cm * m, kq1],
-                            [cm * m * wpx, cm * m * wpz,
-                             m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)]])
+                        sx_, sz_, sr_ = si
+                        cmm = cm * m
+                        Kx[sx_, sx_] += cmm
+                        Kx[sz_, sz_] += cmm
+                        Kx[sx_, sr_] += kq0
+                        Kx[sz_, sr_] += kq1
+                        Kx[sr_, sx_] += cmm * wpx
+                        Kx[sr_, sz_] += cmm * wpz
+                        Kx[sr_, sr_] += m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)
         # point constraints (scalar), linear constraints (vectorised)
         nc = P['nc']
         gval = np.empty(nc)
