@@ -173,3 +173,49 @@ def test_bad_input_and_failures_are_clear():
         simulate_beam_snap(D, max_steps=5)
     with pytest.raises(BeamError, match=r'no liftoff within'):
         simulate_beam_snap(D, t_max=1e-3)
+
+
+def test_assembled_tangent_is_the_derivative_of_the_residual():
+    """The whole Newton matrix (elements, F2 springs, attached tape masses with gravity,
+    point constraints and their Hessians) against central differences of the residual:
+    static part [F; s g] in (u, lam), and the inertia part with a = a0 + cm du,
+    v = v0 + cv du; once as built, once with the leaf softened 1e6 x so that the small
+    spring, mass and constraint terms are not lost beside the element stiffness."""
+    import dataclasses
+
+    from jumper_sim_node.beam import place_structure
+    from jumper_sim_node.beam_core import band_to_dense
+    st = build_structure(D, 'with', mass_model='distributed', gravity=9.81)
+    u, _ = place_structure(st, D.snap.start_angle)
+    for c in st.rotation_constraints:
+        c.active = False
+    rng = np.random.default_rng(3)
+    u = u + rng.normal(size=st.system.ndof) * 1e-4
+    for soft in (1.0, 1e-6):
+        s = dataclasses.replace(st.system, EA=st.system.EA * soft, EI=st.system.EI * soft)
+        P = s._build_pattern()
+        lam = rng.normal(size=P['nc'])
+        sc = s.constraint_scale()
+        n, h = s.ndof, 1e-7
+
+        def static(x):
+            F, _, g, _, _ = s.assemble(x[:n], x[n:], scale=sc, want_k=False)
+            return np.concatenate([F, sc * g])
+
+        x0 = np.concatenate([u, lam])
+        A = band_to_dense(s.assemble(u, lam, scale=sc)[3], P)
+        fd = np.column_stack([(static(x0 + h * e) - static(x0 - h * e)) / (2 * h)
+                              for e in np.eye(len(x0))])
+        assert np.allclose(A, fd, rtol=1e-6, atol=1e-8 * np.max(np.abs(A)))
+        v0, a0 = rng.normal(size=n), rng.normal(size=n) * 100.0
+        cm, cv = 3e8, 2e4
+
+        def inertia(du):
+            return s.assemble(u + du, lam, kstat=0.0, vel=v0 + cv * du, acc=a0 + cm * du,
+                              cm=cm, cv=cv, scale=sc, want_k=False)[1]
+
+        Ad = band_to_dense(s.assemble(u, lam, kstat=0.0, vel=v0, acc=a0, cm=cm, cv=cv,
+                                      scale=sc)[3], P)[:n, :n]
+        fdd = np.column_stack([(inertia(h * e) - inertia(-h * e)) / (2 * h)
+                               for e in np.eye(n)])
+        assert np.allclose(Ad, fdd, rtol=1e-6, atol=1e-8 * np.max(np.abs(Ad)))
