@@ -56,10 +56,12 @@ step in xi excites) is booked as ``quasistatic_relaxation``. Samples are emitted
 k / sample_rate_hz while integrated, thinned to k / quasistatic_rate_hz while quasistatic
 (projected, or held in paper mode).
 
-Integration: DOP853 (scipy's stepper, driven step by step) in segments between events:
-tape breakpoints (where the slope of the tape law changes: "tape unlock" at the peak going
-up, "tape lock" going down), liftoff, touchdown, F1 slack/taut, located by bisection on the
-dense output. Step sizes follow the dynamics (microseconds in the snap, milliseconds in a
+Integration: DOP853 (scipy's tableau, error norm, step control and dense output, run on
+plain floats with prb_dynamics.ScalarPrb as the right-hand side) in segments between
+events: tape breakpoints (where the slope of the tape law changes: "tape unlock" at the
+peak going up, "tape lock" going down), the actuators' slack points (extension x = 0, where
+the NiTi law's slope jumps; not logged), liftoff, touchdown, F1 slack/taut, located by
+bisection on the dense output. Step sizes follow the dynamics (microseconds in the snap, milliseconds in a
 slow drift); the quasistatic projection takes none.
 
 Energy ledger (whole structure = 2 x half model), closed by construction up to integration
@@ -76,17 +78,15 @@ import math
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
-from scipy.integrate import DOP853
+from scipy.integrate._ivp import dop853_coefficients as _dop
 from scipy.optimize import brentq
 
 from jumper_actuation import niti
 from jumper_description.description import Description
 
-from .prb_dynamics import (PrbParameters, actuator_energy, actuator_force,
-                           contact_acceleration, flight_acceleration, generalized_force,
-                           kinetic_energy)
-from .prb_kinematics import generalized_mass, kinematics, leaf_energy
-from .trajectory import Trajectory, vertical_kinetic_energy
+from .prb_dynamics import PrbParameters, ScalarPrb, generalized_force
+from .prb_kinematics import generalized_mass, kinematics
+from .trajectory import Trajectory
 
 PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 
@@ -102,20 +102,7 @@ V_STICK = 1e-4                     # m/s, touchdown slower than this is plastic
 TIME_EPS = 1e-12                   # s
 GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a time to it
 MAX_EVENTS_PER_CALL = 10000
-
-
-class _LazyDense:
-    """The step's dense output, built on first use (it costs DOP853 three evaluations)."""
-
-    __slots__ = ('_solver', '_sol')
-
-    def __init__(self, solver):
-        self._solver, self._sol = solver, None
-
-    def __call__(self, t):
-        if self._sol is None:
-            self._sol = self._solver.dense_output()
-        return self._sol(t)
+_BREAKPOINTS = ('x1_zero', 'x2_zero')   # actuator slack points: segment ends, no event logged
 
 
 class CycleError(RuntimeError):
@@ -239,6 +226,114 @@ def damping_coefficient(desc: Description, p: PrbParameters, theta_s2: float) ->
 
 
 # ------------------------------------------------------------------------------------------
+# DOP853 on plain floats
+# ------------------------------------------------------------------------------------------
+# scipy's DOP853 (its tableau, error norm, step-size control and dense output, so the steps
+# are those of scipy.integrate.DOP853 up to rounding) on lists of floats: the state has 3 to
+# 5 components, where numpy's per-call overhead dominated the step.
+_NS = _dop.N_STAGES                                      # 12
+_C = [float(c) for c in _dop.C]
+_A = [[(j, float(_dop.A[s, j])) for j in range(s) if _dop.A[s, j] != 0.0]
+      for s in range(_dop.N_STAGES_EXTENDED)]
+_B = [(j, float(_dop.B[j])) for j in range(_NS) if _dop.B[j] != 0.0]
+_E3 = [(j, float(_dop.E3[j])) for j in range(_NS + 1) if _dop.E3[j] != 0.0]
+_E5 = [(j, float(_dop.E5[j])) for j in range(_NS + 1) if _dop.E5[j] != 0.0]
+_D = [[(j, float(_dop.D[r, j])) for j in range(_dop.N_STAGES_EXTENDED) if _dop.D[r, j] != 0.0]
+      for r in range(_dop.D.shape[0])]
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+_ERR_EXP = -1.0 / 8.0                                    # -1 / (error estimator order + 1)
+
+
+def _comb(K, coefs):
+    """sum_j c_j K[j] for the (j, c_j) of coefs (lists of floats)."""
+    j0, c0 = coefs[0]
+    acc = [c0 * k for k in K[j0]]
+    for j, c in coefs[1:]:
+        acc = [a + c * k for a, k in zip(acc, K[j])]
+    return acc
+
+
+def _stage(y, K, coefs, h):
+    return [yi + h * d for yi, d in zip(y, _comb(K, coefs))]
+
+
+class _Step:
+    """One accepted DOP853 step; its dense output is built on first use (three more
+    evaluations of the right-hand side)."""
+
+    __slots__ = ('fun', 't_old', 't', 'y_old', 'y', 'f', 'K', 'h', 'h_next', '_F')
+
+    def __init__(self, fun, t, y, f, h_abs, t_bound, rtol, atol, n_norm):
+        """From (t, y, f = fun(t, y)) with the proposed step h_abs, clipped at t_bound;
+        rejected tries shrink it as scipy's RungeKutta does. ``n_norm``: the dimension of
+        the error norm (components not integrated count as exact zeros)."""
+        min_step = 10.0 * abs(math.nextafter(t, math.inf) - t)
+        if h_abs < min_step:
+            h_abs = min_step
+        rejected = False
+        n = len(y)
+        while True:
+            if h_abs < min_step:
+                raise CycleError(f'integration failed at t = {t:.6f} s (step size too small)')
+            t_new = t + h_abs
+            if t_new > t_bound:
+                t_new = t_bound
+            h = t_new - t
+            h_abs = abs(h)
+            K = [f]
+            for s in range(1, _NS):
+                K.append(fun(t + _C[s] * h, _stage(y, K, _A[s], h)))
+            y_new = _stage(y, K, _B, h)
+            f_new = fun(t + h, y_new)
+            K.append(f_new)
+            e5, e3 = _comb(K, _E5), _comb(K, _E3)
+            n5 = n3 = 0.0
+            for i in range(n):
+                sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+                a5, a3 = e5[i] / sc, e3[i] / sc
+                n5 += a5 * a5
+                n3 += a3 * a3
+            if n5 == 0.0 and n3 == 0.0:
+                err = 0.0
+            else:
+                err = h_abs * n5 / math.sqrt((n5 + 0.01 * n3) * n_norm)
+            if err < 1.0:
+                factor = _MAX_FACTOR if err == 0.0 else min(_MAX_FACTOR,
+                                                            _SAFETY * err ** _ERR_EXP)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            h_abs *= max(_MIN_FACTOR, _SAFETY * err ** _ERR_EXP)
+            rejected = True
+        self.fun, self.t_old, self.t, self.y_old, self.y = fun, t, t_new, y, y_new
+        self.f, self.K, self.h, self.h_next, self._F = f_new, K, h, h_abs, None
+
+    def __call__(self, t):
+        """The dense output (scipy's Dop853DenseOutput) at t, a list of floats."""
+        F = self._F
+        if F is None:
+            K, h, t0, y0 = self.K, self.h, self.t_old, self.y_old
+            for s in range(_NS + 1, _dop.N_STAGES_EXTENDED):
+                K.append(self.fun(t0 + _C[s] * h, _stage(y0, K, _A[s], h)))
+            dy = [b - a for a, b in zip(y0, self.y)]
+            f0 = K[0]
+            rows = [dy, [h * a - d for a, d in zip(f0, dy)],
+                    [2.0 * d - h * (a + b) for d, a, b in zip(dy, f0, self.f)]]
+            rows += [[h * v for v in _comb(K, coefs)] for coefs in _D]
+            F = self._F = list(zip(*rows[::-1]))      # per component, highest power first
+        x = (t - self.t_old) / self.h
+        x1 = 1.0 - x
+        out = []
+        for y0, coefs in zip(self.y_old, F):
+            acc = 0.0
+            for i, c in enumerate(coefs):
+                acc = (acc + c) * (x if i % 2 == 0 else x1)
+            out.append(acc + y0)
+        return out
+
+
+# ------------------------------------------------------------------------------------------
 # The stepping simulator
 # ------------------------------------------------------------------------------------------
 class PrbCycle:
@@ -287,6 +382,10 @@ class PrbCycle:
         self.damping = damping_coefficient(desc, p0, self.theta_s2)
         self._p_free = p0
         self._p_damped = replace(p0, damping=self.damping)
+        self._s_free = ScalarPrb(self._p_free)
+        self._s_damped = ScalarPrb(self._p_damped)
+        self._atol5 = [float(v) for v in ATOL * (self.rtol / RTOL)]
+        self._atol3 = [self._atol5[0], self._atol5[1], self._atol5[4]]
         self.kinks = tape_kinks(p0)
         self.lock_rotation = p0.tape_law.lock_rotation
         self.buckled_rotation = buckled_rotation(p0)
@@ -345,9 +444,7 @@ class PrbCycle:
 
     @property
     def state(self) -> CycleSample:
-        y = self._y.reshape(5, 1)
-        ev = self._evaluate(y)
-        return self._sample(ev, 0, self._t)
+        return self._sample_of(self._point(self._y), self._t, self._phase)
 
     def release(self) -> None:
         """Paper mode: let go of the structure held at desc.snap.start_angle."""
@@ -367,31 +464,33 @@ class PrbCycle:
 
     # -- energies ------------------------------------------------------------------------
     def _strain(self, theta):
-        p = self._p_free
-        return leaf_energy(p.geometry, theta) + 2.0 * p.tape_law.energy_at(theta)
+        return self._s_free.strain_energy(float(theta))
 
     def _act_energy(self, theta, xi1, xi2, slack, k=None):
-        p = self._p_free
-        k = kinematics(p.geometry, theta) if k is None else k
-        e = p.f2_count * actuator_energy(p, k.x2, xi2)
+        s = self._s_free
+        k = s.kinematics(float(theta)) if k is None else k
+        e = s.f2_count * s.actuator_energy(k.x2, xi2)
         if not slack:
-            e = e + p.f1_share * actuator_energy(p, k.x1, xi1)
+            e += s.f1_share * s.actuator_energy(k.x1, xi1)
         return e
 
     def _f1_energy(self, theta, xi1):
-        p = self._p_free
-        return p.f1_share * actuator_energy(p, kinematics(p.geometry, theta).x1, xi1)
+        s = self._s_free
+        return s.f1_share * s.actuator_energy(s.kinematics(float(theta)).x1, xi1)
 
     def _energy_parts(self, y):
-        """Half-model energies of state(s) y (5,) or (5, n) at the current fractions."""
-        p = self._p_free
-        th = np.asarray(y[0], dtype=float)
-        k = kinematics(p.geometry, th)
+        """Half-model energies of the state y (5 numbers) at the current fractions."""
+        s = self._s_free
+        th, thd, z, zd = float(y[0]), float(y[1]), float(y[2]), float(y[3])
+        k = s.kinematics(th)
+        a_mass, _ = s.generalized_mass(k)
+        m = self._m
         return {
-            'strain': self._strain(th),
+            'strain': s.strain_energy(th),
             'actuator_elastic': self._act_energy(th, *self._xi, self._f1_slack, k),
-            'kinetic': kinetic_energy(p, th, y[1], y[3]),
-            'gravity': self._m * self._g * (2.0 * np.asarray(y[2]) + k.xb + k.xt),
+            'kinetic': (0.5 * a_mass * thd * thd + m * (k.xb_d + k.xt_d) * thd * zd
+                        + m * zd * zd),
+            'gravity': m * self._g * (2.0 * z + k.xb + k.xt),
         }
 
     def _energies(self, y=None) -> dict:
@@ -440,11 +539,11 @@ class PrbCycle:
     def _set_fractions(self, xi1, xi2):
         if (xi1, xi2) == self._xi:
             return
-        th = self._y[0]
+        th = float(self._y[0])
         slack = self._f1_slack
-        k = kinematics(self._p_free.geometry, th)
-        before = float(self._act_energy(th, *self._xi, slack, k))
-        after = float(self._act_energy(th, xi1, xi2, slack, k))
+        k = self._s_free.kinematics(th)
+        before = self._act_energy(th, *self._xi, slack, k)
+        after = self._act_energy(th, xi1, xi2, slack, k)
         self._w_act += after - before
         self._xi = (xi1, xi2)
 
@@ -452,83 +551,60 @@ class PrbCycle:
     def _params(self) -> PrbParameters:
         return self._p_free if self._f1_slack else self._p_damped
 
+    @property
+    def _scalar(self) -> ScalarPrb:
+        return self._s_free if self._f1_slack else self._s_damped
+
     # -- evaluation ----------------------------------------------------------------------
-    def _evaluate(self, y, contact=None, held=None):
-        """Vectorised sample quantities for states y (5, n) in the current mode."""
+    def _point(self, y, contact=None, held=None):
+        """The sample quantities at the state y (5 numbers) in the current mode: the
+        values of _NUMERIC (in order), the inertial force A thdd + B thd^2 and the kinetic
+        energy of the whole structure."""
         contact = self._contact if contact is None else contact
         held = self._held if held is None else held
-        p = self._params
+        s = self._scalar
         xi1, xi2 = self._xi
-        th, thd = y[0], y[1]
-        f1 = not self._f1_slack
-        n = y.shape[1]
+        slack = self._f1_slack
+        th, thd = float(y[0]), float(y[1])
+        m = self._m
+        k = s.kinematics(th)
+        a_mass, b_mass = s.generalized_mass(k)
         if held or (self._qs and contact):
-            k = kinematics(p.geometry, th)
-            thdd = np.zeros(n)
-            zdd = np.zeros(n)
-            lam = np.full(n, 2.0 * self._m * self._g) + 0.0 * th
-            thd = np.zeros(n)
-            z = np.zeros(n)
-            zd = np.zeros(n)
+            thd = thdd = z = zd = zdd = 0.0
+            lam = 2.0 * m * self._g
         elif contact:
-            thdd, lam, k = contact_acceleration(p, th, thd, xi1, xi2, f1)
-            z = np.zeros(n)
-            zd = np.zeros(n)
-            zdd = np.zeros(n)
+            thdd, lam = s.contact(th, thd, xi1, xi2, not slack)
+            z = zd = zdd = 0.0
         else:
-            thdd, zdd, k = flight_acceleration(p, th, thd, xi1, xi2, f1)
-            lam = np.zeros(n)
-            z, zd = y[2], y[3]
-        a_mass, b_mass = generalized_mass(p.geometry, k)
-        out = {
-            'theta': th, 'theta_dot': thd, 'theta_ddot': thdd, 'z': z, 'z_dot': zd,
-            'z_ddot': zdd, 'lam': lam, 'k': k,
-            'inertia': a_mass * thdd + b_mass * thd * thd,
-        }
-        out['z_bottom'] = z + k.xb
-        out['v_bottom'] = zd + k.xb_d * thd
-        out['a_bottom'] = zdd + k.xb_d * thdd + k.xb_dd * thd * thd
-        out['z_top'] = z + k.xt
-        out['v_top'] = zd + k.xt_d * thd
-        out['a_top'] = zdd + k.xt_d * thdd + k.xt_dd * thd * thd
-        m2 = 2.0 * self._m
-        out['ke_vertical'] = vertical_kinetic_energy(
-            [m2, m2], np.stack([out['v_bottom'], out['v_top']], axis=-1))
-        out['ke_total'] = 2.0 * kinetic_energy(p, th, thd, zd)
-        out['f1_force'] = (np.zeros(n) if self._f1_slack
-                           else actuator_force(p, k.x1, xi1) + 0.0 * th)
-        out['f2_force'] = actuator_force(p, k.x2, xi2) + 0.0 * th
-        out['m_tape'] = p.tape_law.moment_at(th) + 0.0 * th
-        out['z_com'] = 0.5 * (out['z_bottom'] + out['z_top'])
-        out['v_com'] = 0.5 * (out['v_bottom'] + out['v_top'])
-        out['a_com'] = 0.5 * (out['a_bottom'] + out['a_top'])
-        out['x1'], out['x2'], out['m_leaf'] = k.x1, k.x2, k.m_leaf
-        out['x1_dot'] = k.x1_d * thd
-        out['x2_dot'] = k.x2_d * thd
-        return out
+            thdd, zdd = s.flight(th, thd, xi1, xi2, not slack)
+            lam = 0.0
+            z, zd = float(y[2]), float(y[3])
+        w2 = thd * thd
+        zb, vb = z + k.xb, zd + k.xb_d * thd
+        ab = zdd + k.xb_d * thdd + k.xb_dd * w2
+        zt, vt = z + k.xt, zd + k.xt_d * thd
+        at = zdd + k.xt_d * thdd + k.xt_dd * w2
+        ke_total = 2.0 * (0.5 * a_mass * w2 + m * (k.xb_d + k.xt_d) * thd * zd + m * zd * zd)
+        vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
+                0.5 * (zb + zt), 0.5 * (vb + vt), 0.5 * (ab + at),
+                0.5 * (2.0 * m * vb * vb + 2.0 * m * vt * vt), lam,
+                k.x1, k.x1_d * thd, 0.0 if slack else s.actuator_force(k.x1, xi1),
+                k.x2, k.x2_d * thd, s.actuator_force(k.x2, xi2),
+                s.tape_moment(th), k.m_leaf)
+        return vals, a_mass * thdd + b_mass * w2, ke_total
 
-    def _sample(self, ev, i, t) -> CycleSample:
-        return self._build(ev, [i], [t], [self._phase])[0]
-
-    def _build(self, ev, idx, times, phases) -> list:
-        """CycleSamples for the evaluated points idx (times, phases)."""
-        n = len(ev['theta'])
-        cols = [np.broadcast_to(np.asarray(ev[key], dtype=float), (n,)).tolist()
-                for key in _NUMERIC]
-        ke = np.broadcast_to(np.asarray(ev['ke_total'], dtype=float), (n,)).tolist()
-        c, xi1, xi2 = bool(self._contact), float(self._xi[0]), float(self._xi[1])
-        slack, qs = self._f1_slack, self.quasistatic
-        return [CycleSample(float(t), ph, c, *[col[i] for col in cols], xi1, xi2, slack, qs,
-                            ke[i])
-                for i, t, ph in zip(idx, times, phases)]
+    def _sample_of(self, point, t, phase) -> CycleSample:
+        vals, _, ke = point
+        return CycleSample(float(t), phase, bool(self._contact), *vals, float(self._xi[0]),
+                           float(self._xi[1]), self._f1_slack, self.quasistatic, ke)
 
     # -- grid ----------------------------------------------------------------------------
     def _grid(self, ta, tb):
-        """Integer grid indices j with ta < j / rate <= tb."""
+        """Integer grid indices j with ta < j / rate <= tb (a range)."""
         r = self.sample_rate_hz
         lo = math.floor(ta * r + GRID_EPS) + 1
         hi = math.floor(tb * r + GRID_EPS)
-        return np.arange(lo, hi + 1) if hi >= lo else np.arange(0)
+        return range(lo, max(hi + 1, lo))
 
     # -- the stepping API ----------------------------------------------------------------
     def advance(self, t_target: float, xi_f1: float, xi_f2: float) -> list:
@@ -565,18 +641,20 @@ class PrbCycle:
     # -- quasistatic projection ----------------------------------------------------------
     def _equilibrium_near(self, th0):
         """Newton on Q from th0 at the current fractions: (theta, K) or None."""
-        p = self._params
+        s = self._scalar
         xi1, xi2 = self._xi
         f1 = not self._f1_slack
+
+        def q_at(th):
+            return s.generalized_force(th, 0.0, xi1, xi2, f1)
         kq = self._qs_k
         if kq is None:
             h = 1e-7
-            kq = -(_q(p, th0 + h, xi1, xi2, f1) - _q(p, th0 - h, xi1, xi2, f1)) / (2 * h)
-            kq = float(kq)
+            kq = -(q_at(th0 + h) - q_at(th0 - h)) / (2 * h)
         if not kq > 0.0:
             return None
         th = th0
-        q = float(_q(p, th, xi1, xi2, f1))
+        q = q_at(th)
         for _ in range(12):
             if abs(q) < 1e-9 * self._m_ref:
                 break
@@ -584,7 +662,7 @@ class PrbCycle:
             th = th + step
             if abs(th - th0) > 10 * QS_MAX_SHIFT:
                 return None
-            q_new = float(_q(p, th, xi1, xi2, f1))
+            q_new = q_at(th)
             if abs(step) > 1e-9:
                 k_sec = -(q_new - q) / step          # secant update of the stiffness
                 if k_sec > 0.0:
@@ -610,10 +688,10 @@ class PrbCycle:
         th, self._qs_k = found
         if th == y[0] and y[1] == 0.0 and y[3] == 0.0:
             return True                       # already on the equilibrium
-        new = np.array([th, 0.0, 0.0, 0.0, y[4]])
-        both = self._energy_parts(np.column_stack([y, new]))
-        e = sum(both.values())
-        self._w_relax += float(e[0] - e[1])
+        new = np.array([th, 0.0, 0.0, 0.0, float(y[4])])
+        e_old = sum(self._energy_parts(y).values())
+        e_new = sum(self._energy_parts(new).values())
+        self._w_relax += e_old - e_new
         self._y = new
         return True
 
@@ -630,15 +708,16 @@ class PrbCycle:
             if self._phase == 'RESETTING' and th < self.lock_rotation:
                 j_s1 = math.ceil((self._calm_since + SETTLE_WINDOW_S) * r - GRID_EPS)
                 if j_s1 <= js[-1]:
-                    t_s1 = max(j_s1, int(js[0])) / r
-            emit = js[js % self._ratio == 0]
+                    t_s1 = max(j_s1, js[0]) / r
+            ratio = self._ratio
+            emit = range(-(-js[0] // ratio) * ratio, js[-1] + 1, ratio)
             if len(emit):
-                ev = self._evaluate(self._y.reshape(5, 1))
-                times = (emit / r).tolist()
+                point = self._point(self._y)
                 phase = self._phase
-                phases = [('S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase)
-                          for t in times]
-                out.extend(self._build(ev, [0] * len(times), times, phases))
+                for j in emit:
+                    t = j / r
+                    out.append(self._sample_of(
+                        point, t, 'S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase))
             if t_s1 is not None:
                 self._set_phase('S1', t_s1)
         self._t = float(tb)
@@ -665,18 +744,25 @@ class PrbCycle:
 
     # -- integration ---------------------------------------------------------------------
     def _rhs(self):
-        p = self._params
+        """The right-hand side in the current mode, on plain floats: contact integrates
+        (theta, theta_dot, W_damp) (z = z_dot = 0 exactly), flight all five components."""
+        s = self._scalar
         xi1, xi2 = self._xi
         f1 = not self._f1_slack
-        c = p.damping
+        c = s.damping
         if self._contact:
+            acc = s.contact
+
             def f(_t, y):
-                thdd, _, _ = contact_acceleration(p, y[0], y[1], xi1, xi2, f1)
-                return np.array([y[1], float(thdd), 0.0, 0.0, c * y[1] * y[1]])
+                w = y[1]
+                return [w, acc(y[0], w, xi1, xi2, f1)[0], c * w * w]
         else:
+            acc = s.flight
+
             def f(_t, y):
-                thdd, zdd, _ = flight_acceleration(p, y[0], y[1], xi1, xi2, f1)
-                return np.array([y[1], float(thdd), y[3], float(zdd), c * y[1] * y[1]])
+                w = y[1]
+                thdd, zdd = acc(y[0], w, xi1, xi2, f1)
+                return [w, thdd, y[3], zdd, c * w * w]
         return f
 
     def _event_values(self, y):
@@ -685,10 +771,15 @@ class PrbCycle:
         th = float(y[0])
         for i, r in enumerate(self.kinks):
             vals[('kink', i)] = th - r
+        sp = self._scalar
+        k = sp.kinematics(th)
+        if not self._f1_slack:
+            vals['x1_zero'] = k.x1          # F1 law's breakpoint: slack below x1 = 0
+        if sp.f2_count != 0.0:
+            vals['x2_zero'] = k.x2
         if self._contact:
-            _, lam, _ = contact_acceleration(self._params, th, float(y[1]), *self._xi,
-                                             not self._f1_slack)
-            vals['liftoff'] = float(lam)
+            _, lam = sp.contact(th, float(y[1]), *self._xi, not self._f1_slack)
+            vals['liftoff'] = lam
             if self._phase == 'SNAPPING' and self._f1_slack and not self._jumped:
                 vals['turnaround'] = float(y[1])
         else:
@@ -697,7 +788,7 @@ class PrbCycle:
 
     @staticmethod
     def _crossed(name, a, b):
-        if isinstance(name, tuple):          # tape breakpoint: either direction
+        if isinstance(name, tuple) or name in _BREAKPOINTS:     # either direction
             return a != 0.0 and b != 0.0 and (a > 0.0) != (b > 0.0)
         if name == 'touchdown':
             return a >= 0.0 and b < 0.0
@@ -727,34 +818,46 @@ class PrbCycle:
     def _integrate(self, t_target, out):
         n_events = 0
         while self._t < t_target - TIME_EPS:
-            span = t_target - self._t
-            solver = DOP853(self._rhs(), self._t, self._y.copy(), t_target, rtol=self.rtol,
-                            atol=ATOL * (self.rtol / RTOL), first_step=min(self._h, span))
-            g_prev = self._event_values(self._y)
+            contact = self._contact
+            fun = self._rhs()
+            y5 = [float(v) for v in self._y]
+            if contact:
+                y, atol = [y5[0], y5[1], y5[4]], self._atol3
+
+                def full(v):
+                    return [v[0], v[1], 0.0, 0.0, v[2]]
+            else:
+                y, atol = y5, self._atol5
+
+                def full(v):
+                    return v
+            t = self._t
+            f = fun(t, y)
+            h_abs = min(self._h, t_target - t)
+            rtol = self.rtol
+            g_prev = self._event_values(y5)
             while True:
-                solver.step()
-                if solver.status == 'failed':
-                    raise CycleError(f'integration failed at t = {solver.t:.6f} s '
-                                     f'(phase {self._phase})')
-                ta, tb = solver.t_old, solver.t
-                sol = _LazyDense(solver)
-                g_new = self._event_values(solver.y)
+                step = _Step(fun, t, y, f, h_abs, t_target, rtol, atol, 5)
+
+                def sol(tt, step=step):
+                    return full(step(tt))
+                y5_new = full(step.y)
+                g_new = self._event_values(y5_new)
                 hit = None
                 for name, gb in g_new.items():
                     ga = g_prev.get(name)
                     if ga is not None and self._crossed(name, ga, gb):
-                        te = self._locate(sol, name, ta, tb, ga)
+                        te = self._locate(sol, name, step.t_old, step.t, ga)
                         if hit is None or te < hit[1]:
                             hit = (name, te, ga < 0.0)
-                t_end = hit[1] if hit else tb
-                y_end = sol(t_end) if hit else solver.y.copy()
-                t_qs = self._process(sol, ta, t_end, out)
+                t_end = hit[1] if hit else step.t
+                y_end = sol(t_end) if hit else y5_new
+                t_qs = self._process(sol, step.t_old, t_end, out)
                 if t_qs is not None:
                     self._static(t_qs, t_target, out)
                     return
-                h_next = getattr(solver, 'h_abs', None) or solver.step_size
-                if h_next:
-                    self._h = float(h_next)
+                if step.h_next:
+                    self._h = step.h_next
                 self._t, self._y = float(t_end), np.array(y_end, dtype=float)
                 if hit:
                     n_events += 1
@@ -764,35 +867,29 @@ class PrbCycle:
                     self._apply(hit[0], hit[2])
                     break
                 g_prev = g_new
-                if solver.status == 'finished':
+                if step.t >= t_target:
                     self._t = t_target
                     return
+                t, y, f, h_abs = step.t, step.y, step.f, step.h_next
         self._t = max(self._t, t_target)
 
     def _process(self, sol, ta, tb, out):
         """Samples and settle checks on the grid in (ta, tb]; the time of a quasistatic
         entry (the state is then projected) or None."""
-        js = self._grid(ta, tb)
-        if not len(js):
-            return None
-        tt = js / self.sample_rate_hz
-        yy = sol(tt).reshape(5, -1)
-        ev = self._evaluate(yy)
-        t_l, th_l, thd_l = tt.tolist(), yy[0].tolist(), yy[1].tolist()
-        in_l = np.asarray(ev['inertia'], dtype=float).tolist()
-        phases = []
+        r = self.sample_rate_hz
         contact = self._contact
-        for i, t in enumerate(t_l):
-            settled = self._classify(t, th_l[i], contact, in_l[i], thd_l[i])
-            phases.append(self._phase)
+        for j in self._grid(ta, tb):
+            t = j / r
+            y = sol(t)
+            point = self._point(y)
+            settled = self._classify(t, y[0], contact, point[1], y[1])
+            out.append(self._sample_of(point, t, self._phase))
             if settled and self._phase in ('S1', 'S2', 'RESETTING'):
                 self._qs_k = None
-                if self._project(yy[:, i]):
-                    out.extend(self._build(ev, range(i + 1), t_l, phases))
+                if self._project(y):
                     self._qs = True
                     self._t = t
                     return t
-        out.extend(self._build(ev, range(len(t_l)), t_l, phases))
         return None
 
     def _apply(self, name, rising=True):
@@ -828,6 +925,8 @@ class PrbCycle:
                 self._event('hop')
             self._calm_since = None
             return
+        if name in _BREAKPOINTS:              # the step restarts on the breakpoint
+            return
         if name == 'turnaround':
             self._set_slack(False)
             self._event('snap_turnaround')
@@ -838,18 +937,18 @@ class PrbCycle:
         raise AssertionError(name)
 
     def _impact(self):
-        p = self._params
+        s = self._scalar
         th, thd, _, zd = (float(v) for v in self._y[:4])
         self._y[2] = 0.0
-        k = kinematics(p.geometry, th)
-        a_mass, _ = generalized_mass(p.geometry, k)
+        k = s.kinematics(th)
+        a_mass, _ = s.generalized_mass(k)
         d = self._m * (k.xb_d + k.xt_d)
         e = self.restitution if abs(zd) >= V_STICK else 0.0
         zd_new = -e * zd
         dz = zd_new - zd
-        thd_new = thd - float(d / a_mass) * dz
-        t_before = float(kinetic_energy(p, th, thd, zd))
-        t_after = float(kinetic_energy(p, th, thd_new, zd_new))
+        thd_new = thd - (d / a_mass) * dz
+        t_before = s.kinetic_energy(th, thd, zd)
+        t_after = s.kinetic_energy(th, thd_new, zd_new)
         self._w_impact += t_before - t_after
         self._y[1] = thd_new
         self._y[3] = zd_new
@@ -864,8 +963,7 @@ class PrbCycle:
         else:
             self._contact = True
             self._y[3] = 0.0
-            _, lam, _ = contact_acceleration(self._params, th, thd_new, *self._xi,
-                                             not self._f1_slack)
+            _, lam = self._scalar.contact(th, thd_new, *self._xi, not self._f1_slack)
             if lam < 0.0:
                 self._contact = False
                 self._event('hop')
