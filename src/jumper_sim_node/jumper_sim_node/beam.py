@@ -128,8 +128,11 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     m_star = desc.tape_law.post_buckled_moment
     spring = desc.actuation.niti
     l0 = spring.unstretched_length
-    fF, fK, fE = [lambda x, law=law: law(spring, x)
-                  for law in (niti.cold_force, niti.cold_stiffness, niti.cold_energy)]
+    # force: niti's scalar Eq. 2 (the Newton loop calls it with one float); stiffness and
+    # energy (the energy on whole series of states): the vectorised laws
+    fK, fE = [lambda x, law=law: law(spring, x) for law in (niti.cold_stiffness, niti.cold_energy)]
+    def fF(x):
+        return niti.cold_force_scalar(spring, float(x))
     points, springs, pcs, rot_cs, foot_cs, lcs = {}, [], [], [], [], []
     leaf_nodes = []
     for k, sx in enumerate(sides):
