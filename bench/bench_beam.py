@@ -61,7 +61,7 @@ def main():
                 print(f'   tol {tol:.0e} {case:8s} {mm:12s} wall {w * 1e3:6.1f} ms  cpu '
                       f'{c * 1e3:6.1f} ms  steps {r.steps:4d}+{r.rejected_steps:<3d} Newton '
                       f'{r.newton_iterations:4d} ({r.mean_newton_iterations:.2f}/step, '
-                      f'{c / r.newton_iterations * 1e6:4.0f} us each)  t_lift '
+                      f'{c / r.newton_iterations * 1e6:4.0f} us per iteration overall)  t_lift '
                       f'{r.liftoff_time * 1e3:.4f} ms' + ('  (goal <= 100 ms)'
                                                         if mm == 'simplified' else ''))
     print('3. convergence (simplified, without | with): t_lift ms, vertical KE J')
