@@ -30,8 +30,12 @@ attached at such points (tape links, their rotary inertia) give a configuration-
 mass matrix; their inertia forces and tangent are exact.
 
 Linear algebra. The pattern (elements, attachments, constraints) is reordered once by
-reverse Cuthill-McKee and every Newton system is solved with ``scipy.linalg.solve_banded``;
-assembly is ``np.bincount`` into the band storage (no Python loop over elements or dofs).
+reverse Cuthill-McKee and every Newton system is solved by LAPACK ``dgbsv`` on a band layout
+precomputed with the flat index of every value; assembly is one ``np.bincount`` into it (no
+Python loop over elements or dofs). The element kernel works in the 4 variables an element
+depends on (chord dx, dz and the end rotations: 10 Hessian entries, expanded to the 6 dofs
+by a signed gather); the few springs, attached masses and point constraints are scalar code.
+The cost is numpy call overhead on short arrays, so the kernel is written for few calls.
 """
 from __future__ import annotations
 
@@ -473,7 +477,7 @@ class System:
                              spec_ij=(spec_i, spec_j),
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
-                             shape=(nrow, ntot), rhs=np.empty(ntot))
+                             shape=(nrow, ntot))
         return self._pattern
 
     # ---------------------------------------------------------------- assembly
