@@ -820,8 +820,8 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
 
         M a_{n+1} + (1-alpha) F(u_{n+1}, lam_{n+1}) + alpha F(u_n, lam_n) = 0,  g(u_{n+1}) = 0
 
-    with Newton iterations on the consistent tangent. Returns (new state, iterations) or
-    (None, iterations) when Newton fails."""
+    with Newton iterations on the consistent tangent, stopped by :func:`_converged`. Returns
+    (new state, iterations) or (None, iterations) when Newton fails."""
     beta = 0.25 * (1.0 + alpha) ** 2
     gamma = 0.5 + alpha
     cm = 1.0 / (beta * h * h)
