@@ -75,6 +75,7 @@ energy that leaves with the actuator when it goes slack and comes back when it i
 from __future__ import annotations
 
 import math
+import operator
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
@@ -150,6 +151,16 @@ class CycleSample:
 
 
 SAMPLE_FIELDS = tuple(f.name for f in fields(CycleSample))
+
+
+def _new_sample(values) -> CycleSample:
+    """CycleSample(*values) without the frozen dataclass's per-field __setattr__ (the
+    samples are built at 20 kHz); equal to the constructor's result."""
+    s = object.__new__(CycleSample)
+    s.__dict__.update(zip(SAMPLE_FIELDS, values))
+    return s
+
+
 _NUMERIC = ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot', 'z_ddot', 'z_bottom', 'v_bottom',
             'a_bottom', 'z_top', 'v_top', 'a_top', 'z_com', 'v_com', 'a_com', 'ke_vertical',
             'lam', 'x1', 'x1_dot', 'f1_force', 'x2', 'x2_dot', 'f2_force', 'm_tape', 'm_leaf')
@@ -244,17 +255,24 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _ERR_EXP = -1.0 / 8.0                                    # -1 / (error estimator order + 1)
 
 
-def _comb(K, coefs):
-    """sum_j c_j K[j] for the (j, c_j) of coefs (lists of floats)."""
-    j0, c0 = coefs[0]
-    acc = [c0 * k for k in K[j0]]
-    for j, c in coefs[1:]:
-        acc = [a + c * k for a, k in zip(acc, K[j])]
-    return acc
+def _combiner(coefs, with_state):
+    """A function for sum_j c_j K[j] over the nonzero (j, c_j) of coefs, per component:
+    ``f(K)``, or with ``with_state`` ``f(y, K, h) = y + h sum_j c_j K[j]``. Generated as one
+    comprehension with the coefficients inlined (exact float reprs), the stages' inner loop."""
+    ks = [f'k{j}' for j, _ in coefs]
+    expr = ' + '.join(f'{c!r} * k{j}' for j, c in coefs)
+    rows = ', '.join(f'K[{j}]' for j, _ in coefs)
+    if with_state:
+        src = f'lambda y, K, h: [y_ + h * ({expr}) for y_, {", ".join(ks)} in zip(y, {rows})]'
+    else:
+        src = f'lambda K: [{expr} for {", ".join(ks)}, in zip({rows})]'
+    return eval(src, {})                                  # noqa: S307 (own constants only)
 
 
-def _stage(y, K, coefs, h):
-    return [yi + h * d for yi, d in zip(y, _comb(K, coefs))]
+_STAGE = [None] + [_combiner(_A[s], True) for s in range(1, _dop.N_STAGES_EXTENDED)]
+_STEP_B = _combiner(_B, True)
+_ERR3, _ERR5 = _combiner(_E3, False), _combiner(_E5, False)
+_DENSE = [_combiner(coefs, False) for coefs in _D]
 
 
 class _Step:
@@ -282,11 +300,11 @@ class _Step:
             h_abs = abs(h)
             K = [f]
             for s in range(1, _NS):
-                K.append(fun(t + _C[s] * h, _stage(y, K, _A[s], h)))
-            y_new = _stage(y, K, _B, h)
+                K.append(fun(t + _C[s] * h, _STAGE[s](y, K, h)))
+            y_new = _STEP_B(y, K, h)
             f_new = fun(t + h, y_new)
             K.append(f_new)
-            e5, e3 = _comb(K, _E5), _comb(K, _E3)
+            e5, e3 = _ERR5(K), _ERR3(K)
             n5 = n3 = 0.0
             for i in range(n):
                 sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
@@ -315,22 +333,17 @@ class _Step:
         if F is None:
             K, h, t0, y0 = self.K, self.h, self.t_old, self.y_old
             for s in range(_NS + 1, _dop.N_STAGES_EXTENDED):
-                K.append(self.fun(t0 + _C[s] * h, _stage(y0, K, _A[s], h)))
+                K.append(self.fun(t0 + _C[s] * h, _STAGE[s](y0, K, h)))
             dy = [b - a for a, b in zip(y0, self.y)]
             f0 = K[0]
             rows = [dy, [h * a - d for a, d in zip(f0, dy)],
                     [2.0 * d - h * (a + b) for d, a, b in zip(dy, f0, self.f)]]
-            rows += [[h * v for v in _comb(K, coefs)] for coefs in _D]
+            rows += [[h * v for v in comb(K)] for comb in _DENSE]
             F = self._F = list(zip(*rows[::-1]))      # per component, highest power first
         x = (t - self.t_old) / self.h
         x1 = 1.0 - x
-        out = []
-        for y0, coefs in zip(self.y_old, F):
-            acc = 0.0
-            for i, c in enumerate(coefs):
-                acc = (acc + c) * (x if i % 2 == 0 else x1)
-            out.append(acc + y0)
-        return out
+        return [y0 + ((((((c6 * x + c5) * x1 + c4) * x + c3) * x1 + c2) * x + c1) * x1 + c0) * x
+                for y0, (c6, c5, c4, c3, c2, c1, c0) in zip(self.y_old, F)]
 
 
 # ------------------------------------------------------------------------------------------
@@ -567,16 +580,15 @@ class PrbCycle:
         slack = self._f1_slack
         th, thd = float(y[0]), float(y[1])
         m = self._m
-        k = s.kinematics(th)
-        a_mass, b_mass = s.generalized_mass(k)
+        k, a_mass, b_mass, q, f1, f2 = s.point(th, thd, xi1, xi2, not slack)
         if held or (self._qs and contact):
             thd = thdd = z = zd = zdd = 0.0
             lam = 2.0 * m * self._g
         elif contact:
-            thdd, lam = s.contact(th, thd, xi1, xi2, not slack)
+            thdd, lam = s.contact_from(k, a_mass, b_mass, q, thd)
             z = zd = zdd = 0.0
         else:
-            thdd, zdd = s.flight(th, thd, xi1, xi2, not slack)
+            thdd, zdd = s.flight_from(k, a_mass, b_mass, q, thd)
             lam = 0.0
             z, zd = float(y[2]), float(y[3])
         w2 = thd * thd
@@ -588,15 +600,14 @@ class PrbCycle:
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
                 0.5 * (zb + zt), 0.5 * (vb + vt), 0.5 * (ab + at),
                 0.5 * (2.0 * m * vb * vb + 2.0 * m * vt * vt), lam,
-                k.x1, k.x1_d * thd, 0.0 if slack else s.actuator_force(k.x1, xi1),
-                k.x2, k.x2_d * thd, s.actuator_force(k.x2, xi2),
-                s.tape_moment(th), k.m_leaf)
+                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf)
         return vals, a_mass * thdd + b_mass * w2, ke_total
 
     def _sample_of(self, point, t, phase) -> CycleSample:
         vals, _, ke = point
-        return CycleSample(float(t), phase, bool(self._contact), *vals, float(self._xi[0]),
-                           float(self._xi[1]), self._f1_slack, self.quasistatic, ke)
+        return _new_sample((float(t), phase, bool(self._contact)) + vals
+                           + (float(self._xi[0]), float(self._xi[1]), self._f1_slack,
+                              self.quasistatic, ke))
 
     # -- grid ----------------------------------------------------------------------------
     def _grid(self, ta, tb):
@@ -977,8 +988,9 @@ class PrbCycle:
 # ------------------------------------------------------------------------------------------
 def _arrays(samples) -> dict:
     out = {}
-    for name in SAMPLE_FIELDS:
-        vals = [getattr(s, name) for s in samples]
+    get = operator.attrgetter(*SAMPLE_FIELDS)
+    columns = list(zip(*map(get, samples))) if samples else [()] * len(SAMPLE_FIELDS)
+    for name, vals in zip(SAMPLE_FIELDS, columns):
         if name == 'phase':
             out[name] = np.array(vals, dtype=object)
         elif name in ('contact', 'f1_slack', 'quasistatic'):

@@ -297,6 +297,41 @@ class ScalarPrb:
         q -= m * self.gravity * sd + self.damping * thd
         return A, B, q, sd, xb_dd + xt_dd
 
+    def point(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
+              f1_active: bool = True):
+        """Everything at one state in one pass: (kinematics, A, B, Q, F1, F2) with F1, F2
+        the force of one F1 / F2 spring (F1 = 0 when not active). Accelerations from these:
+        :meth:`contact_from` / :meth:`flight_from`."""
+        k = self.kinematics(th)
+        A, B = self.generalized_mass(k)
+        f2 = self.actuator_force(k.x2, xi2)
+        q = self._ei_a2 * k.phi - 2.0 * self.tape_moment(th)
+        q -= self.f2_count * f2 * k.x2_d
+        f1 = 0.0
+        if f1_active:
+            f1 = self.actuator_force(k.x1, xi1)
+            q -= self.f1_share * f1 * k.x1_d
+        q -= self.m * self.gravity * (k.xb_d + k.xt_d) + self.damping * thd
+        return k, A, B, q, f1, f2
+
+    def contact_from(self, k: ScalarKinematics, A: float, B: float, q: float, thd: float):
+        """(theta_ddot, lam per foot) from the terms of :meth:`point`."""
+        w2 = thd * thd
+        thdd = (q - B * w2) / A
+        m = self.m
+        lam = m * ((k.xb_d + k.xt_d) * thdd + (k.xb_dd + k.xt_dd) * w2) + 2.0 * m * self.gravity
+        return thdd, lam
+
+    def flight_from(self, k: ScalarKinematics, A: float, B: float, q: float, thd: float):
+        """(theta_ddot, z_ddot) from the terms of :meth:`point`."""
+        w2 = thd * thd
+        m = self.m
+        D = m * (k.xb_d + k.xt_d)
+        r1 = q - B * w2
+        r2 = -2.0 * m * self.gravity - m * (k.xb_dd + k.xt_dd) * w2
+        det = A * 2.0 * m - D * D
+        return (r1 * 2.0 * m - D * r2) / det, (A * r2 - D * r1) / det
+
     def generalized_force(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                           f1_active: bool = True) -> float:
         """Q of the theta equation (prb_dynamics.generalized_force), N m."""

@@ -309,3 +309,46 @@ def test_node_style_stepping_snaps_from_the_quasistatic_approach():
     assert names[:4] == ['tape_unlock', 'snap_onset', 'tape_breakpoint', 'f1_slack']
     assert 'tape_lock' not in names
     assert c.ledger['relative_residual'] < 1e-6
+
+
+def test_the_float_dop853_step_is_scipys():
+    """prb_cycle's DOP853 on plain floats takes scipy's step: same state, proposal and dense
+    output from the same start (up to rounding), and the same path over many steps."""
+    from scipy.integrate import DOP853
+    from jumper_sim_node import prb_cycle as pc
+    c = PrbCycle(D, start='paper', case='with')
+    c._contact = False
+    c._y = np.array([0.3, 20.0, 0.01, 1.0, 0.0])
+    fun = c._rhs()
+    y0 = list(c._y)
+    ref = DOP853(lambda t, y: np.array(fun(t, list(y))), 0.0, c._y.copy(), 0.02,
+                 rtol=pc.RTOL, atol=pc.ATOL, first_step=2e-4)
+    ref.step()
+    st = pc._Step(fun, 0.0, y0, fun(0.0, y0), 2e-4, 0.02, pc.RTOL, list(pc.ATOL), 5)
+    assert st.t == ref.t
+    assert np.allclose(st.y, ref.y, rtol=1e-14, atol=1e-16)
+    assert st.h_next == pytest.approx(ref.h_abs, rel=1e-6)
+    dense = ref.dense_output()
+    for tt in np.linspace(0.0, st.t, 7):
+        assert np.allclose(st(tt), dense(tt), rtol=1e-13, atol=1e-15)
+    t, y, f, h, n = st.t, st.y, st.f, st.h_next, 1
+    while t < 0.02:
+        st = pc._Step(fun, t, y, f, h, 0.02, pc.RTOL, list(pc.ATOL), 5)
+        t, y, f, h, n = st.t, st.y, st.f, st.h_next, n + 1
+    n_ref = 1
+    while ref.status == 'running':
+        ref.step()
+        n_ref += 1
+    assert abs(n - n_ref) <= 1
+    assert np.allclose(y[:4], ref.y[:4], rtol=1e-8, atol=1e-10)
+
+
+def test_samples_are_cycle_samples():
+    import dataclasses
+    c = PrbCycle(D, start='paper', case='with')
+    c.release()
+    s = c.advance(2e-3, 0.0, 0.0)[-1]
+    assert s == CycleSample(*dataclasses.astuple(s))
+    assert dataclasses.replace(s, t=1.0).t == 1.0 and s.t == pytest.approx(2e-3)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.t = 3.0
