@@ -200,6 +200,8 @@ class ScalarPrb:
         self._cum = cum
         self._pi_2a = math.pi - 2.0 * self.alpha
         self._ei_a2 = 2.0 * self.ei / self.a
+        self._consts = (self.a, self.m, self.l2, 0.5 * self.b, self.b, 2.0 * self.l1, self.l0,
+                        self.m * self.gravity, self.damping)
 
     # -- laws ----------------------------------------------------------------------------
     def tape_moment(self, th: float) -> float:
@@ -227,7 +229,9 @@ class ScalarPrb:
     def actuator_force(self, x: float, xi: float) -> float:
         """prb_dynamics.actuator_force for floats, N."""
         if self.unilateral:
-            return niti._clip01(xi) * niti.hot_force_scalar(self.spring, x)
+            return 0.0 if xi <= 0.0 else niti._clip01(xi) * niti.hot_force_scalar(self.spring, x)
+        if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
+            return niti.cold_force_scalar(self.spring, x)
         return niti.force_scalar(self.spring, x, xi)
 
     def actuator_energy(self, x: float, xi: float) -> float:
@@ -261,8 +265,9 @@ class ScalarPrb:
 
     # -- the equations of motion ---------------------------------------------------------
     def _core(self, th, thd, xi1, xi2, f1_active):
-        """(A, B, Q, x_b' + x_t', x_b'' + x_t'') at (th, thd)."""
-        a, m = self.a, self.m
+        """(A, B, Q, x_b' + x_t', x_b'' + x_t'') at (th, thd): the integrators' inner loop
+        (constants unpacked once, no intermediate kinematics object)."""
+        a, m, l2, hb, b, two_l1, l0, mg, c_damp = self._consts
         phi = self._pi_2a - 2.0 * th
         u = 0.5 * phi
         if abs(u) < 1e-3:
@@ -277,7 +282,6 @@ class ScalarPrb:
             S2 = (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)
         c, c_d, c_dd = a * S, -a * S1, a * S2
         sn, cs = math.sin(th), math.cos(th)
-        l2, hb = self.l2, 0.5 * self.b
         xb_d, xb_dd = l2 * cs, -l2 * sn
         xt_d, xt_dd = xb_d + c_d, xb_dd + c_dd
         y_d, y_dd = hb * sn, hb * cs
@@ -286,15 +290,15 @@ class ScalarPrb:
         q = self._ei_a2 * phi - 2.0 * self.tape_moment(th)
         n2 = self.f2_count
         if n2 != 0.0:
-            x2 = c + 2.0 * self.l1 * sn - self.l0
+            x2 = c + two_l1 * sn - l0
             if x2 > 0.0:
-                q -= n2 * self.actuator_force(x2, xi2) * (c_d + 2.0 * self.l1 * cs)
+                q -= n2 * self.actuator_force(x2, xi2) * (c_d + two_l1 * cs)
         if f1_active:
-            x1 = c - self.b * sn - self.l0
+            x1 = c - b * sn - l0
             if x1 > 0.0:
-                q -= self.f1_share * self.actuator_force(x1, xi1) * (c_d - self.b * cs)
+                q -= self.f1_share * self.actuator_force(x1, xi1) * (c_d - b * cs)
         sd = xb_d + xt_d
-        q -= m * self.gravity * sd + self.damping * thd
+        q -= mg * sd + c_damp * thd
         return A, B, q, sd, xb_dd + xt_dd
 
     def point(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
