@@ -1,10 +1,12 @@
 """Benchmark of the PRB full actuation cycle (jumper_sim_node.prb_cycle); prints figures.
 
-1. run_full_cycle per case: wall time, simulated time, samples, phases, jump, ledger closure.
+1. run_full_cycle per case (best of 3): wall time, simulated time, samples, phases, jump,
+   ledger closure, and the speed-up over the figures before the scalar fast path.
 2. Stepping throughput of PrbCycle.advance in 1 ms chunks (the simulator node's use), in
    simulated seconds per wall second, at the default rates (20 kHz / 200 Hz):
    quasistatic (S1 at rest, F2 cooling), dynamic (paper-mode snap, flight, landing) and the
-   node's whole cycle driven by the thermal law (1 ms chunks all the way).
+   node's whole cycle driven by the thermal law (1 ms chunks all the way); the goal is
+   >= 1 simulated s per wall s in the dynamic phases (the node's realtime_factor 1).
 """
 from __future__ import annotations
 
@@ -23,18 +25,34 @@ from jumper_sim_node.prb_cycle import PrbCycle, run_full_cycle
 
 D = load_description()
 
+#: The same figures before the scalar fast path (commit 01f179f: numpy prb_dynamics in the
+#: right-hand side, scipy's DOP853 object per call), measured on this 2-core machine at load
+#: ~0.5 right before the change: the reference of the goals printed below.
+BEFORE_FULL_CYCLE_S = {'without': 16.71, 'with': 16.02}
+BEFORE_STEPPING = {'quasistatic: S1 at rest': 5.42,
+                   'quasistatic: S1, F1 warming to 0.3 (no snap)': 2.10,
+                   'dynamic: paper-mode snap + 30 ms': 0.22, 'dynamic: flight': 0.38,
+                   'dynamic: landing, hops, settling (1 s)': 0.51,
+                   'node cycle, 1 ms chunks, to the end of the reset': 0.82}
+GOAL_SPEEDUP = 5.0          # run_full_cycle wall time
+GOAL_REALTIME = 1.0         # sim s per wall s in 1 ms calls, snap / flight / settling
+
 
 def full_cycles():
     print('1. run_full_cycle (default schedule, 20 kHz / 200 Hz)')
     print(f'{"case":8s} {"wall s":>7s} {"sim s":>6s} {"samples":>8s} {"t_lift ms":>9s} '
           f'{"KE_v J":>7s} {"Eq.17 m":>7s} {"com m":>6s} {"|res|/U_S1":>10s}  phases')
     for case in ('without', 'with'):
-        r = run_full_cycle(D, case=case)
+        r = min((run_full_cycle(D, case=case) for _ in range(3)), key=lambda x: x.wall_time_s)
         j = r.jump
         print(f'{case:8s} {r.wall_time_s:7.2f} {r.schedule["end"]:6.2f} {len(r.history["t"]):8d} '
               f'{1e3 * j["transition_time"]:9.3f} {j["ke_vertical"]:7.4f} '
               f'{j["eq17_height"]:7.4f} {j["com_ballistic_height"]:6.4f} '
               f'{r.ledger["relative_residual"]:10.2e}  {"-".join(r.phase_sequence)}')
+        speedup = BEFORE_FULL_CYCLE_S[case] / r.wall_time_s
+        print(f'         best of 3; before the scalar fast path {BEFORE_FULL_CYCLE_S[case]:.2f} s: '
+              f'{speedup:.1f}x faster (goal >= {GOAL_SPEEDUP:.0f}x: '
+              f'{"met" if speedup >= GOAL_SPEEDUP else "NOT met"})')
         led = r.ledger
         print('         ledger (J): ' + ', '.join(
             f'{k} {led[k]:.4f}' for k in ('initial_mechanical', 'mechanical', 'actuator_work',
@@ -53,8 +71,15 @@ def stepping(label, cyc, t_end, fractions, chunk=1e-3):
         samples += len(cyc.advance(t, *fractions(t)))
     wall = time.perf_counter() - wall
     sim = cyc.t - t0
+    note = ''
+    if label in BEFORE_STEPPING:
+        note = f'  (before {BEFORE_STEPPING[label]:.2f}'
+        if label.startswith('dynamic'):
+            ok = sim / wall >= GOAL_REALTIME
+            note += f'; goal >= {GOAL_REALTIME:.0f}: {"met" if ok else "NOT met"}'
+        note += ')'
     print(f'{label:44s} {sim:6.3f} sim s  {wall:7.3f} wall s  {sim / wall:7.2f} sim s/wall s'
-          f'  {samples:7d} samples  ({1e6 * wall / n:6.0f} us/call)')
+          f'  {samples:7d} samples  ({1e6 * wall / n:6.0f} us/call){note}')
 
 
 def throughput():
