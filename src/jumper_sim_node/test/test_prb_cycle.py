@@ -352,3 +352,14 @@ def test_samples_are_cycle_samples():
     assert dataclasses.replace(s, t=1.0).t == 1.0 and s.t == pytest.approx(2e-3)
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.t = 3.0
+    # the sample's accelerations and forces are prb_dynamics' (vectorised) at its state
+    p = PrbParameters.from_description(D, case='with')
+    thdd, lam, k = contact_acceleration(p, s.theta, s.theta_dot, 0.0, 0.0, f1_active=False)
+    assert s.contact and s.f1_slack and s.f1_force == 0.0
+    assert s.theta_ddot == pytest.approx(float(thdd), rel=1e-12)
+    assert s.ground_force_per_foot == pytest.approx(float(lam), rel=1e-12)
+    assert (s.x1, s.x2, s.m_leaf) == pytest.approx((float(k.x1), float(k.x2),
+                                                    float(k.m_leaf)), rel=1e-12)
+    assert s.m_tape == pytest.approx(D.tape_law.moment_at(s.theta), rel=1e-12)
+    assert s.kinetic_energy == pytest.approx(2 * kinetic_energy(p, s.theta, s.theta_dot),
+                                             rel=1e-12)
