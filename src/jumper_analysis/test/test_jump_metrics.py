@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from jumper_analysis.jump_metrics import (
+    ZERO_FORCE_TOL_N,
     JumpResult,
     LiftoffDetector,
     contact_force_eq15,
@@ -129,8 +130,10 @@ def test_eq15_and_momentum_balance_cross_zero_together_for_the_prb(desc, case):
     c = traj.contact
     # with g = 0 and all mass at the corners, R = -b/(b+2L2) * F exactly
     np.testing.assert_allclose(r[c], -traj.eq15_factor * f[c], rtol=1e-12, atol=1e-12)
-    i = np.flatnonzero((f[:-1] > 0) & (f[1:] <= 0))[0] + 1
-    j = np.flatnonzero((r[:-1] < 0) & (r[1:] >= 0))[0] + 1
+    # the first flight sample carries +-1e-16 N of rounding: zero within the analysis' tolerance
+    tol = ZERO_FORCE_TOL_N
+    i = np.flatnonzero((f[:-1] > tol) & (f[1:] <= tol))[0] + 1
+    j = np.flatnonzero((r[:-1] < -tol) & (r[1:] >= -tol))[0] + 1
     assert i == j
 
 

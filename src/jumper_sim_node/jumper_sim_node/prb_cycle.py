@@ -61,8 +61,8 @@ plain floats with prb_dynamics.ScalarPrb as the right-hand side) in segments bet
 events: tape breakpoints (where the slope of the tape law changes: "tape unlock" at the
 peak going up, "tape lock" going down), the actuators' slack points (extension x = 0, where
 the NiTi law's slope jumps; not logged), liftoff, touchdown, F1 slack/taut, located by
-bisection on the dense output. Step sizes follow the dynamics (microseconds in the snap, milliseconds in a
-slow drift); the quasistatic projection takes none.
+bisection on the dense output. Step sizes follow the dynamics (microseconds in the snap,
+milliseconds in a slow drift); the quasistatic projection takes none.
 
 Energy ledger (whole structure = 2 x half model), closed by construction up to integration
 error: strain (leaf + tapes) + actuator elastic + kinetic + gravity
