@@ -1,6 +1,6 @@
 # Two commands do everything on a fresh Debian 12 / Python 3.11 machine:
 #   make demo   - the main job
-#   make test   - every unit test, the integration tests and the install-layout check
+#   make test   - ruff, every unit test, the integration tests and the install-layout check
 # Both share `make build`: .venv (pinned requirements) + colcon build into install/.
 SHELL := /bin/bash
 PYTHON ?= python3
@@ -30,7 +30,7 @@ demo: build
 	source $(VENV)/bin/activate && source install/setup.bash && \
 	    $(PY) scripts/demo.py
 
-test: build
+test: build lint
 	source $(VENV)/bin/activate && source install/setup.bash && \
 	    $(PY) -m pytest
 
