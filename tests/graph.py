@@ -20,6 +20,8 @@ import threading
 import time
 from pathlib import Path
 
+from jumper_analysis.bag_io import key_values
+
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 INSTALL = REPO / 'install'
@@ -335,13 +337,7 @@ def watch(probe: Probe) -> dict:
 
 def jump_values(msg) -> dict:
     """KeyValues of a /jumper/jump DiagnosticStatus: floats where they parse."""
-    out = {}
-    for kv in msg.values:
-        try:
-            out[kv.key] = float(kv.value)
-        except ValueError:
-            out[kv.key] = kv.value
-    return out
+    return key_values(msg)
 
 
 def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Graph = None):

@@ -451,13 +451,19 @@ def diagnostic_values(path, topic=JUMP_TOPIC):
     """Key/values of the last DiagnosticStatus on ``topic`` (floats where they parse)."""
     out = None
     for _topic, msgtype, _t, raw in read_messages(path, [topic]):
-        msg = deserialize(raw, msgtype)
-        out = {}
-        for kv in msg.values:
-            try:
-                out[kv.key] = float(kv.value)
-            except ValueError:
-                out[kv.key] = kv.value
+        out = key_values(deserialize(raw, msgtype))
+    return out
+
+
+def key_values(msg) -> dict:
+    """KeyValues of a DiagnosticStatus (rclpy or rosbags message) as a dict, floats where
+    they parse: the one reader of /jumper/jump, live or from a bag."""
+    out = {}
+    for kv in msg.values:
+        try:
+            out[kv.key] = float(kv.value)
+        except ValueError:
+            out[kv.key] = kv.value
     return out
 
 

@@ -24,6 +24,8 @@ import signal
 import sys
 import time
 
+from jumper_description.ros_params import split_ros_args
+
 from . import bag_io
 from .bag_io import BagError
 
@@ -67,11 +69,7 @@ def _message_class(msgtype: str):
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = []
-    if '--ros-args' in argv:
-        i = argv.index('--ros-args')
-        argv, ros_args = argv[:i], argv[i:]
+    argv, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(
         prog='player', description='Replay a bag onto the graph with /clock from bag time. '
         'Default topics: all recorded except ' + ', '.join(NOT_REPLAYED) + '.')

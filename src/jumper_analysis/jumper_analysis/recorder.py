@@ -37,6 +37,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from jumper_description.ros_params import split_ros_args
+
 from . import bag_io
 from .bag_io import BagError, QosSpec
 
@@ -283,11 +285,7 @@ def demo_recording(graph, run_dir, output_dir='bags', label='demo', timeout=30.0
 
 
 def main(argv=None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    ros_args = []
-    if '--ros-args' in argv:
-        i = argv.index('--ros-args')
-        argv, ros_args = argv[:i], argv[i:]
+    argv, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(prog='recorder', description=DESCRIPTION)
     ap.parse_args(argv)
     import rclpy

@@ -188,14 +188,20 @@ def usage_text(prog: str, summary: str, specs: Sequence[Param], extra: str = '')
     return '\n'.join(lines)
 
 
+def split_ros_args(argv):
+    """(user args, ROS args): everything from ``--ros-args`` on belongs to rclpy."""
+    argv = list(argv)
+    i = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
+    return argv[:i], argv[i:]
+
+
 def run_node(prog: str, summary: str, specs: Sequence[Param], make_node: Callable,
              argv=None, *, multithreaded: bool = False, extra_help: str = '') -> int:
     """main() of a node executable: ``--help``, start-up errors as one line + exit 2,
     spin until SIGINT/SIGTERM, clean shutdown. ``make_node()`` builds the node after
     ``rclpy.init`` and may raise :class:`ParameterError` (or ``ValueError``)."""
     argv = list(sys.argv if argv is None else argv)
-    ros_start = argv.index('--ros-args') if '--ros-args' in argv else len(argv)
-    user_args = argv[1:ros_start]
+    user_args = split_ros_args(argv)[0][1:]
     if '-h' in user_args or '--help' in user_args:
         print(usage_text(prog, summary, specs, extra_help))
         return 0
