@@ -179,6 +179,26 @@ def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) 
                               f'{sample_rate_hz:g} Hz, jump_metrics', 'cases': cases})
 
 
+def _group_beam_rows(flat) -> list:
+    """beam_report.rows gives one flat dict per (row name, case) (keys ``name``, ``case``,
+    ``model``, the four metrics, paper values and diagnostics); the report's rows hold both
+    cases under ``cases``. Rows already in the report's format pass through."""
+    grouped: dict = {}
+    for r in flat:
+        if 'cases' in r:
+            grouped[r['row']] = dict(r, cases={c: dict(v) for c, v in r['cases'].items()})
+            continue
+        row = grouped.setdefault(r['name'], {
+            'row': r['name'], 'cases': {},
+            'source': (f"beam model ({r.get('model', 'beam')}, {r.get('n_elements')} elements,"
+                       f" HHT alpha {r.get('hht_alpha')}), jump_metrics")})
+        row['cases'][r['case']] = {k: r[k] for k in KEYS}
+        row['cases'][r['case']].update(
+            {k: r[k] for k in ('peak_contact_force_n', 'ke_vertical_top_j',
+                               'ke_vertical_bottom_j', 'steps') if k in r})
+    return list(grouped.values())
+
+
 def beam_hook(desc: Description, sample_rate_hz: float, out_dir, notes: list):
     """(rows, figures) from jumper_analysis.beam_report if importable."""
     try:
@@ -189,8 +209,7 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, notes: list):
     rows, figs = [], []
     try:
         if hasattr(beam_report, 'rows'):
-            rows = [_finish(dict(r, cases={c: dict(v) for c, v in r['cases'].items()}))
-                    for r in beam_report.rows(desc, sample_rate_hz)]
+            rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
     except Exception as exc:  # noqa: BLE001 - another model's failure becomes a note
         notes.append(f'beam rows failed: {type(exc).__name__}: {exc}')
     try:

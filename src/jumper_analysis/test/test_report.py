@@ -55,10 +55,30 @@ def test_json_rows_and_keys(rep_json):
     assert rep['one_tape_bent']['passes']
 
 
+def test_beam_rows_in_the_report(rep_json):
+    """The beam model's Table 1 rows reach the report through its hook (a format mismatch
+    there once turned them into a 'beam rows failed' note)."""
+    rep, _ = rep_json
+    assert not [n for n in rep['notes'] if n.startswith('beam')], rep['notes']
+    rows = {r['row']: r for r in rep['rows']}
+    for name in ('simplified FEA', 'distributed mass'):
+        for case in ('without', 'with'):
+            vals = rows[name]['cases'][case]
+            for key in KEYS:
+                assert vals[key] is not None and key in vals['paper']
+    # the simplified FEA transition times: within 3 % of the paper's 6.4 and 7.4 ms
+    sf = rows['simplified FEA']['cases']
+    assert sf['without']['transition_time_s'] == pytest.approx(0.0064, rel=0.03)
+    assert sf['with']['transition_time_s'] == pytest.approx(0.0074, rel=0.03)
+    assert sf['without']['rel_diff']['transition_time_s'] == pytest.approx(
+        sf['without']['transition_time_s'] / 0.0064 - 1.0)
+
+
 def test_figures_written(rep_json):
     rep, _out = rep_json
     names = {p.split('/')[-1] for p in rep['figures']}
-    assert {'fig1a_moment_rotation.png', 'fig5a_contact_force.png', 'fig8_reset.png'} <= names
+    assert {'fig1a_moment_rotation.png', 'fig5a_contact_force.png', 'fig8_reset.png',
+            'beam_fig5b_contact_force.png', 'beam_fig6_liftoff_shapes.png'} <= names
     for p in rep['figures']:
         with open(p, 'rb') as fh:
             assert fh.read(8) == b'\x89PNG\r\n\x1a\n'
