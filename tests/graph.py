@@ -354,9 +354,15 @@ def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Grap
 
 
 def reference_jump(description_file='', case='with', rate=20000.0) -> dict:
-    """The report's "analytic model + gravity (the twin)" row for ``case``, computed
-    in-process by the report's own function (``report --json`` prints the same row)."""
-    from jumper_analysis.report import twin_row
-    from jumper_description.description import load_description
-    desc = load_description(str(description_file) or None)
-    return twin_row(desc, sample_rate_hz=rate)['cases'][case]
+    """The "analytic model + gravity (the twin)" row for ``case`` as the installed
+    ``report --json`` prints it (what `ros2 run jumper_analysis report --json` runs)."""
+    import json
+    cmd = [str(INSTALL / 'jumper_analysis' / 'lib' / 'jumper_analysis' / 'report'), '--json',
+           '--no-cycle', '--no-plots', '--sample-rate', repr(rate)]
+    if str(description_file):
+        cmd += ['--description', str(description_file)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if proc.returncode != 0:
+        raise AssertionError(f'report --json failed ({proc.returncode}): {proc.stderr[-500:]}')
+    rows = {r['row']: r for r in json.loads(proc.stdout)['rows']}
+    return rows['analytic model + gravity (the twin)']['cases'][case]

@@ -1,4 +1,4 @@
-"""(1) Paper-mode snap through the node graph: /jumper/jump equals the report's
+"""(1) Paper-mode snap through the node graph: /jumper/jump equals `report --json`'s
 "analytic model + gravity" row (same function, same 20 kHz grid) to 0.1 %."""
 from __future__ import annotations
 
