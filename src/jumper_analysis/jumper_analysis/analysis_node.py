@@ -81,7 +81,7 @@ def make_node():
             self.total_mass = d.masses.total
             self.corner_mass = d.masses.lumped
             self.gravity = d.environment.gravity
-            self.eq15 = d.tape.length / (d.tape.length + 2.0 * d.corner.l2)
+            self.eq15 = d.eq15_factor
             self.force_period = 1.0 / p['force_rate_hz']
             self.next_force_t = -math.inf
             self.buffer = deque(maxlen=p['buffer_samples'])

@@ -61,14 +61,13 @@ def trajectory_of(rows, info: dict, desc):
     """The run's Trajectory; masses, gravity and the Eq. 15 factor as the simulator
     announced them in /jumper/sim/info (the description's where it did not)."""
     from jumper_sim_node.trajectory import Trajectory
-    b, l2 = desc.tape.length, desc.corner.l2
     release = info.get('release_time_s')
     return Trajectory.from_stream_rows(
         rows, model=str(info.get('model', 'prb')), case=str(info.get('case', 'with')),
         total_mass=float(info.get('total_mass_kg', desc.masses.total)),
         corner_mass=float(info.get('corner_mass_kg', desc.masses.lumped)),
         gravity=float(info.get('gravity_m_s2', desc.environment.gravity)),
-        eq15_factor=float(info.get('eq15_factor', b / (b + 2.0 * l2))),
+        eq15_factor=float(info.get('eq15_factor', desc.eq15_factor)),
         release_time=0.0 if release is None else float(release))
 
 

@@ -309,6 +309,11 @@ class Description:
         """Corner rotation at which the leaf is straight: pi/2 - alpha, rad."""
         return math.pi / 2.0 - self.corner.alpha
 
+    @property
+    def eq15_factor(self) -> float:
+        """b / (b + 2 L2) of Eq. 15 (moments about the symmetry point)."""
+        return eq15_factor(self.tape.length, self.corner.l2)
+
     def leaf_turning_angle(self, theta):
         """phi = pi - 2 alpha - 2 theta, rad (0 = straight leaf)."""
         return math.pi - 2.0 * self.corner.alpha - 2.0 * np.asarray(theta, dtype=float)
@@ -336,6 +341,11 @@ class Description:
     def with_overrides(self, overrides) -> 'Description':
         """A new description: this one's YAML with ``overrides`` applied and validated."""
         return build_description(self.as_dict(), overrides, source=self.source)
+
+
+def eq15_factor(b, l2):
+    """b / (b + 2 L2), Eq. 15's factor from moments about the symmetry point (broadcasts)."""
+    return b / (b + 2.0 * l2)
 
 
 # ----------------------------------------------------------------------------------------

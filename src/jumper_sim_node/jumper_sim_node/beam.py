@@ -479,9 +479,8 @@ def _trajectory(st, series, t_lift, case, mass_model, gravity, desc, sample_rate
         cols = {k: np.interp(tt, t, v) for k, v in cols.items()}
         t = tt
     contact = t <= t_lift
-    b, l2 = desc.tape.length, desc.corner.l2
     return Trajectory(
         model=f'beam-{mass_model}', case=case, t=t, contact=contact,
         **{k: cols[k] for k in _SERIES}, total_mass=st.total_mass, corner_mass=st.corner_mass,
-        gravity=gravity, eq15_factor=b / (b + 2.0 * l2), release_time=0.0,
+        gravity=gravity, eq15_factor=desc.eq15_factor, release_time=0.0,
         event_liftoff_time=t_lift, extras={k: cols[k] for k in _EXTRAS})

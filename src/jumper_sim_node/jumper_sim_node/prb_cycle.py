@@ -1002,7 +1002,6 @@ def _arrays(samples) -> dict:
 
 def _trajectory(h: dict, desc: Description, model, case, release_time, liftoff_time):
     m = desc.masses.lumped
-    b, l2 = desc.tape.length, desc.corner.l2
     extras = {k: h[k] for k in ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot',
                                 'ground_force_per_foot', 'x1', 'f1_force', 'x2', 'f2_force',
                                 'm_tape', 'm_leaf', 'xi1', 'xi2', 'phase')}
@@ -1012,7 +1011,7 @@ def _trajectory(h: dict, desc: Description, model, case, release_time, liftoff_t
         z_top=h['z_top'], v_top=h['v_top'], a_top=h['a_top'],
         z_com=h['z_com'], v_com=h['v_com'], a_com=h['a_com'], ke_vertical=h['ke_vertical'],
         total_mass=4.0 * m, corner_mass=m, gravity=desc.environment.gravity,
-        eq15_factor=b / (b + 2.0 * l2), release_time=release_time,
+        eq15_factor=desc.eq15_factor, release_time=release_time,
         event_liftoff_time=liftoff_time, extras=extras)
 
 

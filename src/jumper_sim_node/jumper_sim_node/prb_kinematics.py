@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_description.description import Description
+from jumper_description.description import Description, eq15_factor
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,11 @@ class Geometry:
     @property
     def straight_leaf_angle(self) -> float:
         return 0.5 * math.pi - self.alpha
+
+    @property
+    def eq15_factor(self):
+        """b / (b + 2 L2) of Eq. 15."""
+        return eq15_factor(self.b, self.l2)
 
 
 def _sinc_and_derivatives(u):

@@ -397,7 +397,7 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     ke_v = vertical_kinetic_energy([2.0 * m, 2.0 * m], np.column_stack([v_b, v_t]))
     kin = 2.0 * dyn.kinetic_energy(p, th, w, zd)
     pot = 2.0 * dyn.potential_energy(p, th, z, 0.0, 0.0, f1_active=False)
-    factor = g.b / (g.b + 2.0 * g.l2)
+    factor = g.eq15_factor
     traj = Trajectory(
         model='prb', case=case, t=t, contact=cont,
         z_bottom=z_b, v_bottom=v_b, a_bottom=a_b, z_top=z_t, v_top=v_t, a_top=a_t,

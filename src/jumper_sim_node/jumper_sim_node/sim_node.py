@@ -370,7 +370,7 @@ def make_node():
                         quasistatic_rate_hz=self.p['quasistatic_rate_hz'],
                         realtime_factor=self.rtf, total_mass_kg=d.masses.total,
                         corner_mass_kg=d.masses.lumped, gravity_m_s2=d.environment.gravity,
-                        eq15_factor=d.tape.length / (d.tape.length + 2.0 * d.corner.l2),
+                        eq15_factor=d.eq15_factor,
                         stream_fields=list(STREAM_FIELDS), release_time_s=self.release_time,
                         snap_count=self.snap_count, paused=self.paused,
                         f2_fraction='mean of f2_left and f2_right')
