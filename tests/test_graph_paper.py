@@ -39,11 +39,9 @@ def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
     from jumper_sim_node.beam import simulate_beam_snap
     desc = G.write_description(tmp_path / 'fast.yaml')
     d = load_description(str(desc))
-    try:
-        traj = simulate_beam_snap(d, 'with', gravity=d.environment.gravity,
-                                  sample_rate_hz=20000.0).trajectory
-    except Exception as exc:  # noqa: BLE001 - the beam model's own tests cover it
-        pytest.skip(f'beam model does not run on this design: {exc}')
+    # no guard: a beam model that fails on this design is a failure of our code
+    traj = simulate_beam_snap(d, 'with', gravity=d.environment.gravity,
+                              sample_rate_hz=20000.0).trajectory
     ref = jump_metrics(traj, g=d.environment.gravity).as_dict()
     seen = G.watch(probe)
     G.start_jumper(graph, desc, start='paper', case='with', model='beam')

@@ -12,6 +12,7 @@ from jumper_analysis.jump_metrics import (
     locate_liftoff,
 )
 from jumper_description.description import load_description
+from jumper_sim_node import prb_snap
 from jumper_sim_node.trajectory import Trajectory
 
 
@@ -113,7 +114,6 @@ def test_as_dict_keys():
 # ---------------------------------------------------------------------------------------
 # On the PRB snap (jumper_sim_node.prb_snap)
 # ---------------------------------------------------------------------------------------
-prb_snap = pytest.importorskip('jumper_sim_node.prb_snap')
 
 
 @pytest.fixture(scope='module')

@@ -5,8 +5,6 @@ import pytest
 
 from jumper_analysis import report
 
-pytest.importorskip('jumper_sim_node.prb_snap')
-
 KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
 
 

@@ -9,8 +9,7 @@ from jumper_analysis import equilibria as eqm
 from jumper_analysis import reset as rs
 from jumper_analysis import sweep
 from jumper_description.description import load_description
-
-prb_snap = pytest.importorskip('jumper_sim_node.prb_snap')
+from jumper_sim_node import prb_snap
 
 
 @pytest.fixture(scope='module')

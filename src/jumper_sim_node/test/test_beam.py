@@ -9,12 +9,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from jumper_description import load_description
+from jumper_analysis.jump_metrics import jump_metrics
+from jumper_sim_node import prb_snap
 from jumper_sim_node.beam import BeamError, build_structure, simulate_beam_snap
 from jumper_sim_node.beam_core import LinearConstraint, System
 from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration
 from jumper_sim_node.prb_kinematics import kinematics
-
-jump_metrics = pytest.importorskip('jumper_analysis.jump_metrics').jump_metrics
 
 D = load_description()
 
@@ -92,8 +92,6 @@ def test_circular_leaf_reproduces_the_one_dof_model(case):
 
 
 def test_circular_leaf_reproduces_prb_snap():
-    prb_snap = pytest.importorskip(
-        'jumper_sim_node.prb_snap', reason='prb_snap.simulate_snap not landed yet (PRB work)')
     for case in ('without', 'with'):
         ref = prb_snap.simulate_snap(D, case, gravity=0.0)
         jr = jump_metrics(ref.trajectory)
