@@ -8,6 +8,12 @@ in ``additional_constraints``); a value out of range is refused
   :func:`run_node` prints as one line on stderr before exiting with code 2;
 * at run time (``set_parameters``): ``SetParametersResult(successful=False, reason=...)``.
 
+A float parameter accepts an integer literal, as ROS users write it: ``-p
+realtime_factor:=0`` (ROS parses ``0`` as an integer), ``realtime_factor: 0`` in a params
+file, or an integer ``set_parameters`` value are stored as the float 0.0 (the start-up
+override is converted before the declaration, run-time values by a pre-set callback), so
+the parameter keeps its static DOUBLE type and range.
+
 :func:`run_node` also gives every executable ``--help`` (usage, exit 0, ROS is not started)
 and a clean exit on SIGINT/SIGTERM (``KeyboardInterrupt``/``ExternalShutdownException``
 around spin; ``destroy_node`` and ``rclpy.try_shutdown`` in ``finally``).
@@ -121,6 +127,8 @@ def declare_params(node, specs: Sequence[Param],
     values = {}
     for spec in specs:
         default = float(spec.default) if isinstance(spec.default, float) else spec.default
+        if isinstance(spec.default, float):
+            _integer_override_to_float(node, spec.name)
         try:
             param = node.declare_parameter(spec.name, default, _descriptor(spec))
         except InvalidParameterValueException:
@@ -134,38 +142,65 @@ def declare_params(node, specs: Sequence[Param],
                 from None
         except Exception as exc:  # noqa: BLE001 - one clear line for any other refusal
             raise ParameterError(f'{spec.name}: {exc}') from None
-        value = param.value
-        if isinstance(spec.default, float) and isinstance(value, int) \
-                and not isinstance(value, bool):
-            value = float(value)
+        value = coerce_value(spec, param.value)
         reason = spec.check(value)
         if reason:
             raise ParameterError(reason)
         values[spec.name] = value
+
+    def _pre_set(params):
+        # integer literals for float parameters become floats before the type check
+        from rclpy.parameter import Parameter
+        out = []
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is not None and p.type_ == Parameter.Type.INTEGER \
+                    and isinstance(spec.default, float):
+                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+            out.append(p)
+        return out
 
     def _on_set(params):
         for p in params:
             spec = by_name.get(p.name)
             if spec is None:
                 continue
-            value = p.value
-            if isinstance(spec.default, float) and isinstance(value, int) \
-                    and not isinstance(value, bool):
-                value = float(value)
-            reason = spec.check(value)
+            reason = spec.check(coerce_value(spec, p.value))
             if reason:
                 return SetParametersResult(successful=False, reason=reason)
         if on_change is not None:
             for p in params:
-                if p.name in by_name:
+                spec = by_name.get(p.name)
+                if spec is not None:
                     try:
-                        on_change(p.name, p.value)
+                        on_change(p.name, coerce_value(spec, p.value))
                     except ParameterError as exc:
                         return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
+    node.add_pre_set_parameters_callback(_pre_set)
     node.add_on_set_parameters_callback(_on_set)
     return values
+
+
+def coerce_value(spec: Param, value):
+    """``value`` as the parameter's type where that loses nothing: an integer (not a bool)
+    for a float parameter becomes a float; everything else is returned unchanged."""
+    if isinstance(spec.default, float) and isinstance(value, int) \
+            and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _integer_override_to_float(node, name: str) -> None:
+    """Replace an integer start-up value (``-p name:=0``, ``name: 0`` in a params file) of
+    the float parameter ``name`` by the same float, so the static DOUBLE declaration and its
+    range accept it. The overrides are rclpy's own parsed start-up values."""
+    from rclpy.parameter import Parameter
+    overrides = node._parameter_overrides  # noqa: SLF001 - the only place they exist
+    ov = overrides.get(name)
+    if ov is not None and ov.type_ == Parameter.Type.INTEGER:
+        overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(ov.value))
 
 
 def _override_value(node, name):
