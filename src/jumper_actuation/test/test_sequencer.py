@@ -213,3 +213,108 @@ def test_failure_of_a_command_issued_before_clear_fault_is_stale():
     assert seq.state == READY_S2
     assert seq.call_result(heat, False, 'timed out', issued_in=RESETTING, epoch=epoch) == ()
     assert seq.state == READY_S2
+
+
+# ---------------------------------------------------------------------------------------
+# Motion timeouts: sim time since the state was entered, heaters off on the fault
+# ---------------------------------------------------------------------------------------
+def _at(seq: Sequencer, t: float) -> tuple:
+    """Tick at sim time ``t`` with every driver alive at wall time ``t`` (liveness is not
+    what these tests are about)."""
+    alive(seq, t)
+    return seq.tick(t, t)
+
+
+def _in_state(state: str, t0: float) -> Sequencer:
+    """A sequencer that entered ``state`` at sim time ``t0`` (>= 2 s) by the ordinary
+    cycle."""
+    assert t0 >= 2.0
+    seq = ready()
+    _at(seq, t0 if state == SNAPPING else 0.0)
+    seq.request_snap()
+    if state == SNAPPING:
+        return seq
+    _at(seq, t0 if state == COOLING_F1 else 1.0)
+    seq.fraction('f1', 0.9)                   # F1 hot at the snap
+    seq.set_phase('S2')
+    if state == COOLING_F1:
+        return seq
+    seq.fraction('f1', 0.0)
+    _at(seq, t0 if state == RESETTING else 2.0)
+    seq.request_reset()
+    if state == RESETTING:
+        return seq
+    for d in ('f2_left', 'f2_right'):
+        seq.fraction(d, 0.9)
+    _at(seq, t0)
+    seq.set_phase('S1')
+    return seq
+
+
+TIMEOUTS = [(SNAPPING, 'snap_timeout_s', 'snap timed out: no S2'),
+            (RESETTING, 'reset_timeout_s', 'reset timed out: no S1'),
+            (COOLING_F1, 'cool_timeout_s', 'cooling F1 timed out: still warm'),
+            (COOLING_F2, 'cool_timeout_s', 'cooling F2 timed out: still warm')]
+
+
+@pytest.mark.parametrize('state,limit_name,reason', TIMEOUTS)
+def test_motion_timeout_counts_sim_time_from_entering_the_state(state, limit_name, reason):
+    t0 = 5.0                                   # entered late: the limit counts from here
+    seq = _in_state(state, t0)
+    assert seq.state == state and seq.entered_at == t0
+    limit = getattr(seq.config, limit_name)
+    assert _at(seq, t0 + limit) == ()          # exactly at the limit: still waiting
+    assert seq.state == state
+    cmds = _at(seq, t0 + limit * 1.001)
+    assert seq.state == FAULT and seq.reason.startswith(reason), seq.reason
+    assert f'{limit:g} s sim time' in seq.reason
+    assert set(cmds) == {Command('set_heating', d, False) for d in DRIVERS}
+
+
+@pytest.mark.parametrize('state,limit_name,reason', TIMEOUTS)
+def test_paused_sim_never_times_out(state, limit_name, reason):
+    """Sim time stands still (paused), wall time runs 10 limits on: no FAULT."""
+    seq = _in_state(state, 3.0)
+    limit = getattr(seq.config, limit_name)
+    for k in range(1, 101):
+        wall = 3.0 + 0.1 * limit * k
+        alive(seq, wall)
+        assert seq.tick(3.0, wall) == ()
+    assert seq.state == state
+
+
+@pytest.mark.parametrize('limit_name', ['reset_timeout_s', 'cool_timeout_s'])
+def test_configured_timeouts_are_the_ones_used(limit_name):
+    seq = _in_state(RESETTING if limit_name == 'reset_timeout_s' else COOLING_F1, 2.0)
+    setattr(seq.config, limit_name, 0.25)
+    _at(seq, 2.25)
+    assert seq.state != FAULT
+    _at(seq, 2.2501)
+    assert seq.state == FAULT and '0.25 s sim time' in seq.reason
+
+
+def test_cooling_f2_waits_for_the_slower_spring_then_times_out():
+    seq = _in_state(COOLING_F2, 10.0)
+    seq.fraction('f2_left', 0.0)               # one spring cold, the other still warm
+    limit = seq.config.cool_timeout_s
+    _at(seq, 10.0 + 0.5 * limit)
+    assert seq.state == COOLING_F2
+    _at(seq, 10.0 + 1.01 * limit)
+    assert seq.state == FAULT and 'cooling F2' in seq.reason
+
+
+def test_each_stage_gets_its_own_full_timeout():
+    """A slow snap (90 % of its limit) does not eat into the cooling timeout after it."""
+    seq = ready()
+    seq.request_snap()
+    snap = seq.config.snap_timeout_s
+    _at(seq, 0.9 * snap)
+    seq.fraction('f1', 0.9)
+    seq.set_phase('S2')
+    assert seq.state == COOLING_F1 and seq.entered_at == pytest.approx(0.9 * snap)
+    _at(seq, 0.9 * snap + 0.99 * seq.config.cool_timeout_s)
+    assert seq.state == COOLING_F1
+    seq.fraction('f1', 0.01)
+    assert seq.state == READY_S2
+    _at(seq, 1e6)                               # READY states have no timeout
+    assert seq.state == READY_S2
