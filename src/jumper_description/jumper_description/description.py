@@ -8,7 +8,9 @@ model, node and analysis; it is immutable (frozen dataclasses, tuples).
 (``config/santer2010.yaml``, from the installed share directory or the source checkout),
 deep-merges a partial YAML file given as ``path`` on top of it, then applies ``overrides``
 (``{'corner.alpha_deg': 50}`` or ``['corner.alpha_deg=50']``), and validates the result. Every
-problem raises :class:`DescriptionError` naming the key path and the reason.
+problem raises :class:`DescriptionError` naming the key path and the reason. YAML (files and
+``--set`` values) is read by :mod:`jumper_description.yaml_safe`: bounded in size, depth and
+node count, no aliases, no duplicate keys, UTF-8 only; its refusals are DescriptionErrors too.
 """
 from __future__ import annotations
 
@@ -19,7 +21,9 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 import numpy as np
-import yaml
+
+from . import yaml_safe
+from .yaml_safe import shown, shown_key, shown_path
 
 PACKAGE = 'jumper_description'
 DEFAULT_FILE = 'santer2010.yaml'
@@ -32,7 +36,7 @@ class DescriptionError(ValueError):
     def __init__(self, key: str, reason: str):
         self.key = key
         self.reason = reason
-        super().__init__(f'{key}: {reason}' if key else reason)
+        super().__init__(f'{shown_key(key)}: {reason}' if key else reason)
 
 
 # ----------------------------------------------------------------------------------------
@@ -374,21 +378,18 @@ def default_description_path() -> Path:
 
 
 def _read_yaml(path: Path) -> dict:
+    name = shown_path(path)
     try:
-        text = Path(path).read_text()
+        data = yaml_safe.read_file(path)
     except OSError as exc:
-        raise DescriptionError('', f'cannot read description file {path}: '
+        raise DescriptionError('', f'cannot read description file {name}: '
                                    f'{exc.strerror or exc}') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, 'problem_mark', None)
-        where = f' (line {mark.line + 1})' if mark is not None else ''
-        raise DescriptionError('', f'{path} is not valid YAML{where}') from None
+    except yaml_safe.YamlError as exc:
+        raise DescriptionError('', f'{name}: {exc}') from None
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise DescriptionError('', f'{path}: top level must be a mapping of sections')
+        raise DescriptionError('', f'{name}: top level must be a mapping of sections')
     return data
 
 
@@ -422,10 +423,9 @@ def parse_overrides(overrides) -> dict:
                 raise DescriptionError(str(text), 'override must look like key.path=value')
             key, _, value = text.partition('=')
             try:
-                parsed = yaml.safe_load(value) if value.strip() else None
-            except yaml.YAMLError:
-                raise DescriptionError(key.strip(), f'value {value!r} is not valid YAML') \
-                    from None
+                parsed = yaml_safe.load_text(value) if value.strip() else None
+            except yaml_safe.YamlError as exc:
+                raise DescriptionError(key.strip(), f'value {shown(value)}: {exc}') from None
             items.append((key.strip(), parsed))
     nested: dict = {}
     for key, value in items:
@@ -469,9 +469,9 @@ def _flatten(tree: Mapping, prefix: str = '') -> Iterable[tuple[str, Any]]:
 # ----------------------------------------------------------------------------------------
 def _check_number(path: str, value, spec: _Field):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise DescriptionError(path, f'must be a number, got {type(value).__name__} {value!r}')
+        raise DescriptionError(path, f'must be a number, got {type(value).__name__} {shown(value)}')
     if not math.isfinite(value):
-        raise DescriptionError(path, f'must be finite, got {value!r}')
+        raise DescriptionError(path, f'must be finite, got {shown(value)}')
     if spec.low is not None:
         bad = value <= spec.low if spec.low_open else value < spec.low
         if bad:
@@ -488,17 +488,17 @@ def _check_number(path: str, value, spec: _Field):
 def _check_field(path: str, value, spec: _Field):
     if spec.kind == 'str':
         if not isinstance(value, str) or not value:
-            raise DescriptionError(path, f'must be a non-empty string, got {value!r}')
+            raise DescriptionError(path, f'must be a non-empty string, got {shown(value)}')
         if spec.choices and value not in spec.choices:
             raise DescriptionError(path, f'must be one of {", ".join(spec.choices)}, '
-                                         f'got {value!r}')
+                                         f'got {shown(value)}')
         return value
     if spec.kind == 'int':
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
                 value = int(value)
             else:
-                raise DescriptionError(path, f'must be an integer, got {value!r}')
+                raise DescriptionError(path, f'must be an integer, got {shown(value)}')
         _check_number(path, value, spec)
         return int(value)
     if spec.kind == 'float':
