@@ -50,10 +50,8 @@ from jumper_description.description import (
     load_description,
 )
 
-from . import energy_bound as eb
-from . import equilibria as eqm
-from . import reset as rs
-from .jump_metrics import contact_force_eq15, jump_metrics
+# The analysis modules (scipy, the simulator's PRB model) are imported where they are used:
+# main refuses a bad command line before the numeric stack is loaded.
 
 DEFAULT_OUT = 'reports/latest'
 DEFAULT_SAMPLE_RATE_HZ = 20000.0
@@ -131,6 +129,7 @@ def _simulate(desc, case, **kw):
 
 
 def upper_bound_row(desc: Description) -> dict:
+    from . import energy_bound as eb
     cases = {}
     for case in CASES:
         b = eb.energy_bound(desc, case)
@@ -155,6 +154,7 @@ def analytic_row(desc: Description, snaps: dict | None = None) -> dict:
 
 
 def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) -> dict:
+    from .jump_metrics import jump_metrics
     g = desc.environment.gravity
     cases = {}
     for case in CASES:
@@ -222,7 +222,9 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, notes: list):
 
 def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list,
             full_cycle: bool = True) -> list:
+    from . import equilibria as eqm
     from . import plots
+    from .jump_metrics import contact_force_eq15
     out = Path(out_dir)
     law = desc.tape_law
     theta = np.unique(np.concatenate([np.linspace(-0.5 * eq.s1.theta, desc.straight_leaf_angle,
@@ -263,12 +265,20 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     return paths
 
 
+def check_sample_rate(sample_rate_hz: float) -> None:
+    """ReportError unless the twin row's sample rate is a positive number."""
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ReportError(f'--sample-rate must be a positive number, got {sample_rate_hz!r}')
+
+
 def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
                  out_dir=DEFAULT_OUT, plots: bool = True, full_cycle: bool = True) -> dict:
     """Everything the CLI prints, as a JSON-safe dict. Raises ReportError / EquilibriumError
     for an impossible design."""
-    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
-        raise ReportError(f'--sample-rate must be a positive number, got {sample_rate_hz!r}')
+    from . import energy_bound as eb
+    from . import equilibria as eqm
+    from . import reset as rs
+    check_sample_rate(sample_rate_hz)
     notes: list = []
     eq = eqm.equilibria(desc)
     snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
@@ -350,11 +360,17 @@ def main(argv=None) -> int:
                         metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
                                            'the simulator node\'s snap publish rate)')
     args = parser.parse_args(argv)
-    try:
+    try:        # the request first: description (YAML + numpy only) and options
         desc = load_description(args.description, args.overrides or None)
+        check_sample_rate(args.sample_rate)
+    except (DescriptionError, ReportError) as exc:
+        print(f'report: error: {exc}', file=sys.stderr)
+        return 2
+    from .equilibria import EquilibriumError     # the numeric stack, for a valid request
+    try:
         rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
                            plots=not args.no_plots, full_cycle=not args.no_cycle)
-    except (DescriptionError, ReportError, eqm.EquilibriumError) as exc:
+    except (ReportError, EquilibriumError) as exc:
         print(f'report: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:

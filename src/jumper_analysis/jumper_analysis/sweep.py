@@ -40,13 +40,14 @@ import csv
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from jumper_description.description import Description, DescriptionError, load_description
-from jumper_sim_node.prb_kinematics import Geometry
 
-from .reset import reset_margin_batch
+if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line before the simulator
+    from jumper_sim_node.prb_kinematics import Geometry
 
 DEFAULT_OUT = 'reports/sweep'
 CHUNK = 5000
@@ -146,6 +147,9 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
     """Evaluate the grid. ``axes`` = [(short name, values), ...]. Returns a dict of (N,)
     arrays: one per axis (in its YAML unit), COLUMNS, and 'shape'."""
     from jumper_sim_node import prb_snap
+    from jumper_sim_node.prb_kinematics import Geometry
+
+    from .reset import reset_margin_batch
     if case not in ('with', 'without'):
         raise SweepError(f"--case must be 'with' or 'without', got {case!r}")
     names = [a[0] for a in axes]
