@@ -42,7 +42,8 @@ def installed():
 # ---------------------------------------------------------------------------------------
 @pytest.fixture(scope='session')
 def ros_env(installed, tmp_path_factory):
-    """DDS isolation of this test session (domain id from the pid in 10-59)."""
+    """DDS isolation of this test session: a domain id in 10-59 that no other process on
+    this host holds (graph.session_domain_id, a lock-file allocator)."""
     import graph as graph_mod
     return graph_mod.setup_environment(log_dir=str(tmp_path_factory.mktemp('ros_log')))
 

@@ -38,9 +38,41 @@ NODES = {
 }
 
 
+#: Lock files of the domain-id allocator, one per id, shared by every process on the host.
+DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / 'jumper-ros-domain-ids'
+_held_domain_locks: list = []          # open lock files: an id stays ours until we exit
+
+
 def session_domain_id(low: int = 10, high: int = 59) -> int:
-    """A ROS_DOMAIN_ID in [low, high] derived from the pid (one per test session)."""
-    return low + os.getpid() % (high - low + 1)
+    """A ROS_DOMAIN_ID in [low, high] that no other live process on this host holds.
+
+    Each id has a lock file in :data:`DOMAIN_LOCK_DIR`; the first id whose file this process
+    can lock exclusively (``fcntl.flock``, non-blocking) is ours, and the open file is kept
+    for the life of the process, so concurrent test runs, demos and benches never share a
+    domain. The kernel drops the lock when the process exits (also on SIGKILL), so a crashed
+    run frees its id. The lock files are close-on-exec: node processes do not hold them.
+    Starting from a pid-derived id spreads concurrent sessions over the range. Each call
+    takes a fresh id (one session may need more than one); AssertionError when all are held.
+    """
+    import fcntl
+    DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    try:
+        DOMAIN_LOCK_DIR.chmod(0o1777)      # other users' sessions share the directory
+    except OSError:
+        pass
+    n = high - low + 1
+    for k in range(n):
+        domain_id = low + (os.getpid() + k) % n
+        f = open(DOMAIN_LOCK_DIR / f'{domain_id}.lock', 'a')
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        _held_domain_locks.append(f)
+        return domain_id
+    raise AssertionError(f'every ROS_DOMAIN_ID in {low}-{high} is held by another process '
+                         f'(lock files in {DOMAIN_LOCK_DIR})')
 
 
 def dds_environment(domain_id: int, log_dir: str) -> dict:
