@@ -88,10 +88,17 @@ def test_driver_killed_mid_reset_faults_then_recovers(jumper, tmp_path):
     graph.procs['f2_left'].popen.kill()                  # SIGKILL: no goodbye
     graph.procs['f2_left'].popen.wait(5.0)
     graph.stop('f2_left')
-    # FAULT within 1 s (heartbeat timeout 0.5 s wall): the wait's own bound
-    G.wait_state(probe, seen, 'FAULT', 1.0)
+    # The sequencer declares a driver missing after driver_timeout_s (0.5 s wall) without
+    # a heartbeat, checked at tick_rate_hz (20 Hz): about 0.6 s on an idle machine. This is
+    # a correctness check, not a timing one (the detection latency belongs in bench/), so
+    # the bound is generous: on a shared 2-core machine the sequencer and this probe can be
+    # descheduled for seconds (a 1 s bound failed there). 20 s is still far below anything
+    # else that could FAULT the reset (reset_timeout_s = 60 s of sim time), and the status
+    # below must name the killed driver.
+    fault_bound_s = 20.0
+    G.wait_state(probe, seen, 'FAULT', fault_bound_s)
     status = probe.wait_for(lambda: seen['status'] and seen['status'][-1][0] == 'FAULT'
-                            and seen['status'][-1], 2.0, 'FAULT status')
+                            and seen['status'][-1], fault_bound_s, 'FAULT status')
     assert 'f2_left' in status[1]
     ans = probe.trigger('/jumper/snap')
     assert not ans.success and 'FAULT' in ans.message
