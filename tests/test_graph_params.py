@@ -62,3 +62,75 @@ def test_params_file_accepted_and_runtime_refusal(graph, probe, tmp_path):
     assert res.values[0].double_value == 0.1          # refused change kept nothing
     results = probe.set_parameters('/jumper/sequencer', {'cool_fraction': 0.2})
     assert results[0].successful
+
+
+#: Run-time set_parameters cases per node: (name, value, accepted, word in the reason).
+#: Integer literals for float parameters are accepted (ROS users write `realtime_factor:=0`).
+RUNTIME = {
+    '/jumper/sim': [
+        ('realtime_factor', -1.0, False, 'realtime_factor'),
+        ('realtime_factor', 2000.0, False, 'realtime_factor'),
+        ('realtime_factor', 'fast', False, 'DOUBLE'),
+        ('model', 'beam', False, 'read-only'),
+        ('publish_rate_hz', 40000.0, False, 'read-only'),
+        ('marker_rate_hz', -5.0, False, 'marker_rate_hz'),
+        ('realtime_factor', 2, True, ''),
+        ('marker_rate_hz', 5.0, True, ''),
+    ],
+    '/jumper/f1': [
+        ('heartbeat_rate_hz', 0.0, False, 'heartbeat_rate_hz'),
+        ('initial_fraction', 1.5, False, 'initial_fraction'),
+        ('publish_rate_hz', 1e5, False, 'publish_rate_hz'),
+        ('description_file', 'x.yaml', False, 'read-only'),
+        ('publish_rate_hz', 200, True, ''),
+    ],
+    '/jumper/analysis': [
+        ('force_rate_hz', 0.0, False, 'force_rate_hz'),
+        ('force_rate_hz', True, False, 'DOUBLE'),
+        ('buffer_samples', 5000, False, 'read-only'),
+        ('force_rate_hz', 1000, True, ''),
+    ],
+}
+
+
+def _get(probe, node, names):
+    from rcl_interfaces.srv import GetParameters
+    res = probe.call(GetParameters, f'{node}/get_parameters',
+                     GetParameters.Request(names=list(names)), timeout=20.0)
+    return dict(zip(names, res.values))
+
+
+def _plain(value_msg):
+    """The Python value of an rcl_interfaces ParameterValue and its type id."""
+    from rclpy.parameter import parameter_value_to_python
+    return parameter_value_to_python(value_msg), value_msg.type
+
+
+def test_runtime_refusals_on_sim_driver_and_analysis(graph, probe, tmp_path):
+    """Every refused set_parameters answers successful=false with a reason and keeps the
+    value; accepted ones (integer literals for floats included) are stored as doubles.
+    The sim also starts with the README's `-p realtime_factor:=0` (an integer literal)."""
+    from rcl_interfaces.msg import ParameterType
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    graph.start('sim', {'description_file': str(desc), 'start': 'paper',
+                        'realtime_factor': 0, 'marker_rate_hz': 0})
+    graph.start('f1', {'description_file': str(desc)})
+    graph.start('analysis', {'description_file': str(desc)})
+    value, kind = _plain(_get(probe, '/jumper/sim', ['realtime_factor'])['realtime_factor'])
+    assert (value, kind) == (0.0, ParameterType.PARAMETER_DOUBLE)
+    for node, cases in RUNTIME.items():
+        for name, new, accepted, word in cases:
+            before = _plain(_get(probe, node, [name])[name])
+            result = probe.set_parameters(node, {name: new}, timeout=20.0)[0]
+            after = _plain(_get(probe, node, [name])[name])
+            where = f'{node} {name}={new!r}: {result.reason!r}'
+            assert not graph.dead(), graph.dead()
+            if accepted:
+                assert result.successful, where
+                if before[1] == ParameterType.PARAMETER_DOUBLE:
+                    assert after == (float(new), ParameterType.PARAMETER_DOUBLE), where
+                else:
+                    assert after == (new, before[1]), where
+            else:
+                assert not result.successful and word in result.reason, where
+                assert after == before, where
