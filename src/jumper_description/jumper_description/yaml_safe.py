@@ -181,7 +181,7 @@ def load_text(text: str):
         raise YamlError(exc.problem, exc.problem_mark.line + 1) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        problem = clipped(exc.problem or exc.context or 'syntax error')
+        problem = clipped(': '.join(t for t in (exc.context, exc.problem) if t))
         raise YamlError(f'not valid YAML: {problem}',
                         None if mark is None else mark.line + 1) from None
     except yaml.YAMLError as exc:
