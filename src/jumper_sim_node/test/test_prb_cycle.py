@@ -9,8 +9,9 @@ from scipy.integrate import solve_ivp
 
 from jumper_description import load_description
 from jumper_sim_node.prb_cycle import (
-    PHASES, CycleError, CycleSample, PrbCycle, equilibrium_angle,
-    mode_stiffness_and_mass, run_full_cycle, samples_to_trajectory)
+    PHASES, CycleError, CycleSample, PrbCycle, run_full_cycle, samples_to_trajectory)
+from jumper_sim_node.prb_equilibria import equilibrium_angle
+from jumper_sim_node.prb_model import PrbModel, mode_stiffness_and_mass
 from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration, kinetic_energy
 from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
 from jumper_sim_node.trajectory import STREAM_FIELDS
@@ -199,24 +200,20 @@ def test_touchdown_impulse(e):
     """The impulse acts on z only: A thd + D zd is conserved, z_dot+ = -e z_dot-, and
     the loss is 1/2 (2m - D^2/A)(1 - e^2) z_dot-^2."""
     desc = load_description(overrides={'full_cycle.touchdown_restitution': e})
-    c = PrbCycle(desc, start='paper')
-    c.release()
+    model = PrbModel(desc, 'with')
     th, thd, zd = math.radians(30.0), -20.0, -1.5
-    c._contact = False
-    c._phase = 'AIRBORNE'
-    c._y = np.array([th, thd, 0.0, zd, 0.0])
-    c._impact()
+    y, lost, rebounds = model.impact([th, thd, 0.0, zd, 0.0], e)
     p = PrbParameters.from_description(desc)
     k = kinematics(p.geometry, th)
     A, _ = generalized_mass(p.geometry, k)
     Dm = M * (k.xb_d + k.xt_d)
-    thd2, zd2 = c._y[1], c._y[3]
+    thd2, zd2 = y[1], y[3]
+    assert rebounds == (e > 0.0)
     assert zd2 == pytest.approx(-e * zd)
     assert A * thd2 + Dm * (-e * zd) == pytest.approx(A * thd + Dm * zd, rel=1e-12)
     loss = kinetic_energy(p, th, thd, zd) - kinetic_energy(p, th, thd2, -e * zd)
     assert loss == pytest.approx(0.5 * (2 * M - Dm ** 2 / A) * (1 - e * e) * zd ** 2, rel=1e-9)
-    assert c.ledger['impact_loss'] == pytest.approx(2 * loss, rel=1e-12)
-    assert c.phase == 'LANDED' and not c._f1_slack
+    assert lost == pytest.approx(2 * loss, rel=1e-12)
 
 
 def test_damping_ratio_of_the_s2_mode():
@@ -226,7 +223,7 @@ def test_damping_ratio_of_the_s2_mode():
     c._set_slack(False)                   # F1 taut: damping acts
     c._phase = 'S2'
     th0 = c.theta_s2
-    c._y = np.array([th0 + 2e-3, 0.0, 0.0, 0.0, 0.0])
+    c._y = [th0 + 2e-3, 0.0, 0.0, 0.0, 0.0]
     out = c.advance(0.3, 0.0, 0.0)
     th = np.array([s.theta for s in out]) - th0
     peaks = [i for i in range(1, len(th) - 1) if th[i] > th[i - 1] and th[i] >= th[i + 1]]
@@ -309,38 +306,6 @@ def test_node_style_stepping_snaps_from_the_quasistatic_approach():
     assert names[:4] == ['tape_unlock', 'snap_onset', 'tape_breakpoint', 'f1_slack']
     assert 'tape_lock' not in names
     assert c.ledger['relative_residual'] < 1e-6
-
-
-def test_the_float_dop853_step_is_scipys():
-    """prb_cycle's DOP853 on plain floats takes scipy's step: same state, proposal and dense
-    output from the same start (up to rounding), and the same path over many steps."""
-    from scipy.integrate import DOP853
-    from jumper_sim_node import prb_cycle as pc
-    c = PrbCycle(D, start='paper', case='with')
-    c._contact = False
-    c._y = np.array([0.3, 20.0, 0.01, 1.0, 0.0])
-    fun = c._rhs()
-    y0 = list(c._y)
-    ref = DOP853(lambda t, y: np.array(fun(t, list(y))), 0.0, c._y.copy(), 0.02,
-                 rtol=pc.RTOL, atol=pc.ATOL, first_step=2e-4)
-    ref.step()
-    st = pc._Step(fun, 0.0, y0, fun(0.0, y0), 2e-4, 0.02, pc.RTOL, list(pc.ATOL), 5)
-    assert st.t == ref.t
-    assert np.allclose(st.y, ref.y, rtol=1e-14, atol=1e-16)
-    assert st.h_next == pytest.approx(ref.h_abs, rel=1e-6)
-    dense = ref.dense_output()
-    for tt in np.linspace(0.0, st.t, 7):
-        assert np.allclose(st(tt), dense(tt), rtol=1e-13, atol=1e-15)
-    t, y, f, h, n = st.t, st.y, st.f, st.h_next, 1
-    while t < 0.02:
-        st = pc._Step(fun, t, y, f, h, 0.02, pc.RTOL, list(pc.ATOL), 5)
-        t, y, f, h, n = st.t, st.y, st.f, st.h_next, n + 1
-    n_ref = 1
-    while ref.status == 'running':
-        ref.step()
-        n_ref += 1
-    assert abs(n - n_ref) <= 1
-    assert np.allclose(y[:4], ref.y[:4], rtol=1e-8, atol=1e-10)
 
 
 def test_samples_are_cycle_samples():

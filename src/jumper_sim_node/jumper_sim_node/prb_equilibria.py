@@ -1,0 +1,71 @@
+"""Static equilibria of the pseudo-rigid-body model and the tape law's landmarks (no rclpy).
+
+The one equilibrium solver of the PRB model: the roots of the generalised force Q(theta) at
+rest in contact (prb_dynamics.generalized_force, fixed actuator fractions), bracketed on a
+grid and refined by Brent's method. Stable roots are those where Q falls through zero.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import brentq
+
+from jumper_description.description import TapeLaw
+
+from .prb_dynamics import PrbParameters, generalized_force
+from .prb_kinematics import kinematics
+
+GRID_POINTS = 400
+
+
+def tape_kinks(tape_law: TapeLaw) -> tuple:
+    """Rotations (rad) where the slope of the tape law changes: the integration events."""
+    r = np.asarray(tape_law.rotation, dtype=float)
+    m = np.asarray(tape_law.moment, dtype=float)
+    k = np.diff(m) / np.diff(r)
+    k_ext = np.concatenate([[k[0]], k, [0.0]])   # linear below, constant beyond
+    return tuple(float(r[i]) for i in range(len(r))
+                 if abs(k_ext[i + 1] - k_ext[i]) > 1e-12 * max(1.0, abs(k_ext[i])))
+
+
+def tape_buckled_rotation(tape_law: TapeLaw) -> float:
+    """The foot of the tape's drop: first breakpoint after the peak where the moment stops
+    falling (rad)."""
+    r = np.asarray(tape_law.rotation, dtype=float)
+    m = np.asarray(tape_law.moment, dtype=float)
+    i = int(np.argmax(m))
+    while i + 1 < len(r) and m[i + 1] < m[i]:
+        i += 1
+    return float(r[i])
+
+
+def generalized_force_at_rest(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_active=True):
+    """Q(theta) at rest in contact (N m per half), scalar or array theta."""
+    return generalized_force(p, kinematics(p.geometry, theta), 0.0, xi1, xi2, f1_active)
+
+
+def stable_roots(p: PrbParameters, lo: float, hi: float, xi1=0.0, xi2=0.0,
+                 f1_active=True, n=GRID_POINTS) -> list:
+    """Every stable root of Q in [lo, hi] (Q falling through 0), ascending."""
+    grid = np.linspace(lo, hi, n)
+    q = np.asarray(generalized_force_at_rest(p, grid, xi1, xi2, f1_active), dtype=float)
+    idx = np.nonzero((q[:-1] > 0.0) & (q[1:] <= 0.0))[0]
+    return [float(brentq(lambda th: generalized_force_at_rest(p, th, xi1, xi2, f1_active),
+                         grid[i], grid[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps))
+            for i in idx]
+
+
+def equilibrium_angle(p: PrbParameters, branch: str, xi1: float = 0.0, xi2: float = 0.0,
+                      f1_active: bool = True):
+    """Stable equilibrium theta (rad) in contact, at rest, for fixed fractions, or None.
+
+    ``branch`` 's1': on the tape's rising branch (below its peak rotation), the root nearest
+    the peak; 's2': beyond the foot of the drop (post-buckled plateau), the first root."""
+    lock = p.tape_law.lock_rotation
+    if branch == 's1':
+        roots = stable_roots(p, lock - 0.35, lock, xi1, xi2, f1_active)[::-1]
+    elif branch == 's2':
+        roots = stable_roots(p, tape_buckled_rotation(p.tape_law),
+                             min(float(p.tape_law.rotation[-1]), 1.4), xi1, xi2, f1_active)
+    else:
+        raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")
+    return roots[0] if roots else None

@@ -1,0 +1,278 @@
+"""The pseudo-rigid-body half model as a StructureModel (structure_model) for the cycle engine.
+
+State: a list ``[theta, theta_dot, z, z_dot, W_damp]`` of plain floats: corner rotation
+(rad) and rate, foot height (m) and rate (both 0 in contact), and the work W_damp that the
+viscous moment has dissipated so far in the half model (J, integrated with the motion).
+
+Equations: prb_dynamics.ScalarPrb (contact = Eq. 14 with lam, flight by the 2x2 mass
+matrix), integrated by integrators.Dop853Step; contact integrates (theta, theta_dot, W_damp)
+only (z = z_dot = 0 exactly), flight all five components.
+
+Damping: a viscous moment -c theta_dot with c = 2 zeta sqrt(K A), zeta =
+desc.full_cycle.structural_damping_ratio, K = -dQ/dtheta and A the generalised mass at the
+cold S2 equilibrium (its linearised mode); it acts while F1 is taut.
+
+Impact law (touchdown): an impulse Lambda at the feet (vertical). With the mass matrix
+M = [[A, D], [D, 2m]] of (theta, z), D = m (x_b' + x_t'), the impulse acts on z only:
+z_dot+ = -e z_dot-, theta_dot+ = theta_dot- - (D / A)(z_dot+ - z_dot-); below V_STICK the
+impact is plastic whatever e. The kinetic energy lost T- - T+ >= 0 is returned.
+
+Energies are of the whole structure (2 x the half model).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+from jumper_description.description import Description
+
+from .prb_equilibria import equilibrium_angle, tape_buckled_rotation, tape_kinks
+from .integrators import Dop853Step
+from .prb_dynamics import PrbParameters, ScalarPrb
+from .structure_model import Mode
+
+ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
+RTOL_REF = 1e-10
+V_STICK = 1e-4                             # m/s, touchdown slower than this is plastic
+NEWTON_TOL = 1e-9                          # |Q| / M_lock at a quasistatic equilibrium
+
+
+class PrbModel:
+    """The PRB model of ``desc`` for ``case`` 'with' (cold F2 force, Eq. 2) or 'without'."""
+
+    name = 'prb'
+
+    def __init__(self, desc: Description, case: str = 'with'):
+        p0 = PrbParameters.from_description(desc, case=case)
+        self.case = case
+        self.params = p0
+        self.kinks = tape_kinks(p0.tape_law)
+        self.lock_rotation = p0.tape_law.lock_rotation
+        self.buckled_rotation = tape_buckled_rotation(p0.tape_law)
+        self.reference_moment = p0.tape_law.lock_moment
+        self.restitution = desc.full_cycle.touchdown_restitution
+        self._free = ScalarPrb(p0)
+        theta_s2 = equilibrium_angle(p0, 's2')
+        self.damping = (0.0 if theta_s2 is None else
+                        damping_coefficient(p0, theta_s2,
+                                            desc.full_cycle.structural_damping_ratio))
+        self._damped = ScalarPrb(replace(p0, damping=self.damping))
+        self._m, self._g = p0.geometry.m, p0.gravity
+        self._fsal = None          # (state, mode, f) of the last step: first stage reused
+        self._k_hint = None        # (state, stiffness) of the last quasistatic equilibrium
+
+    # -- states --------------------------------------------------------------------------
+    def rest_state(self, theta: float) -> list:
+        return [float(theta), 0.0, 0.0, 0.0, 0.0]
+
+    def equilibrium(self, branch: str, xi1: float = 0.0, xi2: float = 0.0):
+        th = equilibrium_angle(self.params, branch, xi1, xi2)
+        return None if th is None else self.rest_state(th)
+
+    def theta(self, y) -> float:
+        return y[0]
+
+    def lift_off(self, y) -> list:
+        return [y[0], y[1], 0.0, 0.0, y[4]]
+
+    def _scalar(self, mode: Mode) -> ScalarPrb:
+        return self._free if mode.f1_slack else self._damped
+
+    # -- quasistatic equilibrium -----------------------------------------------------------
+    def equilibrium_near(self, y, mode: Mode, max_shift: float):
+        """Newton on Q from y's theta with a secant-updated stiffness (the previous
+        equilibrium's when y is it: consecutive projections reuse it)."""
+        s = self._scalar(mode)
+        xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
+
+        def q_at(th):
+            return s.generalized_force(th, 0.0, xi1, xi2, f1)
+        th0 = y[0]
+        kq = self._k_hint[1] if self._k_hint is not None and self._k_hint[0] is y else None
+        if kq is None:
+            h = 1e-7
+            kq = -(q_at(th0 + h) - q_at(th0 - h)) / (2 * h)
+        if not kq > 0.0:
+            return None
+        th, q = th0, q_at(th0)
+        for _ in range(12):
+            if abs(q) < NEWTON_TOL * self.reference_moment:
+                break
+            step = q / kq
+            th = th + step
+            if abs(th - th0) > 10 * max_shift:
+                return None
+            q_new = q_at(th)
+            if abs(step) > 1e-9:
+                k_sec = -(q_new - q) / step          # secant update of the stiffness
+                if k_sec > 0.0:
+                    kq = k_sec
+            q = q_new
+        else:
+            return None
+        if abs(th - th0) > max_shift:
+            return None
+        new = y if (th == th0 and y[1] == 0.0 and y[3] == 0.0) else [th, 0.0, 0.0, 0.0, y[4]]
+        self._k_hint = (new, kq)
+        return new
+
+    # -- integration ---------------------------------------------------------------------
+    def _rhs(self, mode: Mode):
+        s = self._scalar(mode)
+        xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
+        c = s.damping
+        if mode.contact:
+            acc = s.contact
+
+            def f(_t, y):
+                w = y[1]
+                return [w, acc(y[0], w, xi1, xi2, f1)[0], c * w * w]
+        else:
+            acc = s.flight
+
+            def f(_t, y):
+                w = y[1]
+                thdd, zdd = acc(y[0], w, xi1, xi2, f1)
+                return [w, thdd, y[3], zdd, c * w * w]
+        return f
+
+    def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
+        scale = rtol / RTOL_REF
+        fun = self._rhs(mode)
+        if mode.contact:
+            yr, atol = [y[0], y[1], y[4]], (ATOL[0] * scale, ATOL[1] * scale, ATOL[4] * scale)
+        else:
+            yr, atol = list(y), tuple(a * scale for a in ATOL)
+        fs = self._fsal
+        f = fs[2] if fs is not None and fs[0] is y and fs[1] == mode else fun(t, yr)
+        st = _PrbStep(Dop853Step(fun, t, yr, f, h, t_bound, rtol, atol, 5), mode.contact)
+        self._fsal = (st.y, mode, st.step.f)
+        return st
+
+    # -- events, impact, forces ----------------------------------------------------------
+    def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
+        th = y[0]
+        vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
+        s = self._scalar(mode)
+        k = s.kinematics(th)
+        if not mode.f1_slack:
+            vals['x1_zero'] = k.x1           # F1 law's breakpoint: slack below x1 = 0
+        if s.f2_count != 0.0:
+            vals['x2_zero'] = k.x2
+        if mode.contact:
+            vals['liftoff'] = s.contact(th, y[1], mode.xi1, mode.xi2, not mode.f1_slack)[1]
+            if turnaround:
+                vals['turnaround'] = y[1]
+        else:
+            vals['touchdown'] = y[2]
+        return vals
+
+    def ground_force(self, y, mode: Mode) -> float:
+        return self._scalar(mode).contact(y[0], y[1], mode.xi1, mode.xi2, not mode.f1_slack)[1]
+
+    def impact(self, y, restitution: float):
+        s = self._free
+        th, thd, zd = y[0], y[1], y[3]
+        k = s.kinematics(th)
+        a_mass, _ = s.generalized_mass(k)
+        d = self._m * (k.xb_d + k.xt_d)
+        e = restitution if abs(zd) >= V_STICK else 0.0
+        zd_new = -e * zd
+        thd_new = thd - (d / a_mass) * (zd_new - zd)
+        loss = 2.0 * (s.kinetic_energy(th, thd, zd) - s.kinetic_energy(th, thd_new, zd_new))
+        rebounds = zd_new > 0.0
+        return [th, thd_new, 0.0, zd_new if rebounds else 0.0, y[4]], loss, rebounds
+
+    # -- energies ------------------------------------------------------------------------
+    def _actuator_energy(self, k, xi1, xi2, f1_slack) -> float:
+        s = self._free
+        e = s.f2_count * s.actuator_energy(k.x2, xi2)
+        if not f1_slack:
+            e += s.f1_share * s.actuator_energy(k.x1, xi1)
+        return e
+
+    def energies(self, y, mode: Mode) -> dict:
+        s = self._free
+        th, thd, z, zd = y[0], y[1], y[2], y[3]
+        k = s.kinematics(th)
+        a_mass, _ = s.generalized_mass(k)
+        m = self._m
+        return {
+            'strain': 2.0 * s.strain_energy(th),
+            'actuator_elastic': 2.0 * self._actuator_energy(k, mode.xi1, mode.xi2,
+                                                            mode.f1_slack),
+            'kinetic': 2.0 * (0.5 * a_mass * thd * thd + m * (k.xb_d + k.xt_d) * thd * zd
+                              + m * zd * zd),
+            'gravity': 2.0 * m * self._g * (2.0 * z + k.xb + k.xt),
+        }
+
+    def damping_work(self, y) -> float:
+        return 2.0 * y[4]
+
+    def f1_energy(self, y, xi1: float) -> float:
+        s = self._free
+        return 2.0 * s.f1_share * s.actuator_energy(s.kinematics(y[0]).x1, xi1)
+
+    def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
+        s = self._scalar(mode)
+        th, thd = y[0], y[1]
+        m = self._m
+        k, a_mass, b_mass, q, f1, f2 = s.point(th, thd, mode.xi1, mode.xi2, not mode.f1_slack)
+        if at_rest:
+            thd = thdd = z = zd = zdd = 0.0
+            lam = 2.0 * m * self._g
+        elif mode.contact:
+            thdd, lam = s.contact_from(k, a_mass, b_mass, q, thd)
+            z = zd = zdd = 0.0
+        else:
+            thdd, zdd = s.flight_from(k, a_mass, b_mass, q, thd)
+            lam = 0.0
+            z, zd = y[2], y[3]
+        w2 = thd * thd
+        zb, vb = z + k.xb, zd + k.xb_d * thd
+        ab = zdd + k.xb_d * thdd + k.xb_dd * w2
+        zt, vt = z + k.xt, zd + k.xt_d * thd
+        at = zdd + k.xt_d * thdd + k.xt_dd * w2
+        ke_total = 2.0 * (0.5 * a_mass * w2 + m * (k.xb_d + k.xt_d) * thd * zd + m * zd * zd)
+        vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
+                0.5 * (zb + zt), 0.5 * (vb + vt), 0.5 * (ab + at),
+                0.5 * (2.0 * m * vb * vb + 2.0 * m * vt * vt), lam,
+                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf)
+        return vals, a_mass * thdd + b_mass * w2, ke_total
+
+
+class _PrbStep:
+    """A Dop853Step of the reduced contact state (or the full flight state) seen as full
+    5-component states."""
+
+    __slots__ = ('step', 't_old', 't', 'y', 'h_next', '_contact')
+
+    def __init__(self, step: Dop853Step, contact: bool):
+        self.step, self._contact = step, contact
+        self.t_old, self.t, self.h_next = step.t_old, step.t, step.h_next
+        self.y = self._full(step.y)
+
+    def _full(self, v):
+        return [v[0], v[1], 0.0, 0.0, v[2]] if self._contact else v
+
+    def __call__(self, t: float):
+        return self._full(self.step(t))
+
+
+def mode_stiffness_and_mass(p: PrbParameters, theta: float, xi1=0.0, xi2=0.0):
+    """K = -dQ/dtheta (central difference) and A at theta, per half model."""
+    s = ScalarPrb(p)
+    h = 1e-7
+    kq = -(s.generalized_force(theta + h, 0.0, xi1, xi2)
+           - s.generalized_force(theta - h, 0.0, xi1, xi2)) / (2.0 * h)
+    a, _ = s.generalized_mass(s.kinematics(theta))
+    return float(kq), float(a)
+
+
+def damping_coefficient(p: PrbParameters, theta_s2: float, zeta: float) -> float:
+    """c = 2 zeta sqrt(K A) of the linearised cold S2 mode (N m s/rad per half)."""
+    kq, a = mode_stiffness_and_mass(p, theta_s2)
+    if kq <= 0.0:
+        raise ValueError(f'the S2 equilibrium at {math.degrees(theta_s2):.3f} deg is not '
+                         'stable (K <= 0): no damping reference')
+    return 2.0 * zeta * math.sqrt(kq * a)
