@@ -32,7 +32,8 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
+from jumper_sim_node.trajectory import (STREAM_FIELDS, Trajectory, com_ballistic_height,
+                                      eq15_contact_force, eq17_height)
 
 G_EQ17 = 9.81   # m/s^2, default gravity of the energy-to-height conversion (Eq. 17)
 #: A force at or below this counts as "<= 0" (N): in flight the momentum-balance force is 0
@@ -71,8 +72,7 @@ def contact_force_momentum(traj: Trajectory) -> np.ndarray:
 
 def contact_force_eq15(traj: Trajectory) -> np.ndarray:
     """Eq. 15 with its sign, R = -b/(b + 2 L2) m (a_b + a_t), N (negative at release)."""
-    a = np.asarray(traj.a_bottom, dtype=float) + np.asarray(traj.a_top, dtype=float)
-    return -traj.eq15_factor * traj.corner_mass * a
+    return eq15_contact_force(traj.eq15_factor, traj.corner_mass, traj.a_bottom, traj.a_top)
 
 
 def _fraction(fm, tm, f0, t0, f1, t1, release_time) -> float:
@@ -98,8 +98,8 @@ def _make_result(*, total_mass, fm, tm, f0, f1, t0, t1, ke0, ke1, v0, v1, peak,
     v = v0 + s * (v1 - v0)
     return JumpResult(
         liftoff_time_s=float(t_lo), transition_time_s=float(t_lo - release_time),
-        vertical_ke_j=float(ke), jump_height_eq17_m=float(ke / (total_mass * g)),
-        jump_height_com_m=float(v * v / (2.0 * g)),
+        vertical_ke_j=float(ke), jump_height_eq17_m=float(eq17_height(ke, total_mass, g)),
+        jump_height_com_m=float(com_ballistic_height(v, g)),
         peak_contact_force_n=float(peak), model=model, case=case)
 
 

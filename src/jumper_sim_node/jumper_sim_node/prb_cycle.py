@@ -19,7 +19,7 @@ from .cycle_engine import GRID_EPS, PHASES, RTOL, CycleEngine, CycleError
 from .cycle_samples import CycleSample, history_trajectory, sample_arrays, samples_to_trajectory
 from .prb_equilibria import equilibrium_angle
 from .prb_model import PrbModel
-from .trajectory import Trajectory
+from .trajectory import Trajectory, com_ballistic_height, eq17_height
 
 __all__ = ['PHASES', 'CycleError', 'CycleSample', 'PrbCycle', 'CycleResult', 'run_full_cycle',
            'samples_to_trajectory']
@@ -194,8 +194,8 @@ def _jump_metrics(cyc: PrbCycle, h: dict, desc: Description) -> dict:
     lo = cyc.liftoff
     out.update({
         'liftoff_time': lo.t, 'transition_time': lo.t - cyc.snap_onset_time,
-        'ke_vertical': lo.ke_vertical, 'eq17_height': lo.ke_vertical / (m4 * g),
-        'v_com': lo.v_com, 'com_ballistic_height': lo.v_com ** 2 / (2.0 * g),
+        'ke_vertical': lo.ke_vertical, 'eq17_height': eq17_height(lo.ke_vertical, m4, g),
+        'v_com': lo.v_com, 'com_ballistic_height': com_ballistic_height(lo.v_com, g),
         'theta_liftoff': lo.theta,
     })
     air = h['phase'] == 'AIRBORNE'

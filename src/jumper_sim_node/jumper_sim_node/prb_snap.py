@@ -37,8 +37,10 @@ from scipy.optimize import brentq
 from jumper_description.description import Description, NitiSpring, TapeLaw
 
 from . import prb_dynamics as dyn
+from .integrators import rk4_step
 from .prb_kinematics import Geometry, kinematics
-from .trajectory import Trajectory, vertical_kinetic_energy
+from .trajectory import (Trajectory, com_ballistic_height, eq15_contact_force, eq17_height,
+                         vertical_kinetic_energy)
 
 #: Default RK4 step, s: the coarsest power-of-ten-ish step at which the whole-structure
 #: energy T + V is conserved to 1e-9 (relative to the kinetic energy at liftoff) in both
@@ -114,11 +116,11 @@ class Liftoff:
 
     def eq17_height(self, g: float = 9.81) -> float:
         """Eq. 17: U_KE / (4 m g), m (all vertical KE into height)."""
-        return self.ke_vertical / (self.total_mass * g)
+        return eq17_height(self.ke_vertical, self.total_mass, g)
 
     def com_height(self, g: float = 9.81) -> float:
         """Ballistic centre-of-mass height v_com^2 / (2 g), m."""
-        return self.v_com ** 2 / (2.0 * g)
+        return com_ballistic_height(self.v_com, g)
 
 
 @dataclass(frozen=True)
@@ -147,16 +149,9 @@ class SnapResult:
 # simulate_snap
 # ------------------------------------------------------------------------------------------
 def _rk4(acc, th, w, a1, h):
-    """One classical RK4 step for theta'' = acc(theta, theta')[0]; a1 = acc at the start."""
-    hh = 0.5 * h
-    w2 = w + hh * a1
-    a2 = acc(th + hh * w, w2)[0]
-    w3 = w + hh * a2
-    a3 = acc(th + hh * w2, w3)[0]
-    w4 = w + h * a3
-    a4 = acc(th + h * w3, w4)[0]
-    h6 = h / 6.0
-    return th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4), w + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    """One RK4 step (integrators.rk4_step) of theta'' = acc(theta, theta')[0] from
+    (th, w); a1 = acc at the start. Works on floats and on per-design arrays."""
+    return rk4_step(lambda y: (y[1], acc(y[0], y[1])[0]), (th, w), h, (w, a1))
 
 
 def _rk4_flight(flight, y, h):
@@ -164,12 +159,7 @@ def _rk4_flight(flight, y, h):
     def f(s):
         thdd, zdd = flight(s[0], s[1])
         return (s[1], thdd, s[3], zdd)
-    k1 = f(y)
-    k2 = f(tuple(y[i] + 0.5 * h * k1[i] for i in range(4)))
-    k3 = f(tuple(y[i] + 0.5 * h * k2[i] for i in range(4)))
-    k4 = f(tuple(y[i] + h * k3[i] for i in range(4)))
-    return tuple(y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-                 for i in range(4))
+    return rk4_step(f, tuple(y), h)
 
 
 def _fly(flight, y, duration, dt):
@@ -406,7 +396,7 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
         eq15_factor=factor, release_time=0.0, event_liftoff_time=float(lift[0]),
         extras={'theta': th, 'theta_dot': w, 'theta_ddot': thdd, 'z_feet': z,
                 'ground_force_per_foot': lam,
-                'eq15_R': np.where(cont, -factor * m * (a_b + a_t), 0.0),
+                'eq15_R': np.where(cont, eq15_contact_force(factor, m, a_b, a_t), 0.0),
                 'kinetic_energy': kin, 'potential_energy': pot})
     tl, thl, wl = (float(v) for v in lift)
     kl = kinematics(g, thl)
@@ -450,10 +440,10 @@ class BatchSnapResult:
     dt: float
 
     def eq17_height(self, g: float = 9.81) -> np.ndarray:
-        return self.ke_vertical / (self.total_mass * g)
+        return eq17_height(self.ke_vertical, self.total_mass, g)
 
     def com_height(self, g: float = 9.81) -> np.ndarray:
-        return self.v_com ** 2 / (2.0 * g)
+        return com_ballistic_height(self.v_com, g)
 
 
 def stack_geometries(geometries) -> Geometry:
@@ -511,16 +501,7 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
         return thdd, lam
 
     def rk4(th, w, a1, h, pp=p):
-        hh = 0.5 * h
-        w2 = w + hh * a1
-        a2 = acc(th + hh * w, w2, pp)[0]
-        w3 = w + hh * a2
-        a3 = acc(th + hh * w2, w3, pp)[0]
-        w4 = w + h * a3
-        a4 = acc(th + h * w3, w4, pp)[0]
-        h6 = h / 6.0
-        return (th + h6 * (w + 2.0 * w2 + 2.0 * w3 + w4),
-                w + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+        return _rk4(lambda t_, w_: acc(t_, w_, pp), th, w, a1, h)
 
     with np.errstate(all='ignore'):
         th, w = th0.copy(), np.zeros(n_des)

@@ -34,6 +34,22 @@ def vertical_kinetic_energy(masses, vz):
     return 0.5 * np.sum(np.asarray(masses, dtype=float) * vz * vz, axis=-1)
 
 
+def eq15_contact_force(eq15_factor: float, corner_mass: float, a_bottom, a_top):
+    """Eq. 15 with its sign, R = -b/(b + 2 L2) m (a_b + a_t), N (negative at release)."""
+    return -eq15_factor * corner_mass * (np.asarray(a_bottom, dtype=float)
+                                         + np.asarray(a_top, dtype=float))
+
+
+def eq17_height(ke_vertical, total_mass: float, g: float):
+    """Eq. 17: all the vertical kinetic energy at liftoff into height, U_KE / (4 m g), m."""
+    return ke_vertical / (total_mass * g)
+
+
+def com_ballistic_height(v_com, g: float):
+    """Ballistic rise of the centre of mass from its liftoff velocity, v^2 / (2 g), m."""
+    return v_com * v_com / (2.0 * g)
+
+
 @dataclass(frozen=True)
 class Trajectory:
     model: str                  # 'prb', 'beam-simplified', 'beam-distributed', ...
