@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from jumper_description.description import Description
+from jumper_sim_node.prb_equilibria import roots_on_grid
 from jumper_sim_node.prb_kinematics import kinematics
 from scipy.optimize import brentq
 
@@ -113,19 +114,9 @@ def find_roots(desc: Description, *, actuators=False, f2_springs_per_half=None,
         np.arange(lo, hi, math.radians(step_deg)), [hi],
         [r for r in desc.tape_law.rotation if lo < r < hi]]))
 
-    def f(x):
-        return float(residual(desc, x, actuators=actuators,
-                              f2_springs_per_half=f2_springs_per_half))
-
-    vals = np.asarray(residual(desc, grid, actuators=actuators,
-                               f2_springs_per_half=f2_springs_per_half), dtype=float)
-    roots = []
-    for i in range(len(grid) - 1):
-        if vals[i] == 0.0:
-            roots.append(float(grid[i]))
-        elif vals[i] * vals[i + 1] < 0.0:
-            roots.append(float(brentq(f, grid[i], grid[i + 1], xtol=1e-14, rtol=1e-13)))
-    return roots
+    return roots_on_grid(lambda x: residual(desc, x, actuators=actuators,
+                                            f2_springs_per_half=f2_springs_per_half),
+                         grid, xtol=1e-14)
 
 
 def equilibria(desc: Description, *, actuators=False, f2_springs_per_half=None) -> Equilibria:

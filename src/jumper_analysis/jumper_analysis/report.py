@@ -12,7 +12,7 @@ Rows (each for the cases 'without' and 'with' reset actuation):
   analysed by ``jump_metrics`` exactly as the live analysis node does on /jumper/kinematics.
   The node-graph test compares /jumper/jump with this row. The row also carries
   ``event_located`` (the integrator's own liftoff) and the sampled-vs-event relative errors.
-* beam rows, when ``jumper_analysis.beam_report`` is importable (hook below).
+* the beam model's rows (``jumper_analysis.beam_report``, hook below).
 
 JSON (``--json``): ``{"description": ..., "sample_rate_hz": ..., "rows": [row, ...],
 "reset": {...}, "equilibria": {...}, "one_tape_bent": {...}, "upper_bound_countings": [...],
@@ -26,13 +26,11 @@ Beam hook (``jumper_analysis.beam_report``, another module): ``rows(desc, sample
 returns a list of row dicts in the format above (``row``, ``source``, ``cases`` with the four
 keys per case; ``paper`` and ``rel_diff`` are filled in here from the row name when it is a
 Table 1 row, e.g. 'simplified FEA', 'full FEA'); ``figures(desc, out_dir)`` returns a list of
-PNG paths it wrote. Either may be missing; an exception inside them becomes a note, not a
-crash.
+PNG paths it wrote. A failure inside them fails the report (it is our own model).
 
 Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_moment_rotation.png,
-fig5a_contact_force.png, fig8_reset.png, full_cycle.png (only when
-``jumper_sim_node.prb_cycle.run_full_cycle`` exists and ``--no-cycle`` is not given; the
-full cycle takes tens of seconds), plus the beam figures.
+fig5a_contact_force.png, fig8_reset.png, full_cycle.png (unless ``--no-cycle`` is given;
+the full cycle takes seconds), plus the beam figures.
 Bad input or an impossible design (no S2, no liftoff): one line on stderr, exit 2.
 """
 from __future__ import annotations
@@ -113,10 +111,7 @@ def _clean(x):
 
 
 def _snap_module():
-    try:
-        from jumper_sim_node import prb_snap
-    except ImportError as exc:   # pragma: no cover - present in the workspace
-        raise ReportError(f'jumper_sim_node.prb_snap is not available: {exc}') from None
+    from jumper_sim_node import prb_snap   # here, not at import: a bad --set refuses fast
     return prb_snap
 
 
@@ -199,24 +194,12 @@ def _group_beam_rows(flat) -> list:
     return list(grouped.values())
 
 
-def beam_hook(desc: Description, sample_rate_hz: float, out_dir, notes: list):
-    """(rows, figures) from jumper_analysis.beam_report if importable."""
-    try:
-        from . import beam_report
-    except ImportError:
-        notes.append('beam rows skipped: jumper_analysis.beam_report not available')
-        return [], []
-    rows, figs = [], []
-    try:
-        if hasattr(beam_report, 'rows'):
-            rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
-    except Exception as exc:  # noqa: BLE001 - another model's failure becomes a note
-        notes.append(f'beam rows failed: {type(exc).__name__}: {exc}')
-    try:
-        if out_dir is not None and hasattr(beam_report, 'figures'):
-            figs = [str(p) for p in beam_report.figures(desc, out_dir)]
-    except Exception as exc:  # noqa: BLE001
-        notes.append(f'beam figures failed: {type(exc).__name__}: {exc}')
+def beam_hook(desc: Description, sample_rate_hz: float, out_dir):
+    """(rows, figures) of the beam model (jumper_analysis.beam_report). A failure of the
+    beam model is a failure of the report, not a note."""
+    from . import beam_report
+    rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    figs = [] if out_dir is None else [str(p) for p in beam_report.figures(desc, out_dir)]
     return rows, figs
 
 
@@ -248,20 +231,9 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     if not full_cycle:
         notes.append('full-cycle plot skipped (--no-cycle)')
         return paths
-    try:
-        from jumper_sim_node import prb_cycle
-        run = prb_cycle.run_full_cycle
-    except (ImportError, AttributeError):
-        notes.append('full-cycle plot skipped: jumper_sim_node.prb_cycle.run_full_cycle not '
-                     'available')
-        return paths
-    try:
-        res = run(desc)
-        traj = getattr(res, 'trajectory', res)
-        traj = traj() if callable(traj) else traj     # CycleResult.trajectory() is a method
-        paths.append(plots.full_cycle(out / 'full_cycle.png', traj))
-    except Exception as exc:  # noqa: BLE001 - another module's failure becomes a note
-        notes.append(f'full-cycle plot failed: {type(exc).__name__}: {exc}')
+    from jumper_sim_node.prb_cycle import run_full_cycle
+    res = run_full_cycle(desc)
+    paths.append(plots.full_cycle(out / 'full_cycle.png', res.trajectory()))
     return paths
 
 
@@ -283,7 +255,7 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     eq = eqm.equilibria(desc)
     snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
     rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
-    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None, notes)
+    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
     rows += beam_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
     figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs

@@ -43,15 +43,32 @@ def generalized_force_at_rest(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_acti
     return generalized_force(p, kinematics(p.geometry, theta), 0.0, xi1, xi2, f1_active)
 
 
+def roots_on_grid(fun, grid, direction: int = 0, xtol: float = 1e-15) -> list:
+    """The roots of the vectorised ``fun`` bracketed by sign changes between neighbouring
+    points of ``grid`` (ascending), refined by Brent's method, ascending. ``direction``
+    -1: only where fun falls through zero (> 0 then <= 0); 0: every sign change (a grid
+    point where fun is exactly 0 is a root)."""
+    grid = np.asarray(grid, dtype=float)
+    v = np.asarray(fun(grid), dtype=float)
+    if direction < 0:
+        idx = np.nonzero((v[:-1] > 0.0) & (v[1:] <= 0.0))[0]
+    else:
+        idx = np.nonzero((v[:-1] == 0.0) | (v[:-1] * v[1:] < 0.0))[0]
+    out = []
+    for i in idx:
+        if v[i] == 0.0:
+            out.append(float(grid[i]))
+        else:
+            out.append(float(brentq(lambda x: float(fun(x)), grid[i], grid[i + 1], xtol=xtol,
+                                    rtol=4 * np.finfo(float).eps)))
+    return out
+
+
 def stable_roots(p: PrbParameters, lo: float, hi: float, xi1=0.0, xi2=0.0,
                  f1_active=True, n=GRID_POINTS) -> list:
     """Every stable root of Q in [lo, hi] (Q falling through 0), ascending."""
-    grid = np.linspace(lo, hi, n)
-    q = np.asarray(generalized_force_at_rest(p, grid, xi1, xi2, f1_active), dtype=float)
-    idx = np.nonzero((q[:-1] > 0.0) & (q[1:] <= 0.0))[0]
-    return [float(brentq(lambda th: generalized_force_at_rest(p, th, xi1, xi2, f1_active),
-                         grid[i], grid[i + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps))
-            for i in idx]
+    return roots_on_grid(lambda th: generalized_force_at_rest(p, th, xi1, xi2, f1_active),
+                         np.linspace(lo, hi, n), direction=-1)
 
 
 def equilibrium_angle(p: PrbParameters, branch: str, xi1: float = 0.0, xi2: float = 0.0,
