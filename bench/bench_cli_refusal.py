@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""How fast describe, report and sweep refuse a bad command line (goal: <= 1 s each), and the
+peak memory of refusing an alias bomb. Runs the installed executables (make build) when they
+exist, else ``python -m``; prints best and median wall time of 5 runs and the child's peak
+RSS. For scale it also times a bare interpreter and importing the numeric stack (what every
+refusal paid on top before the CLIs validated first: 3-13 s on a busy machine).
+"""
+from __future__ import annotations
+
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SRC = [str(REPO / 'src' / p) for p in ('jumper_description', 'jumper_actuation',
+                                       'jumper_sim_node', 'jumper_analysis')]
+RUNS = 5
+GOAL_S = 1.0
+BOMB = ('corner:\n  foot_length_L2_mm: &a0 [1, 1]\n'
+        + ''.join(f'  x{i}: &a{i} [*a{i - 1}, *a{i - 1}]\n' for i in range(1, 30))
+        + '  alpha_deg: *a29\n')
+
+
+def command(pkg: str, exe: str, module: str) -> list[str]:
+    installed = REPO / 'install' / pkg / 'lib' / pkg / exe
+    return [str(installed)] if installed.is_file() else [sys.executable, '-m', module]
+
+
+def run_once(argv: list[str], env) -> tuple[float, int, float]:
+    """(wall s, exit code, peak RSS MiB) of one run."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            env=env)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    return wall, proc.returncode, usage.ru_maxrss / 1024.0
+
+
+def measure(label: str, argv: list[str], env, expect_rc: int | None = 2):
+    runs = [run_once(argv, env) for _ in range(RUNS)]
+    walls = [r[0] for r in runs]
+    codes = {r[1] for r in runs}
+    rss = max(r[2] for r in runs)
+    flag = '' if expect_rc is None or codes == {expect_rc} else f'  UNEXPECTED exit {codes}'
+    goal = '' if expect_rc is None else ('  (goal <= 1 s: met)' if min(walls) <= GOAL_S
+                                         else '  (goal <= 1 s: MISSED)')
+    print(f'{label:<44} best {min(walls):6.3f} s  median {statistics.median(walls):6.3f} s  '
+          f'peak RSS {rss:6.1f} MiB  exit {sorted(codes)}{goal}{flag}')
+
+
+def main():
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join(SRC + [os.environ.get('PYTHONPATH',
+                                                                            '')]),
+           'MPLBACKEND': 'Agg'}
+    describe = command('jumper_description', 'describe', 'jumper_description.cli')
+    report = command('jumper_analysis', 'report', 'jumper_analysis.report')
+    sweep = command('jumper_analysis', 'sweep', 'jumper_analysis.sweep')
+    print(f'{RUNS} runs each; executables: {describe[0]!s:.60}...')
+    with tempfile.TemporaryDirectory() as tmp:
+        bomb = Path(tmp) / 'bomb.yaml'
+        bomb.write_text(BOMB)
+        out = ['--out', tmp]
+        measure('python -c pass (interpreter start)', [sys.executable, '-c', 'pass'], env,
+                None)
+        measure('import the numeric stack (old extra cost)',
+                [sys.executable, '-c', 'import jumper_analysis.report, jumper_analysis.reset, '
+                 'jumper_analysis.equilibria, jumper_sim_node.prb_snap'], env, None)
+        measure('describe --set corner.alpha_deg=foo', describe + ['--set',
+                                                                   'corner.alpha_deg=foo'], env)
+        measure('describe BOMB.yaml (alias bomb)', describe + [str(bomb)], env)
+        measure('report --set corner.alpha_deg=foo', report + ['--set', 'corner.alpha_deg=foo']
+                + out, env)
+        measure('report --set corner.nope=1', report + ['--set', 'corner.nope=1'] + out, env)
+        measure('report --description BOMB.yaml', report + ['--description', str(bomb)] + out,
+                env)
+        measure('sweep --vary alpha_deg=50 --set ...=95', sweep + [
+            '--vary', 'alpha_deg=50', '--set', 'corner.alpha_deg=95'] + out, env)
+
+
+if __name__ == '__main__':
+    main()
