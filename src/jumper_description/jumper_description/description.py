@@ -410,6 +410,13 @@ def _merge(base: dict, top: Mapping, schema: Mapping, prefix: str = '') -> dict:
     return out
 
 
+def _depth(schema: Mapping) -> int:
+    return 1 + max((_depth(v) for v in schema.values() if isinstance(v, dict)), default=0)
+
+
+_SCHEMA_DEPTH = _depth(SCHEMA)
+
+
 def parse_overrides(overrides) -> dict:
     """``['a.b=1', ...]`` or ``{'a.b': 1}`` -> nested dict. Values are parsed as YAML."""
     if overrides is None:
@@ -439,6 +446,9 @@ def parse_overrides(overrides) -> dict:
                 raise DescriptionError(str(key), 'conflicting overrides')
             node = nxt
         node[parts[-1]] = value
+        if len(parts) > _SCHEMA_DEPTH:
+            raise DescriptionError(str(key), f'{len(parts)} parts: description keys have at '
+                                             f'most {_SCHEMA_DEPTH} (section.key)')
     return nested
 
 

@@ -139,10 +139,14 @@ class BoundedLoader(yaml.SafeLoader):
             seen[key] = line
 
 
+def _check_size(n_bytes: int) -> None:
+    if n_bytes > MAX_BYTES:
+        raise YamlError(f'larger than {MAX_BYTES // 1024} KiB')
+
+
 def decode(data: bytes) -> str:
     """UTF-8 text of ``data`` (a UTF-8 BOM is dropped), or YamlError naming the problem."""
-    if len(data) > MAX_BYTES:
-        raise YamlError(f'larger than {MAX_BYTES // 1024} KiB')
+    _check_size(len(data))
     for bom, name in _BOMS:
         if data.startswith(bom):
             raise YamlError(f'{name} encoded; description files must be UTF-8')
@@ -168,8 +172,7 @@ def _first_unprintable(text: str):
 
 def load_text(text: str):
     """The one YAML document in ``text`` (None when empty), bounded and strict."""
-    if len(text.encode('utf-8', 'surrogatepass')) > MAX_BYTES:
-        raise YamlError(f'larger than {MAX_BYTES // 1024} KiB')
+    _check_size(len(text.encode('utf-8', 'surrogatepass')))
     bad = _first_unprintable(text)
     if bad is not None:
         line, char = bad
@@ -198,5 +201,5 @@ def read_file(path) -> object:
     return load_text(decode(data))
 
 
-__all__ = ['BoundedLoader', 'MAX_BYTES', 'MAX_DEPTH', 'MAX_NODES', 'YamlError', 'clipped', 'decode',
-           'load_text', 'read_file', 'shown', 'shown_key', 'shown_path']
+__all__ = ['BoundedLoader', 'MAX_BYTES', 'MAX_DEPTH', 'MAX_NODES', 'YamlError', 'clipped',
+           'decode', 'load_text', 'read_file', 'shown', 'shown_key', 'shown_path']

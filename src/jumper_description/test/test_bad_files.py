@@ -162,6 +162,9 @@ BAD_OVERRIDES = [
     (['corner.nope=1'], r'^corner\.nope: unknown key'),
     (['corner.alpha_deg=95'], r'^corner\.alpha_deg: must be < 90'),
     (['beam_model.leaf_elements=2.5'], r'must be an integer'),
+    (['.'.join(['corner'] * 5000) + '=1'],
+     r"^'corner\.corner.*': 5000 parts: description keys have at most 2"),
+    (['name=\udcff'], r'character U\+DCFF'),            # a non-UTF-8 byte from argv
 ]
 
 
