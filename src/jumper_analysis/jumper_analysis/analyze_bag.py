@@ -71,23 +71,33 @@ def trajectory_of(rows, info: dict, desc):
         release_time=0.0 if release is None else float(release))
 
 
-def analyze(path) -> dict:
-    """Validated analysis of one bag: {'bag', 'counts', 'info', 'samples', 'result', 'live',
-    'max_abs_diff', 'notes'} (+ '_traj'). Raises BagError."""
+DRIVERS = ('f1', 'f2_left', 'f2_right')
+PHASE_TOPIC = '/jumper/phase'
+JOINTS_TOPIC = '/jumper/joint_states'
+#: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
+KEPT_TOPICS = (bag_io.KINEMATICS_TOPIC, bag_io.SIM_INFO_TOPIC, bag_io.JUMP_TOPIC,
+               PHASE_TOPIC, JOINTS_TOPIC,
+               *(f'/jumper/{d}/{k}' for d in DRIVERS for k in ('state', 'fraction')))
+
+
+def analyze(path, progress=None) -> dict:
+    """Validated analysis of one bag, read ONCE: {'bag', 'counts', 'info', 'samples',
+    'result', 'live', 'max_abs_diff', 'notes'} (+ '_traj', '_bag'). Raises BagError."""
     from jumper_sim_node.trajectory import STREAM_FIELDS
 
     from .jump_metrics import G_EQ17, jump_metrics
-    bag = bag_io.open_bag(path)
+    bag = bag_io.open_bag(path, keep=KEPT_TOPICS, progress=progress)
     if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
         raise BagError(f'{bag.path}: no {bag_io.KINEMATICS_TOPIC} messages to analyse')
-    live = bag_io.diagnostic_values(bag.path) if bag_io.JUMP_TOPIC in bag.counts else None
-    info = run_info(bag_io.sim_infos(bag.path), live)
+    live = bag_io.diagnostic_values_of(bag)
+    info = run_info(bag_io.sim_infos_of(bag), live)
     try:
         desc, notes = description_of(info)
     except Exception as exc:  # noqa: BLE001 (DescriptionError, ...)
         raise BagError(f'{bag.path}: the run description does not load: '
                        f'{" ".join(str(exc).split())}') from None
-    rows = bag_io.kinematics_rows(bag.path, STREAM_FIELDS)
+    rows = bag_io.rows_of_messages(bag.messages[bag_io.KINEMATICS_TOPIC], STREAM_FIELDS,
+                                   bag.file)
     traj = trajectory_of(rows, info, desc)
     res = jump_metrics(traj, model=traj.model, case=traj.case, g=G_EQ17)
     result = res.as_dict() if res is not None else None
@@ -98,7 +108,7 @@ def analyze(path) -> dict:
         diff = max(d) if d else None
     return {'bag': str(bag.path), 'counts': bag.counts, 'info': info, 'samples': len(traj),
             'result': result, 'live': live, 'max_abs_diff': diff, 'notes': notes,
-            '_traj': traj}
+            '_traj': traj, '_bag': bag, '_desc': desc}
 
 
 # ------------------------------------------------------------------------------- plots
@@ -107,8 +117,9 @@ def _t(series_):
     return np.array([t for t, _ in series_], dtype=float) * 1e-9
 
 
-def write_plots(path, out_dir, traj) -> list[str]:
-    """PNGs of the run next to each other in ``out_dir``; returns the written paths."""
+def write_plots(bag, out_dir, traj) -> list[str]:
+    """PNGs of the run (a :class:`bag_io.Bag` read with :data:`KEPT_TOPICS`) next to each
+    other in ``out_dir``; returns the written paths."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -136,7 +147,7 @@ def write_plots(path, out_dir, traj) -> list[str]:
     ax.set_title('Contact force by both definitions')
     save(fig, 'contact_force.png')
 
-    js = bag_io.series(path, '/jumper/joint_states')
+    js = bag.decoded(JOINTS_TOPIC)
     fig, ax = plt.subplots(figsize=(7, 4))
     if js:
         names = list(js[0][1].name)
@@ -155,8 +166,8 @@ def write_plots(path, out_dir, traj) -> list[str]:
 
     fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     any_act = False
-    for name in ('f1', 'f2_left', 'f2_right'):
-        st = bag_io.series(path, f'/jumper/{name}/state')
+    for name in DRIVERS:
+        st = bag.decoded(f'/jumper/{name}/state')
         if st:
             any_act = True
             t = _t(st)
@@ -168,7 +179,7 @@ def write_plots(path, out_dir, traj) -> list[str]:
                 scale = 1e3 if k == 0 else 1.0
                 ax.plot(t, np.asarray(vals) * scale, label=name)
                 ax.set_ylabel(label)
-        fr = bag_io.series(path, f'/jumper/{name}/fraction')
+        fr = bag.decoded(f'/jumper/{name}/fraction')
         if fr:
             any_act = True
             axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
@@ -199,6 +210,31 @@ def write_plots(path, out_dir, traj) -> list[str]:
 
 # --------------------------------------------------------------------------------- CLI
 
+class Progress:
+    """A progress line on stderr while a bag is read, only where someone watches it
+    (stderr is a terminal) and the file is large enough to take a few seconds."""
+
+    MIN_BYTES = 50_000_000
+
+    def __init__(self, prog: str, stream=None):
+        self.prog, self.stream = prog, stream or sys.stderr
+        self.shown = False
+
+    def __call__(self, done: int, total: int):
+        if total < self.MIN_BYTES or not self.stream.isatty():
+            return
+        self.shown = True
+        self.stream.write(f'\r{self.prog}: reading {100 * done // total:3d} % '
+                          f'({done / 1e6:.0f} / {total / 1e6:.0f} MB)')
+        self.stream.flush()
+
+    def done(self):
+        if self.shown:
+            self.stream.write('\n')
+            self.stream.flush()
+            self.shown = False
+
+
 def _fmt(result: dict, live: dict | None) -> str:
     lines = [f'{"quantity":24s} {"from bag rows":>16s} {"live /jumper/jump":>18s}']
     for k in JUMP_KEYS:
@@ -217,16 +253,29 @@ def main(argv=None) -> int:
     ap.add_argument('bag', help='bag directory (or its .mcap file)')
     ap.add_argument('--json', action='store_true', help='print one JSON object')
     ap.add_argument('--plots', metavar='DIR', help='write PNG plots into DIR')
+    ap.add_argument('--animate', metavar='DIR',
+                    help='write the snap as DIR/snap.gif and the shapes at key instants '
+                         'as DIR/shapes.png')
     args = ap.parse_args(argv)
+    progress = Progress('analyze_bag')
     try:
-        out = analyze(args.bag)
-        traj = out.pop('_traj')
+        out = analyze(args.bag, progress=progress)
+        progress.done()
+        traj, bag, desc = out.pop('_traj'), out.pop('_bag'), out.pop('_desc')
         if args.plots:
-            out['plots'] = write_plots(out['bag'], args.plots, traj)
+            out['plots'] = write_plots(bag, args.plots, traj)
+        if args.animate:
+            if out['result'] is None:
+                raise BagError(f'{bag.path}: no liftoff in this run: no snap to animate')
+            from .animation import write_animation
+            out['animation'] = write_animation(args.animate, traj, desc,
+                                               out['result']['liftoff_time_s'], bag)
     except BagError as exc:
+        progress.done()
         print(f'analyze_bag: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:
+        progress.done()
         print(f'analyze_bag: error: {exc.filename or args.bag}: {exc.strerror or exc}',
               file=sys.stderr)
         return 2
@@ -243,7 +292,7 @@ def main(argv=None) -> int:
             print(_fmt(out['result'], out['live']))
             if out['max_abs_diff'] is not None:
                 print(f'largest |bag - live| difference: {out["max_abs_diff"]:.3g}')
-        for p in out.get('plots', []):
+        for p in out.get('plots', []) + out.get('animation', []):
             print(f'plot: {p}')
     return 0
 

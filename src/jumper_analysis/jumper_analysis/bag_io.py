@@ -21,8 +21,9 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import struct
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -268,80 +269,48 @@ class TopicInfo:
 
 @dataclass
 class Bag:
-    """A validated bag: metadata and messages checked against each other."""
+    """A validated bag, read in ONE pass (:mod:`jumper_analysis.mcap_scan`): metadata,
+    the data section and the summary checked against each other. ``messages``: topic ->
+    [(t_ns, raw CDR)] of the topics asked for with ``keep``."""
     path: Path
     topics: dict               # name -> TopicInfo
     counts: dict               # name -> messages actually read
     start_ns: int
     end_ns: int
+    messages: dict = field(default_factory=dict)
+    file: Path | None = None
+    size: int = 0
+    chunks: int = 0
+    compression: tuple = ()
+
+    def decoded(self, topic) -> list:
+        """[(t_ns, msg)] of a kept topic, decoded by rosbags (by the mcap-ros2 decoder
+        where rosbags cannot: rclpy-serialized JointState with an empty last array)."""
+        raws = self.messages.get(topic, [])
+        if not raws:
+            return []
+        msgtype = self.topics[topic].msgtype
+        try:
+            return [(t, deserialize(raw, msgtype)) for t, raw in raws]
+        except Exception:  # noqa: BLE001 (any rosbags decoding failure: second decoder)
+            from mcap_ros2._dynamic import generate_dynamic
+            decode = generate_dynamic(msgtype, typestore().generate_msgdef(msgtype)[0])
+            return [(t, decode[msgtype](raw)) for t, raw in raws]
+
+    def in_time_order(self, topics) -> list:
+        """[(t_ns, topic, raw)] of kept topics, by time (file order among equal times)."""
+        out = [(t, name, raw) for name in topics for t, raw in self.messages.get(name, [])]
+        out.sort(key=lambda m: m[0])
+        return out
 
 
 def _one_line(exc) -> str:
     return ' '.join(str(exc).split()) or type(exc).__name__
 
 
-def _reader(path: Path):
-    from rosbags.rosbag2 import Reader
-    return Reader(path)
-
-
-def open_bag(path, *, check_counts: bool = True, deep: bool = True) -> Bag:
-    """Open and validate a bag directory (or its .mcap file): every message is read and
-    counted per topic against metadata.yaml; ``deep``: every message is also DECODED by the
-    independent mcap + mcap-ros2-support readers (CRCs checked where written), which finds
-    garbled records that a raw read passes. Raises :class:`BagError` (one line)."""
+def bag_dir(path) -> Path:
     path = Path(path)
-    if path.is_file() and path.suffix == '.mcap':
-        path = path.parent
-    meta = path / 'metadata.yaml'
-    if not path.exists():
-        raise BagError(f'{path}: no such bag')
-    if not meta.is_file():
-        raise BagError(f'{meta}: missing (not a rosbag2 bag, or the recorder did not close it)')
-    try:
-        reader = _reader(path)
-        reader.open()
-    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
-        raise BagError(f'{_bag_file(path)}: unreadable bag: {_one_line(exc)}') from None
-    try:
-        topics = {}
-        for c in reader.connections:
-            topics[c.topic] = TopicInfo(c.topic, c.msgtype, 0,
-                                        list(getattr(c.ext, 'offered_qos_profiles', [])))
-        meta_counts = _metadata_counts(meta)
-        for name, n in meta_counts.items():
-            if name in topics:
-                topics[name].count = n
-        counts = Counter()
-        start, end = None, None
-        for conn, t, _raw in reader.messages():
-            counts[conn.topic] += 1
-            start = t if start is None else min(start, t)
-            end = t if end is None else max(end, t)
-    except BagError:
-        raise
-    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
-        raise BagError(f'{_bag_file(path)}: truncated or garbled bag: {_one_line(exc)}') from None
-    finally:
-        with contextlib.suppress(Exception):
-            reader.close()
-    if deep:
-        try:
-            decoded = mcap_counts(path)
-        except ImportError:   # the mcap readers are a dev requirement; rosbags alone then
-            decoded = None
-        if decoded is not None and decoded != dict(counts):
-            raise BagError(f'{_bag_file(path)}: garbled bag: the mcap reader decodes '
-                           f'{decoded}, rosbags reads {dict(counts)}')
-    if check_counts:
-        names = set(meta_counts) | set(counts)
-        bad = [f'{n} metadata {meta_counts.get(n, 0)} read {counts.get(n, 0)}'
-               for n in sorted(names) if meta_counts.get(n, 0) != counts.get(n, 0)]
-        if bad:
-            raise BagError(f'{_bag_file(path)}: message counts disagree with metadata.yaml '
-                           f'({"; ".join(bad)})')
-    return Bag(path=path, topics=topics, counts=dict(counts),
-               start_ns=start or 0, end_ns=end or 0)
+    return path.parent if path.is_file() and path.suffix == '.mcap' else path
 
 
 def _bag_file(path: Path) -> Path:
@@ -349,25 +318,102 @@ def _bag_file(path: Path) -> Path:
     return files[0] if len(files) == 1 else path
 
 
-def _metadata_counts(meta: Path) -> dict:
+def read_metadata(path) -> dict:
+    """metadata.yaml of a bag directory as a dict (PyYAML's C loader); BagError."""
     import yaml
+    meta = bag_dir(path) / 'metadata.yaml'
+    if not meta.is_file():
+        raise BagError(f'{meta}: missing (not a rosbag2 bag, or the recorder did not '
+                       f'close it: try bag_info --recover)')
     try:
-        data = yaml.safe_load(meta.read_text())
-        info = data['rosbag2_bagfile_information']
-        return {t['topic_metadata']['name']: int(t['message_count'])
-                for t in info['topics_with_message_count']}
-    except Exception as exc:  # noqa: BLE001 (any reader failure = bad bag)
+        info = yaml.load(meta.read_text(), Loader=yaml.CSafeLoader)['rosbag2_bagfile_information']
+        info['topics_with_message_count'] = list(info['topics_with_message_count'])
+        for t in info['topics_with_message_count']:
+            int(t['message_count']), str(t['topic_metadata']['name'])
+        return info
+    except Exception as exc:  # noqa: BLE001 (any parse failure = bad metadata)
         raise BagError(f'{meta}: garbled metadata: {_one_line(exc)}') from None
 
 
-def read_messages(path, topics=None):
-    """(topic, msgtype, t_ns, raw bytes) of a bag in time order (no validation: call
-    :func:`open_bag` first). ``topics``: None for all."""
-    path = Path(path)
-    if path.is_file():
-        path = path.parent
+def qos_of(profile: dict):
+    """rosbags Qos of one offered_qos_profiles entry of metadata.yaml (version 9)."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    def time(d):
+        return QosTime(int(d['sec']), int(d['nsec']))
+    return Qos(history=QosHistory[str(profile['history']).upper()],
+               depth=int(profile['depth']),
+               reliability=QosReliability[str(profile['reliability']).upper()],
+               durability=QosDurability[str(profile['durability']).upper()],
+               deadline=time(profile['deadline']), lifespan=time(profile['lifespan']),
+               liveliness=QosLiveliness[str(profile['liveliness']).upper()],
+               liveliness_lease_duration=time(profile['liveliness_lease_duration']),
+               avoid_ros_namespace_conventions=bool(
+                   profile.get('avoid_ros_namespace_conventions', False)))
+
+
+def open_bag(path, *, check_counts: bool = True, keep=(), progress=None) -> Bag:
+    """Open and validate a bag directory (or its .mcap file) in one pass: every record of
+    the MCAP read by :func:`mcap_scan.scan` (an implementation of the MCAP spec apart
+    from rosbags' reader), the per-topic counts of the data section equal to the summary's
+    statistics and to metadata.yaml; the raw messages of ``keep`` (topic names) are kept.
+    Raises :class:`BagError` (one line naming the file)."""
+    from . import mcap_scan
+    path = bag_dir(path)
+    if not path.exists():
+        raise BagError(f'{path}: no such bag')
+    info = read_metadata(path)
+    files = [path / f for f in info.get('relative_file_paths') or []]
+    if len(files) != 1 or not files[0].is_file():
+        raise BagError(f'{path}: metadata.yaml names {len(files)} file(s) '
+                       f'{[str(f.name) for f in files]}; one existing .mcap expected')
     try:
-        with _reader(path) as reader:
+        topics = {}
+        for t in info['topics_with_message_count']:
+            md = t['topic_metadata']
+            topics[md['name']] = TopicInfo(md['name'], md['type'], int(t['message_count']),
+                                           [qos_of(q) for q in
+                                            md.get('offered_qos_profiles') or []])
+    except Exception as exc:  # noqa: BLE001 (any parse failure = bad metadata)
+        raise BagError(f'{path / "metadata.yaml"}: garbled metadata: '
+                       f'{_one_line(exc)}') from None
+    try:
+        scan = mcap_scan.scan(files[0], keep=set(keep), progress=progress)
+    except (mcap_scan.ScanError, OSError, ValueError) as exc:
+        raise BagError(f'{files[0]}: truncated or garbled bag: {_one_line(exc)}') from None
+    types = {ch.topic: ch.msgtype for ch in scan.channels.values()}
+    for name, ti in topics.items():
+        if name in types and types[name] != ti.msgtype:
+            raise BagError(f'{files[0]}: {name} is {types[name]} in the MCAP, '
+                           f'{ti.msgtype} in metadata.yaml')
+    if check_counts:
+        names = set(topics) | set(scan.counts)
+        bad = [f'{n} metadata {topics[n].count if n in topics else 0} read '
+               f'{scan.counts.get(n, 0)}' for n in sorted(names)
+               if (topics[n].count if n in topics else 0) != scan.counts.get(n, 0)]
+        if bad:
+            raise BagError(f'{files[0]}: message counts disagree with metadata.yaml '
+                           f'({"; ".join(bad)})')
+    counts = {n: c for n, c in scan.counts.items() if c}
+    return Bag(path=path, topics=topics, counts=counts, start_ns=scan.start_ns or 0,
+               end_ns=scan.end_ns or 0, messages=scan.kept, file=files[0], size=scan.size,
+               chunks=scan.chunks, compression=tuple(sorted(scan.compression)))
+
+
+def read_messages(path, topics=None):
+    """(topic, msgtype, t_ns, raw bytes) of a bag in time order, read by rosbags' Reader
+    (no validation: call :func:`open_bag` for that). ``topics``: None for all."""
+    from rosbags.rosbag2 import Reader
+    path = bag_dir(path)
+    try:
+        with Reader(path) as reader:
             conns = [c for c in reader.connections if topics is None or c.topic in topics]
             if not conns:
                 return
@@ -389,70 +435,105 @@ def serialize(msg, msgtype):
 
 # ------------------------------------------------------------- project-specific content
 
-def kinematics_rows(path, fields) -> np.ndarray:
-    """All /jumper/kinematics rows of a bag, (n, len(fields)), in stream order. The label of
-    dim[1] must name exactly ``fields`` (else BagError)."""
+def _f64_array_rows(raw: bytes):
+    """(dims [(label, size, stride)], data_offset, float64 data) of a CDR
+    std_msgs/Float64MultiArray: a second decoder beside rosbags' (numpy, no per-value
+    Python objects), checked against it by :func:`rows_of_messages`."""
+    endian = '<' if raw[1] == 1 else '>'
+    u32 = struct.Struct(endian + 'I')
+    off = 4
+
+    def align(o, n):
+        return o + (-(o - 4)) % n
+    (ndim,) = u32.unpack_from(raw, off)
+    off += 4
+    dims = []
+    for _ in range(ndim):
+        (n,) = u32.unpack_from(raw, off)
+        label = bytes(raw[off + 4:off + 4 + n - 1]).decode('utf-8')
+        off = align(off + 4 + n, 4)
+        size, stride = struct.unpack_from(endian + 'II', raw, off)
+        off += 8
+        dims.append((label, size, stride))
+    (data_offset,) = u32.unpack_from(raw, off)
+    (count,) = u32.unpack_from(raw, off + 4)
+    off = align(off + 8, 8)
+    if off + 8 * count > len(raw):
+        raise ValueError('float64 data runs past the message')
+    data = np.frombuffer(raw, dtype=endian + 'f8', count=count, offset=off)
+    return dims, data_offset, data
+
+
+def rows_of_messages(raws, fields, where='bag', cross_check=256) -> np.ndarray:
+    """All /jumper/kinematics rows of raw messages [(t, raw)], (n, len(fields)), in
+    stream order. The label of dim[1] must name exactly ``fields`` (else BagError).
+    ``cross_check`` messages spread over the stream (all when fewer) are also decoded by
+    rosbags and must agree bit for bit."""
     label = ','.join(fields)
     chunks = []
-    for _topic, msgtype, _t, raw in read_messages(path, [KINEMATICS_TOPIC]):
-        msg = deserialize(raw, msgtype)
-        dims = msg.layout.dim
-        data = np.asarray(msg.data, dtype=float)[msg.layout.data_offset:]
+    step = max(1, len(raws) // cross_check) if cross_check else 0
+    for i, (_t, raw) in enumerate(raws):
+        try:
+            dims, data_offset, data = _f64_array_rows(raw)
+        except (ValueError, struct.error, UnicodeDecodeError) as exc:
+            raise BagError(f'{where}: garbled {KINEMATICS_TOPIC} message: '
+                           f'{_one_line(exc)}') from None
+        data = data[data_offset:]
+        if step and (i % step == 0 or i == len(raws) - 1):
+            ref = deserialize(raw, 'std_msgs/msg/Float64MultiArray')
+            if not np.array_equal(np.asarray(ref.data)[ref.layout.data_offset:], data,
+                                  equal_nan=True):
+                raise BagError(f'{where}: {KINEMATICS_TOPIC} message {i} decodes '
+                               f'differently in rosbags')
         if len(dims) >= 2:
-            if dims[1].label != label:
-                raise BagError(f'{_bag_file(Path(path))}: {KINEMATICS_TOPIC} columns '
-                               f'{dims[1].label!r} are not {label!r}')
-            n, m = int(dims[0].size), int(dims[1].size)
+            if dims[1][0] != label:
+                raise BagError(f'{where}: {KINEMATICS_TOPIC} columns '
+                               f'{dims[1][0]!r} are not {label!r}')
+            n, m = int(dims[0][1]), int(dims[1][1])
         else:
             m = len(fields)
             n = data.size // m
         if m != len(fields) or data.size < n * m:
-            raise BagError(f'{_bag_file(Path(path))}: {KINEMATICS_TOPIC} message of '
+            raise BagError(f'{where}: {KINEMATICS_TOPIC} message of '
                            f'{data.size} values does not hold {n} x {len(fields)}')
-        block = data[:n * m].reshape(n, m)
-        if not np.all(np.isfinite(block)):
-            raise BagError(f'{_bag_file(Path(path))}: garbled bag: non-finite values in '
-                           f'{KINEMATICS_TOPIC}')
-        chunks.append(block)
+        chunks.append(data[:n * m].reshape(n, m))
     if not chunks:
         return np.zeros((0, len(fields)))
-    return np.vstack(chunks)
+    rows = np.vstack(chunks)
+    if not np.all(np.isfinite(rows)):
+        raise BagError(f'{where}: garbled bag: non-finite values in {KINEMATICS_TOPIC}')
+    return rows
 
 
-def last_string(path, topic):
-    """The data of the last std_msgs/String on ``topic``, or None."""
-    out = None
-    for _topic, msgtype, _t, raw in read_messages(path, [topic]):
-        out = deserialize(raw, msgtype).data
-    return out
+def kinematics_rows(path, fields) -> np.ndarray:
+    """All /jumper/kinematics rows of a bag (validated, one pass)."""
+    bag = open_bag(path, keep=[KINEMATICS_TOPIC])
+    return rows_of_messages(bag.messages.get(KINEMATICS_TOPIC, []), fields, bag.file)
 
 
-def sim_infos(path) -> list:
-    """The JSON objects of every /jumper/sim/info message, in bag order."""
+def sim_infos_of(bag: Bag) -> list:
+    """The JSON objects of every kept /jumper/sim/info message, in bag order."""
     out = []
-    for _topic, msgtype, _t, raw in read_messages(path, [SIM_INFO_TOPIC]):
+    for _t, msg in bag.decoded(SIM_INFO_TOPIC):
         try:
-            info = json.loads(deserialize(raw, msgtype).data)
+            info = json.loads(msg.data)
         except ValueError as exc:
-            raise BagError(f'{_bag_file(Path(path))}: {SIM_INFO_TOPIC} is not JSON: '
-                           f'{exc}') from None
+            raise BagError(f'{bag.file}: {SIM_INFO_TOPIC} is not JSON: {exc}') from None
         if isinstance(info, dict):
             out.append(info)
     return out
 
 
-def sim_info(path) -> dict:
-    """The JSON of the last /jumper/sim/info message ({} if none)."""
-    infos = sim_infos(path)
-    return infos[-1] if infos else {}
+def diagnostic_values_of(bag: Bag, topic=JUMP_TOPIC):
+    """Key/values of the last kept DiagnosticStatus on ``topic`` (floats where they
+    parse), or None."""
+    msgs = bag.decoded(topic)
+    return key_values(msgs[-1][1]) if msgs else None
 
 
 def diagnostic_values(path, topic=JUMP_TOPIC):
-    """Key/values of the last DiagnosticStatus on ``topic`` (floats where they parse)."""
-    out = None
-    for _topic, msgtype, _t, raw in read_messages(path, [topic]):
-        out = key_values(deserialize(raw, msgtype))
-    return out
+    """Key/values of the last DiagnosticStatus on ``topic`` of a bag."""
+    return diagnostic_values_of(open_bag(path, keep=[topic]), topic)
 
 
 def key_values(msg) -> dict:
@@ -468,17 +549,8 @@ def key_values(msg) -> dict:
 
 
 def series(path, topic):
-    """Decoded messages of one topic: list of (t_ns, msg). rosbags decodes; where it cannot
-    (rclpy-serialized JointState with an empty last array) the mcap-ros2 decoder does."""
-    try:
-        return [(t, deserialize(raw, msgtype))
-                for _tp, msgtype, t, raw in read_messages(path, [topic])]
-    except Exception:  # noqa: BLE001 (any reader failure = bad bag)
-        from mcap.reader import make_reader
-        from mcap_ros2.decoder import DecoderFactory
-        with open(_bag_file(Path(path)), 'rb') as fh:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
-            return [(m.log_time, d) for _s, _c, m, d in reader.iter_decoded_messages([topic])]
+    """Decoded messages of one topic of a bag: list of (t_ns, msg)."""
+    return open_bag(path, keep=[topic]).decoded(topic)
 
 
 # --------------------------------------------------------- writing synthetic test bags

@@ -204,16 +204,21 @@ def test_full_disk_mid_run_leaves_a_readable_consistent_bag(tmp_path):
 
 
 def test_unwritable_output_directory(tmp_path):
+    """An output directory that exists but cannot be written: one BagError line naming
+    it. Permission bits do not stop root, so where they are not enforced the directory is
+    /proc/self, which the kernel refuses to anyone; elsewhere a chmod 0500 directory."""
     ro = tmp_path / 'ro'
     ro.mkdir()
     ro.chmod(0o500)
     try:
         if os.access(ro, os.W_OK):
-            pytest.skip('running as root: permissions are not enforced')
-        with pytest.raises(BagError, match='not writable'):
+            ro = Path('/proc/self')
+            assert ro.is_dir() and not os.access(ro, os.W_OK)
+        with pytest.raises(BagError, match='not writable') as e:
             bag_io.BagWriter(ro / 'bag')
+        assert str(ro) in str(e.value) and '\n' not in str(e.value)
     finally:
-        ro.chmod(0o700)
+        (tmp_path / 'ro').chmod(0o700)
 
 
 def test_no_rclpy_in_offline_modules():

@@ -1,0 +1,148 @@
+#!/usr/bin/env python3
+"""analyze_bag speed on generated bags of the demo's size (~11 MB) and of a long run
+(~150 MB), and what one pass costs against the old five-pass reading.
+
+The bags are written with ``jumper_analysis.bag_io.BagWriter`` from the PRB full cycle
+(``run_full_cycle``, default design: snap, hops, reset; 27.6 s of sim time, 100,495 samples)
+streamed as the simulator does (one tick = /clock, 40 rows of /jumper/kinematics,
+/jumper/joint_states, and per driver state + fraction); the long bag repeats the cycle
+back to back. Prints: bag size and message count, wall time of ``analyze_bag --json``
+as a process (no plots) and with ``--plots``, and the goals (<= 2 s, <= 15 s).
+
+    python bench/bench_analyze_bag.py [--cycles-long N] [--keep DIR]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SRC = [str(REPO / 'src' / p) for p in ('jumper_analysis', 'jumper_sim_node',
+                                       'jumper_description', 'jumper_actuation')]
+sys.path[:0] = SRC
+
+ROWS_PER_MSG = 40
+DRIVERS = ('f1', 'f2_left', 'f2_right')
+
+
+def full_cycle():
+    """(history dict, CycleResult) of the default design's full cycle."""
+    from jumper_description.description import load_description
+    from jumper_sim_node.prb_cycle import run_full_cycle
+    desc = load_description()
+    res = run_full_cycle(desc)
+    return res.history, res, desc
+
+
+def write_bag(path, history, res, desc, cycles=1) -> dict:
+    """A bag of ``cycles`` full cycles back to back, streamed like the simulator."""
+    import numpy as np
+    from jumper_sim_node.trajectory import STREAM_FIELDS
+
+    from jumper_analysis import bag_io
+    from jumper_analysis.bag_io import QosSpec, serialize, to_rosbags_qos
+    w = bag_io.BagWriter(path, ballast=False)
+    rel = [to_rosbags_qos(QosSpec(depth=1000))]
+    latched = [to_rosbags_qos(QosSpec(depth=1, durability=1))]
+    c = {'/clock': w.add('/clock', 'rosgraph_msgs/msg/Clock', rel),
+         'info': w.add(bag_io.SIM_INFO_TOPIC, 'std_msgs/msg/String', latched),
+         'phase': w.add('/jumper/phase', 'std_msgs/msg/String', latched),
+         'kin': w.add(bag_io.KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray', rel),
+         'js': w.add('/jumper/joint_states', 'sensor_msgs/msg/JointState', rel)}
+    for d in DRIVERS:
+        c[f'{d}/state'] = w.add(f'/jumper/{d}/state', 'sensor_msgs/msg/JointState', rel)
+        c[f'{d}/fraction'] = w.add(f'/jumper/{d}/fraction', 'std_msgs/msg/Float64', rel)
+    f64 = bag_io.typestore().types['std_msgs/msg/Float64']
+    t_cycle = float(history['t'][-1])
+    rows1 = np.column_stack([np.asarray(history[f], dtype=float) for f in STREAM_FIELDS])
+    onset = next(e['t'] for e in res.events if e['name'] == 'snap_onset')
+    info = {'model': 'prb', 'case': 'with', 'start': 's1', 'description': desc.source,
+            'total_mass_kg': desc.masses.total, 'corner_mass_kg': desc.masses.lumped,
+            'gravity_m_s2': desc.environment.gravity, 'eq15_factor': desc.eq15_factor,
+            'release_time_s': onset, 'stream_fields': list(STREAM_FIELDS)}
+    w.write(c['info'], 0, serialize(bag_io.string_msg(json.dumps(info)),
+                                    'std_msgs/msg/String'))
+    phases = list(res.phases)
+    names = ['corner_bottom_left', 'corner_bottom_right', 'corner_top_left',
+             'corner_top_right', 'base_z']
+    for k in range(cycles):
+        off = k * (t_cycle + 0.01)
+        rows = rows1.copy()
+        rows[:, 0] += off
+        for name, t in phases:
+            w.write(c['phase'], round((t + off) * 1e9),
+                    serialize(bag_io.string_msg(name), 'std_msgs/msg/String'))
+        for i in range(0, len(rows), ROWS_PER_MSG):
+            j = min(i + ROWS_PER_MSG, len(rows)) - 1
+            t_ns = round(rows[j, 0] * 1e9)
+            w.write(c['/clock'], t_ns, serialize(bag_io.clock_msg(t_ns),
+                                                 'rosgraph_msgs/msg/Clock'))
+            w.write(c['kin'], t_ns, serialize(bag_io.float64_multiarray(
+                rows[i:j + 1], STREAM_FIELDS), 'std_msgs/msg/Float64MultiArray'))
+            th, z = float(history['theta'][j]), float(history['z'][j])
+            w.write(c['js'], t_ns, serialize(bag_io.joint_state_msg(
+                t_ns, names, [th] * 4 + [z]), 'sensor_msgs/msg/JointState'))
+            for d, key, xi in (('f1', 'x1', 'xi1'), ('f2_left', 'x2', 'xi2'),
+                               ('f2_right', 'x2', 'xi2')):
+                w.write(c[f'{d}/state'], t_ns, serialize(bag_io.joint_state_msg(
+                    t_ns, [d], [float(history[key][j])]), 'sensor_msgs/msg/JointState'))
+                w.write(c[f'{d}/fraction'], t_ns,
+                        serialize(f64(data=float(history[xi][j])), 'std_msgs/msg/Float64'))
+    return w.close()
+
+
+def du(path: Path) -> int:
+    return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
+
+
+def run_cli(args) -> tuple[float, str]:
+    env = dict(os.environ)
+    env['PYTHONPATH'] = os.pathsep.join(SRC + [env.get('PYTHONPATH', '')])
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, '-m', 'jumper_analysis.analyze_bag', *args],
+                       capture_output=True, text=True, env=env, check=False)
+    dt = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise SystemExit(f'analyze_bag failed: {p.stderr.strip()}')
+    return dt, p.stdout
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--cycles-long', type=int, default=14,
+                    help='full cycles in the long bag (14: ~150 MB)')
+    ap.add_argument('--keep', metavar='DIR', help='write the bags into DIR and keep them')
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    history, res, desc = full_cycle()
+    print(f'full cycle simulated in {time.perf_counter() - t0:.1f} s '
+          f'({len(history["t"])} samples, {history["t"][-1]:.1f} s of sim time)')
+    with tempfile.TemporaryDirectory(prefix='bench-analyze-') as tmp:
+        root = Path(args.keep) if args.keep else Path(tmp)
+        for label, cycles, goal in (('demo-size', 1, 2.0), ('long', args.cycles_long, 15.0)):
+            path = root / f'bench_{label}'
+            if not path.exists():
+                t0 = time.perf_counter()
+                counts = write_bag(path, history, res, desc, cycles)
+                print(f'{label}: wrote {sum(counts.values())} messages in '
+                      f'{time.perf_counter() - t0:.1f} s')
+            size = du(path) / 1e6
+            dt, out = run_cli([str(path), '--json'])
+            data = json.loads(out)
+            print(f'{label}: {size:.1f} MB, {sum(data["counts"].values())} messages, '
+                  f'{data["samples"]} samples: analyze_bag --json {dt:.2f} s '
+                  f'(goal <= {goal:.0f} s: {"met" if dt <= goal else "NOT met"})')
+            with tempfile.TemporaryDirectory() as plots:
+                dt, _ = run_cli([str(path), '--plots', plots])
+            print(f'{label}: analyze_bag --plots {dt:.2f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
