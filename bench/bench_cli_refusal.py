@@ -60,7 +60,9 @@ def main():
     describe = command('jumper_description', 'describe', 'jumper_description.cli')
     report = command('jumper_analysis', 'report', 'jumper_analysis.report')
     sweep = command('jumper_analysis', 'sweep', 'jumper_analysis.sweep')
-    print(f'{RUNS} runs each; executables: {describe[0]!s:.60}...')
+    how = 'installed executables' if len(describe) == 1 else 'python -m (not built)'
+    print(f'{RUNS} runs each, {how}; load average {os.getloadavg()[0]:.1f} on '
+          f'{os.cpu_count()} CPUs')
     with tempfile.TemporaryDirectory() as tmp:
         bomb = Path(tmp) / 'bomb.yaml'
         bomb.write_text(BOMB)
