@@ -41,6 +41,7 @@ setup(
             'recorder = jumper_analysis.recorder:main',
             'player = jumper_analysis.player:main',
             'analyze_bag = jumper_analysis.analyze_bag:main',
+            'bag_info = jumper_analysis.bag_info:main',
         ],
     },
 )

@@ -22,6 +22,7 @@ import contextlib
 import json
 import os
 import struct
+import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +35,7 @@ SIM_INFO_TOPIC = '/jumper/sim/info'
 JUMP_TOPIC = '/jumper/jump'
 BALLAST_NAME = '.ballast'
 BALLAST_BYTES = 256 * 1024
+COMPRESSIONS = ('none', 'zstd')
 INFINITE_SEC = 2147483647
 INFINITE_NSEC = 4294967295
 
@@ -119,9 +121,13 @@ class BagWriter:
     last complete chunk held. ``counts`` are the per-topic messages that are in the bag.
     """
 
-    def __init__(self, path, *, ballast: bool = True):
+    def __init__(self, path, *, ballast: bool = True, compression: str = 'none',
+                 chunk_interval_s: float = 0.0):
         from rosbags.rosbag2 import StoragePlugin, Writer
         self.path = Path(path)
+        if compression not in COMPRESSIONS:
+            raise BagError(f'compression must be one of {", ".join(COMPRESSIONS)}, '
+                           f'got {compression!r}')
         parent = self.path.parent
         if not parent.is_dir():
             try:
@@ -132,6 +138,11 @@ class BagWriter:
         if not os.access(parent, os.W_OK | os.X_OK):
             raise BagError(f'{parent}: output directory is not writable')
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        if compression == 'zstd':      # MCAP chunk compression (rosbag2's "storage" mode)
+            from rosbags.rosbag2 import CompressionFormat, CompressionMode
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self.chunk_interval_s = float(chunk_interval_s)
+        self._chunk_opened = None
         try:
             self._writer.open()
         except Exception as exc:  # noqa: BLE001
@@ -161,6 +172,7 @@ class BagWriter:
             orig_close_chunk()
             self._storage.bio.flush()
             self._snapshot()
+            self._chunk_opened = None
         self._storage.close_chunk = close_chunk
 
     # rollback point: file offset after the last complete chunk, and the counters then
@@ -183,13 +195,26 @@ class BagWriter:
         return conn
 
     def write(self, conn, t_ns: int, raw) -> None:
+        """Append a message; with ``chunk_interval_s`` > 0 a chunk older than that (wall
+        time) is closed, so that a killed process loses at most that much (the pending
+        chunk lives in memory until it is closed)."""
         if self.failed is not None or self.closed:
             return
         try:
+            if self._chunk_opened is None:
+                self._chunk_opened = time.monotonic()
             self._writer.write(conn, int(t_ns), bytes(raw))
+            if self.chunk_interval_s > 0 and self._chunk_opened is not None and \
+                    time.monotonic() - self._chunk_opened >= self.chunk_interval_s:
+                self._storage.close_chunk()
         except OSError as exc:
             self.failed = exc
             raise
+
+    @property
+    def bytes_written(self) -> int:
+        """Bytes of the MCAP file so far (closed chunks; the pending one is in memory)."""
+        return self._storage.bio.tell()
 
     @property
     def counts(self) -> dict:
@@ -298,10 +323,14 @@ class Bag:
             return [(t, decode[msgtype](raw)) for t, raw in raws]
 
     def in_time_order(self, topics) -> list:
-        """[(t_ns, topic, raw)] of kept topics, by time (file order among equal times)."""
-        out = [(t, name, raw) for name in topics for t, raw in self.messages.get(name, [])]
-        out.sort(key=lambda m: m[0])
-        return out
+        return time_ordered(self.messages, topics)
+
+
+def time_ordered(messages: dict, topics) -> list:
+    """[(t_ns, topic, raw)] of ``topics`` of {topic: [(t, raw)]}, by time (stable)."""
+    out = [(t, name, raw) for name in topics for t, raw in messages.get(name, [])]
+    out.sort(key=lambda m: m[0])
+    return out
 
 
 def _one_line(exc) -> str:
@@ -335,35 +364,12 @@ def read_metadata(path) -> dict:
         raise BagError(f'{meta}: garbled metadata: {_one_line(exc)}') from None
 
 
-def qos_of(profile: dict):
-    """rosbags Qos of one offered_qos_profiles entry of metadata.yaml (version 9)."""
-    from rosbags.interfaces import (
-        Qos,
-        QosDurability,
-        QosHistory,
-        QosLiveliness,
-        QosReliability,
-        QosTime,
-    )
-
-    def time(d):
-        return QosTime(int(d['sec']), int(d['nsec']))
-    return Qos(history=QosHistory[str(profile['history']).upper()],
-               depth=int(profile['depth']),
-               reliability=QosReliability[str(profile['reliability']).upper()],
-               durability=QosDurability[str(profile['durability']).upper()],
-               deadline=time(profile['deadline']), lifespan=time(profile['lifespan']),
-               liveliness=QosLiveliness[str(profile['liveliness']).upper()],
-               liveliness_lease_duration=time(profile['liveliness_lease_duration']),
-               avoid_ros_namespace_conventions=bool(
-                   profile.get('avoid_ros_namespace_conventions', False)))
-
-
 def open_bag(path, *, check_counts: bool = True, keep=(), progress=None) -> Bag:
     """Open and validate a bag directory (or its .mcap file) in one pass: every record of
     the MCAP read by :func:`mcap_scan.scan` (an implementation of the MCAP spec apart
     from rosbags' reader), the per-topic counts of the data section equal to the summary's
-    statistics and to metadata.yaml; the raw messages of ``keep`` (topic names) are kept.
+    statistics and to metadata.yaml; the raw messages of ``keep`` (topic names; None: all)
+    are kept.
     Raises :class:`BagError` (one line naming the file)."""
     from . import mcap_scan
     path = bag_dir(path)
@@ -374,18 +380,19 @@ def open_bag(path, *, check_counts: bool = True, keep=(), progress=None) -> Bag:
     if len(files) != 1 or not files[0].is_file():
         raise BagError(f'{path}: metadata.yaml names {len(files)} file(s) '
                        f'{[str(f.name) for f in files]}; one existing .mcap expected')
+    from rosbags.rosbag2.metadata import parse_qos
     try:
         topics = {}
         for t in info['topics_with_message_count']:
             md = t['topic_metadata']
             topics[md['name']] = TopicInfo(md['name'], md['type'], int(t['message_count']),
-                                           [qos_of(q) for q in
-                                            md.get('offered_qos_profiles') or []])
+                                           parse_qos(md.get('offered_qos_profiles') or []))
     except Exception as exc:  # noqa: BLE001 (any parse failure = bad metadata)
         raise BagError(f'{path / "metadata.yaml"}: garbled metadata: '
                        f'{_one_line(exc)}') from None
     try:
-        scan = mcap_scan.scan(files[0], keep=set(keep), progress=progress)
+        scan = mcap_scan.scan(files[0], keep=None if keep is None else set(keep),
+                              progress=progress)
     except (mcap_scan.ScanError, OSError, ValueError) as exc:
         raise BagError(f'{files[0]}: truncated or garbled bag: {_one_line(exc)}') from None
     types = {ch.topic: ch.msgtype for ch in scan.channels.values()}

@@ -83,7 +83,7 @@ def _map(buf, off):
 class _Walker:
     def __init__(self, keep, progress):
         self.s = Scan()
-        self.keep = keep
+        self.keep = keep            # None: every topic
         self.progress = progress
         self.schemas = {}
         self.by_channel = {}          # channel id -> per-chunk message count
@@ -119,7 +119,7 @@ class _Walker:
         """Every record of a chunk's content: messages counted (the hot loop: plain
         bytes, no per-message objects), schemas and channels registered."""
         s, chans, keep = self.s, self.s.channels, self.keep
-        kept_ids = {cid for cid, ch in chans.items() if ch.topic in keep}
+        kept_ids = {cid for cid, ch in chans.items() if keep is None or ch.topic in keep}
         rec_u, msg_u = _REC.unpack_from, _MSG.unpack_from
         t_min, t_max = s.start_ns, s.end_ns
         off, end = 0, len(raw)
@@ -147,7 +147,8 @@ class _Walker:
                 self.schema(memoryview(raw)[off + 9:stop])
             elif op == OP_CHANNEL:
                 self.channel(memoryview(raw)[off + 9:stop])
-                kept_ids = {c for c, ch in chans.items() if ch.topic in keep}
+                kept_ids = {c for c, ch in chans.items()
+                            if keep is None or ch.topic in keep}
             off = stop
         s.start_ns, s.end_ns = t_min, t_max
         for cid, c in per_chunk.items():
@@ -186,9 +187,9 @@ class _Walker:
 
 def scan(path, keep=(), *, strict=True, progress=None) -> Scan:
     """One pass over the MCAP file ``path``; the raw messages of the topics in ``keep``
-    are collected. ``progress(done_bytes, total_bytes)`` is called per chunk."""
+    (None: all) are collected. ``progress(done_bytes, total_bytes)`` is called per chunk."""
     path = Path(path)
-    w = _Walker(set(keep), progress)
+    w = _Walker(None if keep is None else set(keep), progress)
     s = w.s
     with open(path, 'rb') as fh:
         data = fh.read()            # the one read of the file

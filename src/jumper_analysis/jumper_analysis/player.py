@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import signal
 import sys
 import time
@@ -35,14 +36,6 @@ NOT_REPLAYED = ('/clock', *ANALYSIS_OUTPUTS)
 
 def default_topics(recorded) -> list[str]:
     return sorted(t for t in recorded if t not in NOT_REPLAYED)
-
-
-def schedule(times_ns, rate: float, t0_ns: int):
-    """Wall offsets (s from the start) at which messages of bag times ``times_ns`` go out:
-    (t - t0) / rate; 0 for rate 0 (as fast as possible)."""
-    if rate <= 0:
-        return [0.0 for _ in times_ns]
-    return [(t - t0_ns) * 1e-9 / rate for t in times_ns]
 
 
 def _qos_profile(qos_list):
@@ -68,11 +61,60 @@ def _message_class(msgtype: str):
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
 
+class PlaybackClock:
+    """Bag time of a replay (no ROS): bag time runs ``rate`` times wall time from
+    ``start_ns`` while playing and stands still while paused; ``rate`` 0 = as fast as
+    possible (every message is due at once). ``now`` is the wall clock (s)."""
+
+    def __init__(self, start_ns: int, rate: float, *, paused=False, now=time.monotonic):
+        self.start_ns, self.rate, self._now = int(start_ns), float(rate), now
+        self._played = 0.0               # wall s played before the current run
+        self._since = None if paused else now()
+
+    @property
+    def paused(self) -> bool:
+        return self._since is None
+
+    def pause(self) -> bool:
+        if self.paused:
+            return False
+        self._played += self._now() - self._since
+        self._since = None
+        return True
+
+    def resume(self) -> bool:
+        if not self.paused:
+            return False
+        self._since = self._now()
+        return True
+
+    def restart(self):
+        """Back to ``start_ns`` (the next --loop pass), paused or not as now."""
+        self._played = 0.0
+        if not self.paused:
+            self._since = self._now()
+
+    def played_s(self) -> float:
+        return self._played + (0.0 if self.paused else self._now() - self._since)
+
+    def bag_ns(self) -> int:
+        return self.start_ns + int(self.played_s() * self.rate * 1e9)
+
+    def wait_s(self, t_ns: int) -> float:
+        """Wall seconds until bag time ``t_ns`` is due (inf while paused)."""
+        if self.paused:
+            return math.inf
+        if self.rate <= 0:
+            return 0.0
+        return (t_ns - self.start_ns) * 1e-9 / self.rate - self.played_s()
+
+
 def main(argv=None) -> int:
     argv, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(
         prog='player', description='Replay a bag onto the graph with /clock from bag time. '
-        'Default topics: all recorded except ' + ', '.join(NOT_REPLAYED) + '.')
+        'Default topics: all recorded except ' + ', '.join(NOT_REPLAYED) + '. Services '
+        '/jumper/player/pause and /jumper/player/resume (std_srvs/Trigger).')
     ap.add_argument('bag', help='bag directory (or its .mcap file)')
     ap.add_argument('--rate', type=float, default=1.0,
                     help='bag seconds per wall second (0: as fast as possible); default 1')
@@ -82,83 +124,84 @@ def main(argv=None) -> int:
     ap.add_argument('--clock-hz', type=float, default=100.0,
                     help='/clock cadence in wall Hz (default 100)')
     ap.add_argument('--wait-for-subscribers', type=float, default=0.0, metavar='S',
-                    help='wait up to S s for a subscriber on every replayed topic first')
+                    help='wait up to S s for a subscriber on every replayed topic first; '
+                         'none by then: one line, exit 1')
+    ap.add_argument('--start-paused', action='store_true',
+                    help='start paused (resume with the ~/resume service)')
+    ap.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+                    help='start S s of bag time after the bag start (default 0)')
     args = ap.parse_args(argv)
-    if args.rate < 0 or not args.clock_hz > 0:
-        print('player: error: --rate must be >= 0 and --clock-hz > 0', file=sys.stderr)
+    if args.rate < 0 or not args.clock_hz > 0 or args.start_offset < 0 \
+            or args.wait_for_subscribers < 0:
+        print('player: error: --rate, --start-offset and --wait-for-subscribers must be >= 0 '
+              'and --clock-hz > 0', file=sys.stderr)
         return 2
     try:
-        bag = bag_io.open_bag(args.bag)
+        bag = bag_io.open_bag(args.bag, keep=args.topics or None)
         topics = args.topics if args.topics else default_topics(bag.topics)
         unknown = [t for t in topics if t not in bag.topics]
         if unknown:
             raise BagError(f'{bag.path}: not in the bag: {", ".join(unknown)}')
-        messages = [(t, topic, raw) for topic, _ty, t, raw
-                    in bag_io.read_messages(bag.path, set(topics))]
+        start_ns = bag.start_ns + round(args.start_offset * 1e9)
+        if start_ns > bag.end_ns:
+            raise BagError(f'{bag.path}: --start-offset {args.start_offset} s is past the '
+                           f'end of the bag ({(bag.end_ns - bag.start_ns) * 1e-9:.6f} s)')
+        messages = [m for m in bag.in_time_order(topics) if m[0] >= start_ns]
     except BagError as exc:
         print(f'player: error: {exc}', file=sys.stderr)
         return 2
-    return _play(args, ros_args, bag, topics, messages)
+    return _play(args, ros_args, bag, topics, messages, start_ns)
 
 
-def _play(args, ros_args, bag, topics, messages) -> int:
+
+def _play(args, ros_args, bag, topics, messages, start_ns) -> int:
+    import threading
+
     import rclpy
     from rclpy.duration import Duration
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import QoSProfile
     from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
     rclpy.init(args=['player', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
+    wake = threading.Event()
     stop = []
+
+    def on_signal(*_):
+        stop.append(1)
+        wake.set()
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(1))
+        signal.signal(sig, on_signal)
+    clock = PlaybackClock(start_ns, args.rate, paused=args.start_paused)
     node = Node('player', namespace='/jumper')
+
+    def service(action, word):
+        def cb(_req, resp):
+            resp.success = action()
+            resp.message = f'{word} at bag time {clock.bag_ns() * 1e-9:.6f} s' \
+                if resp.success else f'already {word}'
+            wake.set()
+            return resp
+        return cb
+    node.create_service(Trigger, '~/pause', service(clock.pause, 'paused'))
+    node.create_service(Trigger, '~/resume', service(clock.resume, 'resumed'))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True, name='player-spin')
+    spinner.start()
     try:
         pubs = {t: node.create_publisher(_message_class(bag.topics[t].msgtype), t,
                                          _qos_profile(bag.topics[t].qos)) for t in topics}
         clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=100))
         if args.wait_for_subscribers > 0:
-            deadline = time.monotonic() + args.wait_for_subscribers
-            while (not stop and time.monotonic() < deadline and
-                   not all(p.get_subscription_count() > 0 for p in pubs.values())):
-                rclpy.spin_once(node, timeout_sec=0.02)
-        t0 = bag.start_ns
-        clock = Clock()
-
-        def publish_clock(t_ns):
-            clock.clock.sec, clock.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
-            clock_pub.publish(clock)
-
-        period = 1.0 / args.clock_hz
-        sent = 0
-        while True:
-            offsets = schedule([m[0] for m in messages], args.rate, t0)
-            w0 = time.monotonic()
-            last_clock, next_tick = None, 0.0
-            for (t, topic, raw), off in zip(messages, offsets, strict=True):
-                if stop:
-                    break
-                # wait for the message's wall time, ticking /clock at the cadence
-                while True:
-                    now = time.monotonic() - w0
-                    if now >= off:
-                        break
-                    if now >= next_tick:
-                        bag_t = t0 + int(now * args.rate * 1e9)
-                        if last_clock is None or bag_t > last_clock:
-                            publish_clock(bag_t)
-                            last_clock = bag_t
-                        next_tick += period
-                    time.sleep(min(off - now, max(0.0, next_tick - now), period))
-                if last_clock is None or t > last_clock:
-                    publish_clock(t)
-                    last_clock = t
-                pubs[topic].publish(raw)
-                sent += 1
-            if last_clock is None or bag.end_ns > last_clock:
-                publish_clock(bag.end_ns)
-            if not args.loop or stop:
-                break
+            missing = _wait_for_subscribers(pubs, args.wait_for_subscribers, stop, wake)
+            if missing and not stop:
+                print(f'player: error: no subscriber after {args.wait_for_subscribers:g} s '
+                      f'on {", ".join(missing)}', file=sys.stderr, flush=True)
+                return 1
+        sent = _replay(args, bag, messages, pubs, clock_pub, clock, stop, wake)
         for p in pubs.values():
             p.wait_for_all_acked(Duration(seconds=5))
         clock_pub.wait_for_all_acked(Duration(seconds=5))
@@ -166,8 +209,57 @@ def _play(args, ros_args, bag, topics, messages) -> int:
               flush=True)
         return 0
     finally:
+        executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _wait_for_subscribers(pubs, timeout_s, stop, wake) -> list:
+    """Topics still without a subscriber after ``timeout_s`` (wall), [] once all have."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        missing = sorted(t for t, p in pubs.items() if p.get_subscription_count() == 0)
+        left = deadline - time.monotonic()
+        if not missing or stop or left <= 0:
+            return missing
+        wake.wait(min(left, 0.02))
+
+
+def _replay(args, bag, messages, pubs, clock_pub, clock, stop, wake) -> int:
+    """Publish the messages at their bag times (see :class:`PlaybackClock`), /clock at
+    the cadence and before every message ahead of it; returns how many were sent."""
+    from rosgraph_msgs.msg import Clock
+    msg = Clock()
+    last = [None]
+
+    def publish_clock(t_ns):
+        if last[0] is None or t_ns > last[0]:
+            msg.clock.sec, msg.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+            clock_pub.publish(msg)
+            last[0] = t_ns
+    period = 1.0 / args.clock_hz
+    sent = 0
+    while True:
+        for t, topic, raw in messages:
+            while not stop:
+                wait = clock.wait_s(t)
+                if wait <= 0:
+                    break
+                if not clock.paused:
+                    publish_clock(clock.bag_ns())
+                wake.wait(min(wait, period))
+                wake.clear()
+            if stop:
+                break
+            publish_clock(t)
+            pubs[topic].publish(raw)
+            sent += 1
+        if not stop and not clock.paused:
+            publish_clock(bag.end_ns)
+        if not args.loop or stop:
+            return sent
+        clock.restart()
+        last[0] = None
 
 
 if __name__ == '__main__':

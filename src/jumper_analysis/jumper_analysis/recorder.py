@@ -34,19 +34,38 @@ import struct
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
-from jumper_description.ros_params import split_ros_args
+from jumper_description.ros_params import Param, ParameterError, declare_params, split_ros_args
 
 from . import bag_io
 from .bag_io import BagError, QosSpec
 
+PARAMS = (
+    Param('label', 'run', 'suffix of the bag directory name', read_only=True),
+    Param('output_dir', 'bags', 'directory that receives the bag', read_only=True),
+    Param('discovery_period_s', 0.2, 'wall period of topic discovery', low=0.01,
+          read_only=True),
+    Param('drain_quiet_s', 0.3, 'on stop: record until the topics are quiet this long',
+          low=0.0, read_only=True),
+    Param('drain_max_s', 1.0, 'on stop: record at most this long', low=0.0, read_only=True),
+    Param('queue_depth', 10000, 'KEEP_LAST depth of every subscription', low=1,
+          read_only=True),
+    Param('compression', 'none', "MCAP chunk compression ('zstd': rosbag2's storage "
+          'compression mode)', choices=bag_io.COMPRESSIONS, read_only=True),
+    Param('chunk_interval_s', 1.0, 'close an MCAP chunk at least this often (wall s; 0: '
+          'only at 1 MiB): what a SIGKILL can lose', low=0.0, read_only=True),
+    Param('split_duration_s', 0.0, 'start the next bag <bag>_partNNN after this much sim '
+          'time (0: never)', low=0.0, read_only=True),
+    Param('split_size_mb', 0.0, 'start the next bag after this many MB of file (0: never)',
+          low=0.0, read_only=True),
+)
 DESCRIPTION = ('Record /clock and every /jumper topic into <output_dir>/<UTC time>_<label>/ '
-               '(rosbag2 v9 MCAP). Parameters (--ros-args -p name:=value): label (run), '
-               'output_dir (bags), discovery_period_s (0.2), drain_quiet_s (0.3), '
-               'drain_max_s (1.0), '
-               'queue_depth (10000). Stop with SIGINT/SIGTERM or /jumper/recorder/stop.')
+               '(rosbag2 v9 MCAP). Parameters (--ros-args -p name:=value): ' +
+               '; '.join(f'{p.name} ({p.default!r}): {p.description}' for p in PARAMS) +
+               '. Stop with SIGINT/SIGTERM or /jumper/recorder/stop.')
 
 
 def bag_dir_name(label: str, now: datetime | None = None) -> str:
@@ -89,17 +108,50 @@ def offered_qos(infos) -> tuple[QosSpec, list]:
     return sub, profiles
 
 
-class BagThread(threading.Thread):
-    """Writes queued (topic, t_ns, raw) items; ('__add__', topic, (type, qos)) adds one."""
+@dataclass(frozen=True)
+class Split:
+    """When to start the next bag: after ``duration_ns`` of sim time or ``size_bytes`` of
+    file (0: never). The parts are ``<bag>``, ``<bag>_part001``, ... each a complete bag."""
+    duration_ns: int = 0
+    size_bytes: int = 0
 
-    def __init__(self, writer: bag_io.BagWriter, log):
+    def due(self, writer: bag_io.BagWriter, first_t: int | None, t: int) -> bool:
+        return bool((self.size_bytes and writer.bytes_written >= self.size_bytes) or
+                    (self.duration_ns and first_t is not None
+                     and t - first_t >= self.duration_ns))
+
+
+def part_path(base: Path, k: int) -> Path:
+    return base if k == 0 else base.with_name(f'{base.name}_part{k:03d}')
+
+
+class BagThread(threading.Thread):
+    """Writes queued (topic, t_ns, raw) items; ('__add__', topic, (type, qos)) adds one.
+    ``new_writer(path)`` makes the writer of each part (see :class:`Split`)."""
+
+    def __init__(self, new_writer, base: Path, log, split: Split = Split()):
         super().__init__(daemon=True, name='bag-writer')
-        self.writer, self.log = writer, log
+        self.new_writer, self.base, self.log, self.split = new_writer, base, log, split
+        self.paths = [base]
+        self.writer = new_writer(base)
         self.q: queue.SimpleQueue = queue.SimpleQueue()
         self.conns = {}
+        self.added = {}
+        self.totals: dict = {}
+        self.first_t = None
         self.dropped = 0
         self.error: str | None = None
         self.on_error = None
+
+    def _next_part(self, t):
+        for name, c in self.writer.close().items():
+            self.totals[name] = self.totals.get(name, 0) + c
+        path = part_path(self.base, len(self.paths))
+        self.writer = self.new_writer(path)
+        self.paths.append(path)
+        self.conns = {n: self.writer.add(n, ty, q) for n, (ty, q) in self.added.items()}
+        self.first_t = t
+        self.log.info(f'split: recording to {path}')
 
     def run(self):
         while True:
@@ -114,11 +166,17 @@ class BagThread(threading.Thread):
             try:
                 if topic == '__add__':
                     name, (msgtype, profiles) = t, payload
+                    self.added[name] = (msgtype, profiles)
                     self.conns[name] = self.writer.add(name, msgtype, profiles)
                 else:
+                    if self.split.due(self.writer, self.first_t, t):
+                        self._next_part(t)
+                    if self.first_t is None:
+                        self.first_t = t
                     self.writer.write(self.conns[topic], t, payload)
-            except OSError as exc:
-                self.error = f'{self.writer.path}: write failed: {exc.strerror or exc}'
+            except (OSError, BagError) as exc:
+                self.error = f'{self.writer.path}: write failed: {exc.strerror or exc}' \
+                    if isinstance(exc, OSError) else str(exc)
                 self.log.error(f'{self.error}; recording stopped, closing what was written')
                 try:
                     self.writer.close()
@@ -128,9 +186,13 @@ class BagThread(threading.Thread):
                     self.on_error()
 
     def finish(self) -> dict:
+        """Stop, close the bag; per-topic counts over all parts."""
         self.q.put(None)
         self.join()
-        return self.writer.close()
+        totals = dict(self.totals)
+        for name, c in self.writer.close().items():
+            totals[name] = totals.get(name, 0) + c
+        return totals
 
 
 def _make_node(rclpy_mod):
@@ -141,24 +203,22 @@ def _make_node(rclpy_mod):
     class RecorderNode(Node):
         def __init__(self):
             super().__init__('recorder', namespace='/jumper')
-            self.declare_parameter('label', 'run')
-            self.declare_parameter('output_dir', 'bags')
-            self.declare_parameter('discovery_period_s', 0.2)
-            self.declare_parameter('drain_quiet_s', 0.3)
-            self.declare_parameter('drain_max_s', 1.0)
-            self.declare_parameter('queue_depth', 10000)
-            gp = self.get_parameter
-            self.label = str(gp('label').value)
-            self.output_dir = Path(str(gp('output_dir').value)).expanduser()
-            self.drain_quiet_s = float(gp('drain_quiet_s').value)
-            self.drain_max_s = float(gp('drain_max_s').value)
-            self.depth = int(gp('queue_depth').value)
-            period = float(gp('discovery_period_s').value)
-            if period <= 0 or self.depth < 1 or self.drain_quiet_s < 0:
-                raise BagError('discovery_period_s and drain_quiet_s must be > 0 (>= 0), '
-                               'queue_depth >= 1')
+            p = declare_params(self, PARAMS)
+            self.label = p['label']
+            self.output_dir = Path(p['output_dir']).expanduser()
+            self.drain_quiet_s = p['drain_quiet_s']
+            self.drain_max_s = p['drain_max_s']
+            self.depth = p['queue_depth']
+            period = p['discovery_period_s']
             self.path = self.output_dir.resolve() / bag_dir_name(self.label)
-            self.bag = BagThread(bag_io.BagWriter(self.path), self.get_logger())
+            compression, interval = p['compression'], p['chunk_interval_s']
+
+            def new_writer(path):
+                return bag_io.BagWriter(path, compression=compression,
+                                        chunk_interval_s=interval)
+            split = Split(duration_ns=round(p['split_duration_s'] * 1e9),
+                          size_bytes=round(p['split_size_mb'] * 1e6))
+            self.bag = BagThread(new_writer, self.path, self.get_logger(), split)
             self.bag.on_error = self.request_stop
             self.bag.start()
             self.stop_requested = threading.Event()
@@ -254,7 +314,8 @@ def _make_node(rclpy_mod):
             if self.bag.error:
                 print(f'recorder: error: {self.bag.error} (bag closed with '
                       f'{sum(counts.values())} messages)', file=sys.stderr, flush=True)
-            print(f'bag: {self.path}', flush=True)
+            for path in self.bag.paths:
+                print(f'bag: {path}', flush=True)
             return 1 if self.bag.error else 0
 
     return RecorderNode
@@ -297,7 +358,7 @@ def main(argv=None) -> int:
     try:
         try:
             node = _make_node(rclpy)()
-        except BagError as exc:
+        except (BagError, ParameterError) as exc:
             print(f'recorder: error: {exc}', file=sys.stderr, flush=True)
             return 2
         for sig in (signal.SIGINT, signal.SIGTERM):

@@ -256,10 +256,33 @@ def test_player_refuses_bad_bags_and_unknown_topics(bag, capsys):
     assert 'disagree' in capsys.readouterr().err
 
 
-def test_player_schedule_and_default_topics():
+def test_player_clock_rate_pause_resume_and_default_topics():
+    """PlaybackClock on a fake wall clock: bag time runs at the rate, stands still while
+    paused (resume continues from there), rate 0 makes everything due at once."""
     from jumper_analysis import player
-    assert player.schedule([10**9, 2 * 10**9, 4 * 10**9], 2.0, 10**9) == [0.0, 0.5, 1.5]
-    assert player.schedule([5, 6], 0.0, 5) == [0.0, 0.0]
+    wall = [100.0]
+    c = player.PlaybackClock(10**9, 2.0, now=lambda: wall[0])
+    wall[0] += 0.5
+    assert c.bag_ns() == 2 * 10**9 and c.wait_s(4 * 10**9) == pytest.approx(1.0)
+    assert c.pause() and not c.pause()
+    wall[0] += 7.0                                    # paused: bag time stands still
+    assert c.bag_ns() == 2 * 10**9 and c.wait_s(4 * 10**9) == math.inf
+    assert c.resume() and not c.resume()
+    wall[0] += 0.25
+    assert c.bag_ns() == int(2.5 * 10**9)
+    c.restart()
+    assert c.bag_ns() == 10**9
+    paused = player.PlaybackClock(0, 1.0, paused=True, now=lambda: wall[0])
+    assert paused.paused and paused.wait_s(1) == math.inf
+    assert player.PlaybackClock(5, 0.0, now=lambda: wall[0]).wait_s(10**12) == 0.0
     recorded = ['/clock', '/jumper/kinematics', '/jumper/jump', '/jumper/contact_force',
                 '/jumper/contact_force_eq15', '/jumper/phase']
     assert player.default_topics(recorded) == ['/jumper/kinematics', '/jumper/phase']
+
+
+def test_player_refuses_an_offset_past_the_end(bag, capsys):
+    from jumper_analysis import player
+    path, _, _ = bag
+    assert player.main([str(path), '--start-offset', '99']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'past the end' in err
