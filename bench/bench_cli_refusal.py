@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """How fast describe, report and sweep refuse a bad command line (goal: <= 1 s each), and the
-peak memory of refusing an alias bomb. Runs the installed executables (make build) when they
-exist, else ``python -m``; prints best and median wall time of 5 runs and the child's peak
-RSS. For scale it also times a bare interpreter and importing the numeric stack (what every
-refusal paid on top before the CLIs validated first: 3-13 s on a busy machine).
+memory of refusing an alias bomb. Runs the installed executables (make build) when they exist,
+else ``python -m``. Prints, over 5 runs: best and median wall time, the least CPU time
+(user + sys, about the wall time on an idle machine whatever the load) and the peak RSS.
+For scale: a bare interpreter, and importing the numeric stack, which every refusal paid on
+top before the CLIs validated first (3-13 s on a busy machine).
 """
 from __future__ import annotations
 
@@ -30,15 +31,15 @@ def command(pkg: str, exe: str, module: str) -> list[str]:
     return [str(installed)] if installed.is_file() else [sys.executable, '-m', module]
 
 
-def run_once(argv: list[str], env) -> tuple[float, int, float]:
-    """(wall s, exit code, peak RSS MiB) of one run."""
+def run_once(argv: list[str], env) -> tuple[float, int, float, float]:
+    """(wall s, exit code, peak RSS MiB, CPU s) of one run."""
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             env=env)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
-    return wall, proc.returncode, usage.ru_maxrss / 1024.0
+    return wall, proc.returncode, usage.ru_maxrss / 1024.0, usage.ru_utime + usage.ru_stime
 
 
 def measure(label: str, argv: list[str], env, expect_rc: int | None = 2):
@@ -46,11 +47,12 @@ def measure(label: str, argv: list[str], env, expect_rc: int | None = 2):
     walls = [r[0] for r in runs]
     codes = {r[1] for r in runs}
     rss = max(r[2] for r in runs)
+    cpu = min(r[3] for r in runs)
     flag = '' if expect_rc is None or codes == {expect_rc} else f'  UNEXPECTED exit {codes}'
     goal = '' if expect_rc is None else ('  (goal <= 1 s: met)' if min(walls) <= GOAL_S
                                          else '  (goal <= 1 s: MISSED)')
-    print(f'{label:<44} best {min(walls):6.3f} s  median {statistics.median(walls):6.3f} s  '
-          f'peak RSS {rss:6.1f} MiB  exit {sorted(codes)}{goal}{flag}')
+    print(f'{label:<42} best {min(walls):6.3f} s  median {statistics.median(walls):6.3f} s  '
+          f'CPU {cpu:5.3f} s  RSS {rss:5.1f} MiB  exit {sorted(codes)}{goal}{flag}')
 
 
 def main():
