@@ -4,11 +4,28 @@ from __future__ import annotations
 import pytest
 
 from jumper_analysis import beam_report
-from jumper_analysis.jump_metrics import jump_metrics
 from jumper_description import load_description
 from jumper_sim_node.beam import simulate_beam_snap
 
 D = load_description()
+
+
+def assert_figure(path, min_size=(400, 300)):
+    """A real plot: a PNG that Pillow decodes, at least ``min_size`` pixels, with ink
+    (pixels away from the background colour) in the middle 40 % x 40 % of the image, where
+    only data is drawn: matplotlib's empty axes has none there (measured 0 %), a single
+    diagonal line 1.7 %, the report's figures 2.5-10 %."""
+    import numpy as np
+    from PIL import Image
+    with Image.open(path) as im:
+        assert im.format == 'PNG', path
+        assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1], (path, im.size)
+        a = np.asarray(im.convert('RGB')).astype(int)
+    h, w, _ = a.shape
+    ink = np.any(np.abs(a - a[0, 0]) > 30, axis=2)
+    assert 0.01 < ink.mean() < 0.6, (path, ink.mean())
+    middle = ink[int(0.3 * h):int(0.7 * h), int(0.3 * w):int(0.7 * w)]
+    assert middle.mean() > 0.005, (path, middle.mean())
 KEYS = {'name', 'case', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
         'transition_time_s', 'paper_vertical_ke_j', 'paper_jump_height_m',
         'paper_transition_time_s', 'paper_simplified_fea', 'paper_full_fea'}
@@ -40,15 +57,38 @@ def test_rows_cover_both_models_and_cases(rows):
         assert by[(name, 'with')]['transition_time_s'] > by[(name, 'without')]['transition_time_s']
 
 
-def test_rows_are_jump_metrics_of_the_simulation(rows):
-    j = jump_metrics(simulate_beam_snap(D, 'with').trajectory)
-    r = rows[1]
-    assert r['vertical_ke_j'] == pytest.approx(j.vertical_ke_j, rel=1e-12)
-    assert r['transition_time_s'] == pytest.approx(j.transition_time_s, rel=1e-12)
+@pytest.mark.parametrize('index', range(4))
+def test_rows_agree_with_the_beam_integrators_own_liftoff(rows, index):
+    """Independent of jump_metrics (which finds liftoff as the zero of the momentum-balance
+    force on the sampled trajectory): the beam integrator locates liftoff as the zero of
+    the foot's Lagrange multiplier (the constraint force itself). Both are the same
+    physical instant, so they agree within the two integrator steps around liftoff (measured
+    2.4-4.2 us for steps of 24-64 us). The vertical KE of the lumped-mass rows lies between
+    Eq. 16 computed from the corner velocities, m (v_b^2 + v_t^2), at the two samples that
+    bracket the liftoff (the row interpolates within that step), not from the
+    trajectory's ke_vertical series."""
+    import numpy as np
+    r = rows[index]
+    mass_model = r['model'].split('-', 1)[1]
+    res = simulate_beam_snap(D, r['case'], mass_model=mass_model)
+    t = np.asarray(res.trajectory.t) - res.trajectory.release_time
+    t_lift = r['transition_time_s']
+    i = int(np.searchsorted(t, t_lift))
+    step = max(t[min(i + 1, len(t) - 1)] - t[i - 1], 1e-12)
+    assert abs(t_lift - res.reaction_liftoff_time) <= step, (t_lift, res, step)
+    assert r['steps'] == res.steps
+    if mass_model == 'simplified':
+        tr = res.trajectory
+        ke = tr.corner_mass * (np.asarray(tr.v_bottom) ** 2 + np.asarray(tr.v_top) ** 2)
+        j = int(np.searchsorted(t, t_lift, 'right'))     # samples j-1, j bracket liftoff
+        lo, hi = sorted((ke[j - 1], ke[j]))
+        assert t[j - 1] <= t_lift <= t[j]
+        assert lo * (1 - 1e-12) <= r['vertical_ke_j'] <= hi * (1 + 1e-12), (lo, hi, r)
 
 
 def test_figures_are_written(tmp_path, rows):
     paths = beam_report.figures(D, tmp_path)
     assert len(paths) == 2
     for p in paths:
-        assert p.suffix == '.png' and p.stat().st_size > 10_000
+        assert p.suffix == '.png'
+        assert_figure(p)

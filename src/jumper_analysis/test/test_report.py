@@ -8,6 +8,24 @@ from jumper_analysis import report
 KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
 
 
+def assert_figure(path, min_size=(400, 300)):
+    """A real plot: a PNG that Pillow decodes, at least ``min_size`` pixels, with ink
+    (pixels away from the background colour) in the middle 40 % x 40 % of the image, where
+    only data is drawn: matplotlib's empty axes has none there (measured 0 %), a single
+    diagonal line 1.7 %, the report's figures 2.5-10 %."""
+    import numpy as np
+    from PIL import Image
+    with Image.open(path) as im:
+        assert im.format == 'PNG', path
+        assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1], (path, im.size)
+        a = np.asarray(im.convert('RGB')).astype(int)
+    h, w, _ = a.shape
+    ink = np.any(np.abs(a - a[0, 0]) > 30, axis=2)
+    assert 0.01 < ink.mean() < 0.6, (path, ink.mean())
+    middle = ink[int(0.3 * h):int(0.7 * h), int(0.3 * w):int(0.7 * w)]
+    assert middle.mean() > 0.005, (path, middle.mean())
+
+
 @pytest.fixture(scope='module')
 def rep_json(tmp_path_factory):
     out = tmp_path_factory.mktemp('report')
@@ -33,12 +51,19 @@ def test_json_rows_and_keys(rep_json):
     assert pt['with']['jump_height_eq17_m'] == pytest.approx(0.319, rel=0.02)
     assert pt['without']['transition_time_s'] is None
     an = rows['analytic model']['cases']
-    # the paper's analytic model: 6.1 ms / 7.2 ms, 0.254 m / 0.146 m (stated tolerances:
-    # 5 % on times, 15 % on heights; the README discusses the differences)
-    assert an['without']['transition_time_s'] == pytest.approx(0.0061, rel=0.05)
-    assert an['with']['transition_time_s'] == pytest.approx(0.0072, rel=0.05)
-    assert an['without']['jump_height_eq17_m'] == pytest.approx(0.254, rel=0.15)
-    assert an['with']['jump_height_eq17_m'] == pytest.approx(0.146, rel=0.15)
+    # the paper's analytic model: 6.1 ms / 7.2 ms, 0.254 m / 0.146 m. The model's own
+    # values are checked against an independent solution of Eq. 4 below
+    # (test_analytic_rows_equal_the_energy_quadrature_of_eq4); against the paper, the
+    # documented differences (README Table 1: +2.7 % / +11.2 % on s Eq. 17, +3.0 % / +11.5 %
+    # on KE, -1.0 % / -2.8 % on t) hold to the README's printed 0.1 %: a change of the
+    # gap is a change of the model, not noise.
+    gaps = {('without', 'jump_height_eq17_m'): 0.027, ('with', 'jump_height_eq17_m'): 0.112,
+            ('without', 'vertical_ke_j'): 0.030, ('with', 'vertical_ke_j'): 0.115,
+            ('without', 'transition_time_s'): -0.010, ('with', 'transition_time_s'): -0.028}
+    for (case, key), gap in gaps.items():
+        rel = an[case]['rel_diff'][key]
+        assert rel == pytest.approx(an[case][key] / an[case]['paper'][key] - 1.0, rel=1e-12)
+        assert abs(rel - gap) <= 0.0005 + 1e-12, (case, key, rel, gap)
     # reset actuation makes the jump lower and the snap slower
     assert an['with']['jump_height_eq17_m'] < an['without']['jump_height_eq17_m']
     assert an['with']['transition_time_s'] > an['without']['transition_time_s']
@@ -51,6 +76,73 @@ def test_json_rows_and_keys(rep_json):
     assert rep['reset']['consistent']['possible']
     assert rep['reset']['consistent']['min_margin_n'] > 0
     assert rep['one_tape_bent']['passes']
+
+
+def _eq4_reference(case):
+    """The paper's analytic model (Eq. 4: 1-DOF, gravity 0, F1 slack, release at rest from
+    the snap start angle) solved without time stepping: energy conservation gives
+    theta_dot(theta) = sqrt(2 (V(theta0) - V(theta)) / A(theta)), the ground force per
+    foot lam = m ((xb' + xt') theta_ddot + (xb'' + xt'') theta_dot^2) locates liftoff
+    (Brent), and t = integral of dtheta / theta_dot (substitution theta = theta0 + u^2 for
+    the 1/sqrt start). Returns (t, vertical KE, s Eq. 17, s com)."""
+    import math
+
+    import numpy as np
+    from scipy.integrate import quad
+    from scipy.optimize import brentq
+
+    from jumper_description.description import load_description
+    from jumper_sim_node.prb_dynamics import (PrbParameters, generalized_force,
+                                              potential_energy)
+    from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
+    d = load_description()
+    p = PrbParameters.from_description(d, case=case, gravity=0.0)
+    geo, m, th0 = p.geometry, p.geometry.m, d.snap.start_angle
+
+    def pot(th):
+        return float(potential_energy(p, th, 0.0, 0.0, 0.0, f1_active=False))
+
+    v0 = pot(th0)
+
+    def rate(th):
+        a_mass, _ = generalized_mass(geo, kinematics(geo, th))
+        return math.sqrt(max(2.0 * (v0 - pot(th)) / a_mass, 0.0))
+
+    def lam(th):
+        k = kinematics(geo, th)
+        a_mass, b_mass = generalized_mass(geo, k)
+        w = rate(th)
+        q = float(generalized_force(p, k, w, 0.0, 0.0, f1_active=False))
+        thdd = (q - b_mass * w * w) / a_mass
+        return m * ((k.xb_d + k.xt_d) * thdd + (k.xb_dd + k.xt_dd) * w * w)
+
+    grid = th0 + np.linspace(0.0, math.radians(30.0), 3001)
+    vals = [lam(th) for th in grid]
+    i = next(i for i in range(len(vals) - 1) if vals[i] > 0.0 >= vals[i + 1])
+    th_l = brentq(lam, grid[i], grid[i + 1], xtol=1e-15, rtol=1e-15)
+    k = kinematics(geo, th_l)
+    w = rate(th_l)
+    ke = m * ((k.xb_d * w) ** 2 + (k.xt_d * w) ** 2)     # four corners, Eq. 16
+    v_com = 0.5 * (k.xb_d + k.xt_d) * w
+    g = d.environment.gravity
+    t = quad(lambda u: 2.0 * u / rate(th0 + u * u), 0.0, math.sqrt(th_l - th0),
+             epsabs=0.0, epsrel=1e-13, limit=200)[0]
+    return t, ke, ke / (4.0 * m * g), v_com ** 2 / (2.0 * g)
+
+
+@pytest.mark.parametrize('case', ['with', 'without'])
+def test_analytic_rows_equal_the_energy_quadrature_of_eq4(rep_json, case):
+    """The report's 'analytic model' row (RK4 at dt = 50 us, liftoff located in the step)
+    against the time-step-free solution of the same equations. Tolerance 1e-8 relative:
+    100 x the RK4 error at 50 us measured against DOP853 at rtol 1e-12 (README: 5e-11 in
+    t, 9e-11 in KE); the quadratures run at 1e-13. Measured agreement: 4e-11 to 9e-11."""
+    rep, _ = rep_json
+    row = {r['row']: r for r in rep['rows']}['analytic model']['cases'][case]
+    t, ke, s17, s_com = _eq4_reference(case)
+    assert row['transition_time_s'] == pytest.approx(t, rel=1e-8)
+    assert row['vertical_ke_j'] == pytest.approx(ke, rel=1e-8)
+    assert row['jump_height_eq17_m'] == pytest.approx(s17, rel=1e-8)
+    assert row['jump_height_com_m'] == pytest.approx(s_com, rel=1e-8)
 
 
 def test_beam_rows_in_the_report(rep_json):
@@ -78,8 +170,7 @@ def test_figures_written(rep_json):
     assert {'fig1a_moment_rotation.png', 'fig5a_contact_force.png', 'fig8_reset.png',
             'beam_fig5b_contact_force.png', 'beam_fig6_liftoff_shapes.png'} <= names
     for p in rep['figures']:
-        with open(p, 'rb') as fh:
-            assert fh.read(8) == b'\x89PNG\r\n\x1a\n'
+        assert_figure(p)
 
 
 def test_text_table(capsys, tmp_path):
@@ -109,4 +200,4 @@ def test_full_cycle_plot_from_a_trajectory(tmp_path):
     traj = prb_snap.simulate_snap(load_description(), 'with', gravity=9.81,
                                   sample_rate_hz=5000.0).trajectory
     path = plots.full_cycle(tmp_path / 'cycle.png', traj)
-    assert open(path, 'rb').read(4) == b'\x89PNG'
+    assert_figure(path)

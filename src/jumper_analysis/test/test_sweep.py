@@ -12,6 +12,24 @@ from jumper_description.description import load_description
 from jumper_sim_node import prb_snap
 
 
+def assert_figure(path, min_size=(400, 300)):
+    """A real plot: a PNG that Pillow decodes, at least ``min_size`` pixels, with ink
+    (pixels away from the background colour) in the middle 40 % x 40 % of the image, where
+    only data is drawn: matplotlib's empty axes has none there (measured 0 %), a single
+    diagonal line 1.7 %, the report's figures 2.5-10 %."""
+    import numpy as np
+    from PIL import Image
+    with Image.open(path) as im:
+        assert im.format == 'PNG', path
+        assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1], (path, im.size)
+        a = np.asarray(im.convert('RGB')).astype(int)
+    h, w, _ = a.shape
+    ink = np.any(np.abs(a - a[0, 0]) > 30, axis=2)
+    assert 0.01 < ink.mean() < 0.6, (path, ink.mean())
+    middle = ink[int(0.3 * h):int(0.7 * h), int(0.3 * w):int(0.7 * w)]
+    assert middle.mean() > 0.005, (path, middle.mean())
+
+
 @pytest.fixture(scope='module')
 def desc():
     return load_description()
@@ -55,7 +73,7 @@ def test_cli_writes_csv_and_png(tmp_path, capsys):
     assert rc == 0
     rows = list(csv.DictReader(open(tmp_path / 'sweep.csv')))
     assert len(rows) == 6 and 'reason' in rows[0] and 'reset_min_margin_n' in rows[0]
-    assert (tmp_path / 'sweep_height.png').read_bytes()[:4] == b'\x89PNG'
+    assert_figure(tmp_path / 'sweep_height.png')
     cap = capsys.readouterr()
     assert '6 designs' in cap.out and '6/6' in cap.err
 
