@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import subprocess
 
 import numpy as np
 import pytest
@@ -100,6 +102,9 @@ def _record(tmp_path, stop_with):
         if stop_with == 'service':
             assert probe.trigger('/jumper/recorder/stop').success
             rc = rec.popen.wait(timeout=30)
+        elif stop_with == 'sigterm':
+            os.killpg(rec.pid, signal.SIGTERM)
+            rc = rec.popen.wait(timeout=30)
         else:
             rc = g.stop('recorder', timeout=30)
         text = rec.log_path.read_text()
@@ -110,7 +115,7 @@ def _record(tmp_path, stop_with):
     return bags[0], bag_io
 
 
-@pytest.mark.parametrize('stop_with', ['service', 'sigint'])
+@pytest.mark.parametrize('stop_with', ['service', 'sigint', 'sigterm'])
 def test_recorder_counts_both_readers(installed, dds, tmp_path, stop_with):
     path, bag_io = _record(tmp_path, stop_with)
     bag = bag_io.open_bag(path)
@@ -161,6 +166,8 @@ def test_player_replays_counts_and_clock(installed, dds, tmp_path):
             '/jumper/kinematics': probe.collect('/jumper/kinematics', Float64MultiArray, 1000),
             '/jumper/joint_states': probe.collect('/jumper/joint_states', JointState, 1000),
             '/jumper/phase': probe.collect('/jumper/phase', String, latched),
+            # every replayed topic needs a subscriber: --wait-for-subscribers fails else
+            '/jumper/sim/info': probe.collect('/jumper/sim/info', String, latched),
         }
         pl = Proc('player', [str(executable('jumper_analysis', 'player')), str(path),
                              '--rate', '1', '--wait-for-subscribers', '3'],
@@ -230,3 +237,157 @@ def test_demo_recording_hook(installed, dds, tmp_path, capsys):
         run()
         assert g.stop('recorder', timeout=30) == 0
     assert bag_io.open_bag(path).counts == EXPECTED
+
+
+# ---------------------------------------------------------------- killed recorder, player
+
+def _snap_stream(probe):
+    """Publishers of the paper snap as the simulator streams it (latched /jumper/sim/info,
+    /clock and 10-row /jumper/kinematics), and the Trajectory they carry."""
+    from jumper_description.description import load_description
+    from jumper_sim_node.prb_snap import simulate_snap
+    from jumper_sim_node.trajectory import STREAM_FIELDS
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from rosgraph_msgs.msg import Clock
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+    desc = load_description()
+    traj = simulate_snap(desc, 'with', gravity=desc.environment.gravity,
+                         sample_rate_hz=20000.0).trajectory
+    node = probe.node
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    pubs = {'info': node.create_publisher(String, '/jumper/sim/info', latched),
+            'clock': node.create_publisher(Clock, '/clock', 100),
+            'kin': node.create_publisher(Float64MultiArray, '/jumper/kinematics', 1000)}
+    pubs['info'].publish(String(data=json.dumps({
+        'model': 'prb', 'case': 'with', 'release_time_s': 0.0,
+        'gravity_m_s2': desc.environment.gravity, 'total_mass_kg': desc.masses.total,
+        'corner_mass_kg': desc.masses.lumped, 'eq15_factor': desc.eq15_factor})))
+    rows = traj.stream_rows()
+    m = len(STREAM_FIELDS)
+
+    def run():
+        from rclpy.duration import Duration
+        for i in range(0, len(rows), 10):
+            block = rows[i:i + 10]
+            c = Clock()
+            c.clock.sec, c.clock.nanosec = divmod(round(block[-1, 0] * 1e9), 10**9)
+            pubs['clock'].publish(c)
+            msg = Float64MultiArray()
+            msg.layout.dim = [MultiArrayDimension(label='sample', size=len(block),
+                                                  stride=len(block) * m),
+                              MultiArrayDimension(label=','.join(STREAM_FIELDS), size=m,
+                                                  stride=m)]
+            msg.data = block.reshape(-1).tolist()
+            pubs['kin'].publish(msg)
+        for p in pubs.values():
+            assert p.wait_for_all_acked(Duration(seconds=10))
+        return -(-len(rows) // 10)
+    return pubs, run, traj
+
+
+def _installed(exe, *args, timeout=120):
+    p = subprocess.run([str(executable('jumper_analysis', exe)), *map(str, args)],
+                       capture_output=True, text=True, timeout=timeout, check=False)
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path):
+    """SIGKILL mid-run (the publisher still up): no metadata.yaml, analyze_bag refuses;
+    bag_info --recover rebuilds the bag from the closed chunks with one line on the loss;
+    analyze_bag then gives the snap's jump as the analysis core does on the same rows."""
+    from jumper_analysis import bag_io, mcap_scan
+    from jumper_analysis.jump_metrics import jump_metrics
+    out = tmp_path / 'bags'
+    with Graph(tmp_path / 'logs') as g, Probe('pub_kill') as probe:
+        pubs, run, traj = _snap_stream(probe)
+        rec = g.start('recorder', {'output_dir': str(out), 'label': 'killed',
+                                   'chunk_interval_s': 0.05},
+                      package='jumper_analysis', exe='recorder')
+        probe.wait_for(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())
+                       or not rec.alive(), 30, 'the recorder to subscribe')
+        n_kin = run()
+        bag = next(out.iterdir())
+        mcap = bag / f'{bag.name}.mcap'
+
+        def on_disk():     # kinematics messages in the chunks the recorder closed
+            if not mcap.is_file():
+                return 0
+            s = mcap_scan.scan(mcap, strict=False)
+            return s.counts.get(bag_io.KINEMATICS_TOPIC, 0) >= n_kin
+        probe.wait_for(lambda: on_disk() or not rec.alive(), 30,
+                       'the recorder to close a chunk with every snap message')
+        assert rec.alive(), rec.output()
+        os.killpg(rec.pid, signal.SIGKILL)
+        assert rec.popen.wait(timeout=30) == -signal.SIGKILL
+    assert not (bag / 'metadata.yaml').exists()
+    rc, _o, err = _installed('analyze_bag', bag)
+    assert rc == 2 and 'metadata.yaml' in err
+    rc, o, err = _installed('bag_info', '--recover', bag)
+    assert rc == 0, err
+    lines = o.strip().splitlines()
+    assert len(lines) == 1 and 'recovered' in lines[0] and 'lost' in lines[0]
+    counts = bag_io.open_bag(bag).counts
+    assert counts[bag_io.KINEMATICS_TOPIC] >= n_kin and counts['/jumper/sim/info'] == 1
+    assert bag_io.mcap_counts(bag) == counts
+    rc, o, err = _installed('analyze_bag', bag, '--json')
+    assert rc == 0, err
+    got = json.loads(o)['result']
+    ref = jump_metrics(traj).as_dict()
+    for k in ('liftoff_time_s', 'vertical_ke_j', 'jump_height_eq17_m'):
+        assert got[k] == pytest.approx(ref[k], rel=1e-12)
+
+
+def _small_bag(tmp_path):
+    from jumper_analysis import bag_io
+    from jumper_description.description import load_description
+    from jumper_sim_node.prb_snap import simulate_snap
+    desc = load_description()
+    traj = simulate_snap(desc, 'with', sample_rate_hz=20000.0).trajectory
+    path = tmp_path / 'small'
+    counts = bag_io.write_trajectory_bag(path, traj, {'model': 'prb'}, rows_per_msg=10)
+    return path, counts, bag_io.open_bag(path)
+
+
+def test_player_wait_for_subscribers_times_out_with_one_line(installed, dds, tmp_path):
+    path, _counts, _bag = _small_bag(tmp_path)
+    with Graph(tmp_path / 'logs') as g:
+        pl = Proc('player', [str(executable('jumper_analysis', 'player')), str(path),
+                             '--wait-for-subscribers', '0.5'], g.log_dir / 'player.log')
+        g.procs['player'] = pl
+        rc = pl.popen.wait(timeout=60)
+        text = pl.output()
+    assert rc == 1, text
+    err = [ln for ln in text.splitlines() if 'error' in ln]
+    assert len(err) == 1 and 'no subscriber after 0.5 s' in err[0], text
+    assert 'replayed' not in text
+
+
+def test_player_start_paused_resume_and_offset(installed, dds, tmp_path):
+    """--start-paused publishes nothing until /jumper/player/resume; --start-offset skips
+    the messages before it; pause/resume answer like rosbag2's."""
+    from std_msgs.msg import Float64MultiArray
+    path, counts, bag = _small_bag(tmp_path)
+    times = [t for t, _raw in
+             bag_io_kept(path, '/jumper/kinematics')]
+    offset_ns = times[len(times) // 2] - bag.start_ns
+    with Graph(tmp_path / 'logs') as g, Probe('sink_pause') as probe:
+        got = probe.collect('/jumper/kinematics', Float64MultiArray, 1000)
+        pl = Proc('player', [str(executable('jumper_analysis', 'player')), str(path),
+                             '--rate', '0', '--start-paused', '--topics', '/jumper/kinematics',
+                             '--start-offset', f'{offset_ns * 1e-9:.9f}',
+                             '--wait-for-subscribers', '10'], g.log_dir / 'player.log')
+        g.procs['player'] = pl
+        first = probe.trigger('/jumper/player/pause', timeout=30)
+        assert not first.success and 'already' in first.message      # it starts paused
+        assert got == [] and pl.alive()
+        assert probe.trigger('/jumper/player/resume').success
+        rc = pl.popen.wait(timeout=60)
+        assert rc == 0, pl.output()
+        expected = sum(1 for t in times if t >= bag.start_ns + offset_ns)
+        probe.wait_for(lambda: len(got) >= expected, 10, 'the replayed messages')
+    assert len(got) == expected < counts['/jumper/kinematics']
+
+
+def bag_io_kept(path, topic):
+    from jumper_analysis import bag_io
+    return bag_io.open_bag(path, keep=[topic]).messages[topic]

@@ -204,9 +204,20 @@ class BagWriter:
             if self._chunk_opened is None:
                 self._chunk_opened = time.monotonic()
             self._writer.write(conn, int(t_ns), bytes(raw))
-            if self.chunk_interval_s > 0 and self._chunk_opened is not None and \
-                    time.monotonic() - self._chunk_opened >= self.chunk_interval_s:
-                self._storage.close_chunk()
+        except OSError as exc:
+            self.failed = exc
+            raise
+        self.tick()
+
+    def tick(self) -> None:
+        """Close the pending chunk once it is ``chunk_interval_s`` old (call it also when
+        idle: a quiet topic's last messages then reach the disk too)."""
+        if self.failed is not None or self.closed or self.chunk_interval_s <= 0 \
+                or self._chunk_opened is None \
+                or time.monotonic() - self._chunk_opened < self.chunk_interval_s:
+            return
+        try:
+            self._storage.close_chunk()
         except OSError as exc:
             self.failed = exc
             raise

@@ -209,7 +209,8 @@ def _play(args, ros_args, bag, topics, messages, start_ns) -> int:
               flush=True)
         return 0
     finally:
-        executor.shutdown(timeout_sec=1.0)
+        executor.shutdown(timeout_sec=2.0)
+        spinner.join(timeout=2.0)         # spin has returned: no thread left in rclpy
         node.destroy_node()
         rclpy.try_shutdown()
 

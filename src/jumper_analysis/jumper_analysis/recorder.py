@@ -155,16 +155,22 @@ class BagThread(threading.Thread):
 
     def run(self):
         while True:
-            item = self.q.get()
+            interval = self.writer.chunk_interval_s
+            try:
+                item = self.q.get(timeout=0.5 * interval if interval > 0 else None)
+            except queue.Empty:
+                item = ('__tick__', None, None)
             if item is None:
                 break
             topic, t, payload = item
             if self.error is not None:
-                if topic != '__add__':
+                if topic not in ('__add__', '__tick__'):
                     self.dropped += 1
                 continue
             try:
-                if topic == '__add__':
+                if topic == '__tick__':
+                    self.writer.tick()
+                elif topic == '__add__':
                     name, (msgtype, profiles) = t, payload
                     self.added[name] = (msgtype, profiles)
                     self.conns[name] = self.writer.add(name, msgtype, profiles)
