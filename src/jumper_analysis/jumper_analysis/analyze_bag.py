@@ -154,8 +154,14 @@ def write_plots(bag, out_dir, traj) -> list[str]:
         pos = np.array([np.resize(np.asarray(m.position, dtype=float), len(names))
                         for _, m in js])
         for i, n in enumerate(names):
-            ax.plot(_t(js) * 1e3, np.degrees(pos[:, i]), label=n)
-        ax.legend(fontsize=7)
+            if n == 'base_z':             # a height, not a rotation: its own axis (mm)
+                ax2 = ax.twinx()
+                ax2.plot(_t(js) * 1e3, pos[:, i] * 1e3, 'k--', lw=0.8, label=n)
+                ax2.set_ylabel('base_z, foot height (mm)')
+                ax2.legend(fontsize=7, loc='lower right')
+            else:
+                ax.plot(_t(js) * 1e3, np.degrees(pos[:, i]), label=n)
+        ax.legend(fontsize=7, loc='upper left')
     else:
         ax.text(0.5, 0.5, 'no /jumper/joint_states in this bag', ha='center',
                 transform=ax.transAxes)

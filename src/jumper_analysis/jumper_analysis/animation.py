@@ -112,8 +112,9 @@ class Timeline:
     def key_instants(self) -> list:
         """[(label, t)] of S1, onset, mid-snap, liftoff, apex, S2 that the bag covers."""
         out = []
-        if self.onset > self.start:
-            out.append(('S1', max(self.start, self.onset - 1e-3)))
+        if self.onset > self.start:          # the rest before the snap (first S1 seen)
+            s1 = [te for te, p in self.events if p == 'S1' and self.start <= te < self.onset]
+            out.append(('S1', s1[0] if s1 else self.start))
         out += [('onset', self.onset), ('mid-snap', 0.5 * (self.onset + self.liftoff)),
                 ('liftoff', self.liftoff)]
         if self.apex is not None:
@@ -277,7 +278,7 @@ def write_animation(out_dir, traj, desc, liftoff: float, bag) -> list[str]:
     for ax, (name, t) in zip(axs[0], keys, strict=True):
         i = dr.row(t)
         dr.update(dr.setup(ax, lims), t,
-                  title=f'{name}\nt = {dr.t[i] * 1e3:.2f} ms, {tl.phase_at(t)}')
+                  title=f'{name}\nt = {dr.t[i] * 1e3:.2f} ms\n{tl.phase_at(t)}')
     axs[0][0].set_ylabel('height (mm)')
     fig.suptitle(f'Shapes at key instants ({label}); F1/F2 teal cold, red hot',
                  fontsize=9)
