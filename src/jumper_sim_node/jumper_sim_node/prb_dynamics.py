@@ -19,13 +19,17 @@ is the vertical momentum balance. In flight lam = 0 and both equations are solve
 n2 = F2 springs per half (default 1; the paper prints 2), s1 = share of F1 per half (0.5).
 Actuator forces come from jumper_actuation.niti (the one implementation of Eqs. 1-2).
 
-:class:`ScalarPrb` is the same set of functions for one state in plain floats (``math``, no
-numpy): the fast path of every hot loop, held equal to the vectorised functions by the tests.
+:func:`q_terms`, :func:`contact_terms` and :func:`flight_terms` are these equations, written
+once on plain arithmetic (with prb_kinematics.kinematic_terms and mass_terms): the
+vectorised functions below evaluate them on numpy arrays (designs, time series),
+:class:`ScalarPrb` on one state in plain floats (``math``, no numpy: the fast path of every
+hot loop). Only the constitutive laws have two evaluations, each from the same data: the
+tape law's points (TapeLaw.moment_at / ScalarPrb.tape_moment) and jumper_actuation.niti's
+array and scalar forms of Eqs. 1-2; the tests hold them equal.
 """
 from __future__ import annotations
 
 import bisect
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -34,7 +38,8 @@ import numpy as np
 from jumper_actuation import niti
 from jumper_description.description import Description, NitiSpring, TapeLaw
 
-from .prb_kinematics import Geometry, Kinematics, generalized_mass, kinematics, leaf_energy
+from .prb_kinematics import (FLOAT_OPS, Geometry, Kinematics, generalized_mass, kinematic_terms,
+                             kinematics, leaf_energy, mass_terms)
 
 
 @dataclass(frozen=True)
@@ -78,46 +83,71 @@ def actuator_energy(p: PrbParameters, x, xi):
     return niti.energy(p.niti, x, xi)
 
 
+# ------------------------------------------------------------------------------------------
+# The equations, once (floats or arrays)
+# ------------------------------------------------------------------------------------------
+def q_terms(m_tape, m_leaf, f1, x1_d, f2, x2_d, sd, thd, n2, s1, mg, c_damp):
+    """Q = 2 M_ls - 2 M_tape - n2 F2 x2' - s1 F1 x1' - m g (x_b' + x_t') - c thd, with the
+    forces of one F1 / F2 spring (F1 = 0 when it exerts none) and sd = x_b' + x_t'."""
+    return 2.0 * m_leaf - 2.0 * m_tape - n2 * f2 * x2_d - s1 * f1 * x1_d - mg * sd - c_damp * thd
+
+
+def contact_terms(A, B, q, thd, m, gravity, sd, sdd):
+    """Feet on the ground: (theta_ddot, lam per foot), lam = m (xdd_b + xdd_t) + 2 m g."""
+    w2 = thd * thd
+    thdd = (q - B * w2) / A
+    return thdd, m * (sd * thdd + sdd * w2) + 2.0 * m * gravity
+
+
+def flight_terms(A, B, q, thd, m, gravity, sd, sdd):
+    """Airborne (lam = 0): (theta_ddot, z_ddot) from the 2x2 mass matrix [[A, D], [D, 2m]],
+    D = m sd, with the z equation's E thd^2, E = m sdd."""
+    w2 = thd * thd
+    D = m * sd
+    r1 = q - B * w2
+    r2 = -2.0 * m * gravity - m * sdd * w2
+    det = A * 2.0 * m - D * D
+    return (r1 * 2.0 * m - D * r2) / det, (A * r2 - D * r1) / det
+
+
+def kinetic_terms(A, sd, thd, zd, m):
+    """T of the half model: 1/2 A thd^2 + D thd zd + m zd^2, D = m sd."""
+    return 0.5 * A * thd * thd + m * sd * thd * zd + m * zd * zd
+
+
+# ------------------------------------------------------------------------------------------
+# Vectorised (numpy arrays)
+# ------------------------------------------------------------------------------------------
 def generalized_force(p: PrbParameters, k: Kinematics, theta_dot, xi1, xi2,
                       f1_active=True):
     """Q of the theta equation (per half model), N m. ``f1_active=False``: F1 exerts no
     force (the paper's snap: the folds outrun the contracting actuator)."""
-    g = p.geometry
-    q = 2.0 * k.m_leaf - 2.0 * p.tape_law.moment_at(k.theta)
-    q = q - p.f2_count * actuator_force(p, k.x2, xi2) * k.x2_d
-    if f1_active:
-        q = q - p.f1_share * actuator_force(p, k.x1, xi1) * k.x1_d
-    q = q - g.m * p.gravity * (k.xb_d + k.xt_d) - p.damping * theta_dot
-    return q
+    f1 = actuator_force(p, k.x1, xi1) if f1_active else 0.0
+    return q_terms(p.tape_law.moment_at(k.theta), k.m_leaf, f1, k.x1_d,
+                   actuator_force(p, k.x2, xi2), k.x2_d, k.xb_d + k.xt_d, theta_dot,
+                   p.f2_count, p.f1_share, p.geometry.m * p.gravity, p.damping)
+
+
+def _terms(p: PrbParameters, theta, theta_dot, xi1, xi2, f1_active):
+    k = kinematics(p.geometry, theta)
+    A, B = generalized_mass(p.geometry, k)
+    q = generalized_force(p, k, theta_dot, xi1, xi2, f1_active)
+    return k, A, B, q, k.xb_d + k.xt_d, k.xb_dd + k.xt_dd
 
 
 def contact_acceleration(p: PrbParameters, theta, theta_dot, xi1=0.0, xi2=0.0,
                          f1_active=True):
     """Feet on the ground: (theta_ddot, lam per foot, k) with lam = m (xdd_b + xdd_t) + 2 m g."""
-    k = kinematics(p.geometry, theta)
-    A, B = generalized_mass(p.geometry, k)
-    q = generalized_force(p, k, theta_dot, xi1, xi2, f1_active)
-    thdd = (q - B * theta_dot * theta_dot) / A
-    m = p.geometry.m
-    lam = (m * ((k.xb_d + k.xt_d) * thdd + (k.xb_dd + k.xt_dd) * theta_dot * theta_dot)
-           + 2.0 * m * p.gravity)
+    k, A, B, q, sd, sdd = _terms(p, theta, theta_dot, xi1, xi2, f1_active)
+    thdd, lam = contact_terms(A, B, q, theta_dot, p.geometry.m, p.gravity, sd, sdd)
     return thdd, lam, k
 
 
 def flight_acceleration(p: PrbParameters, theta, theta_dot, xi1=0.0, xi2=0.0,
                         f1_active=True):
     """Airborne (lam = 0): (theta_ddot, z_ddot, k) from the 2x2 mass matrix."""
-    k = kinematics(p.geometry, theta)
-    A, B = generalized_mass(p.geometry, k)
-    m = p.geometry.m
-    D = m * (k.xb_d + k.xt_d)
-    E = m * (k.xb_dd + k.xt_dd)
-    q = generalized_force(p, k, theta_dot, xi1, xi2, f1_active)
-    r1 = q - B * theta_dot * theta_dot
-    r2 = -2.0 * m * p.gravity - E * theta_dot * theta_dot
-    det = A * 2.0 * m - D * D
-    thdd = (r1 * 2.0 * m - D * r2) / det
-    zdd = (A * r2 - D * r1) / det
+    k, A, B, q, sd, sdd = _terms(p, theta, theta_dot, xi1, xi2, f1_active)
+    thdd, zdd = flight_terms(A, B, q, theta_dot, p.geometry.m, p.gravity, sd, sdd)
     return thdd, zdd, k
 
 
@@ -125,9 +155,7 @@ def kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0):
     """T of the half model, J."""
     k = kinematics(p.geometry, theta)
     A, _ = generalized_mass(p.geometry, k)
-    m = p.geometry.m
-    D = m * (k.xb_d + k.xt_d)
-    return 0.5 * A * theta_dot ** 2 + D * theta_dot * z_dot + m * z_dot ** 2
+    return kinetic_terms(A, k.xb_d + k.xt_d, theta_dot, z_dot, p.geometry.m)
 
 
 def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active=True):
@@ -169,15 +197,14 @@ class ScalarKinematics(NamedTuple):
 
 
 class ScalarPrb:
-    """This module's functions at one state, in plain floats with ``math`` (no numpy): the
-    one fast path of the hot loops (prb_snap's RK4, prb_cycle's integrator and samples).
+    """This module's equations at one state, in plain floats with ``math`` (no numpy): the
+    one fast path of the hot loops (prb_snap's RK4, the cycle's integrator and samples).
 
-    Same equations as generalized_force / contact_acceleration / flight_acceleration /
-    kinetic_energy / potential_energy, for a PrbParameters with scalar fields: the full
-    piecewise tape law (TapeLaw.moment_at / energy_at: linear continuation below the first
-    point, constant beyond the last), F1 and F2 with their fractions and the unilateral
-    switch (jumper_actuation.niti's scalar laws), gravity and damping. The tests hold it equal
-    to the vectorised functions to 1e-12.
+    The same equations (kinematic_terms, mass_terms, q_terms, contact_terms, flight_terms,
+    kinetic_terms) for a PrbParameters with scalar fields: the full piecewise tape law
+    (TapeLaw.moment_at / energy_at: linear continuation below the first point, constant
+    beyond the last), F1 and F2 with their fractions and the unilateral switch
+    (jumper_actuation.niti's scalar laws), gravity and damping.
     """
 
     def __init__(self, p: PrbParameters):
@@ -198,10 +225,8 @@ class ScalarPrb:
         for i in range(len(r) - 1):
             cum.append(cum[-1] + 0.5 * (mo[i + 1] + mo[i]) * (r[i + 1] - r[i]))
         self._cum = cum
-        self._pi_2a = math.pi - 2.0 * self.alpha
-        self._ei_a2 = 2.0 * self.ei / self.a
-        self._consts = (self.a, self.m, self.l2, 0.5 * self.b, self.b, 2.0 * self.l1, self.l0,
-                        self.m * self.gravity, self.damping)
+        self._geo = (self.a, self.b, self.alpha, self.l1, self.l2, self.l0, self.ei, *FLOAT_OPS)
+        self._mg = self.m * self.gravity
 
     # -- laws ----------------------------------------------------------------------------
     def tape_moment(self, th: float) -> float:
@@ -243,64 +268,13 @@ class ScalarPrb:
     # -- kinematics ----------------------------------------------------------------------
     def kinematics(self, th: float) -> ScalarKinematics:
         """prb_kinematics.kinematics at one theta."""
-        phi = self._pi_2a - 2.0 * th
-        S, S1, S2 = _sinc3(0.5 * phi)
-        a = self.a
-        c, c_d, c_dd = a * S, -a * S1, a * S2
-        sn, cs = math.sin(th), math.cos(th)
-        l2 = self.l2
-        xb, xb_d, xb_dd = l2 * sn, l2 * cs, -l2 * sn
-        hb = 0.5 * self.b
-        return ScalarKinematics(
-            th, phi, c, c_d, c_dd, xb, xb_d, xb_dd, xb + c, xb_d + c_d, xb_dd + c_dd,
-            -hb * cs, hb * sn, hb * cs, c - self.b * sn - self.l0, c_d - self.b * cs,
-            c + 2.0 * self.l1 * sn - self.l0, c_d + 2.0 * self.l1 * cs, self.ei * phi / a)
+        return ScalarKinematics(*kinematic_terms(th, *self._geo))
 
     def generalized_mass(self, k: ScalarKinematics):
-        """(A, B) of Eq. 14 (prb_kinematics.generalized_mass)."""
-        m = self.m
-        A = m * (k.xb_d * k.xb_d + k.xt_d * k.xt_d + 2.0 * k.y_d * k.y_d)
-        B = m * (k.xb_d * k.xb_dd + k.xt_d * k.xt_dd + 2.0 * k.y_d * k.y_dd)
-        return A, B
+        """(A, B) of Eq. 14 (prb_kinematics.mass_terms)."""
+        return mass_terms(self.m, k.xb_d, k.xb_dd, k.xt_d, k.xt_dd, k.y_d, k.y_dd)
 
     # -- the equations of motion ---------------------------------------------------------
-    def _core(self, th, thd, xi1, xi2, f1_active):
-        """(A, B, Q, x_b' + x_t', x_b'' + x_t'') at (th, thd): the integrators' inner loop
-        (constants unpacked once, no intermediate kinematics object)."""
-        a, m, l2, hb, b, two_l1, l0, mg, c_damp = self._consts
-        phi = self._pi_2a - 2.0 * th
-        u = 0.5 * phi
-        if abs(u) < 1e-3:
-            uu = u * u
-            S = 1.0 - uu / 6.0 + uu * uu / 120.0
-            S1 = -u / 3.0 + u * uu / 30.0
-            S2 = -1.0 / 3.0 + uu / 10.0
-        else:
-            s, co = math.sin(u), math.cos(u)
-            S = s / u
-            S1 = (u * co - s) / (u * u)
-            S2 = (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)
-        c, c_d, c_dd = a * S, -a * S1, a * S2
-        sn, cs = math.sin(th), math.cos(th)
-        xb_d, xb_dd = l2 * cs, -l2 * sn
-        xt_d, xt_dd = xb_d + c_d, xb_dd + c_dd
-        y_d, y_dd = hb * sn, hb * cs
-        A = m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d)
-        B = m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd)
-        q = self._ei_a2 * phi - 2.0 * self.tape_moment(th)
-        n2 = self.f2_count
-        if n2 != 0.0:
-            x2 = c + two_l1 * sn - l0
-            if x2 > 0.0:
-                q -= n2 * self.actuator_force(x2, xi2) * (c_d + two_l1 * cs)
-        if f1_active:
-            x1 = c - b * sn - l0
-            if x1 > 0.0:
-                q -= self.f1_share * self.actuator_force(x1, xi1) * (c_d - b * cs)
-        sd = xb_d + xt_d
-        q -= mg * sd + c_damp * thd
-        return A, B, q, sd, xb_dd + xt_dd
-
     def point(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
               f1_active: bool = True):
         """Everything at one state in one pass: (kinematics, A, B, Q, F1, F2) with F1, F2
@@ -309,32 +283,32 @@ class ScalarPrb:
         k = self.kinematics(th)
         A, B = self.generalized_mass(k)
         f2 = self.actuator_force(k.x2, xi2)
-        q = self._ei_a2 * k.phi - 2.0 * self.tape_moment(th)
-        q -= self.f2_count * f2 * k.x2_d
-        f1 = 0.0
-        if f1_active:
-            f1 = self.actuator_force(k.x1, xi1)
-            q -= self.f1_share * f1 * k.x1_d
-        q -= self.m * self.gravity * (k.xb_d + k.xt_d) + self.damping * thd
+        f1 = self.actuator_force(k.x1, xi1) if f1_active else 0.0
+        q = q_terms(self.tape_moment(th), k.m_leaf, f1, k.x1_d, f2, k.x2_d, k.xb_d + k.xt_d,
+                    thd, self.f2_count, self.f1_share, self._mg, self.damping)
         return k, A, B, q, f1, f2
 
     def contact_from(self, k: ScalarKinematics, A: float, B: float, q: float, thd: float):
         """(theta_ddot, lam per foot) from the terms of :meth:`point`."""
-        w2 = thd * thd
-        thdd = (q - B * w2) / A
-        m = self.m
-        lam = m * ((k.xb_d + k.xt_d) * thdd + (k.xb_dd + k.xt_dd) * w2) + 2.0 * m * self.gravity
-        return thdd, lam
+        return contact_terms(A, B, q, thd, self.m, self.gravity, k.xb_d + k.xt_d,
+                             k.xb_dd + k.xt_dd)
 
     def flight_from(self, k: ScalarKinematics, A: float, B: float, q: float, thd: float):
         """(theta_ddot, z_ddot) from the terms of :meth:`point`."""
-        w2 = thd * thd
-        m = self.m
-        D = m * (k.xb_d + k.xt_d)
-        r1 = q - B * w2
-        r2 = -2.0 * m * self.gravity - m * (k.xb_dd + k.xt_dd) * w2
-        det = A * 2.0 * m - D * D
-        return (r1 * 2.0 * m - D * r2) / det, (A * r2 - D * r1) / det
+        return flight_terms(A, B, q, thd, self.m, self.gravity, k.xb_d + k.xt_d,
+                            k.xb_dd + k.xt_dd)
+
+    def _core(self, th, thd, xi1, xi2, f1_active):
+        """(A, B, Q, x_b' + x_t', x_b'' + x_t'') at (th, thd): the integrators' inner loop,
+        the same equations as :meth:`point` without building a ScalarKinematics."""
+        (_, _, _, _, _, _, xb_d, xb_dd, _, xt_d, xt_dd, _, y_d, y_dd, x1, x1_d, x2, x2_d,
+         m_leaf) = kinematic_terms(th, *self._geo)
+        A, B = mass_terms(self.m, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd)
+        f1 = self.actuator_force(x1, xi1) if f1_active else 0.0
+        sd = xb_d + xt_d
+        q = q_terms(self.tape_moment(th), m_leaf, f1, x1_d, self.actuator_force(x2, xi2),
+                    x2_d, sd, thd, self.f2_count, self.f1_share, self._mg, self.damping)
+        return A, B, q, sd, xb_dd + xt_dd
 
     def generalized_force(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                           f1_active: bool = True) -> float:
@@ -345,34 +319,24 @@ class ScalarPrb:
                 f1_active: bool = True):
         """(theta_ddot, lam per foot): prb_dynamics.contact_acceleration."""
         A, B, q, sd, sdd = self._core(th, thd, xi1, xi2, f1_active)
-        w2 = thd * thd
-        thdd = (q - B * w2) / A
-        m = self.m
-        return thdd, m * (sd * thdd + sdd * w2) + 2.0 * m * self.gravity
+        return contact_terms(A, B, q, thd, self.m, self.gravity, sd, sdd)
 
     def flight(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                f1_active: bool = True):
         """(theta_ddot, z_ddot): prb_dynamics.flight_acceleration."""
         A, B, q, sd, sdd = self._core(th, thd, xi1, xi2, f1_active)
-        w2 = thd * thd
-        m = self.m
-        D = m * sd
-        r1 = q - B * w2
-        r2 = -2.0 * m * self.gravity - m * sdd * w2
-        det = A * 2.0 * m - D * D
-        return (r1 * 2.0 * m - D * r2) / det, (A * r2 - D * r1) / det
+        return flight_terms(A, B, q, thd, self.m, self.gravity, sd, sdd)
 
     # -- energies ------------------------------------------------------------------------
     def kinetic_energy(self, th: float, thd: float, zd: float = 0.0) -> float:
         """T of the half model (prb_dynamics.kinetic_energy), J."""
         k = self.kinematics(th)
         A, _ = self.generalized_mass(k)
-        m = self.m
-        return 0.5 * A * thd * thd + m * (k.xb_d + k.xt_d) * thd * zd + m * zd * zd
+        return kinetic_terms(A, k.xb_d + k.xt_d, thd, zd, self.m)
 
     def strain_energy(self, th: float) -> float:
         """Leaf + two tape ends of the half model, J."""
-        phi = self._pi_2a - 2.0 * th
+        phi = self.kinematics(th).phi
         return self.ei * phi * phi / (2.0 * self.a) + 2.0 * self.tape_energy(th)
 
     def potential_energy(self, th: float, z: float = 0.0, xi1: float = 0.0, xi2: float = 0.0,
@@ -383,12 +347,3 @@ class ScalarPrb:
         if f1_active:
             v += self.f1_share * self.actuator_energy(k.x1, xi1)
         return v + self.m * self.gravity * (2.0 * z + k.xb + k.xt)
-
-
-def _sinc3(u: float):
-    """prb_kinematics' S(u) = sin(u)/u and its two derivatives at one float."""
-    if abs(u) < 1e-3:
-        uu = u * u
-        return 1.0 - uu / 6.0 + uu * uu / 120.0, -u / 3.0 + u * uu / 30.0, -1.0 / 3.0 + uu / 10.0
-    s, co = math.sin(u), math.cos(u)
-    return s / u, (u * co - s) / (u * u), (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)

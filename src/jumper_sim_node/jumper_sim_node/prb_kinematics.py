@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -59,7 +60,7 @@ class Geometry:
 
 
 def _sinc_and_derivatives(u):
-    """S(u) = sin(u)/u and its first two derivatives, accurate through u = 0."""
+    """S(u) = sin(u)/u and its first two derivatives, accurate through u = 0 (arrays)."""
     u = np.asarray(u, dtype=float)
     small = np.abs(u) < 1e-3
     us = np.where(small, 1.0, u)
@@ -69,6 +70,50 @@ def _sinc_and_derivatives(u):
     S2 = np.where(small, -1.0 / 3.0 + u * u / 10.0,
                   (-us * us * s - 2.0 * us * co + 2.0 * s) / us ** 3)
     return S, S1, S2
+
+
+def _sinc_and_derivatives_float(u: float):
+    """:func:`_sinc_and_derivatives` at one float (plain math)."""
+    if abs(u) < 1e-3:
+        uu = u * u
+        return 1.0 - uu / 6.0 + uu * uu / 120.0, -u / 3.0 + u * uu / 30.0, -1.0 / 3.0 + uu / 10.0
+    s, co = math.sin(u), math.cos(u)
+    return s / u, (u * co - s) / (u * u), (-u * u * s - 2.0 * u * co + 2.0 * s) / (u * u * u)
+
+
+class Ops(NamedTuple):
+    """The non-arithmetic operations the equations need: on floats (plain math, the scalar
+    fast path) or on numpy arrays (designs and time series)."""
+
+    sin: Callable
+    cos: Callable
+    sinc3: Callable        # u -> (sin(u)/u, its first and second derivative)
+
+
+FLOAT_OPS = Ops(math.sin, math.cos, _sinc_and_derivatives_float)
+ARRAY_OPS = Ops(np.sin, np.cos, _sinc_and_derivatives)
+
+
+def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
+    """Eqs. 6-12 with exact derivatives at theta: the fields of :class:`Kinematics`, in
+    order, as a tuple (the one place these equations are written). ``sin, cos, sinc3``:
+    the fields of FLOAT_OPS or ARRAY_OPS (passed one by one: this is the hot loop)."""
+    phi = math.pi - 2.0 * alpha - 2.0 * th
+    S, S1, S2 = sinc3(0.5 * phi)                      # du/dtheta = -1
+    c, c_d, c_dd = a * S, -a * S1, a * S2
+    sn, cs = sin(th), cos(th)
+    xb, xb_d, xb_dd = l2 * sn, l2 * cs, -l2 * sn
+    hb = 0.5 * b
+    return (th, phi, c, c_d, c_dd, xb, xb_d, xb_dd, xb + c, xb_d + c_d, xb_dd + c_dd,
+            -hb * cs, hb * sn, hb * cs, c - b * sn - l0, c_d - b * cs,
+            c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, ei * phi / a)
+
+
+def mass_terms(m, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:
+    """(A, B) of Eq. 14 for the half model (two corner masses m):
+    A = m (xb'^2 + xt'^2 + 2 y'^2), B = m (xb' xb'' + xt' xt'' + 2 y' y'')."""
+    return (m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d),
+            m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd))
 
 
 @dataclass(frozen=True)
@@ -99,27 +144,13 @@ class Kinematics:
 def kinematics(g: Geometry, theta) -> Kinematics:
     """All PRB kinematic quantities at theta (scalar or array)."""
     th = np.asarray(theta, dtype=float)
-    phi = math.pi - 2.0 * g.alpha - 2.0 * th
-    S, S1, S2 = _sinc_and_derivatives(0.5 * phi)       # du/dtheta = -1
-    c, c_d, c_dd = g.a * S, -g.a * S1, g.a * S2
-    sn, cs = np.sin(th), np.cos(th)
-    xb, xb_d, xb_dd = g.l2 * sn, g.l2 * cs, -g.l2 * sn
-    return Kinematics(
-        theta=th, phi=phi, c=c, c_d=c_d, c_dd=c_dd,
-        xb=xb, xb_d=xb_d, xb_dd=xb_dd,
-        xt=xb + c, xt_d=xb_d + c_d, xt_dd=xb_dd + c_dd,
-        y=-0.5 * g.b * cs, y_d=0.5 * g.b * sn, y_dd=0.5 * g.b * cs,
-        x1=c - g.b * sn - g.l0, x1_d=c_d - g.b * cs,
-        x2=c + 2.0 * g.l1 * sn - g.l0, x2_d=c_d + 2.0 * g.l1 * cs,
-        m_leaf=g.ei * phi / g.a)
+    return Kinematics(*kinematic_terms(th, g.a, g.b, g.alpha, g.l1, g.l2, g.l0, g.ei,
+                                       *ARRAY_OPS))
 
 
 def generalized_mass(g: Geometry, k: Kinematics):
-    """A(theta) and B(theta) of Eq. 14 for the half model (two corner masses m):
-    A = m (xb'^2 + xt'^2 + 2 y'^2), B = m (xb' xb'' + xt' xt'' + 2 y' y'')."""
-    A = g.m * (k.xb_d ** 2 + k.xt_d ** 2 + 2.0 * k.y_d ** 2)
-    B = g.m * (k.xb_d * k.xb_dd + k.xt_d * k.xt_dd + 2.0 * k.y_d * k.y_dd)
-    return A, B
+    """A(theta) and B(theta) of Eq. 14 (:func:`mass_terms`)."""
+    return mass_terms(g.m, k.xb_d, k.xb_dd, k.xt_d, k.xt_dd, k.y_d, k.y_dd)
 
 
 def leaf_energy(g: Geometry, theta):

@@ -28,7 +28,7 @@ from jumper_description.description import Description
 
 from .prb_equilibria import equilibrium_angle, tape_buckled_rotation, tape_kinks
 from .integrators import Dop853Step
-from .prb_dynamics import PrbParameters, ScalarPrb
+from .prb_dynamics import PrbParameters, ScalarPrb, kinetic_terms
 from .structure_model import Mode
 
 ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
@@ -201,8 +201,7 @@ class PrbModel:
             'strain': 2.0 * s.strain_energy(th),
             'actuator_elastic': 2.0 * self._actuator_energy(k, mode.xi1, mode.xi2,
                                                             mode.f1_slack),
-            'kinetic': 2.0 * (0.5 * a_mass * thd * thd + m * (k.xb_d + k.xt_d) * thd * zd
-                              + m * zd * zd),
+            'kinetic': 2.0 * kinetic_terms(a_mass, k.xb_d + k.xt_d, thd, zd, m),
             'gravity': 2.0 * m * self._g * (2.0 * z + k.xb + k.xt),
         }
 
@@ -233,7 +232,7 @@ class PrbModel:
         ab = zdd + k.xb_d * thdd + k.xb_dd * w2
         zt, vt = z + k.xt, zd + k.xt_d * thd
         at = zdd + k.xt_d * thdd + k.xt_dd * w2
-        ke_total = 2.0 * (0.5 * a_mass * w2 + m * (k.xb_d + k.xt_d) * thd * zd + m * zd * zd)
+        ke_total = 2.0 * kinetic_terms(a_mass, k.xb_d + k.xt_d, thd, zd, m)
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
                 0.5 * (zb + zt), 0.5 * (vb + vt), 0.5 * (ab + at),
                 0.5 * (2.0 * m * vb * vb + 2.0 * m * vt * vt), lam,
