@@ -22,6 +22,14 @@ heater off and goes back to WAITING.
 Times: ``now`` is sim time (s) for the motion timeouts (thermal and structural time scales
 live on sim time, and a paused simulation must not fault); driver liveness is judged on a
 separate wall/steady clock (``wall``), because a paused sim clock is not a dead driver.
+The simulator's liveness likewise (:meth:`Sequencer.simulator`, watched once it has been
+seen); a simulator that reports it stopped stepping is a FAULT with its reason.
+
+Direct simulator calls are followed, not faulted: a release in paper mode while READY_S1 is
+the snap (SNAPPING); a ``reset_simulation`` (:meth:`Sequencer.sim_reset`) switches every
+heater off and waits for the rest phase (WAITING -> READY_S1); pause/unpause only stop sim
+time. :meth:`Sequencer.abort` switches every heater off and goes to WAITING from any state
+but FAULT. WAITING becomes READY only with every heater known cold.
 """
 from __future__ import annotations
 
@@ -75,7 +83,9 @@ class SequencerConfig:
     reset_timeout_s: float = 30.0    # sim s from reset to phase S1
     cool_timeout_s: float = 60.0     # sim s to cool below cool_fraction
     cool_fraction: float = 0.05      # fraction below which a spring counts as cold
-    driver_timeout_s: float = 0.5    # wall s without a heartbeat = driver missing
+    driver_timeout_s: float = 1.5    # wall s without a heartbeat = driver missing
+    sim_timeout_s: float = 1.5       # wall s without a simulator heartbeat = sim missing
+    stall_warning_s: float = 0.6     # wall s without a heartbeat = stalled (a warning)
 
 
 @dataclass
@@ -111,6 +121,20 @@ class Sequencer:
                 if d not in self.last_seen
                 or wall - self.last_seen[d] > self.config.driver_timeout_s]
 
+    def sim_missing(self, wall: float) -> bool:
+        seen = self.last_seen.get('sim')
+        return seen is not None and wall - seen > self.config.sim_timeout_s
+
+    def stalled(self, wall: float) -> list:
+        """Drivers/simulator silent for stall_warning_s but not yet missing (a warning)."""
+        return [d for d, seen in self.last_seen.items()
+                if self.config.stall_warning_s < wall - seen <= (
+                    self.config.sim_timeout_s if d == 'sim' else self.config.driver_timeout_s)]
+
+    def _known_cold(self) -> bool:
+        return all(not (self.fractions.get(d, float('nan')) > self.config.cool_fraction)
+                   for d in DRIVERS)
+
     def _cold(self, names) -> bool:
         return all(self.fractions.get(n, float('nan')) <= self.config.cool_fraction
                    for n in names)
@@ -124,6 +148,32 @@ class Sequencer:
                 self.fractions[driver] = float(fraction)
         return ()
 
+    def simulator(self, wall: float, stopped: str = '') -> tuple:
+        """A simulator heartbeat; ``stopped``: why it refuses to step ('' = it steps)."""
+        self.wall = max(self.wall, wall)
+        self.last_seen['sim'] = wall
+        if stopped and self.state not in (WAITING, FAULT):
+            return self._fault(f'simulator stopped: {stopped}')
+        return ()
+
+    def sim_reset(self, phase: str) -> tuple:
+        """The simulation was reset (``reset_simulation``): heaters off, wait for rest."""
+        self.phase = phase
+        if self.state == FAULT:
+            return ()
+        self._go(WAITING, f'simulation reset (phase {phase}); waiting for a rest phase')
+        return tuple(Command('set_heating', d, False) for d in DRIVERS) + self._progress()
+
+    def abort(self) -> Answer:
+        """Operator abort: every heater off, WAITING until the structure is at rest."""
+        if self.state == FAULT:
+            return Answer(False, f'abort refused: in FAULT ({self.reason}); heaters are off, '
+                                 'call clear_fault')
+        was = self.state
+        self._go(WAITING, f'aborted in {was}; heaters off, waiting for a rest phase')
+        return Answer(True, f'aborted in {was}: heaters off', tuple(
+            Command('set_heating', d, False) for d in DRIVERS))
+
     def fraction(self, driver: str, value: float) -> tuple:
         if driver in DRIVERS:
             self.fractions[driver] = float(value)
@@ -131,6 +181,9 @@ class Sequencer:
 
     def set_phase(self, phase: str) -> tuple:
         self.phase = phase
+        if self.state == READY_S1 and phase == 'SNAPPING' and self.config.mode == 'paper':
+            self._go(SNAPPING, 'released directly (sim release service)')
+            return ()
         if self.state in _ALLOWED_PHASES and phase not in _ALLOWED_PHASES[self.state]:
             return self._fault(f'unexpected phase {phase} in state {self.state}')
         return self._progress()
@@ -145,6 +198,9 @@ class Sequencer:
         if missing and self.state != WAITING:
             return self._fault(f'driver(s) {", ".join(missing)} missing '
                                f'(no heartbeat for {self.config.driver_timeout_s:g} s)')
+        if self.sim_missing(wall) and self.state != WAITING:
+            return self._fault(f'simulator missing (no heartbeat for '
+                               f'{self.config.sim_timeout_s:g} s)')
         elapsed = self.now - self.entered_at
         limits = {SNAPPING: ('snap', self.config.snap_timeout_s, 'no S2'),
                   RESETTING: ('reset', self.config.reset_timeout_s, 'no S1'),
@@ -215,7 +271,7 @@ class Sequencer:
     def _progress(self) -> tuple:
         s = self.state
         if s == WAITING:
-            if not self.missing_drivers(self.wall):
+            if not self.missing_drivers(self.wall) and self._known_cold():
                 if self.phase == 'S1':
                     self._go(READY_S1, 'structure in S1')
                 elif self.phase == 'S2':

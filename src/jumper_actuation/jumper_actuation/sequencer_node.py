@@ -1,29 +1,47 @@
 """Sequencer node (/jumper/sequencer): runs the snap/reset cycle through the SMA drivers.
 
-The logic is the pure state machine :class:`jumper_actuation.sequencer.Sequencer`; this node
-only maps topics, services and timers onto it.
+The logic is the pure state machine :class:`jumper_actuation.sequencer.Sequencer`; the
+coupling is the sync protocol of :mod:`jumper_actuation.sync` (docs/coupling.md): the
+sequencer decides at the sim time of the events it reacts to.
 
-* services ``/jumper/snap``, ``/jumper/reset``, ``/jumper/sequencer/clear_fault``
-  (std_srvs/Trigger) answer at once: accepted, or refused with the reason;
-* publishes ``/jumper/sequencer/state`` (std_msgs/String, state name, transient local) and
-  ``/jumper/sequencer/status`` (diagnostic_msgs/DiagnosticStatus: name = state, message =
-  reason, transient local);
-* reads ``/jumper/phase`` and ``/jumper/sim/info`` (transient local), the drivers'
-  ``/jumper/<name>/heartbeat`` (steady-clock liveness) and ``/jumper/<name>/fraction``;
-* commands ``/jumper/<name>/set_heating`` (SetBool) and, in paper mode,
-  ``/jumper/sim/release`` (Trigger), always with ``call_async`` and a timeout
-  (``call_timeout_s``); a failure or a timeout is a FAULT.
+* ``/jumper/sim/sync`` (from the simulator, which holds sim time until answered): the phases
+  entered, resets, a stop; every command decided there is stamped with the sync's sim time
+  and sent on ``/jumper/<driver>/command``; ``/jumper/sequencer/ack`` answers it (and lists
+  the heater states the simulator must see before it goes on);
+* services ``/jumper/snap``, ``/jumper/reset``, ``/jumper/sequencer/clear_fault``,
+  ``/jumper/sequencer/abort`` (std_srvs/Trigger) answer at once; an accepted snap/reset
+  asks the simulator for a hold (``hold`` in the ack) and its commands take effect at that
+  hold's sim time; abort and FAULT switch the heaters off at once;
+* publishes ``/jumper/sequencer/state`` (std_msgs/String) and ``/jumper/sequencer/status``
+  (diagnostic_msgs/DiagnosticStatus: name = state, message = reason), transient local;
+* liveness: the drivers' ``/jumper/<driver>/heartbeat`` and ``/jumper/sim/heartbeat``
+  (steady clock): silent for ``stall_warning_s`` is a logged stall, for
+  ``driver_timeout_s``/``sim_timeout_s`` a FAULT; fractions from the drivers' stamped
+  ``/jumper/<driver>/state`` by the exact law;
+* in paper mode the snap calls ``/jumper/sim/release`` (Trigger) with ``call_async`` and a
+  timeout (``call_timeout_s``); a failure or a timeout is a FAULT.
 """
 from __future__ import annotations
 
 import json
+import math
+import os
 import sys
 import time
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
 from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
                                            qos_latched, run_node)
 
-from .sequencer import DRIVERS, Command, Sequencer, SequencerConfig
+from .heater import thermal_of
+from .sequencer import DRIVERS, FAULT, Command, Sequencer, SequencerConfig
+from .sync import Ack, HeaterCommand, ProtocolError, Sync
 
 PARAMS = (
     Param('mode', 'auto', "snap by heating F1 ('s1') or by releasing the held structure "
@@ -36,199 +54,307 @@ PARAMS = (
           low=0.01, high=3600.0),
     Param('cool_fraction', 0.05, 'fraction below which a spring counts as cold', low=0.0,
           high=1.0),
-    Param('driver_timeout_s', 0.5, 'wall s without a driver heartbeat before FAULT',
+    Param('driver_timeout_s', 1.5, 'wall s without a driver heartbeat before FAULT',
           low=0.05, high=60.0),
-    Param('call_timeout_s', 2.0, 'wall s for a service call to a driver or the sim',
+    Param('sim_timeout_s', 1.5, 'wall s without a simulator heartbeat before FAULT',
+          low=0.05, high=60.0),
+    Param('stall_warning_s', 0.6, 'wall s without a heartbeat before a stall warning',
           low=0.01, high=60.0),
-    Param('tick_rate_hz', 20.0, 'steady-clock rate of the timeout checks', low=1.0,
+    Param('call_timeout_s', 2.0, 'wall s for a service call to the sim', low=0.01,
+          high=60.0),
+    Param('tick_rate_hz', 10.0, 'steady-clock rate of the timeout checks', low=1.0,
           high=1000.0, read_only=True),
 )
 
 SUMMARY = ('Snap/reset sequencer of the jumper (node /jumper/sequencer): /jumper/snap, '
-           '/jumper/reset, /jumper/sequencer/clear_fault; state on /jumper/sequencer/state.')
+           '/jumper/reset, /jumper/sequencer/clear_fault, /jumper/sequencer/abort; state on '
+           '/jumper/sequencer/state.')
+
+NAME = '/jumper/sequencer'
 
 
-def make_node():
-    from diagnostic_msgs.msg import DiagnosticStatus
-    from rclpy.clock import Clock, ClockType
-    from rclpy.node import Node
-    from std_msgs.msg import Float64, String
-    from std_srvs.srv import SetBool, Trigger
+def key_values(msg) -> dict:
+    return {kv.key: kv.value for kv in msg.values}
 
-    class SequencerNode(Node):
-        def __init__(self):
-            super().__init__('sequencer', namespace='jumper')
-            default_use_sim_time(self)
-            p = declare_params(self, PARAMS, self._on_param)
-            self.mode_param = p['mode']
-            cfg = SequencerConfig(
-                mode='s1' if p['mode'] == 'auto' else p['mode'],
-                snap_timeout_s=p['snap_timeout_s'], reset_timeout_s=p['reset_timeout_s'],
-                cool_timeout_s=p['cool_timeout_s'], cool_fraction=p['cool_fraction'],
-                driver_timeout_s=p['driver_timeout_s'])
-            self.call_timeout = p['call_timeout_s']
-            self.seq = Sequencer(cfg)
-            self.info = None if p['mode'] == 'auto' else {}
-            self.pending_phase = None
-            self.pending = []                      # (future, command, deadline)
-            self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-            self.msgs = dict(String=String, DiagnosticStatus=DiagnosticStatus,
-                             SetBool=SetBool, Trigger=Trigger)
-            latched = qos_latched()
-            self.pub_state = self.create_publisher(String, '/jumper/sequencer/state',
-                                                   qos_latched(20))
-            self.pub_status = self.create_publisher(DiagnosticStatus,
-                                                    '/jumper/sequencer/status', qos_latched(20))
-            self.heat = {d: self.create_client(SetBool, f'/jumper/{d}/set_heating')
-                         for d in DRIVERS}
-            self.release = self.create_client(Trigger, '/jumper/sim/release')
-            for d in DRIVERS:
-                self.create_subscription(DiagnosticStatus, f'/jumper/{d}/heartbeat',
-                                         lambda m, d=d: self._on_heartbeat(d, m), 10)
-                self.create_subscription(Float64, f'/jumper/{d}/fraction',
-                                         lambda m, d=d: self._on_fraction(d, m), 10)
-            self.create_subscription(String, '/jumper/phase', self._on_phase, latched)
-            self.create_subscription(String, '/jumper/sim/info', self._on_info, latched)
-            self.create_service(Trigger, '/jumper/snap', self._srv(self.seq.request_snap))
-            self.create_service(Trigger, '/jumper/reset', self._srv(self.seq.request_reset))
-            self.create_service(Trigger, '/jumper/sequencer/clear_fault',
-                                self._srv(self.seq.clear_fault))
-            self.create_timer(1.0 / p['tick_rate_hz'], self._on_tick, clock=self.steady)
-            self._published = -1
-            self._publish_state()
 
-        # -------------------------------------------------------------- helpers
-        def _wall(self) -> float:
-            return time.monotonic()
+class SequencerNode(Node):
+    def __init__(self):
+        super().__init__('sequencer', namespace='jumper')
+        default_use_sim_time(self)
+        p = declare_params(self, PARAMS, self._on_param)
+        self.mode_param = p['mode']
+        self.call_timeout = p['call_timeout_s']
+        self.seq = Sequencer(SequencerConfig(
+            mode='s1' if p['mode'] == 'auto' else p['mode'],
+            snap_timeout_s=p['snap_timeout_s'], reset_timeout_s=p['reset_timeout_s'],
+            cool_timeout_s=p['cool_timeout_s'], cool_fraction=p['cool_fraction'],
+            driver_timeout_s=p['driver_timeout_s'], sim_timeout_s=p['sim_timeout_s'],
+            stall_warning_s=p['stall_warning_s']))
+        self.info_known = p['mode'] != 'auto'
+        self.session = ''
+        self.synced = 0                         # last sync seq processed (this session)
+        self.sync_t = 0.0
+        self.hold_id = ''                       # latest hold request ('' = none)
+        self.holds = 0
+        self.deferred: list = []                # commands awaiting the next hold
+        self.expect: dict = {}
+        self.pending = []                       # [future, deadline, sync, epoch]
+        self.thermal: dict = {}                 # driver -> (ThermalState, TimeConstants)
+        self.refused: dict = {}
+        self.warned_stall = set()
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        latched = qos_latched()
+        self.pub_state = self.create_publisher(String, '/jumper/sequencer/state',
+                                               qos_latched(20))
+        self.pub_status = self.create_publisher(DiagnosticStatus, '/jumper/sequencer/status',
+                                                qos_latched(20))
+        self.pub_ack = self.create_publisher(DiagnosticStatus, '/jumper/sequencer/ack',
+                                             latched)
+        self.pub_cmd = {d: self.create_publisher(DiagnosticStatus, f'/jumper/{d}/command', 10)
+                        for d in DRIVERS}
+        self.release = self.create_client(Trigger, '/jumper/sim/release')
+        for d in DRIVERS:
+            self.create_subscription(DiagnosticStatus, f'/jumper/{d}/heartbeat',
+                                     lambda m, d=d: self.seq.heartbeat(d, self._wall()), 10)
+            self.create_subscription(JointState, f'/jumper/{d}/state',
+                                     lambda m, d=d: self._on_driver_state(d, m), latched)
+        self.create_subscription(DiagnosticStatus, '/jumper/sim/sync', self._on_sync,
+                                 qos_latched(10))
+        self.create_subscription(DiagnosticStatus, '/jumper/sim/heartbeat',
+                                 self._on_sim_heartbeat, 10)
+        self.create_subscription(String, '/jumper/sim/info', self._on_info, latched)
+        self.create_service(Trigger, '/jumper/snap', self._srv(self.seq.request_snap, True))
+        self.create_service(Trigger, '/jumper/reset', self._srv(self.seq.request_reset, True))
+        self.create_service(Trigger, '/jumper/sequencer/clear_fault',
+                            self._srv(self.seq.clear_fault, False))
+        self.create_service(Trigger, '/jumper/sequencer/abort', self._srv(self.seq.abort,
+                                                                          False))
+        self.create_timer(1.0 / p['tick_rate_hz'], self._on_tick, clock=self.steady)
+        self._published = -1
+        self._publish_state()
 
-        def _sim(self) -> float:
-            return self.get_clock().now().nanoseconds * 1e-9
+    # -------------------------------------------------------------- helpers
+    def _wall(self) -> float:
+        return time.monotonic()
 
-        def _run(self, commands):
-            for cmd in commands:
-                self._execute(cmd)
-            self._publish_state()
+    def _sim(self) -> float:
+        return max(self.get_clock().now().nanoseconds * 1e-9, self.sync_t)
 
-        def _execute(self, cmd: Command):
+    def _refuse(self, cause: str, detail: str) -> None:
+        n = self.refused.get(cause, 0)
+        self.refused[cause] = n + 1
+        if n == 0 or n in (10, 100, 1000):
+            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
+
+    def _fraction(self, d: str, t: float) -> float | None:
+        got = self.thermal.get(d)
+        if got is None or got[0].t0 > t:
+            return None
+        return got[0].at(t, got[1])
+
+    def _command(self, cmd: Command, t: float) -> None:
+        """A heater command stamped t (never before the driver's last switch)."""
+        got = self.thermal.get(cmd.target)
+        if got is not None:
+            t = max(t, got[0].t0)
+        hc = HeaterCommand(bool(cmd.value), float(t), NAME)
+        self.pub_cmd[cmd.target].publish(DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=cmd.target, message='set_heating',
+            hardware_id=cmd.target,
+            values=[KeyValue(key=k, value=v) for k, v in hc.values()]))
+        self.expect[cmd.target] = bool(cmd.value)
+
+    def _run(self, commands, t: float | None = None, sync: Sync | None = None) -> None:
+        """Execute commands at sim time t (default: now); a release is acked when done."""
+        t = self._sim() if t is None else t
+        for cmd in commands:
             if cmd.kind == 'set_heating':
-                client = self.heat[cmd.target]
-                req = self.msgs['SetBool'].Request(data=bool(cmd.value))
+                self._command(cmd, t)
             else:
-                client = self.release
-                req = self.msgs['Trigger'].Request()
-            issued_in = (self.seq.state, self.seq.epoch)
-            if not client.service_is_ready():
-                self._run(self.seq.call_result(cmd, False, f'service {client.srv_name} '
-                                                           'not available', *issued_in))
-                return
-            future = client.call_async(req)
-            entry = [future, cmd, self._wall() + self.call_timeout, issued_in]
-            self.pending.append(entry)
-            future.add_done_callback(lambda f, e=entry: self._on_done(e))
+                self._call_release(sync)
+        if self.seq.state == FAULT:
+            self.deferred = []
+        self._publish_state()
 
-        def _on_done(self, entry):
-            if entry not in self.pending:
-                return                             # already timed out
-            self.pending.remove(entry)
-            future, cmd, _, issued_in = entry
-            try:
-                res = future.result()
-            except Exception as exc:  # noqa: BLE001 - reported as a failed call
-                self._run(self.seq.call_result(cmd, False, str(exc), *issued_in))
-                return
-            ok = bool(getattr(res, 'success', False))
-            self._run(self.seq.call_result(cmd, ok, getattr(res, 'message', ''), *issued_in))
+    def _call_release(self, sync: Sync | None) -> None:
+        epoch = self.seq.epoch
+        if not self.release.service_is_ready():
+            self._run(self.seq.call_result(Command('release'), False,
+                                           'service /jumper/sim/release not available',
+                                           None, epoch))
+            return
+        future = self.release.call_async(Trigger.Request())
+        entry = [future, self._wall() + self.call_timeout, sync, epoch]
+        self.pending.append(entry)
+        future.add_done_callback(lambda f, e=entry: self._on_release_done(e))
 
-        def _publish_state(self):
-            """Publish every transition since the last call, in order."""
-            history = self.seq.history
-            entries = history[self._published:]
-            if self._published < 0:           # start-up: the initial state
-                entries = [(self.seq.state, self.seq.reason)] + list(history)
-            for state, reason in entries:
-                self.pub_state.publish(self.msgs['String'](data=state))
-                st = self.msgs['DiagnosticStatus'](
-                    level=(DiagnosticStatus.ERROR if state == 'FAULT'
-                           else DiagnosticStatus.OK),
-                    name=state, message=reason, hardware_id='sequencer')
-                self.pub_status.publish(st)
-                if state == 'FAULT':
-                    self.get_logger().error(f'{state}: {reason}')
-                else:
-                    self.get_logger().info(f'{state}: {reason}')
-            self._published = len(history)
+    def _on_release_done(self, entry):
+        if entry not in self.pending:
+            return                                   # timed out already
+        self.pending.remove(entry)
+        future, _, sync, epoch = entry
+        try:
+            res = future.result()
+            ok, why = bool(res.success), res.message
+        except Exception as exc:  # noqa: BLE001 - reported as a failed call
+            ok, why = False, str(exc)
+        self._run(self.seq.call_result(Command('release'), ok, why, None, epoch))
+        self._ack(sync)
 
-        def _srv(self, request_fn):
-            def handler(_request, response):
-                self.seq.now = max(self.seq.now, self._sim())
-                answer = request_fn()
-                response.success = bool(answer.accepted)
-                response.message = answer.reason
-                self._run(answer.commands)
-                return response
-            return handler
+    def _ack(self, sync: Sync | None) -> None:
+        if sync is None or self.pending:
+            return
+        ack = Ack(self.session, self.synced, self.hold_id, dict(self.expect))
+        self.pub_ack.publish(DiagnosticStatus(
+            level=DiagnosticStatus.OK, name='ack', message=f'sync {self.synced}',
+            hardware_id='sequencer',
+            values=[KeyValue(key=k, value=v) for k, v in ack.values()]))
 
-        # -------------------------------------------------------------- callbacks
-        def _on_param(self, name, value):
-            cfg = self.seq.config
-            if name == 'call_timeout_s':
-                self.call_timeout = value
-            elif name == 'mode':
-                self.mode_param = value
-                if value != 'auto':
-                    cfg.mode = value
-                elif self.info:
-                    cfg.mode = self.info.get('start', 's1')
-            elif hasattr(cfg, name):
-                setattr(cfg, name, value)
+    def _request_hold(self) -> None:
+        self.holds += 1
+        self.hold_id = f'{os.getpid()}-{self.holds}'
+        self._ack(Sync(self.session or '-', self.synced, self.sync_t, 'hold', (), ''))
 
-        def _on_heartbeat(self, driver, msg):
-            frac = None
-            for kv in msg.values:
-                if kv.key == 'fraction':
-                    try:
-                        frac = float(kv.value)
-                    except ValueError:
-                        pass
-            self.seq.heartbeat(driver, self._wall(), frac)
+    def _publish_state(self):
+        """Publish every transition since the last call, in order."""
+        history = self.seq.history
+        entries = history[self._published:]
+        if self._published < 0:                  # start-up: the initial state
+            entries = [(self.seq.state, self.seq.reason)] + list(history)
+        for state, reason in entries:
+            self.pub_state.publish(String(data=state))
+            self.pub_status.publish(DiagnosticStatus(
+                level=DiagnosticStatus.ERROR if state == FAULT else DiagnosticStatus.OK,
+                name=state, message=reason, hardware_id='sequencer'))
+            if state == FAULT:
+                self.get_logger().error(f'{state}: {reason}')
+            else:
+                self.get_logger().info(f'{state}: {reason}')
+        self._published = len(history)
 
-        def _on_fraction(self, driver, msg):
-            self._run(self.seq.fraction(driver, msg.data))
-
-        def _on_info(self, msg):
-            try:
-                self.info = json.loads(msg.data)
-            except ValueError:
-                self.info = {}
-            if self.mode_param == 'auto':
-                self.seq.config.mode = 'paper' if self.info.get('start') == 'paper' else 's1'
-            if self.pending_phase is not None:
-                phase, self.pending_phase = self.pending_phase, None
-                self._run(self.seq.set_phase(phase))
-
-        def _on_phase(self, msg):
-            if self.info is None:                 # mode not known yet
-                self.pending_phase = msg.data
-                return
+    def _srv(self, request_fn, deferred: bool):
+        def handler(_request, response):
             self.seq.now = max(self.seq.now, self._sim())
-            self._run(self.seq.set_phase(msg.data))
+            answer = request_fn()
+            response.success = bool(answer.accepted)
+            response.message = answer.reason
+            if answer.accepted and deferred:
+                self.deferred = list(answer.commands)
+                self._request_hold()
+                self._publish_state()
+            else:
+                if answer.accepted:
+                    self.deferred = []
+                self._run(answer.commands)
+            return response
+        return handler
 
-        def _on_tick(self):
-            wall = self._wall()
-            for entry in list(self.pending):
-                future, cmd, deadline, issued_in = entry
-                if wall > deadline and not future.done():
-                    self.pending.remove(entry)
-                    future.cancel()
-                    self._run(self.seq.call_result(
-                        cmd, False, f'timed out after {self.call_timeout:g} s', *issued_in))
-            self._run(self.seq.tick(self._sim(), wall))
+    # -------------------------------------------------------------- callbacks
+    def _on_param(self, name, value):
+        cfg = self.seq.config
+        if name == 'call_timeout_s':
+            self.call_timeout = value
+        elif name == 'mode':
+            self.mode_param = value
+            if value != 'auto':
+                cfg.mode = value
+        elif name in ('snap_timeout_s', 'reset_timeout_s', 'cool_timeout_s', 'cool_fraction',
+                      'driver_timeout_s', 'sim_timeout_s', 'stall_warning_s'):
+            setattr(cfg, name, value)
 
-    return SequencerNode()
+    def _on_driver_state(self, driver, msg):
+        try:
+            state, tc = thermal_of(msg, driver)
+        except ValueError as exc:
+            self._refuse(f'bad {driver} state', str(exc))
+            return
+        if state.t0 > self._sim() + 1e-6:
+            self._refuse(f'future {driver} state', f'stamp {state.t0:.6f} s is ahead of '
+                         f'sim time {self._sim():.6f} s')
+            return
+        self.thermal[driver] = (state, tc)
+        self.seq.heartbeat(driver, self._wall(), state.at(max(state.t0, self._sim()), tc))
+
+    def _on_sim_heartbeat(self, msg):
+        v = key_values(msg)
+        stopped = v.get('stopped', '')
+        self._run(self.seq.simulator(self._wall(), str(stopped)[:300]))
+
+    def _on_info(self, msg):
+        try:
+            info = json.loads(msg.data)
+            start = info['start']
+        except (ValueError, TypeError, KeyError) as exc:
+            self._refuse('bad /jumper/sim/info', f'{type(exc).__name__}: {str(exc)[:80]}')
+            return
+        if start not in ('s1', 'paper'):
+            self._refuse('bad /jumper/sim/info', f'start {str(start)[:40]!r}')
+            return
+        self.info_known = True
+        if self.mode_param == 'auto':
+            self.seq.config.mode = start
+
+    def _on_sync(self, msg):
+        try:
+            sync = Sync.parse(key_values(msg))
+        except ProtocolError as exc:
+            self._refuse('bad sync', str(exc))
+            return
+        if sync.session != self.session:
+            self.session, self.synced = sync.session, 0
+        if sync.seq <= self.synced:
+            return
+        self.synced, self.sync_t = sync.seq, sync.t
+        self.seq.now = max(self.seq.now, sync.t)
+        self.expect = {}
+        cmds = list(self._sync_events(sync))
+        for d in DRIVERS:
+            xi = self._fraction(d, sync.t)
+            if xi is not None:
+                cmds += self.seq.fraction(d, xi)
+        if sync.hold and self.deferred and self.seq.state != FAULT:
+            cmds += self.deferred
+            self.deferred = []
+        self._run(cmds, sync.t, sync)
+        self._ack(sync)
+
+    def _sync_events(self, sync: Sync):
+        if sync.reason == 'reset':
+            return self.seq.sim_reset(sync.phase)
+        if sync.reason == 'stopped':
+            return self.seq.simulator(self._wall(), sync.detail or 'refuses to step')
+        cmds = []
+        for ph in sync.phases or (sync.phase,):
+            cmds += self.seq.set_phase(ph)
+        return cmds
+
+    def _on_tick(self):
+        wall = self._wall()
+        for entry in list(self.pending):
+            future, deadline, sync, epoch = entry
+            if wall > deadline and not future.done():
+                self.pending.remove(entry)
+                future.cancel()
+                self._run(self.seq.call_result(Command('release'), False,
+                                               f'timed out after {self.call_timeout:g} s',
+                                               None, epoch))
+                self._ack(sync)
+        now = self._sim()
+        cmds = list(self.seq.tick(now, wall))
+        for d in DRIVERS:
+            xi = self._fraction(d, now)
+            if xi is not None and math.isfinite(xi):
+                cmds += self.seq.fraction(d, xi)
+        self._run(cmds, now)
+        stalled = set(self.seq.stalled(wall))
+        for who in stalled - self.warned_stall:
+            self.get_logger().warning(f'{who} silent for over {self.seq.config.stall_warning_s:g}'
+                                      ' s (stalled?)')
+        self.warned_stall = stalled
 
 
 def main(argv=None) -> int:
-    return run_node('sequencer', SUMMARY, PARAMS, make_node, argv)
+    return run_node('sequencer', SUMMARY, PARAMS, SequencerNode, argv)
 
 
 if __name__ == '__main__':

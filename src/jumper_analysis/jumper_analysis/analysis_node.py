@@ -29,6 +29,10 @@ import sys
 from collections import deque
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray, String
 
 from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
                                            load_node_description, qos_latched, qos_stream,
@@ -53,6 +57,32 @@ SUMMARY = ('Live jump analysis (node /jumper/analysis): /jumper/contact_force, '
            '/jumper/contact_force_eq15 and /jumper/jump from /jumper/kinematics.')
 
 
+def _finite(v, what: str, positive: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
+            or (positive and v <= 0):
+        raise ValueError(f'{what} must be a {"positive " if positive else ""}finite number, '
+                         f'got {str(v)[:40]!r}')
+    return float(v)
+
+
+def check_info(info) -> dict:
+    """The fields of a /jumper/sim/info this node uses, validated (ValueError otherwise)."""
+    if not isinstance(info, dict):
+        raise ValueError(f'not a JSON object: {str(info)[:40]!r}')
+    out = dict(info)
+    if not isinstance(info.get('model'), str) or info.get('case') not in ('with', 'without'):
+        raise ValueError('model must be a string and case with|without')
+    out['publish_rate_hz'] = _finite(info.get('publish_rate_hz'), 'publish_rate_hz', True)
+    for key in ('total_mass_kg', 'gravity_m_s2'):
+        if info.get(key) is not None:
+            out[key] = _finite(info[key], key, True)
+    if info.get('release_time_s') is not None:
+        out['release_time_s'] = _finite(info['release_time_s'], 'release_time_s')
+    if not isinstance(info.get('snap_count', 0), int):
+        raise ValueError('snap_count must be an integer')
+    return out
+
+
 def result_values(result, extra: dict) -> list:
     """(key, value text) pairs of a JumpResult: floats as repr (they round-trip)."""
     d = result.as_dict()
@@ -65,153 +95,152 @@ def result_values(result, extra: dict) -> list:
     return out
 
 
-def make_node():
-    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-    from geometry_msgs.msg import WrenchStamped
-    from rclpy.node import Node
-    from std_msgs.msg import Float64MultiArray, String
+class AnalysisNode(Node):
+    def __init__(self):
+        super().__init__('analysis', namespace='jumper')
+        default_use_sim_time(self)
+        p = declare_params(self, PARAMS, self._on_param)
+        self.desc = load_node_description(p['description_file'])
+        d = self.desc
+        self.total_mass = d.masses.total
+        self.corner_mass = d.masses.lumped
+        self.gravity = d.environment.gravity
+        self.eq15 = d.eq15_factor
+        self.force_period = 1.0 / p['force_rate_hz']
+        self.next_force_t = -math.inf
+        self.buffer = deque(maxlen=p['buffer_samples'])
+        self.info = {}
+        self.model = 'prb'
+        self.case = 'with'
+        self.rate = 20000.0
+        self.detector = None
+        self.snap_key = None                  # (snap_count, release_time) analysed
+        self.count = 0
+        self.refused = {}
+        self.pub_force = self.create_publisher(WrenchStamped, '/jumper/contact_force', 100)
+        self.pub_eq15 = self.create_publisher(WrenchStamped, '/jumper/contact_force_eq15',
+                                              100)
+        self.pub_jump = self.create_publisher(DiagnosticStatus, '/jumper/jump',
+                                              qos_latched())
+        self.create_subscription(Float64MultiArray, '/jumper/kinematics',
+                                 self._on_kinematics, qos_stream())
+        self.create_subscription(String, '/jumper/sim/info', self._on_info, qos_latched())
 
-    class AnalysisNode(Node):
-        def __init__(self):
-            super().__init__('analysis', namespace='jumper')
-            default_use_sim_time(self)
-            p = declare_params(self, PARAMS, self._on_param)
-            self.desc = load_node_description(p['description_file'])
-            d = self.desc
-            self.total_mass = d.masses.total
-            self.corner_mass = d.masses.lumped
-            self.gravity = d.environment.gravity
-            self.eq15 = d.eq15_factor
-            self.force_period = 1.0 / p['force_rate_hz']
-            self.next_force_t = -math.inf
-            self.buffer = deque(maxlen=p['buffer_samples'])
-            self.info = {}
-            self.model = 'prb'
-            self.case = 'with'
-            self.rate = 20000.0
-            self.detector = None
-            self.snap_key = None                  # (snap_count, release_time) analysed
-            self.count = 0
-            self.M = dict(DiagnosticStatus=DiagnosticStatus, KeyValue=KeyValue,
-                          WrenchStamped=WrenchStamped)
-            self.pub_force = self.create_publisher(WrenchStamped, '/jumper/contact_force', 100)
-            self.pub_eq15 = self.create_publisher(WrenchStamped, '/jumper/contact_force_eq15',
-                                                  100)
-            self.pub_jump = self.create_publisher(DiagnosticStatus, '/jumper/jump',
-                                                  qos_latched())
-            self.create_subscription(Float64MultiArray, '/jumper/kinematics',
-                                     self._on_kinematics, qos_stream())
-            self.create_subscription(String, '/jumper/sim/info', self._on_info, qos_latched())
+    def _on_param(self, name, value):
+        if name == 'force_rate_hz':
+            self.force_period = 1.0 / float(value)
 
-        def _on_param(self, name, value):
-            if name == 'force_rate_hz':
-                self.force_period = 1.0 / float(value)
+    def _refuse(self, cause: str, detail: str) -> None:
+        n = self.refused.get(cause, 0)
+        self.refused[cause] = n + 1
+        if n == 0 or n in (10, 100, 1000):
+            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
 
-        def _on_info(self, msg):
-            try:
-                info = json.loads(msg.data)
-            except ValueError:
-                self.get_logger().warning('unreadable /jumper/sim/info')
+    def _on_info(self, msg):
+        try:
+            info = check_info(json.loads(msg.data))
+        except (ValueError, TypeError, KeyError) as exc:
+            self._refuse('bad /jumper/sim/info', f'{type(exc).__name__}: {str(exc)[:120]}')
+            return
+        self.info = info
+        self.model = info['model']
+        self.case = info['case']
+        self.rate = info['publish_rate_hz']
+        for key, mine in (('total_mass_kg', self.total_mass),
+                          ('gravity_m_s2', self.gravity)):
+            theirs = info.get(key)
+            if theirs is not None and not math.isclose(float(theirs), mine,
+                                                       rel_tol=1e-12):
+                self.get_logger().warning(
+                    f'simulator {key} {theirs} differs from this node\'s description '
+                    f'({mine}): check description_file')
+        release = info.get('release_time_s')
+        if release is None:
+            return
+        key = (info.get('snap_count'), float(release))
+        if key == self.snap_key:
+            return
+        self.snap_key = key
+        self.detector = LiftoffDetector(total_mass=self.total_mass, gravity=self.gravity,
+                                        release_time=float(release), model=self.model,
+                                        case=self.case, g=self.gravity)
+        self.snap_rows = 0
+        # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
+        self.first_grid = math.ceil(float(release) * self.rate - 1e-6)
+        # rows that arrived before the release time did: feed them in order
+        tail = []
+        for row in reversed(self.buffer):
+            tail.append(row)
+            if row[0] < float(release):
+                break
+        self._feed(tail[::-1])
+
+    def _feed(self, rows):
+        det = self.detector
+        if det is None or det.done or len(rows) == 0:
+            return
+        for row in rows:
+            if row[0] * self.rate >= self.first_grid - 1e-6:
+                self.snap_rows += 1
+            result = det.feed(row)
+            if result is not None:
+                self._publish_jump(result)
                 return
-            self.info = info
-            self.model = str(info.get('model', self.model))
-            self.case = str(info.get('case', self.case))
-            self.rate = float(info.get('publish_rate_hz', self.rate))
-            for key, mine in (('total_mass_kg', self.total_mass),
-                              ('gravity_m_s2', self.gravity)):
-                theirs = info.get(key)
-                if theirs is not None and not math.isclose(float(theirs), mine,
-                                                           rel_tol=1e-12):
-                    self.get_logger().warning(
-                        f'simulator {key} {theirs} differs from this node\'s description '
-                        f'({mine}): check description_file')
-            release = info.get('release_time_s')
-            if release is None:
-                return
-            key = (info.get('snap_count'), float(release))
-            if key == self.snap_key:
-                return
-            self.snap_key = key
-            self.detector = LiftoffDetector(total_mass=self.total_mass, gravity=self.gravity,
-                                            release_time=float(release), model=self.model,
-                                            case=self.case, g=self.gravity)
-            self.snap_rows = 0
-            # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
-            self.first_grid = math.ceil(float(release) * self.rate - 1e-6)
-            # rows that arrived before the release time did: feed them in order
-            tail = []
-            for row in reversed(self.buffer):
-                tail.append(row)
-                if row[0] < float(release):
-                    break
-            self._feed(tail[::-1])
 
-        def _feed(self, rows):
-            det = self.detector
-            if det is None or det.done or len(rows) == 0:
-                return
-            for row in rows:
-                if row[0] * self.rate >= self.first_grid - 1e-6:
-                    self.snap_rows += 1
-                result = det.feed(row)
-                if result is not None:
-                    self._publish_jump(result)
-                    return
+    def _publish_jump(self, result):
+        det = self.detector
+        expected = math.floor(result.liftoff_time_s * self.rate + 1e-6) \
+            - self.first_grid + 1
+        extra = dict(case=self.case, release_time_s=float(det.release_time),
+                     snap=self.snap_key[0],
+                     snap_samples_received=self.snap_rows - 1,
+                     snap_samples_expected=expected)
+        kv = KeyValue
+        st = DiagnosticStatus(
+            level=DiagnosticStatus.OK, name='jumper/jump',
+            message=(f'liftoff after {1e3 * result.transition_time_s:.4f} ms, '
+                     f'Eq. 17 height {1e3 * result.jump_height_eq17_m:.2f} mm'),
+            hardware_id=self.model)
+        st.values = [kv(key=k, value=v) for k, v in result_values(result, extra)]
+        self.pub_jump.publish(st)
+        self.get_logger().info(st.message)
 
-        def _publish_jump(self, result):
-            det = self.detector
-            expected = math.floor(result.liftoff_time_s * self.rate + 1e-6) \
-                - self.first_grid + 1
-            extra = dict(case=self.case, release_time_s=float(det.release_time),
-                         snap=self.snap_key[0],
-                         snap_samples_received=self.snap_rows - 1,
-                         snap_samples_expected=expected)
-            kv = self.M['KeyValue']
-            st = self.M['DiagnosticStatus'](
-                level=self.M['DiagnosticStatus'].OK, name='jumper/jump',
-                message=(f'liftoff after {1e3 * result.transition_time_s:.4f} ms, '
-                         f'Eq. 17 height {1e3 * result.jump_height_eq17_m:.2f} mm'),
-                hardware_id=self.model)
-            st.values = [kv(key=k, value=v) for k, v in result_values(result, extra)]
-            self.pub_jump.publish(st)
-            self.get_logger().info(st.message)
+    def _on_kinematics(self, msg):
+        w = len(STREAM_FIELDS)
+        data = np.asarray(msg.data, dtype=float)
+        if data.size == 0 or data.size % w:
+            self._refuse('bad kinematics', f'{data.size} values are not rows of {w} fields')
+            return
+        rows = data.reshape(-1, w)
+        if not np.all(np.isfinite(rows[:, 0])):
+            self._refuse('bad kinematics', 'non-finite sample time')
+            return
+        self.buffer.extend(rows)
+        self._publish_forces(rows)
+        self._feed(rows)
 
-        def _on_kinematics(self, msg):
-            w = len(STREAM_FIELDS)
-            data = np.asarray(msg.data, dtype=float)
-            if data.size == 0 or data.size % w:
-                self.get_logger().warning(f'kinematics message of {data.size} values is not '
-                                          f'rows of {w} fields: ignored')
-                return
-            rows = data.reshape(-1, w)
-            self.buffer.extend(rows)
-            self._publish_forces(rows)
-            self._feed(rows)
-
-        def _publish_forces(self, rows):
-            traj = Trajectory.from_stream_rows(
-                rows, model=self.model, case=self.case, total_mass=self.total_mass,
-                corner_mass=self.corner_mass, gravity=self.gravity, eq15_factor=self.eq15)
-            fm = contact_force_momentum(traj)
-            fe = contact_force_eq15(traj)
-            for i in range(len(rows)):
-                if rows[i, 0] < self.next_force_t:
-                    continue
-                self.next_force_t = rows[i, 0] + self.force_period * (1.0 - 1e-9)
-                ns = int(round(rows[i, 0] * 1e9))
-                for pub, f, frame in ((self.pub_force, fm[i], 'momentum_balance'),
-                                      (self.pub_eq15, fe[i], 'eq15')):
-                    m = self.M['WrenchStamped']()
-                    m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
-                    m.header.frame_id = frame
-                    m.wrench.force.z = float(f)
-                    pub.publish(m)
-
-    return AnalysisNode()
+    def _publish_forces(self, rows):
+        traj = Trajectory.from_stream_rows(
+            rows, model=self.model, case=self.case, total_mass=self.total_mass,
+            corner_mass=self.corner_mass, gravity=self.gravity, eq15_factor=self.eq15)
+        fm = contact_force_momentum(traj)
+        fe = contact_force_eq15(traj)
+        for i in range(len(rows)):
+            if rows[i, 0] < self.next_force_t:
+                continue
+            self.next_force_t = rows[i, 0] + self.force_period * (1.0 - 1e-9)
+            ns = int(round(rows[i, 0] * 1e9))
+            for pub, f, frame in ((self.pub_force, fm[i], 'momentum_balance'),
+                                  (self.pub_eq15, fe[i], 'eq15')):
+                m = WrenchStamped()
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+                m.header.frame_id = frame
+                m.wrench.force.z = float(f)
+                pub.publish(m)
 
 
 def main(argv=None) -> int:
-    return run_node('analysis_node', SUMMARY, PARAMS, make_node, argv)
+    return run_node('analysis_node', SUMMARY, PARAMS, AnalysisNode, argv)
 
 
 if __name__ == '__main__':

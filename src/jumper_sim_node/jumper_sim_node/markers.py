@@ -1,0 +1,45 @@
+"""Line strips of the structure for /jumper/markers (pure: no rclpy)."""
+from __future__ import annotations
+
+import math
+
+from .prb_kinematics import kinematics
+
+TAPE, LEAF, FEET, ACTUATORS = (0.2, 0.4, 0.9), (0.9, 0.5, 0.1), (0.3, 0.3, 0.3), (0.8, 0.1, 0.1)
+
+
+def leaf_arc(y, z0, z1, chord, phi, inward, n=9):
+    """Points (y, z) of a circular leaf of chord ``chord`` and turning angle phi between
+    (y, z0) and (y, z1); it bows towards ``inward`` (-1/+1) for phi > 0."""
+    pts = []
+    for k in range(n):
+        u = -0.5 * phi + phi * k / (n - 1)
+        if abs(phi) < 1e-9:
+            along, lateral = (k / (n - 1) - 0.5) * chord, 0.0
+        else:
+            r = chord / (2.0 * math.sin(0.5 * phi))
+            along, lateral = r * math.sin(u), r * (math.cos(u) - math.cos(0.5 * phi))
+        pts.append((y + inward * lateral, 0.5 * (z0 + z1) + along))
+    return pts
+
+
+def structure_lines(g, theta: float, z: float) -> list:
+    """[(namespace, [(y, z), ...], rgb, width)] of the frame at rotation theta, feet at z."""
+    k = kinematics(g, float(theta))
+    cs, sn = math.cos(theta), math.sin(theta)
+    yc = 0.5 * g.b * cs
+    zb, zt = z + float(k.xb), z + float(k.xt)
+    foot = 0.5 * g.b + g.l2
+    out = [('tape', [(-foot * cs, z), (-yc, zb), (0.0, zb + 0.5 * g.b * sn), (yc, zb),
+                     (foot * cs, z)], TAPE, 0.002),
+           ('tape', [(-yc, zt), (0.0, zt - 0.5 * g.b * sn), (yc, zt)], TAPE, 0.002)]
+    for side in (-1.0, 1.0):
+        out.append(('leaf', leaf_arc(side * yc, zb, zt, float(k.c), float(k.phi), -side),
+                    LEAF, 0.002))
+        out.append(('feet', [(side * yc, zb), (side * foot * cs, z)], FEET, 0.004))
+        ya = side * (0.5 * g.b + g.l1) * cs
+        out.append(('actuators', [(ya, zb - g.l1 * sn), (ya, zt + g.l1 * sn)], ACTUATORS,
+                    0.003))
+    out.append(('actuators', [(0.0, zb + 0.5 * g.b * sn), (0.0, zt - 0.5 * g.b * sn)],
+                ACTUATORS, 0.003))
+    return out
