@@ -25,18 +25,40 @@ def _out(val):
     return val if np.ndim(val) else float(val)
 
 
+# -- the laws, once: expressions of a taut extension xp >= 0 (floats or arrays) -------------
+def _hot_force_law(spring: NitiSpring, xp):
+    return spring.hot_stiffness * xp
+
+
+def _cold_force_law(spring: NitiSpring, xp, expm1):
+    return spring.cold_plateau * -expm1(-spring.cold_decay * xp) + spring.cold_stiffness * xp
+
+
+def _hot_energy_law(spring: NitiSpring, xp):
+    return 0.5 * spring.hot_stiffness * xp * xp
+
+
+def _cold_energy_law(spring: NitiSpring, xp, expm1):
+    lam = spring.cold_decay
+    return (spring.cold_plateau * (xp + expm1(-lam * xp) / lam)
+            + 0.5 * spring.cold_stiffness * xp * xp)
+
+
+def _mix(cold, hot, xi):
+    """(1 - xi) cold + xi hot: the mixed spring of fraction xi."""
+    return (1.0 - xi) * cold + xi * hot
+
+
+# -- on arrays (or numpy scalars) ----------------------------------------------------------
 def hot_force(spring: NitiSpring, x):
     """Eq. 1: force of the heated spring at extension x (m), N."""
-    x = np.asarray(x, dtype=float)
-    return _out(np.where(x > 0.0, spring.hot_stiffness * x, 0.0))
+    return _out(_hot_force_law(spring, np.maximum(np.asarray(x, dtype=float), 0.0)))
 
 
 def cold_force(spring: NitiSpring, x):
     """Eq. 2: force needed to extend the cold spring to x (m), N."""
-    x = np.asarray(x, dtype=float)
-    xp = np.maximum(x, 0.0)
-    val = spring.cold_plateau * (-np.expm1(-spring.cold_decay * xp)) + spring.cold_stiffness * xp
-    return _out(val)
+    xp = np.maximum(np.asarray(x, dtype=float), 0.0)
+    return _out(_cold_force_law(spring, xp, np.expm1))
 
 
 def hot_stiffness(spring: NitiSpring, x):
@@ -57,81 +79,66 @@ def cold_stiffness(spring: NitiSpring, x):
 def force(spring: NitiSpring, x, xi):
     """F = (1 - xi) F_cold + xi F_hot at extension x (m) and transformation fraction xi."""
     xi = np.clip(np.asarray(xi, dtype=float), 0.0, 1.0)
-    return _out((1.0 - xi) * cold_force(spring, x) + xi * hot_force(spring, x))
+    return _out(_mix(cold_force(spring, x), hot_force(spring, x), xi))
 
 
 def stiffness(spring: NitiSpring, x, xi):
     """dF/dx at fixed fraction, N/m."""
     xi = np.clip(np.asarray(xi, dtype=float), 0.0, 1.0)
-    return _out((1.0 - xi) * cold_stiffness(spring, x) + xi * hot_stiffness(spring, x))
+    return _out(_mix(cold_stiffness(spring, x), hot_stiffness(spring, x), xi))
 
 
 def cold_energy(spring: NitiSpring, x):
     """Work to extend the cold spring from 0 to x: integral of Eq. 2, J."""
-    x = np.asarray(x, dtype=float)
-    xp = np.maximum(x, 0.0)
-    lam = spring.cold_decay
-    val = (spring.cold_plateau * (xp + np.expm1(-lam * xp) / lam)
-           + 0.5 * spring.cold_stiffness * xp * xp)
-    return _out(val)
+    xp = np.maximum(np.asarray(x, dtype=float), 0.0)
+    return _out(_cold_energy_law(spring, xp, np.expm1))
 
 
 def hot_energy(spring: NitiSpring, x):
     """Integral of Eq. 1 from 0 to x, J."""
-    x = np.asarray(x, dtype=float)
-    xp = np.maximum(x, 0.0)
-    return _out(0.5 * spring.hot_stiffness * xp * xp)
+    return _out(_hot_energy_law(spring, np.maximum(np.asarray(x, dtype=float), 0.0)))
 
 
 def energy(spring: NitiSpring, x, xi):
     """Elastic energy at fixed fraction, (1 - xi) E_cold + xi E_hot, J. With xi changing
     in time the spring is not conservative: the simulator books that as actuator work."""
     xi = np.clip(np.asarray(xi, dtype=float), 0.0, 1.0)
-    return _out((1.0 - xi) * cold_energy(spring, x) + xi * hot_energy(spring, x))
+    return _out(_mix(cold_energy(spring, x), hot_energy(spring, x), xi))
 
 
-# -- scalar variants: the same laws on one float with plain math (the simulators' hot loops;
-# tested equal to the vectorised functions above) --------------------------------------------
+# -- on one float with plain math (the simulators' hot loops): the same law expressions ----
 def _clip01(xi: float) -> float:
     return 0.0 if xi < 0.0 else (1.0 if xi > 1.0 else xi)
 
 
 def hot_force_scalar(spring: NitiSpring, x: float) -> float:
     """Eq. 1 at one extension x (float), N: :func:`hot_force` without numpy."""
-    return spring.hot_stiffness * x if x > 0.0 else 0.0
+    return _hot_force_law(spring, x) if x > 0.0 else 0.0
 
 
 def cold_force_scalar(spring: NitiSpring, x: float) -> float:
     """Eq. 2 at one extension x (float), N: :func:`cold_force` without numpy."""
-    if not x > 0.0:
-        return 0.0
-    return spring.cold_plateau * -math.expm1(-spring.cold_decay * x) + spring.cold_stiffness * x
+    return _cold_force_law(spring, x, math.expm1) if x > 0.0 else 0.0
 
 
 def force_scalar(spring: NitiSpring, x: float, xi: float) -> float:
     """:func:`force` at one extension and fraction (floats), N."""
-    xi = _clip01(xi)
-    return (1.0 - xi) * cold_force_scalar(spring, x) + xi * hot_force_scalar(spring, x)
+    return _mix(cold_force_scalar(spring, x), hot_force_scalar(spring, x), _clip01(xi))
 
 
 def hot_energy_scalar(spring: NitiSpring, x: float) -> float:
     """:func:`hot_energy` at one extension (float), J."""
-    return 0.5 * spring.hot_stiffness * x * x if x > 0.0 else 0.0
+    return _hot_energy_law(spring, x) if x > 0.0 else 0.0
 
 
 def cold_energy_scalar(spring: NitiSpring, x: float) -> float:
     """:func:`cold_energy` at one extension (float), J."""
-    if not x > 0.0:
-        return 0.0
-    lam = spring.cold_decay
-    return (spring.cold_plateau * (x + math.expm1(-lam * x) / lam)
-            + 0.5 * spring.cold_stiffness * x * x)
+    return _cold_energy_law(spring, x, math.expm1) if x > 0.0 else 0.0
 
 
 def energy_scalar(spring: NitiSpring, x: float, xi: float) -> float:
     """:func:`energy` at one extension and fraction (floats), J."""
-    xi = _clip01(xi)
-    return (1.0 - xi) * cold_energy_scalar(spring, x) + xi * hot_energy_scalar(spring, x)
+    return _mix(cold_energy_scalar(spring, x), hot_energy_scalar(spring, x), _clip01(xi))
 
 
 def advance_fraction(xi: float, heating: bool, dt: float, spring: NitiSpring) -> float:
