@@ -106,25 +106,16 @@ def parse_vary(text: str):
     return short, values
 
 
-def _bisect(f, lo, hi, iters=60):
-    """Vectorised bisection for an increasing f with f(lo) < 0 < f(hi) (arrays)."""
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        pos = f(mid) > 0.0
-        hi = np.where(pos, mid, hi)
-        lo = np.where(pos, lo, mid)
-    return 0.5 * (lo + hi)
-
-
 def equilibria_batch(geo: Geometry, tape_law):
     """(theta_s1, theta_s2, reason) per design, vectorised (Fig. 1a, no actuators). S1 on the
     rising branch [rotation[0], lock rotation], S2 on the post-buckled branch [regain,
     straight leaf]; the residual M_tape - EI phi/a increases on both."""
-    straight = 0.5 * math.pi - geo.alpha
-    ei_a = geo.ei / geo.a
+    from jumper_sim_node.prb_equilibria import bisect_increasing
+    from jumper_sim_node.prb_kinematics import kinematics
+    straight = geo.straight_leaf_angle
 
     def r(th):
-        return np.asarray(tape_law.moment_at(th)) - ei_a * (math.pi - 2 * geo.alpha - 2 * th)
+        return np.asarray(tape_law.moment_at(th)) - kinematics(geo, th).m_leaf
 
     n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
     lo1 = np.full(n, float(tape_law.rotation[0]))
@@ -135,8 +126,8 @@ def equilibria_batch(geo: Geometry, tape_law):
     with np.errstate(all='ignore'):
         ok1 = (r(lo1) < 0.0) & (r(hi1) > 0.0)
         ok2 = (r(lo2) < 0.0) & (hi2 > lo2)
-        s1 = np.where(ok1, _bisect(r, lo1, hi1), np.nan)
-        s2 = np.where(ok2, _bisect(r, lo2, np.maximum(hi2, lo2)), np.nan)
+        s1 = np.where(ok1, bisect_increasing(r, lo1, hi1), np.nan)
+        s2 = np.where(ok2, bisect_increasing(r, lo2, np.maximum(hi2, lo2)), np.nan)
     reason[~ok2] = 'no S2 (leaf moment below M* where the tape regains stiffness)'
     reason[~ok1] = 'no S1 (tape and leaf curves do not cross before the lock)'
     return s1, s2, reason

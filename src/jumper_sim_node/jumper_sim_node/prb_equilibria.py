@@ -64,6 +64,17 @@ def roots_on_grid(fun, grid, direction: int = 0, xtol: float = 1e-15) -> list:
     return out
 
 
+def bisect_increasing(f, lo, hi, iters=60):
+    """The batch form of the root finding: vectorised bisection for an increasing f with
+    f(lo) < 0 < f(hi) (arrays of designs)."""
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        pos = f(mid) > 0.0
+        hi = np.where(pos, mid, hi)
+        lo = np.where(pos, lo, mid)
+    return 0.5 * (lo + hi)
+
+
 def stable_roots(p: PrbParameters, lo: float, hi: float, xi1=0.0, xi2=0.0,
                  f1_active=True, n=GRID_POINTS) -> list:
     """Every stable root of Q in [lo, hi] (Q falling through 0), ascending."""
