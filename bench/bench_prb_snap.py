@@ -22,8 +22,8 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node'):
 
 from jumper_description import load_description
 from jumper_sim_node.prb_kinematics import Geometry
-from jumper_sim_node.prb_snap import (
-    DEFAULT_BATCH_DT, DEFAULT_DT, batch_snap, simulate_snap)
+from jumper_sim_node.prb_batch import DEFAULT_BATCH_DT, batch_snap
+from jumper_sim_node.prb_snap import DEFAULT_DT, simulate_snap
 
 D = load_description()
 G = D.environment.gravity

@@ -2,7 +2,7 @@
 [--gravity G] [--out DIR]``: jump height (Eq. 17 and centre of mass), transition time and
 reset margin over a grid of designs.
 
-Vectorised over designs: one ``prb_snap.batch_snap`` call per chunk of designs (a Geometry
+Vectorised over designs: one ``prb_batch.batch_snap`` call per chunk of designs (a Geometry
 with array fields; RK4 over all designs at once) and ``reset.reset_margin_batch`` (the
 Eq. 18 reset margin on a (designs x path points) array: 101 points from S1 to S2 plus the
 tape law's break points, where the minimum usually sits); S1 and S2 by a vectorised
@@ -137,7 +137,7 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
               chunk: int = CHUNK, progress=None, reset_points: int = 101) -> dict:
     """Evaluate the grid. ``axes`` = [(short name, values), ...]. Returns a dict of (N,)
     arrays: one per axis (in its YAML unit), COLUMNS, and 'shape'."""
-    from jumper_sim_node import prb_snap
+    from jumper_sim_node import prb_batch
     from jumper_sim_node.prb_kinematics import Geometry
 
     from .reset import reset_margin_batch
@@ -175,7 +175,7 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
         sl = slice(i0, min(n, i0 + chunk))
         gsl = Geometry(**{f: v[sl] for f, v in fields.items()})
         with np.errstate(all='ignore'):
-            res = prb_snap.batch_snap(gsl, desc.tape_law, desc.actuation.niti, case=case,
+            res = prb_batch.batch_snap(gsl, desc.tape_law, desc.actuation.niti, case=case,
                                       f2_count=f2[sl], gravity=gravity, start_angle=start[sl])
             mm, _, mr = reset_margin_batch(gsl, desc.tape_law, desc.actuation.niti,
                                            theta_s1=s1[sl], theta_s2=s2[sl], f2_count=f2[sl],
@@ -189,7 +189,7 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
         out['reset_max_required_n'][sl] = mr
         rs_ = reason[sl]
         fail = (~res.success) & (rs_ == '')
-        rs_[fail] = np.array([f'no liftoff: {prb_snap.BATCH_STATUS.get(int(c), c)}'
+        rs_[fail] = np.array([f'no liftoff: {prb_batch.BATCH_STATUS.get(int(c), c)}'
                               for c in res.status[fail]], dtype=object)
         reason[sl] = rs_
         if progress is not None:

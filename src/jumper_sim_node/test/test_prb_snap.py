@@ -10,9 +10,9 @@ import pytest
 from jumper_description import load_description
 from jumper_sim_node import prb_dynamics as dyn
 from jumper_sim_node.prb_kinematics import Geometry
-from jumper_sim_node.prb_snap import (
-    DEFAULT_DT, SnapError, batch_snap, batch_snap_description, scalar_model, simulate_snap,
-    snap_parameters, stack_geometries)
+from jumper_sim_node.prb_batch import batch_snap, batch_snap_description, stack_geometries
+from jumper_sim_node.prb_snap import (DEFAULT_DT, SnapError, scalar_model, simulate_snap,
+                                      snap_parameters)
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
 D = load_description()
