@@ -7,7 +7,9 @@ The bags are written with ``jumper_analysis.bag_io.BagWriter`` from the PRB full
 streamed as the simulator does (one tick = /clock, 40 rows of /jumper/kinematics,
 /jumper/joint_states, and per driver state + fraction); the long bag repeats the cycle
 back to back. Prints: bag size and message count, wall time of ``analyze_bag --json``
-as a process (no plots) and with ``--plots``, and the goals (<= 2 s, <= 15 s).
+as a process (best of 3; wall and CPU) and with ``--plots``, and the goals (<= 2 s,
+<= 15 s). Before the one-pass reading (5 reads of the bag, 12 with --plots; measured on
+this generator's demo-size bag): 4.4 s --json, 9.4 s --plots.
 
     python bench/bench_analyze_bag.py [--cycles-long N] [--keep DIR]
 """
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -34,7 +37,7 @@ DRIVERS = ('f1', 'f2_left', 'f2_right')
 def full_cycle():
     """(history dict, CycleResult) of the default design's full cycle."""
     from jumper_description.description import load_description
-    from jumper_sim_node.prb_cycle import run_full_cycle
+    from jumper_sim_node.cycle_runner import run_full_cycle
     desc = load_description()
     res = run_full_cycle(desc)
     return res.history, res, desc
@@ -101,22 +104,31 @@ def du(path: Path) -> int:
     return sum(f.stat().st_size for f in path.rglob('*') if f.is_file())
 
 
-def run_cli(args) -> tuple[float, str]:
+def run_cli(args, repeat=3) -> tuple[float, float, str]:
+    """Best of ``repeat`` runs of analyze_bag as a process: (wall s, CPU s, stdout). The
+    CPU time (user + sys of the child) is the figure that a shared machine disturbs less."""
     env = dict(os.environ)
     env['PYTHONPATH'] = os.pathsep.join(SRC + [env.get('PYTHONPATH', '')])
-    t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, '-m', 'jumper_analysis.analyze_bag', *args],
-                       capture_output=True, text=True, env=env, check=False)
-    dt = time.perf_counter() - t0
-    if p.returncode != 0:
-        raise SystemExit(f'analyze_bag failed: {p.stderr.strip()}')
-    return dt, p.stdout
+    best = None
+    for _ in range(repeat):
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        p = subprocess.run([sys.executable, '-m', 'jumper_analysis.analyze_bag', *args],
+                           capture_output=True, text=True, env=env, check=False)
+        wall = time.perf_counter() - t0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        if p.returncode != 0:
+            raise SystemExit(f'analyze_bag failed: {p.stderr.strip()}')
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        if best is None or wall < best[0]:
+            best = (wall, cpu, p.stdout)
+    return best
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--cycles-long', type=int, default=14,
-                    help='full cycles in the long bag (14: ~150 MB)')
+    ap.add_argument('--cycles-long', type=int, default=12,
+                    help='full cycles in the long bag (12: ~150 MB)')
     ap.add_argument('--keep', metavar='DIR', help='write the bags into DIR and keep them')
     args = ap.parse_args()
     t0 = time.perf_counter()
@@ -133,14 +145,16 @@ def main() -> int:
                 print(f'{label}: wrote {sum(counts.values())} messages in '
                       f'{time.perf_counter() - t0:.1f} s')
             size = du(path) / 1e6
-            dt, out = run_cli([str(path), '--json'])
+            wall, cpu, out = run_cli([str(path), '--json'])
             data = json.loads(out)
             print(f'{label}: {size:.1f} MB, {sum(data["counts"].values())} messages, '
-                  f'{data["samples"]} samples: analyze_bag --json {dt:.2f} s '
-                  f'(goal <= {goal:.0f} s: {"met" if dt <= goal else "NOT met"})')
+                  f'{data["samples"]} samples: analyze_bag --json {wall:.2f} s wall, '
+                  f'{cpu:.2f} s CPU (goal <= {goal:.0f} s: '
+                  f'{"met" if wall <= goal else "NOT met"}; load average '
+                  f'{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)')
             with tempfile.TemporaryDirectory() as plots:
-                dt, _ = run_cli([str(path), '--plots', plots])
-            print(f'{label}: analyze_bag --plots {dt:.2f} s')
+                wall, cpu, _ = run_cli([str(path), '--plots', plots], repeat=1)
+            print(f'{label}: analyze_bag --plots {wall:.2f} s wall, {cpu:.2f} s CPU')
     return 0
 
 

@@ -22,6 +22,8 @@ import shutil
 import sys
 from pathlib import Path
 
+import yaml
+
 from . import bag_io, mcap_scan
 from .bag_io import BagError
 
@@ -78,7 +80,6 @@ def recover(path) -> dict:
     """Rebuild a bag from the complete chunks of its MCAP (see the module doc); returns
     {'bag', 'messages', 'counts', 'chunks', 'end_s', 'lost_bytes', 'damaged', 'line'}.
     A bag that opens as it is: BagError saying so (nothing is changed)."""
-    from rosbags.rosbag2.metadata import parse_qos
     mcap = _mcap_of(Path(path))
     bag = mcap.parent
     if (bag / 'metadata.yaml').is_file():
@@ -103,7 +104,8 @@ def recover(path) -> dict:
     w = bag_io.BagWriter(new, ballast=False)
     conns = {}
     for ch in scan.channels.values():
-        qos = parse_qos(ch.metadata.get('offered_qos_profiles', '') or [])
+        qos = bag_io.qos_list(yaml.safe_load(ch.metadata.get('offered_qos_profiles', '')
+                                             or '[]') or [])
         conns[ch.topic] = w.add(ch.topic, ch.msgtype, qos)
     for t, topic, raw in bag_io.time_ordered(scan.kept, conns):
         w.write(conns[topic], t, raw)

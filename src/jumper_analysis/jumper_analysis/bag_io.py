@@ -375,6 +375,37 @@ def read_metadata(path) -> dict:
         raise BagError(f'{meta}: garbled metadata: {_one_line(exc)}') from None
 
 
+def qos_list(profiles: list) -> list:
+    """rosbags Qos of metadata.yaml's offered_qos_profiles (version 9 dicts). rosbags'
+    parse_qos does the same, but importing rosbags.rosbag2 for it costs more than reading
+    a demo bag; names it does not know become UNKNOWN as there."""
+    from rosbags.interfaces import (
+        Qos,
+        QosDurability,
+        QosHistory,
+        QosLiveliness,
+        QosReliability,
+        QosTime,
+    )
+
+    def enum(cls, value):
+        if isinstance(value, int):
+            return cls(value)
+        return cls.__members__.get(str(value).upper(), cls.UNKNOWN)
+
+    def time_(d):
+        return QosTime(int(d['sec']), int(d['nsec']))
+    return [Qos(history=enum(QosHistory, p['history']), depth=int(p['depth']),
+                reliability=enum(QosReliability, p['reliability']),
+                durability=enum(QosDurability, p['durability']),
+                deadline=time_(p['deadline']), lifespan=time_(p['lifespan']),
+                liveliness=enum(QosLiveliness, p['liveliness']),
+                liveliness_lease_duration=time_(p['liveliness_lease_duration']),
+                avoid_ros_namespace_conventions=bool(
+                    p.get('avoid_ros_namespace_conventions', False)))
+            for p in profiles]
+
+
 def open_bag(path, *, check_counts: bool = True, keep=(), progress=None) -> Bag:
     """Open and validate a bag directory (or its .mcap file) in one pass: every record of
     the MCAP read by :func:`mcap_scan.scan` (an implementation of the MCAP spec apart
@@ -391,13 +422,12 @@ def open_bag(path, *, check_counts: bool = True, keep=(), progress=None) -> Bag:
     if len(files) != 1 or not files[0].is_file():
         raise BagError(f'{path}: metadata.yaml names {len(files)} file(s) '
                        f'{[str(f.name) for f in files]}; one existing .mcap expected')
-    from rosbags.rosbag2.metadata import parse_qos
     try:
         topics = {}
         for t in info['topics_with_message_count']:
             md = t['topic_metadata']
             topics[md['name']] = TopicInfo(md['name'], md['type'], int(t['message_count']),
-                                           parse_qos(md.get('offered_qos_profiles') or []))
+                                           qos_list(md.get('offered_qos_profiles') or []))
     except Exception as exc:  # noqa: BLE001 (any parse failure = bad metadata)
         raise BagError(f'{path / "metadata.yaml"}: garbled metadata: '
                        f'{_one_line(exc)}') from None

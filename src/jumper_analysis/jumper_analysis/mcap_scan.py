@@ -15,6 +15,8 @@ of raising, and reports where the last complete chunk ended (:attr:`Scan.good_en
 from __future__ import annotations
 
 import struct
+import sys
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -169,20 +171,46 @@ class _Walker:
             off = stop
 
     def chunk(self, rec):
-        from rosbags.rosbag2.storage_mcap import decompress
         _t0, _t1, usize, crc = _CHUNK.unpack_from(rec, 0)
         comp, off = _str(rec, _CHUNK.size)
         n = _U64.unpack_from(rec, off)[0]
         if off + 8 + n > len(rec):
             raise ScanError('chunk data runs past its record')
-        try:
-            raw = decompress(bytes(rec[off + 8:off + 8 + n]), comp, usize, crc)
-        except Exception as exc:  # noqa: BLE001 (any decompression failure = bad chunk)
-            raise ScanError(f'chunk {self.s.chunks + 1}: {exc}') from None
+        raw = _decompress(bytes(rec[off + 8:off + 8 + n]), comp, usize, crc,
+                          self.s.chunks + 1)
         self.s.compression.add(comp)
         per_chunk = {}
         self._messages(raw, per_chunk)
         return per_chunk
+
+
+def _decompress(data: bytes, compression: str, size: int, crc: int, k: int) -> bytes:
+    """A chunk's records ('' / 'zstd' / 'lz4', the compressions MCAP writers use), its
+    size and, where the writer stored one (crc != 0), its CRC-32 checked. Not rosbags'
+    own helper: importing rosbags.rosbag2 costs more than the whole scan of a demo bag."""
+    try:
+        if compression == '':
+            raw = data
+        elif compression == 'zstd':
+            if sys.version_info >= (3, 14):
+                from compression import zstd
+            else:
+                from backports import zstd
+            raw = zstd.decompress(data)
+        elif compression == 'lz4':
+            from lz4.frame import decompress
+            raw = decompress(data)
+        else:
+            raise ScanError(f'chunk {k}: unsupported compression {compression!r}')
+    except ScanError:
+        raise
+    except Exception as exc:  # noqa: BLE001 (any decompression failure = bad chunk)
+        raise ScanError(f'chunk {k}: cannot decompress: {exc}') from None
+    if len(raw) != size:
+        raise ScanError(f'chunk {k}: {len(raw)} bytes, its header says {size}')
+    if crc and zlib.crc32(raw) != crc:
+        raise ScanError(f'chunk {k}: CRC mismatch')
+    return raw
 
 
 def scan(path, keep=(), *, strict=True, progress=None) -> Scan:

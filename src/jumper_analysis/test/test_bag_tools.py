@@ -75,6 +75,8 @@ def test_recover_a_writer_that_never_closed(tmp_path, capsys):
     assert line.count('\n') == 0 and f'recovered {n} messages' in line and 'lost' in line
     bag = bag_io.open_bag(snapshot)
     assert bag.counts == {bag_io.KINEMATICS_TOPIC: n}
+    assert bag.topics[bag_io.KINEMATICS_TOPIC].qos == \
+        bag_io.open_bag(path).topics[bag_io.KINEMATICS_TOPIC].qos     # offered QoS kept
     assert bag_io.mcap_counts(snapshot) == bag.counts        # the independent reader
     assert (snapshot / 'killed.mcap.damaged').is_file() and (snapshot / 'snap.mcap').is_file()
     rows = bag_io.kinematics_rows(snapshot, STREAM_FIELDS)
