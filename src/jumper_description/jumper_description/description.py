@@ -320,7 +320,7 @@ class Description:
 
     def leaf_turning_angle(self, theta):
         """phi = pi - 2 alpha - 2 theta, rad (0 = straight leaf)."""
-        return math.pi - 2.0 * self.corner.alpha - 2.0 * np.asarray(theta, dtype=float)
+        return leaf_turning_angle(self.corner.alpha, np.asarray(theta, dtype=float))
 
     def chord(self, theta):
         """Chord of the circular leaf, c = 2a/phi sin(phi/2) (a at phi = 0), m."""
@@ -345,6 +345,12 @@ class Description:
     def with_overrides(self, overrides) -> 'Description':
         """A new description: this one's YAML with ``overrides`` applied and validated."""
         return build_description(self.as_dict(), overrides, source=self.source)
+
+
+def leaf_turning_angle(alpha, theta):
+    """phi = pi - 2 alpha - 2 theta, the leaf's turning angle at corner rotation theta, rad
+    (0 = straight leaf); floats or arrays."""
+    return math.pi - 2.0 * alpha - 2.0 * theta
 
 
 def eq15_factor(b, l2):

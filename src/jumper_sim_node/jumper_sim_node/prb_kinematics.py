@@ -27,7 +27,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from jumper_description.description import Description, eq15_factor
+from jumper_description.description import Description, eq15_factor, leaf_turning_angle
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
     """Eqs. 6-12 with exact derivatives at theta: the fields of :class:`Kinematics`, in
     order, as a tuple (the one place these equations are written). ``sin, cos, sinc3``:
     the fields of FLOAT_OPS or ARRAY_OPS (passed one by one: this is the hot loop)."""
-    phi = math.pi - 2.0 * alpha - 2.0 * th
+    phi = leaf_turning_angle(alpha, th)
     S, S1, S2 = sinc3(0.5 * phi)                      # du/dtheta = -1
     c, c_d, c_dd = a * S, -a * S1, a * S2
     sn, cs = sin(th), cos(th)
@@ -156,5 +156,5 @@ def generalized_mass(g: Geometry, k: Kinematics):
 def leaf_energy(g: Geometry, theta):
     """Strain energy of the one leaf of the half model, EI phi^2 / (2a), J; its theta
     derivative is -2 M_ls (two corners)."""
-    phi = math.pi - 2.0 * g.alpha - 2.0 * np.asarray(theta, dtype=float)
+    phi = leaf_turning_angle(g.alpha, np.asarray(theta, dtype=float))
     return g.ei * phi * phi / (2.0 * g.a)
