@@ -292,7 +292,8 @@ def _installed(exe, *args, timeout=120):
 
 
 def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path):
-    """SIGKILL mid-run (the publisher still up): no metadata.yaml, analyze_bag refuses;
+    """SIGKILL mid-run (the publisher still up; zstd chunks): no metadata.yaml,
+    analyze_bag refuses;
     bag_info --recover rebuilds the bag from the closed chunks with one line on the loss;
     analyze_bag then gives the snap's jump as the analysis core does on the same rows."""
     from jumper_analysis import bag_io, mcap_scan
@@ -301,7 +302,7 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
     with Graph(tmp_path / 'logs') as g, Probe('pub_kill') as probe:
         pubs, run, traj = _snap_stream(probe)
         rec = g.start('recorder', {'output_dir': str(out), 'label': 'killed',
-                                   'chunk_interval_s': 0.05},
+                                   'chunk_interval_s': 0.05, 'compression': 'zstd'},
                       package='jumper_analysis', exe='recorder')
         probe.wait_for(lambda: all(p.get_subscription_count() >= 1 for p in pubs.values())
                        or not rec.alive(), 30, 'the recorder to subscribe')
@@ -329,6 +330,7 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
     counts = bag_io.open_bag(bag).counts
     assert counts[bag_io.KINEMATICS_TOPIC] >= n_kin and counts['/jumper/sim/info'] == 1
     assert bag_io.mcap_counts(bag) == counts
+    assert bag_io.open_bag(bag).compression == ('zstd',)  # rewritten as recorded
     rc, o, err = _installed('analyze_bag', bag, '--json')
     assert rc == 0, err
     got = json.loads(o)['result']

@@ -101,7 +101,8 @@ def recover(path) -> dict:
     if tmp_root.exists():
         shutil.rmtree(tmp_root)
     new = tmp_root / bag.name
-    w = bag_io.BagWriter(new, ballast=False)
+    w = bag_io.BagWriter(new, ballast=False,         # compressed as it was recorded
+                         compression='zstd' if 'zstd' in scan.compression else 'none')
     conns = {}
     for ch in scan.channels.values():
         qos = bag_io.qos_list(yaml.safe_load(ch.metadata.get('offered_qos_profiles', '')
