@@ -51,7 +51,7 @@ from .beam_core import (AttachedMass, BeamError, HhtState, LinearConstraint, Poi
 from .trajectory import Trajectory, vertical_kinetic_energy
 
 __all__ = ['BeamError', 'BeamSnapResult', 'BeamStructure', 'build_structure',
-           'place_structure', 'simulate_beam_snap', 'DEFAULT_TOL']
+           'place_structure', 'simulate_beam_snap', 'vertical_state', 'DEFAULT_TOL']
 
 #: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
 #: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
@@ -90,8 +90,11 @@ def _mass_model_check(mass_model):
 
 
 def build_structure(desc: Description, case: str = 'without', *, mass_model='simplified',
-                    n_elements=None, full=False, gravity=0.0, circular=False) -> BeamStructure:
-    """Assemble the structure with straight leaves. ``circular=True`` makes each leaf an
+                    n_elements=None, full=False, gravity=0.0, circular=False,
+                    tape_plateau=True) -> BeamStructure:
+    """Assemble the structure with straight leaves. ``tape_plateau=False`` leaves out the
+    constant tape moments M* (the cycle model puts the whole tape law on the tape ends
+    instead: jumper_sim_node.beam_model). ``circular=True`` makes each leaf an
     inextensible circular arc (the 1-DOF model's assumption, for verification): linear
     constraints keep every element's turning angle equal and every element is held on the
     arc (S = 0, eps = 0 as constraints), so the leaf shape is a function of its end
@@ -149,8 +152,9 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                        'attach_top' + tag: att_t, 'corner_bottom' + tag: Point(nb),
                        'corner_top' + tag: Point(nt)})
         # tape moments: theta_b = th0 - sx r_b, theta_t = th0 + sx r_t, V = M* theta
-        f_ext[3 * nb + 2] += sx * m_star
-        f_ext[3 * nt + 2] -= sx * m_star
+        if tape_plateau:
+            f_ext[3 * nb + 2] += sx * m_star
+            f_ext[3 * nt + 2] -= sx * m_star
         # supports
         foot_c = PointConstraint([(foot, 1, 1.0)], 0.0, 'foot z' + tag)
         foot_cs.append(foot_c)
@@ -306,13 +310,11 @@ def _signals(st: BeamStructure, s: HhtState, scale: float, foot_idx: list, m_hal
     return s.t, momentum, reaction
 
 
-def _series(st: BeamStructure, states: list, signals: list) -> dict:
-    """Every series of the trajectory for the accepted states, in one vectorised pass:
-    corner z/v/a, com, vertical KE split, energies, reaction, corner rotations."""
+def vertical_state(st: BeamStructure, U, V, A) -> dict:
+    """Heights, vertical velocities and accelerations of the corners and the centre of
+    mass, and the vertical kinetic energy (whole structure; its top and bottom corner
+    parts) of the states U, V, A (m, ndof), as arrays (m,)."""
     sys = st.system
-    U = np.array([s.u for s in states])
-    V = np.array([s.v for s in states])
-    A = np.array([s.a for s in states])
     b, t = st.bottom, st.top
     mzn = st.masses_z[1::3]
     m_half = float(np.sum(st.masses_z)) + sum(am.m for am in sys.attached)
@@ -322,7 +324,7 @@ def _series(st: BeamStructure, states: list, signals: list) -> dict:
     ke_nodes = vertical_kinetic_energy(mzn, VZ)
     ke_top = 0.5 * mzn[t] * VZ[:, t] ** 2
     ke_bottom = 0.5 * mzn[b] * VZ[:, b] ** 2
-    ke_att = np.zeros(len(states))
+    ke_att = np.zeros(len(U))
     for am in sys.attached:
         i = am.point.node
         pos, w = sys._points(U, am.point)
@@ -341,18 +343,31 @@ def _series(st: BeamStructure, states: list, signals: list) -> dict:
         num_z = num_z + am.m * pos[1]
         num_v = num_v + am.m * pvz
         num_a = num_a + am.m * paz
-    sig = np.array(signals)
     return dict(
-        t=sig[:, 0], z_bottom=Z[:, b], v_bottom=VZ[:, b], a_bottom=AZ[:, b],
+        z_bottom=Z[:, b], v_bottom=VZ[:, b], a_bottom=AZ[:, b],
         z_top=Z[:, t], v_top=VZ[:, t], a_top=AZ[:, t],
         z_com=num_z / m_half, v_com=num_v / m_half, a_com=num_a / m_half,
         ke_vertical=st.copies * (ke_nodes + ke_att),
         ke_vertical_top=2.0 * ke_top,          # both top corners (symmetric structure)
-        ke_vertical_bottom=2.0 * ke_bottom,
-        momentum_force=sig[:, 1], reaction=sig[:, 2],
+        ke_vertical_bottom=2.0 * ke_bottom)
+
+
+def _series(st: BeamStructure, states: list, signals: list) -> dict:
+    """Every series of the trajectory for the accepted states, in one vectorised pass:
+    corner z/v/a, com, vertical KE split, energies, reaction, corner rotations."""
+    sys = st.system
+    U = np.array([s.u for s in states])
+    V = np.array([s.v for s in states])
+    A = np.array([s.a for s in states])
+    b, t = st.bottom, st.top
+    sig = np.array(signals)
+    out = vertical_state(st, U, V, A)
+    out.update(
+        t=sig[:, 0], momentum_force=sig[:, 1], reaction=sig[:, 2],
         energy=sys.potential_energy(U) + sys.kinetic_energy(U, V),
         theta_bottom=st.theta0 - U[:, 3 * b + 2], theta_top=st.theta0 + U[:, 3 * t + 2],
     )
+    return out
 
 
 def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='simplified',

@@ -109,6 +109,24 @@ class Spring:
     label: str = ''
 
 
+@dataclass
+class RotarySpring:
+    """A moment law on one rotation dof: the angle is theta = theta0 + sign * u[dof] and the
+    energy ``energy(theta)``, so the generalized force is sign * moment(theta) and the
+    stiffness ``stiffness(theta)`` (sign^2 = 1). The tape ends of the cycle model."""
+
+    dof: int
+    sign: float
+    theta0: float
+    moment: Callable
+    stiffness: Callable
+    energy: Callable
+    label: str = ''
+
+    def angle(self, u):
+        return self.theta0 + self.sign * u[..., self.dof]
+
+
 def _rot(r):
     c, s = math.cos(r), math.sin(r)
     return c, s
@@ -143,6 +161,10 @@ class System:
     lconstraints: list = field(default_factory=list)
     gravity: float = 0.0
     rigid_arcs: bool = False       # constrain S = 0 and eps = 0 in every element
+    rotary: list = field(default_factory=list)     # RotarySpring moment laws
+    #: viscous coefficients per dof (ndof,) or None: force C v, part of the static forces
+    #: (weighted by HHT's alpha like the stiffness), only in dynamic assembly
+    damp_diag: np.ndarray | None = None
 
     def __post_init__(self):
         self.X0 = np.asarray(self.X0, dtype=float)
@@ -188,6 +210,7 @@ class System:
         self._du_w = np.tile([1.0 / self.length_scale(), 1.0 / self.length_scale(), 1.0],
                              self.n)
         self._pattern = None
+        self._patterns = {}            # active-constraint key -> pattern (contact / flight)
 
     # ---------------------------------------------------------------- special nodes
     def special_nodes(self):
@@ -357,6 +380,8 @@ class System:
         for am in self.attached:
             pos, _ = self._points(U, am.point)
             v = v + am.m * self.gravity * pos[1]
+        for rs in self.rotary:
+            v = v + np.asarray(rs.energy(rs.angle(U)), dtype=float)
         return float(v[0]) if u.ndim == 1 else v
 
     def kinetic_energy(self, u, vel):
@@ -381,6 +406,9 @@ class System:
         pcs, lcs = self.active_constraints()
         key = (tuple(id(c) for c in pcs), tuple(id(c) for c in lcs))
         if self._pattern is not None and self._pattern['key'] == key:
+            return self._pattern
+        if key in self._patterns:
+            self._pattern = self._patterns[key]
             return self._pattern
         ndof = self.ndof
         ne = len(self.n1)
@@ -478,6 +506,7 @@ class System:
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
                              shape=(nrow, ntot))
+        self._patterns[key] = self._pattern
         return self._pattern
 
     # ---------------------------------------------------------------- assembly
@@ -508,6 +537,7 @@ class System:
         F -= self.f_ext
         dynamic = vel is not None
         Fi = self.mass_diag * acc if dynamic else None
+        rot_k = self._rotary_and_damping(F, u, vel, want_k)
         ns = P['ns']
         Kx = np.zeros((ns, ns)) if want_k else None     # kstat * static + inertia tangent
         ul = u.tolist()
@@ -631,6 +661,9 @@ class System:
             np.multiply(self.mass_diag, cm, out=vals[o0:o1])
         else:
             vals[o0:o1] = 0.0
+        if rot_k is not None:
+            vals[o0:o1] += kstat * (rot_k if not dynamic or self.damp_diag is None
+                                    else rot_k + cv * self.damp_diag)
         o0, o1 = off['spec']
         vals[o0:o1] = Kx[P['spec_ij']]
         kc = kstat if kcol is None else kcol
@@ -647,6 +680,23 @@ class System:
                 vals[slice(*off[name + '_col'])] = (kc * scale) * d6
         ab = np.bincount(P['flat'], weights=vals, minlength=P['nrow'] * P['ntot'])
         return F, Fi, gval, ab.reshape(P['ntot'], P['nrow']).T, P
+
+    def _rotary_and_damping(self, F, u, vel, want_k):
+        """Adds the rotary springs' moments and, in dynamic assembly, the viscous forces
+        C v to F; returns their diagonal tangent (ndof,) without the damping (None when
+        there is neither or ``want_k`` is False)."""
+        damp = self.damp_diag is not None and vel is not None
+        if not (self.rotary or damp):
+            return None
+        if damp:
+            F += self.damp_diag * vel
+        k = np.zeros(self.ndof) if want_k else None
+        for rs in self.rotary:
+            th = rs.theta0 + rs.sign * float(u[rs.dof])
+            F[rs.dof] += rs.sign * rs.moment(th)
+            if want_k:
+                k[rs.dof] += rs.stiffness(th)
+        return k
 
     def solve(self, ab, P, rhs):
         """Solve the band system (overwrites ``ab``) with LAPACK gbsv directly."""

@@ -1,0 +1,630 @@
+"""The nonlinear beam model (jumper_sim_node.beam on beam_core) as a StructureModel
+(structure_model) for the cycle engine: the whole cycle, not only the paper's snap.
+
+Structure: the half model of :func:`beam.build_structure` (one leaf of corotational
+elements, rigid tape halves, corner pieces and feet on its end nodes; the tape midpoints
+held on the symmetry axis), with gravity ``desc.environment.gravity``, and instead of the
+paper's constant M*:
+
+* the tape law on each tape end: a RotarySpring of ``desc.tape_law`` (moment_at,
+  stiffness_at, energy_at) on the end node's rotation, theta_b = theta0 - r_b at the bottom,
+  theta_t = theta0 + r_t at the top (theta0 = pi/2 - alpha, straight leaves);
+* F1 (share ``f1_share_per_half``) between the tape midpoints and F2
+  (``f2_springs_per_half``) between the attachment points, with the mode's fractions:
+  niti's mixed law (1 - xi) F_cold + xi F_hot ('with'), xi F_hot ('without': no cold force,
+  as the PRB model's unilateral case); F1 exerts no force while ``mode.f1_slack``.
+
+theta (the engine's coordinate) is the trailing corner rotation min(theta_b, theta_t): the
+snap (SNAPPING) starts when both tapes have unlocked and F1 goes slack when both have
+buckled, so F1 keeps pulling while one tape is still locked (the top tape, less loaded,
+unlocks first; its corner drops and the feet may hop before the snap: a hop in S1). The
+tape events ('kink', i) are stated on theta; 'turnaround' on the mean corner rate (the
+trailing corner may oscillate during the snap). A quasistatic projection is refused when
+either corner comes within the engine's KINK_MARGIN of a breakpoint or moves by more than
+max_shift (the other tape's breakpoints are not events, so the dynamics take them).
+
+State (:class:`BeamState`): nodal (u, v, a), the constraint multipliers (scaled, see
+beam_core), the HHT static force, the mode for which they are consistent, and the works
+dissipated so far (whole structure).
+
+Contact (feet down): the foot constraint z = 0 is active (free to slide); its multiplier is
+the ground force per foot ('liftoff' event). Flight: the constraint is released; the foot
+height is the 'touchdown' event. A change of mode (fractions, F1 slack, contact) is taken
+at the step start by :func:`beam_kkt.consistent_state` (accelerations and multipliers
+consistent with the new law at the same u, v).
+
+Impact (touchdown): an impulse on the constraints (beam_kkt.impulse) that sets the feet's
+vertical velocity to -e times the one before (e = restitution; plastic below V_STICK, the
+PRB model's threshold) and keeps the bilateral constraints' velocities zero; the kinetic
+energy lost is returned. The feet are first put on the ground by a rigid vertical shift of
+the located state (a few nm).
+
+Damping (only while F1 is taut, as the PRB model): viscous moments -c_r r_dot on both end
+rotations, c_r = zeta omega (phi^T M phi) / ((phi_rb^2 + phi_rt^2) / 2) / 2 ... chosen so
+that the lowest mode (omega, phi) of the linearised cold S2 equilibrium has damping ratio
+zeta = desc.full_cycle.structural_damping_ratio; with a circular leaf (phi_rb = -phi_rt =
+dtheta) this is the PRB's c = 2 zeta sqrt(K A) on theta. ``damping`` is that c (2 c_r).
+Its work is integrated by the trapezoidal rule over every step.
+
+Integration: HHT-alpha of beam_core (desc.beam.hht_alpha) with its automated step size
+(Newmark's local error estimate h^2 |beta - 1/6| |a_{n+1} - a_n| / leaf length <= tol,
+``tol`` default beam.DEFAULT_TOL; the engine's ``rtol`` is not used). Dense output: cubic
+Hermite in (u, v), linear in a and the multipliers, cheap, for events and samples; a state
+that a computation must start from (step, impact, energies, equilibrium) is refined by
+re-stepping HHT from the step's start to its time.
+
+Energy: HHT with alpha > 0 dissipates numerically. Per step, the energy defect
+E_n - E_{n+1} - damping work (no other non-conservative force acts within a step) is
+carried as ``numerical`` work (:meth:`BeamModel.numerical_dissipation`). DEVIATION from the
+protocol: :meth:`damping_work` returns structural damping + numerical dissipation (the
+protocol has one dissipation entry); :meth:`structural_damping_work` has the first alone.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import brentq
+
+from jumper_description.description import Description
+
+from .beam import DEFAULT_TOL, build_structure, place_structure, vertical_state
+from .beam_core import BeamError, HhtState, RotarySpring, Spring, band_to_dense, hht_step
+from .beam_kkt import consistent_state, impulse
+from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
+from .prb_equilibria import tape_buckled_rotation, tape_kinks
+from .prb_model import V_STICK
+from .cycle_engine import KINK_MARGIN
+from .structure_model import Mode
+
+__all__ = ['BeamModel', 'BeamState', 'BeamError']
+
+SCAN_STEP = math.radians(0.5)       # rad, holding-moment scan of the equilibrium search
+H_MAX = 1e-3                        # s, largest HHT step of the cycle
+#: Largest step growth. The Newmark recursion of (v, a) on dofs without inertia (the leaf,
+#: the end rotations: HHT's high-frequency limit) has spectral radius 0.82 at a constant
+#: step, 0.90 when each step is 1.25 x the last, 1.16 at 2 x: steps that kept doubling
+#: after rejections grew those velocities without bound (the snap-only run allows 2 x).
+GROWTH = 1.25
+H_TINY = 1e-6                       # s, shorter steps by Taylor expansion (BeamModel._drift)
+
+
+@dataclass(eq=False)
+class BeamState:
+    """A state of the beam cycle model (see the module doc). ``origin`` = (start state,
+    mode, time) marks a dense-output state, refined on demand into ``cache``."""
+
+    t: float
+    hs: HhtState               # u, v, a, lam (layout of ``contact``), Fs
+    contact: bool
+    key: Mode | None           # mode for which a, lam, Fs are consistent
+    w_damp: float = 0.0        # J, structural damping (whole structure)
+    w_num: float = 0.0         # J, HHT's numerical dissipation (whole structure)
+    origin: tuple | None = None
+    cache: dict = field(default_factory=dict)
+
+
+class _Fractions:
+    """The mode's actuator state, read by the spring laws at every evaluation."""
+
+    def __init__(self):
+        self.xi1 = self.xi2 = 0.0
+        self.f1_taut = True
+
+
+_FD = 1e-9      # m or rad: central difference of a law for its tangent (exact off kinks)
+
+
+def _either(scalar, vector):
+    """One float (the Newton loop) -> the scalar law, arrays (energy series) -> vectorised."""
+    def law(x):
+        if np.size(x) == 1:
+            return scalar(float(np.asarray(x).reshape(-1)[0]))
+        return vector(x)
+    return law
+
+
+def _actuator_laws(prb: ScalarPrb, params: PrbParameters, fr: _Fractions, which: int):
+    """(force, stiffness, energy) of one NiTi spring (per member) at the held fraction:
+    prb_dynamics' actuator law (niti's mixed law, or xi F_hot without reset actuation);
+    F1 exerts nothing while slack. The tangent is a central difference of the force."""
+    def xi():
+        return (fr.xi1 if fr.f1_taut else None) if which == 1 else fr.xi2
+
+    def force(x):
+        k = xi()
+        return 0.0 if k is None else prb.actuator_force(x, k)
+
+    def stiffness(x):
+        k = xi()
+        if k is None:
+            return 0.0
+        return (prb.actuator_force(x + _FD, k) - prb.actuator_force(x - _FD, k)) / (2 * _FD)
+
+    def energy_scalar(x):
+        k = xi()
+        return 0.0 if k is None else prb.actuator_energy(x, k)
+
+    def energy_vector(x):
+        k = xi()
+        x = np.asarray(x, dtype=float)
+        return 0.0 * x if k is None else actuator_energy(params, x, k)
+    return force, stiffness, _either(energy_scalar, energy_vector)
+
+
+def _tape_laws(prb: ScalarPrb, law):
+    """(moment, stiffness, energy) of one tape end: ScalarPrb's scalar tape law (held equal
+    to TapeLaw's), TapeLaw.energy_at on arrays, the tangent by central difference."""
+    def stiffness(th):
+        return (prb.tape_moment(th + _FD) - prb.tape_moment(th - _FD)) / (2 * _FD)
+    return prb.tape_moment, stiffness, _either(prb.tape_energy, law.energy_at)
+
+
+class BeamModel:
+    """The beam model of ``desc`` for ``case`` 'with' (cold F2 force, Eq. 2) or 'without'."""
+
+    name = 'beam'
+
+    def __init__(self, desc: Description, case: str = 'with', *, mass_model='simplified',
+                 n_elements=None, circular=False, hht_alpha=None, tol=DEFAULT_TOL,
+                 h_max=H_MAX):
+        if case not in ('with', 'without'):
+            raise ValueError(f"case must be 'with' or 'without', got {case!r}")
+        self.case, self.desc, self.tol, self.h_max = case, desc, float(tol), float(h_max)
+        self.alpha = float(desc.beam.hht_alpha if hht_alpha is None else hht_alpha)
+        self.st = st = build_structure(desc, 'without', mass_model=mass_model,
+                                       n_elements=n_elements, gravity=desc.environment.gravity,
+                                       circular=circular, tape_plateau=False)
+        sys = self.sys = st.system
+        law = desc.tape_law
+        self._params = params = PrbParameters.from_description(desc, case=case)
+        self._laws = prb = ScalarPrb(params)
+        self._rb, self._rt = 3 * st.bottom + 2, 3 * st.top + 2
+        sys.rotary = [RotarySpring(self._rb, -1.0, st.theta0, *_tape_laws(prb, law),
+                                   'tape bottom'),
+                      RotarySpring(self._rt, 1.0, st.theta0, *_tape_laws(prb, law), 'tape top')]
+        self._fr = _Fractions()
+        l0, p = desc.actuation.niti.unstretched_length, st.points
+        self._f1 = Spring(p['mid_bottom'], p['mid_top'], l0,
+                          *_actuator_laws(prb, params, self._fr, 1),
+                          count=float(params.f1_share), label='F1')
+        self._f2 = Spring(p['attach_bottom'], p['attach_top'], l0,
+                          *_actuator_laws(prb, params, self._fr, 2),
+                          count=float(params.f2_count), label='F2')
+        sys.springs = [self._f1] + ([self._f2] if self._f2.count > 0 else [])
+        self._foot = st.foot_constraints[0]
+        self._scale = sys.constraint_scale()
+        self._g = desc.environment.gravity
+        self.kinks = tape_kinks(law)
+        self.lock_rotation = law.lock_rotation
+        self.buckled_rotation = tape_buckled_rotation(law)
+        self.reference_moment = law.lock_moment
+        self.restitution = desc.full_cycle.touchdown_restitution
+        self._m_half = float(np.sum(sys.node_mass)) + sum(am.m for am in sys.attached)
+        self._massive = np.flatnonzero(np.repeat(sys.node_mass > 0, 3)
+                                       & np.tile([True, True, False], sys.n))
+        self._damp = None
+        self._eq_cache: dict = {}
+        self.damping = 0.0
+        s2 = self.equilibrium('s2')
+        if s2 is not None:
+            self._damp = self._damping_diag(s2, desc.full_cycle.structural_damping_ratio)
+            self.damping = 2.0 * float(self._damp[self._rb])
+
+    # -- mode and layout -----------------------------------------------------------------
+    def _set_mode(self, mode: Mode):
+        self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
+        self._fr.f1_taut = not mode.f1_slack
+        self._foot.active = bool(mode.contact)
+        self.sys.damp_diag = None if mode.f1_slack else self._damp
+
+    def _foot_index(self):
+        self._foot.active = True
+        return self.sys._build_pattern()['pcs'].index(self._foot)
+
+    def _to_layout(self, lam, contact_from, contact_to):
+        if contact_from == contact_to:
+            return lam
+        j = self._foot_index()
+        return np.delete(lam, j) if contact_from else np.insert(lam, j, 0.0)
+
+    # -- refinement of dense-output states -----------------------------------------------
+    def _exact(self, y: BeamState) -> BeamState:
+        if y.origin is None:
+            return y
+        if 'exact' not in y.cache:
+            y0, mode, t = y.origin
+            y.cache['exact'] = self._hht(y0, t - y0.t, mode)[0]
+        return y.cache['exact']
+
+    def _consistent(self, y: BeamState, mode: Mode) -> BeamState:
+        """y (exact) with accelerations and multipliers consistent with ``mode``."""
+        y = self._exact(y)
+        if y.key == mode:
+            return y
+        if y.cache.get('key') != mode:
+            self._set_mode(mode)
+            hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
+                                  where=' (mode change)')
+            y.cache['key'], y.cache['cons'] = mode, BeamState(
+                y.t, hs, mode.contact, mode, y.w_damp, y.w_num)
+        return y.cache['cons']
+
+    # -- energies ------------------------------------------------------------------------
+    def _energy_half(self, u, v) -> float:
+        return self.sys.potential_energy(u) + self.sys.kinetic_energy(u, v)
+
+    def _hht(self, y0: BeamState, h: float, mode: Mode):
+        """One HHT step of size h from the consistent y0: (BeamState, error) or BeamError."""
+        self._set_mode(mode)
+        if h < H_TINY:
+            new = self._drift(y0.hs, h)
+        else:
+            new, its = hht_step(self.sys, y0.hs, h, self.alpha, scale=self._scale)
+            if new is None:
+                raise BeamError(f'HHT Newton failed at t = {y0.t:.6e} s (h = {h:.3e} s, '
+                                f'{its} iterations)')
+        new.t = y0.t + h
+        beta = 0.25 * (1.0 + self.alpha) ** 2
+        m = self._massive
+        err = (abs(beta - 1.0 / 6.0) * h * h * float(np.abs(new.a[m] - y0.hs.a[m]).max())
+               / self.desc.leaf.length)
+        w_d = 0.0
+        if self.sys.damp_diag is not None:
+            c = self.sys.damp_diag
+            w_d = self.st.copies * 0.5 * h * float(y0.hs.v @ (c * y0.hs.v)
+                                                   + new.v @ (c * new.v))
+        e0 = y0.cache.get('e')
+        if e0 is None:
+            e0 = y0.cache['e'] = self._energy_half(y0.hs.u, y0.hs.v)
+        e1 = self._energy_half(new.u, new.v)
+        w_n = self.st.copies * (e0 - e1) - w_d
+        out = BeamState(y0.t + h, new, mode.contact, mode, y0.w_damp + w_d, y0.w_num + w_n)
+        out.cache['e'] = e1
+        return out, err
+
+    def _drift(self, hs: HhtState, h: float) -> HhtState:
+        """A step shorter than H_TINY by Taylor expansion at constant acceleration and
+        multipliers (error h^3 x jerk, ~1e-12 m): HHT's a = du / (beta h^2) would turn
+        Newton's 1e-11 m tolerance into accelerations of 1e3 m/s^2 and more."""
+        u = hs.u + h * hs.v + 0.5 * h * h * hs.a
+        v = hs.v + h * hs.a
+        Fs = self.sys.assemble(u, hs.lam, scale=self._scale, vel=v, acc=hs.a,
+                               want_k=False)[0]
+        return HhtState(hs.t + h, u, v, hs.a.copy(), hs.lam.copy(), Fs)
+
+    def energies(self, y, mode: Mode) -> dict:
+        y = self._exact(y)
+        self._set_mode(mode)
+        u, v, sys, c = y.hs.u, y.hs.v, self.sys, self.st.copies
+        rot = sum(float(rs.energy(rs.angle(u))) for rs in sys.rotary)
+        act = 0.0
+        for sp in sys.springs:
+            x = self._extension(u, sp)
+            act += sp.count * float(sp.energy(x))
+        vs = vertical_state(self.st, u[None], v[None], np.zeros((1, sys.ndof)))
+        return {'strain': c * (sys.strain_energy(u) + rot), 'actuator_elastic': c * act,
+                'kinetic': c * sys.kinetic_energy(u, v),
+                'gravity': c * self._m_half * self._g * float(vs['z_com'][0])}
+
+    def damping_work(self, y) -> float:
+        y = self._exact(y)
+        return y.w_damp + y.w_num
+
+    def structural_damping_work(self, y) -> float:
+        return self._exact(y).w_damp
+
+    def numerical_dissipation(self, y) -> float:
+        return self._exact(y).w_num
+
+    def f1_energy(self, y, xi1: float) -> float:
+        y = self._exact(y)
+        x = self._extension(y.hs.u, self._f1)
+        return self.st.copies * self._f1.count * self._laws.actuator_energy(x, xi1)
+
+    def _extension(self, u, sp: Spring) -> float:
+        pa = self.sys.point_state(u, sp.a)[0]
+        pb = self.sys.point_state(u, sp.b)[0]
+        return float(math.hypot(*(pb - pa)) - sp.l0)
+
+    # -- states and equilibria -----------------------------------------------------------
+    def corners(self, u) -> tuple:
+        """(theta_b, theta_t): the bottom and top corner rotations (rad)."""
+        return (self.st.theta0 - float(u[self._rb]), self.st.theta0 + float(u[self._rt]))
+
+    def _lead(self, u) -> tuple:
+        """(dof, sign) of the trailing corner (theta's): theta = theta0 + sign u[dof]."""
+        th_b, th_t = self.corners(u)
+        return (self._rt, 1.0) if th_t <= th_b else (self._rb, -1.0)
+
+    def theta(self, y) -> float:
+        return min(self.corners(y.hs.u))
+
+    def _rest(self, t, u, lam, contact, key, w_damp=0.0, w_num=0.0) -> BeamState:
+        z = np.zeros(self.sys.ndof)
+        return BeamState(t, HhtState(t, u, z, z.copy(), lam, None), contact, key, w_damp,
+                         w_num)
+
+    def rest_state(self, theta: float) -> BeamState:
+        """Placed by rotation control at corner rotation theta (cold F2, F1 slack: the
+        paper's snap start) and let go: at rest, not in equilibrium."""
+        self._set_mode(Mode(True, True, 0.0, 0.0))
+        u, _ = place_structure(self.st, theta)
+        for c in self.st.rotation_constraints:
+            c.active = False
+        nc = self.sys._build_pattern()['nc']
+        return self._rest(0.0, u, np.zeros(nc), True, None)
+
+    def _mean_rotation_constraint(self):
+        if 'mean' not in self._eq_cache:
+            from .beam_core import LinearConstraint
+            c = LinearConstraint((self._rb, self._rt), (-0.5, 0.5), 0.0, 'mean rotation',
+                                 active=False)
+            self.sys.lconstraints.append(c)
+            self._eq_cache['mean'] = c
+        return self._eq_cache['mean']
+
+    def _held_at(self, th, u0, lam0):
+        """Static equilibrium with the mean corner rotation held at th: (u, lam, Q) with Q
+        = -dV/dtheta the holding moment (its multiplier)."""
+        c = self._mean_rotation_constraint()
+        c.value = th - self.st.theta0
+        u, lam, _ = self.sys.solve_static(u0, lam0, where=f' (mean rotation held at '
+                                                          f'{math.degrees(th):.3f} deg)')
+        P = self.sys._build_pattern()
+        j = len(P['pcs']) + P['lcs'].index(c)
+        return u, lam, float(lam[j]) * self._scale
+
+    def equilibrium(self, branch: str, xi1: float = 0.0, xi2: float = 0.0):
+        """Stable equilibrium in contact on 's1' (tape rising branch, the root nearest the
+        peak) or 's2' (beyond the foot of the drop, the first root): the mean rotation is
+        held (Q the holding moment) from a symmetric placement on the branch, Q scanned in
+        SCAN_STEP for its fall through zero, the root polished (brentq), the hold
+        released and Newton run on the free structure."""
+        if branch not in ('s1', 's2'):
+            raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")
+        key = (branch, float(xi1), float(xi2))
+        if key not in self._eq_cache:
+            self._eq_cache[key] = self._find_equilibrium(branch, Mode(True, False, xi1, xi2))
+        return self._eq_cache[key]
+
+    def _find_equilibrium(self, branch, mode):
+        self._set_mode(mode)
+        law = self.desc.tape_law
+        if branch == 's1':
+            th, stop, d = law.lock_rotation - 0.5 * SCAN_STEP, law.lock_rotation - 0.35, -1.0
+        else:
+            th, stop, d = (self.buckled_rotation + 0.5 * SCAN_STEP,
+                           min(law.rotation[-1], 1.4), 1.0)
+        u, _ = place_structure(self.st, th)
+        for c in self.st.rotation_constraints:
+            c.active = False
+        mean = self._mean_rotation_constraint()
+        mean.active = True
+        try:
+            u, lam, q = self._held_at(th, u, None)
+            while d * (stop - th) > 0.0:
+                th_n = th + d * SCAN_STEP
+                u_n, lam_n, q_n = self._held_at(th_n, u, lam)
+                lo, hi = (th_n, th) if d < 0 else (th, th_n)
+                q_lo, q_hi = (q_n, q) if d < 0 else (q, q_n)
+                if q_lo > 0.0 >= q_hi:
+                    start = (u, lam)
+                    root = brentq(lambda x: self._held_at(x, *start)[2], lo, hi, xtol=1e-13)
+                    u, lam, _ = self._held_at(root, u, lam)
+                    break
+                th, u, lam, q = th_n, u_n, lam_n, q_n
+            else:
+                return None
+            P = self.sys._build_pattern()
+            lam = np.delete(lam, len(P['pcs']) + P['lcs'].index(mean))
+        except BeamError:
+            return None
+        finally:
+            mean.active = False
+        u, lam, _ = self.sys.solve_static(u, lam, where=f' ({branch} equilibrium)')
+        return self._rest(0.0, u, lam, True, mode)
+
+    def equilibrium_near(self, y, mode: Mode, max_shift: float):
+        y = self._exact(y)
+        m = Mode(True, mode.f1_slack, mode.xi1, mode.xi2)
+        lam0 = self._to_layout(y.hs.lam, y.contact, True)
+        self._set_mode(m)
+        try:
+            u, lam, _ = self.sys.solve_static(y.hs.u, lam0, where=f' at t = {y.t:.6f} s')
+        except BeamError:
+            return None
+        new = self._rest(y.t, u, lam, True, m, y.w_damp, y.w_num)
+        for a, b in zip(self.corners(y.hs.u), self.corners(u)):
+            if abs(b - a) > max_shift:
+                return None
+            if any(min(a, b) - KINK_MARGIN < r < max(a, b) + KINK_MARGIN for r in self.kinks):
+                return None                 # a tape near or past a breakpoint: dynamics
+        new.hs.Fs = self.sys.assemble(u, lam, scale=self._scale, want_k=False)[0]
+        return new
+
+    def _damping_diag(self, s2: BeamState, zeta: float):
+        """Viscous coefficients on the end rotations giving the lowest mode of the
+        linearised cold S2 equilibrium the damping ratio zeta (see the module doc)."""
+        sys, n = self.sys, self.sys.ndof
+        self._set_mode(s2.key)
+        sys.damp_diag = None
+        _, _, _, ab, P = sys.assemble(s2.hs.u, s2.hs.lam, scale=self._scale)
+        K = band_to_dense(ab, P)
+        z = np.zeros(n)
+        Mfull = band_to_dense(sys.assemble(s2.hs.u, None, kstat=0.0, vel=z, acc=z, cm=1.0,
+                                           cv=0.0, scale=1.0, kcol=1.0)[3], P)
+        B = np.zeros_like(K)
+        B[:n, :n] = Mfull[:n, :n]
+        w, vr = scipy.linalg.eig(K, B, homogeneous_eigvals=True)
+        al, be = w
+        ok = np.abs(be) > 1e-12 * np.abs(al)
+        lam = np.where(ok, (al / np.where(ok, be, 1.0)).real, np.inf)
+        lam = np.where(lam > 0.0, lam, np.inf)
+        i = int(np.argmin(lam))
+        if not math.isfinite(lam[i]):
+            raise BeamError('no vibration mode at the cold S2 equilibrium: no damping '
+                            'reference')
+        phi = vr[:n, i].real
+        mm = float(phi @ B[:n, :n] @ phi)
+        c_r = 2.0 * zeta * math.sqrt(lam[i]) * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
+        out = np.zeros(n)
+        out[self._rb] = out[self._rt] = c_r
+        self.s2_mode = (math.sqrt(lam[i]), phi)
+        return out
+
+    # -- integration ---------------------------------------------------------------------
+    def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
+        """One accepted HHT step (``rtol`` unused: the step error is ``tol``)."""
+        y0 = self._consistent(y, mode)
+        if y0.t != t:
+            y0 = BeamState(t, y0.hs, y0.contact, y0.key, y0.w_damp, y0.w_num)
+            y0.hs.t = t
+        span = t_bound - t
+        h_try = min(max(h, 1e-12), self.h_max)
+        h = min(h_try, span)
+        if 0.5 * span < h < span:
+            h = 0.5 * span               # two halves rather than a sliver at t_bound
+        h_min = 1e-13 * max(1.0, abs(t))
+        while True:
+            try:
+                y1, err = self._hht(y0, h, mode)
+            except BeamError:
+                h *= 0.25
+                if h < max(h_min, 1e-11):
+                    raise BeamError(f'HHT Newton failed and the step collapsed at t = '
+                                    f'{t:.6e} s (h = {h:.3e} s)') from None
+                continue
+            if err > self.tol and h > 1e-10:
+                h *= max(0.2, 0.9 * (self.tol / err) ** (1.0 / 3.0))
+                continue
+            break
+        fac = 0.9 * (self.tol / max(err, 1e-300)) ** (1.0 / 3.0)
+        h_next = min(h * min(GROWTH, max(0.5, fac)), self.h_max)
+        if h >= span and h < h_try:          # cut by t_bound: keep the size it tried
+            h_next = max(h_next, min(h_try, self.h_max))
+        return BeamStep(y0, y1, mode, h_next)
+
+    def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
+        th = self.theta(y)
+        vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
+        u = y.hs.u
+        if not mode.f1_slack:
+            vals['x1_zero'] = self._extension(u, self._f1)
+        if self._f2.count > 0:
+            vals['x2_zero'] = self._extension(u, self._f2)
+        if mode.contact:
+            vals['liftoff'] = self.ground_force(y, mode)
+            if turnaround:       # the mean corner rate: the snap's own turning point
+                v = y.hs.v
+                vals['turnaround'] = 0.5 * (float(v[self._rt]) - float(v[self._rb]))
+        else:
+            vals['touchdown'] = float(self.sys.point_state(u, self.st.points['foot'])[0][1])
+        return vals
+
+    def ground_force(self, y, mode: Mode) -> float:
+        """Ground force per foot: minus the foot constraint's multiplier (N)."""
+        if not mode.contact:
+            return 0.0
+        if y.origin is None and y.key != mode:
+            y = self._consistent(y, mode)
+        return -float(y.hs.lam[self._foot_index()]) * self._scale
+
+    def lift_off(self, y) -> BeamState:
+        y = self._exact(y)
+        lam = self._to_layout(y.hs.lam, y.contact, False)
+        hs = HhtState(y.t, y.hs.u, y.hs.v, y.hs.a, lam, None)
+        return BeamState(y.t, hs, False, None, y.w_damp, y.w_num)
+
+    def impact(self, y, restitution: float) -> tuple:
+        y = self._exact(y)
+        sys, foot = self.sys, self.st.points['foot']
+        u = y.hs.u.copy()
+        u[1::3] -= float(sys.point_state(u, foot)[0][1])      # feet onto the ground
+        v = y.hs.v
+        v_foot = float(sys.point_kinematics(u, v, y.hs.a, foot)[1][1])
+        e = restitution if abs(v_foot) >= V_STICK else 0.0
+        j = self._foot_index()
+        target = np.zeros(sys._build_pattern()['nc'])
+        target[j] = -e * v_foot
+        v_new, _ = impulse(sys, u, v, target)
+        c = self.st.copies
+        loss = c * (sys.kinetic_energy(u, v) - sys.kinetic_energy(u, v_new))
+        rebounds = e > 0.0 and -e * v_foot > 0.0
+        nc = len(target) - (1 if rebounds else 0)
+        hs = HhtState(y.t, u, v_new, y.hs.a.copy(), np.zeros(nc), None)
+        return BeamState(y.t, hs, not rebounds, None, y.w_damp, y.w_num), float(loss), rebounds
+
+    # -- samples -------------------------------------------------------------------------
+    def _spring_values(self, u, v, a, sp: Spring, active: bool):
+        """(extension x, its rate, force per member) of an actuator spring."""
+        sys = self.sys
+        pa, va, _ = sys.point_kinematics(u, v, a, sp.a)
+        pb, vb, _ = sys.point_kinematics(u, v, a, sp.b)
+        d = pb - pa
+        ln = math.hypot(d[0], d[1])
+        x = ln - sp.l0
+        return x, float(d @ (vb - va)) / ln, (float(sp.force(x)) if active else 0.0)
+
+    def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
+        if not at_rest and y.origin is None and y.key != mode:
+            y = self._consistent(y, mode)
+        self._set_mode(mode)
+        sys, st = self.sys, self.st
+        u = y.hs.u
+        z0 = np.zeros(sys.ndof)
+        v, a = (z0, z0) if at_rest else (y.hs.v, y.hs.a)
+        th = self.theta(y)
+        dof, sign = self._lead(u)
+        thd, thdd = sign * float(v[dof]), sign * float(a[dof])
+        fp, fv, fa = sys.point_kinematics(u, v, a, st.points['foot'])
+        vs = vertical_state(st, u[None], v[None], a[None])
+        if at_rest:
+            lam = 0.5 * st.total_mass * self._g
+        else:
+            lam = self.ground_force(y, mode)
+        x1, x1d, f1 = self._spring_values(u, v, a, self._f1, not mode.f1_slack)
+        x2, x2d, f2 = self._spring_values(u, v, a, self._f2, self._f2.count > 0)
+        mid = len(sys.n1) // 2
+        m_leaf = -float(sys.EI[mid]) * (float(u[3 * sys.n2[mid] + 2])
+                                        - float(u[3 * sys.n1[mid] + 2])) / float(sys.L[mid])
+        g = {k: float(vs[k][0]) for k in vs}
+        vals = (th, thd, thdd, float(fp[1]), float(fv[1]), float(fa[1]),
+                g['z_bottom'], g['v_bottom'], g['a_bottom'], g['z_top'], g['v_top'],
+                g['a_top'], g['z_com'], g['v_com'], g['a_com'], g['ke_vertical'], lam,
+                x1, x1d, f1, x2, x2d, f2, self._laws.tape_moment(th), m_leaf)
+        # inertial generalised force: the power of the inertia forces per unit theta rate
+        # (for one degree of freedom exactly A thdd + B thd^2), half model
+        power = float(v @ (sys.mass_diag * a))
+        inertia = 0.0 if at_rest else (power / thd if abs(thd) > 1e-12 else math.inf)
+        ke = 0.0 if at_rest else st.copies * sys.kinetic_energy(u, v)
+        return vals, inertia, ke
+
+
+class BeamStep:
+    """An accepted HHT step from y0 (consistent with ``mode``) to y1, with dense output."""
+
+    def __init__(self, y0: BeamState, y1: BeamState, mode: Mode, h_next: float):
+        self.y0, self.y, self.mode = y0, y1, mode
+        self.t_old, self.t, self.h_next = y0.t, y1.t, h_next
+
+    def __call__(self, t: float) -> BeamState:
+        if t >= self.t:
+            return self.y
+        if t <= self.t_old:
+            return self.y0
+        h = self.t - self.t_old
+        s = (t - self.t_old) / h
+        a0, a1 = self.y0.hs, self.y.hs
+        s2, s3 = s * s, s * s * s
+        u = ((2 * s3 - 3 * s2 + 1) * a0.u + (s3 - 2 * s2 + s) * h * a0.v
+             + (3 * s2 - 2 * s3) * a1.u + (s3 - s2) * h * a1.v)
+        v = ((6 * s2 - 6 * s) / h * (a0.u - a1.u) + (3 * s2 - 4 * s + 1) * a0.v
+             + (3 * s2 - 2 * s) * a1.v)
+        hs = HhtState(t, u, v, (1 - s) * a0.a + s * a1.a, (1 - s) * a0.lam + s * a1.lam, None)
+        w = self.y0
+        return BeamState(t, hs, self.mode.contact, None,
+                         (1 - s) * w.w_damp + s * self.y.w_damp,
+                         (1 - s) * w.w_num + s * self.y.w_num, origin=(w, self.mode, t))
