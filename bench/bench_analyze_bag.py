@@ -3,15 +3,15 @@
 (~150 MB), and what one pass costs against the old five-pass reading.
 
 The bags are written with ``jumper_analysis.bag_io.BagWriter`` from the PRB full cycle
-(``run_full_cycle``, default design: snap, hops, reset; 27.6 s of sim time, 100,495 samples)
-streamed as the simulator does (one tick = /clock, 40 rows of /jumper/kinematics,
-/jumper/joint_states, and per driver state + fraction); the long bag repeats the cycle
-back to back. Prints: bag size and message count, wall time of ``analyze_bag --json``
-as a process (best of 3; wall and CPU) and with ``--plots``, and the goals (<= 2 s,
-<= 15 s). Before the one-pass reading (5 reads of the bag, 12 with --plots; measured on
-this generator's demo-size bag): 4.4 s --json, 9.4 s --plots.
+(``run_full_cycle``, default design: snap, hops, reset; 27.6 s of sim time) streamed as
+the simulator does (one tick = /clock, 40 rows of /jumper/kinematics, /jumper/joint_states,
+and per driver state + fraction), cycles back to back until the file has the size asked.
+Prints: bag size and message count, wall time of ``analyze_bag --json`` as a process
+(best of 3; wall and CPU) and with ``--plots``, and the goals (<= 2 s, <= 15 s).
+Before the one-pass reading (5 reads of the bag, 12 with --plots; measured on this
+generator's 12.6 MB bag): 4.4 s --json, 9.4 s --plots.
 
-    python bench/bench_analyze_bag.py [--cycles-long N] [--keep DIR]
+    python bench/bench_analyze_bag.py [--sizes-mb 11 150] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -43,8 +43,9 @@ def full_cycle():
     return res.history, res, desc
 
 
-def write_bag(path, history, res, desc, cycles=1) -> dict:
-    """A bag of ``cycles`` full cycles back to back, streamed like the simulator."""
+def write_bag(path, history, res, desc, target_mb: float) -> dict:
+    """A bag of full cycles back to back, streamed like the simulator, cut once its file
+    reaches ``target_mb`` (the first cycle's snap comes early, so any size holds it)."""
     import numpy as np
     from jumper_sim_node.trajectory import STREAM_FIELDS
 
@@ -74,7 +75,10 @@ def write_bag(path, history, res, desc, cycles=1) -> dict:
     phases = list(res.phases)
     names = ['corner_bottom_left', 'corner_bottom_right', 'corner_top_left',
              'corner_top_right', 'base_z']
-    for k in range(cycles):
+    target = target_mb * 1e6
+    for k in range(10**6):
+        if w.bytes_written >= target:
+            break
         off = k * (t_cycle + 0.01)
         rows = rows1.copy()
         rows[:, 0] += off
@@ -82,6 +86,8 @@ def write_bag(path, history, res, desc, cycles=1) -> dict:
             w.write(c['phase'], round((t + off) * 1e9),
                     serialize(bag_io.string_msg(name), 'std_msgs/msg/String'))
         for i in range(0, len(rows), ROWS_PER_MSG):
+            if w.bytes_written >= target:
+                break
             j = min(i + ROWS_PER_MSG, len(rows)) - 1
             t_ns = round(rows[j, 0] * 1e9)
             w.write(c['/clock'], t_ns, serialize(bag_io.clock_msg(t_ns),
@@ -127,8 +133,8 @@ def run_cli(args, repeat=3) -> tuple[float, float, str]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--cycles-long', type=int, default=12,
-                    help='full cycles in the long bag (12: ~150 MB)')
+    ap.add_argument('--sizes-mb', type=float, nargs=2, default=(11.0, 150.0),
+                    metavar=('DEMO', 'LONG'), help='bag sizes (default 11 150)')
     ap.add_argument('--keep', metavar='DIR', help='write the bags into DIR and keep them')
     args = ap.parse_args()
     t0 = time.perf_counter()
@@ -137,11 +143,12 @@ def main() -> int:
           f'({len(history["t"])} samples, {history["t"][-1]:.1f} s of sim time)')
     with tempfile.TemporaryDirectory(prefix='bench-analyze-') as tmp:
         root = Path(args.keep) if args.keep else Path(tmp)
-        for label, cycles, goal in (('demo-size', 1, 2.0), ('long', args.cycles_long, 15.0)):
-            path = root / f'bench_{label}'
+        for label, mb, goal in (('demo-size', args.sizes_mb[0], 2.0),
+                                ('long', args.sizes_mb[1], 15.0)):
+            path = root / f'bench_{label}_{mb:g}MB'
             if not path.exists():
                 t0 = time.perf_counter()
-                counts = write_bag(path, history, res, desc, cycles)
+                counts = write_bag(path, history, res, desc, mb)
                 print(f'{label}: wrote {sum(counts.values())} messages in '
                       f'{time.perf_counter() - t0:.1f} s')
             size = du(path) / 1e6

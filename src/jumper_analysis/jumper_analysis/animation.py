@@ -7,9 +7,10 @@ kinematics (``prb_kinematics``): z_top - z_bottom = c(theta), the leaf chord (tw
 one each side of the straight leaf; the one that continues the motion is taken, and in
 contact z = 0 makes z_bottom = L2 sin(theta) decisive), then z = z_bottom - L2 sin(theta).
 /jumper/joint_states, where the bag has them, carry the same theta and base_z at their
-stamps (tested). The lines are those of the simulator's /jumper/markers: tapes, feet,
-circular leaves (``sim_node.leaf_arc``), F1 and the two F2 springs, the latter coloured
-by their thermal fraction (blue cold, red hot) from /jumper/<driver>/fraction. For a beam
+stamps (tested). The lines are the simulator's /jumper/markers
+(``jumper_sim_node.markers.structure_lines``): tapes, feet, circular leaves, F1 and the
+two F2 springs, the springs coloured by their thermal fraction (teal cold, red hot) from
+/jumper/<driver>/fraction. For a beam
 model the drawing is its pseudo-rigid equivalent (the same corner heights).
 
 Phase on each frame: /jumper/phase as recorded, except that the snap's own transitions
@@ -24,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from jumper_sim_node import prb_kinematics
-from jumper_sim_node.sim_node import leaf_arc
+from jumper_sim_node.markers import structure_lines
 
 SNAP_FRAMES = 40          # frames from the release to the liftoff (>= 20 asked)
 LEAD_FRAMES = 4           # at rest before the release
@@ -66,23 +67,15 @@ def configuration(traj, g: prb_kinematics.Geometry, i0=0, i1=None):
     return theta, z
 
 
-def structure_lines(g: prb_kinematics.Geometry, theta: float, z: float):
-    """The simulator's marker lines at (theta, z): [(part, [(y, z), ...]), ...] with
-    part in 'tape', 'leaf', 'feet', 'f1', 'f2'."""
-    k = prb_kinematics.kinematics(g, float(theta))
-    cs, sn = math.cos(theta), math.sin(theta)
-    yc = 0.5 * g.b * cs
-    zb, zt = z + float(k.xb), z + float(k.xt)
-    foot = 0.5 * g.b + g.l2
-    out = [('tape', [(-foot * cs, z), (-yc, zb), (0.0, zb + 0.5 * g.b * sn), (yc, zb),
-                     (foot * cs, z)]),
-           ('tape', [(-yc, zt), (0.0, zt - 0.5 * g.b * sn), (yc, zt)])]
-    for side in (-1.0, 1.0):
-        out.append(('leaf', leaf_arc(side * yc, zb, zt, float(k.c), float(k.phi), -side)))
-        out.append(('feet', [(side * yc, zb), (side * foot * cs, z)]))
-        ya = side * (0.5 * g.b + g.l1) * cs
-        out.append(('f2', [(ya, zb - g.l1 * sn), (ya, zt + g.l1 * sn)]))
-    out.append(('f1', [(0.0, zb + 0.5 * g.b * sn), (0.0, zt - 0.5 * g.b * sn)]))
+def structure_parts(g: prb_kinematics.Geometry, theta: float, z: float):
+    """The simulator's marker lines (``markers.structure_lines``) at (theta, z) as
+    [(part, [(y, z), ...])], part in 'tape', 'leaf', 'feet', 'f1' (the actuator on the
+    axis, between the tape midpoints) and 'f2' (the two beside the leaves)."""
+    out = []
+    for ns, pts, _rgb, _width in structure_lines(g, theta, z):
+        if ns == 'actuators':
+            ns = 'f1' if abs(pts[0][0]) < 1e-12 else 'f2'
+        out.append((ns, pts))
     return out
 
 
@@ -196,7 +189,7 @@ class Drawer:
 
     def setup(self, ax, lims):
         ax.axhline(0.0, color='k', lw=1.0)
-        parts = structure_lines(self.g, 0.1, 0.0)
+        parts = structure_parts(self.g, 0.1, 0.0)
         lines = [ax.plot([], [], color=COLOURS.get(p, 'k'), lw=WIDTHS[p],
                          solid_capstyle='round')[0] for p, _ in parts]
         com = ax.plot([], [], 'k+', ms=8)[0]
@@ -213,7 +206,7 @@ class Drawer:
         heat = {'f1': heat_colour(self.xi('f1', t)),
                 'f2': heat_colour(float(np.nanmean([self.xi('f2_left', t),
                                                     self.xi('f2_right', t)])))}
-        for line, (part, pts) in zip(lines, structure_lines(self.g, float(self.theta[i]),
+        for line, (part, pts) in zip(lines, structure_parts(self.g, float(self.theta[i]),
                                                             float(self.z[i])), strict=True):
             arr = np.asarray(pts) * 1e3
             line.set_data(arr[:, 0], arr[:, 1])

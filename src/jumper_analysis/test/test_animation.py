@@ -68,12 +68,12 @@ def test_configuration_closed_form_through_the_straight_leaf():
     np.testing.assert_allclose(zz[far], z[far], atol=1e-9)
 
 
-def test_structure_lines_meet_at_the_corners():
+def test_structure_parts_meet_at_the_corners():
     g = prb_kinematics.Geometry.from_description(load_description())
     th, z = 0.3, 0.02
     k = prb_kinematics.kinematics(g, th)
     parts = dict.fromkeys(('tape', 'leaf', 'feet', 'f1', 'f2'), 0)
-    for part, pts in animation.structure_lines(g, th, z):
+    for part, pts in animation.structure_parts(g, th, z):
         parts[part] += 1
         if part == 'leaf':
             (y0, z0), (y1, z1) = pts[0], pts[-1]
