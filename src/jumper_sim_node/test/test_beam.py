@@ -150,14 +150,22 @@ def test_simplified_transition_time_matches_the_paper(case, paper):
 
 
 def test_distributed_mass_model_has_the_whole_mass_and_lifts_off():
+    """The distributed-mass rows: at the default step tolerance the report's 8.480 ms and
+    0.1105 J (README, Table 1 beam rows; issue 9 holds them to 0.1 %); a 10 x coarser
+    tolerance within 0.2 % of it. Source of the 0.2 %: the measured step convergence of
+    t_lift, 0.074 % from tol 1e-5 to 1e-6 and 0.061 % from 1e-6 to 1.25e-7 (falling), so
+    the coarse run's error stays below their sum with margin."""
     st = build_structure(D, 'with', mass_model='distributed')
     assert st.total_mass == pytest.approx(D.masses.total, rel=1e-12)
-    r = simulate_beam_snap(D, 'with', mass_model='distributed', tol=1e-5,
-                           sample_rate_hz=100e3)
+    r = simulate_beam_snap(D, 'with', mass_model='distributed', sample_rate_hz=100e3)
     j = jump_metrics(r.trajectory)
-    assert j is not None and 5e-3 < j.transition_time_s < 12e-3
+    assert j.transition_time_s == pytest.approx(8.480e-3, rel=1e-3)
+    assert j.vertical_ke_j == pytest.approx(0.1105, rel=1e-3)
     assert np.allclose(np.diff(r.trajectory.t), 1e-5)
-    assert j.transition_time_s == pytest.approx(r.liftoff_time, rel=5e-3)
+    # the 100 kHz samples locate the crossing to a fraction of their 10 us spacing
+    assert j.transition_time_s == pytest.approx(r.liftoff_time, abs=1e-5)
+    coarse = simulate_beam_snap(D, 'with', mass_model='distributed', tol=1e-5)
+    assert coarse.liftoff_time == pytest.approx(r.liftoff_time, rel=2e-3)
 
 
 def test_bad_input_and_failures_are_clear():
