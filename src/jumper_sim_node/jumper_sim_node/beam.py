@@ -46,8 +46,9 @@ import numpy as np
 from jumper_actuation import niti
 from jumper_description.description import Description
 
-from .beam_core import (AttachedMass, BeamError, HhtState, LinearConstraint, Point,
-                        PointConstraint, Spring, System, consistent_acceleration, hht_step)
+from .beam_core import (AttachedMass, BeamError, LinearConstraint, Point, PointConstraint,
+                        Spring, System)
+from .beam_hht import HhtState, consistent_acceleration, hht_step
 from .trajectory import Trajectory, vertical_kinetic_energy
 
 __all__ = ['BeamError', 'BeamSnapResult', 'BeamStructure', 'build_structure',

@@ -1,5 +1,6 @@
 """Planar geometrically nonlinear beam core: corotational elements, rigid attachments,
-constraints with Lagrange multipliers, a banded Newton solver, statics and HHT-alpha.
+rotary springs, viscous damping, constraints with Lagrange multipliers, a banded Newton
+solver and statics (HHT-alpha in :mod:`jumper_sim_node.beam_hht`).
 
 Pure numerics (no rclpy, no description): :mod:`jumper_sim_node.beam` builds the jumper on it.
 
@@ -526,7 +527,6 @@ class System:
         ndof = self.ndof
         ne = len(self.n1)
         npl = P['npl']
-        npc = len(P['pcs'])
         mu = None
         if self.rigid_arcs:
             mu = (np.zeros((2, ne)) if lam is None
@@ -541,8 +541,19 @@ class System:
         ns = P['ns']
         Kx = np.zeros((ns, ns)) if want_k else None     # kstat * static + inertia tangent
         ul = u.tolist()
+        self._add_springs(P, ul, F, Kx, kstat)
+        if P['att_plan']:
+            self._add_attached(P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv)
+        gval, gradcat = self._add_constraints(P, u, ul, lam, scale, F, Kx, kstat, extra)
+        if not want_k:
+            return F, Fi, gval, None, P
+        ab = self._band(P, K10, Kx, gradcat, extra, rot_k, kstat=kstat, cm=cm, cv=cv,
+                        scale=scale, kcol=kcol, dynamic=dynamic)
+        return F, Fi, gval, ab, P
+
+    def _add_springs(self, P, ul, F, Kx, kstat):
+        """Two-point springs (scalar): forces into F, kstat x tangent into Kx (or None)."""
         X0l = self._X0l
-        # springs
         for sp, dofs, ix, sa, sb in P['spring_plan']:
             ia, ib = sp.a.node, sp.b.node
             ca, sa_ = math.cos(ul[3 * ia + 2]), math.sin(ul[3 * ia + 2])
@@ -561,7 +572,7 @@ class System:
             nwpa, nwpb = -nx * waz + nz * wax, -nx * wbz + nz * wbx
             dl = np.array([-nx, -nz, -nwpa, nx, nz, nwpb])
             F[dofs] += fo * dl
-            if want_k:
+            if Kx is not None:
                 kk = sp.count * float(sp.stiffness(x))
                 mwpa, mwpb = nz * waz + nx * wax, nz * wbz + nx * wbx   # m = (-nz, nx)
                 jm = np.array([nz, -nx, -mwpa, -nz, nx, mwpb])
@@ -570,46 +581,55 @@ class System:
                 Kx[ix] += kl
                 Kx[sa, sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
                 Kx[sb, sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
-        # attached masses: gravity (static) and inertia (dynamic)
-        if P['att_plan']:
-            vl = vel.tolist() if dynamic else None
-            al_ = acc.tolist() if dynamic else None
-            grav = self.gravity
-            for am, i, d0, d1, _, si in P['att_plan']:
-                c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
-                wx, wz = c * d0 - s * d1, s * d0 + c * d1
-                wpx, wpz = -wz, wx
-                m = am.m
-                if grav:
-                    mg = m * grav
-                    F[3 * i + 1] += mg
-                    F[3 * i + 2] += mg * wpz
-                    if want_k:
-                        Kx[si[2], si[2]] += kstat * mg * (-wz)
-                if dynamic:
-                    om, al = vl[3 * i + 2], al_[3 * i + 2]
-                    atx, atz = al_[3 * i], al_[3 * i + 1]
-                    om2 = om * om
-                    Fi[3 * i] += m * (atx + al * wpx - om2 * wx)
-                    Fi[3 * i + 1] += m * (atz + al * wpz - om2 * wz)
-                    ww = wx * wx + wz * wz
-                    Fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * ww + am.J) * al
-                    if want_k:
-                        # d f/d u (via w) + cv d f/d v + cm d f/d a
-                        kq0 = m * (-al * wx - om2 * wpx) + cv * (-2.0 * m * om * wx) \
-                            + cm * m * wpx
-                        kq1 = m * (-al * wz - om2 * wpz) + cv * (-2.0 * m * om * wz) \
-                            + cm * m * wpz
-                        sx_, sz_, sr_ = si
-                        cmm = cm * m
-                        Kx[sx_, sx_] += cmm
-                        Kx[sz_, sz_] += cmm
-                        Kx[sx_, sr_] += kq0
-                        Kx[sz_, sr_] += kq1
-                        Kx[sr_, sx_] += cmm * wpx
-                        Kx[sr_, sz_] += cmm * wpz
-                        Kx[sr_, sr_] += m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)
-        # point constraints (scalar), linear constraints (vectorised)
+
+    def _add_attached(self, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):
+        """Attached masses (scalar): gravity into F and, with ``vel``, inertia into Fi;
+        tangents (kstat x static + inertia) into Kx (or None)."""
+        dynamic = vel is not None
+        vl = vel.tolist() if dynamic else None
+        al_ = acc.tolist() if dynamic else None
+        grav = self.gravity
+        for am, i, d0, d1, _, si in P['att_plan']:
+            c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
+            wx, wz = c * d0 - s * d1, s * d0 + c * d1
+            wpx, wpz = -wz, wx
+            m = am.m
+            if grav:
+                mg = m * grav
+                F[3 * i + 1] += mg
+                F[3 * i + 2] += mg * wpz
+                if Kx is not None:
+                    Kx[si[2], si[2]] += kstat * mg * (-wz)
+            if dynamic:
+                om, al = vl[3 * i + 2], al_[3 * i + 2]
+                atx, atz = al_[3 * i], al_[3 * i + 1]
+                om2 = om * om
+                Fi[3 * i] += m * (atx + al * wpx - om2 * wx)
+                Fi[3 * i + 1] += m * (atz + al * wpz - om2 * wz)
+                ww = wx * wx + wz * wz
+                Fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * ww + am.J) * al
+                if Kx is not None:
+                    # d f/d u (via w) + cv d f/d v + cm d f/d a
+                    kq0 = m * (-al * wx - om2 * wpx) + cv * (-2.0 * m * om * wx) \
+                        + cm * m * wpx
+                    kq1 = m * (-al * wz - om2 * wpz) + cv * (-2.0 * m * om * wz) \
+                        + cm * m * wpz
+                    sx_, sz_, sr_ = si
+                    cmm = cm * m
+                    Kx[sx_, sx_] += cmm
+                    Kx[sz_, sz_] += cmm
+                    Kx[sx_, sr_] += kq0
+                    Kx[sz_, sr_] += kq1
+                    Kx[sr_, sx_] += cmm * wpx
+                    Kx[sr_, sz_] += cmm * wpz
+                    Kx[sr_, sr_] += m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)
+
+    def _add_constraints(self, P, u, ul, lam, scale, F, Kx, kstat, extra):
+        """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their
+        forces G^T lam scale into F and the point constraints' Hessians into Kx."""
+        ndof, ne, npl = self.ndof, len(self.n1), P['npl']
+        npc = len(P['pcs'])
+        X0l = self._X0l
         nc = P['nc']
         gval = np.empty(nc)
         grads = []
@@ -627,7 +647,7 @@ class System:
                 gv += sign * (X0l[node][comp] + ul[3 * node + comp] + wc)
                 grad[k0 + comp] += sign
                 grad[k0 + 2] += sign * wpc
-                if want_k and lj != 0.0:
+                if Kx is not None and lj != 0.0:
                     Kx[sis[k0 + 2], sis[k0 + 2]] += kstat * lj * sign * (-wc)
             gval[j] = gv
             grads += grad
@@ -647,9 +667,13 @@ class System:
             S, eps, dS4, de4 = extra
             gval[npl:npl + ne] = S
             gval[npl + ne:npl + 2 * ne] = eps
-        if not want_k:
-            return F, Fi, gval, None, P
-        # band assembly: every value in the pattern's order, one bincount
+        return gval, gradcat
+
+    def _band(self, P, K10, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,
+              dynamic):
+        """The Newton matrix in LAPACK band layout: every value in the pattern's order,
+        one bincount."""
+        npc, lcs = len(P['pcs']), P['lcs']
         off = P['off']
         vals = np.empty(P['nvals'])
         o0, o1 = off['el']
@@ -674,12 +698,14 @@ class System:
             vals[slice(*off['lc_row'])] = scale * P['lc_coef']
             vals[slice(*off['lc_col'])] = (kc * scale) * P['lc_coef']
         if self.rigid_arcs:
+            _, _, dS4, de4 = extra
             for name, dg in (('S', dS4), ('eps', de4)):
                 d6 = (dg[_MAP6] * _SG6[:, None]).ravel()
                 vals[slice(*off[name + '_row'])] = scale * d6
                 vals[slice(*off[name + '_col'])] = (kc * scale) * d6
         ab = np.bincount(P['flat'], weights=vals, minlength=P['nrow'] * P['ntot'])
-        return F, Fi, gval, ab.reshape(P['ntot'], P['nrow']).T, P
+        return ab.reshape(P['ntot'], P['nrow']).T
+
 
     def _rotary_and_damping(self, F, u, vel, want_k):
         """Adds the rotary springs' moments and, in dynamic assembly, the viscous forces
@@ -745,17 +771,6 @@ class System:
 _gbsv = scipy.linalg.lapack.dgbsv
 
 
-def _converged(e, prev, tol):
-    """Stop of the HHT Newton iterations on the size e of the last correction (relative to
-    the leaf length for displacements, rad for rotations; prev: the one before): e < tol, or,
-    converging quadratically (e < prev / 10), the next correction e^3 / prev^2 estimated
-    < tol (the iterate's error is that next correction). Saves the confirming iteration.
-    Checked on every model (simplified, distributed, full, circular, alpha = 0): the true
-    remaining error of an iterate accepted this way is <= 0.3 tol. Not used for statics,
-    whose first corrections (large rotations, stiff axial terms) converge erratically."""
-    return e < tol or (prev < math.inf and e < 0.1 * prev and e * e * e < tol * prev * prev)
-
-
 # series of g, (dg/dh) / h and (d2g/dh2) / 4 in powers of h^2 (h = D/2)
 _ARC_SERIES = np.array([[1.0, 1.0 / 6.0, 7.0 / 360.0, 31.0 / 15120.0],
                         [1.0 / 3.0, 7.0 / 90.0, 31.0 / 2520.0, 0.0],
@@ -802,110 +817,3 @@ def band_to_dense(ab, P):
     A = np.empty_like(Ap)
     A[np.ix_(P['perm'], P['perm'])] = Ap
     return A
-
-
-def inertia_force(sys: System, u, vel, acc):
-    """Generalized inertia forces (d/dt dT/dv - dT/du), (3n,)."""
-    fi = sys.mass_diag * acc
-    for am in sys.attached:
-        i = am.point.node
-        r = float(u[3 * i + 2])
-        c, s = math.cos(r), math.sin(r)
-        d0, d1 = am.point.d
-        wx, wz = c * d0 - s * d1, s * d0 + c * d1
-        wpx, wpz = -wz, wx
-        om, al = float(vel[3 * i + 2]), float(acc[3 * i + 2])
-        atx, atz = float(acc[3 * i]), float(acc[3 * i + 1])
-        m = am.m
-        fi[3 * i] += m * (atx + al * wpx - om * om * wx)
-        fi[3 * i + 1] += m * (atz + al * wpz - om * om * wz)
-        fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * (wx * wx + wz * wz) + am.J) * al
-    return fi
-
-
-@dataclass
-class HhtState:
-    t: float
-    u: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    lam: np.ndarray        # scaled multipliers (lambda = scale * lam)
-    Fs: np.ndarray         # static force F(u, lam) incl. constraint forces
-
-
-def consistent_acceleration(sys: System, u, scale, where=''):
-    """Start at rest: accelerations and multipliers from
-    [[M, G^T], [G, 0]] [a; lam] = [-F(u); 0]. Massless directions (a massless leaf, its
-    rotations) carry no force at a placed equilibrium; a tiny regularising mass there makes
-    the system solvable, and the result is checked against the unregularised equations."""
-    ndof = sys.ndof
-    zero = np.zeros(ndof)
-    F, _, g, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
-                                  scale=1.0, kcol=1.0)
-    m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
-    lref = sys.length_scale()
-    reg = np.zeros(ndof)
-    reg[0::3] = reg[1::3] = 1e-9 * m_ref
-    reg[2::3] = 1e-9 * m_ref * lref * lref
-    reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
-    ab2 = ab.copy(order='F')
-    ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
-    rhs = np.concatenate([-F, np.zeros(P['nc'])])
-    x = sys.solve(ab2, P, rhs)
-    A = band_to_dense(ab, P)
-    resid = float(np.max(np.abs(A @ x - rhs)))
-    fscale = max(float(np.max(np.abs(F))), 1e-30)
-    if resid > 1e-5 * fscale:
-        raise BeamError(f'inconsistent initial accelerations{where}: residual {resid:.3e} N '
-                        '(a massless dof carries an unbalanced force)')
-    a, lam = x[:ndof], x[ndof:] / scale
-    Fs, _, _, _, _ = sys.assemble(u, lam, scale=scale, want_k=False)
-    return HhtState(0.0, np.array(u, dtype=float), np.zeros(ndof), a, lam, Fs)
-
-
-def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
-             tol: float = 1e-10, max_iter: int = 12):
-    """One HHT-alpha step (SAMCEF convention: 0 <= alpha <= 1/3, beta = (1+alpha)^2/4,
-    gamma = 1/2 + alpha) of
-
-        M a_{n+1} + (1-alpha) F(u_{n+1}, lam_{n+1}) + alpha F(u_n, lam_n) = 0,  g(u_{n+1}) = 0
-
-    with Newton iterations on the consistent tangent, stopped by :func:`_converged`. Returns
-    (new state, iterations) or (None, iterations) when Newton fails."""
-    beta = 0.25 * (1.0 + alpha) ** 2
-    gamma = 0.5 + alpha
-    cm = 1.0 / (beta * h * h)
-    cv = gamma / (beta * h)
-    gh = gamma * h
-    ndof = sys.ndof
-    w = sys._du_w
-    u0, v0, a0 = st.u, st.v, st.a
-    base = u0 + h * v0 + h * h * (0.5 - beta) * a0
-    vbase = v0 + h * (1.0 - gamma) * a0
-    u = u0 + h * v0 + 0.5 * h * h * a0
-    lam = st.lam.copy()
-    k1 = 1.0 - alpha
-    aFs = alpha * st.Fs
-    prev = math.inf
-    P = sys._build_pattern()
-    for it in range(1, max_iter + 1):
-        a = (u - base) * cm
-        v = vbase + gh * a
-        Fs, Fi, g, ab, P = sys.assemble(u, lam, kstat=k1, vel=v, acc=a, cm=cm, cv=cv,
-                                        scale=scale, pattern=P)
-        rhs = np.concatenate([Fi + k1 * Fs + aFs, scale * g])
-        np.negative(rhs, out=rhs)
-        dx = sys.solve(ab, P, rhs)
-        if not math.isfinite(float(dx.sum())):       # a NaN or inf anywhere
-            return None, it
-        u = u + dx[:ndof]
-        lam = lam + dx[ndof:]
-        e = float((np.abs(dx[:ndof]) * w).max())
-        if _converged(e, prev, tol):
-            a = (u - base) * cm
-            v = vbase + gh * a
-            fi = inertia_force(sys, u, v, a)
-            Fs_new = -(fi + aFs) / k1
-            return HhtState(st.t + h, u, v, a, lam, Fs_new), it
-        prev = e
-    return None, max_iter

@@ -30,10 +30,10 @@ dissipated so far (whole structure).
 Contact (feet down): the foot constraint z = 0 is active (free to slide); its multiplier is
 the ground force per foot ('liftoff' event). Flight: the constraint is released; the foot
 height is the 'touchdown' event. A change of mode (fractions, F1 slack, contact) is taken
-at the step start by :func:`beam_kkt.consistent_state` (accelerations and multipliers
+at the step start by :func:`beam_hht.consistent_state` (accelerations and multipliers
 consistent with the new law at the same u, v).
 
-Impact (touchdown): an impulse on the constraints (beam_kkt.impulse) that sets the feet's
+Impact (touchdown): an impulse on the constraints (beam_hht.impulse) that sets the feet's
 vertical velocity to -e times the one before (e = restitution; plastic below V_STICK, the
 PRB model's threshold) and keeps the bilateral constraints' velocities zero; the kinetic
 energy lost is returned. The feet are first put on the ground by a rigid vertical shift of
@@ -71,8 +71,8 @@ from scipy.optimize import brentq
 from jumper_description.description import Description
 
 from .beam import DEFAULT_TOL, build_structure, place_structure, vertical_state
-from .beam_core import BeamError, HhtState, RotarySpring, Spring, band_to_dense, hht_step
-from .beam_kkt import consistent_state, impulse
+from .beam_core import BeamError, LinearConstraint, RotarySpring, Spring, band_to_dense
+from .beam_hht import HhtState, consistent_state, hht_step, impulse
 from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
 from .prb_equilibria import tape_buckled_rotation, tape_kinks
 from .prb_model import V_STICK
@@ -359,7 +359,6 @@ class BeamModel:
 
     def _mean_rotation_constraint(self):
         if 'mean' not in self._eq_cache:
-            from .beam_core import LinearConstraint
             c = LinearConstraint((self._rb, self._rt), (-0.5, 0.5), 0.0, 'mean rotation',
                                  active=False)
             self.sys.lconstraints.append(c)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam_kkt import impulse
+from jumper_sim_node.beam_hht import impulse
 from jumper_sim_node.beam_model import BeamModel
 from jumper_sim_node.cycle_engine import CycleEngine
 from jumper_sim_node.prb_equilibria import equilibrium_angle
