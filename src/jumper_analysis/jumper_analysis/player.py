@@ -23,7 +23,17 @@ import importlib
 import math
 import signal
 import sys
+import threading
 import time
+
+import rclpy
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
 
 from jumper_description.ros_params import split_ros_args
 
@@ -39,7 +49,6 @@ def default_topics(recorded) -> list[str]:
 
 
 def _qos_profile(qos_list):
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     spec = bag_io.from_rosbags_qos(qos_list[0]) if qos_list else bag_io.QosSpec()
     if qos_list:
         # several publishers: transient local only if all were; best effort if any was
@@ -154,17 +163,32 @@ def main(argv=None) -> int:
 
 
 
-def _play(args, ros_args, bag, topics, messages, start_ns) -> int:
-    import threading
+class PlayerNode(Node):
+    """/jumper/player: a publisher per replayed topic with its recorded QoS, /clock, and
+    ~/pause, ~/resume (std_srvs/Trigger, as rosbag2's player). The services only flip
+    the :class:`PlaybackClock` and wake the pacing loop (they never block)."""
 
-    import rclpy
-    from rclpy.duration import Duration
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile
-    from rclpy.signals import SignalHandlerOptions
-    from rosgraph_msgs.msg import Clock
-    from std_srvs.srv import Trigger
+    def __init__(self, bag, topics, clock: PlaybackClock, wake: threading.Event):
+        super().__init__('player', namespace='/jumper')
+        self.clock, self.wake = clock, wake
+        self.pubs = {t: self.create_publisher(_message_class(bag.topics[t].msgtype), t,
+                                              _qos_profile(bag.topics[t].qos))
+                     for t in topics}
+        self.clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(depth=100))
+        self.create_service(Trigger, '~/pause', self._service(clock.pause, 'paused'))
+        self.create_service(Trigger, '~/resume', self._service(clock.resume, 'resumed'))
+
+    def _service(self, action, word):
+        def cb(_req, resp):
+            resp.success = action()
+            resp.message = (f'{word} at bag time {self.clock.bag_ns() * 1e-9:.6f} s'
+                            if resp.success else f'already {word}')
+            self.wake.set()
+            return resp
+        return cb
+
+
+def _play(args, ros_args, bag, topics, messages, start_ns) -> int:
     rclpy.init(args=['player', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     wake = threading.Event()
     stop = []
@@ -175,36 +199,22 @@ def _play(args, ros_args, bag, topics, messages, start_ns) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, on_signal)
     clock = PlaybackClock(start_ns, args.rate, paused=args.start_paused)
-    node = Node('player', namespace='/jumper')
-
-    def service(action, word):
-        def cb(_req, resp):
-            resp.success = action()
-            resp.message = f'{word} at bag time {clock.bag_ns() * 1e-9:.6f} s' \
-                if resp.success else f'already {word}'
-            wake.set()
-            return resp
-        return cb
-    node.create_service(Trigger, '~/pause', service(clock.pause, 'paused'))
-    node.create_service(Trigger, '~/resume', service(clock.resume, 'resumed'))
+    node = PlayerNode(bag, topics, clock, wake)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     spinner = threading.Thread(target=executor.spin, daemon=True, name='player-spin')
     spinner.start()
     try:
-        pubs = {t: node.create_publisher(_message_class(bag.topics[t].msgtype), t,
-                                         _qos_profile(bag.topics[t].qos)) for t in topics}
-        clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(depth=100))
         if args.wait_for_subscribers > 0:
-            missing = _wait_for_subscribers(pubs, args.wait_for_subscribers, stop, wake)
+            missing = _wait_for_subscribers(node.pubs, args.wait_for_subscribers, stop, wake)
             if missing and not stop:
                 print(f'player: error: no subscriber after {args.wait_for_subscribers:g} s '
                       f'on {", ".join(missing)}', file=sys.stderr, flush=True)
                 return 1
-        sent = _replay(args, bag, messages, pubs, clock_pub, clock, stop, wake)
-        for p in pubs.values():
+        sent = _replay(args, bag, messages, node.pubs, node.clock_pub, clock, stop, wake)
+        for p in node.pubs.values():
             p.wait_for_all_acked(Duration(seconds=5))
-        clock_pub.wait_for_all_acked(Duration(seconds=5))
+        node.clock_pub.wait_for_all_acked(Duration(seconds=5))
         print(f'player: {sent} messages of {len(topics)} topics replayed from {bag.path}',
               flush=True)
         return 0
@@ -229,7 +239,6 @@ def _wait_for_subscribers(pubs, timeout_s, stop, wake) -> list:
 def _replay(args, bag, messages, pubs, clock_pub, clock, stop, wake) -> int:
     """Publish the messages at their bag times (see :class:`PlaybackClock`), /clock at
     the cadence and before every message ahead of it; returns how many were sent."""
-    from rosgraph_msgs.msg import Clock
     msg = Clock()
     last = [None]
 

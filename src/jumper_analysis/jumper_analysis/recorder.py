@@ -38,6 +38,13 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
 
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from std_srvs.srv import Trigger
+
 from jumper_description.ros_params import Param, ParameterError, declare_params, split_ros_args
 
 from . import bag_io
@@ -201,130 +208,124 @@ class BagThread(threading.Thread):
         return totals
 
 
-def _make_node(rclpy_mod):
-    from rclpy.node import Node
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from std_srvs.srv import Trigger
+class RecorderNode(Node):
+    """/jumper/recorder: discovery timer, raw subscriptions, ~/stop (module doc)."""
 
-    class RecorderNode(Node):
-        def __init__(self):
-            super().__init__('recorder', namespace='/jumper')
-            p = declare_params(self, PARAMS)
-            self.label = p['label']
-            self.output_dir = Path(p['output_dir']).expanduser()
-            self.drain_quiet_s = p['drain_quiet_s']
-            self.drain_max_s = p['drain_max_s']
-            self.depth = p['queue_depth']
-            period = p['discovery_period_s']
-            self.path = self.output_dir.resolve() / bag_dir_name(self.label)
-            compression, interval = p['compression'], p['chunk_interval_s']
+    def __init__(self):
+        super().__init__('recorder', namespace='/jumper')
+        p = declare_params(self, PARAMS)
+        self.label = p['label']
+        self.output_dir = Path(p['output_dir']).expanduser()
+        self.drain_quiet_s = p['drain_quiet_s']
+        self.drain_max_s = p['drain_max_s']
+        self.depth = p['queue_depth']
+        period = p['discovery_period_s']
+        self.path = self.output_dir.resolve() / bag_dir_name(self.label)
+        compression, interval = p['compression'], p['chunk_interval_s']
 
-            def new_writer(path):
-                return bag_io.BagWriter(path, compression=compression,
-                                        chunk_interval_s=interval)
-            split = Split(duration_ns=round(p['split_duration_s'] * 1e9),
-                          size_bytes=round(p['split_size_mb'] * 1e6))
-            self.bag = BagThread(new_writer, self.path, self.get_logger(), split)
-            self.bag.on_error = self.request_stop
-            self.bag.start()
-            self.stop_requested = threading.Event()
-            self.subs = {}
-            self.ready = False
-            self.received = {}
-            self.last_t = {}
-            self.clock_ns = 0
+        def new_writer(path):
+            return bag_io.BagWriter(path, compression=compression,
+                                    chunk_interval_s=interval)
+        split = Split(duration_ns=round(p['split_duration_s'] * 1e9),
+                      size_bytes=round(p['split_size_mb'] * 1e6))
+        self.bag = BagThread(new_writer, self.path, self.get_logger(), split)
+        self.bag.on_error = self.request_stop
+        self.bag.start()
+        self.stop_requested = threading.Event()
+        self.subs = {}
+        self.ready = False
+        self.received = {}
+        self.last_t = {}
+        self.clock_ns = 0
+        self.last_rx = time.monotonic()
+        self.create_service(Trigger, '~/stop', self._on_stop)
+        self.create_timer(period, self.discover)
+        self.discover()
+        self.get_logger().info(f'recording to {self.path}')
+        print(f'recording to {self.path}', flush=True)
+
+    def request_stop(self):
+        self.stop_requested.set()
+
+    def _on_stop(self, _req, resp):
+        self.request_stop()
+        resp.success = True
+        resp.message = f'stopping; bag {self.path}'
+        return resp
+
+    def discover(self):
+        self._subscribe_new()
+        live = [s for s in self.subs.values() if s is not None]
+        if not self.ready and live and all(s.get_publisher_count() > 0 for s in live):
+            self.ready = True
+            print(f'ready: {len(live)} topics matched', flush=True)
+
+    def _subscribe_new(self):
+        import importlib
+        for name, types in self.get_topic_names_and_types():
+            if name in self.subs or not wanted(name) or not types:
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if not infos:
+                continue           # wait for a publisher: its QoS is what we store
+            msgtype = types[0]
+            pkg, _, cls_name = msgtype.split('/')
+            try:
+                cls = getattr(importlib.import_module(f'{pkg}.msg'), cls_name)
+                bag_io.typestore().types[msgtype]
+            except (ImportError, AttributeError, KeyError):
+                self.get_logger().warning(f'{name}: type {msgtype} unknown, not recorded')
+                self.subs[name] = None
+                continue
+            spec, profiles = offered_qos(infos)
+            fields = list(cls.get_fields_and_field_types().items())
+            stamped = bool(fields) and fields[0][1] in ('std_msgs/Header',
+                                                        'builtin_interfaces/Time')
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.depth,
+                             reliability=ReliabilityPolicy(spec.reliability),
+                             durability=DurabilityPolicy(spec.durability))
+            self.bag.q.put(('__add__', name, (msgtype, profiles)))
+            self.received[name] = 0
+            self.last_t[name] = 0
+            self.subs[name] = self.create_subscription(
+                cls, name, self._callback(name, stamped), qos, raw=True)
+            self.get_logger().info(
+                f'recording {name} [{msgtype}] '
+                f'{"transient_local" if spec.transient_local else "volatile"} '
+                f'{"best_effort" if spec.best_effort else "reliable"}')
+
+    def _callback(self, name, stamped):
+        is_clock = name == '/clock'
+        put = self.bag.q.put
+        received, last_t = self.received, self.last_t
+
+        def cb(raw):
+            t = stamp_ns(raw) if stamped else None
+            if is_clock and t is not None:
+                self.clock_ns = max(self.clock_ns, t)
+            if not t:
+                t = self.clock_ns
+            t = max(t, last_t[name])
+            last_t[name] = t
+            received[name] += 1
             self.last_rx = time.monotonic()
-            self.create_service(Trigger, '~/stop', self._on_stop)
-            self._qos = (QoSProfile, HistoryPolicy, ReliabilityPolicy, DurabilityPolicy)
-            self.create_timer(period, self.discover)
-            self.discover()
-            self.get_logger().info(f'recording to {self.path}')
-            print(f'recording to {self.path}', flush=True)
+            put((name, t, raw))
+        return cb
 
-        def request_stop(self):
-            self.stop_requested.set()
+    def finish(self) -> int:
+        counts = self.bag.finish()
+        lines = [f'{t}: {counts.get(t, 0)} written / {n} received'
+                 for t, n in sorted(self.received.items())]
+        self.get_logger().info('per-topic counts: ' + '; '.join(lines))
+        for line in lines:
+            print(f'  {line}', flush=True)
+        if self.bag.error:
+            print(f'recorder: error: {self.bag.error} (bag closed with '
+                  f'{sum(counts.values())} messages)', file=sys.stderr, flush=True)
+        for path in self.bag.paths:
+            print(f'bag: {path}', flush=True)
+        return 1 if self.bag.error else 0
 
-        def _on_stop(self, _req, resp):
-            self.request_stop()
-            resp.success = True
-            resp.message = f'stopping; bag {self.path}'
-            return resp
-
-        def discover(self):
-            self._subscribe_new()
-            live = [s for s in self.subs.values() if s is not None]
-            if not self.ready and live and all(s.get_publisher_count() > 0 for s in live):
-                self.ready = True
-                print(f'ready: {len(live)} topics matched', flush=True)
-
-        def _subscribe_new(self):
-            import importlib
-            QoSProfile, History, Rel, Dur = self._qos
-            for name, types in self.get_topic_names_and_types():
-                if name in self.subs or not wanted(name) or not types:
-                    continue
-                infos = self.get_publishers_info_by_topic(name)
-                if not infos:
-                    continue           # wait for a publisher: its QoS is what we store
-                msgtype = types[0]
-                pkg, _, cls_name = msgtype.split('/')
-                try:
-                    cls = getattr(importlib.import_module(f'{pkg}.msg'), cls_name)
-                    bag_io.typestore().types[msgtype]
-                except (ImportError, AttributeError, KeyError):
-                    self.get_logger().warning(f'{name}: type {msgtype} unknown, not recorded')
-                    self.subs[name] = None
-                    continue
-                spec, profiles = offered_qos(infos)
-                fields = list(cls.get_fields_and_field_types().items())
-                stamped = bool(fields) and fields[0][1] in ('std_msgs/Header',
-                                                            'builtin_interfaces/Time')
-                qos = QoSProfile(history=History.KEEP_LAST, depth=self.depth,
-                                 reliability=Rel(spec.reliability),
-                                 durability=Dur(spec.durability))
-                self.bag.q.put(('__add__', name, (msgtype, profiles)))
-                self.received[name] = 0
-                self.last_t[name] = 0
-                self.subs[name] = self.create_subscription(
-                    cls, name, self._callback(name, stamped), qos, raw=True)
-                self.get_logger().info(
-                    f'recording {name} [{msgtype}] '
-                    f'{"transient_local" if spec.transient_local else "volatile"} '
-                    f'{"best_effort" if spec.best_effort else "reliable"}')
-
-        def _callback(self, name, stamped):
-            is_clock = name == '/clock'
-            put = self.bag.q.put
-            received, last_t = self.received, self.last_t
-
-            def cb(raw):
-                t = stamp_ns(raw) if stamped else None
-                if is_clock and t is not None:
-                    self.clock_ns = max(self.clock_ns, t)
-                if not t:
-                    t = self.clock_ns
-                t = max(t, last_t[name])
-                last_t[name] = t
-                received[name] += 1
-                self.last_rx = time.monotonic()
-                put((name, t, raw))
-            return cb
-
-        def finish(self) -> int:
-            counts = self.bag.finish()
-            lines = [f'{t}: {counts.get(t, 0)} written / {n} received'
-                     for t, n in sorted(self.received.items())]
-            self.get_logger().info('per-topic counts: ' + '; '.join(lines))
-            for line in lines:
-                print(f'  {line}', flush=True)
-            if self.bag.error:
-                print(f'recorder: error: {self.bag.error} (bag closed with '
-                      f'{sum(counts.values())} messages)', file=sys.stderr, flush=True)
-            for path in self.bag.paths:
-                print(f'bag: {path}', flush=True)
-            return 1 if self.bag.error else 0
-
-    return RecorderNode
 
 
 def demo_recording(graph, run_dir, output_dir='bags', label='demo', timeout=30.0):
@@ -355,15 +356,12 @@ def main(argv=None) -> int:
     argv, ros_args = split_ros_args(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(prog='recorder', description=DESCRIPTION)
     ap.parse_args(argv)
-    import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
     rclpy.init(args=['recorder', *ros_args], signal_handler_options=SignalHandlerOptions.NO)
     node = None
     rc = 0
     try:
         try:
-            node = _make_node(rclpy)()
+            node = RecorderNode()
         except (BagError, ParameterError) as exc:
             print(f'recorder: error: {exc}', file=sys.stderr, flush=True)
             return 2
