@@ -24,6 +24,11 @@ rosbags, through :class:`jumper_analysis.bag_io.BagWriter`.
 * An output directory that cannot be written: one line on stderr, exit 2. An I/O error
   while recording (full disk): logged, writing stops, the bag is closed at once with what
   the last complete chunk held (readable, counts equal to metadata.yaml), exit 1 on stop.
+* ``compression`` 'zstd' compresses the MCAP chunks; a chunk is closed (and flushed) at
+  least every ``chunk_interval_s``, also while idle (the writer thread ticks), so a SIGKILL
+  loses at most that much (``bag_info --recover`` gets the rest back);
+  ``split_duration_s`` (sim time) / ``split_size_mb`` start the next, complete bag
+  ``<bag>_partNNN`` (:class:`Split`). See docs/bags.md.
 """
 from __future__ import annotations
 
