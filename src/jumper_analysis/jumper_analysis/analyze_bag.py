@@ -1,7 +1,10 @@
-"""``analyze_bag <bag> [--json] [--plots DIR]``: offline jump analysis of a recorded run.
+"""``analyze_bag <bag> [--json] [--plots DIR] [--animate DIR]``: offline jump analysis.
 
-No DDS: nothing on this path imports rclpy. The bag is validated first (every message read,
-per-topic counts equal to metadata.yaml, else one line naming the file and exit 2). The
+No DDS: nothing on this path imports rclpy. The bag is read ONCE (``bag_io.open_bag`` on
+``mcap_scan``) and validated on the way (records, indexes, summary statistics and
+metadata.yaml agree, the kinematics decoded twice; else one line naming the file and exit
+2); the messages of :data:`KEPT_TOPICS` stay in memory for the plots and the animation
+(:mod:`jumper_analysis.animation`). The
 rows of ``/jumper/kinematics`` rebuild the run's :class:`Trajectory`, with the design from
 ``/jumper/sim/info`` (model, case, description source/overrides, release time), and the
 SAME analysis core as the live analysis node and the report
