@@ -54,14 +54,14 @@ def roots_on_grid(fun, grid, direction: int = 0, xtol: float = 1e-15) -> list:
         idx = np.nonzero((v[:-1] > 0.0) & (v[1:] <= 0.0))[0]
     else:
         idx = np.nonzero((v[:-1] == 0.0) | (v[:-1] * v[1:] < 0.0))[0]
-    out = []
-    for i in idx:
-        if v[i] == 0.0:
-            out.append(float(grid[i]))
-        else:
-            out.append(float(brentq(lambda x: float(fun(x)), grid[i], grid[i + 1], xtol=xtol,
-                                    rtol=4 * np.finfo(float).eps)))
-    return out
+    return [float(grid[i]) if v[i] == 0.0 else bracketed_root(fun, grid[i], grid[i + 1], xtol)
+            for i in idx]
+
+
+def bracketed_root(fun, lo: float, hi: float, xtol: float = 1e-15) -> float:
+    """Brent's root of ``fun`` in [lo, hi], where fun(lo) and fun(hi) differ in sign."""
+    return float(brentq(lambda x: float(fun(x)), lo, hi, xtol=xtol,
+                        rtol=4 * np.finfo(float).eps))
 
 
 def bisect_increasing(f, lo, hi, iters=60):

@@ -26,7 +26,8 @@ from dataclasses import replace
 
 from jumper_description.description import Description
 
-from .prb_equilibria import equilibrium_angle, tape_buckled_rotation, tape_kinks
+from .prb_equilibria import (bracketed_root, equilibrium_angle, tape_buckled_rotation,
+                             tape_kinks)
 from .integrators import Dop853Step
 from .prb_dynamics import PrbParameters, ScalarPrb, kinetic_terms
 from .structure_model import Mode
@@ -34,7 +35,6 @@ from .structure_model import Mode
 ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
 RTOL_REF = 1e-10
 V_STICK = 1e-4                             # m/s, touchdown slower than this is plastic
-NEWTON_TOL = 1e-9                          # |Q| / M_lock at a quasistatic equilibrium
 
 
 class PrbModel:
@@ -59,7 +59,6 @@ class PrbModel:
         self._damped = ScalarPrb(replace(p0, damping=self.damping))
         self._m, self._g = p0.geometry.m, p0.gravity
         self._fsal = None          # (state, mode, f) of the last step: first stage reused
-        self._k_hint = None        # (state, stiffness) of the last quasistatic equilibrium
 
     # -- states --------------------------------------------------------------------------
     def rest_state(self, theta: float) -> list:
@@ -80,41 +79,18 @@ class PrbModel:
 
     # -- quasistatic equilibrium -----------------------------------------------------------
     def equilibrium_near(self, y, mode: Mode, max_shift: float):
-        """Newton on Q from y's theta with a secant-updated stiffness (the previous
-        equilibrium's when y is it: consecutive projections reuse it)."""
+        """The stable root of Q (at rest, mode's fractions) within max_shift of y's theta,
+        by the one solver (prb_equilibria.bracketed_root), or None when Q does not fall
+        through zero in that bracket."""
         s = self._scalar(mode)
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
 
         def q_at(th):
             return s.generalized_force(th, 0.0, xi1, xi2, f1)
-        th0 = y[0]
-        kq = self._k_hint[1] if self._k_hint is not None and self._k_hint[0] is y else None
-        if kq is None:
-            h = 1e-7
-            kq = -(q_at(th0 + h) - q_at(th0 - h)) / (2 * h)
-        if not kq > 0.0:
+        lo, hi = y[0] - max_shift, y[0] + max_shift
+        if not (q_at(lo) > 0.0 and q_at(hi) < 0.0):
             return None
-        th, q = th0, q_at(th0)
-        for _ in range(12):
-            if abs(q) < NEWTON_TOL * self.reference_moment:
-                break
-            step = q / kq
-            th = th + step
-            if abs(th - th0) > 10 * max_shift:
-                return None
-            q_new = q_at(th)
-            if abs(step) > 1e-9:
-                k_sec = -(q_new - q) / step          # secant update of the stiffness
-                if k_sec > 0.0:
-                    kq = k_sec
-            q = q_new
-        else:
-            return None
-        if abs(th - th0) > max_shift:
-            return None
-        new = y if (th == th0 and y[1] == 0.0 and y[3] == 0.0) else [th, 0.0, 0.0, 0.0, y[4]]
-        self._k_hint = (new, kq)
-        return new
+        return [bracketed_root(q_at, lo, hi), 0.0, 0.0, 0.0, y[4]]
 
     # -- integration ---------------------------------------------------------------------
     def _rhs(self, mode: Mode):
