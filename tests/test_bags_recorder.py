@@ -152,6 +152,20 @@ def test_recorder_unwritable_output_is_one_line_exit_2(installed, dds, tmp_path)
     assert len(err) == 1 and str(blocker) in err[0] and 'Traceback' not in text
 
 
+@pytest.mark.parametrize('param', [{'compression': 'lz5'}, {'split_size_mb': -1.0},
+                                   {'chunk_interval_s': -0.5}])
+def test_recorder_bad_parameter_is_one_line_exit_2(installed, dds, tmp_path, param):
+    with Graph(tmp_path / 'logs') as g:
+        rec = g.start('recorder', {'output_dir': str(tmp_path / 'bags'), **param},
+                      package='jumper_analysis', exe='recorder')
+        rc = rec.popen.wait(timeout=60)
+        text = rec.output()
+    assert rc == 2, text
+    err = [ln for ln in text.splitlines() if 'error' in ln]
+    assert len(err) == 1 and next(iter(param)) in err[0] and 'Traceback' not in text
+    assert not (tmp_path / 'bags').exists()            # refused before anything was made
+
+
 def test_player_replays_counts_and_clock(installed, dds, tmp_path):
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from rosgraph_msgs.msg import Clock
