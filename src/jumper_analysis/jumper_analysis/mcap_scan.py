@@ -282,7 +282,7 @@ def _walk(w, buf, size, strict):
         return
     if stats_rec is not None:
         _check_statistics(s, stats_rec)
-    if chunk_indexes != s.chunks:
+    if chunk_indexes and chunk_indexes != s.chunks:     # (chunk indexes are optional)
         raise ScanError(f'summary indexes {chunk_indexes} chunks, the file holds {s.chunks}')
 
 
