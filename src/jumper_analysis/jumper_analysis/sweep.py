@@ -1,6 +1,12 @@
 """``sweep --vary alpha_deg=45:65:21 --vary l2_mm=15:35:11 [--set k=v] [--case with|without]
-[--gravity G] [--out DIR]``: jump height (Eq. 17 and centre of mass), transition time and
-reset margin over a grid of designs.
+[--gravity G] [--out DIR] [--model prb|beam] [--workers N] [--scheduler tcp://host:8786]``:
+jump height (Eq. 17 and centre of mass), transition time and reset margin over a grid of
+designs.
+
+``--model beam`` runs the beam model's paper-mode snap, one design per task on local worker
+processes (``--workers``, default one per core) or a Dask cluster (``--scheduler``):
+jumper_analysis.beam_sweep and jumper_analysis.parallel. The rest of this page is the
+default ``--model prb``.
 
 Vectorised over designs: one ``prb_batch.batch_snap`` call per chunk of designs (a Geometry
 with array fields; RK4 over all designs at once) and ``reset.reset_margin_batch`` (the
@@ -247,16 +253,38 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                         help=f'output directory (default {DEFAULT_OUT})')
     parser.add_argument('--no-plot', action='store_true', help='CSV only')
+    parser.add_argument('--model', default='prb', choices=('prb', 'beam'),
+                        help="'prb': vectorised 1-DOF snap (default); 'beam': the beam model, "
+                             'one design per task on parallel workers')
+    parser.add_argument('--workers', type=int, default=None, metavar='N',
+                        help='--model beam: local worker processes (default: one per core; '
+                             '1 = serial in this process)')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='--model beam: a Dask distributed scheduler, e.g. '
+                             'tcp://host:8786, instead of local processes')
     args = parser.parse_args(argv)
     try:
         if not args.vary:
             raise SweepError('give at least one --vary KEY=LO:HI:N')
         if not (math.isfinite(args.gravity) and args.gravity >= 0):
             raise SweepError(f'--gravity must be >= 0, got {args.gravity}')
+        if args.workers is not None and args.workers < 1:
+            raise SweepError(f'--workers must be >= 1, got {args.workers}')
         axes = [parse_vary(v) for v in args.vary]
         desc = load_description(args.description, args.overrides or None)
-        out = run_sweep(desc, axes, case=args.case, gravity=args.gravity,
-                        progress=_progress_bar())
+        if args.model == 'beam':
+            from .beam_sweep import run_beam_sweep
+            from .parallel import ParallelError
+            try:
+                out = run_beam_sweep(args.description, args.overrides, axes, KEYS, COLUMNS,
+                                     case=args.case, gravity=args.gravity,
+                                     workers=args.workers, scheduler=args.scheduler,
+                                     progress=_progress_bar())
+            except ParallelError as exc:
+                raise SweepError(str(exc)) from None
+        else:
+            out = run_sweep(desc, axes, case=args.case, gravity=args.gravity,
+                            progress=_progress_bar())
         csv_path = write_csv(Path(args.out) / 'sweep.csv', axes, out)
         png = None
         if not args.no_plot and len(axes) in (1, 2):
@@ -264,7 +292,7 @@ def main(argv=None) -> int:
             h = out['jump_height_eq17_m'].reshape(out['shape'])
             png = plots.sweep_map(Path(args.out) / 'sweep_height.png', axes, h,
                                   'jump height Eq. 17 (m)',
-                                  f'PRB snap, {args.case} reset actuation')
+                                  f'{args.model.upper()} snap, {args.case} reset actuation')
     except (SweepError, DescriptionError) as exc:
         print(f'sweep: error: {exc}', file=sys.stderr)
         return 2
@@ -279,9 +307,10 @@ def main(argv=None) -> int:
     if ok.any():
         i = int(np.nanargmax(h))
         at = ', '.join(f'{a[0]}={out[a[0]][i]:g}' for a in axes)
+        margin = out['reset_min_margin_n'][i]
         print(f'highest jump (Eq. 17): {h[i]:.4f} m at {at} (transition '
-              f'{out["transition_time_s"][i] * 1e3:.3f} ms, reset margin '
-              f'{out["reset_min_margin_n"][i]:.3f} N)')
+              f'{out["transition_time_s"][i] * 1e3:.3f} ms'
+              + (f', reset margin {margin:.3f} N)' if math.isfinite(margin) else ')'))
     return 0
 
 
