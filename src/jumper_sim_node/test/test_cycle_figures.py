@@ -2,19 +2,23 @@
 numbers of the README's full-cycle table, each with the source of its value and tolerance.
 
 Source of the pinned values: ``run_full_cycle(load_description(), case=...)`` at the
-default DOP853 tolerance (rtol 1e-10), measured 2026-12-16 on the working tree of the
-engine refactor (cycle_engine + prb_model). Source of the tolerances: the same run with
-rtol tightened 100x (1e-12, PrbCycle's ``rtol``), which moves each figure by the amount in
-``RTOL_CHANGE`` below (that is the integration error of the pinned value); a figure must
-stay within 10 x that change. So a change of the physics, the schedule, the event
-location or the ledger fails here, while the integration error cannot.
+default DOP853 tolerance (rtol 1e-10), measured 2026-12-16 after the deterministic coupling
+change (87bb4e8: cycle_runner, the real Sequencer operating the schedule); the values before
+it (engine refactor, fixed 5 ms chunks) differ by less than 7e-12 relative. Source of the
+tolerances: the same run with rtol tightened 100x (1e-12, the cycle engine's ``rtol``),
+which moves each figure by the amount in ``RTOL_CHANGE`` below (the larger of the two
+code versions' changes: that is the integration error of the pinned value); a figure must
+stay within 10 x that change. So a change of the physics, the schedule, the event location
+or the ledger fails here, while the integration error cannot.
 
 Measured change rtol 1e-10 -> 1e-12 ('with' / 'without'): snap onset 1.4e-10 / 5.1e-11 s;
-transition time 5.9e-12 / 1.7e-12 s; vertical KE 3.2e-12 / 1.1e-11 J; Eq. 17 height
-4.7e-12 / 1.6e-11 m; COM rise 5.6e-12 / 4.5e-11 m; touchdowns 33 / 59 both times; xi1 at
-onset identical (a closed form of the chunk's time, derived below); max |ledger residual|
-over the run 9.1e-11 / 2.1e-10 J at 1e-10 and 4.6e-12 / 1.4e-11 J at 1e-12 (so it is
-integration error).
+transition time 1.3e-11 / 1.9e-12 s; vertical KE 3.2e-12 / 1.1e-11 J; Eq. 17 height
+4.7e-12 / 1.6e-11 m; COM rise 5.6e-12 / 4.5e-11 m; touchdowns of the landing (before the
+reset) 7 / 10 both times; xi1 at onset identical (a closed form of the chunk's time,
+derived below); max |ledger residual| over the run 1.9e-10 / 2.1e-10 J at 1e-10 and
+1.3e-11 / 1.4e-11 J at 1e-12 (so it is integration error). Not pinned: the total
+touchdown count, because the hops after the reset's reverse snap are not converged in the
+integration ('with': 28 touchdowns at rtol 1e-10, 37 at 1e-12; 'without': 55 both).
 """
 from __future__ import annotations
 
@@ -24,7 +28,7 @@ import pytest
 from scipy.optimize import brentq
 
 from jumper_description.description import load_description
-from jumper_sim_node.prb_cycle import run_full_cycle
+from jumper_sim_node.cycle_runner import run_full_cycle
 from jumper_sim_node.prb_dynamics import PrbParameters, generalized_force
 from jumper_sim_node.prb_kinematics import kinematics
 
@@ -32,20 +36,20 @@ D = load_description()
 
 #: Pinned values (see the module doc for their source).
 PINNED = {
-    'with': {'snap_onset_time': 0.422327480190074, 'transition_time': 0.007918047823909036,
-             'ke_vertical': 0.13861044786459664, 'eq17_height': 0.20185007698353957,
-             'com_rise': 0.19409515994489684, 'touchdowns': 33},
-    'without': {'snap_onset_time': 0.33191963920619144,
-                'transition_time': 0.007017498189721971,
-                'ke_vertical': 0.21673070348518725, 'eq17_height': 0.3156119171183737,
-                'com_rise': 0.30463399887089126, 'touchdowns': 59},
+    'with': {'snap_onset_time': 0.4223274801898895, 'transition_time': 0.007918047817050355,
+             'ke_vertical': 0.13861044786637455, 'eq17_height': 0.20185007698612864,
+             'com_rise': 0.19409515993978815, 'landing_touchdowns': 7},
+    'without': {'snap_onset_time': 0.3319196392061833,
+                'transition_time': 0.007017498190133309,
+                'ke_vertical': 0.21673070348247386, 'eq17_height': 0.3156119171144224,
+                'com_rise': 0.3046339988733989, 'landing_touchdowns': 10},
 }
 
 #: |change| when rtol is tightened 1e-10 -> 1e-12 (measured, see the module doc).
 RTOL_CHANGE = {
-    'with': {'snap_onset_time': 1.38e-10, 'transition_time': 5.87e-12, 'ke_vertical': 3.21e-12,
+    'with': {'snap_onset_time': 1.38e-10, 'transition_time': 1.29e-11, 'ke_vertical': 3.21e-12,
              'eq17_height': 4.68e-12, 'com_rise': 5.63e-12},
-    'without': {'snap_onset_time': 5.12e-11, 'transition_time': 1.73e-12,
+    'without': {'snap_onset_time': 5.12e-11, 'transition_time': 1.95e-12,
                 'ke_vertical': 1.09e-11, 'eq17_height': 1.59e-11, 'com_rise': 4.52e-11},
 }
 SAFETY = 10.0
@@ -77,10 +81,13 @@ def test_eq17_height_is_ke_over_4mg(cycle):
         cycle.jump['ke_vertical'] / (4.0 * m * g), rel=1e-14)
 
 
-def test_touchdown_count_pinned(cycle):
-    """Unchanged when rtol is tightened 100x: exact."""
-    touchdowns = [e for e in cycle.events if e['name'] == 'touchdown']
-    assert len(touchdowns) == PINNED[cycle.case]['touchdowns']
+def test_landing_touchdown_count_pinned(cycle):
+    """The touchdowns of the landing, before the reset starts: unchanged when rtol is
+    tightened 100x, so exact. (The reset's hops are not converged: not pinned.)"""
+    t_reset = cycle.schedule['heat_f2']
+    landing = [e for e in cycle.events if e['name'] == 'touchdown' and e['t'] < t_reset]
+    assert len(landing) == PINNED[cycle.case]['landing_touchdowns']
+    assert landing[0]['t'] == cycle.jump['touchdown_time']
 
 
 def test_ledger_residual_bounded(cycle):

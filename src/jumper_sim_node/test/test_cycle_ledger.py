@@ -9,10 +9,11 @@ results (events, history samples) with other code:
   the mass matrix of prb_kinematics (vectorised, not the engine's ScalarPrb);
 * F1 slack exchange: the F1 elastic energy at the event's configuration, by quadrature of
   the NiTi force law (scipy.integrate.quad of niti.force), not niti's closed-form energy;
-* actuator work: at every change of the held fractions, the change of the actuators'
-  energy at the sample where it happens (history extensions x1, x2; quadrature energies);
-* quasistatic relaxation: the potential-energy difference between consecutive projected
-  samples (prb_dynamics.potential_energy, vectorised) at the new fractions;
+* actuator work: at every chunk's change of the held fractions, the change of the
+  actuators' energy at the sampled state where it happens (history extensions x1, x2;
+  quadrature energies), chunk by chunk against ledger_history;
+* quasistatic relaxation: between consecutive projected samples, the actuator work put in
+  minus the potential-energy change (prb_dynamics.potential_energy, vectorised);
 * damping: the integral of c theta_dot^2 over the 20 kHz samples while F1 is taut, with
   its a-posteriori error estimate |T(h) - T(2h)| as the tolerance;
 * initial and final mechanical energy: potential (+ kinetic) energy at the first and last
@@ -29,7 +30,7 @@ from scipy.integrate import quad
 
 from jumper_actuation import niti
 from jumper_description.description import load_description
-from jumper_sim_node.prb_cycle import run_full_cycle
+from jumper_sim_node.cycle_runner import run_full_cycle
 from jumper_sim_node.prb_dynamics import PrbParameters, kinetic_energy, potential_energy
 from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
 
@@ -135,20 +136,65 @@ def test_each_slack_exchange_is_the_f1_elastic_energy_there(cycle):
 
 
 # --------------------------------------------------------------------------- actuators
-def test_actuator_work_is_the_energy_change_at_each_fraction_step(cycle):
-    """The fractions are held over each advance call; at a change the actuators' energy at
-    that configuration jumps by E(x, xi_new) - E(x, xi_old) (F1 only while taut)."""
+def _chunks(cycle):
+    """Per advance chunk c (ends at ledger_history['t'][c]): the index of a history sample
+    holding the state at its start (the state at which its fractions were set: the sample
+    at that time, or the previous chunk's last sample if it was projected, since a
+    projected state does not change until the next chunk; None if not sampled), the index
+    of its first sample (None if it has none) and its booked actuator work. Dynamic chunks
+    sample every grid point; quasistatic ones only at k / quasistatic rate."""
     h = cycle.history
-    xi1, xi2, x1, x2, slack = h['xi1'], h['xi2'], h['x1'], h['x2'], h['f1_slack']
-    steps = np.nonzero((xi1[1:] != xi1[:-1]) | (xi2[1:] != xi2[:-1]))[0]
-    assert len(steps) > 100
+    t, qs = h['t'], h['quasistatic']
+    ends = np.asarray(cycle.ledger_history['t'])
+    starts = np.concatenate([[0.0], ends[:-1]])
+    cum = np.concatenate([[0.0], np.asarray(cycle.ledger_history['actuator_work'])])
+    out = []
+    for c, (a, b) in enumerate(zip(starts, ends)):
+        i = int(np.searchsorted(t, a + 1e-9)) - 1        # last sample at or before a
+        at_start = None
+        if i >= 0 and (abs(t[i] - a) < 1e-9
+                       or (qs[i] and c > 0 and t[i] > starts[c - 1] + 1e-9)):
+            at_start = i
+        j = int(np.searchsorted(t, a + 1e-9))
+        first = j if j < len(t) and t[j] <= b + 1e-9 else None
+        out.append((at_start, first, cum[c + 1] - cum[c]))
+    return out
+
+
+def _work_at(case, h, k, xi1_new, xi2_new):
+    """Actuator energy change when the fractions change from sample k's to the new ones
+    at sample k's configuration (F1 only while taut)."""
+    w = N_F2 * (_energy(case, h['x2'][k], xi2_new) - _energy(case, h['x2'][k], h['xi2'][k]))
+    if not h['f1_slack'][k]:
+        w += N_F1 * (_energy(case, h['x1'][k], xi1_new) - _energy(case, h['x1'][k],
+                                                                 h['xi1'][k]))
+    return w
+
+
+def test_actuator_work_is_the_energy_change_at_each_fraction_step(cycle):
+    """The fractions are held over each advance chunk; when a chunk sets new ones the
+    actuators' energy at that configuration jumps by E(x, xi_new) - E(x, xi_old). Checked
+    chunk by chunk against the booked work (ledger_history) wherever the state at the
+    chunk's start and the chunk's fractions were sampled; the unsampled rest (short
+    quasistatic chunks) is checked with the relaxation, where its energy goes."""
+    h = cycle.history
     work = 0.0
-    for k in steps:
-        work += N_F2 * (_energy(cycle.case, x2[k], xi2[k + 1])
-                        - _energy(cycle.case, x2[k], xi2[k]))
-        if not slack[k]:
-            work += N_F1 * (_energy(cycle.case, x1[k], xi1[k + 1])
-                            - _energy(cycle.case, x1[k], xi1[k]))
+    checked = unchecked = 0.0
+    n = 0
+    for at_start, first, booked in _chunks(cycle):
+        if at_start is not None and first is not None:
+            w = _work_at(cycle.case, h, at_start, h['xi1'][first], h['xi2'][first])
+            assert booked == pytest.approx(w, abs=ROUNDING_J), (h['t'][at_start], booked, w)
+            checked += abs(w)
+            work += w
+            n += 1
+        else:
+            unchecked += abs(booked)
+            work += booked
+    assert n > 100
+    # the unsampled chunks are a small share of the work (measured: 2 of 2986 chunks,
+    # 3.5e-3 of 4.03 J of |work| 'with'; none 'without')
+    assert unchecked <= 0.01 * checked, (unchecked, checked)
     assert cycle.ledger['actuator_work'] == pytest.approx(work, abs=ROUNDING_J)
     _keep(cycle, 'actuator_work', work)
     assert work > 0.5                       # heating F1 and F2 pumped energy in
@@ -156,29 +202,36 @@ def test_actuator_work_is_the_energy_change_at_each_fraction_step(cycle):
 
 # --------------------------------------------------------------------------- relaxation
 def test_quasistatic_relaxation_is_the_potential_difference_of_projections(cycle):
-    """Consecutive projected samples k, k+1: the call that produced k+1 set its fractions
-    and moved the structure from theta_k onto the new equilibrium theta_k+1, releasing
-    V(theta_k) - V(theta_k+1) at the new fractions. Entering quasistatic from integrated
-    motion releases the last integrated sample's mechanical energy (kinetic included) minus
-    that of the projected state."""
+    """Between two projected samples k, k+1 the structure only moved from equilibrium to
+    equilibrium as the chunks in between set their fractions: the actuator work of those
+    fraction steps minus the potential-energy change, W - (V(k+1) - V(k)), was released
+    (V at each sample's own fractions; W recomputed per chunk as in the actuator test, the
+    booked value for unsampled chunks). Entering quasistatic from integrated motion
+    releases the last integrated sample's mechanical energy (kinetic included) minus that
+    of the projected state (the projection happens at that sample, same fractions)."""
     h = cycle.history
     p = PARAMS[cycle.case]
     th, thd, qs = h['theta'], h['theta_dot'], h['quasistatic']
     xi1, xi2 = h['xi1'], h['xi2']
+    ends = np.asarray(cycle.ledger_history['t'])
+    steps = []
+    for at_start, first, booked in _chunks(cycle):
+        if at_start is not None and first is not None:
+            steps.append(_work_at(cycle.case, h, at_start, xi1[first], xi2[first]))
+        else:
+            steps.append(booked)
+    w_cum = np.cumsum(steps)                          # after each chunk's fraction step
+    chunk_of = np.searchsorted(ends, h['t'] - 1e-9)   # chunk that emitted each sample
     after = np.nonzero(qs[1:])[0]                     # k with sample k+1 projected
     pair = after[qs[after]]
     entry = after[~qs[after]]
-    # the entry projection happens inside the call of sample k (same fractions)
-    assert np.all(xi1[entry] == xi1[entry + 1]) and np.all(xi2[entry] == xi2[entry + 1])
-    a, b = xi1[pair + 1], xi2[pair + 1]
-    total = float(np.sum(_potential(cycle.case, th[pair], a, b)
-                         - _potential(cycle.case, th[pair + 1], a, b)))
-    a, b = xi1[entry], xi2[entry]
+    v = _potential(cycle.case, th, xi1, xi2)
+    work = w_cum[chunk_of[pair + 1]] - w_cum[chunk_of[pair]]
+    total = float(np.sum(work - (v[pair + 1] - v[pair])))
+    assert np.all(chunk_of[entry] == chunk_of[entry + 1])
     ke = 2.0 * np.asarray(kinetic_energy(p, th[entry], thd[entry], h['z_dot'][entry]))
-    total += float(np.sum(_potential(cycle.case, th[entry], a, b) + ke
-                          - _potential(cycle.case, th[entry + 1], a, b)))
-    pairs = len(pair)
-    assert pairs > 100
+    total += float(np.sum(v[entry] + ke - v[entry + 1]))
+    assert len(pair) > 100
     assert cycle.ledger['quasistatic_relaxation'] == pytest.approx(total, abs=ROUNDING_J)
     _keep(cycle, 'quasistatic_relaxation', total)
     assert total >= 0.0                     # a projection onto a minimum releases energy
