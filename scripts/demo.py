@@ -27,9 +27,12 @@ import graph as G  # noqa: E402  (the launch-free harness shared with the tests)
 
 from jumper_analysis.recorder import demo_recording  # noqa: E402
 
+#: Folder the demo's recording goes to (``--bags``; default the repository's bags/).
+BAGS_DIR = REPO / 'bags'
+
 #: Functions f(graph, run_dir) that start extra processes (recording, ...).
-#: The recorder records the run into bags/<UTC time>_demo/ and prints the bag's path.
-EXTRA_PROCESSES: list = [lambda graph, run_dir: demo_recording(graph, run_dir, REPO / 'bags')]
+#: The recorder records the run into <BAGS_DIR>/<UTC time>_demo/ and prints the bag's path.
+EXTRA_PROCESSES: list = [lambda graph, run_dir: demo_recording(graph, run_dir, BAGS_DIR)]
 
 KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
         'peak_contact_force_n')
@@ -123,6 +126,21 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
     return out
 
 
+def wait_state(probe, seen, state, timeout, graph):
+    """G.wait_state, but a FAULT ends the wait at once (with the sequencer's reason)
+    instead of after the timeout: the sequencer leaves FAULT only by clear_fault."""
+    def fault():
+        if graph.dead():
+            raise AssertionError(f'node(s) died: {graph.dead()}')
+        if seen['state'] and seen['state'][-1] == 'FAULT':
+            raise AssertionError(f'sequencer FAULT while waiting for {state}: '
+                                 f'{seen["status"][-1:]}; states {seen["state"]}, '
+                                 f'phases {seen["phase"]}')
+        return seen['state'] and seen['state'][-1] == state
+    probe.wait_for(fault, timeout, f'sequencer state {state}')
+    return G.wait_state(probe, seen, state, 1.0, graph)
+
+
 def print_table(jump: dict, ref: dict) -> None:
     print()
     print('jump result (/jumper/jump, start s1: F1 heated until the tape buckles)')
@@ -140,7 +158,13 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=str(REPO / 'out'), help='parent folder of the run')
     parser.add_argument('--timeout', type=float, default=180.0,
                         help='wall seconds allowed for each step of the cycle')
+    parser.add_argument('--bags', default=None,
+                        help='folder of the bag the run is recorded into (default: the '
+                             "repository's bags/)")
     args = parser.parse_args(argv)
+    if args.bags is not None:
+        global BAGS_DIR
+        BAGS_DIR = Path(args.bags)
     run_dir = Path(args.out) / time.strftime('demo-%Y%m%d-%H%M%S')
     run_dir.mkdir(parents=True, exist_ok=True)
     env = G.setup_environment(log_dir=str(run_dir / 'ros_log'))
@@ -166,7 +190,7 @@ def main(argv=None) -> int:
                 raise RuntimeError(f'{service} refused: {ans.message}')
             timeline.append((service.rsplit('/', 1)[-1], sim_now()))
             for state in until:
-                G.wait_state(probe, seen, state, args.timeout, graph)
+                wait_state(probe, seen, state, args.timeout, graph)
                 timeline.append((state, sim_now()))
                 print(f'  sequencer {state:<11} sim t = {sim_now():8.4f} s', flush=True)
 

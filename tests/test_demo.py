@@ -1,0 +1,129 @@
+"""The main job end to end: ``scripts/demo.py`` (what ``make demo`` runs) on its short
+design (tests/graph.py FAST_CYCLE: a full cycle in a few simulated seconds), into a temp
+output folder and a temp bag folder; its printed table, files, recording and shutdown."""
+from __future__ import annotations
+
+import ast
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+from conftest import REPO
+
+pytestmark = pytest.mark.integration
+
+KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
+        'peak_contact_force_n')
+
+#: Wall-clock limit of the whole demo: one full cycle at realtime_factor 0 plus the
+#: report's twin row; ~1 min on an idle 2-core machine, generous for a busy one.
+DEMO_LIMIT_S = 480.0
+
+
+def assert_figure(path, min_size=(400, 300)):
+    """A real plot: a PNG that Pillow decodes, at least ``min_size`` pixels, with ink
+    (pixels away from the background colour) in the middle 40 % x 40 % of the image, where
+    only data is drawn (matplotlib's empty axes has none there)."""
+    import numpy as np
+    from PIL import Image
+    with Image.open(path) as im:
+        assert im.format == 'PNG', path
+        assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1], (path, im.size)
+        a = np.asarray(im.convert('RGB')).astype(int)
+    h, w, _ = a.shape
+    ink = np.any(np.abs(a - a[0, 0]) > 30, axis=2)
+    assert 0.01 < ink.mean() < 0.6, (path, ink.mean())
+    middle = ink[int(0.3 * h):int(0.7 * h), int(0.3 * w):int(0.7 * w)]
+    assert middle.mean() > 0.005, (path, middle.mean())
+
+
+@pytest.fixture(scope='module')
+def demo(installed, tmp_path_factory):
+    """Run the demo once; (stdout, run folder, bags folder)."""
+    base = tmp_path_factory.mktemp('demo')
+    out, bags = base / 'out', base / 'bags'
+    proc = subprocess.run([sys.executable, str(REPO / 'scripts' / 'demo.py'), '--out',
+                           str(out), '--bags', str(bags)], capture_output=True, text=True,
+                          timeout=DEMO_LIMIT_S, stdin=subprocess.DEVNULL)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    runs = sorted(out.glob('demo-*'))
+    assert len(runs) == 1, runs
+    m = re.search(r'^run folder (\S+) \(ROS_DOMAIN_ID (\d+)\)$', proc.stdout, re.M)
+    assert m and m.group(1) == str(runs[0]), proc.stdout[:500]
+    return proc.stdout, runs[0], bags
+
+
+def _table(stdout):
+    """{key: (node graph, report twin row)} of the printed jump table."""
+    rows = {}
+    for line in stdout.splitlines():
+        words = line.split()
+        if len(words) == 3 and words[0] in KEYS:
+            rows[words[0]] = (float(words[1]), float(words[2]))
+    return rows
+
+
+def test_printed_table_is_the_written_result(demo):
+    stdout, run, _ = demo
+    table = _table(stdout)
+    assert set(table) == set(KEYS), stdout
+    saved = json.loads((run / 'jump.json').read_text())
+    for key, (graph_value, twin_value) in table.items():
+        # printed with 6 significant digits (%.6g)
+        assert graph_value == pytest.approx(float(saved['graph'][key]), rel=5e-6), key
+        assert twin_value == pytest.approx(float(saved['twin_row'][key]), rel=5e-6), key
+    m = re.search(r'samples received during the snap: (\d+) of (\d+)', stdout)
+    assert m and m.group(1) == m.group(2) and int(m.group(1)) > 0, stdout
+
+
+def test_the_cycle_went_through_every_stage(demo):
+    stdout, _, _ = demo
+    for service, states in (('snap', ('COOLING_F1', 'READY_S2')),
+                            ('reset', ('COOLING_F2', 'READY_S1'))):
+        assert re.search(rf'^/jumper/{service}: .*accepted', stdout, re.M), stdout
+        for state in states:
+            assert re.search(rf'^  sequencer {state} +sim t = +\d', stdout, re.M), state
+    phases = re.search(r'^phases: (.+)$', stdout, re.M).group(1).split(' -> ')
+    it = iter(phases)
+    assert all(any(p == w for p in it) for w in
+               ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING', 'S1')), phases
+
+
+def test_jump_is_physical(demo):
+    """s1 mode heats F1 until the tape buckles, so its jump releases the tape's drop that
+    the paper-mode snap (the twin row) skips: higher, and in the same model."""
+    _, run, _ = demo
+    saved = json.loads((run / 'jump.json').read_text())
+    graph, twin = saved['graph'], saved['twin_row']
+    assert graph['model'] == 'prb' and graph['case'] == 'with'
+    assert float(graph['jump_height_eq17_m']) > float(twin['jump_height_eq17_m'])
+    assert float(graph['vertical_ke_j']) > float(twin['vertical_ke_j'])
+    assert float(graph['jump_height_com_m']) < float(graph['jump_height_eq17_m'])
+
+
+def test_files_of_the_run(demo):
+    stdout, run, _ = demo
+    for name in ('cycle.png', 'snap_contact_force.png'):
+        assert f'wrote {run / name}' in stdout
+        assert_figure(run / name)
+    assert (run / 'design.yaml').is_file()
+    logs = {p.stem for p in (run / 'nodes').glob('*.log')}
+    assert {'sim', 'f1', 'f2_left', 'f2_right', 'sequencer', 'analysis', 'recorder'} <= logs
+
+
+def test_recording_and_clean_shutdown(demo):
+    stdout, run, bags = demo
+    m = re.search(r'^recording the run to bag (\S+) ', stdout, re.M)
+    assert m, stdout
+    bag = m.group(1)
+    assert bag.startswith(str(bags)) and bag.endswith('_demo')
+    meta = (bags / bag.rsplit('/', 1)[-1] / 'metadata.yaml').read_text()
+    total = re.search(r'^  message_count: (\d+)$', meta, re.M)
+    assert total and int(total.group(1)) > 1000, meta[:800]
+    assert f'bag: {bag}' in (run / 'nodes' / 'recorder.log').read_text()
+    codes = re.search(r'^stopped: (\{.*\})$', stdout, re.M)
+    assert codes, stdout[-1000:]
+    assert set(ast.literal_eval(codes.group(1)).values()) == {0}, codes.group(1)
