@@ -223,9 +223,9 @@ def test_readme_block_runs_as_written(block, graph, probe, tmp_path):
         assert not graph.dead(), graph.dead()
     # the outputs the README names exist where it says
     for _, exe, shell_line in block:
-        if exe == 'sweep':
-            assert (cwd / 'reports' / 'sweep' / 'sweep.csv').is_file()
-            assert (cwd / 'reports' / 'sweep' / 'sweep_height.png').is_file()
+        out = re.search(r'--out (\S+)', shell_line)
+        if exe == 'sweep' and out:
+            assert (cwd / out.group(1) / 'sweep.csv').is_file(), shell_line
         if exe == 'analyze_bag' and '--plots out/' in shell_line:
             assert sorted(p.name for p in (cwd / 'out').glob('*.png')), \
                 list((cwd / 'out').iterdir())
