@@ -86,6 +86,7 @@ class SequencerConfig:
     driver_timeout_s: float = 1.5    # wall s without a heartbeat = driver missing
     sim_timeout_s: float = 1.5       # wall s without a simulator heartbeat = sim missing
     stall_warning_s: float = 0.6     # wall s without a heartbeat = stalled (a warning)
+    require_sim: bool = False        # READY only with a live simulator (heartbeat seen)
 
 
 @dataclass
@@ -271,7 +272,9 @@ class Sequencer:
     def _progress(self) -> tuple:
         s = self.state
         if s == WAITING:
-            if not self.missing_drivers(self.wall) and self._known_cold():
+            sim_ok = not self.config.require_sim or (
+                'sim' in self.last_seen and not self.sim_missing(self.wall))
+            if not self.missing_drivers(self.wall) and self._known_cold() and sim_ok:
                 if self.phase == 'S1':
                     self._go(READY_S1, 'structure in S1')
                 elif self.phase == 'S2':

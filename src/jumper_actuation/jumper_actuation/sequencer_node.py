@@ -39,7 +39,8 @@ from std_srvs.srv import Trigger
 from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
                                            qos_latched, run_node)
 
-from .heater import thermal_of
+from .heater import ThermalState, thermal_of
+from .quiet_shutdown import QuietShutdown
 from .sequencer import DRIVERS, FAULT, Command, Sequencer, SequencerConfig
 from .sync import Ack, HeaterCommand, ProtocolError, Sync
 
@@ -77,7 +78,7 @@ def key_values(msg) -> dict:
     return {kv.key: kv.value for kv in msg.values}
 
 
-class SequencerNode(Node):
+class SequencerNode(QuietShutdown, Node):
     def __init__(self):
         super().__init__('sequencer', namespace='jumper')
         default_use_sim_time(self)
@@ -89,7 +90,7 @@ class SequencerNode(Node):
             snap_timeout_s=p['snap_timeout_s'], reset_timeout_s=p['reset_timeout_s'],
             cool_timeout_s=p['cool_timeout_s'], cool_fraction=p['cool_fraction'],
             driver_timeout_s=p['driver_timeout_s'], sim_timeout_s=p['sim_timeout_s'],
-            stall_warning_s=p['stall_warning_s']))
+            stall_warning_s=p['stall_warning_s'], require_sim=True))
         self.info_known = p['mode'] != 'auto'
         self.session = ''
         self.synced = 0                         # last sync seq processed (this session)
@@ -186,7 +187,7 @@ class SequencerNode(Node):
         future = self.release.call_async(Trigger.Request())
         entry = [future, self._wall() + self.call_timeout, sync, epoch]
         self.pending.append(entry)
-        future.add_done_callback(lambda f, e=entry: self._on_release_done(e))
+        future.add_done_callback(self._quiet(lambda f, e=entry: self._on_release_done(e)))
 
     def _on_release_done(self, entry):
         if entry not in self.pending:
@@ -301,7 +302,10 @@ class SequencerNode(Node):
             self._refuse('bad sync', str(exc))
             return
         if sync.session != self.session:
-            self.session, self.synced = sync.session, 0
+            self.session, self.synced, self.sync_t = sync.session, 0, sync.t
+            # a restarted simulator: its time may lie before the heaters' last switches
+            self.thermal = {d: (ThermalState(min(s.t0, sync.t), s.xi0, s.heating), tc)
+                            for d, (s, tc) in self.thermal.items()}
         if sync.seq <= self.synced:
             return
         self.synced, self.sync_t = sync.seq, sync.t

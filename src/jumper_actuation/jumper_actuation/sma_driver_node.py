@@ -43,6 +43,7 @@ from jumper_description.ros_params import (Param, ParameterError, declare_params
 
 from . import niti
 from .heater import ThermalState, TimeConstants
+from .quiet_shutdown import QuietShutdown
 from .sync import HeaterCommand, ProtocolError
 
 NAMES = ('f1', 'f2_left', 'f2_right')
@@ -70,7 +71,7 @@ def key_values(msg) -> dict:
     return {kv.key: kv.value for kv in msg.values}
 
 
-class SmaDriver(Node):
+class SmaDriver(QuietShutdown, Node):
     def __init__(self):
         super().__init__('f1', namespace='jumper')
         name = self.get_name()
@@ -192,9 +193,15 @@ class SmaDriver(Node):
                          f'heater obeys {self.commander!r}')
             return
         if cmd.t < self.state.t0:
-            self._refuse('command in the past', f't = {cmd.t:.9f} s before the last switch '
-                         f'at {self.state.t0:.9f} s')
-            return
+            if self._now() >= self.state.t0:
+                self._refuse('command in the past', f't = {cmd.t:.9f} s before the last '
+                             f'switch at {self.state.t0:.9f} s')
+                return
+            # sim time went back (a restarted simulator): the state goes on from the
+            # command's time with the fraction it had
+            self.get_logger().warning(f'sim time went back to {cmd.t:.6f} s (state at '
+                                      f'{self.state.t0:.6f} s): re-based')
+            self.state = ThermalState(cmd.t, self.state.xi0, self.state.heating)
         self._switch(cmd.t, cmd.heating)
 
     def _on_set_heating(self, request, response):

@@ -34,6 +34,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
 
+from jumper_actuation.quiet_shutdown import QuietShutdown
 from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
                                            load_node_description, qos_latched, qos_stream,
                                            run_node)
@@ -95,7 +96,7 @@ def result_values(result, extra: dict) -> list:
     return out
 
 
-class AnalysisNode(Node):
+class AnalysisNode(QuietShutdown, Node):
     def __init__(self):
         super().__init__('analysis', namespace='jumper')
         default_use_sim_time(self)

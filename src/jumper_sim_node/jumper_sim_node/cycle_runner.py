@@ -10,11 +10,13 @@ latency or CPU load:
 * dynamic phases (model not quasistatic): ``dynamic_chunk_s`` (5 ms);
 * quasistatic phases: as long as every heater's fraction moves by at most
   ``max_fraction_step`` over the chunk (its rate at the chunk start is the largest, the law
-  is monotonic), in multiples of 1 / quasistatic_rate_hz, at most ``max_quasistatic_chunk_s``;
-  at rest with every heater off and cold that is the big step;
-* a chunk also ends where a cooling fraction crosses one of ``watch_fractions`` (the
-  sequencer's cold thresholds: located by the law's inverse, rounded up to the grid) and at a
-  ``limit`` the caller gives (a hold point).
+  is monotonic), in multiples of 1 / quasistatic_rate_hz (one 200 Hz step at least), at most
+  ``max_quasistatic_chunk_s``. The default step (1e-9) keeps every chunk of a moving
+  fraction at 5 ms, the schedule the full-cycle figures were pinned with; a structure at
+  rest with every heater off and cold takes the big 0.25 s steps;
+* optionally a chunk also ends where a cooling fraction crosses one of ``watch_fractions``
+  (located by the law's inverse, rounded up to the grid); and at a ``limit`` the caller
+  gives (a hold point).
 
 Over a chunk [a, b] the model sees each fraction held at its value at the midpoint
 (a + b) / 2 by the exact law (``heater.ThermalState.at``); the half model's one F2 is the
@@ -46,8 +48,8 @@ from .trajectory import Trajectory
 
 DYNAMIC_CHUNK_S = 5e-3
 MAX_QUASISTATIC_CHUNK_S = 0.25
-MAX_FRACTION_STEP = 2e-3
-WATCH_FRACTIONS = (0.05, 0.01)
+MAX_FRACTION_STEP = 1e-9
+WATCH_FRACTIONS = ()
 GRID_EPS = 1e-6
 
 
@@ -326,7 +328,8 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
                    dynamic_chunk_s: float = DYNAMIC_CHUNK_S, model: str = 'prb',
                    max_quasistatic_chunk_s: float = MAX_QUASISTATIC_CHUNK_S,
                    max_fraction_step: float = MAX_FRACTION_STEP,
-                   stop_at_phase: str | None = None) -> CycleResult:
+                   stop_at_phase: str | None = None,
+                   watch_fractions=WATCH_FRACTIONS) -> CycleResult:
     """The whole cycle, operated by the real ``Sequencer`` at every chunk end.
 
     The snap is requested at ``heat_f1_at`` (rounded up to the sample grid: heat F1 until
@@ -345,7 +348,7 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
                          dynamic_chunk_s=dynamic_chunk_s,
                          max_quasistatic_chunk_s=max_quasistatic_chunk_s,
                          max_fraction_step=max_fraction_step,
-                         watch_fractions=(f2_heat_below, f2_cool_to))
+                         watch_fractions=watch_fractions)
     op = _Schedule(runner, heat_at=runner.grid_index(heat_f1_at), cool_fraction=f2_heat_below,
                    cool_to=f2_cool_to, timeout=stage_timeout_tau *
                    desc.actuation.niti.heating_time_constant, max_time=max_time)
@@ -383,7 +386,7 @@ def _equilibria(cyc, h: dict, desc: Description, case: str, schedule: dict,
     eqs = {'theta_s1': cyc.theta_s1, 'theta_s2': cyc.theta_s2, 'theta_end': cyc.state.theta}
     if model != 'prb':
         return eqs
-    from .prb_cycle import equilibrium_angle
+    from .prb_equilibria import equilibrium_angle
     from .prb_dynamics import PrbParameters
     p0 = PrbParameters.from_description(desc, case=case)
     final = cyc.state

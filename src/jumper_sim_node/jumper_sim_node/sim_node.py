@@ -42,6 +42,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
 from jumper_actuation.heater import TimeConstants, thermal_of
+from jumper_actuation.quiet_shutdown import QuietShutdown
 from jumper_actuation.sequencer import DRIVERS
 from jumper_actuation.sync import Ack, ProtocolError, SyncGate
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
@@ -120,7 +121,7 @@ def stamp_of(t: float):
     return Time(sec=sec, nanosec=nsec)
 
 
-class SimNode(Node):
+class SimNode(QuietShutdown, Node):
     def __init__(self):
         super().__init__('sim', namespace='jumper')
         p = declare_params(self, PARAMS, self._on_param)
@@ -142,6 +143,7 @@ class SimNode(Node):
         self.paused = False
         self.stopped = ''
         self.queue: list = [cycle.state]  # computed samples not yet revealed (r > 0)
+        self.outbox: list = []            # revealed samples not yet published
         self.pending_phases = None        # phases entered in the computed chunk
         self.t_pub = 0.0                  # sim time published on /clock
         self.anchor = None                # (wall, sim, rate) of the pacing
@@ -231,6 +233,7 @@ class SimNode(Node):
         self.pub_info.publish(String(data=json.dumps(info)))
 
     def _sync(self, reason: str, phases, detail: str = ''):
+        self._flush()
         follower = self.count_publishers(ACK_TOPIC) > 0 and reason != 'stopped'
         s = self.gate.open(self.runner.t, reason, phases, self.runner.cycle.phase,
                            time.monotonic(), follower, detail)
@@ -290,6 +293,7 @@ class SimNode(Node):
         deadline = wall + BUDGET_S
         while time.monotonic() < deadline and self._advance(time.monotonic()):
             moved = True
+        self._flush()
         if moved or self.t_pub > self._clock_sent:
             self._publish_clock()
             self._clock_sent = self.t_pub
@@ -339,22 +343,29 @@ class SimNode(Node):
         return True
 
     def _reveal(self, target: float):
+        """Move the queued samples up to sim time ``target`` into the outbox."""
         off = self.offset
         n = 0
         while n < len(self.queue) and self.queue[n].t + off <= target + 1e-12:
             n += 1
         if n == 0:
             return
-        batch, self.queue = self.queue[:n], self.queue[n:]
+        self.outbox.extend(self.queue[:n])
+        self.t_pub = max(self.t_pub, self.queue[n - 1].t + off)
+        self.queue = self.queue[n:]
+
+    def _flush(self):
+        """Publish the outbox: one message per run of equal phase, each phase change
+        between them (before /clock and before a sync: data first)."""
+        batch, self.outbox = self.outbox, []
         start = 0
-        for i in range(1, n + 1):
-            if i == n or batch[i].phase != batch[start].phase:
+        for i in range(1, len(batch) + 1):
+            if i == len(batch) or batch[i].phase != batch[start].phase:
                 if batch[start].phase != self.phase:
                     self.phase = batch[start].phase
                     self._publish_phase()
                 self._publish_samples(batch[start:i])
                 start = i
-        self.t_pub = max(self.t_pub, batch[-1].t + off)
 
     def _publish_samples(self, samples):
         if self.release_time is None and samples[0].phase == 'SNAPPING':
@@ -446,6 +457,7 @@ class SimNode(Node):
         self._on_tick()
 
     def _on_reset(self, _req, res):
+        self._flush()
         self.runner.reset()
         self.queue = [self.runner.cycle.state]     # the stream restarts with the new state
         self.pending_phases = None

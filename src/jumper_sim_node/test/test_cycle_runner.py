@@ -20,10 +20,10 @@ RATE = 5000.0
 ORDER = ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING', 'S1']
 
 
-def runner() -> CycleRunner:
+def runner(**kw) -> CycleRunner:
     cyc = make_cycle(D, model='prb', start='s1', case='with', sample_rate_hz=RATE,
                      quasistatic_rate_hz=200.0)
-    return CycleRunner(cyc, TimeConstants.of(D.actuation.niti))
+    return CycleRunner(cyc, TimeConstants.of(D.actuation.niti), **kw)
 
 
 @pytest.fixture(scope='module')
@@ -40,6 +40,14 @@ def test_resting_structure_takes_big_chunks_on_the_grid():
     assert all(abs(s.t * 200.0 - round(s.t * 200.0)) < 1e-9 for s in samples)
 
 
+def test_slow_fractions_take_longer_quasistatic_chunks():
+    r = runner(max_fraction_step=2e-3)
+    r.thermal['f1'] = ThermalState(0.0, 0.01, False)       # rate 0.033 /s
+    n = r.next_chunk_end() - r.j_abs
+    assert n % r.n_qs == 0 and r.n_qs < n < r.n_max
+    assert r.thermal['f1'].rate(0.0, r.tc) * n / RATE <= 2e-3
+
+
 def test_heating_shortens_chunks_and_the_midpoint_fraction_is_used():
     r = runner()
     r.command('f1', True)
@@ -52,7 +60,7 @@ def test_heating_shortens_chunks_and_the_midpoint_fraction_is_used():
 
 
 def test_cooling_threshold_ends_a_chunk():
-    r = runner()
+    r = runner(watch_fractions=(0.05,))
     r.thermal['f1'] = ThermalState(0.0, 0.0502, False)   # 1.2 ms above the threshold
     t_cold = r.thermal['f1'].time_to_reach(0.05, r.tc)
     end = r.next_chunk_end()

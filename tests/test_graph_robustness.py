@@ -1,0 +1,156 @@
+"""A graph that survives faults and bad input (issue 13): clean shutdown, hardened
+subscriptions, one owner of the heaters, abort, /clock while paused, liveness of a killed
+or stalled node, and the recovery paths."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+
+import pytest
+
+import graph as G
+
+pytestmark = pytest.mark.integration
+
+#: SIGINT and SIGTERM rounds per node (the issue's bar is 10 each:
+#: JUMPER_SHUTDOWN_ROUNDS=10 python -m pytest tests/test_graph_robustness.py -k shutdown)
+ROUNDS = int(os.environ.get('JUMPER_SHUTDOWN_ROUNDS', '2'))
+
+
+def latched_qos(depth=10):
+    import rclpy.qos as q
+    return q.QoSProfile(depth=depth, reliability=q.ReliabilityPolicy.RELIABLE,
+                        durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def log_has(graph, key, text):
+    return text in graph.procs[key].output()
+
+
+@pytest.fixture
+def jumper(graph, probe, tmp_path):
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    seen = G.watch(probe)
+    G.start_jumper(graph, desc, start='s1', case='with')
+    G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    return graph, probe, seen, desc
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_every_node_exits_0_without_traceback_on_signal(ros_env, tmp_path, sig):
+    """Each node, busy in a running cycle, stopped by the signal: exit 0, no traceback."""
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    for k in range(ROUNDS):
+        with G.Graph(tmp_path / f'r{k}') as graph, G.Probe(f'p{k}') as probe:
+            from geometry_msgs.msg import WrenchStamped
+            seen = G.watch(probe)
+            forces = probe.collect('/jumper/contact_force', WrenchStamped, 10)
+            G.start_jumper(graph, desc, realtime_factor=1.0)
+            G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+            assert probe.trigger('/jumper/snap').success
+            # every node past start-up and spinning (a signal inside a constructor is
+            # run_node's business): the sim logged its start line, the drivers' heartbeats
+            # made the sequencer ready, the sequencer answered, the analysis publishes
+            probe.wait_for(lambda: log_has(graph, 'sim', 'model prb, start s1') and forces,
+                           60.0, 'every node spinning')
+            procs = list(graph.procs.values())
+            for p in procs:
+                os.killpg(p.pid, sig)
+            for p in procs:
+                rc = p.popen.wait(20.0)
+                out = p.output()
+                assert rc == 0, (p.key, rc, out[-2000:])
+                assert 'Traceback' not in out and 'never retrieved' not in out, \
+                    (p.key, out[-2000:])
+
+
+def test_bad_input_is_refused_and_crashes_nobody(jumper):
+    """Latched garbage on /jumper/sim/info (also seen on restart), a future-stamped and a
+    NaN driver state, set_heating from outside, abort, /clock while paused."""
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+    from std_srvs.srv import SetBool
+    graph, probe, seen, desc = jumper
+    info = probe.node.create_publisher(String, '/jumper/sim/info', latched_qos(1))
+    info.publish(String(data='null'))
+    for key in ('sequencer', 'analysis', 'f1'):
+        probe.wait_for(lambda k=key: log_has(graph, k, 'refused (bad /jumper/sim/info'),
+                       30.0, f'{key} refusing the latched garbage')
+    graph.stop('analysis')                               # restart: the garbage is latched
+    graph.start('analysis', {'description_file': str(desc)})
+    probe.wait_for(lambda: log_has(graph, 'analysis', 'refused (bad /jumper/sim/info'),
+                   30.0, 'restarted analysis refusing the latched garbage')
+    info.publish(String(data=json.dumps({'start': 's1', 'case': 'with', 'model': 'prb',
+                                         'publish_rate_hz': -5})))
+    # a far-future state that would heat F1, and a NaN one
+    st = probe.node.create_publisher(JointState, '/jumper/f1/state', latched_qos(1))
+    for stamp, xi, refusal in ((10_000, 1.0, 'refused (future f1 state'),
+                               (0, float('nan'), 'refused (bad f1 state')):
+        js = JointState(name=['f1', 'f1_fraction', 'f1_tau_heat', 'f1_tau_cool'],
+                        position=[0.0, xi, 0.2, 0.3], velocity=[0.0] * 4,
+                        effort=[0.0, 1.0, 0.0, 0.0])
+        js.header.frame_id = 'f1'
+        js.header.stamp.sec = stamp
+        st.publish(js)
+        for key in ('sim', 'sequencer'):
+            probe.wait_for(lambda k=key, r=refusal: log_has(graph, k, r), 30.0,
+                           f'{key}: {refusal}')
+    ans = probe.call(SetBool, '/jumper/f1/set_heating', SetBool.Request(data=True))
+    assert not ans.success and 'owned by /jumper/sequencer' in ans.message
+    assert not graph.dead(), graph.dead()
+    assert G.wait_state(probe, seen, 'READY_S1', 5.0, graph)
+    assert seen['phase'][-1] == 'S1'                     # nothing snapped by itself
+    # pause: /clock goes on at a low wall rate, at the paused time
+    clock = probe.collect('/clock', Clock, 10, lambda m: m.clock.sec + 1e-9 * m.clock.nanosec)
+    assert probe.trigger('/jumper/sim/pause').success
+    n = len(clock)
+    probe.wait_for(lambda: len(clock) >= n + 4, 10.0, '/clock while paused')
+    assert len(set(clock[-3:])) == 1
+    assert probe.trigger('/jumper/sim/unpause').success
+    # abort during a snap: every heater off, then a rest state
+    assert probe.trigger('/jumper/snap').success
+    ans = probe.trigger('/jumper/sequencer/abort')
+    assert ans.success, ans.message
+    probe.wait_for(lambda: seen['state'][-1] in ('READY_S1', 'READY_S2'), 60.0,
+                   'a rest state after abort')
+    assert 'FAULT' not in seen['state']
+
+
+def test_killed_simulator_faults_and_a_restarted_one_recovers(jumper):
+    graph, probe, seen, desc = jumper
+    graph.procs['sim'].popen.kill()
+    graph.procs['sim'].popen.wait(5.0)
+    graph.stop('sim')
+    # sim_timeout_s (1.5 s wall); a generous bound for a busy machine (latency: bench/)
+    G.wait_state(probe, seen, 'FAULT', 20.0)
+    status = probe.wait_for(lambda: seen['status'] and seen['status'][-1][0] == 'FAULT'
+                            and seen['status'][-1], 20.0, 'FAULT status')
+    assert 'simulator missing' in status[1]
+    G.start_jumper(graph, desc, keys=('sim',), realtime_factor=0.0)
+    ans = probe.trigger('/jumper/sequencer/clear_fault')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    n_jump = len(seen['jump'])
+    assert probe.trigger('/jumper/snap').success
+    probe.wait_for(lambda: len(seen['jump']) > n_jump, 60.0, 'a jump of the new simulator')
+    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
+
+
+def test_stalled_driver_is_a_warning_not_a_fault(graph, probe, tmp_path):
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    seen = G.watch(probe)
+    G.start_jumper(graph, desc, sequencer_extra={'driver_timeout_s': 30.0})
+    G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    f1 = graph.procs['f1']
+    os.killpg(f1.pid, signal.SIGSTOP)
+    try:
+        probe.wait_for(lambda: log_has(graph, 'sequencer', 'f1 silent for over'), 30.0,
+                       'the stall warning')
+    finally:
+        os.killpg(f1.pid, signal.SIGCONT)
+    assert 'FAULT' not in seen['state']
+    assert probe.trigger('/jumper/snap').success            # the resumed driver works
+    probe.wait_for(lambda: seen['jump'], 60.0, '/jumper/jump after the stall')
+    assert 'FAULT' not in seen['state']
