@@ -191,16 +191,21 @@ def constraint_gamma(sys: System, u, v):
     return gam
 
 
-def consistent_state(sys: System, t: float, u, v, scale: float, where: str = ''):
+def consistent_state(sys: System, t: float, u, v, scale: float, where: str = '',
+                     unchecked=()):
     """The HhtState at (u, v) whose accelerations and multipliers satisfy the equations of
-    motion and the acceleration-level constraints exactly (see the module doc)."""
+    motion and the acceleration-level constraints exactly (see the module doc). Rows
+    ``unchecked`` (massless dofs whose small static imbalance the regularising mass may
+    take; their accelerations are the caller's to discard) are left out of the check."""
     ndof = sys.ndof
     ab2, A, P = _mass_kkt(sys, u)
     F, Fi, _, _, _ = sys.assemble(u, None, vel=v, acc=np.zeros(ndof), scale=1.0,
                                   want_k=False)
     rhs = np.concatenate([-(F + Fi), -constraint_gamma(sys, u, v)])
     x = sys.solve(ab2, P, rhs)
-    resid = float(np.max(np.abs(A @ x - rhs)))
+    res = np.abs(A @ x - rhs)
+    res[np.asarray(unchecked, dtype=int)] = 0.0
+    resid = float(np.max(res))
     fscale = max(float(np.max(np.abs(F + Fi))), 1e-30)
     if resid > 1e-5 * fscale:
         raise BeamError(f'inconsistent accelerations{where} at t = {t:.6e} s: residual '

@@ -205,6 +205,14 @@ class BeamModel:
         self._m_half = float(np.sum(sys.node_mass)) + sum(am.m for am in sys.attached)
         self._massive = np.flatnonzero(np.repeat(sys.node_mass > 0, 3)
                                        & np.tile([True, True, False], sys.n))
+        inert = np.zeros(sys.ndof, dtype=bool)
+        inert[self._massive] = True
+        for am in sys.attached:
+            inert[3 * am.point.node:3 * am.point.node + 3] = True
+        self._light = np.flatnonzero(~inert)           # dofs without inertia
+        # of those, the ones no constraint holds (the free leaf's inner nodes): a Taylor
+        # step (_drift) may leave them a small static imbalance
+        self._free = np.setdiff1d(self._light, self._constrained_dofs())
         self._damp = None
         self._eq_cache: dict = {}
         self.damping = 0.0
@@ -212,6 +220,16 @@ class BeamModel:
         if s2 is not None:
             self._damp = self._damping_diag(s2, desc.full_cycle.structural_damping_ratio)
             self.damping = 2.0 * float(self._damp[self._rb])
+
+    def _constrained_dofs(self):
+        st, dofs = self.st, set()
+        for pc in st.system.pconstraints:
+            dofs.update(3 * t[0].node + k for t in pc.terms for k in range(3))
+        for lc in st.system.lconstraints:
+            dofs.update(int(d) for d in lc.dofs)
+        if st.system.rigid_arcs:
+            dofs.update(range(st.system.ndof))
+        return np.array(sorted(dofs), dtype=int)
 
     # -- mode and layout -----------------------------------------------------------------
     def _set_mode(self, mode: Mode):
@@ -247,7 +265,8 @@ class BeamModel:
         if y.cache.get('key') != mode:
             self._set_mode(mode)
             hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
-                                  where=' (mode change)')
+                                  where=' (mode change)', unchecked=self._free)
+            hs.a[self._light] = 0.0
             y.cache['key'], y.cache['cons'] = mode, BeamState(
                 y.t, hs, mode.contact, mode, y.w_damp, y.w_num)
         return y.cache['cons']
@@ -266,6 +285,13 @@ class BeamModel:
             if new is None:
                 raise BeamError(f'HHT Newton failed at t = {y0.t:.6e} s (h = {h:.3e} s, '
                                 f'{its} iterations)')
+            # dofs without inertia (leaf, end rotations): their Newmark recursion of (v, a)
+            # is HHT's high-frequency limit, which amplifies under changing steps and turns
+            # Newton's tolerance into velocities of 1e3 m/s and more over a flight; their
+            # rate is the difference quotient instead (they carry no momentum)
+            f = self._light
+            new.v[f] = (new.u[f] - y0.hs.u[f]) / h
+            new.a[f] = 0.0
         new.t = y0.t + h
         beta = 0.25 * (1.0 + self.alpha) ** 2
         m = self._massive
