@@ -88,13 +88,13 @@ def test_driver_killed_mid_reset_faults_then_recovers(jumper, tmp_path):
     graph.procs['f2_left'].popen.kill()                  # SIGKILL: no goodbye
     graph.procs['f2_left'].popen.wait(5.0)
     graph.stop('f2_left')
-    # The sequencer declares a driver missing after driver_timeout_s (0.5 s wall) without
-    # a heartbeat, checked at tick_rate_hz (20 Hz): about 0.6 s on an idle machine. This is
-    # a correctness check, not a timing one (the detection latency belongs in bench/), so
-    # the bound is generous: on a shared 2-core machine the sequencer and this probe can be
-    # descheduled for seconds (a 1 s bound failed there). 20 s is still far below anything
-    # else that could FAULT the reset (reset_timeout_s = 60 s of sim time), and the status
-    # below must name the killed driver.
+    # The sequencer declares a driver missing after driver_timeout_s (its default, 1.5 s
+    # wall) without a heartbeat, checked at tick_rate_hz (20 Hz): under 2 s on an idle
+    # machine. This is a correctness check, not a timing one (the detection latency belongs
+    # in bench/), so the bound is generous: on a shared 2-core machine the sequencer and
+    # this probe can be descheduled for seconds (a 1 s bound failed there). 20 s is still
+    # far below anything else that could FAULT the reset (reset_timeout_s = 60 s of sim
+    # time), and the status below must name the killed driver.
     fault_bound_s = 20.0
     G.wait_state(probe, seen, 'FAULT', fault_bound_s)
     status = probe.wait_for(lambda: seen['status'] and seen['status'][-1][0] == 'FAULT'
