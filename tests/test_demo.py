@@ -41,8 +41,10 @@ def assert_figure(path, min_size=(400, 300)):
 
 
 @pytest.fixture(scope='module')
-def demo(installed, tmp_path_factory):
-    """Run the demo once; (stdout, run folder, bags folder)."""
+def demo(ros_env, tmp_path_factory):
+    """Run the demo once; (stdout, run folder, bags folder). The test session holds its
+    own domain id (ros_env), so the demo must pick another one (the lock-file allocator of
+    tests/graph.py: no two live processes share an id)."""
     base = tmp_path_factory.mktemp('demo')
     out, bags = base / 'out', base / 'bags'
     proc = subprocess.run([sys.executable, str(REPO / 'scripts' / 'demo.py'), '--out',
@@ -53,6 +55,7 @@ def demo(installed, tmp_path_factory):
     assert len(runs) == 1, runs
     m = re.search(r'^run folder (\S+) \(ROS_DOMAIN_ID (\d+)\)$', proc.stdout, re.M)
     assert m and m.group(1) == str(runs[0]), proc.stdout[:500]
+    assert m.group(2) != ros_env['ROS_DOMAIN_ID'], (m.group(2), ros_env['ROS_DOMAIN_ID'])
     return proc.stdout, runs[0], bags
 
 
