@@ -21,7 +21,8 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node'):
 
 from jumper_actuation import niti
 from jumper_description import load_description
-from jumper_sim_node.prb_cycle import PrbCycle, run_full_cycle
+from jumper_sim_node.cycle_runner import run_full_cycle
+from jumper_sim_node.prb_cycle import PrbCycle
 
 D = load_description()
 

@@ -231,7 +231,7 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     if not full_cycle:
         notes.append('full-cycle plot skipped (--no-cycle)')
         return paths
-    from jumper_sim_node.prb_cycle import run_full_cycle
+    from jumper_sim_node.cycle_runner import run_full_cycle
     res = run_full_cycle(desc)
     paths.append(plots.full_cycle(out / 'full_cycle.png', res.trajectory()))
     return paths

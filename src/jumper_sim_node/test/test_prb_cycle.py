@@ -8,8 +8,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from jumper_description import load_description
+from jumper_sim_node.cycle_runner import run_full_cycle
 from jumper_sim_node.prb_cycle import (
-    PHASES, CycleError, CycleSample, PrbCycle, run_full_cycle, samples_to_trajectory)
+    PHASES, CycleError, CycleSample, PrbCycle, samples_to_trajectory)
 from jumper_sim_node.prb_equilibria import equilibrium_angle
 from jumper_sim_node.prb_model import PrbModel, mode_stiffness_and_mass
 from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration, kinetic_energy
