@@ -72,7 +72,7 @@ from jumper_description.description import Description
 
 from .beam import DEFAULT_TOL, build_structure, place_structure, vertical_state
 from .beam_core import BeamError, LinearConstraint, RotarySpring, Spring, band_to_dense
-from .beam_hht import HhtState, consistent_state, hht_step, impulse
+from .beam_hht import HhtState, consistent_state, hht_step, impulse, inertia_force
 from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
 from .prb_equilibria import tape_buckled_rotation, tape_kinks
 from .prb_model import V_STICK
@@ -104,6 +104,7 @@ class BeamState:
     w_num: float = 0.0         # J, HHT's numerical dissipation (whole structure)
     origin: tuple | None = None
     cache: dict = field(default_factory=dict)
+    prev: tuple | None = None  # (u of the massless dofs one step back, that step's size)
 
 
 class _Fractions:
@@ -217,9 +218,15 @@ class BeamModel:
         self._eq_cache: dict = {}
         self.damping = 0.0
         s2 = self.equilibrium('s2')
+        self._calm_shapes = []
         if s2 is not None:
             self._damp = self._damping_diag(s2, desc.full_cycle.structural_damping_ratio)
             self.damping = 2.0 * float(self._damp[self._rb])
+            for eq in (self.equilibrium('s1'), s2):
+                if eq is not None:
+                    phi = self._lowest_mode(eq)[1]
+                    phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
+                    self._calm_shapes.append((self.theta(eq), phi))
 
     def _constrained_dofs(self):
         st, dofs = self.st, set()
@@ -288,9 +295,14 @@ class BeamModel:
             # dofs without inertia (leaf, end rotations): their Newmark recursion of (v, a)
             # is HHT's high-frequency limit, which amplifies under changing steps and turns
             # Newton's tolerance into velocities of 1e3 m/s and more over a flight; their
-            # rate is the difference quotient instead (they carry no momentum)
+            # rate is the second-order backward difference instead (no memory beyond two
+            # steps; they carry no momentum)
             f = self._light
-            new.v[f] = (new.u[f] - y0.hs.u[f]) / h
+            d1 = (new.u[f] - y0.hs.u[f]) / h
+            if y0.prev is not None:
+                u_p, h_p = y0.prev
+                d1 = d1 + h / (h + h_p) * (d1 - (y0.hs.u[f] - u_p) / h_p)
+            new.v[f] = d1
             new.a[f] = 0.0
         new.t = y0.t + h
         beta = 0.25 * (1.0 + self.alpha) ** 2
@@ -307,7 +319,8 @@ class BeamModel:
             e0 = y0.cache['e'] = self._energy_half(y0.hs.u, y0.hs.v)
         e1 = self._energy_half(new.u, new.v)
         w_n = self.st.copies * (e0 - e1) - w_d
-        out = BeamState(y0.t + h, new, mode.contact, mode, y0.w_damp + w_d, y0.w_num + w_n)
+        out = BeamState(y0.t + h, new, mode.contact, mode, y0.w_damp + w_d, y0.w_num + w_n,
+                        prev=(y0.hs.u[self._light], h) if h >= H_TINY else None)
         out.cache['e'] = e1
         return out, err
 
@@ -470,16 +483,17 @@ class BeamModel:
         new.hs.Fs = self.sys.assemble(u, lam, scale=self._scale, want_k=False)[0]
         return new
 
-    def _damping_diag(self, s2: BeamState, zeta: float):
-        """Viscous coefficients on the end rotations giving the lowest mode of the
-        linearised cold S2 equilibrium the damping ratio zeta (see the module doc)."""
+    def _lowest_mode(self, eq: BeamState):
+        """(omega, phi, M) of the lowest vibration mode of the linearised constrained
+        structure at the equilibrium eq (generalised eigenproblem of the KKT tangent
+        against the mass matrix; massless directions have infinite eigenvalues)."""
         sys, n = self.sys, self.sys.ndof
-        self._set_mode(s2.key)
+        self._set_mode(eq.key)
         sys.damp_diag = None
-        _, _, _, ab, P = sys.assemble(s2.hs.u, s2.hs.lam, scale=self._scale)
+        _, _, _, ab, P = sys.assemble(eq.hs.u, eq.hs.lam, scale=self._scale)
         K = band_to_dense(ab, P)
         z = np.zeros(n)
-        Mfull = band_to_dense(sys.assemble(s2.hs.u, None, kstat=0.0, vel=z, acc=z, cm=1.0,
+        Mfull = band_to_dense(sys.assemble(eq.hs.u, None, kstat=0.0, vel=z, acc=z, cm=1.0,
                                            cv=0.0, scale=1.0, kcol=1.0)[3], P)
         B = np.zeros_like(K)
         B[:n, :n] = Mfull[:n, :n]
@@ -490,14 +504,18 @@ class BeamModel:
         lam = np.where(lam > 0.0, lam, np.inf)
         i = int(np.argmin(lam))
         if not math.isfinite(lam[i]):
-            raise BeamError('no vibration mode at the cold S2 equilibrium: no damping '
-                            'reference')
-        phi = vr[:n, i].real
-        mm = float(phi @ B[:n, :n] @ phi)
-        c_r = 2.0 * zeta * math.sqrt(lam[i]) * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
-        out = np.zeros(n)
+            raise BeamError('no vibration mode at the equilibrium: no damping reference')
+        return math.sqrt(lam[i]), vr[:n, i].real, B[:n, :n]
+
+    def _damping_diag(self, s2: BeamState, zeta: float):
+        """Viscous coefficients on the end rotations giving the lowest mode of the
+        linearised cold S2 equilibrium the damping ratio zeta (see the module doc)."""
+        omega, phi, M = self._lowest_mode(s2)
+        mm = float(phi @ M @ phi)
+        c_r = 2.0 * zeta * omega * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
+        out = np.zeros(self.sys.ndof)
         out[self._rb] = out[self._rt] = c_r
-        self.s2_mode = (math.sqrt(lam[i]), phi)
+        self.s2_mode = (omega, phi)
         return out
 
     # -- integration ---------------------------------------------------------------------
@@ -620,10 +638,13 @@ class BeamModel:
                 g['z_bottom'], g['v_bottom'], g['a_bottom'], g['z_top'], g['v_top'],
                 g['a_top'], g['z_com'], g['v_com'], g['a_com'], g['ke_vertical'], lam,
                 x1, x1d, f1, x2, x2d, f2, self._laws.tape_moment(th), m_leaf)
-        # inertial generalised force: the power of the inertia forces per unit theta rate
-        # (for one degree of freedom exactly A thdd + B thd^2), half model
-        power = float(v @ (sys.mass_diag * a))
-        inertia = 0.0 if at_rest else (power / thd if abs(thd) > 1e-12 else math.inf)
+        # inertial generalised force (the calm test): the inertia forces on the lowest
+        # mode shape of the nearer cold equilibrium (S1 or S2), normalised to a unit mean
+        # corner rotation; with a circular leaf at that equilibrium A thdd + B thd^2
+        inertia = 0.0
+        if not at_rest and self._calm_shapes:
+            phi = min(self._calm_shapes, key=lambda c: abs(c[0] - th))[1]
+            inertia = float(phi @ inertia_force(sys, u, v, a))
         ke = 0.0 if at_rest else st.copies * sys.kinetic_energy(u, v)
         return vals, inertia, ke
 
