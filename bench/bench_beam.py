@@ -8,9 +8,17 @@
    machine is shared: best-of-N wall time approaches the CPU time when the load allows.
 3. Convergence table: 10/20/40/80 elements at the default tolerance, and the step tolerance
    divided by 8 (about halving the step, the error estimate being O(h^3)).
+4. The beam's full cycle (jumper_sim_node.beam_model on the cycle engine, run by
+   cycle_runner.run_full_cycle with the real Sequencer; default design, gravity on):
+   phase times, touchdowns, jump, energy ledger and its residual, wall time (goal <= 60 s
+   for 'with') and real-time factor; beside the PRB cycle and the beam with a circular
+   leaf (which should agree with the PRB to 0.5 %).
+
+``python bench/bench_beam.py cycle [with] [without]`` runs section 4 only (default 'with').
 """
 from __future__ import annotations
 
+import math
 import sys
 import time
 from pathlib import Path
@@ -21,7 +29,12 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node', 'jumper
 
 from jumper_analysis.jump_metrics import jump_metrics  # noqa: E402
 from jumper_description import load_description  # noqa: E402
+from jumper_actuation import niti  # noqa: E402
 from jumper_sim_node.beam import DEFAULT_TOL, simulate_beam_snap  # noqa: E402
+from jumper_sim_node.beam_model import BeamModel  # noqa: E402
+from jumper_sim_node.cycle_engine import CycleEngine  # noqa: E402
+from jumper_sim_node.cycle_runner import run_full_cycle  # noqa: E402
+from jumper_sim_node.prb_model import PrbModel  # noqa: E402
 
 
 def wall(fn, repeat=5):
@@ -36,8 +49,100 @@ def wall(fn, repeat=5):
     return best, cpu, out
 
 
+def _cycle_row(label, res):
+    j, led = res.jump, res.ledger
+    t_end = float(res.history['t'][-1])
+    phases = ' '.join(f'{p} {t:.4f}' for p, t in res.phases)
+    td = sum(1 for e in res.events if e['name'] == 'touchdown')
+    hops = sum(1 for e in res.events if e['name'] == 'hop')
+    print(f'   {label}: completed {res.completed} {res.failure or ""}')
+    print(f'      phases (s): {phases}')
+    if j.get('jumped'):
+        print(f'      onset {j["snap_onset_time"]:.4f} s, onset -> liftoff '
+              f'{j["transition_time"] * 1e3:.3f} ms, KE {j["ke_vertical"]:.4f} J, Eq. 17 '
+              f'{j["eq17_height"]:.4f} m, COM rise {j.get("com_rise", float("nan")):.4f} m, '
+              f'flight {j.get("flight_time", float("nan")):.4f} s')
+    print(f'      touchdowns {td}, hops {hops}; ledger (J): initial '
+          f'{led["initial_mechanical"]:.4f}, actuator work {led["actuator_work"]:+.4f}, '
+          f'F1 slack {led["f1_slack_exchange"]:+.4f}, damping {-led["damping_dissipated"]:+.4f}, '
+          f'impacts {-led["impact_loss"]:+.4f}, relaxation {-led["quasistatic_relaxation"]:+.4f},'
+          f' final {led["mechanical"]:.4f}; residual {led["residual"]:.2e} J = '
+          f'{led["relative_residual"]:.2e} of the S1 strain energy')
+    print(f'      wall {res.wall_time_s:.1f} s for {t_end:.2f} s simulated: real-time factor '
+          f'{t_end / res.wall_time_s:.2f}' + ('  (goal: wall <= 60 s)' if label == 'beam' else ''))
+
+
+def beam_cycle(d, cases=('with',)):
+    print('4. full cycle, default design, gravity on')
+    for case in cases:
+        print(f'   case {case!r}')
+        beam = run_full_cycle(d, case=case, model='beam')
+        _cycle_row('beam', beam)
+        _cycle_row('prb', run_full_cycle(d, case=case, model='prb'))
+    print('   circular leaf (beam) against the PRB, case with, one driver for both')
+    rows = {}
+    for label, model in (('prb', PrbModel(d, 'with')),
+                         ('beam, circular leaf', BeamModel(d, 'with', circular=True))):
+        eng = CycleEngine(model, d, start='s1')
+        t0 = time.perf_counter()
+        drive_cycle(eng, d)
+        rows[label] = eng
+        wall_s = time.perf_counter() - t0
+        td = sum(1 for e in eng.events if e['name'] == 'touchdown')
+        print(f'      {label:20s} phases ' + ' '.join(f'{p} {t:.5f}' for p, t in eng.phase_log)
+              + f'; liftoff {eng.liftoff.t:.6f} s KE {eng.liftoff.ke_vertical:.5f} J; '
+              f'touchdowns {td}; residual {eng.ledger["relative_residual"]:.1e}; wall '
+              f'{wall_s:.1f} s')
+    a, b = rows['beam, circular leaf'], rows['prb']
+    worst = max(abs(ta / tb - 1.0) for (_, ta), (_, tb) in zip(a.phase_log[1:],
+                                                             b.phase_log[1:]))
+    print(f'      largest relative difference of the phase times {worst * 100:.3f} %, '
+          f'liftoff KE {(a.liftoff.ke_vertical / b.liftoff.ke_vertical - 1) * 100:+.3f} %')
+
+
+def drive_cycle(eng, d, heat_f1_at=0.1, dyn=5e-3, qs_max=0.25, max_step=2e-3, t_max=60.0):
+    """The built-in schedule with niti.advance_fraction (fractions held at each chunk's
+    midpoint): heat F1 from heat_f1_at until S2, cool it; heat F2 once xi1 < 0.05 until
+    back in S1, cool it to xi2 < 0.01 (quasistatic)."""
+    sp = d.actuation.niti
+    rate, nq = eng.sample_rate_hz, eng.quasistatic_ratio
+    xi = [0.0, 0.0]
+    heat = [False, False]
+    stage, j = 'wait', 0
+    while True:
+        t = j / rate
+        if stage == 'wait' and t >= heat_f1_at - 1e-12:
+            heat[0], stage = True, 'snap'
+        elif stage == 'snap' and eng.phase == 'S2':
+            heat[0], stage = False, 'cool f1'
+        elif stage == 'cool f1' and xi[0] < 0.05:
+            heat[1], stage = True, 'reset'
+        elif stage == 'reset' and eng.phase == 'S1':
+            heat[1], stage = False, 'cool f2'
+        elif stage == 'cool f2' and xi[1] < 0.01 and eng.quasistatic:
+            return
+        if t > t_max:
+            raise RuntimeError(f'cycle unfinished at {t_max} s ({stage}, {eng.phase})')
+        n = int(round(dyn * rate))
+        if eng.quasistatic:
+            r = max(abs(niti.fraction_rate(x, h, sp)) for x, h in zip(xi, heat))
+            n = int(round(qs_max * rate))
+            if r > 0.0:
+                n = min(n, max(1, math.floor(max_step / r * rate / nq)) * nq)
+        if stage == 'wait':
+            n = min(n, max(1, math.ceil(heat_f1_at * rate - 1e-6) - j))
+        dt = n / rate
+        eng.advance((j + n) / rate, *(niti.advance_fraction(x, h, 0.5 * dt, sp)
+                                      for x, h in zip(xi, heat)))
+        xi = [niti.advance_fraction(x, h, dt, sp) for x, h in zip(xi, heat)]
+        j += n
+
+
 def main():
     d = load_description()
+    if sys.argv[1:2] == ['cycle']:
+        beam_cycle(d, tuple(sys.argv[2:]) or ('with',))
+        return
     print('1. tolerance sweep (simplified, 40 elements, without)')
     print(f'{"tol":>8} {"steps":>6} {"rej":>4} {"t_lift ms":>10} {"KE J":>8} {"move %":>7}')
     tols = [1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7]
@@ -78,6 +183,7 @@ def main():
                                                 tol=DEFAULT_TOL / 8).trajectory)
             cells.append(f'{j.transition_time_s * 1e3:8.4f} {j.vertical_ke_j:7.4f}')
         print(f'   {ne:3d} elements, tol {DEFAULT_TOL / 8:.1e}: ' + ' | '.join(cells))
+    beam_cycle(d)
 
 
 if __name__ == '__main__':
