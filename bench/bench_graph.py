@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
-"""Node-graph benchmark (PRB model, realtime_factor 0): wall time from the /jumper/snap
-request to /jumper/jump (goal <= 1.5 s) and the fraction of the snap's kinematic samples the
-analysis node received (goal 100 %), in paper mode (snap = release) and in s1 mode (snap =
-heat F1 until the tape buckles). Also the paper-mode /jumper/jump against the report's twin
-row. Prints figures; asserts nothing.
+"""Node-graph benchmark (PRB model, start s1, the deterministic coupling of
+docs/coupling.md). Prints figures; asserts nothing. Run inside the sourced install
+(``make bench``).
 
-Run inside the sourced install (``make bench``).
+1. One full cycle of the default design at realtime_factor 0: wall time from the snap
+   request to READY_S1 after the reset (goal <= 15 s for ~27.6 s of sim), snap request ->
+   /jumper/jump (goal <= 0.5 s), the snap samples received (goal 100 %).
+2. The FAST_CYCLE design at realtime_factor 1: sim time against wall time over the cycle
+   (goal within 1 %).
+3. Repeated r = 0 snaps of the FAST_CYCLE design: the spread of the jump (goal 0).
 """
 from __future__ import annotations
 
-import statistics
 import sys
 import tempfile
 import time
@@ -20,60 +22,79 @@ sys.path.insert(0, str(REPO / 'tests'))
 
 import graph as G  # noqa: E402
 
-KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
-        'peak_contact_force_n')
+
+def clock_probe(probe):
+    from rosgraph_msgs.msg import Clock
+    return probe.collect('/clock', Clock, 100, lambda m: (time.monotonic(),
+                                                         m.clock.sec + 1e-9 * m.clock.nanosec))
 
 
-def one_snap(start: str, desc_file: Path, log_dir: Path) -> dict:
+def full_cycle(desc_file, log_dir: Path, rtf: float) -> dict:
     with G.Graph(log_dir) as graph, G.Probe('bench') as probe:
         seen = G.watch(probe)
-        G.start_jumper(graph, desc_file, start=start, case='with')
-        t_up = time.monotonic()
-        G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
-        t_ready = time.monotonic()
+        clock = clock_probe(probe)
+        G.start_jumper(graph, desc_file, start='s1', case='with', realtime_factor=rtf)
+        G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
         t0 = time.monotonic()
-        ans = probe.trigger('/jumper/snap')
+        ans = probe.trigger('/jumper/snap', timeout=30.0)
         if not ans.success:
             raise RuntimeError(ans.message)
-        probe.wait_for(lambda: seen['jump'], 60.0, '/jumper/jump')
+        probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')
+        t_jump = time.monotonic()
+        sim0 = clock[-1][1]
+        G.wait_state(probe, seen, 'READY_S2', 600.0, graph)
+        ans = probe.trigger('/jumper/reset', timeout=30.0)
+        if not ans.success:
+            raise RuntimeError(ans.message)
+        G.wait_state(probe, seen, 'READY_S1', 600.0, graph)
         t1 = time.monotonic()
+        window = [(w, s) for w, s in clock if w >= t0]
+        (w_a, s_a), (w_b, s_b) = window[0], window[-1]
         jump = seen['jump'][-1]
-        return {'start_to_ready_s': t_ready - t_up, 'snap_to_jump_s': t1 - t0, 'jump': jump,
-                'received': jump['snap_samples_received'],
-                'expected': jump['snap_samples_expected']}
+        return {'snap_to_jump_s': t_jump - t0, 'cycle_wall_s': t1 - t0, 'jump': jump,
+                'sim_s': s_b - s_a, 'rate': (s_b - s_a) / (w_b - w_a), 'sim_at_jump': sim0,
+                'faults': seen['state'].count('FAULT')}
 
 
 def main() -> int:
     env = G.setup_environment()
     work = Path(tempfile.mkdtemp(prefix='bench-graph-'))
-    desc_file = G.write_description(work / 'design.yaml')
-    print(f'node graph bench (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, realtime_factor 0, '
-          f'PRB model, 20 kHz stream, logs in {work})')
-    ref = G.reference_jump(desc_file, 'with')
-    for start, runs in (('paper', 3), ('s1', 2)):
-        results = [one_snap(start, desc_file, work / f'{start}{i}') for i in range(runs)]
-        walls = [r['snap_to_jump_s'] for r in results]
-        frac = [r['received'] / r['expected'] for r in results]
-        print(f'\nstart {start}: {runs} runs')
-        print(f'  graph up to READY_S1        : '
-              f'{statistics.median(r["start_to_ready_s"] for r in results):.3f} s (median)')
-        print(f'  snap request -> /jumper/jump: median {statistics.median(walls):.3f} s, '
-              f'max {max(walls):.3f} s (goal <= 1.5 s)')
-        print('  snap samples received       : '
-              + ', '.join(f'{int(r["received"])}/{int(r["expected"])}' for r in results)
-              + f' -> {100 * min(frac):.2f} % min (goal 100 %)')
-        jump = results[-1]['jump']
-        if start == 'paper':
-            print('  /jumper/jump vs report twin row (same function, same grid):')
-            for k in KEYS:
-                print(f'    {k:<22} {jump[k]:.9g} vs {ref[k]:.9g}  '
-                      f'({100 * (jump[k] / ref[k] - 1):+.5f} %)')
-        else:
-            spread = max(r['jump']['jump_height_eq17_m'] for r in results) - \
-                min(r['jump']['jump_height_eq17_m'] for r in results)
-            print(f'  Eq. 17 height {jump["jump_height_eq17_m"]:.4f} m, transition '
-                  f'{1e3 * jump["transition_time_s"]:.3f} ms; spread of the height over '
-                  f'runs {1e3 * spread:.2f} mm')
+    fast = G.write_description(work / 'fast.yaml')
+    print(f'node graph bench (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, PRB model, start s1, '
+          f'20 kHz stream, logs in {work})')
+
+    r = full_cycle('', work / 'default', 0.0)
+    j = r['jump']
+    print('\n1. default design, realtime_factor 0, one full cycle')
+    print(f'  snap request -> READY_S1 after reset: {r["cycle_wall_s"]:.1f} s wall for '
+          f'{r["sim_s"]:.1f} s of sim (goal <= 15 s; {r["rate"]:.2f} sim s per wall s)')
+    print(f'  snap request -> /jumper/jump       : {r["snap_to_jump_s"]:.3f} s (goal <= 0.5 s)')
+    print(f'  snap samples received              : {int(j["snap_samples_received"])}/'
+          f'{int(j["snap_samples_expected"])}')
+    print(f'  jump: transition {1e3 * j["transition_time_s"]:.4f} ms, KE '
+          f'{j["vertical_ke_j"]:.5f} J, Eq. 17 {1e3 * j["jump_height_eq17_m"]:.2f} mm, COM '
+          f'{1e3 * j["jump_height_com_m"]:.2f} mm; FAULTs {r["faults"]}')
+
+    r = full_cycle(fast, work / 'rt1', 1.0)
+    print('\n2. FAST_CYCLE design, realtime_factor 1, one full cycle')
+    print(f'  sim time / wall time over the cycle: {r["rate"]:.4f} ({100 * (r["rate"] - 1):+.2f} '
+          f'%, goal within 1 %); {r["sim_s"]:.2f} s of sim in {r["cycle_wall_s"]:.2f} s wall')
+
+    heights = []
+    for i in range(3):
+        with G.Graph(work / f'rep{i}') as graph, G.Probe(f'rep{i}') as probe:
+            seen = G.watch(probe)
+            G.start_jumper(graph, fast, start='s1', case='with', realtime_factor=0.0)
+            G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+            t0 = time.monotonic()
+            probe.trigger('/jumper/snap', timeout=30.0)
+            probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')
+            heights.append((seen['jump'][-1]['jump_height_eq17_m'], time.monotonic() - t0))
+    hs = [h for h, _ in heights]
+    print('\n3. FAST_CYCLE design, realtime_factor 0, 3 fresh graphs')
+    print('  Eq. 17 heights: ' + ', '.join(f'{1e3 * h:.6f} mm' for h in hs)
+          + f'; spread {1e3 * (max(hs) - min(hs)):.2e} mm (goal 0)')
+    print('  snap request -> /jumper/jump: ' + ', '.join(f'{w:.3f} s' for _, w in heights))
     return 0
 
 

@@ -1,7 +1,8 @@
 """The deterministic coupling (issue 10): the live graph's /jumper/jump equals
 ``cycle_runner.run_full_cycle``'s for the same design and the same command time, to 1e-6
 relative on every key (transition_time_s included), at realtime_factor 0 and 1, over
-repeated runs, and with 4 busy CPU processes beside the graph (docs/coupling.md).
+repeated runs, and with 4 busy CPU processes beside the graph (docs/coupling.md). Every
+run of the module starts a fresh graph; their heights must agree with each other too.
 
 The reference is the analysis function (jump_metrics, what the analysis node computes
 online) on run_full_cycle's trajectory with the snap requested at the sim time the graph's
@@ -85,16 +86,16 @@ def design(tmp_path):
     return G.write_description(tmp_path / 'fast.yaml')
 
 
+_HEIGHTS: list = []          # Eq. 17 heights of every run of this module (repeated runs)
+
+
 @pytest.mark.parametrize('rtf', [0.0, 1.0])
 def test_graph_jump_equals_run_full_cycle(ros_env, tmp_path, design, rtf):
-    runs = 2 if rtf == 0.0 else 1                  # repeated runs at r = 0
-    heights = []
-    for i in range(runs):
-        with G.Graph(tmp_path / f'run{i}') as graph, G.Probe(f'probe{i}') as probe:
-            jump, t_heat = snap_once(graph, probe, design, rtf)
-        assert_same_jump(jump, reference_jump(design, t_heat))
-        heights.append(jump['jump_height_eq17_m'])
-    assert max(heights) - min(heights) < 1e-6 * heights[0]
+    with G.Graph(tmp_path / 'run') as graph, G.Probe('probe') as probe:
+        jump, t_heat = snap_once(graph, probe, design, rtf)
+    assert_same_jump(jump, reference_jump(design, t_heat))
+    _HEIGHTS.append(jump['jump_height_eq17_m'])
+    assert max(_HEIGHTS) - min(_HEIGHTS) < 1e-6 * _HEIGHTS[0]      # the same in every run
 
 
 @pytest.fixture
@@ -117,3 +118,5 @@ def test_graph_jump_under_cpu_load_equals_run_full_cycle(ros_env, tmp_path, desi
         jump, t_heat = snap_once(graph, probe, design, 0.0)
     assert all(p.poll() is None for p in cpu_hogs)       # the load lasted the whole run
     assert_same_jump(jump, reference_jump(design, t_heat))
+    _HEIGHTS.append(jump['jump_height_eq17_m'])
+    assert max(_HEIGHTS) - min(_HEIGHTS) < 1e-6 * _HEIGHTS[0]

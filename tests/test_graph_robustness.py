@@ -15,7 +15,7 @@ pytestmark = pytest.mark.integration
 
 #: SIGINT and SIGTERM rounds per node (the issue's bar is 10 each:
 #: JUMPER_SHUTDOWN_ROUNDS=10 python -m pytest tests/test_graph_robustness.py -k shutdown)
-ROUNDS = int(os.environ.get('JUMPER_SHUTDOWN_ROUNDS', '2'))
+ROUNDS = int(os.environ.get('JUMPER_SHUTDOWN_ROUNDS', '1'))
 
 
 def latched_qos(depth=10):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import signal
 import threading
 
-WAKE_PERIOD_S = 0.25
+WAKE_PERIOD_S = 0.5
 
 
 _STOP = []            # the signals received

@@ -63,7 +63,7 @@ PARAMS = (
           low=0.01, high=60.0),
     Param('call_timeout_s', 2.0, 'wall s for a service call to the sim', low=0.01,
           high=60.0),
-    Param('tick_rate_hz', 10.0, 'steady-clock rate of the timeout checks', low=1.0,
+    Param('tick_rate_hz', 5.0, 'steady-clock rate of the timeout checks', low=1.0,
           high=1000.0, read_only=True),
 )
 

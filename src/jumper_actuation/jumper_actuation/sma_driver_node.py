@@ -218,7 +218,13 @@ class SmaDriver(QuietShutdown, Node):
         return response
 
     def _on_timer(self):
-        self.pub_fraction.publish(Float64(data=float(self.xi())))
+        xi, t = self.xi(), self._now()
+        if xi != self._sent_xi or t - self._sent_t >= 1.0:   # at rest: once per sim second
+            self._sent_xi, self._sent_t = xi, t
+            self.pub_fraction.publish(Float64(data=float(xi)))
+
+    _sent_xi = None
+    _sent_t = -math.inf
 
     def _on_heartbeat(self):
         now = self._now()

@@ -11,7 +11,7 @@ which gives the same ``JumpResult`` as ``jump_metrics`` on the same rows.
 * publishes ``/jumper/contact_force`` (geometry_msgs/WrenchStamped, force.z = ground force
   per foot by the vertical momentum balance, N) and ``/jumper/contact_force_eq15`` (same
   type, Eq. 15 with its sign), at most ``force_rate_hz`` of sim time (every sample of a
-  slower stream);
+  slower stream); an unchanged force (a structure at rest) is repeated once per sim second;
 * after each liftoff ``/jumper/jump`` (diagnostic_msgs/DiagnosticStatus, transient local)
   with KeyValues liftoff_time_s, transition_time_s, vertical_ke_j, jump_height_eq17_m,
   jump_height_com_m, peak_contact_force_n, model (values as ``repr`` so they round-trip),
@@ -41,6 +41,8 @@ from jumper_description.ros_params import (Param, declare_params, default_use_si
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
 from .jump_metrics import (LiftoffDetector, contact_force_eq15, contact_force_momentum)
+
+REPEAT_S = 1.0     # sim s between repeats of an unchanged contact force
 
 JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m',
              'jump_height_com_m', 'peak_contact_force_n', 'model')
@@ -109,6 +111,8 @@ class AnalysisNode(QuietShutdown, Node):
         self.eq15 = d.eq15_factor
         self.force_period = 1.0 / p['force_rate_hz']
         self.next_force_t = -math.inf
+        self.force_key = None
+        self.force_t = -math.inf
         self.buffer = deque(maxlen=p['buffer_samples'])
         self.info = {}
         self.model = 'prb'
@@ -229,6 +233,10 @@ class AnalysisNode(QuietShutdown, Node):
         for i in range(len(rows)):
             if rows[i, 0] < self.next_force_t:
                 continue
+            key = (float(fm[i]), float(fe[i]))
+            if key == self.force_key and rows[i, 0] - self.force_t < REPEAT_S:
+                continue                          # unchanged (a structure at rest)
+            self.force_key, self.force_t = key, rows[i, 0]
             self.next_force_t = rows[i, 0] + self.force_period * (1.0 - 1e-9)
             ns = int(round(rows[i, 0] * 1e9))
             for pub, f, frame in ((self.pub_force, fm[i], 'momentum_balance'),

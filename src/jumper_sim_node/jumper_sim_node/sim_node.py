@@ -58,7 +58,8 @@ from .trajectory import STREAM_FIELDS
 
 CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corner_top_right')
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
-IDLE_TICK_S = 0.05             # ... at rest (r > 0), held, paused or stopped
+IDLE_TICK_S = 0.2              # ... at rest (r > 0), held, paused or stopped
+REPEAT_S = 1.0                 # sim s between repeats of unchanged joint states at rest
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
 MAX_LAG_S = 0.1                # wall s the sim may fall behind before it drops real time
@@ -301,6 +302,8 @@ class SimNode(QuietShutdown, Node):
         self._set_tick(TICK_S if busy and self.gate.held is None else IDLE_TICK_S)
 
     _clock_sent = -math.inf
+    _joints_key = None
+    _joints_t = -math.inf
 
     def _set_tick(self, period: float):
         ns = int(period * 1e9)
@@ -384,7 +387,10 @@ class SimNode(QuietShutdown, Node):
         self.pub_kin.publish(msg)
         last = samples[-1]
         self.last_sample = last
-        self._publish_joints(last, rows[-1, 0])
+        key = (last.theta, last.z, last.x1, last.x2, last.f1_force, last.f2_force)
+        if key != self._joints_key or rows[-1, 0] - self._joints_t >= REPEAT_S:
+            self._joints_key, self._joints_t = key, rows[-1, 0]   # at rest: no repeats
+            self._publish_joints(last, rows[-1, 0])
         if last.phase != 'S1':
             self.left_s1 = True
         elif self.left_s1:

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""Soak (issue 13 item 9): N >= 20 full cycles at realtime_factor 0 in one graph (FAST_CYCLE
+design, start s1, recorder off). Before each snap the probe waits until both F2 springs are
+cold to 1e-9 by the exact law (so no residual fraction of the previous reset enters the
+jump). Prints per-cycle wall time, the jump-height spread (0 expected from the
+deterministic coupling), FAULTs, and each node's RSS growth per cycle. Asserts nothing."""
+from __future__ import annotations
+
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / 'tests'))
+
+import graph as G  # noqa: E402
+
+from jumper_actuation.heater import thermal_of  # noqa: E402
+
+
+def rss_mb(pid: int) -> float:
+    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1]) / 1024.0
+    return float('nan')
+
+
+def main() -> int:
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 20
+    env = G.setup_environment()
+    work = Path(tempfile.mkdtemp(prefix='bench-soak-'))
+    desc = G.write_description(work / 'fast.yaml')
+    print(f'soak bench: {n} full cycles, realtime_factor 0 (ROS_DOMAIN_ID '
+          f'{env["ROS_DOMAIN_ID"]}, logs in {work})')
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    import rclpy.qos as q
+    latched = q.QoSProfile(depth=10, reliability=q.ReliabilityPolicy.RELIABLE,
+                           durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
+    with G.Graph(work / 'logs') as graph, G.Probe('soak') as probe:
+        seen = G.watch(probe)
+        clock = probe.collect('/clock', Clock, 10, lambda m: m.clock.sec + 1e-9 * m.clock.nanosec)
+        f2 = {d: probe.collect(f'/jumper/{d}/state', JointState, latched,
+                               lambda m, d=d: thermal_of(m, d)) for d in ('f2_left', 'f2_right')}
+        G.start_jumper(graph, desc, realtime_factor=0.0)
+        G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+
+        def cold():
+            if not clock:
+                return False
+            t = clock[-1]
+            return all(not s or (s[-1][0].t0 <= t and not s[-1][0].heating
+                                 and s[-1][0].at(t, s[-1][1]) < 1e-9) for s in f2.values())
+        rss0 = {k: rss_mb(p.pid) for k, p in graph.procs.items()}
+        walls, heights = [], []
+        for i in range(n):
+            probe.wait_for(cold, 300.0, 'F2 cold')
+            t0 = time.monotonic()
+            n_jump = len(seen['jump'])
+            assert probe.trigger('/jumper/snap', timeout=30.0).success
+            G.wait_state(probe, seen, 'READY_S2', 300.0, graph)
+            assert probe.trigger('/jumper/reset', timeout=30.0).success
+            G.wait_state(probe, seen, 'READY_S1', 300.0, graph)
+            probe.wait_for(lambda: len(seen['jump']) > n_jump, 30.0, '/jumper/jump')
+            walls.append(time.monotonic() - t0)
+            heights.append(seen['jump'][-1]['jump_height_eq17_m'])
+            print(f'  cycle {i + 1:2d}: {walls[-1]:6.2f} s wall, Eq. 17 height '
+                  f'{1e3 * heights[-1]:.9f} mm', flush=True)
+        rss1 = {k: rss_mb(p.pid) for k, p in graph.procs.items()}
+        faults = seen['state'].count('FAULT')
+    print(f'wall per cycle: median {statistics.median(walls):.2f} s, min {min(walls):.2f}, '
+          f'max {max(walls):.2f}')
+    print(f'jump-height spread: {1e3 * (max(heights) - min(heights)):.3e} mm over {n} cycles; '
+          f'FAULTs {faults}')
+    for k in rss0:
+        print(f'  {k:<10} RSS {rss0[k]:7.1f} -> {rss1[k]:7.1f} MB '
+              f'({1e3 * (rss1[k] - rss0[k]) / n:+.1f} kB per cycle)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
