@@ -204,6 +204,7 @@ class BeamModel:
         self.reference_moment = law.lock_moment
         self.restitution = desc.full_cycle.touchdown_restitution
         self._m_half = float(np.sum(sys.node_mass)) + sum(am.m for am in sys.attached)
+        self._mz_nodes = st.masses_z[1::3]
         self._massive = np.flatnonzero(np.repeat(sys.node_mass > 0, 3)
                                        & np.tile([True, True, False], sys.n))
         inert = np.zeros(sys.ndof, dtype=bool)
@@ -288,7 +289,9 @@ class BeamModel:
         if h < H_TINY:
             new = self._drift(y0.hs, h)
         else:
-            new, its = hht_step(self.sys, y0.hs, h, self.alpha, scale=self._scale)
+            with np.errstate(over='ignore', invalid='ignore'):    # a diverging trial:
+                new, its = hht_step(self.sys, y0.hs, h, self.alpha,  # rejected below
+                                    scale=self._scale)
             if new is None:
                 raise BeamError(f'HHT Newton failed at t = {y0.t:.6e} s (h = {h:.3e} s, '
                                 f'{its} iterations)')
@@ -343,10 +346,27 @@ class BeamModel:
         for sp in sys.springs:
             x = self._extension(u, sp)
             act += sp.count * float(sp.energy(x))
-        vs = vertical_state(self.st, u[None], v[None], np.zeros((1, sys.ndof)))
+        z_com = self._vertical(u, v, v)['z_com']
         return {'strain': c * (sys.strain_energy(u) + rot), 'actuator_elastic': c * act,
                 'kinetic': c * sys.kinetic_energy(u, v),
-                'gravity': c * self._m_half * self._g * float(vs['z_com'][0])}
+                'gravity': c * self._m_half * self._g * z_com}
+
+    def _vertical(self, u, v, a) -> dict:
+        """beam.vertical_state of one state as floats; without attached masses (the
+        simplified model) the same sums written out on the two corner nodes."""
+        st, sys = self.st, self.sys
+        if sys.attached:
+            vs = vertical_state(st, u[None], v[None], a[None])
+            return {k: float(x[0]) for k, x in vs.items()}
+        b, t, mz = st.bottom, st.top, self._mz_nodes
+        Z = sys.X0[:, 1] + u[1::3]
+        VZ, AZ = v[1::3], a[1::3]
+        m = self._m_half
+        return dict(z_bottom=float(Z[b]), v_bottom=float(VZ[b]), a_bottom=float(AZ[b]),
+                    z_top=float(Z[t]), v_top=float(VZ[t]), a_top=float(AZ[t]),
+                    z_com=float(Z @ mz) / m, v_com=float(VZ @ mz) / m,
+                    a_com=float(AZ @ mz) / m,
+                    ke_vertical=st.copies * 0.5 * float(mz @ (VZ * VZ)))
 
     def damping_work(self, y) -> float:
         y = self._exact(y)
@@ -623,7 +643,7 @@ class BeamModel:
         dof, sign = self._lead(u)
         thd, thdd = sign * float(v[dof]), sign * float(a[dof])
         fp, fv, fa = sys.point_kinematics(u, v, a, st.points['foot'])
-        vs = vertical_state(st, u[None], v[None], a[None])
+        g = self._vertical(u, v, a)
         if at_rest:
             lam = 0.5 * st.total_mass * self._g
         else:
@@ -633,7 +653,6 @@ class BeamModel:
         mid = len(sys.n1) // 2
         m_leaf = -float(sys.EI[mid]) * (float(u[3 * sys.n2[mid] + 2])
                                         - float(u[3 * sys.n1[mid] + 2])) / float(sys.L[mid])
-        g = {k: float(vs[k][0]) for k in vs}
         vals = (th, thd, thdd, float(fp[1]), float(fv[1]), float(fa[1]),
                 g['z_bottom'], g['v_bottom'], g['a_bottom'], g['z_top'], g['v_top'],
                 g['a_top'], g['z_com'], g['v_com'], g['a_com'], g['ke_vertical'], lam,

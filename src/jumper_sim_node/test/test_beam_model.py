@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
+from jumper_sim_node.beam import vertical_state
 from jumper_sim_node.beam_hht import impulse
 from jumper_sim_node.beam_model import BeamModel
 from jumper_sim_node.cycle_engine import CycleEngine
@@ -58,6 +59,11 @@ def test_energies_are_the_potential_of_the_assembled_forces(beam):
         # central difference error h^2 V''' ~ 1e-14 * EA: a few 1e-7 of the largest force
         assert fd == pytest.approx(2.0 * F[k], rel=1e-5, abs=1e-6 * np.max(np.abs(F)))
     assert beam.energies(yy, mode)['kinetic'] == 0.0
+    # the samples' corner and centre-of-mass sums equal beam.vertical_state's
+    v, a = rng.normal(size=u.size), rng.normal(size=u.size) * 100.0
+    ref = vertical_state(beam.st, u[None], v[None], a[None])
+    for key, val in beam._vertical(u, v, a).items():
+        assert val == pytest.approx(float(ref[key][0]), rel=1e-12, abs=1e-15)
 
 
 def test_circular_leaf_equilibria_energies_and_damping_equal_the_prb_model(circular):
