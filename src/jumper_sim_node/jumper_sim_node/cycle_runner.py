@@ -133,9 +133,11 @@ class CycleRunner:
             rate = max(abs(s.rate(t, self.tc)) if s.t0 <= t else 0.0
                        for s in self.thermal.values())
             n = self.n_max
-            if rate > 0.0:
-                steps = math.floor(self.max_step / rate * self.rate / self.n_qs)
-                n = min(self.n_max, max(1, steps) * self.n_qs)
+            # a fraction that has all but settled (rate ~1e-323 long after a switch) makes the
+            # quotient infinite: then the longest chunk is the answer
+            chunks = self.max_step / rate * self.rate / self.n_qs if rate > 0.0 else math.inf
+            if chunks < self.n_max / self.n_qs:
+                n = min(self.n_max, max(1, math.floor(chunks)) * self.n_qs)
         else:
             n = self.n_dyn
         end = j + n

@@ -111,3 +111,17 @@ def test_too_weak_heating_never_snaps_and_says_so():
     assert not r.completed
     assert 'did not snap' in r.failure and '\n' not in r.failure
     assert r.phase_sequence == ['S1'] and not r.jump['jumped']
+
+
+def test_an_all_but_settled_fraction_takes_the_longest_chunk():
+    """Long after a switch the cooling rate underflows towards 1e-323 /s: the chunk is the
+    longest one, not an OverflowError (the sim node died at rest this way, ~224 s after a
+    heater switched off)."""
+    r = runner()
+    r.thermal['f1'] = ThermalState(0.0, 0.5, False)
+    tau = D.actuation.niti.cooling_time_constant
+    # xi = 0.5 exp(-t / tau): the rate xi / tau is ~1e-315 /s (denormal) at this t
+    r.j = round(tau * (math.log(0.5 / tau) + 315.0 * math.log(10.0)) * RATE)
+    rate = r.thermal['f1'].rate(r.t, r.tc)
+    assert 0.0 < abs(rate) < 1e-309
+    assert r.next_chunk_end() - r.j_abs == r.n_max
