@@ -130,7 +130,9 @@ class SequencerNode(QuietShutdown, Node):
                             self._srv(self.seq.clear_fault, False))
         self.create_service(Trigger, '/jumper/sequencer/abort', self._srv(self.seq.abort,
                                                                           False))
-        self.create_timer(1.0 / p['tick_rate_hz'], self._on_tick, clock=self.steady)
+        self.tick_period = 1.0 / p['tick_rate_hz']
+        self.last_tick = self._wall()
+        self.create_timer(self.tick_period, self._on_tick, clock=self.steady)
         self._published = -1
         self._publish_state()
 
@@ -344,6 +346,12 @@ class SequencerNode(QuietShutdown, Node):
                                                None, epoch))
                 self._ack(sync)
         now = self._sim()
+        gap, self.last_tick = wall - self.last_tick, wall
+        if gap > 3.0 * self.tick_period:
+            # this node itself was not scheduled: the heartbeats may still sit in its queue
+            # (timers are served first), so silence is judged from the next tick on
+            self.get_logger().warning(f'sequencer itself stalled {gap:.2f} s wall')
+            wall = self.seq.wall
         cmds = list(self.seq.tick(now, wall))
         for d in DRIVERS:
             xi = self._fraction(d, now)
