@@ -74,6 +74,10 @@ def main() -> int:
           f'max {max(walls):.2f}')
     print(f'jump-height spread: {1e3 * (max(heights) - min(heights)):.3e} mm over {n} cycles; '
           f'FAULTs {faults}')
+    if n > 2:
+        rest = heights[1:]
+        print(f'  cycles 2-{n} (each after a full cycle of the same engine): spread '
+              f'{1e3 * (max(rest) - min(rest)):.3e} mm')
     for k in rss0:
         print(f'  {k:<10} RSS {rss0[k]:7.1f} -> {rss1[k]:7.1f} MB '
               f'({1e3 * (rss1[k] - rss0[k]) / n:+.1f} kB per cycle)')
