@@ -73,8 +73,7 @@ def test_full_cycle_energy_ledger_closes(cycle_with):
     assert led['quasistatic_relaxation'] >= 0.0
     assert led['actuator_work'] > 0.0        # the actuators pumped the reset energy in
     assert led['kinetic'] < 1e-9             # at rest at the end
-    parts = led['strain'] + led['actuator_elastic'] + led['kinetic'] + led['gravity']
-    assert parts == pytest.approx(led['mechanical'], rel=1e-12)
+    # each booked entry against an independent computation: test_cycle_ledger.py
 
 
 def test_flight_is_ballistic(cycle_with):
