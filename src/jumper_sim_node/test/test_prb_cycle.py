@@ -9,8 +9,9 @@ from scipy.integrate import solve_ivp
 
 from jumper_description import load_description
 from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.prb_cycle import (
-    PHASES, CycleError, CycleSample, PrbCycle, samples_to_trajectory)
+from jumper_sim_node.cycle_engine import PHASES, CycleError
+from jumper_sim_node.cycle_samples import CycleSample, samples_to_trajectory
+from jumper_sim_node.prb_cycle import PrbCycle
 from jumper_sim_node.prb_equilibria import equilibrium_angle
 from jumper_sim_node.prb_model import PrbModel, mode_stiffness_and_mass
 from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration, kinetic_energy
