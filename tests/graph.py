@@ -296,16 +296,19 @@ class Probe:
         return self.call(SetParameters, f'{node_name}/set_parameters', req, timeout).results
 
     def close(self):
+        """Stop spinning first, then destroy: a node destroyed under a spinning executor
+        leaves tasks that fail with 'destruction was requested' (printed at exit as
+        'exception was never retrieved')."""
         try:
-            self.executor.shutdown(timeout_sec=1.0)
+            self.executor.shutdown(timeout_sec=2.0)
         except Exception:  # noqa: BLE001
             pass
+        self._thread.join(timeout=5.0)
         try:
             self.node.destroy_node()
         except Exception:  # noqa: BLE001
             pass
         self._rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=2.0)
 
     def __enter__(self):
         return self

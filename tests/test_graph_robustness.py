@@ -14,7 +14,7 @@ import graph as G
 pytestmark = pytest.mark.integration
 
 #: SIGINT and SIGTERM rounds per node (the issue's bar is 10 each:
-#: JUMPER_SHUTDOWN_ROUNDS=10 python -m pytest tests/test_graph_robustness.py -k shutdown)
+#: JUMPER_SHUTDOWN_ROUNDS=10 python -m pytest tests/test_graph_robustness.py -k signal)
 ROUNDS = int(os.environ.get('JUMPER_SHUTDOWN_ROUNDS', '1'))
 
 
@@ -154,3 +154,43 @@ def test_stalled_driver_is_a_warning_not_a_fault(graph, probe, tmp_path):
     assert probe.trigger('/jumper/snap').success            # the resumed driver works
     probe.wait_for(lambda: seen['jump'], 60.0, '/jumper/jump after the stall')
     assert 'FAULT' not in seen['state']
+
+
+@pytest.fixture
+def cpu_hogs():
+    """4 busy processes (each its own process group) for the duration of a test."""
+    import subprocess
+    import sys
+    procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                              start_new_session=True) for _ in range(4)]
+    try:
+        yield procs
+    finally:
+        for p in procs:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.wait(5.0)
+
+
+def test_no_false_fault_under_load_with_recorder_and_a_call_storm(graph, probe, tmp_path,
+                                                                  cpu_hogs):
+    """4 CPU hogs, the recorder, 300 refused service calls, then a full cycle: no FAULT.
+
+    Liveness thresholds of 3 s here: with the default 1.5 s a driver starved for over 1.5 s
+    gave one false FAULT when this machine's other work already kept its load average at
+    8 on 2 cores (12 with the hogs); the default is sized for the hogs alone."""
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    seen = G.watch(probe)
+    G.start_jumper(graph, desc, sequencer_extra={'driver_timeout_s': 3.0,
+                                                 'sim_timeout_s': 3.0})
+    graph.start('recorder', {'output_dir': str(tmp_path / 'bags'), 'label': 'storm'},
+                package='jumper_analysis', exe='recorder')
+    G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+    for k in range(300):
+        name = ('/jumper/reset', '/jumper/sequencer/clear_fault', '/jumper/sim/release')[k % 3]
+        assert not probe.trigger(name, timeout=30.0).success
+    assert probe.trigger('/jumper/snap', timeout=30.0).success
+    G.wait_state(probe, seen, 'READY_S2', 180.0, graph)
+    assert probe.trigger('/jumper/reset', timeout=30.0).success
+    G.wait_state(probe, seen, 'READY_S1', 180.0, graph)
+    assert 'FAULT' not in seen['state'], seen['status']
+    assert all(p.poll() is None for p in cpu_hogs)
