@@ -9,8 +9,8 @@ inside a pybind11 argument conversion and come out as a RuntimeError. With this 
 two signals only set a flag; a steady-clock timer (``WAKE_PERIOD_S``, which also brings a
 node that waits for messages back from its C-level wait) raises ``KeyboardInterrupt`` from
 plain Python, which ``run_node`` catches around ``spin`` (destroy_node, try_shutdown, exit
-0). A callback that still meets a context already shut down ends quietly; any other
-exception propagates.
+0); a second signal raises at once. A callback that still meets a context already shut
+down ends quietly; any other exception propagates.
 """
 from __future__ import annotations
 
@@ -25,6 +25,8 @@ _STOP = []            # the signals received
 
 def _note(signum, _frame):
     _STOP.append(signum)
+    if len(_STOP) > 1:                 # a second signal: stop now, wherever we are
+        raise KeyboardInterrupt(signal.Signals(signum).name)
 
 
 def interrupt_on_signals() -> None:
