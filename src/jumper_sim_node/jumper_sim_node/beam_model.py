@@ -546,22 +546,24 @@ class BeamModel:
             y0 = BeamState(t, y0.hs, y0.contact, y0.key, y0.w_damp, y0.w_num)
             y0.hs.t = t
         span = t_bound - t
-        h_try = min(max(h, 1e-12), self.h_max)
+        h_try = min(max(h, H_TINY), self.h_max)
         h = min(h_try, span)
         if 0.5 * span < h < span:
             h = 0.5 * span               # two halves rather than a sliver at t_bound
-        h_min = 1e-13 * max(1.0, abs(t))
+        # no HHT step shorter than H_TINY (Newton's tolerance would turn into huge
+        # accelerations); the Taylor step only for a remainder below it
+        h_floor = min(H_TINY, span)
         while True:
             try:
                 y1, err = self._hht(y0, h, mode)
             except BeamError:
-                h *= 0.25
-                if h < max(h_min, 1e-11):
-                    raise BeamError(f'HHT Newton failed and the step collapsed at t = '
+                if h <= h_floor:
+                    raise BeamError(f'HHT Newton failed at the shortest step at t = '
                                     f'{t:.6e} s (h = {h:.3e} s)') from None
+                h = max(0.25 * h, h_floor)
                 continue
-            if err > self.tol and h > 1e-10:
-                h *= max(0.2, 0.9 * (self.tol / err) ** (1.0 / 3.0))
+            if err > self.tol and h > h_floor:
+                h = max(h * max(0.2, 0.9 * (self.tol / err) ** (1.0 / 3.0)), h_floor)
                 continue
             break
         fac = 0.9 * (self.tol / max(err, 1e-300)) ** (1.0 / 3.0)
