@@ -88,14 +88,28 @@ def test_analyze_equals_core_and_closed_form(bag):
     assert out['result']['jump_height_com_m'] == pytest.approx(v * v / (2 * 9.81), rel=1e-5)
 
 
-def test_cli_json_and_plots(bag, tmp_path):
-    path, _, _ = bag
+def test_cli_json_and_plots(bag, tmp_path, capsys):
+    """--json with --plots: the JSON's jump metrics are the core's on the recorded
+    trajectory, and every figure is a real picture (decoded, its size, ink in the middle)."""
+    from PIL import Image
+    path, _, traj = bag
     plots = tmp_path / 'plots'
-    assert analyze_bag.main([str(path), '--plots', str(plots)]) == 0
+    assert analyze_bag.main([str(path), '--json', '--plots', str(plots)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    ref = jump_metrics(traj)
+    for key in ('vertical_ke_j', 'jump_height_eq17_m', 'transition_time_s'):
+        assert data['result'][key] == pytest.approx(getattr(ref, key), rel=1e-9), key
     names = sorted(p.name for p in plots.glob('*.png'))
     assert names == ['actuators.png', 'contact_force.png', 'corner_rotations.png',
                      'energy_split.png']
-    assert all((plots / n).stat().st_size > 5000 for n in names)
+    for n in names:
+        with Image.open(plots / n) as im:
+            im.load()
+            w, h = im.size
+            assert w >= 400 and h >= 300, n
+            middle = im.convert('L').crop((w // 4, h // 4, 3 * w // 4, 3 * h // 4))
+            lo, hi = middle.getextrema()
+            assert hi - lo > 100, f'{n}: no data drawn in the middle of the figure'
 
 
 def _cli(path):
