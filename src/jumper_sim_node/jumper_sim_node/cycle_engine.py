@@ -249,6 +249,8 @@ class CycleEngine:
 
     def _set_phase(self, phase, t=None):
         if phase != self._phase:
+            if phase == 'S1':              # back in S1: the next snap buckles and jumps anew
+                self._buckled = self._jumped = False
             self._phase = phase
             self.phase_log.append((phase, float(self._t if t is None else t)))
 
