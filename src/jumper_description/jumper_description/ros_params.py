@@ -261,6 +261,8 @@ def run_node(prog: str, summary: str, specs: Sequence[Param], make_node: Callabl
         except (ParameterError, ValueError) as exc:
             print(f'{prog}: error: {exc}'.splitlines()[0], file=sys.stderr)
             return 2
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return 0                    # stopped while starting: a clean stop, no traceback
         executor = MultiThreadedExecutor(num_threads=3) if multithreaded \
             else SingleThreadedExecutor()
         executor.add_node(node)
