@@ -88,6 +88,7 @@ H_MAX = 1e-3                        # s, largest HHT step of the cycle
 #: step, 0.90 when each step is 1.25 x the last, 1.16 at 2 x: steps that kept doubling
 #: after rejections grew those velocities without bound (the snap-only run allows 2 x).
 GROWTH = 1.25
+LIFT_GAP = 1e-12                    # m, feet above the ground at a liftoff (lift_off)
 H_TINY = 1e-6                       # s, shorter steps by Taylor expansion (BeamModel._drift)
 
 
@@ -598,9 +599,14 @@ class BeamModel:
         return -float(y.hs.lam[self._foot_index()]) * self._scale
 
     def lift_off(self, y) -> BeamState:
+        """The flight state of y with the feet LIFT_GAP above the ground (a rigid shift of
+        picometres: the foot constraint holds them at z = 0 to rounding, and a flight that
+        started a hair below the ground would never see its touchdown cross zero)."""
         y = self._exact(y)
         lam = self._to_layout(y.hs.lam, y.contact, False)
-        hs = HhtState(y.t, y.hs.u, y.hs.v, y.hs.a, lam, None)
+        u = y.hs.u.copy()
+        u[1::3] += LIFT_GAP - float(self.sys.point_state(u, self.st.points['foot'])[0][1])
+        hs = HhtState(y.t, u, y.hs.v, y.hs.a, lam, None)
         return BeamState(y.t, hs, False, None, y.w_damp, y.w_num)
 
     def impact(self, y, restitution: float) -> tuple:
