@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,6 +44,7 @@ from jumper_actuation.sequencer import (COOLING_F2, DRIVERS, F2, FAULT, READY_S1
 from jumper_description.description import Description
 
 from .cycle_engine import make_cycle
+from .cycle_samples import history_trajectory, sample_arrays
 from .trajectory import Trajectory
 
 DYNAMIC_CHUNK_S = 5e-3
@@ -204,37 +205,6 @@ class CycleResult:
                                   self.jump.get('liftoff_time', float('nan')))
 
 
-def history_arrays(samples) -> dict:
-    """{field: array} of a list of samples (dataclass instances)."""
-    names = [f.name for f in fields(type(samples[0]))]
-    out = {}
-    for name in names:
-        vals = [getattr(s, name) for s in samples]
-        if name == 'phase':
-            out[name] = np.array(vals, dtype=object)
-        elif isinstance(vals[0], (bool, np.bool_)):
-            out[name] = np.array(vals, dtype=bool)
-        else:
-            out[name] = np.array(vals, dtype=float)
-    return out
-
-
-def history_trajectory(h: dict, desc: Description, model, case, release_time,
-                       liftoff_time) -> Trajectory:
-    m = desc.masses.lumped
-    extras = {k: h[k] for k in ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot',
-                                'ground_force_per_foot', 'x1', 'f1_force', 'x2', 'f2_force',
-                                'm_tape', 'm_leaf', 'xi1', 'xi2', 'phase') if k in h}
-    return Trajectory(
-        model=model, case=case, t=h['t'], contact=h['contact'],
-        z_bottom=h['z_bottom'], v_bottom=h['v_bottom'], a_bottom=h['a_bottom'],
-        z_top=h['z_top'], v_top=h['v_top'], a_top=h['a_top'],
-        z_com=h['z_com'], v_com=h['v_com'], a_com=h['a_com'], ke_vertical=h['ke_vertical'],
-        total_mass=4.0 * m, corner_mass=m, gravity=desc.environment.gravity,
-        eq15_factor=desc.eq15_factor, release_time=release_time,
-        event_liftoff_time=liftoff_time, extras=extras)
-
-
 LEDGER_KEYS = ('residual', 'relative_residual', 'mechanical', 'actuator_work',
                'damping_dissipated', 'impact_loss')
 
@@ -368,7 +338,7 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
         if stop_at_phase in phases:
             op.schedule['end'] = runner.t
             break
-    h = history_arrays(samples)
+    h = sample_arrays(samples)
     return CycleResult(desc=desc, case=case, history=h, phases=list(cyc.phase_log),
                        events=list(cyc.events), jump=jump_metrics_of(cyc, h, desc),
                        ledger=cyc.ledger,
