@@ -32,7 +32,7 @@ from jumper_description import load_description  # noqa: E402
 from jumper_actuation import niti  # noqa: E402
 from jumper_sim_node.beam import DEFAULT_TOL, simulate_beam_snap  # noqa: E402
 from jumper_sim_node.beam_model import BeamModel  # noqa: E402
-from jumper_sim_node.cycle_engine import CycleEngine  # noqa: E402
+from jumper_sim_node.cycle_engine import CycleEngine, CycleError  # noqa: E402
 from jumper_sim_node.cycle_runner import run_full_cycle  # noqa: E402
 from jumper_sim_node.prb_model import PrbModel  # noqa: E402
 
@@ -76,8 +76,13 @@ def beam_cycle(d, cases=('with',)):
     print('4. full cycle, default design, gravity on')
     for case in cases:
         print(f'   case {case!r}')
-        beam = run_full_cycle(d, case=case, model='beam')
-        _cycle_row('beam', beam)
+        t0 = time.perf_counter()
+        try:
+            beam = run_full_cycle(d, case=case, model='beam')
+        except CycleError as exc:
+            print(f'   beam: failed after {time.perf_counter() - t0:.1f} s wall: {exc}')
+        else:
+            _cycle_row('beam', beam)
         _cycle_row('prb', run_full_cycle(d, case=case, model='prb'))
     print('   circular leaf (beam) against the PRB, case with, one driver for both')
     rows = {}
@@ -85,7 +90,11 @@ def beam_cycle(d, cases=('with',)):
                          ('beam, circular leaf', BeamModel(d, 'with', circular=True))):
         eng = CycleEngine(model, d, start='s1')
         t0 = time.perf_counter()
-        drive_cycle(eng, d)
+        try:
+            drive_cycle(eng, d)
+        except CycleError as exc:
+            print(f'      {label}: failed at t = {eng.t:.4f} s in {eng.phase}: {exc}')
+            return
         rows[label] = eng
         wall_s = time.perf_counter() - t0
         td = sum(1 for e in eng.events if e['name'] == 'touchdown')

@@ -77,6 +77,7 @@ from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
 from .prb_equilibria import tape_buckled_rotation, tape_kinks
 from .prb_model import V_STICK
 from .cycle_engine import KINK_MARGIN
+from .integrators import IntegrationError
 from .structure_model import Mode
 
 __all__ = ['BeamModel', 'BeamState', 'BeamError']
@@ -558,9 +559,9 @@ class BeamModel:
             try:
                 y1, err = self._hht(y0, h, mode)
             except BeamError:
-                if h <= h_floor:
-                    raise BeamError(f'HHT Newton failed at the shortest step at t = '
-                                    f'{t:.6e} s (h = {h:.3e} s)') from None
+                if h <= h_floor:          # the engine's integrator failure: CycleError
+                    raise IntegrationError(f'beam HHT Newton failed at the shortest step '
+                                           f'at t = {t:.6e} s (h = {h:.3e} s)') from None
                 h = max(0.25 * h, h_floor)
                 continue
             if err > self.tol and h > h_floor:
