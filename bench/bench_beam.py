@@ -18,7 +18,6 @@
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 from pathlib import Path
@@ -29,7 +28,6 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node', 'jumper
 
 from jumper_analysis.jump_metrics import jump_metrics  # noqa: E402
 from jumper_description import load_description  # noqa: E402
-from jumper_actuation import niti  # noqa: E402
 from jumper_sim_node.beam import DEFAULT_TOL, simulate_beam_snap  # noqa: E402
 from jumper_sim_node.beam_model import BeamModel  # noqa: E402
 from jumper_sim_node.cycle_engine import CycleEngine, CycleError  # noqa: E402
@@ -91,7 +89,7 @@ def beam_cycle(d, cases=('with',)):
         eng = CycleEngine(model, d, start='s1')
         t0 = time.perf_counter()
         try:
-            drive_cycle(eng, d)
+            run_full_cycle(d, cycle=eng)
         except CycleError as exc:
             print(f'      {label}: failed at t = {eng.t:.4f} s in {eng.phase}: {exc}')
             return
@@ -107,44 +105,6 @@ def beam_cycle(d, cases=('with',)):
                                                              b.phase_log[1:]))
     print(f'      largest relative difference of the phase times {worst * 100:.3f} %, '
           f'liftoff KE {(a.liftoff.ke_vertical / b.liftoff.ke_vertical - 1) * 100:+.3f} %')
-
-
-def drive_cycle(eng, d, heat_f1_at=0.1, dyn=5e-3, qs_max=0.25, max_step=2e-3, t_max=60.0):
-    """The built-in schedule with niti.advance_fraction (fractions held at each chunk's
-    midpoint): heat F1 from heat_f1_at until S2, cool it; heat F2 once xi1 < 0.05 until
-    back in S1, cool it to xi2 < 0.01 (quasistatic)."""
-    sp = d.actuation.niti
-    rate, nq = eng.sample_rate_hz, eng.quasistatic_ratio
-    xi = [0.0, 0.0]
-    heat = [False, False]
-    stage, j = 'wait', 0
-    while True:
-        t = j / rate
-        if stage == 'wait' and t >= heat_f1_at - 1e-12:
-            heat[0], stage = True, 'snap'
-        elif stage == 'snap' and eng.phase == 'S2':
-            heat[0], stage = False, 'cool f1'
-        elif stage == 'cool f1' and xi[0] < 0.05:
-            heat[1], stage = True, 'reset'
-        elif stage == 'reset' and eng.phase == 'S1':
-            heat[1], stage = False, 'cool f2'
-        elif stage == 'cool f2' and xi[1] < 0.01 and eng.quasistatic:
-            return
-        if t > t_max:
-            raise RuntimeError(f'cycle unfinished at {t_max} s ({stage}, {eng.phase})')
-        n = int(round(dyn * rate))
-        if eng.quasistatic:
-            r = max(abs(niti.fraction_rate(x, h, sp)) for x, h in zip(xi, heat))
-            n = int(round(qs_max * rate))
-            if r > 0.0:
-                n = min(n, max(1, math.floor(max_step / r * rate / nq)) * nq)
-        if stage == 'wait':
-            n = min(n, max(1, math.ceil(heat_f1_at * rate - 1e-6) - j))
-        dt = n / rate
-        eng.advance((j + n) / rate, *(niti.advance_fraction(x, h, 0.5 * dt, sp)
-                                      for x, h in zip(xi, heat)))
-        xi = [niti.advance_fraction(x, h, dt, sp) for x, h in zip(xi, heat)]
-        j += n
 
 
 def main():

@@ -301,7 +301,7 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
                    max_quasistatic_chunk_s: float = MAX_QUASISTATIC_CHUNK_S,
                    max_fraction_step: float = MAX_FRACTION_STEP,
                    stop_at_phase: str | None = None,
-                   watch_fractions=WATCH_FRACTIONS) -> CycleResult:
+                   watch_fractions=WATCH_FRACTIONS, cycle=None) -> CycleResult:
     """The whole cycle, operated by the real ``Sequencer`` at every chunk end.
 
     The snap is requested at ``heat_f1_at`` (rounded up to the sample grid: heat F1 until
@@ -312,10 +312,17 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
     constants, a reset timeout, any sequencer FAULT, or the run past ``max_time``) ends the
     run with ``completed=False`` and a one-line ``failure``. ``stop_at_phase`` ends the run
     (``completed=False``, no failure) at the end of the chunk that enters that phase (e.g.
-    'LANDED': the jump is known)."""
+    'LANDED': the jump is known). ``cycle``: a CycleEngine built by the caller (a model with
+    its own options, e.g. BeamModel(circular=True)), started in S1; it replaces ``model``,
+    ``case`` and the two rates."""
     wall0 = time.perf_counter()
-    cyc = make_cycle(desc, model=model, start='s1', case=case, sample_rate_hz=sample_rate_hz,
-                     quasistatic_rate_hz=quasistatic_rate_hz)
+    if cycle is None:
+        cyc = make_cycle(desc, model=model, start='s1', case=case,
+                         sample_rate_hz=sample_rate_hz, quasistatic_rate_hz=quasistatic_rate_hz)
+    elif cycle.start != 's1' or cycle.t != 0.0:
+        raise ValueError('run_full_cycle(cycle=...) needs a fresh engine started in S1')
+    else:
+        cyc, model, case = cycle, cycle.model.name, cycle.case
     runner = CycleRunner(cyc, TimeConstants.of(desc.actuation.niti),
                          dynamic_chunk_s=dynamic_chunk_s,
                          max_quasistatic_chunk_s=max_quasistatic_chunk_s,
