@@ -87,15 +87,13 @@ def check_info(info) -> dict:
 
 
 def result_values(result, extra: dict) -> list:
-    """(key, value text) pairs of a JumpResult: floats as repr (they round-trip)."""
+    """(key, value text) pairs of a JumpResult and ``extra``, each key once (an extra
+    replaces the result's value of the same key, e.g. 'case'): floats as repr (they
+    round-trip)."""
     d = result.as_dict()
-    out = []
-    for k in JUMP_KEYS + tuple(k for k in d if k not in JUMP_KEYS):
-        v = d[k]
-        out.append((k, repr(float(v)) if isinstance(v, float) else str(v)))
-    for k, v in extra.items():
-        out.append((k, repr(v) if isinstance(v, float) else str(v)))
-    return out
+    merged = {k: d[k] for k in JUMP_KEYS + tuple(k for k in d if k not in JUMP_KEYS)}
+    merged.update(extra)
+    return [(k, repr(float(v)) if isinstance(v, float) else str(v)) for k, v in merged.items()]
 
 
 class AnalysisNode(QuietShutdown, Node):
