@@ -22,7 +22,12 @@ def _in_order(seq, wanted):
 def jumper(graph, probe, tmp_path):
     desc = G.write_description(tmp_path / 'fast.yaml')
     seen = G.watch(probe)
-    G.start_jumper(graph, desc, start='s1', case='with')
+    # The simulator's liveness (tested in test_graph_robustness) at 10 s here: on the loaded
+    # 2-core machine its heartbeat once missed the default 1.5 s while this test waited for
+    # the killed driver's FAULT, a false simulator FAULT racing the real one (an open item
+    # of the robustness issue); these tests are about the cycle and the drivers.
+    G.start_jumper(graph, desc, start='s1', case='with',
+                   sequencer_extra={'sim_timeout_s': 10.0})
     G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
     return graph, probe, seen
 
