@@ -370,9 +370,9 @@ class BeamModel:
                     a_com=float(AZ @ mz) / m,
                     ke_vertical=st.copies * 0.5 * float(mz @ (VZ * VZ)))
 
-    def damping_work(self, y) -> float:
-        y = self._exact(y)
-        return y.w_damp + y.w_num
+    def dissipation(self, y) -> dict:
+        y = self._exact(y)     # 'damping' holds the numerical HHT work too until it has a key
+        return {'damping': y.w_damp + y.w_num, 'friction': 0.0}
 
     def structural_damping_work(self, y) -> float:
         return self._exact(y).w_damp

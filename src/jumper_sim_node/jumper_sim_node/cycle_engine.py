@@ -46,9 +46,11 @@ actuators' slack points, liftoff, touchdown, F1 slack/taut), located by bisectio
 step's dense output.
 
 Energy ledger (whole structure), closed up to integration error: strain + actuator elastic
-+ kinetic + gravity = initial + actuator_work + f1_slack_exchange - damping -
-quasistatic_relaxation - impact_loss. actuator_work is the non-conservative work of changing
-fractions: at each change of (xi1, xi2) at fixed configuration, V(new) - V(old) (exact for
++ kinetic + gravity = initial + actuator_work + f1_slack_exchange - dissipated -
+quasistatic_relaxation - impact_loss, where dissipated sums the model's losses
+(StructureModel.dissipation: damping, friction and any model-specific key), each also
+booked as its own line ``<loss>_dissipated``. actuator_work is the non-conservative work of
+changing fractions: at each change of (xi1, xi2) at fixed configuration, V(new) - V(old) (exact for
 fractions that are piecewise constant in time, as this API holds them). f1_slack_exchange
 books the F1 elastic energy that leaves with the actuator when it goes slack and comes back
 when it is taut.
@@ -61,7 +63,7 @@ from jumper_description.description import Description
 
 from .cycle_samples import SAMPLE_FIELDS, CycleSample, new_sample
 from .integrators import IntegrationError
-from .structure_model import ENERGY_PARTS, Mode, StructureModel
+from .structure_model import ENERGY_PARTS, LOSS_PARTS, Mode, StructureModel
 
 PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 MODELS = ('prb', 'beam')
@@ -231,12 +233,17 @@ class CycleEngine:
         """Energies of the whole structure (J) and the closure residual."""
         out = dict(self.model.energies(self._y, self.mode))
         out['mechanical'] = sum(out[k] for k in ENERGY_PARTS)
-        out['damping_dissipated'] = self.model.damping_work(self._y)
+        lost = dict(self.model.dissipation(self._y))
+        for key in LOSS_PARTS:
+            lost.setdefault(key, 0.0)
+        for key, work in lost.items():        # one line per loss, the model's keys included
+            out[f'{key}_dissipated'] = float(work)
+        out['dissipated'] = float(sum(lost.values()))
         out['initial_mechanical'] = self._e0
         out.update(self._w)
         w = self._w
         res = (out['mechanical'] - self._e0 - w['actuator_work'] - w['f1_slack_exchange']
-               + out['damping_dissipated'] + w['quasistatic_relaxation'] + w['impact_loss'])
+               + out['dissipated'] + w['quasistatic_relaxation'] + w['impact_loss'])
         out['residual'] = res
         out['scale'] = self._strain_ref
         out['relative_residual'] = abs(res) / self._strain_ref

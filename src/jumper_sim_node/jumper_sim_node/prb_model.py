@@ -181,8 +181,8 @@ class PrbModel:
             'gravity': 2.0 * m * self._g * (2.0 * z + k.xb + k.xt),
         }
 
-    def damping_work(self, y) -> float:
-        return 2.0 * y[4]
+    def dissipation(self, y) -> dict:
+        return {'damping': 2.0 * y[4], 'friction': 0.0}
 
     def f1_energy(self, y, xi1: float) -> float:
         s = self._free

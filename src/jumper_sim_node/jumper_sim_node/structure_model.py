@@ -45,6 +45,12 @@ SAMPLE_VALUES = ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot', 'z_ddot', 'z_
 #: Keys of :meth:`StructureModel.energies` (whole structure, J).
 ENERGY_PARTS = ('strain', 'actuator_elastic', 'kinetic', 'gravity')
 
+#: The physical losses every model reports from :meth:`StructureModel.dissipation` (whole
+#: structure, J dissipated so far). A model may add keys of its own (e.g. the beam's
+#: 'numerical' HHT dissipation): the engine books every key as its own ledger line
+#: ``<key>_dissipated`` and sums them all in the closure.
+LOSS_PARTS = ('damping', 'friction')
+
 
 class Mode(NamedTuple):
     """What the engine holds fixed over an integration segment."""
@@ -89,7 +95,7 @@ class StructureModel(Protocol):
     def equilibrium_near(self, y: Any, mode: Mode, max_shift: float) -> Any | None:
         """The static equilibrium (contact, at rest, ``mode``'s fractions) reached by
         continuation from y, or None if its theta is more than ``max_shift`` from y's or
-        the solve fails. The damping work carried in y is kept."""
+        the solve fails. The dissipated work carried in y is kept."""
 
     def step(self, t: float, y: Any, h: float, t_bound: float, mode: Mode,
              rtol: float) -> Step:
@@ -114,8 +120,10 @@ class StructureModel(Protocol):
     def energies(self, y: Any, mode: Mode) -> dict:
         """ENERGY_PARTS of y at mode's fractions (F1's elastic energy only if taut)."""
 
-    def damping_work(self, y: Any) -> float:
-        """Energy dissipated by structural damping so far (J), carried in the state."""
+    def dissipation(self, y: Any) -> dict:
+        """Work dissipated so far by each loss (J, whole structure), carried in the state:
+        at least the LOSS_PARTS keys (0.0 for a loss the model does not have), plus any
+        model-specific ones."""
 
     def f1_energy(self, y: Any, xi1: float) -> float:
         """Elastic energy of the F1 springs at y (J)."""

@@ -304,3 +304,17 @@ def test_initial_and_final_energy_and_the_independent_closure(cycle):
     implied = (initial + got['actuator_work'] + got['f1_slack_exchange']
                - got['quasistatic_relaxation'] - got['impact_loss'] - final)
     assert abs(implied - led['damping_dissipated']) <= RESIDUAL_BOUND_J
+
+
+# --------------------------------------------------------------------------- loss lines
+def test_every_loss_has_its_own_line_and_the_closure_sums_them(cycle):
+    """The ledger books each key of the model's dissipation() as ``<key>_dissipated``
+    (LOSS_PARTS at least) and closes on their sum; lossless defaults: no friction."""
+    from jumper_sim_node.structure_model import LOSS_PARTS
+    led = cycle.ledger
+    lines = [k for k in led if k.endswith('_dissipated')]
+    assert set(f'{k}_dissipated' for k in LOSS_PARTS) <= set(lines)
+    assert led['dissipated'] == pytest.approx(sum(led[k] for k in lines), abs=ROUNDING_J)
+    assert led['friction_dissipated'] == 0.0
+    assert led['damping_dissipated'] > 0.0
+    assert abs(led['residual']) <= RESIDUAL_BOUND_J
