@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from jumper_sim_node import prb_kinematics
-from jumper_sim_node.markers import structure_lines
+from jumper_sim_node.markers import heat_colour, structure_lines
 
 SNAP_FRAMES = 40          # frames from the release to the liftoff (>= 20 asked)
 LEAD_FRAMES = 4           # at rest before the release
@@ -153,14 +153,6 @@ def frame_times(tl: Timeline) -> np.ndarray:
 
 COLOURS = {'tape': (0.15, 0.15, 0.45), 'leaf': (0.9, 0.5, 0.1), 'feet': (0.3, 0.3, 0.3)}
 WIDTHS = {'tape': 1.6, 'leaf': 2.2, 'feet': 3.0, 'f1': 1.4, 'f2': 1.4}
-
-
-def heat_colour(xi: float):
-    """Teal (cold, xi = 0) to red (hot, xi = 1); grey where no fraction was recorded."""
-    if not math.isfinite(xi):
-        return (0.6, 0.6, 0.6)
-    xi = min(1.0, max(0.0, xi))
-    return (0.9 * xi, 0.6 * (1.0 - xi) + 0.1, 0.6 * (1.0 - xi) + 0.1)
 
 
 class Drawer:

@@ -94,3 +94,16 @@ environment:
 full_cycle:
   structural_damping_ratio: 0.02   # modal damping of the structure's vibration after landing
   touchdown_restitution: 0.0       # vertical coefficient of restitution of the feet
+
+# Energy sinks of the physical prototype that the paper names but does not model (Sec. 4.2,
+# Conclusion). All OFF by default (the models are lossless during the snap, as the paper's);
+# docs/models.md "Losses" derives them and calibrates one at a time on Table 1's physical row.
+losses:
+  foot_friction_coefficient: 0.0        # Coulomb mu between the feet and the ground
+  fold_damping_Nmm_s_per_rad: 0.0       # viscous moment per corner fold, acts all the time
+  parasitic_mass_top_corners_g: 0.0     # added at EACH top corner piece
+  parasitic_mass_bottom_corners_g: 0.0  # added at EACH bottom corner piece
+  parasitic_mass_top_tape_midspan_g: 0.0     # one point mass at the mid-span of the top tape
+  parasitic_mass_bottom_tape_midspan_g: 0.0  # one at the mid-span of the bottom tape
+  actuator_spring_mass_g: 0.0           # mass of EACH NiTi spring (0: lumped in the corners)
+  actuator_spring_end_fraction: 0.5     # share of a spring's mass moving with each end

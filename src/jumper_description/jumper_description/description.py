@@ -131,6 +131,18 @@ SCHEMA: dict[str, Any] = {
         'touchdown_restitution': _Field('float', low=0.0, high=1.0, low_open=False,
                                         high_open=False),
     },
+    'losses': {
+        'foot_friction_coefficient': _Field('float', low=0.0, high=5.0, low_open=False,
+                                            high_open=False),
+        'fold_damping_Nmm_s_per_rad': _Field('float', NMM, **_NONNEG),
+        'parasitic_mass_top_corners_g': _Field('float', G, **_NONNEG),
+        'parasitic_mass_bottom_corners_g': _Field('float', G, **_NONNEG),
+        'parasitic_mass_top_tape_midspan_g': _Field('float', G, **_NONNEG),
+        'parasitic_mass_bottom_tape_midspan_g': _Field('float', G, **_NONNEG),
+        'actuator_spring_mass_g': _Field('float', G, **_NONNEG),
+        'actuator_spring_end_fraction': _Field('float', low=0.0, high=0.5, low_open=False,
+                                               high_open=False),
+    },
 }
 
 
@@ -292,6 +304,33 @@ class FullCycle:
 
 
 @dataclass(frozen=True)
+class Losses:
+    """Energy sinks of the physical prototype (Sec. 4.2, Conclusion), all off by default."""
+
+    foot_friction: float           # Coulomb coefficient mu at the feet
+    fold_damping: float            # viscous moment per corner fold, N m s/rad (always on)
+    parasitic_top_corners: float   # kg at EACH top corner piece
+    parasitic_bottom_corners: float    # kg at EACH bottom corner piece
+    parasitic_top_midspan: float   # kg, one point mass at the mid-span of the top tape
+    parasitic_bottom_midspan: float    # kg, at the mid-span of the bottom tape
+    spring_mass: float             # kg of EACH NiTi spring (0: lumped in the corners)
+    spring_end_fraction: float     # share of a spring's mass moving with each of its ends
+
+    @property
+    def parasitic_total(self) -> float:
+        """Parasitic mass added to the structure, kg."""
+        return (2.0 * (self.parasitic_top_corners + self.parasitic_bottom_corners)
+                + self.parasitic_top_midspan + self.parasitic_bottom_midspan)
+
+    @property
+    def any(self) -> bool:
+        """True when some loss changes the models (spring mass counts only when it moves
+        mass to the spring ends)."""
+        return (self.foot_friction > 0.0 or self.fold_damping > 0.0 or self.parasitic_total > 0.0
+                or self.spring_mass * self.spring_end_fraction > 0.0)
+
+
+@dataclass(frozen=True)
 class Description:
     name: str
     source: str                # where it came from (files, overrides)
@@ -306,6 +345,7 @@ class Description:
     beam: BeamModel
     environment: Environment
     full_cycle: FullCycle
+    losses: Losses
     raw: tuple                 # the merged YAML as sorted (key path, value) pairs
 
     @property
@@ -625,6 +665,7 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
                                'the peak moment must lie below the straight-leaf angle '
                                f'{math.degrees(straight):.3f} deg')
 
+    losses = _losses(v, total, actuation)
     raw = tuple(sorted(_flatten(v)))
     return Description(
         name=v['name'], source=source, material=material, leaf=leaf, tape=tape,
@@ -633,7 +674,28 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
         environment=Environment(v['environment']['gravity_m_s2']),
         full_cycle=FullCycle(v['full_cycle']['structural_damping_ratio'],
                              v['full_cycle']['touchdown_restitution']),
-        raw=raw)
+        losses=losses, raw=raw)
+
+
+def _losses(v: Mapping, total: float, actuation: Actuation) -> Losses:
+    def s(key):
+        return _si(v, 'losses', key)
+    losses = Losses(
+        foot_friction=v['losses']['foot_friction_coefficient'],
+        fold_damping=s('fold_damping_Nmm_s_per_rad'),
+        parasitic_top_corners=s('parasitic_mass_top_corners_g'),
+        parasitic_bottom_corners=s('parasitic_mass_bottom_corners_g'),
+        parasitic_top_midspan=s('parasitic_mass_top_tape_midspan_g'),
+        parasitic_bottom_midspan=s('parasitic_mass_bottom_tape_midspan_g'),
+        spring_mass=s('actuator_spring_mass_g'),
+        spring_end_fraction=v['losses']['actuator_spring_end_fraction'])
+    springs = 2.0 * (actuation.f1_share_per_half + actuation.f2_springs_per_half)
+    moved = 2.0 * losses.spring_end_fraction * losses.spring_mass * springs
+    if moved >= total:
+        raise DescriptionError('losses.actuator_spring_mass_g',
+                               f'{springs:g} springs moving {moved * 1e3:.2f} g to their ends '
+                               f'leave no corner mass out of total_g ({total * 1e3:.2f} g)')
+    return losses
 
 
 def _tape_law(v: Mapping) -> TapeLaw:
@@ -689,7 +751,7 @@ def _tape_law(v: Mapping) -> TapeLaw:
 
 __all__ = [
     'Actuation', 'BeamModel', 'Corner', 'Description', 'DescriptionError', 'Environment',
-    'FullCycle', 'LeafSpring', 'Masses', 'Material', 'NitiSpring', 'SCHEMA', 'Snap',
+    'FullCycle', 'LeafSpring', 'Losses', 'Masses', 'Material', 'NitiSpring', 'SCHEMA', 'Snap',
     'TapeLaw', 'TapeSpring', 'build_description', 'default_description_path',
     'load_description', 'parse_overrides',
 ]

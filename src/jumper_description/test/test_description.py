@@ -206,6 +206,16 @@ BAD = [
     ({'environment': {'gravity_m_s2': -9.81}}, 'environment.gravity_m_s2', '>= 0'),
     ({'full_cycle': {'touchdown_restitution': 1.5}}, 'full_cycle.touchdown_restitution',
      '<= 1'),
+    ({'losses': {'foot_friction_coefficient': -0.1}}, 'losses.foot_friction_coefficient',
+     '>= 0'),
+    ({'losses': {'fold_damping_Nmm_s_per_rad': -1}}, 'losses.fold_damping_Nmm_s_per_rad',
+     '>= 0'),
+    ({'losses': {'parasitic_mass_top_tape_midspan_g': 'heavy'}},
+     'losses.parasitic_mass_top_tape_midspan_g', 'number'),
+    ({'losses': {'actuator_spring_end_fraction': 0.7}}, 'losses.actuator_spring_end_fraction',
+     '<= 0.5'),
+    ({'losses': {'actuator_spring_mass_g': 30.0}}, 'losses.actuator_spring_mass_g',
+     'no corner mass'),
     ({'schema_version': 2}, 'schema_version', '<= 1'),
     ({'name': ''}, 'name', 'non-empty'),
 ]
@@ -289,3 +299,23 @@ def test_describe_cli_subprocess_no_traceback(tmp_path):
                           capture_output=True, text=True, env=env)
     assert proc.returncode == 2
     assert 'mass.total_g' in proc.stderr and 'Traceback' not in proc.stderr
+
+
+def test_losses_are_off_by_default_and_convert_to_si(d):
+    lo = d.losses
+    assert not lo.any and lo.parasitic_total == 0.0
+    on = load_description(overrides={'losses.foot_friction_coefficient': 0.3,
+                                     'losses.fold_damping_Nmm_s_per_rad': 2.0,
+                                     'losses.parasitic_mass_top_corners_g': 5.0,
+                                     'losses.parasitic_mass_top_tape_midspan_g': 20.0,
+                                     'losses.actuator_spring_mass_g': 1.5})
+    lo = on.losses
+    assert lo.any
+    assert lo.foot_friction == 0.3
+    assert lo.fold_damping == pytest.approx(2.0e-3)          # N mm s/rad -> N m s/rad
+    assert lo.parasitic_total == pytest.approx(2 * 5e-3 + 20e-3)
+    assert lo.spring_mass == pytest.approx(1.5e-3)
+    assert on.masses.total == d.masses.total                  # parasitic mass is extra
+    # a spring mass kept in the corners (end fraction 0) changes nothing
+    assert not load_description(overrides={'losses.actuator_spring_mass_g': 1.5,
+                                            'losses.actuator_spring_end_fraction': 0}).losses.any

@@ -1,11 +1,31 @@
-"""Line strips of the structure for /jumper/markers (pure: no rclpy)."""
+"""Line strips of the structure for /jumper/markers and the bag animation (pure: no rclpy).
+
+The shapes are the pseudo-rigid model's own (``prb_kinematics``): tapes, feet, the two
+circular leaves, F1 on the axis and the two F2 springs beside the leaves, coloured by their
+thermal fraction (:func:`heat_colour`), plus the ground line and the centre of mass.
+"""
 from __future__ import annotations
 
 import math
 
 from .prb_kinematics import kinematics
 
-TAPE, LEAF, FEET, ACTUATORS = (0.2, 0.4, 0.9), (0.9, 0.5, 0.1), (0.3, 0.3, 0.3), (0.8, 0.1, 0.1)
+TAPE, LEAF, FEET, GROUND = (0.2, 0.4, 0.9), (0.9, 0.5, 0.1), (0.3, 0.3, 0.3), (0.5, 0.5, 0.5)
+COM = (0.1, 0.7, 0.2)
+
+
+def heat_colour(xi: float):
+    """Teal (cold, xi = 0) to red (hot, xi = 1); grey where no fraction is known."""
+    if not math.isfinite(xi):
+        return (0.6, 0.6, 0.6)
+    xi = min(1.0, max(0.0, xi))
+    return (0.9 * xi, 0.6 * (1.0 - xi) + 0.1, 0.6 * (1.0 - xi) + 0.1)
+
+
+def ground_line(g, margin: float = 0.01) -> list:
+    """[(y, z)] of the ground under the structure, ``margin`` beyond the feet."""
+    half = 0.5 * g.b + g.l2 + margin
+    return [(-half, 0.0), (half, 0.0)]
 
 
 def leaf_arc(y, z0, z1, chord, phi, inward, n=9):
@@ -23,8 +43,10 @@ def leaf_arc(y, z0, z1, chord, phi, inward, n=9):
     return pts
 
 
-def structure_lines(g, theta: float, z: float) -> list:
-    """[(namespace, [(y, z), ...], rgb, width)] of the frame at rotation theta, feet at z."""
+def structure_lines(g, theta: float, z: float, xi1: float = math.nan,
+                    xi2: float = math.nan) -> list:
+    """[(namespace, [(y, z), ...], rgb, width)] of the frame at rotation theta, feet at z;
+    F1 (on the axis) coloured by fraction xi1, the F2 springs by xi2 (grey: unknown)."""
     k = kinematics(g, float(theta))
     cs, sn = math.cos(theta), math.sin(theta)
     yc = 0.5 * g.b * cs
@@ -38,8 +60,8 @@ def structure_lines(g, theta: float, z: float) -> list:
                     LEAF, 0.002))
         out.append(('feet', [(side * yc, zb), (side * foot * cs, z)], FEET, 0.004))
         ya = side * (0.5 * g.b + g.l1) * cs
-        out.append(('actuators', [(ya, zb - g.l1 * sn), (ya, zt + g.l1 * sn)], ACTUATORS,
-                    0.003))
+        out.append(('actuators', [(ya, zb - g.l1 * sn), (ya, zt + g.l1 * sn)],
+                    heat_colour(xi2), 0.003))
     out.append(('actuators', [(0.0, zb + 0.5 * g.b * sn), (0.0, zt - 0.5 * g.b * sn)],
-                ACTUATORS, 0.003))
+                heat_colour(xi1), 0.003))
     return out

@@ -14,6 +14,10 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
   ack and the driver states it announces have arrived (``sync_timeout_s`` of wall time at
   most, then it goes on with a warning).
+* The revealed samples go out through ``sim_outputs.SimOutputs``: every sample on
+  ``/jumper/kinematics``; joint states, extensions, ``/jumper/samples`` and markers on a
+  sim-time grid taken from the samples (dense in the dynamic phases, sparse at rest),
+  stamped with each sample's sim time.
 * Driver states (``/jumper/<driver>/state``) are validated (frame, fields, range, the time
   constants of this node's description, a stamp not in the future of the simulation);
   what is refused is logged once per cause and never used.
@@ -30,36 +34,30 @@ import os
 import sys
 import time
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
-from visualization_msgs.msg import Marker, MarkerArray
 
 from jumper_actuation.heater import TimeConstants, thermal_of
 from jumper_actuation.quiet_shutdown import QuietShutdown
 from jumper_actuation.sequencer import DRIVERS
 from jumper_actuation.sync import Ack, ProtocolError, SyncGate
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
-                                           load_node_description, qos_latched, qos_stream,
-                                           run_node)
+                                           load_node_description, qos_latched, run_node)
 
 from .beam_replay import make_replay
 from .cycle_engine import make_cycle
 from .cycle_runner import CycleRunner
-from .markers import leaf_arc, structure_lines  # noqa: F401 - leaf_arc re-exported
 from .prb_kinematics import Geometry
+from .sim_outputs import SimOutputs, stamp_of
 from .trajectory import STREAM_FIELDS
 
-CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corner_top_right')
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
 IDLE_TICK_S = 0.2              # ... at rest (r > 0), held, paused or stopped
-REPEAT_S = 1.0                 # sim s between repeats of unchanged joint states at rest
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
 MAX_LAG_S = 0.1                # wall s the sim may fall behind before it drops real time
@@ -84,8 +82,14 @@ PARAMS = (
           low=1.0, high=1.0e5, read_only=True),
     Param('publish_clock', True, 'publish /clock (this node is the clock source)',
           read_only=True),
-    Param('marker_rate_hz', 30.0, 'wall rate of /jumper/markers (0 = off)', low=0.0,
-          high=1000.0),
+    Param('viz_period_s', 0.25e-3, 'sim s between samples on the visualisation grid '
+          '(joint_states, extensions, samples, markers) in SNAPPING, AIRBORNE, LANDED',
+          low=1.0e-6, high=1.0, read_only=True),
+    Param('viz_rest_period_s', 0.1, 'sim s between samples on the visualisation grid at '
+          'rest (only on change; unchanged again after 1 s)', low=1.0e-3, high=10.0,
+          read_only=True),
+    Param('marker_rate_hz', 4000.0, 'sim-time rate cap of /jumper/markers on the '
+          'visualisation grid (0 = off)', low=0.0, high=1.0e6),
     Param('sync_timeout_s', 5.0, 'wall s a sync point waits for the sequencer at most',
           low=0.1, high=600.0),
     Param('heartbeat_rate_hz', 2.0, 'steady-clock rate of /jumper/sim/heartbeat', low=0.5,
@@ -93,8 +97,9 @@ PARAMS = (
 )
 
 SUMMARY = ('Simulator of the bistable jumper (node /jumper/sim): /clock, /jumper/kinematics, '
-           '/jumper/joint_states, /jumper/phase, /jumper/<actuator>/extension, '
-           '/jumper/markers, /jumper/sim/info, /jumper/sim/sync, /jumper/sim/heartbeat; '
+           '/jumper/joint_states, /jumper/samples, /jumper/phase, '
+           '/jumper/<actuator>/extension, /jumper/markers, /jumper/sim/info, '
+           '/jumper/sim/sync, /jumper/sim/heartbeat; '
            'services reset_simulation, pause, unpause, release.')
 
 
@@ -107,19 +112,6 @@ def make_model(desc, model, start, case, rate, qs_rate):
         return make_replay(desc, case, rate, qs_rate)
     return make_cycle(desc, model=model, start=start, case=case, sample_rate_hz=rate,
                       quasistatic_rate_hz=qs_rate)
-
-
-def sample_rows(samples, offset: float) -> np.ndarray:
-    """(n, len(STREAM_FIELDS)) rows of samples, t shifted by offset."""
-    rows = np.array([[getattr(s, f) for f in STREAM_FIELDS] for s in samples], dtype=float)
-    rows[:, 0] += offset
-    return rows
-
-
-def stamp_of(t: float):
-    from builtin_interfaces.msg import Time
-    sec, nsec = divmod(int(round(t * 1e9)), 1_000_000_000)
-    return Time(sec=sec, nanosec=nsec)
 
 
 class SimNode(QuietShutdown, Node):
@@ -149,8 +141,6 @@ class SimNode(QuietShutdown, Node):
         self.t_pub = 0.0                  # sim time published on /clock
         self.anchor = None                # (wall, sim, rate) of the pacing
         self.phase = cycle.phase
-        self.last_sample = None
-        self.marked = None
         self.release_time = None
         self.left_s1 = False
         self.snap_count = 0
@@ -170,17 +160,13 @@ class SimNode(QuietShutdown, Node):
         latched = qos_latched()
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) \
             if p['publish_clock'] else None
-        self.pub_kin = self.create_publisher(Float64MultiArray, '/jumper/kinematics',
-                                             qos_stream())
-        self.pub_joints = self.create_publisher(JointState, '/jumper/joint_states', 10)
+        self.out = SimOutputs(self, self.desc, self.geometry, p['viz_period_s'],
+                              p['viz_rest_period_s'], p['marker_rate_hz'])
         self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',
                                               qos_latched(10))
         self.pub_hb = self.create_publisher(DiagnosticStatus, '/jumper/sim/heartbeat', 10)
-        self.pub_ext = {d: self.create_publisher(JointState, f'/jumper/{d}/extension', 10)
-                        for d in DRIVERS}
-        self.pub_markers = self.create_publisher(MarkerArray, '/jumper/markers', 10)
         for d in DRIVERS:
             self.create_subscription(JointState, f'/jumper/{d}/state',
                                      lambda m, d=d: self._on_driver_state(d, m), latched)
@@ -192,8 +178,6 @@ class SimNode(QuietShutdown, Node):
         self.timer = self.create_timer(TICK_S, self._on_tick, clock=self.steady)
         self.create_timer(1.0 / p['heartbeat_rate_hz'], self._on_heartbeat,
                           clock=self.steady)
-        self.marker_timer = None
-        self._set_marker_rate(p['marker_rate_hz'])
 
     # -------------------------------------------------------------- helpers
     def now(self) -> float:
@@ -241,15 +225,6 @@ class SimNode(QuietShutdown, Node):
         self.pub_sync.publish(DiagnosticStatus(
             level=DiagnosticStatus.OK, name='sync', message=reason, hardware_id='sim',
             values=[KeyValue(key=k, value=v) for k, v in s.values()]))
-
-    def _set_marker_rate(self, rate):
-        if self.marker_timer is not None:
-            self.marker_timer.cancel()
-            self.destroy_timer(self.marker_timer)
-            self.marker_timer = None
-        if rate > 0.0:
-            self.marker_timer = self.create_timer(1.0 / rate, self._on_markers,
-                                                  clock=self.steady)
 
     def _stop(self, reason: str):
         self.stopped = reason
@@ -302,8 +277,6 @@ class SimNode(QuietShutdown, Node):
         self._set_tick(TICK_S if busy and self.gate.held is None else IDLE_TICK_S)
 
     _clock_sent = -math.inf
-    _joints_key = None
-    _joints_t = -math.inf
 
     def _set_tick(self, period: float):
         ns = int(period * 1e9)
@@ -378,44 +351,12 @@ class SimNode(QuietShutdown, Node):
             self.get_logger().info(f'snap onset at t = {self.release_time:.6f} s (xi_f1 '
                                    f'{xi1:.4f}, xi_f2 {xi2:.4f})')
             self._publish_info()
-        rows = sample_rows(samples, self.offset)
-        n, w = rows.shape
-        msg = Float64MultiArray()
-        msg.layout.dim = [MultiArrayDimension(label='sample', size=n, stride=n * w),
-                          MultiArrayDimension(label=','.join(STREAM_FIELDS), size=w, stride=w)]
-        msg.data = rows.ravel().tolist()
-        self.pub_kin.publish(msg)
-        last = samples[-1]
-        self.last_sample = last
-        key = (last.theta, last.z, last.x1, last.x2, last.f1_force, last.f2_force)
-        if key != self._joints_key or rows[-1, 0] - self._joints_t >= REPEAT_S:
-            self._joints_key, self._joints_t = key, rows[-1, 0]   # at rest: no repeats
-            self._publish_joints(last, rows[-1, 0])
-        if last.phase != 'S1':
+        self.out.publish(samples, self.offset, self.runner.fractions)
+        if samples[-1].phase != 'S1':
             self.left_s1 = True
         elif self.left_s1:
             self.release_time = None       # back in S1: ready for the next snap
             self.left_s1 = False
-
-    def _publish_joints(self, s, t):
-        stamp = stamp_of(t)
-        js = JointState()
-        js.header.stamp = stamp
-        js.header.frame_id = 'jumper'
-        js.name = list(CORNERS) + ['base_z']
-        js.position = [float(s.theta)] * 4 + [float(s.z)]
-        js.velocity = [float(s.theta_dot)] * 4 + [float(s.z_dot)]
-        js.effort = [float(s.m_tape)] * 4 + [float(s.ground_force_per_foot)]
-        self.pub_joints.publish(js)
-        pairs = {'f1': (s.x1, s.x1_dot, s.f1_force), 'f2_left': (s.x2, s.x2_dot, s.f2_force),
-                 'f2_right': (s.x2, s.x2_dot, s.f2_force)}
-        for d, (x, v, f) in pairs.items():
-            e = JointState()
-            e.header.stamp = stamp
-            e.header.frame_id = d
-            e.name = [d]
-            e.position, e.velocity, e.effort = [float(x)], [float(v)], [float(f)]
-            self.pub_ext[d].publish(e)
 
     # -------------------------------------------------------------- callbacks
     def _on_param(self, name, value):
@@ -424,7 +365,7 @@ class SimNode(QuietShutdown, Node):
             self.anchor = None
             self._publish_info()
         elif name == 'marker_rate_hz':
-            self._set_marker_rate(float(value))
+            self.out.marker_rate_hz = float(value)
 
     def _on_driver_state(self, driver, msg):
         r = self.runner
@@ -471,7 +412,6 @@ class SimNode(QuietShutdown, Node):
         self.stopped = ''
         self.release_time = None
         self.left_s1 = False
-        self.last_sample = None
         self.anchor = None
         self.phase = self.runner.cycle.phase
         self._publish_phase()
@@ -521,26 +461,6 @@ class SimNode(QuietShutdown, Node):
                      KeyValue(key='holding', value='; '.join(self.gate.missing())),
                      KeyValue(key='stopped', value=self.stopped)]
         self.pub_hb.publish(st)
-
-    def _on_markers(self):
-        s = self.last_sample
-        if s is None or s is self.marked or not math.isfinite(s.theta):
-            return
-        self.marked = s
-        z = float(s.z) if math.isfinite(s.z) else 0.0
-        stamp = stamp_of(self.now())
-        items = []
-        for ns, pts, rgb, width in structure_lines(self.geometry, float(s.theta), z):
-            m = Marker()
-            m.header.frame_id = 'jumper'
-            m.header.stamp = stamp
-            m.ns, m.id, m.type, m.action = ns, len(items), Marker.LINE_STRIP, Marker.ADD
-            m.pose.orientation.w = 1.0
-            m.scale.x = width
-            m.color.r, m.color.g, m.color.b, m.color.a = (*rgb, 1.0)
-            m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in pts]
-            items.append(m)
-        self.pub_markers.publish(MarkerArray(markers=items))
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,250 @@
+"""The simulator's output side: what /jumper/sim publishes from its revealed samples.
+
+* ``/jumper/kinematics`` (std_msgs/Float64MultiArray): every sample, one batch per run of
+  equal phase, rows in ``trajectory.STREAM_FIELDS`` order (what the analysis node and
+  analyze_bag read).
+* On a **sim-time visualisation grid** taken from the samples themselves
+  (:func:`grid_select`): in the dynamic phases (SNAPPING, AIRBORNE, LANDED) a sample every
+  ``dense_period`` of sim time (0.25 ms by default); at rest (S1, S2, RESETTING) a sample
+  when the shape or the forces changed, at most every ``rest_period``, and an unchanged
+  state again after ``REPEAT_S``; the first sample of every phase always. On that grid,
+  each message stamped with the sample's own sim time:
+  - ``/jumper/joint_states`` (sensor_msgs/JointState: the four corner rotations, base_z),
+  - ``/jumper/<actuator>/extension`` (sensor_msgs/JointState: extension, rate, force),
+  - ``/jumper/samples`` (sensor_msgs/JointState, one named entry per quantity:
+    :data:`SAMPLE_QUANTITIES`; position = value, velocity = its time derivative or NaN,
+    effort NaN): plottable as scalars in PlotJuggler and Foxglove,
+  - ``/jumper/markers`` (visualization_msgs/MarkerArray: ``markers.structure_lines``, the
+    ground, the centre of mass), thinned further to ``marker_rate_hz`` (0 = off).
+
+The grid selection and the message builders are plain functions (no rclpy; tested
+without a node); :class:`SimOutputs` only owns the publishers.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from geometry_msgs.msg import Point
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from visualization_msgs.msg import Marker, MarkerArray
+
+from jumper_actuation.sequencer import DRIVERS
+from jumper_description.ros_params import qos_stream
+
+from .markers import COM, GROUND, ground_line, structure_lines
+from .trajectory import STREAM_FIELDS, eq15_contact_force
+
+CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corner_top_right')
+DYNAMIC_PHASES = ('SNAPPING', 'AIRBORNE', 'LANDED')
+REPEAT_S = 1.0                 # sim s between repeats of an unchanged state at rest
+EPS_S = 1e-9                   # grid tolerance (sample times are multiples of 1/rate)
+FRAME = 'jumper'
+NAN = math.nan
+
+#: /jumper/samples entries: (name, value attribute, rate attribute or None). Besides these:
+#: contact_force_eq15_n (Eq. 15 from a_bottom, a_top), xi_f1, xi_f2 (thermal fractions).
+SAMPLE_QUANTITIES = (
+    ('contact', 'contact', None),
+    ('theta_rad', 'theta', 'theta_dot'),
+    ('z_feet_m', 'z', 'z_dot'),
+    ('z_bottom_m', 'z_bottom', 'v_bottom'),
+    ('z_top_m', 'z_top', 'v_top'),
+    ('z_com_m', 'z_com', 'v_com'),
+    ('a_bottom_m_s2', 'a_bottom', None),
+    ('a_top_m_s2', 'a_top', None),
+    ('a_com_m_s2', 'a_com', None),
+    ('ke_vertical_j', 'ke_vertical', None),
+    ('ground_force_per_foot_n', 'ground_force_per_foot', None),
+    ('x1_m', 'x1', 'x1_dot'),
+    ('x2_m', 'x2', 'x2_dot'),
+    ('f1_force_n', 'f1_force', None),
+    ('f2_force_n', 'f2_force', None),
+)
+SAMPLE_NAMES = tuple(q[0] for q in SAMPLE_QUANTITIES) + ('contact_force_eq15_n', 'xi_f1',
+                                                          'xi_f2')
+
+
+# ------------------------------------------------------------------------ the grid
+
+@dataclass(frozen=True)
+class Mark:
+    """The last sample put on a grid: its node time, phase and state key."""
+    t: float
+    phase: str
+    key: tuple
+
+
+def state_key(s) -> tuple:
+    """What 'changed' means at rest: the shape and the actuator forces."""
+    return (s.theta, s.z, s.x1, s.x2, s.f1_force, s.f2_force)
+
+
+def _same(a: tuple, b: tuple) -> bool:
+    return all(x == y or (x != x and y != y) for x, y in zip(a, b))   # NaN equals NaN
+
+
+def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
+                rest_period: float, repeat_s: float = REPEAT_S) -> tuple:
+    """(indices of ``samples`` on the visualisation grid, the new mark); times are
+    ``s.t + offset``. Rules in the module doc; pure."""
+    picked = []
+    for i, s in enumerate(samples):
+        t = s.t + offset
+        key = state_key(s)
+        if mark is None or s.phase != mark.phase:
+            take = True
+        elif s.phase in DYNAMIC_PHASES:
+            take = t - mark.t >= dense_period - EPS_S
+        else:
+            dt = t - mark.t
+            take = dt >= repeat_s - EPS_S or \
+                (dt >= rest_period - EPS_S and not _same(key, mark.key))
+        if take:
+            picked.append(i)
+            mark = Mark(t, s.phase, key)
+    return picked, mark
+
+
+# ------------------------------------------------------------------------ messages
+
+def stamp_of(t: float):
+    from builtin_interfaces.msg import Time
+    sec, nsec = divmod(int(round(t * 1e9)), 1_000_000_000)
+    return Time(sec=sec, nanosec=nsec)
+
+
+def sample_rows(samples, offset: float) -> np.ndarray:
+    """(n, len(STREAM_FIELDS)) rows of samples, t shifted by offset."""
+    rows = np.array([[getattr(s, f) for f in STREAM_FIELDS] for s in samples], dtype=float)
+    rows[:, 0] += offset
+    return rows
+
+
+def kinematics_msg(rows: np.ndarray) -> Float64MultiArray:
+    n, w = rows.shape
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label='sample', size=n, stride=n * w),
+                      MultiArrayDimension(label=','.join(STREAM_FIELDS), size=w, stride=w)]
+    msg.data = rows.ravel().tolist()
+    return msg
+
+
+def _joint_state(stamp, frame: str, names, pos, vel, eff) -> JointState:
+    js = JointState()
+    js.header.stamp = stamp
+    js.header.frame_id = frame
+    js.name = list(names)
+    js.position = [float(v) for v in pos]
+    js.velocity = [float(v) for v in vel]
+    js.effort = [float(v) for v in eff]
+    return js
+
+
+def joint_msgs(s, t: float) -> tuple:
+    """(/jumper/joint_states, {driver: /jumper/<driver>/extension}) of sample s at t."""
+    stamp = stamp_of(t)
+    js = _joint_state(stamp, FRAME, list(CORNERS) + ['base_z'], [s.theta] * 4 + [s.z],
+                      [s.theta_dot] * 4 + [s.z_dot],
+                      [s.m_tape] * 4 + [s.ground_force_per_foot])
+    pairs = {'f1': (s.x1, s.x1_dot, s.f1_force), 'f2_left': (s.x2, s.x2_dot, s.f2_force),
+             'f2_right': (s.x2, s.x2_dot, s.f2_force)}
+    ext = {d: _joint_state(stamp, d, [d], [x], [v], [f]) for d, (x, v, f) in pairs.items()}
+    return js, ext
+
+
+def samples_msg(s, t: float, desc, fractions: tuple) -> JointState:
+    """/jumper/samples of sample s at t: :data:`SAMPLE_NAMES` as named scalars."""
+    pos = [float(getattr(s, a)) for _n, a, _r in SAMPLE_QUANTITIES]
+    vel = [NAN if r is None else float(getattr(s, r)) for _n, _a, r in SAMPLE_QUANTITIES]
+    force = float(eq15_contact_force(desc.eq15_factor, desc.masses.lumped, s.a_bottom,
+                                     s.a_top))
+    pos += [force, float(fractions[0]), float(fractions[1])]
+    vel += [NAN, NAN, NAN]
+    return _joint_state(stamp_of(t), FRAME, SAMPLE_NAMES, pos, vel, [NAN] * len(pos))
+
+
+def _marker(stamp, ns: str, ident: int, kind: int, rgb, width: float) -> Marker:
+    m = Marker()
+    m.header.frame_id = FRAME
+    m.header.stamp = stamp
+    m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
+    m.pose.orientation.w = 1.0
+    m.scale.x = width
+    m.color.r, m.color.g, m.color.b, m.color.a = (*(float(c) for c in rgb), 1.0)
+    return m
+
+
+def marker_array(g, s, t: float, fractions: tuple) -> MarkerArray | None:
+    """The structure at sample s (pseudo-rigid shapes, actuators coloured by fraction),
+    the ground and the centre of mass, in the y-z plane of frame ``jumper``; None where
+    the sample has no pseudo-rigid configuration (theta NaN)."""
+    if not math.isfinite(s.theta):
+        return None
+    z = float(s.z) if math.isfinite(s.z) else 0.0
+    stamp = stamp_of(t)
+    items = []
+    lines = structure_lines(g, float(s.theta), z, *fractions)
+    lines.append(('ground', ground_line(g), GROUND, 0.001))
+    for ns, pts, rgb, width in lines:
+        m = _marker(stamp, ns, len(items), Marker.LINE_STRIP, rgb, width)
+        m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in pts]
+        items.append(m)
+    if math.isfinite(s.z_com):
+        m = _marker(stamp, 'com', len(items), Marker.SPHERE, COM, 0.006)
+        m.scale.y = m.scale.z = m.scale.x
+        m.pose.position.z = float(s.z_com)
+        items.append(m)
+    return MarkerArray(markers=items)
+
+
+# ------------------------------------------------------------------------ publishers
+
+class SimOutputs:
+    """The publishers of the simulator's sample outputs and their two grids."""
+
+    def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,
+                 marker_rate_hz: float):
+        self.desc, self.geometry = desc, geometry
+        self.dense_period, self.rest_period = dense_period, rest_period
+        self.marker_rate_hz = marker_rate_hz
+        self.mark: Mark | None = None           # the joint-state / samples grid
+        self.marker_mark: Mark | None = None    # the (thinner) marker grid
+        self.pub_kin = node.create_publisher(Float64MultiArray, '/jumper/kinematics',
+                                             qos_stream())
+        self.pub_joints = node.create_publisher(JointState, '/jumper/joint_states', 10)
+        self.pub_samples = node.create_publisher(JointState, '/jumper/samples', 100)
+        self.pub_ext = {d: node.create_publisher(JointState, f'/jumper/{d}/extension', 10)
+                        for d in DRIVERS}
+        self.pub_markers = node.create_publisher(MarkerArray, '/jumper/markers', 10)
+
+    def publish(self, samples, offset: float, fractions) -> None:
+        """Publish samples (one phase, node time = s.t + offset); ``fractions(t)`` gives
+        (xi_f1, xi_f2) at node time t (the heaters' exact law)."""
+        self.pub_kin.publish(kinematics_msg(sample_rows(samples, offset)))
+        picked, self.mark = grid_select(samples, offset, self.mark, self.dense_period,
+                                        self.rest_period)
+        if not picked:
+            return
+        on_grid = [samples[i] for i in picked]
+        if self.marker_rate_hz > 0.0:
+            period = max(self.dense_period, 1.0 / self.marker_rate_hz)
+            marked, self.marker_mark = grid_select(on_grid, offset, self.marker_mark,
+                                                   period, self.rest_period)
+        else:
+            marked = []
+        marked = set(marked)
+        for k, s in enumerate(on_grid):
+            t = s.t + offset
+            xi = fractions(t)
+            js, ext = joint_msgs(s, t)
+            self.pub_joints.publish(js)
+            for d, msg in ext.items():
+                self.pub_ext[d].publish(msg)
+            self.pub_samples.publish(samples_msg(s, t, self.desc, xi))
+            if k in marked:
+                arr = marker_array(self.geometry, s, t, xi)
+                if arr is not None:
+                    self.pub_markers.publish(arr)

@@ -1,0 +1,125 @@
+"""sim_outputs: the sim-time visualisation grid and the messages built on it (no rclpy)."""
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import pytest
+
+from jumper_actuation.heater import TimeConstants
+from jumper_description.description import load_description
+from jumper_sim_node import sim_outputs as so
+from jumper_sim_node.cycle_engine import make_cycle
+from jumper_sim_node.cycle_runner import CycleRunner
+from jumper_sim_node.markers import heat_colour
+from jumper_sim_node.prb_kinematics import Geometry
+from jumper_sim_node.trajectory import eq15_contact_force
+
+D = load_description()
+DENSE, REST = 0.25e-3, 0.1
+
+
+def fake(t, phase, theta=0.3, **kw):
+    base = dict(t=t, phase=phase, theta=theta, z=0.0, x1=0.01, x2=0.02, f1_force=1.0,
+                f2_force=2.0)
+    base.update(kw)
+    return SimpleNamespace(**base)
+
+
+def test_dynamic_phase_every_dense_period_and_every_phase_start():
+    rate = 20000.0
+    samples = [fake(k / rate, 'SNAPPING', theta=0.3 + k * 1e-4) for k in range(100)]
+    samples += [fake(k / rate, 'AIRBORNE', theta=0.3 + k * 1e-4) for k in range(100, 203)]
+    picked, mark = so.grid_select(samples, 0.0, None, DENSE, REST)
+    times = [samples[i].t for i in picked]
+    assert picked[0] == 0 and 100 in picked               # the first sample of each phase
+    snap = [t for t, i in zip(times, picked) if i < 100]
+    assert all(b - a == pytest.approx(DENSE, abs=1e-12) for a, b in zip(snap, snap[1:]))
+    assert len(snap) == 20 and len(picked) == 20 + 21
+    assert mark.t == times[-1] and mark.phase == 'AIRBORNE'
+
+
+def test_batches_give_the_grid_of_one_batch():
+    rate = 20000.0
+    samples = [fake(k / rate, 'SNAPPING', theta=k * 1e-3) for k in range(97)]
+    whole, _ = so.grid_select(samples, 0.5, None, DENSE, REST)
+    mark, parts = None, []
+    for a in range(0, 97, 13):                       # chunks that don't divide the grid
+        idx, mark = so.grid_select(samples[a:a + 13], 0.5, mark, DENSE, REST)
+        parts += [a + i for i in idx]
+    assert parts == whole
+
+
+def test_at_rest_unchanged_once_per_second_changing_at_most_every_rest_period():
+    still = [fake(k / 200.0, 'S1') for k in range(601)]              # 3 s at 200 Hz
+    picked, _ = so.grid_select(still, 0.0, None, DENSE, REST)
+    assert [still[i].t for i in picked] == pytest.approx([0.0, 1.0, 2.0, 3.0])
+    moving = [fake(k / 200.0, 'S1', theta=0.3 + 1e-4 * k) for k in range(201)]   # 1 s
+    picked, _ = so.grid_select(moving, 0.0, None, DENSE, REST)
+    assert len(picked) == 11
+    assert all(b - a == pytest.approx(REST) for a, b in
+               zip([moving[i].t for i in picked], [moving[i].t for i in picked[1:]]))
+    nan = [fake(k / 200.0, 'S2', theta=math.nan) for k in range(201)]  # NaN equals NaN
+    assert len(so.grid_select(nan, 0.0, None, DENSE, REST)[0]) == 2
+
+
+@pytest.fixture(scope='module')
+def snap_samples():
+    """A paper-mode PRB snap at 20 kHz: the samples from the release to 5 ms after
+    liftoff, on the node's time axis (offset 0)."""
+    cyc = make_cycle(D, start='paper', case='with', sample_rate_hz=20000.0)
+    r = CycleRunner(cyc, TimeConstants.of(D.actuation.niti))
+    out = []
+    out += r.step()[0]
+    cyc.release()
+    while not any(s.phase == 'AIRBORNE' for s in out) or out[-1].t < \
+            next(s.t for s in out if s.phase == 'AIRBORNE') + 5e-3:
+        out += r.step()[0]
+    return out
+
+
+def test_the_snap_is_on_the_grid_frame_by_frame(snap_samples):
+    s = snap_samples
+    onset = next(x.t for x in s if x.phase == 'SNAPPING')
+    liftoff = next(x.t for x in s if x.phase == 'AIRBORNE')
+    picked, _ = so.grid_select(s, 0.0, None, DENSE, REST)
+    in_snap = [s[i] for i in picked if onset <= s[i].t < liftoff]
+    assert in_snap[0].t == onset
+    assert len(in_snap) == math.floor((liftoff - onset) / DENSE - 1e-9) + 1 >= 20
+    assert all(s[i].phase in so.DYNAMIC_PHASES or s[i].phase == 'S1' for i in picked)
+
+
+def test_messages_of_a_sample(snap_samples):
+    s = next(x for x in snap_samples if x.phase == 'SNAPPING')
+    t = s.t + 12.5
+    js, ext = so.joint_msgs(s, t)
+    assert (js.header.stamp.sec, js.header.stamp.nanosec) == (12, round((s.t + 0.5) * 1e9))
+    assert list(js.position[:4]) == [s.theta] * 4 and js.position[4] == s.z
+    assert list(ext['f1'].position) == [s.x1] and list(ext['f2_left'].effort) == [s.f2_force]
+    msg = so.samples_msg(s, t, D, (0.25, 0.75))
+    named = dict(zip(msg.name, msg.position))
+    rates = dict(zip(msg.name, msg.velocity))
+    assert len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.effort)
+    assert named['z_top_m'] == s.z_top and rates['z_top_m'] == s.v_top
+    assert named['ke_vertical_j'] == s.ke_vertical and named['xi_f2'] == 0.75
+    assert named['contact_force_eq15_n'] == pytest.approx(float(eq15_contact_force(
+        D.eq15_factor, D.masses.lumped, s.a_bottom, s.a_top)), rel=1e-15)
+    assert named['contact_force_eq15_n'] != 0.0
+
+
+def test_markers_of_a_sample(snap_samples):
+    g = Geometry.from_description(D)
+    s = next(x for x in snap_samples if x.phase == 'AIRBORNE')
+    arr = so.marker_array(g, s, s.t, (1.0, 0.0))
+    by_ns = {}
+    for m in arr.markers:
+        by_ns.setdefault(m.ns, []).append(m)
+        assert m.header.stamp == so.stamp_of(s.t) and m.header.frame_id == 'jumper'
+    assert sorted(by_ns) == ['actuators', 'com', 'feet', 'ground', 'leaf', 'tape']
+    assert by_ns['com'][0].pose.position.z == s.z_com
+    assert {p.z for p in by_ns['ground'][0].points} == {0.0}
+    feet = [p.z for m in by_ns['feet'] for p in m.points]
+    assert min(feet) == pytest.approx(s.z) and s.z > 0.0          # off the ground
+    colours = {(round(m.color.r, 6), round(m.color.g, 6)) for m in by_ns['actuators']}
+    assert colours == {tuple(round(c, 6) for c in heat_colour(x)[:2]) for x in (1.0, 0.0)}
+    assert so.marker_array(g, fake(0.0, 'S1', theta=math.nan), 0.0, (0.0, 0.0)) is None
