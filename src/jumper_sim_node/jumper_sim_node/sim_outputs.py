@@ -166,38 +166,54 @@ def samples_msg(s, t: float, desc, fractions: tuple) -> JointState:
     return _joint_state(stamp_of(t), FRAME, SAMPLE_NAMES, pos, vel, [NAN] * len(pos))
 
 
-def _marker(stamp, ns: str, ident: int, kind: int, rgb, width: float) -> Marker:
+def _marker(ns: str, ident: int, kind: int, width: float) -> Marker:
     m = Marker()
     m.header.frame_id = FRAME
-    m.header.stamp = stamp
     m.ns, m.id, m.type, m.action = ns, ident, kind, Marker.ADD
     m.pose.orientation.w = 1.0
-    m.scale.x = width
-    m.color.r, m.color.g, m.color.b, m.color.a = (*(float(c) for c in rgb), 1.0)
+    m.scale.x = m.scale.y = m.scale.z = width
+    m.color.a = 1.0
     return m
 
 
-def marker_array(g, s, t: float, fractions: tuple) -> MarkerArray | None:
-    """The structure at sample s (pseudo-rigid shapes, actuators coloured by fraction),
-    the ground and the centre of mass, in the y-z plane of frame ``jumper``; None where
-    the sample has no pseudo-rigid configuration (theta NaN)."""
-    if not math.isfinite(s.theta):
-        return None
-    z = float(s.z) if math.isfinite(s.z) else 0.0
-    stamp = stamp_of(t)
-    items = []
-    lines = structure_lines(g, float(s.theta), z, *fractions)
-    lines.append(('ground', ground_line(g), GROUND, 0.001))
-    for ns, pts, rgb, width in lines:
-        m = _marker(stamp, ns, len(items), Marker.LINE_STRIP, rgb, width)
-        m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in pts]
-        items.append(m)
-    if math.isfinite(s.z_com):
-        m = _marker(stamp, 'com', len(items), Marker.SPHERE, COM, 0.006)
-        m.scale.y = m.scale.z = m.scale.x
-        m.pose.position.z = float(s.z_com)
-        items.append(m)
-    return MarkerArray(markers=items)
+class MarkerFrames:
+    """The structure at a sample (pseudo-rigid shapes, actuators coloured by fraction),
+    the ground and the centre of mass, in the y-z plane of frame ``jumper``. One
+    MarkerArray is built once and refilled per frame (publishing serializes it at once;
+    building ~12 Markers per frame cost ~0.6 ms, refilling ~0.1 ms)."""
+
+    def __init__(self, g):
+        self.g = g
+        self.array = None
+
+    def _build(self, lines) -> MarkerArray:
+        items = [_marker(ns, k, Marker.LINE_STRIP, width)
+                 for k, (ns, _pts, _rgb, width) in enumerate(lines)]
+        items.append(_marker('com', len(items), Marker.SPHERE, 0.006))
+        return MarkerArray(markers=items)
+
+    def __call__(self, s, t: float, fractions: tuple) -> MarkerArray | None:
+        """The frame of sample s at node time t; None where the sample has no
+        pseudo-rigid configuration (theta NaN)."""
+        if not math.isfinite(s.theta):
+            return None
+        z = float(s.z) if math.isfinite(s.z) else 0.0
+        lines = structure_lines(self.g, float(s.theta), z, *fractions)
+        lines.append(('ground', ground_line(self.g), GROUND, 0.001))
+        if self.array is None:
+            self.array = self._build(lines)
+        stamp = stamp_of(t)
+        items = self.array.markers
+        for m, (_ns, pts, rgb, _w) in zip(items, lines):
+            m.header.stamp = stamp
+            m.color.r, m.color.g, m.color.b = (float(c) for c in rgb)
+            m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in pts]
+        com = items[-1]
+        com.header.stamp = stamp
+        com.color.r, com.color.g, com.color.b = COM
+        com.pose.position.z = float(s.z_com) if math.isfinite(s.z_com) else 0.0
+        com.action = Marker.ADD if math.isfinite(s.z_com) else Marker.DELETE
+        return self.array
 
 
 # ------------------------------------------------------------------------ publishers
@@ -219,6 +235,7 @@ class SimOutputs:
         self.pub_ext = {d: node.create_publisher(JointState, f'/jumper/{d}/extension', 10)
                         for d in DRIVERS}
         self.pub_markers = node.create_publisher(MarkerArray, '/jumper/markers', 10)
+        self.frames = MarkerFrames(geometry)
 
     def publish(self, samples, offset: float, fractions) -> None:
         """Publish samples (one phase, node time = s.t + offset); ``fractions(t)`` gives
@@ -245,6 +262,6 @@ class SimOutputs:
                 self.pub_ext[d].publish(msg)
             self.pub_samples.publish(samples_msg(s, t, self.desc, xi))
             if k in marked:
-                arr = marker_array(self.geometry, s, t, xi)
+                arr = self.frames(s, t, xi)
                 if arr is not None:
                     self.pub_markers.publish(arr)

@@ -110,7 +110,9 @@ def test_messages_of_a_sample(snap_samples):
 def test_markers_of_a_sample(snap_samples):
     g = Geometry.from_description(D)
     s = next(x for x in snap_samples if x.phase == 'AIRBORNE')
-    arr = so.marker_array(g, s, s.t, (1.0, 0.0))
+    frames = so.MarkerFrames(g)
+    frames(snap_samples[0], 0.0, (0.0, 1.0))          # refilled, not rebuilt: same result
+    arr = frames(s, s.t, (1.0, 0.0))
     by_ns = {}
     for m in arr.markers:
         by_ns.setdefault(m.ns, []).append(m)
@@ -122,4 +124,5 @@ def test_markers_of_a_sample(snap_samples):
     assert min(feet) == pytest.approx(s.z) and s.z > 0.0          # off the ground
     colours = {(round(m.color.r, 6), round(m.color.g, 6)) for m in by_ns['actuators']}
     assert colours == {tuple(round(c, 6) for c in heat_colour(x)[:2]) for x in (1.0, 0.0)}
-    assert so.marker_array(g, fake(0.0, 'S1', theta=math.nan), 0.0, (0.0, 0.0)) is None
+    assert frames(fake(0.0, 'S1', theta=math.nan), 0.0, (0.0, 0.0)) is None
+    assert arr.markers == so.MarkerFrames(g)(s, s.t, (1.0, 0.0)).markers
