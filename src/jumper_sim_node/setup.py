@@ -25,6 +25,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         *share_tree('config'),
+        *share_tree('layouts'),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

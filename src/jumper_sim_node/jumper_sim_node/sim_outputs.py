@@ -228,13 +228,13 @@ class SimOutputs:
         self.marker_rate_hz = marker_rate_hz
         self.mark: Mark | None = None           # the joint-state / samples grid
         self.marker_mark: Mark | None = None    # the (thinner) marker grid
-        self.pub_kin = node.create_publisher(Float64MultiArray, '/jumper/kinematics',
-                                             qos_stream())
-        self.pub_joints = node.create_publisher(JointState, '/jumper/joint_states', 10)
-        self.pub_samples = node.create_publisher(JointState, '/jumper/samples', 100)
-        self.pub_ext = {d: node.create_publisher(JointState, f'/jumper/{d}/extension', 10)
+        qos = qos_stream()       # reliable, deep: at r = 0 bursts of a snap reach a recorder
+        self.pub_kin = node.create_publisher(Float64MultiArray, '/jumper/kinematics', qos)
+        self.pub_joints = node.create_publisher(JointState, '/jumper/joint_states', qos)
+        self.pub_samples = node.create_publisher(JointState, '/jumper/samples', qos)
+        self.pub_ext = {d: node.create_publisher(JointState, f'/jumper/{d}/extension', qos)
                         for d in DRIVERS}
-        self.pub_markers = node.create_publisher(MarkerArray, '/jumper/markers', 10)
+        self.pub_markers = node.create_publisher(MarkerArray, '/jumper/markers', qos)
         self.frames = MarkerFrames(geometry)
 
     def publish(self, samples, offset: float, fractions) -> None:

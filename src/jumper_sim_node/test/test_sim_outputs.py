@@ -126,3 +126,30 @@ def test_markers_of_a_sample(snap_samples):
     assert colours == {tuple(round(c, 6) for c in heat_colour(x)[:2]) for x in (1.0, 0.0)}
     assert frames(fake(0.0, 'S1', theta=math.nan), 0.0, (0.0, 0.0)) is None
     assert arr.markers == so.MarkerFrames(g)(s, s.t, (1.0, 0.0)).markers
+
+
+def test_foxglove_layout_plots_the_named_quantities():
+    """The shipped layout (share/jumper_sim_node/layouts): every plot path indexes
+    /jumper/samples at the entry its label names; the 3D panel shows the markers; every
+    panel of the tree is configured."""
+    import json
+    import re
+    from pathlib import Path
+    path = Path(so.__file__).resolve().parents[1] / 'layouts' / 'jumper.foxglove.json'
+    layout = json.loads(path.read_text())
+    conf = layout['configById']
+    plotted = set()
+    for pid, cfg in conf.items():
+        for p in cfg.get('paths', ()):
+            m = re.fullmatch(r'/jumper/samples\.position\[(\d+)\]', p['value'])
+            assert m and so.SAMPLE_NAMES[int(m.group(1))] == p['label'], (pid, p)
+            assert p['timestampMethod'] == 'headerStamp'      # sim time, not receive time
+            plotted.add(p['label'])
+    assert {'contact_force_eq15_n', 'z_top_m', 'z_bottom_m', 'xi_f1', 'xi_f2',
+            'ke_vertical_j'} <= plotted
+    assert conf['3D!jumper']['topics']['/jumper/markers']['visible']
+
+    def panels(node):
+        return [node] if isinstance(node, str) else panels(node['first']) + \
+            panels(node['second'])
+    assert sorted(panels(layout['layout'])) == sorted(conf)
