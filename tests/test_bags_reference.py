@@ -27,7 +27,10 @@ HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 REFERENCE = REPO / 'bags' / 'reference'
 RECORDED = ('/clock', '/jumper/kinematics', '/jumper/sim/info', '/jumper/jump',
-            '/jumper/joint_states', '/jumper/phase', '/jumper/f1/state', '/jumper/f1/fraction')
+            '/jumper/joint_states', '/jumper/phase', '/jumper/f1/state', '/jumper/f1/fraction',
+            '/jumper/markers', '/jumper/samples')
+#: the simulator's visualisation as a user runs it (the graph tests thin markers to 10 Hz)
+SIM_VIZ = {'viz_period_s': 0.25e-3, 'marker_rate_hz': 4000.0}
 KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
         'peak_contact_force_n')
 
@@ -56,6 +59,34 @@ def test_reference_bag_small_and_readable_by_both_readers():
     for topic in ('/clock', '/jumper/kinematics', '/jumper/sim/info', '/jumper/jump',
                   '/jumper/joint_states'):
         assert counts.get(topic, 0) > 0, topic
+
+
+def test_reference_bag_shows_the_snap_frame_by_frame():
+    """Markers, joint states and /jumper/samples are stamped on the sim-time grid of the
+    samples: between the snap onset and the located liftoff at least 20 frames, 0.25 ms
+    apart; each stamp is a sample time of /jumper/kinematics; joint states and samples
+    share their stamps, and the markers' are among them."""
+    import numpy as np
+    from jumper_analysis import analyze_bag, bag_io
+    bag = _need_bag()
+    out = analyze_bag.analyze(bag)
+    traj = out['_traj']
+    onset, liftoff = traj.release_time, out['result']['liftoff_time_s']
+
+    def stamps(topic, header=lambda m: m.header):
+        return np.array([header(m).stamp.sec + 1e-9 * header(m).stamp.nanosec
+                         for _t, m in bag_io.series(bag, topic)])
+    markers = stamps('/jumper/markers', lambda m: m.markers[0].header)
+    joints, samples = stamps('/jumper/joint_states'), stamps('/jumper/samples')
+    snap = markers[(markers >= onset - 1e-9) & (markers <= liftoff)]
+    assert len(snap) >= 20, (onset, liftoff, len(snap))
+    np.testing.assert_allclose(np.diff(snap), SIM_VIZ['viz_period_s'], atol=1e-9)
+    rows = np.asarray(traj.t)
+    on_rows = np.abs(rows[np.searchsorted(rows, snap - 1e-9)] - snap)
+    assert on_rows.max() < 1e-9                    # the frames are samples, not wall ticks
+    n = min(len(joints), len(samples))             # (the recorder's drain cuts the tail)
+    np.testing.assert_array_equal(joints[:n], samples[:n])
+    assert np.isin(np.round(snap, 9), np.round(joints, 9)).all()
 
 
 def test_reference_bag_equals_live_jump_and_report_row(installed):
@@ -87,8 +118,11 @@ def record_reference(out: Path, case: str = 'with') -> Path:
     tmp = Path(tempfile.mkdtemp(prefix='jumper-ref-'))
     with G.Graph(tmp / 'logs') as g, G.Probe('reference') as probe:
         seen = G.watch(probe)
-        G.start_jumper(g, '', start='paper', case=case)
-        rec = g.start('recorder', {'output_dir': str(tmp / 'bags'), 'label': 'paper_prb'},
+        G.start_jumper(g, '', start='paper', case=case, keys=[k for k in G.NODES if k != 'sim'])
+        g.start('sim', dict(description_file='', model='prb', start='paper', case=case,
+                            realtime_factor=0.0, **SIM_VIZ))
+        rec = g.start('recorder', {'output_dir': str(tmp / 'bags'), 'label': 'paper_prb',
+                                   'compression': 'zstd'},
                       package='jumper_analysis', exe='recorder')
         G.wait_state(probe, seen, 'READY_S1', 60.0, g)
         def recorded(topic):

@@ -25,8 +25,10 @@ def reference():
 
 def test_configuration_equals_the_recorded_joint_states(reference):
     """theta and the foot height recovered from the kinematics rows equal what the
-    simulator put in /jumper/joint_states at the same sim times (28 stamps, S1 hold,
-    snap and flight with the leaf bent both ways); Newton on the exact chord: ~1e-14."""
+    simulator put in /jumper/joint_states at the same sim times (every 0.25 ms of the
+    snap and the flight, with the leaf bent both ways, and the S1 rest); Newton on the
+    exact chord: ~1e-14, except within 0.01 rad of the straight leaf, where the chord is
+    flat in theta (there a drawing's accuracy: 1e-4 rad)."""
     _out, traj, bag, desc = reference
     g = prb_kinematics.Geometry.from_description(desc)
     theta, z = animation.configuration(traj, g)
@@ -36,11 +38,16 @@ def test_configuration_equals_the_recorded_joint_states(reference):
         i = int(np.argmin(np.abs(t - stamp * 1e-9)))
         if abs(t[i] - stamp * 1e-9) < 1e-9:
             pairs.append((theta[i], msg.position[0], z[i], msg.position[4]))
-    assert len(pairs) >= 20
+    assert len(pairs) >= 200
     p = np.array(pairs)
-    assert any(p[:, 1] > 0.5 * math.pi - g.alpha)       # the leaf bent back was covered
-    np.testing.assert_allclose(p[:, 0], p[:, 1], atol=1e-9)
-    np.testing.assert_allclose(p[:, 2], p[:, 3], atol=1e-9)
+    base = 0.5 * math.pi - g.alpha
+    assert any(p[:, 1] > base)                          # the leaf bent back was covered
+    far = np.abs(p[:, 1] - base) > 0.01
+    assert far.sum() > 0.8 * len(p)
+    np.testing.assert_allclose(p[far, 0], p[far, 1], atol=1e-9)
+    np.testing.assert_allclose(p[far, 2], p[far, 3], atol=1e-9)
+    np.testing.assert_allclose(p[:, 0], p[:, 1], atol=1e-4)
+    np.testing.assert_allclose(p[:, 2], p[:, 3], atol=1e-5)
 
 
 def test_configuration_closed_form_through_the_straight_leaf():
