@@ -15,7 +15,7 @@ import numpy as np
 from jumper_description.description import Description, NitiSpring, TapeLaw
 
 from . import prb_dynamics as dyn
-from .prb_kinematics import Geometry, kinematics
+from .prb_kinematics import Geometry, kinematics, mass_matrix
 from .trajectory import com_ballistic_height, eq17_height
 from .prb_snap import SnapError, theta_rk4_step
 
@@ -75,9 +75,11 @@ def _take(p: dyn.PrbParameters, idx) -> dyn.PrbParameters:
 
 def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
                case: str = 'with', f2_count=1, gravity: float = 0.0, start_angle=None,
-               dt: float = DEFAULT_BATCH_DT, t_end: float = 0.03) -> BatchSnapResult:
+               dt: float = DEFAULT_BATCH_DT, t_end: float = 0.03, friction: float = 0.0,
+               damping: float = 0.0) -> BatchSnapResult:
     """Paper-mode snaps of N designs at once: vectorised fixed-step RK4 on
-    prb_dynamics.contact_acceleration (F1 off, xi = 0, no damping).
+    prb_dynamics.contact_acceleration (F1 off, xi = 0; ``friction`` mu at the feet and a
+    viscous ``damping`` N m s/rad per half, both 0 by default; the Geometry's point masses).
 
     ``geometry``: a Geometry whose fields are scalars or arrays broadcasting to (N,) (see
     :func:`stack_geometries`, or ``Geometry.from_description(d)`` with fields replaced by
@@ -106,7 +108,8 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
                           f2_count=np.broadcast_to(np.asarray(f2_count, float),
                                                    (n_des,)).copy(),
                           f1_share=0.5, gravity=float(gravity),
-                          unilateral=(case == 'without'), damping=0.0)
+                          unilateral=(case == 'without'), damping=float(damping),
+                          friction=float(friction))
     th0 = np.broadcast_to(np.asarray(start_angle, float), (n_des,)).copy()
 
     def acc(th, w, pp=p):
@@ -135,7 +138,8 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
             a1, lam1 = acc(th1, w1, q)
             crossed = run & (lam1 <= 0.0)
             bad = run & ~crossed & ~((th1 >= th0s - 1e-12) & (th1 < 0.5 * math.pi)
-                                     & np.isfinite(th1) & np.isfinite(w1))
+                                     & np.isfinite(th1) & np.isfinite(w1)
+                                     & ((w1 >= 0.0) | (friction == 0.0)))   # stuck feet
             if np.any(crossed):          # keep the step-start state: located below
                 gi = idx[crossed]
                 status[gi], t0[gi] = 0, steps * dt
@@ -166,12 +170,13 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
             out_th[ok], out_w[ok] = rk4(th[ok], w[ok], a[ok], s, _take(p, ok))
         k = kinematics(geo, out_th)
         vb, vt = k.xb_d * out_w, k.xt_d * out_w
-        ke = geo.m * (vb * vb + vt * vt)
+        ke = 2.0 * dyn.vertical_kinetic_energy(p, out_th, out_w)       # Eq. 16
+        _, _, dm, _, mh, _ = mass_matrix(geo, k)
         success = status == 0
         nan = np.where(success, 1.0, np.nan)
     return BatchSnapResult(
         t_liftoff=out_t, theta=out_th, theta_dot=out_w, v_bottom=vb * nan, v_top=vt * nan,
-        ke_vertical=ke * nan, v_com=0.5 * (vb + vt) * nan, total_mass=4.0 * geo.m,
+        ke_vertical=ke * nan, v_com=dm * out_w / mh * nan, total_mass=2.0 * geo.half_mass,
         success=success, status=status, steps=steps, dt=float(dt))
 
 
@@ -211,7 +216,8 @@ def _locate_batch(acc, rk4, q, ths, ws, as_, dt, max_iter=50):
 def batch_snap_description(desc: Description, *, case: str = 'with', gravity: float = 0.0,
                            f2_springs_per_half=None, dt: float = DEFAULT_BATCH_DT,
                            t_end: float = 0.03, **geometry_arrays) -> BatchSnapResult:
-    """batch_snap over ``desc`` with Geometry fields (SI) replaced by arrays, e.g.
+    """batch_snap over ``desc`` (its losses included) with Geometry fields (SI) replaced by
+    arrays, e.g.
     ``batch_snap_description(d, case='with', alpha=np.radians(np.linspace(50, 60, 101)))``."""
     names = {f.name for f in fields(Geometry)}
     unknown = set(geometry_arrays) - names
@@ -223,7 +229,9 @@ def batch_snap_description(desc: Description, *, case: str = 'with', gravity: fl
     f2 = (desc.actuation.f2_springs_per_half if f2_springs_per_half is None
           else f2_springs_per_half)
     return batch_snap(g, desc.tape_law, desc.actuation.niti, case=case, f2_count=f2,
-                      gravity=gravity, start_angle=desc.snap.start_angle, dt=dt, t_end=t_end)
+                      gravity=gravity, start_angle=desc.snap.start_angle, dt=dt, t_end=t_end,
+                      friction=desc.losses.foot_friction,
+                      damping=2.0 * desc.losses.fold_damping)
 
 
 __all__ = ['BATCH_STATUS', 'DEFAULT_BATCH_DT', 'BatchSnapResult', 'batch_snap',

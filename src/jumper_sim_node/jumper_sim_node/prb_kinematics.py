@@ -41,13 +41,53 @@ class Geometry:
     l2: float       # foot length
     l0: float       # NiTi unstretched length
     ei: float       # leaf bending stiffness
-    m: float        # lumped corner mass (total / 4)
+    m: float        # lumped mass at each corner (total / 4 unless spring mass moved out)
+    # point masses beyond the two corner lumps, PER HALF MODEL (kg; losses, all 0 default)
+    m_top: float = 0.0          # added at the top corner
+    m_bottom: float = 0.0       # added at the bottom corner
+    m_top_mid: float = 0.0      # at the top tape's mid-span (on the axis: half of it here)
+    m_bottom_mid: float = 0.0   # at the bottom tape's mid-span
+    m_f2_top: float = 0.0       # at the top F2 attachment point (L1 beyond the corner)
+    m_f2_bottom: float = 0.0    # at the bottom F2 attachment point
 
     @classmethod
     def from_description(cls, d: Description) -> 'Geometry':
+        """The description's geometry and mass distribution: the corner lumps of the 1-DOF
+        model, the parasitic masses and the share of each NiTi spring's mass moved to its
+        ends (desc.losses; F1 ends at the tape mid-spans, F2 ends at the attachment points)."""
+        lo, act = d.losses, d.actuation
+        f1, n2 = act.f1_share_per_half, act.f2_springs_per_half
+        end = lo.spring_end_fraction * lo.spring_mass          # mass at each spring end
+        moved = 2.0 * end * (f1 + n2)                          # per half model
         return cls(a=d.leaf.length, b=d.tape.length, alpha=d.corner.alpha, l1=d.corner.l1,
                    l2=d.corner.l2, l0=d.actuation.niti.unstretched_length,
-                   ei=d.leaf.bending_stiffness, m=d.masses.lumped)
+                   ei=d.leaf.bending_stiffness, m=d.masses.lumped - 0.5 * moved,
+                   m_top=lo.parasitic_top_corners, m_bottom=lo.parasitic_bottom_corners,
+                   m_top_mid=0.5 * lo.parasitic_top_midspan + f1 * end,
+                   m_bottom_mid=0.5 * lo.parasitic_bottom_midspan + f1 * end,
+                   m_f2_top=n2 * end, m_f2_bottom=n2 * end)
+
+    @property
+    def extra_masses(self):
+        """The point masses beyond the corner lumps as the ``extra`` argument of
+        :func:`mass_terms` (None when there are none: the lumped model of the paper)."""
+        ms = (self.m_top, self.m_bottom, self.m_top_mid, self.m_bottom_mid, self.m_f2_top,
+              self.m_f2_bottom)
+        if not any(np.any(np.asarray(v) != 0.0) for v in ms):
+            return None
+        return ms + (self.l1 / (0.5 * self.b),)
+
+    @property
+    def half_mass(self):
+        """Mass of the half model, kg."""
+        return (2.0 * self.m + self.m_top + self.m_bottom + self.m_top_mid + self.m_bottom_mid
+                + self.m_f2_top + self.m_f2_bottom)
+
+    @property
+    def foot_lever(self):
+        """(b/2 + L2) / (b/2): the foot tip's horizontal distance from the axis is
+        (b/2 + L2) cos(theta), so its rate is foot_lever * y' per unit theta_dot."""
+        return 1.0 + 2.0 * self.l2 / self.b
 
     @property
     def straight_leaf_angle(self) -> float:
@@ -109,11 +149,56 @@ def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
             c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, ei * phi / a)
 
 
-def mass_terms(m, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:
-    """(A, B) of Eq. 14 for the half model (two corner masses m):
-    A = m (xb'^2 + xt'^2 + 2 y'^2), B = m (xb' xb'' + xt' xt'' + 2 y' y'')."""
-    return (m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d),
-            m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd))
+def mass_terms(m, extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:
+    """(A, B, D, E, M, A_h) of the half model's mass distribution: point masses m_i at heights
+    z + u_i(theta) and horizontal distances w_i(theta) from the axis,
+
+        A = sum m_i (u_i'^2 + w_i'^2),  B = sum m_i (u_i' u_i'' + w_i' w_i''),
+        D = sum m_i u_i',  E = sum m_i u_i'',  M = sum m_i,  A_h = sum m_i w_i'^2
+
+    (kinetic energy 1/2 A thd^2 + D thd zd + 1/2 M zd^2; A - A_h is the vertical share).
+    The two corner lumps m (u = x_b, x_t; w = (b/2) cos theta, so w' = y') give Eq. 14's
+    A = m (xb'^2 + xt'^2 + 2 y'^2), B = m (xb' xb'' + xt' xt'' + 2 y' y''). ``extra``: None
+    or (m_top, m_bottom, m_top_mid, m_bottom_mid, m_f2_top, m_f2_bottom, r = L1/(b/2)) (see
+    Geometry): added corner masses; the tape mid-spans on the axis, u = x_t - (b/2) sin
+    theta and x_b + (b/2) sin theta, w = 0; the F2 attachment points L1 beyond the corners on
+    the tape lines, u = x_t + L1 sin theta and x_b - L1 sin theta, w = (b/2 + L1) cos theta
+    ((b/2) sin theta = y', (b/2) cos theta = y'')."""
+    A = m * (xb_d * xb_d + xt_d * xt_d + 2.0 * y_d * y_d)
+    B = m * (xb_d * xb_dd + xt_d * xt_dd + 2.0 * y_d * y_dd)
+    D, E, M = m * (xb_d + xt_d), m * (xb_dd + xt_dd), 2.0 * m
+    yy = y_d * y_d
+    A_h = 2.0 * m * yy
+    if extra is None:
+        return A, B, D, E, M, A_h
+    mt, mb, mtm, mbm, m2t, m2b, r = extra
+    yyd = y_d * y_dd
+    w2 = (1.0 + r) * (1.0 + r)
+    hz = (mt + mb) * yy + (m2t + m2b) * w2 * yy          # horizontal motion of the extras
+    # (u', u'', mass) of each extra point
+    pts = ((xt_d, xt_dd, mt), (xb_d, xb_dd, mb), (xt_d - y_dd, xt_dd + y_d, mtm),
+           (xb_d + y_dd, xb_dd - y_d, mbm), (xt_d + r * y_dd, xt_dd - r * y_d, m2t),
+           (xb_d - r * y_dd, xb_dd + r * y_d, m2b))
+    for u_d, u_dd, mi in pts:
+        A = A + mi * u_d * u_d
+        B = B + mi * u_d * u_dd
+        D = D + mi * u_d
+        E = E + mi * u_dd
+        M = M + mi
+    A = A + hz
+    B = B + ((mt + mb) + (m2t + m2b) * w2) * yyd
+    return A, B, D, E, M, A_h + hz
+
+
+def mass_height(m, extra, xb, xt, y_d):
+    """sum m_i u_i (kg m) of the half model's point masses (:func:`mass_terms`): their
+    gravity energy is g (M z + this), their centre of mass z + this / M."""
+    h = m * (xb + xt)
+    if extra is None:
+        return h
+    mt, mb, mtm, mbm, m2t, m2b, r = extra
+    return (h + mt * xt + mb * xb + mtm * (xt - y_d) + mbm * (xb + y_d)
+            + m2t * (xt + r * y_d) + m2b * (xb - r * y_d))
 
 
 @dataclass(frozen=True)
@@ -150,7 +235,12 @@ def kinematics(g: Geometry, theta) -> Kinematics:
 
 def generalized_mass(g: Geometry, k: Kinematics):
     """A(theta) and B(theta) of Eq. 14 (:func:`mass_terms`)."""
-    return mass_terms(g.m, k.xb_d, k.xb_dd, k.xt_d, k.xt_dd, k.y_d, k.y_dd)
+    return mass_matrix(g, k)[:2]
+
+
+def mass_matrix(g: Geometry, k: Kinematics):
+    """(A, B, D, E, M, A_h) of :func:`mass_terms` at k."""
+    return mass_terms(g.m, g.extra_masses, k.xb_d, k.xb_dd, k.xt_d, k.xt_dd, k.y_d, k.y_dd)
 
 
 def leaf_energy(g: Geometry, theta):

@@ -1,19 +1,27 @@
 """The pseudo-rigid-body half model as a StructureModel (structure_model) for the cycle engine.
 
-State: a list ``[theta, theta_dot, z, z_dot, W_damp]`` of plain floats: corner rotation
-(rad) and rate, foot height (m) and rate (both 0 in contact), and the work W_damp that the
-viscous moment has dissipated so far in the half model (J, integrated with the motion).
+State: a list ``[theta, theta_dot, z, z_dot, W_damp, W_fric]`` of plain floats: corner
+rotation (rad) and rate, foot height (m) and rate (both 0 in contact), and the work that the
+viscous moments (W_damp) and the feet's friction (W_fric) have dissipated so far in the half
+model (J, integrated with the motion).
 
 Equations: prb_dynamics.ScalarPrb (contact = Eq. 14 with lam, flight by the 2x2 mass
-matrix), integrated by integrators.Dop853Step; contact integrates (theta, theta_dot, W_damp)
-only (z = z_dot = 0 exactly), flight all five components.
+matrix), integrated by integrators.Dop853Step; contact integrates (theta, theta_dot, W_damp,
+W_fric) only (z = z_dot = 0 exactly), flight the first five (no friction in flight).
 
 Damping: a viscous moment -c theta_dot with c = 2 zeta sqrt(K A), zeta =
 desc.full_cycle.structural_damping_ratio, K = -dQ/dtheta and A the generalised mass at the
-cold S2 equilibrium (its linearised mode); it acts while F1 is taut.
+cold S2 equilibrium (its linearised mode); it acts while F1 is taut. The fold damping of
+desc.losses acts all the time, on top of it.
 
-Impact law (touchdown): an impulse Lambda at the feet (vertical). With the mass matrix
-M = [[A, D], [D, 2m]] of (theta, z), D = m (x_b' + x_t'), the impulse acts on z only:
+Friction (desc.losses.foot_friction): Coulomb at the feet in contact with a regularised
+sign, sigma = clip(theta_dot / SLIP_RATE, -1, 1) (the engine has no stick mode: a stuck
+foot creeps below SLIP_RATE; the quasistatic projections are frictionless). The paper-mode
+snap (prb_snap) uses the exact law.
+
+Impact law (touchdown): an impulse Lambda at the feet (vertical, no friction impulse). With
+the mass matrix [[A, D], [D, M]] of (theta, z) (prb_kinematics.mass_terms; the paper's
+corner lumps: D = m (x_b' + x_t'), M = 2m), the impulse acts on z only:
 z_dot+ = -e z_dot-, theta_dot+ = theta_dot- - (D / A)(z_dot+ - z_dot-); below V_STICK the
 impact is plastic whatever e. The kinetic energy lost T- - T+ >= 0 is returned.
 
@@ -33,8 +41,10 @@ from .prb_dynamics import PrbParameters, ScalarPrb, kinetic_terms
 from .structure_model import Mode
 
 ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
+ATOL_FRICTION = 1e-13                      # W_fric (integrated in contact only)
 RTOL_REF = 1e-10
 V_STICK = 1e-4                             # m/s, touchdown slower than this is plastic
+SLIP_RATE = 1e-3                           # rad/s, friction's regularised sign (cycle only)
 
 
 class PrbModel:
@@ -43,7 +53,7 @@ class PrbModel:
     name = 'prb'
 
     def __init__(self, desc: Description, case: str = 'with'):
-        p0 = PrbParameters.from_description(desc, case=case)
+        p0 = replace(PrbParameters.from_description(desc, case=case), slip_rate=SLIP_RATE)
         self.case = case
         self.params = p0
         self.kinks = tape_kinks(p0.tape_law)
@@ -56,13 +66,13 @@ class PrbModel:
         self.damping = (0.0 if theta_s2 is None else
                         damping_coefficient(p0, theta_s2,
                                             desc.full_cycle.structural_damping_ratio))
-        self._damped = ScalarPrb(replace(p0, damping=self.damping))
-        self._m, self._g = p0.geometry.m, p0.gravity
+        self._damped = ScalarPrb(replace(p0, damping=p0.damping + self.damping))
+        self._g = p0.gravity
         self._fsal = None          # (state, mode, f) of the last step: first stage reused
 
     # -- states --------------------------------------------------------------------------
     def rest_state(self, theta: float) -> list:
-        return [float(theta), 0.0, 0.0, 0.0, 0.0]
+        return [float(theta), 0.0, 0.0, 0.0, 0.0, 0.0]
 
     def equilibrium(self, branch: str, xi1: float = 0.0, xi2: float = 0.0):
         th = equilibrium_angle(self.params, branch, xi1, xi2)
@@ -72,7 +82,7 @@ class PrbModel:
         return y[0]
 
     def lift_off(self, y) -> list:
-        return [y[0], y[1], 0.0, 0.0, y[4]]
+        return [y[0], y[1], 0.0, 0.0, y[4], y[5]]
 
     def _scalar(self, mode: Mode) -> ScalarPrb:
         return self._free if mode.f1_slack else self._damped
@@ -90,7 +100,7 @@ class PrbModel:
         lo, hi = y[0] - max_shift, y[0] + max_shift
         if not (q_at(lo) > 0.0 and q_at(hi) < 0.0):
             return None
-        return [bracketed_root(q_at, lo, hi), 0.0, 0.0, 0.0, y[4]]
+        return [bracketed_root(q_at, lo, hi), 0.0, 0.0, 0.0, y[4], y[5]]
 
     # -- integration ---------------------------------------------------------------------
     def _rhs(self, mode: Mode):
@@ -98,11 +108,12 @@ class PrbModel:
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
         c = s.damping
         if mode.contact:
-            acc = s.contact
+            acc = s.contact_power
 
             def f(_t, y):
                 w = y[1]
-                return [w, acc(y[0], w, xi1, xi2, f1)[0], c * w * w]
+                thdd, _, power = acc(y[0], w, xi1, xi2, f1)
+                return [w, thdd, c * w * w, power]
         else:
             acc = s.flight
 
@@ -116,12 +127,13 @@ class PrbModel:
         scale = rtol / RTOL_REF
         fun = self._rhs(mode)
         if mode.contact:
-            yr, atol = [y[0], y[1], y[4]], (ATOL[0] * scale, ATOL[1] * scale, ATOL[4] * scale)
+            yr = [y[0], y[1], y[4], y[5]]
+            atol = (ATOL[0] * scale, ATOL[1] * scale, ATOL[4] * scale, ATOL_FRICTION * scale)
         else:
-            yr, atol = list(y), tuple(a * scale for a in ATOL)
+            yr, atol = y[:5], tuple(a * scale for a in ATOL)
         fs = self._fsal
         f = fs[2] if fs is not None and fs[0] is y and fs[1] == mode else fun(t, yr)
-        st = _PrbStep(Dop853Step(fun, t, yr, f, h, t_bound, rtol, atol, 5), mode.contact)
+        st = _PrbStep(Dop853Step(fun, t, yr, f, h, t_bound, rtol, atol, 5), mode.contact, y[5])
         self._fsal = (st.y, mode, st.step.f)
         return st
 
@@ -149,15 +161,13 @@ class PrbModel:
     def impact(self, y, restitution: float):
         s = self._free
         th, thd, zd = y[0], y[1], y[3]
-        k = s.kinematics(th)
-        a_mass, _ = s.generalized_mass(k)
-        d = self._m * (k.xb_d + k.xt_d)
+        a_mass, _, d, _, _, _ = s.mass(s.kinematics(th))
         e = restitution if abs(zd) >= V_STICK else 0.0
         zd_new = -e * zd
         thd_new = thd - (d / a_mass) * (zd_new - zd)
         loss = 2.0 * (s.kinetic_energy(th, thd, zd) - s.kinetic_energy(th, thd_new, zd_new))
         rebounds = zd_new > 0.0
-        return [th, thd_new, 0.0, zd_new if rebounds else 0.0, y[4]], loss, rebounds
+        return [th, thd_new, 0.0, zd_new if rebounds else 0.0, y[4], y[5]], loss, rebounds
 
     # -- energies ------------------------------------------------------------------------
     def _actuator_energy(self, k, xi1, xi2, f1_slack) -> float:
@@ -171,18 +181,17 @@ class PrbModel:
         s = self._free
         th, thd, z, zd = y[0], y[1], y[2], y[3]
         k = s.kinematics(th)
-        a_mass, _ = s.generalized_mass(k)
-        m = self._m
+        a_mass, _, d, _, mh, _ = s.mass(k)
         return {
             'strain': 2.0 * s.strain_energy(th),
             'actuator_elastic': 2.0 * self._actuator_energy(k, mode.xi1, mode.xi2,
                                                             mode.f1_slack),
-            'kinetic': 2.0 * kinetic_terms(a_mass, k.xb_d + k.xt_d, thd, zd, m),
-            'gravity': 2.0 * m * self._g * (2.0 * z + k.xb + k.xt),
+            'kinetic': 2.0 * kinetic_terms(a_mass, d, mh, thd, zd),
+            'gravity': 2.0 * self._g * (mh * z + s.mass_height(k)),
         }
 
     def dissipation(self, y) -> dict:
-        return {'damping': 2.0 * y[4], 'friction': 0.0}
+        return {'damping': 2.0 * y[4], 'friction': 2.0 * y[5]}
 
     def f1_energy(self, y, xi1: float) -> float:
         s = self._free
@@ -191,11 +200,11 @@ class PrbModel:
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         s = self._scalar(mode)
         th, thd = y[0], y[1]
-        m = self._m
         k, a_mass, b_mass, q, f1, f2 = s.point(th, thd, mode.xi1, mode.xi2, not mode.f1_slack)
+        _, _, d, e, mh, a_h = s.mass(k)
         if at_rest:
             thd = thdd = z = zd = zdd = 0.0
-            lam = 2.0 * m * self._g
+            lam = mh * self._g
         elif mode.contact:
             thdd, lam = s.contact_from(k, a_mass, b_mass, q, thd)
             z = zd = zdd = 0.0
@@ -208,27 +217,29 @@ class PrbModel:
         ab = zdd + k.xb_d * thdd + k.xb_dd * w2
         zt, vt = z + k.xt, zd + k.xt_d * thd
         at = zdd + k.xt_d * thdd + k.xt_dd * w2
-        ke_total = 2.0 * kinetic_terms(a_mass, k.xb_d + k.xt_d, thd, zd, m)
+        ke_total = 2.0 * kinetic_terms(a_mass, d, mh, thd, zd)
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
-                0.5 * (zb + zt), 0.5 * (vb + vt), 0.5 * (ab + at),
-                0.5 * (2.0 * m * vb * vb + 2.0 * m * vt * vt), lam,
+                z + s.mass_height(k) / mh, zd + d * thd / mh, zdd + (d * thdd + e * w2) / mh,
+                2.0 * kinetic_terms(a_mass - a_h, d, mh, thd, zd), lam,
                 k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf)
         return vals, a_mass * thdd + b_mass * w2, ke_total
 
 
 class _PrbStep:
-    """A Dop853Step of the reduced contact state (or the full flight state) seen as full
-    5-component states."""
+    """A Dop853Step of the reduced contact state (or the flight state, whose friction work
+    ``w_fric`` does not change) seen as full 6-component states."""
 
-    __slots__ = ('step', 't_old', 't', 'y', 'h_next', '_contact')
+    __slots__ = ('step', 't_old', 't', 'y', 'h_next', '_contact', '_w_fric')
 
-    def __init__(self, step: Dop853Step, contact: bool):
-        self.step, self._contact = step, contact
+    def __init__(self, step: Dop853Step, contact: bool, w_fric: float):
+        self.step, self._contact, self._w_fric = step, contact, w_fric
         self.t_old, self.t, self.h_next = step.t_old, step.t, step.h_next
         self.y = self._full(step.y)
 
     def _full(self, v):
-        return [v[0], v[1], 0.0, 0.0, v[2]] if self._contact else v
+        if self._contact:
+            return [v[0], v[1], 0.0, 0.0, v[2], v[3]]
+        return [v[0], v[1], v[2], v[3], v[4], self._w_fric]
 
     def __call__(self, t: float):
         return self._full(self.step(t))

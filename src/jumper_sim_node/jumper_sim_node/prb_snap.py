@@ -38,9 +38,8 @@ from jumper_description.description import Description
 
 from . import prb_dynamics as dyn
 from .integrators import rk4_step
-from .prb_kinematics import kinematics
-from .trajectory import (Trajectory, com_ballistic_height, eq15_contact_force, eq17_height,
-                         vertical_kinetic_energy)
+from .prb_kinematics import kinematics, mass_height, mass_matrix
+from .trajectory import Trajectory, com_ballistic_height, eq15_contact_force, eq17_height
 
 #: Default RK4 step, s: the coarsest power-of-ten-ish step at which the whole-structure
 #: energy T + V is conserved to 1e-9 (relative to the kinetic energy at liftoff) in both
@@ -61,7 +60,9 @@ class SnapError(ValueError):
 # ------------------------------------------------------------------------------------------
 def snap_parameters(desc: Description, case: str = 'with', *, gravity: float = 0.0,
                     f2_springs_per_half: float | None = None) -> dyn.PrbParameters:
-    """PrbParameters of the paper-mode snap (no damping; F1 off is a call argument)."""
+    """PrbParameters of the paper-mode snap (F1 off is a call argument). The losses of
+    ``desc.losses`` are in (all off by default: the paper's lossless Eq. 4): parasitic and
+    spring masses, fold damping and exact Coulomb friction at the feet."""
     if case not in ('with', 'without'):
         raise SnapError(f"case must be 'with' or 'without', got {case!r}")
     if not (isinstance(gravity, (int, float)) and math.isfinite(gravity) and gravity >= 0.0):
@@ -105,12 +106,13 @@ class Liftoff:
     theta_dot: float     # rad/s
     v_bottom: float      # m/s
     v_top: float         # m/s
-    ke_vertical: float   # J, Eq. 16: m (v_t^2 + v_b^2)
-    total_mass: float    # kg, 4 m
+    ke_vertical: float   # J, Eq. 16: m (v_t^2 + v_b^2) (all point masses' vertical KE)
+    total_mass: float    # kg, 4 m (+ the parasitic masses)
+    v_centre: float | None = None   # m/s, centre of mass (None: the corners' mean)
 
     @property
     def v_com(self) -> float:
-        return 0.5 * (self.v_bottom + self.v_top)
+        return 0.5 * (self.v_bottom + self.v_top) if self.v_centre is None else self.v_centre
 
     def eq17_height(self, g: float = 9.81) -> float:
         """Eq. 17: U_KE / (4 m g), m (all vertical KE into height)."""
@@ -169,14 +171,19 @@ def _fly(flight, y, duration, dt):
 
 
 class _Checker:
-    """The validity checks shared by both integrators (one-line SnapError messages)."""
+    """The validity checks shared by both integrators (one-line SnapError messages).
+    ``friction``: the feet's Coulomb friction is on, so a snap whose theta_dot falls to zero
+    before liftoff sticks there (the integrators use the forward-slip law)."""
 
-    def __init__(self, th0, t_end):
-        self.th0, self.t_end = th0, t_end
+    def __init__(self, th0, t_end, friction=False):
+        self.th0, self.t_end, self.friction = th0, t_end, friction
 
     def state(self, t, th, w):
         if not (math.isfinite(th) and math.isfinite(w)):
             raise SnapError(f'the snap state became non-finite at t = {t * 1e3:.3f} ms')
+        if self.friction and w < 0.0:
+            raise SnapError(f'the feet stuck (friction) at t = {t * 1e3:.3f} ms before '
+                            'lifting off: no jump')
         if th < self.th0 - 1e-12:
             raise SnapError(f'the structure reversed below the start angle '
                             f'{math.degrees(self.th0):.3f} deg at t = {t * 1e3:.3f} ms '
@@ -225,12 +232,12 @@ def simulate_snap(desc: Description, case: str = 'without', *, integrator: str =
     if not a0 > 0.0:
         m_ls = desc.leaf.bending_stiffness * desc.leaf_turning_angle(th0) / desc.leaf.length
         raise SnapError(f'no motion: at release the leaf moment (2 M_ls = {2e3 * m_ls:.1f} N mm)'
-                        ' does not beat the tape and actuator resistance '
+                        ' does not beat the tape, actuator and friction resistance '
                         f'(theta_ddot = {a0:.3g} rad/s^2)')
     if not lam0 > 0.0:
         raise SnapError(f'the feet are not pressed on the ground at release (lam = {lam0:.3g}'
                         ' N): the paper-mode snap needs a compressive ground force')
-    check = _Checker(th0, float(t_end))
+    check = _Checker(th0, float(t_end), p.friction > 0.0)
     if integrator == 'rk4':
         t, th, w, z, zd, cont, lift, steps = _run_rk4(contact, flight, th0, a0, lam0, float(dt),
                                                     float(t_end), sample_rate_hz, check)
@@ -382,15 +389,19 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     v_b, v_t = zd + k.xb_d * w, zd + k.xt_d * w
     a_b = zdd + k.xb_d * thdd + k.xb_dd * w * w
     a_t = zdd + k.xt_d * thdd + k.xt_dd * w * w
-    ke_v = vertical_kinetic_energy([2.0 * m, 2.0 * m], np.column_stack([v_b, v_t]))
+    _, _, dm, em, mh, _ = mass_matrix(g, k)    # every point mass (corner lumps + losses)
+    ke_v = 2.0 * dyn.vertical_kinetic_energy(p, th, w, zd)      # Eq. 16
+    z_c = z + mass_height(g.m, g.extra_masses, k.xb, k.xt, k.y_d) / mh
+    v_c, a_c = zd + dm * w / mh, zdd + (dm * thdd + em * w * w) / mh
     kin = 2.0 * dyn.kinetic_energy(p, th, w, zd)
     pot = 2.0 * dyn.potential_energy(p, th, z, 0.0, 0.0, f1_active=False)
     factor = g.eq15_factor
     traj = Trajectory(
         model='prb', case=case, t=t, contact=cont,
         z_bottom=z_b, v_bottom=v_b, a_bottom=a_b, z_top=z_t, v_top=v_t, a_top=a_t,
-        z_com=0.5 * (z_b + z_t), v_com=0.5 * (v_b + v_t), a_com=0.5 * (a_b + a_t),
-        ke_vertical=ke_v, total_mass=4.0 * m, corner_mass=m, gravity=p.gravity,
+        z_com=z_c, v_com=v_c, a_com=a_c,
+        ke_vertical=ke_v, total_mass=2.0 * float(g.half_mass), corner_mass=m,
+        gravity=p.gravity,
         eq15_factor=factor, release_time=0.0, event_liftoff_time=float(lift[0]),
         extras={'theta': th, 'theta_dot': w, 'theta_ddot': thdd, 'z_feet': z,
                 'ground_force_per_foot': lam,
@@ -399,8 +410,10 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     tl, thl, wl = (float(v) for v in lift)
     kl = kinematics(g, thl)
     vb, vt = float(kl.xb_d * wl), float(kl.xt_d * wl)
+    _, _, dm, _, mh, _ = mass_matrix(g, kl)
     lo = Liftoff(t=tl, theta=thl, theta_dot=wl, v_bottom=vb, v_top=vt,
-                   ke_vertical=float(m * (vb * vb + vt * vt)), total_mass=4.0 * m)
+                 ke_vertical=float(2.0 * dyn.vertical_kinetic_energy(p, thl, wl)),
+                 total_mass=float(2.0 * mh), v_centre=float(dm * wl / mh))
     return SnapResult(trajectory=traj, liftoff=lo, steps=int(steps), integrator=integrator,
                       dt=dt, case=case, gravity=float(p.gravity),
                       f2_springs_per_half=float(p.f2_count), kinetic_energy=kin,

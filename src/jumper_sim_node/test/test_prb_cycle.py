@@ -203,7 +203,7 @@ def test_touchdown_impulse(e):
     desc = load_description(overrides={'full_cycle.touchdown_restitution': e})
     model = PrbModel(desc, 'with')
     th, thd, zd = math.radians(30.0), -20.0, -1.5
-    y, lost, rebounds = model.impact([th, thd, 0.0, zd, 0.0], e)
+    y, lost, rebounds = model.impact([th, thd, 0.0, zd, 0.0, 0.0], e)
     p = PrbParameters.from_description(desc)
     k = kinematics(p.geometry, th)
     A, _ = generalized_mass(p.geometry, k)
@@ -224,7 +224,7 @@ def test_damping_ratio_of_the_s2_mode():
     c._set_slack(False)                   # F1 taut: damping acts
     c._phase = 'S2'
     th0 = c.theta_s2
-    c._y = [th0 + 2e-3, 0.0, 0.0, 0.0, 0.0]
+    c._y = [th0 + 2e-3, 0.0, 0.0, 0.0, 0.0, 0.0]
     out = c.advance(0.3, 0.0, 0.0)
     th = np.array([s.theta for s in out]) - th0
     peaks = [i for i in range(1, len(th) - 1) if th[i] > th[i - 1] and th[i] >= th[i + 1]]
