@@ -71,12 +71,7 @@ def structure_parts(g: prb_kinematics.Geometry, theta: float, z: float):
     """The simulator's marker lines (``markers.structure_lines``) at (theta, z) as
     [(part, [(y, z), ...])], part in 'tape', 'leaf', 'feet', 'f1' (the actuator on the
     axis, between the tape midpoints) and 'f2' (the two beside the leaves)."""
-    out = []
-    for ns, pts, _rgb, _width in structure_lines(g, theta, z):
-        if ns == 'actuators':
-            ns = 'f1' if abs(pts[0][0]) < 1e-12 else 'f2'
-        out.append((ns, pts))
-    return out
+    return [(part, pts) for part, pts, _rgb, _width in structure_lines(g, theta, z)]
 
 
 # ---------------------------------------------------------------------------- timeline

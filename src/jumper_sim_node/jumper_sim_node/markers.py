@@ -45,8 +45,9 @@ def leaf_arc(y, z0, z1, chord, phi, inward, n=9):
 
 def structure_lines(g, theta: float, z: float, xi1: float = math.nan,
                     xi2: float = math.nan) -> list:
-    """[(namespace, [(y, z), ...], rgb, width)] of the frame at rotation theta, feet at z;
-    F1 (on the axis) coloured by fraction xi1, the F2 springs by xi2 (grey: unknown)."""
+    """[(part, [(y, z), ...], rgb, width)] of the frame at rotation theta, feet at z; part
+    in 'tape', 'leaf', 'feet', 'f1' (the actuator on the axis, between the tape midpoints,
+    coloured by fraction xi1) and 'f2' (the two beside the leaves, by xi2; grey: unknown)."""
     k = kinematics(g, float(theta))
     cs, sn = math.cos(theta), math.sin(theta)
     yc = 0.5 * g.b * cs
@@ -60,8 +61,8 @@ def structure_lines(g, theta: float, z: float, xi1: float = math.nan,
                     LEAF, 0.002))
         out.append(('feet', [(side * yc, zb), (side * foot * cs, z)], FEET, 0.004))
         ya = side * (0.5 * g.b + g.l1) * cs
-        out.append(('actuators', [(ya, zb - g.l1 * sn), (ya, zt + g.l1 * sn)],
-                    heat_colour(xi2), 0.003))
-    out.append(('actuators', [(0.0, zb + 0.5 * g.b * sn), (0.0, zt - 0.5 * g.b * sn)],
+        out.append(('f2', [(ya, zb - g.l1 * sn), (ya, zt + g.l1 * sn)], heat_colour(xi2),
+                    0.003))
+    out.append(('f1', [(0.0, zb + 0.5 * g.b * sn), (0.0, zt - 0.5 * g.b * sn)],
                 heat_colour(xi1), 0.003))
     return out

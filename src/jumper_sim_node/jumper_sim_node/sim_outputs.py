@@ -178,19 +178,28 @@ def _marker(ns: str, ident: int, kind: int, width: float) -> Marker:
 
 class MarkerFrames:
     """The structure at a sample (pseudo-rigid shapes, actuators coloured by fraction),
-    the ground and the centre of mass, in the y-z plane of frame ``jumper``. One
-    MarkerArray is built once and refilled per frame (publishing serializes it at once;
-    building ~12 Markers per frame cost ~0.6 ms, refilling ~0.1 ms)."""
+    the ground and the centre of mass, in the y-z plane of frame ``jumper``: one
+    LINE_LIST marker per part (namespaces tape, leaf, feet, f1, f2, ground) and a sphere
+    (com), always the same ids. Converting a Marker for publishing costs ~35 us plus
+    ~2.5 us a point (a per-vertex colour ~10 us), so parts rather than strips are markers
+    and colours are per marker; the MarkerArray is built once and refilled per frame
+    (publishing serializes it at once)."""
 
     def __init__(self, g):
         self.g = g
         self.array = None
 
-    def _build(self, lines) -> MarkerArray:
-        items = [_marker(ns, k, Marker.LINE_STRIP, width)
-                 for k, (ns, _pts, _rgb, width) in enumerate(lines)]
-        items.append(_marker('com', len(items), Marker.SPHERE, 0.006))
-        return MarkerArray(markers=items)
+    @staticmethod
+    def parts(lines) -> dict:
+        """{part: (segment end points [(y, z), ...], rgb, width)} of structure lines."""
+        out = {}
+        for part, pts, rgb, width in lines:
+            seg = [p for a, b in zip(pts, pts[1:]) for p in (a, b)]
+            if part in out:
+                out[part][0].extend(seg)
+            else:
+                out[part] = (seg, rgb, width)
+        return out
 
     def __call__(self, s, t: float, fractions: tuple) -> MarkerArray | None:
         """The frame of sample s at node time t; None where the sample has no
@@ -200,14 +209,18 @@ class MarkerFrames:
         z = float(s.z) if math.isfinite(s.z) else 0.0
         lines = structure_lines(self.g, float(s.theta), z, *fractions)
         lines.append(('ground', ground_line(self.g), GROUND, 0.001))
+        parts = self.parts(lines)
         if self.array is None:
-            self.array = self._build(lines)
+            items = [_marker(part, k, Marker.LINE_LIST, width)
+                     for k, (part, (_seg, _rgb, width)) in enumerate(parts.items())]
+            items.append(_marker('com', len(items), Marker.SPHERE, 0.006))
+            self.array = MarkerArray(markers=items)
         stamp = stamp_of(t)
         items = self.array.markers
-        for m, (_ns, pts, rgb, _w) in zip(items, lines):
+        for m, (seg, rgb, _w) in zip(items, parts.values()):
             m.header.stamp = stamp
             m.color.r, m.color.g, m.color.b = (float(c) for c in rgb)
-            m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in pts]
+            m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in seg]
         com = items[-1]
         com.header.stamp = stamp
         com.color.r, com.color.g, com.color.b = COM

@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from jumper_actuation.heater import TimeConstants
@@ -11,7 +12,7 @@ from jumper_description.description import load_description
 from jumper_sim_node import sim_outputs as so
 from jumper_sim_node.cycle_engine import make_cycle
 from jumper_sim_node.cycle_runner import CycleRunner
-from jumper_sim_node.markers import heat_colour
+from jumper_sim_node.markers import heat_colour, structure_lines
 from jumper_sim_node.prb_kinematics import Geometry
 from jumper_sim_node.trajectory import eq15_contact_force
 
@@ -117,13 +118,24 @@ def test_markers_of_a_sample(snap_samples):
     for m in arr.markers:
         by_ns.setdefault(m.ns, []).append(m)
         assert m.header.stamp == so.stamp_of(s.t) and m.header.frame_id == 'jumper'
-    assert sorted(by_ns) == ['actuators', 'com', 'feet', 'ground', 'leaf', 'tape']
+    assert sorted(by_ns) == ['com', 'f1', 'f2', 'feet', 'ground', 'leaf', 'tape']
+    assert all(len(v) == 1 for v in by_ns.values())           # one marker per part
+    assert [m.id for m in arr.markers] == list(range(len(arr.markers)))
     assert by_ns['com'][0].pose.position.z == s.z_com
     assert {p.z for p in by_ns['ground'][0].points} == {0.0}
-    feet = [p.z for m in by_ns['feet'] for p in m.points]
+    feet = [p.z for p in by_ns['feet'][0].points]
     assert min(feet) == pytest.approx(s.z) and s.z > 0.0          # off the ground
-    colours = {(round(m.color.r, 6), round(m.color.g, 6)) for m in by_ns['actuators']}
-    assert colours == {tuple(round(c, 6) for c in heat_colour(x)[:2]) for x in (1.0, 0.0)}
+    for part, xi in (('f1', 1.0), ('f2', 0.0)):
+        m = by_ns[part][0]
+        assert (m.color.r, m.color.g, m.color.b) == pytest.approx(heat_colour(xi), abs=1e-6)
+    # the LINE_LISTs hold the segments of markers.structure_lines, strip by strip
+    lines = structure_lines(g, s.theta, s.z, 1.0, 0.0)
+    for part in ('tape', 'leaf', 'feet', 'f1', 'f2'):
+        want = [q for p, pts, _c, _w in lines if p == part
+                for a, b in zip(pts, pts[1:]) for q in (a, b)]
+        got = [(p.y, p.z) for p in by_ns[part][0].points]
+        assert len(got) == len(want) > 0, part
+        np.testing.assert_allclose(np.array(got), np.array(want), atol=1e-15, err_msg=part)
     assert frames(fake(0.0, 'S1', theta=math.nan), 0.0, (0.0, 0.0)) is None
     assert arr.markers == so.MarkerFrames(g)(s, s.t, (1.0, 0.0)).markers
 
