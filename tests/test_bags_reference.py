@@ -64,7 +64,7 @@ def test_reference_bag_small_and_readable_by_both_readers():
 def test_reference_bag_shows_the_snap_frame_by_frame():
     """Markers, joint states and /jumper/samples are stamped on the sim-time grid of the
     samples: between the snap onset and the located liftoff at least 20 frames, 0.25 ms
-    apart; each stamp is a sample time of /jumper/kinematics; joint states and samples
+    apart (the first phase sample apart); each stamp is a sample time of /jumper/kinematics; joint states and samples
     share their stamps, and the markers' are among them."""
     import numpy as np
     from jumper_analysis import analyze_bag, bag_io
@@ -80,7 +80,11 @@ def test_reference_bag_shows_the_snap_frame_by_frame():
     joints, samples = stamps('/jumper/joint_states'), stamps('/jumper/samples')
     snap = markers[(markers >= onset - 1e-9) & (markers <= liftoff)]
     assert len(snap) >= 20, (onset, liftoff, len(snap))
-    np.testing.assert_allclose(np.diff(snap), SIM_VIZ['viz_period_s'], atol=1e-9)
+    # the held S1 state at the onset, the first SNAPPING sample (one sample period later),
+    # then every viz_period_s
+    gaps = np.diff(snap)
+    assert gaps.max() <= SIM_VIZ['viz_period_s'] + 1e-9
+    np.testing.assert_allclose(gaps[1:], SIM_VIZ['viz_period_s'], atol=1e-9)
     rows = np.asarray(traj.t)
     on_rows = np.abs(rows[np.searchsorted(rows, snap - 1e-9)] - snap)
     assert on_rows.max() < 1e-9                    # the frames are samples, not wall ticks
