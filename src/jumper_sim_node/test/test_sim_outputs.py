@@ -1,6 +1,7 @@
 """sim_outputs: the sim-time visualisation grid and the messages built on it (no rclpy)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from types import SimpleNamespace
 
@@ -165,3 +166,25 @@ def test_foxglove_layout_plots_the_named_quantities():
         return [node] if isinstance(node, str) else panels(node['first']) + \
             panels(node['second'])
     assert sorted(panels(layout['layout'])) == sorted(conf)
+
+
+def test_beam_replay_samples_go_through_the_same_outputs(snap_samples):
+    """The beam model's replayed rows (beam_replay.RowSample: theta from its extras, NaN
+    where absent) take the same grid and messages; without theta there is no marker."""
+    from jumper_sim_node.beam_replay import ReplayCycle
+    from jumper_sim_node.cycle_samples import samples_to_trajectory
+    snap = [s for s in snap_samples if s.phase != 'S1']
+    traj = samples_to_trajectory(snap, D)
+    g = Geometry.from_description(D)
+    for extras, drawn in (({'theta': traj.extras['theta']}, True), ({}, False)):
+        replay = ReplayCycle(dataclasses.replace(traj, extras=extras), 20000.0, 200.0)
+        replay.release()
+        rows = replay.advance(0.02, 0.0, 0.0)
+        picked, _ = so.grid_select(rows, 0.0, None, DENSE, REST)
+        assert len(picked) >= 20
+        s = rows[picked[10]]
+        js, _ext = so.joint_msgs(s, s.t)
+        assert (js.position[0] == s.theta) is drawn
+        msg = so.samples_msg(s, s.t, D, (0.0, 0.0))
+        assert dict(zip(msg.name, msg.position))['z_top_m'] == s.z_top
+        assert (so.MarkerFrames(g)(s, s.t, (0.0, 0.0)) is not None) is drawn
