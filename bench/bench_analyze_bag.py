@@ -4,14 +4,17 @@
 
 The bags are written with ``jumper_analysis.bag_io.BagWriter`` from the PRB full cycle
 (``run_full_cycle``, default design: snap, hops, reset; 27.6 s of sim time) streamed as
-the simulator does (one tick = /clock, 40 rows of /jumper/kinematics, /jumper/joint_states,
-and per driver state + fraction), cycles back to back until the file has the size asked.
+the simulator does (one tick = /clock, 40 rows of /jumper/kinematics, per driver state +
+fraction; and on the simulator's visualisation grid, ``sim_outputs.grid_select`` with its
+defaults, the messages ``sim_outputs`` builds: /jumper/joint_states, /jumper/samples, the
+three /jumper/<driver>/extension and /jumper/markers at ``--marker-rate-hz``, default 10 as
+in the demo's graph), cycles back to back until the file has the size asked.
 Prints: bag size and message count, wall time of ``analyze_bag --json`` as a process
 (best of 3; wall and CPU) and with ``--plots``, and the goals (<= 2 s, <= 15 s).
 Before the one-pass reading (5 reads of the bag, 12 with --plots; measured on this
 generator's 12.6 MB bag): 4.4 s --json, 9.4 s --plots.
 
-    python bench/bench_analyze_bag.py [--sizes-mb 11 150] [--keep DIR]
+    python bench/bench_analyze_bag.py [--sizes-mb 11 150] [--marker-rate-hz 10] [--keep DIR]
 """
 from __future__ import annotations
 
@@ -43,7 +46,46 @@ def full_cycle():
     return res.history, res, desc
 
 
-def write_bag(path, history, res, desc, target_mb: float) -> dict:
+def grid_messages(history, desc, marker_rate_hz: float):
+    """[(row index, [(topic, type, CDR bytes), ...])] of the simulator's visualisation grid
+    over one cycle: the messages sim_outputs builds, serialized by rclpy."""
+    from rclpy.serialization import serialize_message
+    from jumper_sim_node import sim_outputs as so
+    from jumper_sim_node.cycle_samples import SAMPLE_FIELDS, new_sample
+    from jumper_sim_node.prb_kinematics import Geometry
+    cols = [history[f] for f in SAMPLE_FIELDS]
+    samples = [new_sample(v) for v in zip(*cols)]
+    from jumper_sim_node.sim_node import PARAMS
+    defaults = {p.name: p.default for p in PARAMS}
+    dense, rest = defaults['viz_period_s'], defaults['viz_rest_period_s']
+    picked, _ = so.grid_select(samples, 0.0, None, dense, rest)
+    marked = set()
+    if marker_rate_hz > 0.0:
+        sub, _ = so.grid_select([samples[i] for i in picked], 0.0, None,
+                                max(dense, 1.0 / marker_rate_hz), rest)
+        marked = {picked[k] for k in sub}
+    frames = so.MarkerFrames(Geometry.from_description(desc))
+    js_type = 'sensor_msgs/msg/JointState'
+    out = []
+    for i in picked:
+        s = samples[i]
+        xi = (s.xi1, s.xi2)
+        js, ext = so.joint_msgs(s, s.t)
+        msgs = [('/jumper/joint_states', js_type, serialize_message(js)),
+                ('/jumper/samples', js_type, serialize_message(so.samples_msg(s, s.t, desc,
+                                                                              xi)))]
+        msgs += [(f'/jumper/{d}/extension', js_type, serialize_message(m))
+                 for d, m in ext.items()]
+        if i in marked:
+            arr = frames(s, s.t, xi)
+            if arr is not None:
+                msgs.append(('/jumper/markers', 'visualization_msgs/msg/MarkerArray',
+                             serialize_message(arr)))
+        out.append((i, msgs))
+    return out
+
+
+def write_bag(path, history, res, desc, target_mb: float, marker_rate_hz: float) -> dict:
     """A bag of full cycles back to back, streamed like the simulator, cut once its file
     reaches ``target_mb`` (the first cycle's snap comes early, so any size holds it)."""
     import numpy as np
@@ -57,11 +99,13 @@ def write_bag(path, history, res, desc, target_mb: float) -> dict:
     c = {'/clock': w.add('/clock', 'rosgraph_msgs/msg/Clock', rel),
          'info': w.add(bag_io.SIM_INFO_TOPIC, 'std_msgs/msg/String', latched),
          'phase': w.add('/jumper/phase', 'std_msgs/msg/String', latched),
-         'kin': w.add(bag_io.KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray', rel),
-         'js': w.add('/jumper/joint_states', 'sensor_msgs/msg/JointState', rel)}
+         'kin': w.add(bag_io.KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray', rel)}
     for d in DRIVERS:
         c[f'{d}/state'] = w.add(f'/jumper/{d}/state', 'sensor_msgs/msg/JointState', rel)
         c[f'{d}/fraction'] = w.add(f'/jumper/{d}/fraction', 'std_msgs/msg/Float64', rel)
+    grid = grid_messages(history, desc, marker_rate_hz)
+    for topic, kind, _raw in {m[0]: m for _i, msgs in grid for m in msgs}.values():
+        c[topic] = w.add(topic, kind, rel)
     f64 = bag_io.typestore().types['std_msgs/msg/Float64']
     t_cycle = float(history['t'][-1])
     rows1 = np.column_stack([np.asarray(history[f], dtype=float) for f in STREAM_FIELDS])
@@ -73,8 +117,6 @@ def write_bag(path, history, res, desc, target_mb: float) -> dict:
     w.write(c['info'], 0, serialize(bag_io.string_msg(json.dumps(info)),
                                     'std_msgs/msg/String'))
     phases = list(res.phases)
-    names = ['corner_bottom_left', 'corner_bottom_right', 'corner_top_left',
-             'corner_top_right', 'base_z']
     target = target_mb * 1e6
     for k in range(10**6):
         if w.bytes_written >= target:
@@ -85,6 +127,7 @@ def write_bag(path, history, res, desc, target_mb: float) -> dict:
         for name, t in phases:
             w.write(c['phase'], round((t + off) * 1e9),
                     serialize(bag_io.string_msg(name), 'std_msgs/msg/String'))
+        g = 0
         for i in range(0, len(rows), ROWS_PER_MSG):
             if w.bytes_written >= target:
                 break
@@ -94,9 +137,12 @@ def write_bag(path, history, res, desc, target_mb: float) -> dict:
                                                  'rosgraph_msgs/msg/Clock'))
             w.write(c['kin'], t_ns, serialize(bag_io.float64_multiarray(
                 rows[i:j + 1], STREAM_FIELDS), 'std_msgs/msg/Float64MultiArray'))
-            th, z = float(history['theta'][j]), float(history['z'][j])
-            w.write(c['js'], t_ns, serialize(bag_io.joint_state_msg(
-                t_ns, names, [th] * 4 + [z]), 'sensor_msgs/msg/JointState'))
+            # the grid samples of this tick (header stamps those of cycle 1: serialized
+            # once; the bench times reading, the stamps are not analysed)
+            while g < len(grid) and grid[g][0] <= j:
+                for topic, _kind, raw in grid[g][1]:
+                    w.write(c[topic], t_ns, raw)
+                g += 1
             for d, key, xi in (('f1', 'x1', 'xi1'), ('f2_left', 'x2', 'xi2'),
                                ('f2_right', 'x2', 'xi2')):
                 w.write(c[f'{d}/state'], t_ns, serialize(bag_io.joint_state_msg(
@@ -135,6 +181,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--sizes-mb', type=float, nargs=2, default=(11.0, 150.0),
                     metavar=('DEMO', 'LONG'), help='bag sizes (default 11 150)')
+    ap.add_argument('--marker-rate-hz', type=float, default=10.0,
+                    help='sim-time rate of /jumper/markers in the bags (default 10, as the '
+                    "demo's graph runs; the simulator's default is 4000)")
     ap.add_argument('--keep', metavar='DIR', help='write the bags into DIR and keep them')
     args = ap.parse_args()
     t0 = time.perf_counter()
@@ -148,7 +197,7 @@ def main() -> int:
             path = root / f'bench_{label}_{mb:g}MB'
             if not path.exists():
                 t0 = time.perf_counter()
-                counts = write_bag(path, history, res, desc, mb)
+                counts = write_bag(path, history, res, desc, mb, args.marker_rate_hz)
                 print(f'{label}: wrote {sum(counts.values())} messages in '
                       f'{time.perf_counter() - t0:.1f} s')
             size = du(path) / 1e6

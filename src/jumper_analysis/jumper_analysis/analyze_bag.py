@@ -77,10 +77,12 @@ def trajectory_of(rows, info: dict, desc):
 DRIVERS = ('f1', 'f2_left', 'f2_right')
 PHASE_TOPIC = '/jumper/phase'
 JOINTS_TOPIC = '/jumper/joint_states'
+SAMPLES_TOPIC = '/jumper/samples'
 #: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
 KEPT_TOPICS = (bag_io.KINEMATICS_TOPIC, bag_io.SIM_INFO_TOPIC, bag_io.JUMP_TOPIC,
-               PHASE_TOPIC, JOINTS_TOPIC,
-               *(f'/jumper/{d}/{k}' for d in DRIVERS for k in ('state', 'fraction')))
+               PHASE_TOPIC, JOINTS_TOPIC, SAMPLES_TOPIC,
+               *(f'/jumper/{d}/{k}' for d in DRIVERS
+                 for k in ('state', 'fraction', 'extension')))
 
 
 def analyze(path, progress=None) -> dict:
@@ -120,6 +122,18 @@ def _t(series_):
     return np.array([t for t, _ in series_], dtype=float) * 1e-9
 
 
+def plot_window(traj) -> tuple:
+    """(start, end) s of the time plots: the run, except that a rest before the release
+    longer than a tenth of what follows it is cut to that tenth (a snap recorded after a
+    long S1 hold would be a spike at the right edge)."""
+    t = np.asarray(traj.t, dtype=float)
+    lo, hi = float(t[0]), float(t[-1])
+    rel = float(traj.release_time)
+    if lo < rel < hi:
+        lo = max(lo, rel - 0.1 * (hi - rel))
+    return lo, hi
+
+
 def write_plots(bag, out_dir, traj) -> list[str]:
     """PNGs of the run (a :class:`bag_io.Bag` read with :data:`KEPT_TOPICS`) next to each
     other in ``out_dir``; returns the written paths."""
@@ -132,8 +146,11 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     t_ms = np.asarray(traj.t) * 1e3
+    lo, hi = plot_window(traj)
 
-    def save(fig, name):
+    def save(fig, name, scale=1e3):
+        for ax in fig.axes:
+            ax.set_xlim(lo * scale, hi * scale)
         p = out / name
         fig.tight_layout()
         fig.savefig(p, dpi=100)
@@ -176,7 +193,9 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     any_act = False
     for name in DRIVERS:
-        st = bag.decoded(f'/jumper/{name}/state')
+        # the simulator's extension and force on its sim-time grid where the bag has
+        # them, else the driver's state (one message per heater switch)
+        st = bag.decoded(f'/jumper/{name}/extension') or bag.decoded(f'/jumper/{name}/state')
         if st:
             any_act = True
             t = _t(st)
@@ -192,6 +211,14 @@ def write_plots(bag, out_dir, traj) -> list[str]:
         if fr:
             any_act = True
             axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
+    sm = bag.decoded(SAMPLES_TOPIC)
+    if sm:                    # the fractions the simulator used, on its sim-time grid
+        names = list(sm[0][1].name)
+        for key, label in (('xi_f1', 'f1 (simulator)'), ('xi_f2', 'f2 (simulator)')):
+            if key in names:
+                k = names.index(key)
+                axs[2].plot(_t(sm), [m.position[k] for _, m in sm], '--', lw=0.9,
+                            label=label)
     axs[2].set_ylabel('thermal fraction (hot share)')
     axs[2].set_xlabel('t (s)')
     for ax in axs:
@@ -201,7 +228,7 @@ def write_plots(bag, out_dir, traj) -> list[str]:
         axs[0].text(0.5, 0.5, 'no actuator topics in this bag', ha='center',
                     transform=axs[0].transAxes)
     axs[0].set_title('Actuators: extension, force, fraction')
-    save(fig, 'actuators.png')
+    save(fig, 'actuators.png', scale=1.0)
 
     fig, ax = plt.subplots(figsize=(7, 4))
     ke = np.asarray(traj.ke_vertical)

@@ -300,3 +300,18 @@ def test_player_refuses_an_offset_past_the_end(bag, capsys):
     assert player.main([str(path), '--start-offset', '99']) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'past the end' in err
+
+
+def test_plot_window_cuts_a_long_rest_before_the_release():
+    """The time plots keep at most a tenth of the span after the release before it (the
+    reference bag: a 4 s S1 hold before a 0.25 s snap and flight); a run without such a
+    rest is shown whole."""
+    import dataclasses
+    traj = synthetic_traj()                       # release at its start
+    t = np.asarray(traj.t)
+    assert analyze_bag.plot_window(traj) == (t[0], t[-1])
+    late = dataclasses.replace(traj, release_time=float(t[-1] - 0.1 * (t[-1] - t[0])))
+    lo, hi = analyze_bag.plot_window(late)
+    assert hi == t[-1]
+    assert lo == pytest.approx(late.release_time - 0.1 * (t[-1] - late.release_time))
+    assert t[0] < lo < late.release_time
