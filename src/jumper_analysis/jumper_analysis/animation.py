@@ -10,7 +10,8 @@ contact z = 0 makes z_bottom = L2 sin(theta) decisive), then z = z_bottom - L2 s
 stamps (tested). The lines are the simulator's /jumper/markers
 (``jumper_sim_node.markers.structure_lines``): tapes, feet, circular leaves, F1 and the
 two F2 springs, the springs coloured by their thermal fraction (teal cold, red hot) from
-/jumper/<driver>/fraction. For a beam
+/jumper/samples (the simulator's own, at its sample stamps; else /jumper/<driver>/fraction).
+For a beam
 model the drawing is its pseudo-rigid equivalent (the same corner heights).
 
 Phase on each frame: /jumper/phase as recorded, except that the snap's own transitions
@@ -205,7 +206,19 @@ class Drawer:
 
 
 def fractions_of(bag, drivers=('f1', 'f2_left', 'f2_right')) -> dict:
-    """driver -> (times s, fractions) from a Bag's kept /jumper/<driver>/fraction."""
+    """driver -> (times s, fractions): the simulator's own fractions (xi_f1, xi_f2 of
+    /jumper/samples at their sample stamps) where the bag has them, else the drivers'
+    /jumper/<driver>/fraction (stamped by the recorder with its latest /clock: up to a
+    tick late, and 10 Hz of sim time)."""
+    samples = bag.decoded('/jumper/samples')
+    if samples:
+        names = list(samples[0][1].name)
+        if 'xi_f1' in names and 'xi_f2' in names:
+            t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                          for _, m in samples])
+            x1 = np.array([m.position[names.index('xi_f1')] for _, m in samples])
+            x2 = np.array([m.position[names.index('xi_f2')] for _, m in samples])
+            return {'f1': (t, x1), 'f2_left': (t, x2), 'f2_right': (t, x2)}
     out = {}
     for d in drivers:
         msgs = bag.decoded(f'/jumper/{d}/fraction')

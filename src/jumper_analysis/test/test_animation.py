@@ -130,3 +130,31 @@ def test_animate_without_liftoff_is_one_line_exit_2(tmp_path, capsys):
     assert analyze_bag.main([str(tmp_path / 'run'), '--animate', str(tmp_path / 'a')]) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'no liftoff' in err
+
+
+def test_fractions_prefer_the_simulators_samples():
+    """The springs' colours come from /jumper/samples (xi_f1, xi_f2 at the sample stamps)
+    where the bag has it, else from the drivers' /jumper/<driver>/fraction."""
+    from types import SimpleNamespace as NS
+
+    def stamp(t):
+        return NS(header=NS(stamp=NS(sec=int(t), nanosec=round((t % 1) * 1e9))))
+
+    samples = [(0, NS(**vars(stamp(t)), name=['z_top_m', 'xi_f1', 'xi_f2'],
+                      position=[0.1, x1, x2]))
+               for t, x1, x2 in ((1.25, 0.2, 0.0), (1.5, 0.6, 0.1))]
+    fraction = [(int(2e9), NS(data=0.9))]
+
+    class Bag:
+        def __init__(self, topics):
+            self.topics = topics
+
+        def decoded(self, topic):
+            return self.topics.get(topic, [])
+    both = Bag({'/jumper/samples': samples, '/jumper/f1/fraction': fraction})
+    fr = animation.fractions_of(both)
+    np.testing.assert_allclose(fr['f1'][0], [1.25, 1.5])
+    np.testing.assert_allclose(fr['f1'][1], [0.2, 0.6])
+    np.testing.assert_allclose(fr['f2_right'][1], [0.0, 0.1])
+    only_driver = animation.fractions_of(Bag({'/jumper/f1/fraction': fraction}))
+    assert list(only_driver) == ['f1'] and list(only_driver['f1'][1]) == [0.9]
