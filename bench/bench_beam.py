@@ -63,6 +63,7 @@ def _cycle_row(label, res):
     print(f'      touchdowns {td}, hops {hops}; ledger (J): initial '
           f'{led["initial_mechanical"]:.4f}, actuator work {led["actuator_work"]:+.4f}, '
           f'F1 slack {led["f1_slack_exchange"]:+.4f}, damping {-led["damping_dissipated"]:+.4f}, '
+          f'numerical {-led.get("numerical_dissipated", 0.0):+.4f}, '
           f'impacts {-led["impact_loss"]:+.4f}, relaxation {-led["quasistatic_relaxation"]:+.4f},'
           f' final {led["mechanical"]:.4f}; residual {led["residual"]:.2e} J = '
           f'{led["relative_residual"]:.2e} of the S1 strain energy')

@@ -92,14 +92,17 @@ def _mass_model_check(mass_model):
 
 def build_structure(desc: Description, case: str = 'without', *, mass_model='simplified',
                     n_elements=None, full=False, gravity=0.0, circular=False,
-                    tape_plateau=True) -> BeamStructure:
+                    tape_plateau=True, leaf_mass=0.0, corner_inertia=0.0) -> BeamStructure:
     """Assemble the structure with straight leaves. ``tape_plateau=False`` leaves out the
     constant tape moments M* (the cycle model puts the whole tape law on the tape ends
     instead: jumper_sim_node.beam_model). ``circular=True`` makes each leaf an
     inextensible circular arc (the 1-DOF model's assumption, for verification): linear
     constraints keep every element's turning angle equal and every element is held on the
     arc (S = 0, eps = 0 as constraints), so the leaf shape is a function of its end
-    rotations only."""
+    rotations only. ``leaf_mass`` (kg per leaf, 'simplified' only): lumped evenly on the
+    leaf's inner nodes and taken from its two corners, total unchanged (beam_model's
+    regularisation of the massless leaf). ``corner_inertia`` (kg m^2): rotary inertia of
+    each corner node (beam_model's regularisation of the corner rotations)."""
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
     _mass_model_check(mass_model)
@@ -126,6 +129,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     nel = len(n1)
     n = len(X0)
     node_mass = np.zeros(n)
+    node_inertia = np.zeros(n)
     f_ext = np.zeros(3 * n)
     attached = []
     m_total = desc.masses.total
@@ -194,9 +198,11 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                                   count=float(desc.actuation.f2_springs_per_half),
                                   label='F2' + tag))
         # masses
+        node_inertia[[nb, nt]] += corner_inertia
         if mass_model == 'simplified':
-            node_mass[nb] += m_total / 4.0
-            node_mass[nt] += m_total / 4.0
+            node_mass[nb] += m_total / 4.0 - 0.5 * leaf_mass
+            node_mass[nt] += m_total / 4.0 - 0.5 * leaf_mass
+            node_mass[nb + 1:nt] += leaf_mass / (ne - 1)
         else:
             m_leaf = desc.masses.leaf_each
             node_mass[leaf_nodes[-1]] += m_leaf / ne
@@ -211,7 +217,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
             attached.append(AttachedMass(Point(nt, (-sx * 0.25 * b * c0, -0.25 * b * s0)),
                                          m_rod, j_rod, 'tape top' + tag))
     f_ext[1::3] -= node_mass * gravity
-    system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, np.zeros(n),
+    system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, node_inertia,
                     f_ext, attached=attached, springs=springs, pconstraints=pcs,
                     lconstraints=lcs, gravity=gravity, rigid_arcs=circular)
     masses_z = system.mass_diag.copy()

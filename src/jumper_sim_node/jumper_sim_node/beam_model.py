@@ -55,9 +55,8 @@ re-stepping HHT from the step's start to its time.
 
 Energy: HHT with alpha > 0 dissipates numerically. Per step, the energy defect
 E_n - E_{n+1} - damping work (no other non-conservative force acts within a step) is
-carried as ``numerical`` work (:meth:`BeamModel.numerical_dissipation`). DEVIATION from the
-protocol: :meth:`damping_work` returns structural damping + numerical dissipation (the
-protocol has one dissipation entry); :meth:`structural_damping_work` has the first alone.
+carried as ``numerical`` work, its own entry of :meth:`BeamModel.dissipation` (the engine's
+ledger line ``numerical_dissipated``).
 """
 from __future__ import annotations
 
@@ -91,6 +90,20 @@ H_MAX = 1e-3                        # s, largest HHT step of the cycle
 GROWTH = 1.25
 LIFT_GAP = 1e-12                    # m, feet above the ground at a liftoff (lift_off)
 H_TINY = 1e-6                       # s, shorter steps by Taylor expansion (BeamModel._drift)
+#: Share of the leaf's mass (desc.masses.leaf_each) lumped on its inner nodes in the
+#: simplified mass model (taken from the corners, total unchanged). The massless leaf of
+#: the paper's simplified model is a static elastica between its corners; after the landing
+#: its corners can drive it over a fold of that elastica (a snap of the leaf alone), where
+#: a massless leaf has no motion to follow and HHT's Newton fails. A small mass lets the
+#: leaf snap dynamically; its vibrations are far above the structure's modes and
+#: HHT's numerical damping takes them (booked as 'numerical' dissipation).
+LEAF_MASS_RATIO = 1e-4
+#: Rotary inertia of each corner node in the simplified model, as a share of
+#: (total / 4) (b / 2)^2. The paper's point masses give a corner rotation no inertia of its
+#: own (only through the tape midpoint's constraint, whose lever b/2 sin(theta) vanishes as
+#: the tapes flatten): in the reverse snap the top corner then whips towards theta = 0 where
+#: its equation of motion is singular. DEVIATION from the paper's simplified model.
+CORNER_INERTIA_RATIO = 1e-3
 
 
 @dataclass(eq=False)
@@ -172,14 +185,25 @@ class BeamModel:
 
     def __init__(self, desc: Description, case: str = 'with', *, mass_model='simplified',
                  n_elements=None, circular=False, hht_alpha=None, tol=DEFAULT_TOL,
-                 h_max=H_MAX):
+                 h_max=H_MAX, leaf_mass_ratio=None, corner_inertia_ratio=None):
         if case not in ('with', 'without'):
             raise ValueError(f"case must be 'with' or 'without', got {case!r}")
         self.case, self.desc, self.tol, self.h_max = case, desc, float(tol), float(h_max)
         self.alpha = float(desc.beam.hht_alpha if hht_alpha is None else hht_alpha)
+        if leaf_mass_ratio is None:
+            leaf_mass_ratio = (LEAF_MASS_RATIO if mass_model == 'simplified' and not circular
+                               else 0.0)
+        self.leaf_mass = float(leaf_mass_ratio) * desc.masses.leaf_each
+        if corner_inertia_ratio is None:
+            corner_inertia_ratio = (CORNER_INERTIA_RATIO if mass_model == 'simplified'
+                                    and not circular else 0.0)
+        self.corner_inertia = (float(corner_inertia_ratio) * 0.25 * desc.masses.total
+                               * (0.5 * desc.tape.length) ** 2)
         self.st = st = build_structure(desc, 'without', mass_model=mass_model,
                                        n_elements=n_elements, gravity=desc.environment.gravity,
-                                       circular=circular, tape_plateau=False)
+                                       circular=circular, tape_plateau=False,
+                                       leaf_mass=self.leaf_mass,
+                                       corner_inertia=self.corner_inertia)
         sys = self.sys = st.system
         law = desc.tape_law
         self._params = params = PrbParameters.from_description(desc, case=case)
@@ -207,16 +231,21 @@ class BeamModel:
         self.restitution = desc.full_cycle.touchdown_restitution
         self._m_half = float(np.sum(sys.node_mass)) + sum(am.m for am in sys.attached)
         self._mz_nodes = st.masses_z[1::3]
-        self._massive = np.flatnonzero(np.repeat(sys.node_mass > 0, 3)
-                                       & np.tile([True, True, False], sys.n))
+        heavy = sys.node_mass > 0
+        if self.leaf_mass > 0.0:        # the regularising leaf mass: light all the same
+            heavy[st.bottom + 1:st.top] = False
+        self._massive = np.flatnonzero(np.repeat(heavy, 3) & np.tile([True, True, False],
+                                                                     sys.n))
         inert = np.zeros(sys.ndof, dtype=bool)
         inert[self._massive] = True
+        if self.corner_inertia > 0.0:       # in the step error as the foot's displacement
+            inert[[self._rb, self._rt]] = True
+            self._massive_rot = np.array([self._rb, self._rt])
+        else:
+            self._massive_rot = np.zeros(0, dtype=int)
         for am in sys.attached:
             inert[3 * am.point.node:3 * am.point.node + 3] = True
         self._light = np.flatnonzero(~inert)           # dofs without inertia
-        # of those, the ones no constraint holds (the free leaf's inner nodes): a Taylor
-        # step (_drift) may leave them a small static imbalance
-        self._free = np.setdiff1d(self._light, self._constrained_dofs())
         self._damp = None
         self._eq_cache: dict = {}
         self.damping = 0.0
@@ -230,16 +259,6 @@ class BeamModel:
                     phi = self._lowest_mode(eq)[1]
                     phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
                     self._calm_shapes.append((self.theta(eq), phi))
-
-    def _constrained_dofs(self):
-        st, dofs = self.st, set()
-        for pc in st.system.pconstraints:
-            dofs.update(3 * t[0].node + k for t in pc.terms for k in range(3))
-        for lc in st.system.lconstraints:
-            dofs.update(int(d) for d in lc.dofs)
-        if st.system.rigid_arcs:
-            dofs.update(range(st.system.ndof))
-        return np.array(sorted(dofs), dtype=int)
 
     # -- mode and layout -----------------------------------------------------------------
     def _set_mode(self, mode: Mode):
@@ -275,8 +294,9 @@ class BeamModel:
         if y.cache.get('key') != mode:
             self._set_mode(mode)
             hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
-                                  where=' (mode change)', unchecked=self._free)
+                                  where=' (mode change)', unchecked=self._light)
             hs.a[self._light] = 0.0
+            hs.Fs[self._light] = 0.0     # no stale imbalance of a light dof into HHT's step
             y.cache['key'], y.cache['cons'] = mode, BeamState(
                 y.t, hs, mode.contact, mode, y.w_damp, y.w_num)
         return y.cache['cons']
@@ -312,8 +332,11 @@ class BeamModel:
         new.t = y0.t + h
         beta = 0.25 * (1.0 + self.alpha) ** 2
         m = self._massive
-        err = (abs(beta - 1.0 / 6.0) * h * h * float(np.abs(new.a[m] - y0.hs.a[m]).max())
-               / self.desc.leaf.length)
+        da = float(np.abs(new.a[m] - y0.hs.a[m]).max())
+        if len(self._massive_rot):
+            r = self._massive_rot
+            da = max(da, self.desc.corner.l2 * float(np.abs(new.a[r] - y0.hs.a[r]).max()))
+        err = abs(beta - 1.0 / 6.0) * h * h * da / self.desc.leaf.length
         w_d = 0.0
         if self.sys.damp_diag is not None:
             c = self.sys.damp_diag
@@ -337,6 +360,7 @@ class BeamModel:
         v = hs.v + h * hs.a
         Fs = self.sys.assemble(u, hs.lam, scale=self._scale, vel=v, acc=hs.a,
                                want_k=False)[0]
+        Fs[self._light] = 0.0
         return HhtState(hs.t + h, u, v, hs.a.copy(), hs.lam.copy(), Fs)
 
     def energies(self, y, mode: Mode) -> dict:
@@ -371,14 +395,9 @@ class BeamModel:
                     ke_vertical=st.copies * 0.5 * float(mz @ (VZ * VZ)))
 
     def dissipation(self, y) -> dict:
-        y = self._exact(y)     # 'damping' holds the numerical HHT work too until it has a key
-        return {'damping': y.w_damp + y.w_num, 'friction': 0.0}
-
-    def structural_damping_work(self, y) -> float:
-        return self._exact(y).w_damp
-
-    def numerical_dissipation(self, y) -> float:
-        return self._exact(y).w_num
+        """Structural damping, no friction, and HHT's numerical dissipation (J)."""
+        y = self._exact(y)
+        return {'damping': y.w_damp, 'friction': 0.0, 'numerical': y.w_num}
 
     def f1_energy(self, y, xi1: float) -> float:
         y = self._exact(y)

@@ -114,14 +114,14 @@ def test_free_beam_equilibria_are_static_and_near_the_prb_ones(beam):
     assert beam.equilibrium_near(y, Mode(True, False, 1.0, 0.0), 1e-6) is None
 
 
-def _flight_state(model, vz):
+def _flight_state(model, vz, rates=(-3.0, 5.0)):
     """The cold S2 equilibrium lifted off with velocity v: rigid vertical vz plus end
     rotation rates, projected on the bilateral constraints."""
     y = model.lift_off(model.equilibrium('s2'))
     model._set_mode(Mode(False, False, 0.0, 0.0))
     v = np.zeros(model.sys.ndof)
     v[1::3] = vz
-    v[model._rb], v[model._rt] = -3.0, 5.0
+    v[model._rb], v[model._rt] = rates
     nc = model.sys._build_pattern()['nc']
     y.hs.v = impulse(model.sys, y.hs.u, v, np.zeros(nc))[0]
     return y
@@ -154,7 +154,8 @@ def test_impact_law_momentum_and_energy_loss(beam, e):
         vx = beam.sys.point_kinematics(after.hs.u, after.hs.v, after.hs.a,
                                        beam.st.points[name])[1][0]
         assert abs(vx) <= 1e-9
-    slow = _flight_state(beam, -0.5 * V_STICK)
+    # no rotation rates: the corners' rotary inertia would carry them into the foot's velocity
+    slow = _flight_state(beam, -0.5 * V_STICK, rates=(0.0, 0.0))
     w_slow = float(beam.sys.point_kinematics(slow.hs.u, slow.hs.v, slow.hs.a, foot)[1][1])
     assert abs(w_slow) < V_STICK
     s_after, _, s_reb = beam.impact(slow, 0.5)
@@ -165,7 +166,10 @@ def test_free_flight_centre_of_mass_is_the_ballistic_parabola(beam):
     """In flight only gravity acts on the structure as a whole (damping acts on the corner
     rotations, not on translation): z_com(t) = z0 + v0 t - g t^2 / 2 while the structure
     vibrates inside; HHT integrates a constant acceleration exactly, so the agreement is
-    the Newton tolerance's (tested 1e-9 m, over a 0.12 m rise)."""
+    the Newton tolerance's (1e-9 m, over a 0.12 m rise) plus the leaf's regularising mass
+    (beam_model.LEAF_MASS_RATIO, 2.7e-5 of the half), which follows the corners
+    quasi-statically without momentum of its own: at most that share of the rise
+    (measured 8.6e-7 m against a bound of 3.2e-6 m)."""
     y = _flight_state(beam, 1.5)
     mode = Mode(False, False, 0.0, 0.0)
     g = D.environment.gravity
@@ -180,8 +184,9 @@ def test_free_flight_centre_of_mass_is_the_ballistic_parabola(beam):
             zc = vals[SAMPLE_VALUES.index('z_com')]
             worst = max(worst, abs(zc - (z0 + v0 * tt - 0.5 * g * tt * tt)))
         t, y, h = step.t, step.y, step.h_next
-    assert worst <= 1e-9
-    assert beam.structural_damping_work(y) > 0.0          # the inner vibration is damped
+    share = beam.leaf_mass / beam._m_half
+    assert worst <= 1e-9 + share * v0 ** 2 / (2.0 * g)
+    assert beam.dissipation(y)['damping'] > 0.0          # the inner vibration is damped
 
 
 def _paper_snap(model, tol=None):
@@ -211,13 +216,15 @@ def test_snap_through_the_engine_circular_beam_equals_prb(circular):
 def test_hht_numerical_dissipation_over_the_snap_is_bounded(beam):
     """HHT-alpha's algorithmic damping over the snap (release to liftoff): positive, and
     third order in the step (its damping ratio ~ alpha (omega h)^3 for resolved motion), so
-    with the step error control (h ~ tol^(1/3)) it falls in proportion to tol: 8 x lower
-    tol, 4 to 16 x less (tested), and at the default tol below 0.2 % of the liftoff KE
-    (measured 0.11 %; issue 14 measured 0.07 % for the paper's snap without gravity)."""
+    with the step error control (h ~ tol^(1/3)) it falls in proportion to tol. The leaf's
+    regularising mass adds modes far above any step, which HHT damps whatever the step
+    (a share of the loss that does not fall with tol): 8 x lower tol gives 3 to 16 x less
+    (measured 3.5 x), and at the default tol the loss is below 0.2 % of the liftoff KE
+    (measured 0.14 %; issue 14 measured 0.07 % for the paper's snap without gravity)."""
     loss = {}
     for tol in (1e-6, 1.25e-7):
         model = BeamModel(D, 'with', tol=tol) if tol != 1e-6 else beam
         eng = _paper_snap(model)
-        loss[tol] = model.numerical_dissipation(eng._y) / eng.liftoff.ke_vertical
+        loss[tol] = eng.ledger['numerical_dissipated'] / eng.liftoff.ke_vertical
     assert 0.0 < loss[1e-6] <= 2e-3
-    assert 4.0 <= loss[1e-6] / loss[1.25e-7] <= 16.0
+    assert 3.0 <= loss[1e-6] / loss[1.25e-7] <= 16.0
