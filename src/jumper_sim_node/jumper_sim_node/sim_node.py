@@ -47,9 +47,9 @@ from jumper_actuation.quiet_shutdown import QuietShutdown
 from jumper_actuation.sequencer import DRIVERS
 from jumper_actuation.sync import Ack, ProtocolError, SyncGate
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
-                                           load_node_description, qos_latched, run_node)
+                                           load_node_description, qos_latched, qos_liveness,
+                                           run_node)
 
-from .beam_replay import make_replay
 from .cycle_engine import make_cycle
 from .cycle_runner import CycleRunner
 from .prb_kinematics import Geometry
@@ -60,15 +60,16 @@ TICK_S = 0.001                 # wall period of the stepping timer while there i
 IDLE_TICK_S = 0.2              # ... at rest (r > 0), held, paused or stopped
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
-MAX_LAG_S = 0.1                # wall s the sim may fall behind before it drops real time
+MAX_LAG_S = 0.5                # wall s the sim may stay behind after a tick's work before
+                               # it drops real time (holds, the idle tick: caught up)
 KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or stopped
 ACK_TOPIC = '/jumper/sequencer/ack'
 
 PARAMS = (
     Param('description_file', '', "partial or full description YAML ('' = default)",
           read_only=True),
-    Param('model', 'prb', 'structure model', choices=('prb', 'beam'), read_only=True,
-          constraints="beam needs start 'paper' (a replay of its snap)"),
+    Param('model', 'prb', "structure model: 'prb' (pseudo-rigid) or 'beam' (nonlinear beam), "
+          'either start', choices=('prb', 'beam'), read_only=True),
     Param('start', 's1', "'s1': rest in S1, snap by heating F1; 'paper': held at the "
           'snap start angle until /jumper/sim/release', choices=('s1', 'paper'),
           read_only=True),
@@ -104,12 +105,7 @@ SUMMARY = ('Simulator of the bistable jumper (node /jumper/sim): /clock, /jumper
 
 
 def make_model(desc, model, start, case, rate, qs_rate):
-    """The cycle model, or ParameterError with the reason."""
-    if model == 'beam':
-        if start != 'paper':
-            raise ParameterError("model 'beam' supports start 'paper' only for now (a replay "
-                                 "of its snap; use model 'prb' for s1)")
-        return make_replay(desc, case, rate, qs_rate)
+    """The cycle engine of either structure model (cycle_engine.make_cycle), either start."""
     return make_cycle(desc, model=model, start=start, case=case, sample_rate_hz=rate,
                       quasistatic_rate_hz=qs_rate)
 
@@ -166,7 +162,8 @@ class SimNode(QuietShutdown, Node):
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',
                                               qos_latched(10))
-        self.pub_hb = self.create_publisher(DiagnosticStatus, '/jumper/sim/heartbeat', 10)
+        self.pub_hb = self.create_publisher(DiagnosticStatus, '/jumper/sim/heartbeat',
+                                            qos_liveness())
         for d in DRIVERS:
             self.create_subscription(JointState, f'/jumper/{d}/state',
                                      lambda m, d=d: self._on_driver_state(d, m), latched)
@@ -176,8 +173,8 @@ class SimNode(QuietShutdown, Node):
         self.create_service(Trigger, '/jumper/sim/unpause', self._on_unpause)
         self.create_service(Trigger, '/jumper/sim/release', self._on_release)
         self.timer = self.create_timer(TICK_S, self._on_tick, clock=self.steady)
-        self.create_timer(1.0 / p['heartbeat_rate_hz'], self._on_heartbeat,
-                          clock=self.steady)
+        # liveness in its own thread: a long stepping callback cannot hold it back
+        self.create_beat(1.0 / p['heartbeat_rate_hz'], self._on_heartbeat, 'sim heartbeat')
 
     # -------------------------------------------------------------- helpers
     def now(self) -> float:
@@ -247,10 +244,18 @@ class SimNode(QuietShutdown, Node):
         if self.anchor is None or self.anchor[2] != rate:
             self.anchor = (wall, self.t_pub, rate)
         w0, s0, _ = self.anchor
-        if wall - w0 - (self.t_pub - s0) / rate > MAX_LAG_S:     # behind: drop real time
-            self.anchor = (wall - MAX_LAG_S, self.t_pub, rate)
-            w0, s0, _ = self.anchor
         return s0 + (wall - w0) * rate
+
+    def _keep_up(self, wall: float):
+        """After a tick's work: still more than MAX_LAG_S behind the pacing (the computation
+        cannot keep up, a long hold) drops real time. Judged after the work, not before it:
+        the published time lags by a tick period between ticks (0.2 s at rest), and a hold
+        by its length; both are caught up, not dropped."""
+        if self.anchor is None:
+            return
+        w0, s0, rate = self.anchor
+        if wall - w0 - (self.t_pub - s0) / rate > MAX_LAG_S:
+            self.anchor = (wall - MAX_LAG_S, self.t_pub, rate)
 
     def _on_tick(self):
         wall = time.monotonic()
@@ -269,6 +274,7 @@ class SimNode(QuietShutdown, Node):
         deadline = wall + BUDGET_S
         while time.monotonic() < deadline and self._advance(time.monotonic()):
             moved = True
+        self._keep_up(time.monotonic())
         self._flush()
         if moved or self.t_pub > self._clock_sent:
             self._publish_clock()
@@ -459,7 +465,8 @@ class SimNode(QuietShutdown, Node):
         st.values = [KeyValue(key='t_s', value=repr(self.t_pub)),
                      KeyValue(key='paused', value=str(self.paused).lower()),
                      KeyValue(key='holding', value='; '.join(self.gate.missing())),
-                     KeyValue(key='stopped', value=self.stopped)]
+                     KeyValue(key='stopped', value=self.stopped),
+                     KeyValue(key='sent_steady_s', value=repr(time.monotonic()))]
         self.pub_hb.publish(st)
 
 

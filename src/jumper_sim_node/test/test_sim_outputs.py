@@ -1,7 +1,6 @@
 """sim_outputs: the sim-time visualisation grid and the messages built on it (no rclpy)."""
 from __future__ import annotations
 
-import dataclasses
 import math
 from types import SimpleNamespace
 
@@ -168,23 +167,24 @@ def test_foxglove_layout_plots_the_named_quantities():
     assert sorted(panels(layout['layout'])) == sorted(conf)
 
 
-def test_beam_replay_samples_go_through_the_same_outputs(snap_samples):
-    """The beam model's replayed rows (beam_replay.RowSample: theta from its extras, NaN
-    where absent) take the same grid and messages; without theta there is no marker."""
-    from jumper_sim_node.beam_replay import ReplayCycle
-    from jumper_sim_node.cycle_samples import samples_to_trajectory
-    snap = [s for s in snap_samples if s.phase != 'S1']
-    traj = samples_to_trajectory(snap, D)
+def test_beam_engine_samples_go_through_the_same_outputs():
+    """The beam model's paper-mode snap through the same cycle engine: its samples take the
+    same grid (>= 20 frames between onset and liftoff) and messages; every field of
+    /jumper/samples is the sample's own value."""
+    cyc = make_cycle(D, model='beam', start='paper', case='with', sample_rate_hz=20000.0)
+    r = CycleRunner(cyc, TimeConstants.of(D.actuation.niti))
+    rows = list(r.step()[0])
+    cyc.release()
+    while not any(s.phase == 'AIRBORNE' for s in rows):
+        rows += r.step()[0]
+    onset = next(x.t for x in rows if x.phase == 'SNAPPING')
+    liftoff = next(x.t for x in rows if x.phase == 'AIRBORNE')
+    picked, _ = so.grid_select(rows, 0.0, None, DENSE, REST)
+    assert sum(onset <= rows[i].t < liftoff for i in picked) >= 20
     g = Geometry.from_description(D)
-    for extras, drawn in (({'theta': traj.extras['theta']}, True), ({}, False)):
-        replay = ReplayCycle(dataclasses.replace(traj, extras=extras), 20000.0, 200.0)
-        replay.release()
-        rows = replay.advance(0.02, 0.0, 0.0)
-        picked, _ = so.grid_select(rows, 0.0, None, DENSE, REST)
-        assert len(picked) >= 20
-        s = rows[picked[10]]
-        js, _ext = so.joint_msgs(s, s.t)
-        assert (js.position[0] == s.theta) is drawn
-        msg = so.samples_msg(s, s.t, D, (0.0, 0.0))
-        assert dict(zip(msg.name, msg.position))['z_top_m'] == s.z_top
-        assert (so.MarkerFrames(g)(s, s.t, (0.0, 0.0)) is not None) is drawn
+    s = rows[picked[len(picked) // 2]]
+    js, _ext = so.joint_msgs(s, s.t)
+    assert js.position[0] == s.theta
+    msg = so.samples_msg(s, s.t, D, (0.0, 0.0))
+    assert dict(zip(msg.name, msg.position))['z_top_m'] == s.z_top
+    assert so.MarkerFrames(g)(s, s.t, (0.0, 0.0)) is not None

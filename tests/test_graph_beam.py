@@ -1,0 +1,48 @@
+"""The beam model through the built node graph (start s1): the three SMA drivers, the
+sequencer and the analysis node drive `sim_node -p model:=beam -p start:=s1` through the
+whole cycle, S1 -> F1 heat -> snap -> flight -> landing and hops -> S2 -> F2 reset -> S1,
+on the cycle engine (the one backend path of both models).
+
+One test on the fast-cycle design (graph.FAST_CYCLE: short thermal time constants, strong
+settling damping) to keep its cost low; the beam's full cycle is slower than real time on a
+loaded 2-core machine, so the waits are generous (conditions, not timings)."""
+from __future__ import annotations
+
+import pytest
+
+import graph as G
+
+pytestmark = pytest.mark.integration
+
+CYCLE_STATES = ['READY_S1', 'SNAPPING', 'COOLING_F1', 'READY_S2', 'RESETTING', 'COOLING_F2',
+                'READY_S1']
+
+
+def _in_order(seq, wanted):
+    it = iter(seq)
+    return all(any(x == w for x in it) for w in wanted)
+
+
+def test_beam_model_runs_the_whole_cycle_through_the_graph(graph, probe, tmp_path):
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    seen = G.watch(probe)
+    # the simulator's liveness at 30 s: one chunk of the beam's hardest phases (the landing's
+    # hops) can take seconds of wall time on the loaded machine; this test is about the cycle
+    G.start_jumper(graph, desc, start='s1', case='with', model='beam',
+                   sequencer_extra={'sim_timeout_s': 30.0})
+    G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+    n0 = len(seen['state'])
+    ans = probe.trigger('/jumper/snap')
+    assert ans.success, ans.message
+    probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')
+    jump = seen['jump'][-1]
+    assert jump['model'] == 'beam' and jump['case'] == 'with'
+    assert 0.0 < jump['transition_time_s'] < 0.05
+    assert jump['vertical_ke_j'] > 0.0
+    G.wait_state(probe, seen, 'READY_S2', 400.0, graph)
+    ans = probe.trigger('/jumper/reset')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'READY_S1', 400.0, graph)
+    assert seen['state'][n0 - 1:] == CYCLE_STATES
+    assert _in_order(seen['phase'], ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
+                                     'RESETTING', 'S1'])
