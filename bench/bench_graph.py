@@ -9,6 +9,8 @@ docs/coupling.md). Prints figures; asserts nothing. Run inside the sourced insta
 2. The FAST_CYCLE design at realtime_factor 1: sim time against wall time over the cycle
    (goal within 1 %).
 3. Repeated r = 0 snaps of the FAST_CYCLE design: the spread of the jump (goal 0).
+4. Liveness: wall time from SIGKILL of a driver, and of the simulator, to the sequencer's
+   FAULT in READY_S1 (goal <= 2 s; default thresholds).
 """
 from __future__ import annotations
 
@@ -95,7 +97,27 @@ def main() -> int:
     print('  Eq. 17 heights: ' + ', '.join(f'{1e3 * h:.6f} mm' for h in hs)
           + f'; spread {1e3 * (max(hs) - min(hs)):.2e} mm (goal 0)')
     print('  snap request -> /jumper/jump: ' + ', '.join(f'{w:.3f} s' for _, w in heights))
+
+    print('\n4. SIGKILL -> FAULT (READY_S1, default liveness thresholds)')
+    for victim in ('f1', 'sim'):
+        lat = []
+        for i in range(3):
+            lat.append(kill_to_fault(fast, work / f'kill_{victim}{i}', victim))
+        print(f'  {victim:<4}: ' + ', '.join(f'{x:.2f} s' for x in lat) + ' (goal <= 2 s)')
     return 0
+
+
+def kill_to_fault(desc_file, log_dir: Path, victim: str) -> float:
+    with G.Graph(log_dir) as graph, G.Probe('kill') as probe:
+        seen = G.watch(probe)
+        G.start_jumper(graph, desc_file, realtime_factor=1.0)
+        G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+        time.sleep(1.0)                    # a steady state of heartbeats (not a sync)
+        proc = graph.procs[victim]
+        t0 = time.monotonic()
+        proc.popen.kill()
+        probe.wait_for(lambda: seen['state'][-1] == 'FAULT', 60.0, 'FAULT')
+        return time.monotonic() - t0
 
 
 if __name__ == '__main__':

@@ -106,13 +106,14 @@ def executable(package: str, name: str) -> Path:
 class Proc:
     """One node process in its own process group; output goes to a log file."""
 
-    def __init__(self, key: str, argv: list, log_path: Path):
+    def __init__(self, key: str, argv: list, log_path: Path, env: dict | None = None):
         self.key = key
         self.argv = argv
         self.log_path = log_path
         self._log = open(log_path, 'wb')
         self.popen = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True)
+                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                      env=None if env is None else {**os.environ, **env})
 
     @property
     def pid(self) -> int:
@@ -155,7 +156,9 @@ class Graph:
         self.procs: dict[str, Proc] = {}
 
     def start(self, key: str, params: dict | None = None, params_file: str | None = None,
-              package: str | None = None, exe: str | None = None, extra=()) -> Proc:
+              package: str | None = None, exe: str | None = None, extra=(),
+              env: dict | None = None) -> Proc:
+        """Start one node process (``env``: extra environment variables)."""
         pkg, name, base = NODES.get(key, (package, exe, ()))
         if package:
             pkg = package
@@ -167,7 +170,7 @@ class Graph:
         if params_file:
             argv += ['--params-file', str(params_file)]
         argv += list(extra)
-        proc = Proc(key, argv, self.log_dir / f'{key}.log')
+        proc = Proc(key, argv, self.log_dir / f'{key}.log', env)
         self.procs[key] = proc
         return proc
 
@@ -338,14 +341,15 @@ def write_description(path, tree: dict = FAST_CYCLE) -> Path:
 
 def start_jumper(graph: Graph, description_file='', *, start='s1', case='with', model='prb',
                  realtime_factor=0.0, sim_extra=None, sequencer_extra=None,
-                 keys=tuple(NODES)) -> None:
-    """Start the six nodes (sim, three drivers, sequencer, analysis)."""
+                 keys=tuple(NODES), sim_env=None) -> None:
+    """Start the six nodes (sim, three drivers, sequencer, analysis); ``sim_env``: extra
+    environment of the simulator process."""
     desc = {'description_file': str(description_file)}
     sim = dict(desc, model=model, start=start, case=case, realtime_factor=realtime_factor,
                marker_rate_hz=10.0, **(sim_extra or {}))
     for key in keys:
         if key == 'sim':
-            graph.start('sim', sim)
+            graph.start('sim', sim, env=sim_env)
         elif key == 'sequencer':
             graph.start('sequencer', dict(sequencer_extra or {}))
         else:

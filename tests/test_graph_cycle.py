@@ -22,12 +22,7 @@ def _in_order(seq, wanted):
 def jumper(graph, probe, tmp_path):
     desc = G.write_description(tmp_path / 'fast.yaml')
     seen = G.watch(probe)
-    # The simulator's liveness (tested in test_graph_robustness) at 10 s here: on the loaded
-    # 2-core machine its heartbeat once missed the default 1.5 s while this test waited for
-    # the killed driver's FAULT, a false simulator FAULT racing the real one (an open item
-    # of the robustness issue); these tests are about the cycle and the drivers.
-    G.start_jumper(graph, desc, start='s1', case='with',
-                   sequencer_extra={'sim_timeout_s': 10.0})
+    G.start_jumper(graph, desc, start='s1', case='with')       # default liveness thresholds
     G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
     return graph, probe, seen
 
@@ -93,10 +88,10 @@ def test_driver_killed_mid_reset_faults_then_recovers(jumper, tmp_path):
     graph.procs['f2_left'].popen.kill()                  # SIGKILL: no goodbye
     graph.procs['f2_left'].popen.wait(5.0)
     graph.stop('f2_left')
-    # The sequencer declares a driver missing after driver_timeout_s (its default, 1.5 s
-    # wall) without a heartbeat, checked at tick_rate_hz (20 Hz): under 2 s on an idle
-    # machine. This is a correctness check, not a timing one (the detection latency belongs
-    # in bench/), so the bound is generous: on a shared 2-core machine the sequencer and
+    # The sequencer declares a driver missing when it is silent past driver_timeout_s (its
+    # default, 1.5 s wall) at two successive ticks (tick_rate_hz, 5 Hz): under 2 s on an
+    # idle machine. This is a correctness check, not a timing one (the detection latency
+    # belongs in bench/), so the bound is generous: on a shared 2-core machine the sequencer and
     # this probe can be descheduled for seconds (a 1 s bound failed there). 20 s is still
     # far below anything else that could FAULT the reset (reset_timeout_s = 60 s of sim
     # time), and the status below must name the killed driver.

@@ -173,28 +173,85 @@ def cpu_hogs():
 
 def test_no_false_fault_under_load_with_recorder_and_a_call_storm(graph, probe, tmp_path,
                                                                   cpu_hogs):
-    """4 CPU hogs, the recorder, 300 refused service calls, then a full cycle: no FAULT.
-
-    Liveness thresholds of 10 s here: with the default 1.5 s a driver starved for over
-    1.5 s gave one false FAULT when this machine's other work already kept its load average
-    at 8 on 2 cores (12 with the hogs), and at 3 s one of two fresh-clone runs saw the
-    simulator's heartbeat miss 3 s (its stepping callback shares the executor with the
-    heartbeat; an open item of the robustness issue). This test checks that load, the
-    recorder and a storm of refused calls cause no FAULT by themselves; detection of a
-    killed node is tested separately."""
+    """4 CPU hogs, the recorder, 300 refused service calls, then 3 full cycles: no FAULT,
+    with the default liveness thresholds (heartbeats at 2 Hz, FAULT after 1.5 s of silence
+    at two successive sequencer ticks; the simulator's heartbeat in its own thread, so its
+    stepping cannot hold it back). Detection of a killed node is tested separately."""
     desc = G.write_description(tmp_path / 'fast.yaml')
     seen = G.watch(probe)
-    G.start_jumper(graph, desc, sequencer_extra={'driver_timeout_s': 10.0,
-                                                 'sim_timeout_s': 10.0})
+    G.start_jumper(graph, desc)
     graph.start('recorder', {'output_dir': str(tmp_path / 'bags'), 'label': 'storm'},
                 package='jumper_analysis', exe='recorder')
     G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
     for k in range(300):
         name = ('/jumper/reset', '/jumper/sequencer/clear_fault', '/jumper/sim/release')[k % 3]
         assert not probe.trigger(name, timeout=30.0).success
-    assert probe.trigger('/jumper/snap', timeout=30.0).success
-    G.wait_state(probe, seen, 'READY_S2', 180.0, graph)
-    assert probe.trigger('/jumper/reset', timeout=30.0).success
-    G.wait_state(probe, seen, 'READY_S1', 180.0, graph)
+    for _cycle in range(3):
+        n_jump = len(seen['jump'])
+        assert probe.trigger('/jumper/snap', timeout=30.0).success
+        G.wait_state(probe, seen, 'READY_S2', 180.0, graph)
+        assert probe.trigger('/jumper/reset', timeout=30.0).success
+        G.wait_state(probe, seen, 'READY_S1', 180.0, graph)
+        assert len(seen['jump']) > n_jump
     assert 'FAULT' not in seen['state'], seen['status']
     assert all(p.poll() is None for p in cpu_hogs)
+
+
+def test_model_that_refuses_to_step_is_published_and_faults_with_the_reason(graph, probe,
+                                                                           tmp_path):
+    """The NaN probe: the model fails to step once airborne (injected into the simulator
+    process only, tests/faults/sitecustomize.py). The simulator says why (sync 'stopped',
+    heartbeat), the sequencer FAULTs with that reason and switches the heaters off; then
+    clear_fault + reset_simulation lead to a rest state without a new FAULT (F1 is still
+    warm at the reset, so the reset structure may snap again by itself: READY_S2 is as
+    legal as READY_S1)."""
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    seen = G.watch(probe)
+    faults = str(G.HERE / 'faults')
+    G.start_jumper(graph, desc, sim_env={
+        'JUMPER_FAULT': 'step_airborne',
+        'PYTHONPATH': os.pathsep.join([faults, os.environ.get('PYTHONPATH', '')])})
+    G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    from std_msgs.msg import String
+    heating = probe.collect('/jumper/f1/heating', String, latched_qos(1), lambda m: m.data)
+    assert probe.trigger('/jumper/snap').success
+    G.wait_state(probe, seen, 'FAULT', 60.0, graph)
+    status = probe.wait_for(lambda: seen['status'] and seen['status'][-1][0] == 'FAULT'
+                            and seen['status'][-1], 10.0, 'FAULT status')
+    assert 'simulator stopped' in status[1] and 'injected NaN' in status[1], status
+    assert 'AIRBORNE' in seen['phase'] and 'S2' not in seen['phase']
+    probe.wait_for(lambda: seen['info'] and 'injected NaN' in seen['info'][-1]['stopped'],
+                   10.0, '/jumper/sim/info naming the stop')
+    probe.wait_for(lambda: heating and heating[-1] == 'off', 10.0, 'F1 off after the FAULT')
+    n_fault = seen['state'].count('FAULT')
+    assert probe.trigger('/jumper/sequencer/clear_fault').success
+    assert probe.trigger('/jumper/sim/reset_simulation').success
+    probe.wait_for(lambda: seen['state'][-1] in ('READY_S1', 'READY_S2'), 60.0,
+                   'a rest state after clear_fault + reset_simulation')
+    assert seen['state'].count('FAULT') == n_fault, seen['status']
+    assert not graph.dead(), graph.dead()
+
+
+def test_direct_pause_and_unpause_are_followed_without_a_fault(jumper):
+    """A direct /jumper/sim/pause mid-cycle (right after an accepted snap: its hold and the
+    heating wait for sim time) and unpause: sim time stands still (no motion timeout runs)
+    while the heartbeats go on (no liveness FAULT) for longer than the liveness timeout,
+    then the cycle goes on and ends cleanly."""
+    from rosgraph_msgs.msg import Clock
+    graph, probe, seen, _desc = jumper
+    clock = probe.collect('/clock', Clock, 10, lambda m: m.clock.sec + 1e-9 * m.clock.nanosec)
+    assert probe.trigger('/jumper/snap').success
+    ans = probe.trigger('/jumper/sim/pause')
+    assert ans.success, ans.message
+    n = len(clock)
+    # /clock at 5 Hz while paused: 12 messages are over 2 s wall, past sim_timeout_s (1.5 s)
+    probe.wait_for(lambda: len(clock) >= n + 12, 30.0, '2 s of /clock while paused')
+    assert len(set(clock[-10:])) == 1, clock[-10:]
+    assert seen['state'][-1] == 'SNAPPING', seen['state']
+    ans = probe.trigger('/jumper/sim/unpause')
+    assert ans.success, ans.message
+    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
+    assert probe.trigger('/jumper/reset').success
+    G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    assert 'FAULT' not in seen['state'], seen['status']
+    assert seen['jump'], 'no /jumper/jump after the paused snap'

@@ -6,18 +6,27 @@ is invalid``, and an executor between two waits raises ``failed to initialize wa
 either escapes ``spin`` and the process exits 1 with a traceback (5 of 16 processes did on
 Ctrl-C). Raising ``KeyboardInterrupt`` from the Python handler is no better: it can land
 inside a pybind11 argument conversion and come out as a RuntimeError. With this mixin the
-two signals only set a flag; a steady-clock timer (``WAKE_PERIOD_S``, which also brings a
-node that waits for messages back from its C-level wait) raises ``KeyboardInterrupt`` from
-plain Python, which ``run_node`` catches around ``spin`` (destroy_node, try_shutdown, exit
-0); a second signal raises at once. A callback that still meets a context already shut
-down ends quietly; any other exception propagates.
+two signals only set a flag; the next callback of the node (every timer, subscription and
+service callback checks the flag first), or at the latest a steady-clock backstop timer
+(``WAKE_PERIOD_S``, which also brings a node that receives nothing back from its C-level
+wait), raises ``KeyboardInterrupt`` from plain Python, which ``run_node`` catches around
+``spin`` (destroy_node, try_shutdown, exit 0); a second signal raises at once. The flag is
+checked where the node wakes anyway, so stopping costs no wakeups of its own at rest. A
+callback that still meets a context already shut down ends quietly; any other exception
+propagates.
+
+:meth:`QuietShutdown.create_beat` runs a periodic callback (a liveness
+heartbeat) in a thread of its own on the steady clock: the executor serves one callback at a
+time, so a long one (the simulator's stepping on a loaded machine) would hold a heartbeat
+timer back and make a live node look dead. A beat only reads the node's state and publishes;
+``destroy_node`` stops and joins the beats first.
 """
 from __future__ import annotations
 
 import signal
 import threading
 
-WAKE_PERIOD_S = 0.5
+WAKE_PERIOD_S = 2.0                # the backstop: a node that receives nothing at all
 
 
 _STOP = []            # the signals received
@@ -44,13 +53,43 @@ def _wake() -> None:
 class QuietShutdown:
     def __init__(self, *args, **kwargs):
         from rclpy.clock import Clock, ClockType
+        self._beats = []                   # (stop event, thread) of create_beat
         super().__init__(*args, **kwargs)
         interrupt_on_signals()
         self._wake_timer = self.create_timer(WAKE_PERIOD_S, _wake,
                                              clock=Clock(clock_type=ClockType.STEADY_TIME))
 
+    def create_beat(self, period_s: float, callback, name: str = 'beat'):
+        """Call ``callback`` every ``period_s`` s (steady) from its own daemon thread."""
+        stop = threading.Event()
+
+        def loop():
+            failed = False
+            while not stop.wait(period_s):
+                try:
+                    callback()
+                except Exception as exc:  # noqa: BLE001 - a beat must not die silently
+                    if not self.context.ok():
+                        return
+                    if not failed:
+                        self.get_logger().error(f'{name} failed: {type(exc).__name__}: {exc}')
+                    failed = True
+        thread = threading.Thread(target=loop, name=name, daemon=True)
+        self._beats.append((stop, thread))
+        thread.start()
+        return thread
+
+    def destroy_node(self):
+        for stop, _thread in self._beats:
+            stop.set()
+        for _stop, thread in self._beats:
+            thread.join(timeout=2.0)
+        return super().destroy_node()
+
     def _quiet(self, callback):
         def run(*args, **kwargs):
+            if _STOP:
+                _wake()
             try:
                 return callback(*args, **kwargs)
             except Exception:

@@ -23,7 +23,10 @@ Times: ``now`` is sim time (s) for the motion timeouts (thermal and structural t
 live on sim time, and a paused simulation must not fault); driver liveness is judged on a
 separate wall/steady clock (``wall``), because a paused sim clock is not a dead driver.
 The simulator's liveness likewise (:meth:`Sequencer.simulator`, watched once it has been
-seen); a simulator that reports it stopped stepping is a FAULT with its reason.
+seen); a simulator that reports it stopped stepping is a FAULT with its reason. A silence is
+a FAULT only when it is past its timeout at two successive ticks (a missed-count rule): a
+node's executor serves its timer before the messages of the same round, so heartbeats that
+had already arrived when one tick found a silence are counted before the next tick judges.
 
 Direct simulator calls are followed, not faulted: a release in paper mode while READY_S1 is
 the snap (SNAPPING); a ``reset_simulation`` (:meth:`Sequencer.sim_reset`) switches every
@@ -102,6 +105,7 @@ class Sequencer:
     wall: float = 0.0                                  # latest wall time seen
     history: list = field(default_factory=list)        # (state, reason) transitions
     epoch: int = 0                                     # clear_fault count
+    silent: frozenset = frozenset()                    # past the timeout at the last tick
 
     # ------------------------------------------------------------------ helpers
     def _go(self, state: str, reason: str) -> None:
@@ -195,11 +199,13 @@ class Sequencer:
         self.wall = max(self.wall, wall)
         if self.state == FAULT:
             return ()
-        missing = self.missing_drivers(wall)
+        silent = set(self.missing_drivers(wall)) | ({'sim'} if self.sim_missing(wall) else set())
+        confirmed, self.silent = silent & self.silent, frozenset(silent)
+        missing = [d for d in DRIVERS if d in confirmed]
         if missing and self.state != WAITING:
             return self._fault(f'driver(s) {", ".join(missing)} missing '
                                f'(no heartbeat for {self.config.driver_timeout_s:g} s)')
-        if self.sim_missing(wall) and self.state != WAITING:
+        if 'sim' in confirmed and self.state != WAITING:
             return self._fault(f'simulator missing (no heartbeat for '
                                f'{self.config.sim_timeout_s:g} s)')
         elapsed = self.now - self.entered_at

@@ -37,7 +37,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
-                                           qos_latched, run_node)
+                                           qos_latched, qos_liveness, run_node)
 
 from .heater import ThermalState, thermal_of
 from .quiet_shutdown import QuietShutdown
@@ -116,13 +116,14 @@ class SequencerNode(QuietShutdown, Node):
         self.release = self.create_client(Trigger, '/jumper/sim/release')
         for d in DRIVERS:
             self.create_subscription(DiagnosticStatus, f'/jumper/{d}/heartbeat',
-                                     lambda m, d=d: self.seq.heartbeat(d, self._wall()), 10)
+                                     lambda m, d=d: self.seq.heartbeat(d, self._wall()),
+                                     qos_liveness())
             self.create_subscription(JointState, f'/jumper/{d}/state',
                                      lambda m, d=d: self._on_driver_state(d, m), latched)
         self.create_subscription(DiagnosticStatus, '/jumper/sim/sync', self._on_sync,
                                  qos_latched(10))
         self.create_subscription(DiagnosticStatus, '/jumper/sim/heartbeat',
-                                 self._on_sim_heartbeat, 10)
+                                 self._on_sim_heartbeat, qos_liveness())
         self.create_subscription(String, '/jumper/sim/info', self._on_info, latched)
         self.create_service(Trigger, '/jumper/snap', self._srv(self.seq.request_snap, True))
         self.create_service(Trigger, '/jumper/reset', self._srv(self.seq.request_reset, True))

@@ -39,7 +39,7 @@ from std_srvs.srv import SetBool
 
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
                                            default_use_sim_time, load_node_description,
-                                           qos_latched, run_node)
+                                           qos_latched, qos_liveness, run_node)
 
 from . import niti
 from .heater import ThermalState, TimeConstants
@@ -48,6 +48,8 @@ from .sync import HeaterCommand, ProtocolError
 
 NAMES = ('f1', 'f2_left', 'f2_right')
 MANUAL = 'manual'
+REST_PERIOD_S = 1.0          # sim s between /fraction messages at rest (the timer slows too)
+REST_DXI = 1e-6              # fraction change per REST_PERIOD_S below which it is at rest
 
 PARAMS = (
     Param('description_file', '', 'partial or full description YAML (\'\' = default)',
@@ -92,13 +94,15 @@ class SmaDriver(QuietShutdown, Node):
         self.refused = {}                  # cause -> count (logged once per cause)
         self.pub_fraction = self.create_publisher(Float64, '~/fraction', 10)
         self.pub_state = self.create_publisher(JointState, '~/state', qos_latched())
-        self.pub_heartbeat = self.create_publisher(DiagnosticStatus, '~/heartbeat', 10)
+        self.pub_heartbeat = self.create_publisher(DiagnosticStatus, '~/heartbeat',
+                                                   qos_liveness())
         self.pub_heating = self.create_publisher(String, '~/heating', qos_latched())
         self.create_subscription(JointState, '~/extension', self._on_extension, 10)
         self.create_subscription(DiagnosticStatus, '~/command', self._on_command, 10)
         self.create_subscription(String, '/jumper/sim/info', self._on_info, qos_latched())
         self.create_service(SetBool, '~/set_heating', self._on_set_heating)
-        self.timer = self.create_timer(1.0 / p['publish_rate_hz'], self._on_timer)
+        self.period = 1.0 / p['publish_rate_hz']
+        self.timer = self.create_timer(self.period, self._on_timer)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.hb_timer = self.create_timer(1.0 / p['heartbeat_rate_hz'], self._on_heartbeat,
                                           clock=self.steady)
@@ -130,6 +134,7 @@ class SmaDriver(QuietShutdown, Node):
         self._publish_state()
         self.pub_heating.publish(String(data='on' if heating else 'off'))
         self.pub_fraction.publish(Float64(data=float(self.state.xi0)))
+        self._set_timer_period(self.period)
 
     def _force(self, xi: float) -> float:
         if self.unilateral:
@@ -154,9 +159,8 @@ class SmaDriver(QuietShutdown, Node):
     # -------------------------------------------------------------- callbacks
     def _on_param(self, name, value):
         if name == 'publish_rate_hz':
-            self.timer.cancel()
-            self.destroy_timer(self.timer)
-            self.timer = self.create_timer(1.0 / value, self._on_timer)
+            self.period = 1.0 / value
+            self._set_timer_period(self.period)
         elif name == 'commander':
             self.commander = str(value)
             self.get_logger().info(f'commander now {self.commander}')
@@ -219,9 +223,19 @@ class SmaDriver(QuietShutdown, Node):
 
     def _on_timer(self):
         xi, t = self.xi(), self._now()
-        if xi != self._sent_xi or t - self._sent_t >= 1.0:   # at rest: once per sim second
+        if xi != self._sent_xi or t - self._sent_t >= REST_PERIOD_S:
             self._sent_xi, self._sent_t = xi, t
             self.pub_fraction.publish(Float64(data=float(xi)))
+        # at rest (heater off, the fraction settled) the timer itself slows to once per sim
+        # second; a switch brings it back to publish_rate_hz
+        resting = not self.state.heating and self.xi(t + REST_PERIOD_S) - xi > -REST_DXI
+        self._set_timer_period(REST_PERIOD_S if resting else self.period)
+
+    def _set_timer_period(self, period: float) -> None:
+        ns = int(period * 1e9)
+        if self.timer.timer_period_ns != ns:
+            self.timer.timer_period_ns = ns
+            self.timer.reset()             # the new period counts from now
 
     _sent_xi = None
     _sent_t = -math.inf

@@ -180,5 +180,9 @@ def test_simulator_stop_and_silence_fault_with_the_reason():
     assert seq.state == READY_S1
     for d in DRIVERS:
         seq.heartbeat(d, 2.0)
-    seq.tick(0.0, 2.0)                    # silent past sim_timeout_s: missing
+    seq.tick(0.0, 2.0)                    # silent past sim_timeout_s: suspect
+    assert seq.state == READY_S1
+    for d in DRIVERS:
+        seq.heartbeat(d, 2.2)
+    seq.tick(0.0, 2.2)                    # ... at two successive ticks: missing
     assert seq.state == FAULT and 'simulator missing' in seq.reason

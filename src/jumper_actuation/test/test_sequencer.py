@@ -154,8 +154,36 @@ def test_missing_driver_faults_on_wall_time_not_sim_time():
         if seq.state == FAULT:
             break
     assert seq.state == FAULT and 'f2_left' in seq.reason
-    # detected within driver_timeout + one tick of the last heartbeat
-    assert 0.1 * k - 1.9 <= seq.config.driver_timeout_s + 0.1 + 1e-9
+    # detected within driver_timeout + two ticks of the last heartbeat (the missed-count
+    # rule: silent past the timeout at two successive ticks)
+    assert seq.config.driver_timeout_s < 0.1 * k - 1.9 <= seq.config.driver_timeout_s + 0.2 \
+        + 1e-9
+
+
+@pytest.mark.parametrize('who', ['f1', 'sim'])
+def test_heartbeats_served_after_a_late_tick_prevent_a_false_fault(who):
+    """A node descheduled past the timeout: its first tick finds everybody silent, but the
+    heartbeats that waited in its queue are served before the next tick (timers go first in
+    an executor round): no FAULT. Silence at two successive ticks is one."""
+    seq = ready()
+    seq.simulator(0.0)
+    seq.request_snap()
+    assert seq.tick(0.0, 5.0) == ()              # the late tick: silence > timeout, once
+    assert seq.state == SNAPPING and seq.silent == {*DRIVERS, 'sim'}
+    alive(seq, 4.9)                              # the queued heartbeats, served after it
+    seq.simulator(4.9)
+    seq.tick(0.0, 5.2)
+    assert seq.state == SNAPPING and not seq.silent
+    # one of them really gone: FAULT at the second tick past its timeout, naming it
+    others = [d for d in DRIVERS if d != who]
+    for k, wall in enumerate((5.5, 6.5, 6.7)):
+        for d in others:
+            seq.heartbeat(d, wall)
+        if who != 'sim':
+            seq.simulator(wall)
+        seq.tick(0.0, wall)
+        assert (seq.state == FAULT) == (k == 2), (k, seq.state, seq.reason)
+    assert ('simulator' if who == 'sim' else who) in seq.reason
 
 
 def test_no_snap_within_timeout_faults():
@@ -205,7 +233,8 @@ def test_failure_of_a_command_issued_before_clear_fault_is_stale():
     seq.fraction('f1', 0.0)
     heat = seq.request_reset().commands[0]
     epoch = seq.epoch
-    seq.tick(0.0, 10.0)                     # the drivers vanish: FAULT
+    seq.tick(0.0, 10.0)                     # the drivers vanish: silent at two ticks
+    seq.tick(0.0, 10.2)
     assert seq.state == FAULT
     seq.clear_fault()
     alive(seq, 10.1, {d: 0.0 for d in DRIVERS})

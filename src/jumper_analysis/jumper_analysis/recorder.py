@@ -4,7 +4,8 @@ Node /jumper/recorder: records ``/clock`` and every ``/jumper/...`` topic into
 ``<output_dir>/<UTC time>_<label>/`` (rosbag2, metadata version 9, one MCAP file, CDR) with
 rosbags, through :class:`jumper_analysis.bag_io.BagWriter`.
 
-* Topics are discovered with ``get_topic_names_and_types`` on a timer and subscribed raw
+* Topics are discovered with ``get_topic_names_and_types`` on a timer (its period
+  doubling up to ``DISCOVERY_MAX_S`` while no new topic appears) and subscribed raw
   (``raw=True``: the CDR bytes are stored untouched) with the message class imported from
   the type name. The subscription QoS matches what the publishers offer: transient local
   when every publisher is (so latched messages published before the recorder started are
@@ -55,10 +56,14 @@ from jumper_description.ros_params import Param, ParameterError, declare_params,
 from . import bag_io
 from .bag_io import BagError, QosSpec
 
+DISCOVERY_MAX_S = 2.0      # wall s between discoveries once the topics are known
+STOP_POLL_S = 0.5          # wall s between checks of a stop request while idle
+
 PARAMS = (
     Param('label', 'run', 'suffix of the bag directory name', read_only=True),
     Param('output_dir', 'bags', 'directory that receives the bag', read_only=True),
-    Param('discovery_period_s', 0.2, 'wall period of topic discovery', low=0.01,
+    Param('discovery_period_s', 0.2, 'wall period of topic discovery (doubling up to '
+          f'{DISCOVERY_MAX_S:g} s while no new topic appears)', low=0.01,
           read_only=True),
     Param('drain_quiet_s', 0.3, 'on stop: record until the topics are quiet this long',
           low=0.0, read_only=True),
@@ -244,7 +249,8 @@ class RecorderNode(Node):
         self.clock_ns = 0
         self.last_rx = time.monotonic()
         self.create_service(Trigger, '~/stop', self._on_stop)
-        self.create_timer(period, self.discover)
+        self.discovery_period = period
+        self.discovery_timer = self.create_timer(period, self.discover)
         self.discover()
         self.get_logger().info(f'recording to {self.path}')
         print(f'recording to {self.path}', flush=True)
@@ -259,7 +265,15 @@ class RecorderNode(Node):
         return resp
 
     def discover(self):
+        known = len(self.subs)
         self._subscribe_new()
+        # the graph's topics appear at start-up: while nothing new comes, look less often
+        timer = self.discovery_timer
+        period = self.discovery_period if len(self.subs) != known else min(
+            2.0 * timer.timer_period_ns * 1e-9, DISCOVERY_MAX_S)
+        if int(period * 1e9) != timer.timer_period_ns:
+            timer.timer_period_ns = int(period * 1e9)
+            timer.reset()
         live = [s for s in self.subs.values() if s is not None]
         if not self.ready and live and all(s.get_publisher_count() > 0 for s in live):
             self.ready = True
@@ -376,7 +390,7 @@ def main(argv=None) -> int:
         ex.add_node(node)
         try:
             while not node.stop_requested.is_set():
-                ex.spin_once(timeout_sec=0.1)
+                ex.spin_once(timeout_sec=STOP_POLL_S)
             # drain what DDS already delivered: spin until the subscriptions are quiet
             deadline = time.monotonic() + node.drain_max_s
             node.last_rx = time.monotonic()

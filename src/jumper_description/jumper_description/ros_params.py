@@ -312,6 +312,17 @@ def qos_latched(depth: int = 1):
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
+def qos_liveness():
+    """Best effort, the latest few, volatile: heartbeats. A reliable heartbeat that missed its
+    first delivery (the simulator's transport busy with the sample stream on a loaded
+    machine) was repaired by the writer's next DDS heartbeat, up to 3 s later, and read as a
+    dead node; a lost beat is simply replaced by the next one."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=5, history=HistoryPolicy.KEEP_LAST,
+                      reliability=ReliabilityPolicy.BEST_EFFORT,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
 def qos_stream(depth: int = QOS_DEPTH_STREAM):
     """Reliable, deep history, volatile: no sample may be lost."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
