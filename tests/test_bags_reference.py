@@ -64,8 +64,9 @@ def test_reference_bag_small_and_readable_by_both_readers():
 def test_reference_bag_shows_the_snap_frame_by_frame():
     """Markers, joint states and /jumper/samples are stamped on the sim-time grid of the
     samples: between the snap onset and the located liftoff at least 20 frames, 0.25 ms
-    apart (the first phase sample apart); each stamp is a sample time of /jumper/kinematics; joint states and samples
-    share their stamps, and the markers' are among them."""
+    apart (the first phase sample apart); each stamp is a sample time of
+    /jumper/kinematics; joint states and samples share their stamps, and the markers' are
+    among them."""
     import numpy as np
     from jumper_analysis import analyze_bag, bag_io
     bag = _need_bag()
