@@ -73,8 +73,13 @@ class ReportError(ValueError):
     """An impossible design or request (one line)."""
 
 
+#: prefix of the rows of one loss calibrated on the physical row (compared with it)
+CALIBRATED = 'with losses (calibrated'
+
+
 def _paper(row_name: str, case: str):
-    ref = PAPER_TABLE1.get(PAPER_ALIAS.get(row_name, row_name))
+    name = 'physical model' if row_name.startswith(CALIBRATED) else row_name
+    ref = PAPER_TABLE1.get(PAPER_ALIAS.get(name, name))
     if ref is None:
         return None
     ke, s, t = ref[case]
@@ -237,6 +242,28 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     return paths
 
 
+def calibrated_rows(desc: Description) -> tuple:
+    """(rows, calibrations): each loss alone fitted on the physical row's 'without'
+    (0.163 m, Eq. 17 height of the PRB snap with gravity) and 'with' predicted
+    (jumper_analysis.calibration); a row for every loss that can reach the fit."""
+    from . import calibration as cal
+    cals = cal.calibrate_all(desc)
+    rows = []
+    for c in cals:
+        if c.value is None:
+            continue
+        cases = {c.fitted_case: {'jump_height_eq17_m': c.fitted_height_m, 'fitted': True},
+                 c.predicted_case: {'jump_height_eq17_m': c.predicted_height_m,
+                                    'fitted': False,
+                                    'predicted_error_m': c.predicted_error_m}}
+        rows.append(_finish({'row': f'{CALIBRATED}: {c.loss})',
+                             'source': f'prb_snap.simulate_snap with g and {c.key} = '
+                                       f'{c.value:.4g} {c.unit}'.rstrip()
+                                       + f' fitted on {c.fitted_case!r}; {c.plausibility}',
+                             'cases': cases}))
+    return rows, [c.as_dict() for c in cals]
+
+
 def check_sample_rate(sample_rate_hz: float) -> None:
     """ReportError unless the twin row's sample rate is a positive number."""
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
@@ -257,6 +284,8 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
     beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
     rows += beam_rows
+    cal_rows, calibrations = calibrated_rows(desc)
+    rows += cal_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
     figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
             if plots else [])
@@ -264,7 +293,8 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
         'description': desc.source, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
         'reset': {r.reading: r.as_dict() for r in resets},
         'equilibria': eq.as_dict(), 'one_tape_bent': eqm.one_tape_bent_check(desc).as_dict(),
-        'upper_bound_countings': eb.counting_table(desc), 'figures': figs, 'notes': notes})
+        'upper_bound_countings': eb.counting_table(desc), 'calibration': calibrations,
+        'figures': figs, 'notes': notes})
 
 
 def _fmt(v, scale=1.0, digits=4):
@@ -277,7 +307,7 @@ def _pct(v):
 
 def format_report(rep: dict) -> str:
     lines = ['Table 1 (model vs paper, relative difference):', '']
-    head = f'{"row":<38} {"case":<8} {"KE (J)":>18} {"s Eq.17 (m)":>18} {"s com (m)":>10} ' \
+    head = f'{"row":<41} {"case":<8} {"KE (J)":>18} {"s Eq.17 (m)":>18} {"s com (m)":>10} ' \
            f'{"t (ms)":>16}'
     lines += [head, '-' * len(head)]
     for row in rep['rows']:
@@ -288,7 +318,7 @@ def format_report(rep: dict) -> str:
             rd = v.get('rel_diff') or {}
             cells = [_fmt(v[k], 1e3 if k == 'transition_time_s' else 1.0) + ' '
                      + _pct(rd.get(k)) for k in KEYS]
-            lines.append(f'{row["row"]:<38} {case:<8} {cells[0]:>18} {cells[1]:>18} '
+            lines.append(f'{row["row"]:<41} {case:<8} {cells[0]:>18} {cells[1]:>18} '
                          f'{_fmt(v["jump_height_com_m"]):>10} {cells[3]:>16}')
     lines.append('')
     for reading, r in rep['reset'].items():
@@ -307,6 +337,16 @@ def format_report(rep: dict) -> str:
     for c in rep['upper_bound_countings']:
         lines.append(f'upper bound "with", counting {c["counting"]:<10}: {c["s_en_m"]:.3f} m '
                      f'({100 * c["rel_diff"]:+.1f}% vs 0.319 m)')
+    for c in rep['calibration']:
+        if c['value'] is None:
+            lines.append(f'calibration, {c["loss"]} alone: {c["plausibility"]}')
+            continue
+        lines.append(f'calibration, {c["loss"]} alone: {c["key"]} = {c["value"]:.4g} '
+                     f'{c["unit"]} fits {c["fitted_case"]} {c["fitted_height_m"]:.3f} m; '
+                     f'predicts {c["predicted_case"]} {c["predicted_height_m"]:.3f} m '
+                     f'({1e3 * c["predicted_error_m"]:+.1f} mm, '
+                     f'{100 * c["predicted_rel_error"]:+.1f}% vs 0.145 m); '
+                     f'{c["plausibility"]}')
     for f in rep['figures']:
         lines.append(f'figure: {f}')
     for n in rep['notes']:

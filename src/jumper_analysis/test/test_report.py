@@ -164,6 +164,31 @@ def test_beam_rows_in_the_report(rep_json):
         sf['without']['transition_time_s'] / 0.0064 - 1.0)
 
 
+def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
+    """Issue 12: each loss alone fitted on the physical 'without' (0.163 m); its row has the
+    fit at 0.163 m and the 'with' prediction with its error against 0.145 m; the calibration
+    list names every loss, also those that cannot reach 0.163 m alone. The lossless rows
+    are the ones checked above (losses off by default)."""
+    rep, _ = rep_json
+    rows = {r['row']: r for r in rep['rows']}
+    cals = {c['loss']: c for c in rep['calibration']}
+    assert set(cals) == {'friction', 'parasitic_mass', 'fold_damping', 'spring_mass'}
+    fitted = [c for c in cals.values() if c['value'] is not None]
+    assert {c['loss'] for c in fitted} >= {'friction', 'fold_damping'}
+    for c in fitted:
+        row = rows[f'with losses (calibrated: {c["loss"]})']['cases']
+        assert row['without']['jump_height_eq17_m'] == pytest.approx(0.163, abs=1e-6)
+        assert row['without']['paper']['jump_height_eq17_m'] == 0.163
+        pred = row['with']['jump_height_eq17_m']
+        assert row['with']['predicted_error_m'] == pytest.approx(pred - 0.145, abs=1e-12)
+        assert c['plausibility'].startswith(('plausible', 'NOT plausible'))
+        # a loss only takes energy: the fitted 'with' is below its lossless height
+        assert pred < c['lossless_heights_m']['with']
+    for c in cals.values():
+        if c['value'] is None:
+            assert 'cannot reach' in c['plausibility']
+
+
 def test_figures_written(rep_json):
     rep, _out = rep_json
     names = {p.split('/')[-1] for p in rep['figures']}
