@@ -31,18 +31,41 @@ def test_paper_mode_snap_matches_report_row(graph, probe, tmp_path):
     assert seen['state'][-4:] == ['READY_S1', 'SNAPPING', 'COOLING_F1', 'READY_S2']
 
 
+def _offline_paper_jump(d, model: str) -> dict:
+    """jump_metrics of the cycle engine's paper-mode snap run in this process (the code
+    path of the simulator node: make_cycle + CycleRunner), released at rest."""
+    from jumper_actuation.heater import TimeConstants
+    from jumper_analysis.jump_metrics import jump_metrics
+    from jumper_sim_node.cycle_engine import make_cycle
+    from jumper_sim_node.cycle_runner import CycleRunner
+    from jumper_sim_node.cycle_samples import samples_to_trajectory
+    cyc = make_cycle(d, model=model, start='paper', case='with', sample_rate_hz=20000.0)
+    runner = CycleRunner(cyc, TimeConstants.of(d.actuation.niti))
+    rows = runner.step()[0][-1:]              # the held state's sample at the release
+    cyc.release()
+    release = cyc.snap_onset_time
+    while rows[-1].t < release + 0.05:
+        rows += runner.step()[0]
+    traj = samples_to_trajectory(rows, d, model=model, case='with', release_time=release)
+    return jump_metrics(traj, g=d.environment.gravity).as_dict()
+
+
 def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
-    """model=beam replays the beam snap; /jumper/jump equals jump_metrics on the same
-    trajectory (the beam rows' function) to 0.1 %."""
+    """model=beam, start=paper runs the beam on the cycle engine; /jumper/jump equals
+    jump_metrics on the same engine's snap run offline to 0.1 %, and the report's beam row
+    function (beam.simulate_beam_snap, without the cycle model's regularising leaf mass and
+    corner inertia) to 1 % (measured -0.2 % on the transition time, -0.5 % on the KE), the
+    peak force to 2 % (measured -1.4 %: the replay's is the nodal sum of HHT's
+    accelerations, the engine's the foot's multiplier)."""
     from jumper_analysis.jump_metrics import jump_metrics
     from jumper_description.description import load_description
     from jumper_sim_node.beam import simulate_beam_snap
     desc = G.write_description(tmp_path / 'fast.yaml')
     d = load_description(str(desc))
-    # no guard: a beam model that fails on this design is a failure of our code
+    ref = _offline_paper_jump(d, 'beam')
     traj = simulate_beam_snap(d, 'with', gravity=d.environment.gravity,
                               sample_rate_hz=20000.0).trajectory
-    ref = jump_metrics(traj, g=d.environment.gravity).as_dict()
+    table = jump_metrics(traj, g=d.environment.gravity).as_dict()
     seen = G.watch(probe)
     G.start_jumper(graph, desc, start='paper', case='with', model='beam')
     G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
@@ -50,7 +73,11 @@ def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
     assert answer.success, answer.message
     probe.wait_for(lambda: seen['jump'], 20.0, '/jumper/jump')
     jump = seen['jump'][-1]
+    assert jump['release_time_s'] + ref['transition_time_s'] == pytest.approx(
+        jump['liftoff_time_s'], abs=1e-9)
     for key in KEYS:
         assert jump[key] == pytest.approx(ref[key], rel=1e-3), key
+        assert jump[key] == pytest.approx(
+            table[key], rel=2e-2 if key == 'peak_contact_force_n' else 1e-2), key
     assert jump['model'] == 'beam'
     assert jump['snap_samples_received'] == jump['snap_samples_expected']

@@ -15,7 +15,7 @@ BAD_STARTUP = [
     ('sim', ['-p', 'realtime_factor:=-1.0'], 'realtime_factor'),
     ('sim', ['-p', 'publish_rate_hz:=5000.0'], 'publish_rate_hz'),
     ('sim', ['-p', 'model:=fem'], 'model'),
-    ('sim', ['-p', 'model:=beam', '-p', 'start:=s1'], 'beam'),
+    ('sim', ['-p', 'start:=s3'], 'start'),
     ('f1', ['-p', 'initial_fraction:=1.5'], 'initial_fraction'),
     ('sequencer', ['-p', 'cool_fraction:=2.0'], 'cool_fraction'),
     ('analysis', ['-p', 'force_rate_hz:=0.0'], 'force_rate_hz'),

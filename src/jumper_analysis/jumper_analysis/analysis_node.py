@@ -192,8 +192,9 @@ class AnalysisNode(QuietShutdown, Node):
 
     def _publish_jump(self, result):
         det = self.detector
-        expected = math.floor(result.liftoff_time_s * self.rate + 1e-6) \
-            - self.first_grid + 1
+        # grid samples strictly before the liftoff: one located on a sample (the first
+        # airborne one, where a steep drop of the force clips the extrapolation) is not one
+        expected = math.ceil(result.liftoff_time_s * self.rate - 1e-6) - self.first_grid
         extra = dict(case=self.case, release_time_s=float(det.release_time),
                      snap=self.snap_key[0],
                      snap_samples_received=self.snap_rows - 1,

@@ -676,6 +676,11 @@ class BeamModel:
             lam = 0.5 * st.total_mass * self._g
         else:
             lam = self.ground_force(y, mode)
+        # the centre of mass's acceleration by the momentum balance of the half (gravity and
+        # the foot's force are its only external forces): exact, where the nodal sum of
+        # HHT's accelerations (alpha-shifted balance, a light leaf) scatters by ~0.5 % of g
+        # in flight and would blur the liftoff the analysis locates on it
+        g['a_com'] = lam / self._m_half - self._g
         x1, x1d, f1 = self._spring_values(u, v, a, self._f1, not mode.f1_slack)
         x2, x2d, f2 = self._spring_values(u, v, a, self._f2, self._f2.count > 0)
         mid = len(sys.n1) // 2
