@@ -58,11 +58,13 @@ def grid_messages(history, desc, marker_rate_hz: float):
     from jumper_sim_node.sim_node import PARAMS
     defaults = {p.name: p.default for p in PARAMS}
     dense, rest = defaults['viz_period_s'], defaults['viz_rest_period_s']
-    picked, _ = so.grid_select(samples, 0.0, None, dense, rest)
+    flight = defaults['viz_flight_period_s']
+    picked, _ = so.grid_select(samples, 0.0, None, dense, rest, flight_period=flight)
     marked = set()
     if marker_rate_hz > 0.0:
-        sub, _ = so.grid_select([samples[i] for i in picked], 0.0, None,
-                                max(dense, 1.0 / marker_rate_hz), rest)
+        cap = 1.0 / marker_rate_hz
+        sub, _ = so.grid_select([samples[i] for i in picked], 0.0, None, max(dense, cap),
+                                rest, flight_period=max(flight, cap))
         marked = {picked[k] for k in sub}
     frames = so.MarkerFrames(Geometry.from_description(desc))
     js_type = 'sensor_msgs/msg/JointState'

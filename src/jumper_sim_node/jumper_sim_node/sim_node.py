@@ -84,8 +84,10 @@ PARAMS = (
     Param('publish_clock', True, 'publish /clock (this node is the clock source)',
           read_only=True),
     Param('viz_period_s', 0.25e-3, 'sim s between samples on the visualisation grid '
-          '(joint_states, extensions, samples, markers) in SNAPPING, AIRBORNE, LANDED',
+          '(joint_states, extensions, samples, markers) in SNAPPING',
           low=1.0e-6, high=1.0, read_only=True),
+    Param('viz_flight_period_s', 2.0e-3, 'sim s between samples on the visualisation grid '
+          'in AIRBORNE and LANDED', low=1.0e-6, high=1.0, read_only=True),
     Param('viz_rest_period_s', 0.1, 'sim s between samples on the visualisation grid at '
           'rest (only on change; unchanged again after 1 s)', low=1.0e-3, high=10.0,
           read_only=True),
@@ -157,7 +159,8 @@ class SimNode(QuietShutdown, Node):
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) \
             if p['publish_clock'] else None
         self.out = SimOutputs(self, self.desc, self.geometry, p['viz_period_s'],
-                              p['viz_rest_period_s'], p['marker_rate_hz'])
+                              p['viz_rest_period_s'], p['marker_rate_hz'],
+                              p['viz_flight_period_s'])
         self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',

@@ -4,8 +4,11 @@
   equal phase, rows in ``trajectory.STREAM_FIELDS`` order (what the analysis node and
   analyze_bag read).
 * On a **sim-time visualisation grid** taken from the samples themselves
-  (:func:`grid_select`): in the dynamic phases (SNAPPING, AIRBORNE, LANDED) a sample every
-  ``dense_period`` of sim time (0.25 ms by default); at rest (S1, S2, RESETTING) a sample
+  (:func:`grid_select`): in SNAPPING a sample every ``dense_period`` of sim time (0.25 ms
+  by default: a 7 ms snap is ~29 frames), in AIRBORNE and LANDED every ``flight_period``
+  (2 ms by default: the flight is ballistic, and at 0.25 ms the seconds of hops after the
+  landing cost more than real time, measured 0.88 of wall time at realtime_factor 1 against
+  1.004 at 2 ms); at rest (S1, S2, RESETTING) a sample
   when the shape or the forces changed, at most every ``rest_period``, and an unchanged
   state again after ``REPEAT_S``; the first sample of every phase always. On that grid,
   each message stamped with the sample's own sim time:
@@ -87,9 +90,12 @@ def _same(a: tuple, b: tuple) -> bool:
 
 
 def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
-                rest_period: float, repeat_s: float = REPEAT_S) -> tuple:
+                rest_period: float, repeat_s: float = REPEAT_S,
+                flight_period: float | None = None) -> tuple:
     """(indices of ``samples`` on the visualisation grid, the new mark); times are
-    ``s.t + offset``. Rules in the module doc; pure."""
+    ``s.t + offset``; ``flight_period`` None: ``dense_period`` in every dynamic phase.
+    Rules in the module doc; pure."""
+    flight = dense_period if flight_period is None else flight_period
     picked = []
     for i, s in enumerate(samples):
         t = s.t + offset
@@ -97,7 +103,8 @@ def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
         if mark is None or s.phase != mark.phase:
             take = True
         elif s.phase in DYNAMIC_PHASES:
-            take = t - mark.t >= dense_period - EPS_S
+            period = dense_period if s.phase == 'SNAPPING' else flight
+            take = t - mark.t >= period - EPS_S
         else:
             dt = t - mark.t
             take = dt >= repeat_s - EPS_S or \
@@ -235,9 +242,10 @@ class SimOutputs:
     """The publishers of the simulator's sample outputs and their two grids."""
 
     def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,
-                 marker_rate_hz: float):
+                 marker_rate_hz: float, flight_period: float):
         self.desc, self.geometry = desc, geometry
         self.dense_period, self.rest_period = dense_period, rest_period
+        self.flight_period = flight_period
         self.marker_rate_hz = marker_rate_hz
         self.mark: Mark | None = None           # the joint-state / samples grid
         self.marker_mark: Mark | None = None    # the (thinner) marker grid
@@ -255,14 +263,15 @@ class SimOutputs:
         (xi_f1, xi_f2) at node time t (the heaters' exact law)."""
         self.pub_kin.publish(kinematics_msg(sample_rows(samples, offset)))
         picked, self.mark = grid_select(samples, offset, self.mark, self.dense_period,
-                                        self.rest_period)
+                                        self.rest_period, flight_period=self.flight_period)
         if not picked:
             return
         on_grid = [samples[i] for i in picked]
         if self.marker_rate_hz > 0.0:
-            period = max(self.dense_period, 1.0 / self.marker_rate_hz)
-            marked, self.marker_mark = grid_select(on_grid, offset, self.marker_mark,
-                                                   period, self.rest_period)
+            cap = 1.0 / self.marker_rate_hz
+            marked, self.marker_mark = grid_select(
+                on_grid, offset, self.marker_mark, max(self.dense_period, cap),
+                self.rest_period, flight_period=max(self.flight_period, cap))
         else:
             marked = []
         marked = set(marked)

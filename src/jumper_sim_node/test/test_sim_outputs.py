@@ -79,6 +79,20 @@ def snap_samples():
     return out
 
 
+def test_flight_and_landing_on_their_own_period():
+    """flight_period applies to AIRBORNE and LANDED, dense_period to SNAPPING; the first
+    sample of each phase is always taken."""
+    rate = 20000.0
+    phases = ['SNAPPING'] * 100 + ['AIRBORNE'] * 200 + ['LANDED'] * 200
+    samples = [fake(k / rate, ph) for k, ph in enumerate(phases)]
+    picked, _ = so.grid_select(samples, 0.0, None, DENSE, REST, flight_period=2e-3)
+    for lo, hi, period in ((0, 100, DENSE), (100, 300, 2e-3), (300, 500, 2e-3)):
+        times = [samples[i].t for i in picked if lo <= i < hi]
+        assert picked.count(lo) == 1
+        assert all(b - a == pytest.approx(period, abs=1e-12) for a, b in zip(times, times[1:]))
+        assert len(times) == round((hi - lo) / rate / period)
+
+
 def test_the_snap_is_on_the_grid_frame_by_frame(snap_samples):
     s = snap_samples
     onset = next(x.t for x in s if x.phase == 'SNAPPING')
