@@ -204,7 +204,8 @@ def test_model_that_refuses_to_step_is_published_and_faults_with_the_reason(grap
     heartbeat), the sequencer FAULTs with that reason and switches the heaters off; then
     clear_fault + reset_simulation lead to a rest state without a new FAULT (F1 is still
     warm at the reset, so the reset structure may snap again by itself: READY_S2 is as
-    legal as READY_S1)."""
+    legal as READY_S1); from there a clean full cycle with a jump (the injected fault
+    fires once per process)."""
     desc = G.write_description(tmp_path / 'fast.yaml')
     seen = G.watch(probe)
     faults = str(G.HERE / 'faults')
@@ -229,6 +230,15 @@ def test_model_that_refuses_to_step_is_published_and_faults_with_the_reason(grap
     probe.wait_for(lambda: seen['state'][-1] in ('READY_S1', 'READY_S2'), 60.0,
                    'a rest state after clear_fault + reset_simulation')
     assert seen['state'].count('FAULT') == n_fault, seen['status']
+    if seen['state'][-1] == 'READY_S2':
+        assert probe.trigger('/jumper/reset').success
+        G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    n_jump = len(seen['jump'])
+    assert probe.trigger('/jumper/snap').success
+    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
+    assert probe.trigger('/jumper/reset').success
+    G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+    assert len(seen['jump']) > n_jump and seen['state'].count('FAULT') == n_fault
     assert not graph.dead(), graph.dead()
 
 
