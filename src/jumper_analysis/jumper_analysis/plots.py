@@ -121,3 +121,53 @@ def sweep_map(path, axes, values, label, title) -> str:
 
 
 __all__ = ['fig1a', 'fig5a', 'fig8', 'full_cycle', 'sweep_map']
+
+
+#: the parts of a snap's energy ledger, bottom to top of a bar (calibration.snap_ledger)
+LEDGER_BARS = (('vertical_ke', 'vertical KE (the jump)'), ('internal_ke', 'internal KE'),
+               ('friction', 'friction'), ('damping', 'damping'),
+               ('actuator', 'taken by the F2 actuators'), ('gravity', 'gravity (raised com)'))
+
+
+def calibration_heights(path, panels, physical: dict) -> str:
+    """Jump height against each loss parameter alone, both cases; ``panels`` =
+    [(title, x label, values, {case: heights m}, fitted value or None), ...]; the physical
+    row's heights (``physical``: case -> m) as horizontal lines."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.9), sharey=True)
+    colours = {'without': 'tab:blue', 'with': 'tab:orange'}
+    for ax, (title, xlabel, values, heights, fitted) in zip(np.atleast_1d(axes), panels):
+        for case, h in heights.items():
+            ax.plot(values, 1e3 * np.asarray(h), color=colours[case], label=f'model, {case}')
+            ax.axhline(1e3 * physical[case], color=colours[case], ls='--', lw=1,
+                       label=f'physical, {case} ({1e3 * physical[case]:.0f} mm)')
+        if fitted is not None:
+            ax.axvline(fitted, color='k', lw=0.8, ls=':', label=f'fitted {fitted:.3g}')
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel(xlabel)
+        ax.grid(alpha=0.3)
+    first = np.atleast_1d(axes)[0]
+    first.set_ylabel('jump height, Eq. 17 (mm)')
+    first.legend(fontsize=7)
+    fig.suptitle('Each loss alone, fitted on the physical "without" row (PRB snap, gravity on)')
+    return _save(fig, path)
+
+
+def snap_ledger_bars(path, ledgers) -> str:
+    """Stacked bars of where the strain energy released in the snap went; ``ledgers`` =
+    [(label, calibration.snap_ledger dict), ...]; a tick marks the strain released."""
+    fig, ax = plt.subplots(figsize=(1.5 * len(ledgers) + 4.0, 5.0))
+    x = np.arange(len(ledgers))
+    bottom = np.zeros(len(ledgers))
+    for key, label in LEDGER_BARS:
+        v = np.array([1e3 * led[key] for _, led in ledgers])
+        ax.bar(x, v, 0.6, bottom=bottom, label=label)
+        bottom += v
+    released = [1e3 * led['strain_released'] for _, led in ledgers]
+    ax.plot(x, released, 'k_', ms=30, mew=2, label='strain released')
+    ax.set_xticks(x, [lab for lab, _ in ledgers], fontsize=8, rotation=20, ha='right')
+    ax.set_ylabel('energy from release to liftoff (mJ)')
+    ax.set_title('Energy ledger of the snap, each loss at its fitted value')
+    ax.legend(fontsize=7, loc='upper left', bbox_to_anchor=(1.01, 1.0))
+    ax.grid(alpha=0.3, axis='y')
+    fig.subplots_adjust(left=0.08, right=0.76, bottom=0.24, top=0.92)
+    return _save(fig, path)

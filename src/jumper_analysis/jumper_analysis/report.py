@@ -264,6 +264,29 @@ def calibrated_rows(desc: Description) -> tuple:
     return rows, [c.as_dict() for c in cals]
 
 
+def calibration_figures(desc: Description, out_dir, calibrations: list) -> list:
+    """The heights against each fittable loss alone (both cases, the physical row as
+    lines) and the snap ledgers at the fitted values (issue 12)."""
+    from . import calibration as cal
+    from . import plots
+    out = Path(out_dir)
+    fitted = [c for c in calibrations if c['value'] is not None]
+    panels, ledgers = [], []
+    for c in calibrations:
+        spec = cal.LOSSES[c['loss']]
+        top = 2.0 * c['value'] if c['value'] is not None else spec.upper
+        values = np.linspace(0.0, min(top, spec.upper), 17)
+        panels.append((c['key'].split('.')[-1], spec.unit or 'coefficient (-)',
+                       values, cal.height_curves(desc, c['loss'], values), c['value']))
+    for c in fitted:
+        d = cal.with_loss(desc, c['loss'], c['value'])
+        for case in CASES:
+            ledgers.append((f'{c["loss"]} ({case})', cal.snap_ledger(d, case)))
+    return [plots.calibration_heights(out / 'calibration_heights.png', panels,
+                                      cal.PHYSICAL_HEIGHT_M),
+            plots.snap_ledger_bars(out / 'calibration_ledger.png', ledgers)]
+
+
 def check_sample_rate(sample_rate_hz: float) -> None:
     """ReportError unless the twin row's sample rate is a positive number."""
     if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
@@ -288,7 +311,7 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     rows += cal_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
     figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
-            if plots else [])
+            + calibration_figures(desc, out_dir, calibrations) if plots else [])
     return _clean({
         'description': desc.source, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
         'reset': {r.reading: r.as_dict() for r in resets},

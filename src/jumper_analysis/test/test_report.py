@@ -193,7 +193,8 @@ def test_figures_written(rep_json):
     rep, _out = rep_json
     names = {p.split('/')[-1] for p in rep['figures']}
     assert {'fig1a_moment_rotation.png', 'fig5a_contact_force.png', 'fig8_reset.png',
-            'beam_fig5b_contact_force.png', 'beam_fig6_liftoff_shapes.png'} <= names
+            'beam_fig5b_contact_force.png', 'beam_fig6_liftoff_shapes.png',
+            'calibration_heights.png', 'calibration_ledger.png'} <= names
     for p in rep['figures']:
         assert_figure(p)
 
