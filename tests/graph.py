@@ -331,6 +331,19 @@ FAST_CYCLE = {'actuators': {'heating_time_constant_s': 0.2,
               'full_cycle': {'structural_damping_ratio': 0.2}}
 
 
+#: the sequencer's states over one full s1 cycle, from rest to rest
+CYCLE_STATES = ['READY_S1', 'SNAPPING', 'COOLING_F1', 'READY_S2', 'RESETTING', 'COOLING_F2',
+                'READY_S1']
+#: the simulator's phases of one full cycle, in order (hops repeat LANDED)
+CYCLE_PHASES = ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING', 'S1']
+
+
+def in_order(seq, wanted) -> bool:
+    """True if ``wanted`` occurs in ``seq`` as a subsequence (in order)."""
+    it = iter(seq)
+    return all(any(x == w for x in it) for w in wanted)
+
+
 def write_description(path, tree: dict = FAST_CYCLE) -> Path:
     """A partial description YAML (applied on top of the default) for every node."""
     import yaml

@@ -14,15 +14,6 @@ import graph as G
 
 pytestmark = pytest.mark.integration
 
-CYCLE_STATES = ['READY_S1', 'SNAPPING', 'COOLING_F1', 'READY_S2', 'RESETTING', 'COOLING_F2',
-                'READY_S1']
-
-
-def _in_order(seq, wanted):
-    it = iter(seq)
-    return all(any(x == w for x in it) for w in wanted)
-
-
 def test_beam_model_runs_the_whole_cycle_through_the_graph(graph, probe, tmp_path):
     desc = G.write_description(tmp_path / 'fast.yaml')
     seen = G.watch(probe)
@@ -43,6 +34,5 @@ def test_beam_model_runs_the_whole_cycle_through_the_graph(graph, probe, tmp_pat
     ans = probe.trigger('/jumper/reset')
     assert ans.success, ans.message
     G.wait_state(probe, seen, 'READY_S1', 400.0, graph)
-    assert seen['state'][n0 - 1:] == CYCLE_STATES
-    assert _in_order(seen['phase'], ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
-                                     'RESETTING', 'S1'])
+    assert seen['state'][n0 - 1:] == G.CYCLE_STATES
+    assert G.in_order(seen['phase'], G.CYCLE_PHASES)

@@ -8,16 +8,6 @@ import graph as G
 
 pytestmark = pytest.mark.integration
 
-CYCLE_STATES = ['READY_S1', 'SNAPPING', 'COOLING_F1', 'READY_S2', 'RESETTING', 'COOLING_F2',
-                'READY_S1']
-
-
-def _in_order(seq, wanted):
-    """True if ``wanted`` occurs in ``seq`` as a subsequence (in order)."""
-    it = iter(seq)
-    return all(any(x == w for x in it) for w in wanted)
-
-
 @pytest.fixture
 def jumper(graph, probe, tmp_path):
     desc = G.write_description(tmp_path / 'fast.yaml')
@@ -41,9 +31,8 @@ def test_full_cycle_states_and_phases_in_order(jumper):
     ans = probe.trigger('/jumper/reset')
     assert ans.success, ans.message
     G.wait_state(probe, seen, 'READY_S1', 90.0, graph)
-    assert seen['state'][n0 - 1:] == CYCLE_STATES
-    assert _in_order(seen['phase'], ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
-                                     'RESETTING', 'S1'])
+    assert seen['state'][n0 - 1:] == G.CYCLE_STATES
+    assert G.in_order(seen['phase'], G.CYCLE_PHASES)
     jump = seen['jump'][-1]
     assert jump['model'] == 'prb' and jump['case'] == 'with'
     assert 0.0 < jump['transition_time_s'] < 0.05
