@@ -6,7 +6,7 @@ run of the module starts a fresh graph; their heights must agree with each other
 
 The reference is the analysis function (jump_metrics, what the analysis node computes
 online) on run_full_cycle's trajectory with the snap requested at the sim time the graph's
-F1 heater switched on (read from its stamped /jumper/f1/state)."""
+F1 heater switched on (the sequencer's stamped /jumper/f1/command)."""
 from __future__ import annotations
 
 import math
@@ -45,30 +45,29 @@ def reference_jump(desc_file, t_heat: float) -> dict:
     return _REFERENCES[key]
 
 
-def heat_on_time(states) -> float | None:
-    """Sim time of the first F1 state with the heater on, on the sample grid."""
-    for msg in states:
-        i = list(msg.name).index('f1_fraction')
-        if msg.effort[i] == 1.0:
-            t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
-            return round(t * RATE) / RATE
+def heat_on_time(commands) -> float | None:
+    """Sim time of the sequencer's first F1 'heating on' command (the time it takes effect,
+    which the driver stamps its state with), on the sample grid. The command topic keeps
+    every message (depth 10); the driver's latched state keeps only the latest, so a probe
+    on a loaded machine may see 'on' replaced by 'off' before it was delivered."""
+    for values in commands:
+        if values.get('heating') == 'on':
+            return round(float(values['t_s']) * RATE) / RATE
     return None
 
 
 def snap_once(graph, probe, desc_file, rtf: float) -> tuple:
     """Start the graph, snap, wait for /jumper/jump: (jump, F1 heat time, states)."""
-    from sensor_msgs.msg import JointState
-    import rclpy.qos as q
-    latched = q.QoSProfile(depth=10, reliability=q.ReliabilityPolicy.RELIABLE,
-                           durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
+    from diagnostic_msgs.msg import DiagnosticStatus
     seen = G.watch(probe)
-    f1 = probe.collect('/jumper/f1/state', JointState, latched)
+    f1 = probe.collect('/jumper/f1/command', DiagnosticStatus, 10,
+                       lambda m: {kv.key: kv.value for kv in m.values})
     G.start_jumper(graph, desc_file, start='s1', case='with', realtime_factor=rtf)
     G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
     ans = probe.trigger('/jumper/snap', timeout=30.0)
     assert ans.success, ans.message
     probe.wait_for(lambda: seen['jump'], 120.0, '/jumper/jump')
-    probe.wait_for(lambda: heat_on_time(f1) is not None, 30.0, 'F1 heating state')
+    probe.wait_for(lambda: heat_on_time(f1) is not None, 30.0, 'F1 heating command')
     t_heat = heat_on_time(f1)
     assert 'FAULT' not in seen['state'], seen['status']
     return seen['jump'][-1], t_heat
