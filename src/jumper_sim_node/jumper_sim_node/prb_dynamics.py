@@ -134,11 +134,6 @@ def kinetic_terms(A, D, M, thd, zd):
     return 0.5 * A * thd * thd + D * thd * zd + 0.5 * M * zd * zd
 
 
-def friction_terms(mu, lever_ratio, y_d, sigma):
-    """fr = mu l sigma, l = lever_ratio y' = (b/2 + L2) sin(theta) (Geometry.foot_lever)."""
-    return mu * lever_ratio * y_d * sigma
-
-
 def slip_direction(thd, drive, hold, slip_rate=0.0):
     """(sigma, moving) of the feet's Coulomb friction, floats or arrays (numpy's where is
     used only when given arrays). Exact (slip_rate 0): sigma = sign(thd) while moving; at
@@ -184,13 +179,21 @@ def _terms(p: PrbParameters, theta, theta_dot, xi1, xi2, f1_active):
     return k, mass, q
 
 
+def slip_terms(mu_lever, y_d, theta_dot, q, M, gravity, slip_rate):
+    """(fr, moving) of :func:`contact_terms`: fr = mu l sigma with the lever
+    l = (b/2 + L2) sin(theta) = foot_lever y' (``mu_lever`` = mu foot_lever) and the slip
+    direction of the drive q against the largest friction moment mu l M g."""
+    lever = mu_lever * y_d
+    sigma, moving = slip_direction(theta_dot, q, lever * M * gravity, slip_rate)
+    return lever * sigma, moving
+
+
 def friction_of(p: PrbParameters, y_d, theta_dot, q, M):
     """(fr, moving) of :func:`contact_terms` for parameters p (no friction: (0, 1))."""
     if not np.any(np.asarray(p.friction) != 0.0):
         return 0.0, 1.0
-    lever = p.friction * p.geometry.foot_lever * y_d
-    sigma, moving = slip_direction(theta_dot, q, lever * M * p.gravity, p.slip_rate)
-    return lever * sigma, moving
+    return slip_terms(p.friction * p.geometry.foot_lever, y_d, theta_dot, q, M, p.gravity,
+                      p.slip_rate)
 
 
 def contact_acceleration(p: PrbParameters, theta, theta_dot, xi1=0.0, xi2=0.0,
@@ -226,11 +229,16 @@ def kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0):
     return kinetic_terms(A, D, M, theta_dot, z_dot)
 
 
+def vertical_kinetic_terms(A, A_h, D, M, thd, zd):
+    """The vertical share of T of the half model (Eq. 16 per half): T with A - A_h."""
+    return kinetic_terms(A - A_h, D, M, thd, zd)
+
+
 def vertical_kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0):
     """Vertical share of T of the half model (Eq. 16 per half), J."""
     k = kinematics(p.geometry, theta)
     A, _, D, _, M, A_h = mass_matrix(p.geometry, k)
-    return kinetic_terms(A - A_h, D, M, theta_dot, z_dot)
+    return vertical_kinetic_terms(A, A_h, D, M, theta_dot, z_dot)
 
 
 def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active=True):
@@ -363,9 +371,7 @@ class ScalarPrb:
         """(fr, moving) of contact_terms (prb_dynamics.friction_of for floats)."""
         if self._lever == 0.0:
             return 0.0, 1.0
-        lever = self._lever * y_d
-        sigma, moving = slip_direction(thd, q, lever * M * self.gravity, self.slip_rate)
-        return lever * sigma, moving
+        return slip_terms(self._lever, y_d, thd, q, M, self.gravity, self.slip_rate)
 
     # -- the equations of motion ---------------------------------------------------------
     def point(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
@@ -411,11 +417,7 @@ class ScalarPrb:
     def contact(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                 f1_active: bool = True):
         """(theta_ddot, lam per foot): prb_dynamics.contact_acceleration."""
-        A, B, q, D, E, M, y_d = self._core(th, thd, xi1, xi2, f1_active)
-        if self._lever == 0.0:
-            return contact_terms(A, B, q, thd, D, E, M, self.gravity)
-        fr, moving = self.slip(y_d, thd, q, M)
-        return contact_terms(A, B, q, thd, D, E, M, self.gravity, fr, moving)
+        return self.contact_power(th, thd, xi1, xi2, f1_active)[:2]
 
     def contact_power(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                       f1_active: bool = True):
@@ -436,11 +438,6 @@ class ScalarPrb:
         """T of the half model (prb_dynamics.kinetic_energy), J."""
         A, _, D, _, M, _ = self.mass(self.kinematics(th))
         return kinetic_terms(A, D, M, thd, zd)
-
-    def vertical_kinetic_energy(self, th: float, thd: float, zd: float = 0.0) -> float:
-        """Vertical share of T of the half model (prb_dynamics.vertical_kinetic_energy), J."""
-        A, _, D, _, M, A_h = self.mass(self.kinematics(th))
-        return kinetic_terms(A - A_h, D, M, thd, zd)
 
     def mass_height(self, k: ScalarKinematics) -> float:
         """sum m_i u_i of the half model (prb_kinematics.mass_height), kg m."""

@@ -201,6 +201,14 @@ def mass_height(m, extra, xb, xt, y_d):
             + m2t * (xt + r * y_d) + m2b * (xb - r * y_d))
 
 
+def centre_of_mass(height, D, E, M, z, z_dot, z_ddot, theta_dot, theta_ddot) -> tuple:
+    """(z, v, a) of the half model's centre of mass from its point masses' sums
+    (:func:`mass_height`, :func:`mass_terms`): z + height / M, z' + D thd / M,
+    z'' + (D thdd + E thd^2) / M. Floats or arrays."""
+    return (z + height / M, z_dot + D * theta_dot / M,
+            z_ddot + (D * theta_ddot + E * theta_dot * theta_dot) / M)
+
+
 @dataclass(frozen=True)
 class Kinematics:
     """Values and exact theta-derivatives (``_d`` first, ``_dd`` second) at theta."""

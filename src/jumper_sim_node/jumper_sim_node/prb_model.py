@@ -37,7 +37,8 @@ from jumper_description.description import Description
 from .prb_equilibria import (bracketed_root, equilibrium_angle, tape_buckled_rotation,
                              tape_kinks)
 from .integrators import Dop853Step
-from .prb_dynamics import PrbParameters, ScalarPrb, kinetic_terms
+from .prb_dynamics import PrbParameters, ScalarPrb, kinetic_terms, vertical_kinetic_terms
+from .prb_kinematics import centre_of_mass
 from .structure_model import Mode
 
 ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
@@ -219,8 +220,8 @@ class PrbModel:
         at = zdd + k.xt_d * thdd + k.xt_dd * w2
         ke_total = 2.0 * kinetic_terms(a_mass, d, mh, thd, zd)
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
-                z + s.mass_height(k) / mh, zd + d * thd / mh, zdd + (d * thdd + e * w2) / mh,
-                2.0 * kinetic_terms(a_mass - a_h, d, mh, thd, zd), lam,
+                *centre_of_mass(s.mass_height(k), d, e, mh, z, zd, zdd, thd, thdd),
+                2.0 * vertical_kinetic_terms(a_mass, a_h, d, mh, thd, zd), lam,
                 k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf)
         return vals, a_mass * thdd + b_mass * w2, ke_total
 

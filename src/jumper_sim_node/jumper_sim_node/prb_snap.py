@@ -38,7 +38,7 @@ from jumper_description.description import Description
 
 from . import prb_dynamics as dyn
 from .integrators import rk4_step
-from .prb_kinematics import kinematics, mass_height, mass_matrix
+from .prb_kinematics import centre_of_mass, kinematics, mass_height, mass_matrix
 from .trajectory import Trajectory, com_ballistic_height, eq15_contact_force, eq17_height
 
 #: Default RK4 step, s: the coarsest power-of-ten-ish step at which the whole-structure
@@ -391,8 +391,8 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     a_t = zdd + k.xt_d * thdd + k.xt_dd * w * w
     _, _, dm, em, mh, _ = mass_matrix(g, k)    # every point mass (corner lumps + losses)
     ke_v = 2.0 * dyn.vertical_kinetic_energy(p, th, w, zd)      # Eq. 16
-    z_c = z + mass_height(g.m, g.extra_masses, k.xb, k.xt, k.y_d) / mh
-    v_c, a_c = zd + dm * w / mh, zdd + (dm * thdd + em * w * w) / mh
+    z_c, v_c, a_c = centre_of_mass(mass_height(g.m, g.extra_masses, k.xb, k.xt, k.y_d), dm,
+                                   em, mh, z, zd, zdd, w, thdd)
     kin = 2.0 * dyn.kinetic_energy(p, th, w, zd)
     pot = 2.0 * dyn.potential_energy(p, th, z, 0.0, 0.0, f1_active=False)
     factor = g.eq15_factor
