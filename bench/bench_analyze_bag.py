@@ -57,32 +57,16 @@ def grid_messages(history, desc, marker_rate_hz: float):
     samples = [new_sample(v) for v in zip(*cols)]
     from jumper_sim_node.sim_node import PARAMS
     defaults = {p.name: p.default for p in PARAMS}
-    dense, rest = defaults['viz_period_s'], defaults['viz_rest_period_s']
-    flight = defaults['viz_flight_period_s']
-    picked, _ = so.grid_select(samples, 0.0, None, dense, rest, flight_period=flight)
-    marked = set()
-    if marker_rate_hz > 0.0:
-        cap = 1.0 / marker_rate_hz
-        sub, _ = so.grid_select([samples[i] for i in picked], 0.0, None, max(dense, cap),
-                                rest, flight_period=max(flight, cap))
-        marked = {picked[k] for k in sub}
+    grid = so.VizGrid(defaults['viz_period_s'], defaults['viz_rest_period_s'],
+                      defaults['viz_flight_period_s'], marker_rate_hz)
     frames = so.MarkerFrames(Geometry.from_description(desc))
-    js_type = 'sensor_msgs/msg/JointState'
     out = []
-    for i in picked:
+    for i, marked in grid.select(samples, 0.0):
         s = samples[i]
-        xi = (s.xi1, s.xi2)
-        js, ext = so.joint_msgs(s, s.t)
-        msgs = [('/jumper/joint_states', js_type, serialize_message(js)),
-                ('/jumper/samples', js_type, serialize_message(so.samples_msg(s, s.t, desc,
-                                                                              xi)))]
-        msgs += [(f'/jumper/{d}/extension', js_type, serialize_message(m))
-                 for d, m in ext.items()]
-        if i in marked:
-            arr = frames(s, s.t, xi)
-            if arr is not None:
-                msgs.append(('/jumper/markers', 'visualization_msgs/msg/MarkerArray',
-                             serialize_message(arr)))
+        msgs = [(topic, 'visualization_msgs/msg/MarkerArray' if topic == '/jumper/markers'
+                 else 'sensor_msgs/msg/JointState', serialize_message(m))
+                for topic, m in so.grid_messages(s, s.t, desc, (s.xi1, s.xi2), frames,
+                                                 marked)]
         out.append((i, msgs))
     return out
 

@@ -238,52 +238,72 @@ class MarkerFrames:
 
 # ------------------------------------------------------------------------ publishers
 
+class VizGrid:
+    """The stream's two visualisation grids (pure: no rclpy): the joint-state / samples
+    grid (:func:`grid_select`) and the marker grid thinned from it to ``marker_rate_hz``
+    (0 = no markers), their marks carried from call to call."""
+
+    def __init__(self, dense_period: float, rest_period: float, flight_period: float,
+                 marker_rate_hz: float):
+        self.dense_period, self.rest_period = dense_period, rest_period
+        self.flight_period, self.marker_rate_hz = flight_period, marker_rate_hz
+        self.mark: Mark | None = None           # the joint-state / samples grid
+        self.marker_mark: Mark | None = None    # the (thinner) marker grid
+
+    def select(self, samples, offset: float) -> list:
+        """[(index into samples, marked)] of the samples on the grid, in order; ``marked``:
+        a marker frame too. Times are ``s.t + offset``."""
+        picked, self.mark = grid_select(samples, offset, self.mark, self.dense_period,
+                                        self.rest_period, flight_period=self.flight_period)
+        on_grid = [samples[i] for i in picked]
+        marked: set = set()
+        if on_grid and self.marker_rate_hz > 0.0:
+            cap = 1.0 / self.marker_rate_hz
+            sub, self.marker_mark = grid_select(
+                on_grid, offset, self.marker_mark, max(self.dense_period, cap),
+                self.rest_period, flight_period=max(self.flight_period, cap))
+            marked = set(sub)
+        return [(i, k in marked) for k, i in enumerate(picked)]
+
+
+def grid_messages(s, t: float, desc, fractions: tuple, frames: MarkerFrames,
+                  marked: bool) -> list:
+    """[(topic, message)] of one sample on the grid at node time t: joint states, the
+    three extensions, /jumper/samples and, if ``marked``, the marker frame."""
+    js, ext = joint_msgs(s, t)
+    out = [('/jumper/joint_states', js)]
+    out += [(f'/jumper/{d}/extension', m) for d, m in ext.items()]
+    out.append(('/jumper/samples', samples_msg(s, t, desc, fractions)))
+    if marked:
+        arr = frames(s, t, fractions)
+        if arr is not None:
+            out.append(('/jumper/markers', arr))
+    return out
+
+
 class SimOutputs:
-    """The publishers of the simulator's sample outputs and their two grids."""
+    """The publishers of the simulator's sample outputs on their grids (:class:`VizGrid`)."""
 
     def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,
                  marker_rate_hz: float, flight_period: float):
         self.desc, self.geometry = desc, geometry
-        self.dense_period, self.rest_period = dense_period, rest_period
-        self.flight_period = flight_period
-        self.marker_rate_hz = marker_rate_hz
-        self.mark: Mark | None = None           # the joint-state / samples grid
-        self.marker_mark: Mark | None = None    # the (thinner) marker grid
+        self.grid = VizGrid(dense_period, rest_period, flight_period, marker_rate_hz)
         qos = qos_stream()       # reliable, deep: at r = 0 bursts of a snap reach a recorder
         self.pub_kin = node.create_publisher(Float64MultiArray, '/jumper/kinematics', qos)
-        self.pub_joints = node.create_publisher(JointState, '/jumper/joint_states', qos)
-        self.pub_samples = node.create_publisher(JointState, '/jumper/samples', qos)
-        self.pub_ext = {d: node.create_publisher(JointState, f'/jumper/{d}/extension', qos)
-                        for d in DRIVERS}
-        self.pub_markers = node.create_publisher(MarkerArray, '/jumper/markers', qos)
+        topics = {'/jumper/joint_states': JointState, '/jumper/samples': JointState,
+                  '/jumper/markers': MarkerArray}
+        topics.update({f'/jumper/{d}/extension': JointState for d in DRIVERS})
+        self.pubs = {name: node.create_publisher(kind, name, qos)
+                     for name, kind in topics.items()}
         self.frames = MarkerFrames(geometry)
 
     def publish(self, samples, offset: float, fractions) -> None:
         """Publish samples (one phase, node time = s.t + offset); ``fractions(t)`` gives
         (xi_f1, xi_f2) at node time t (the heaters' exact law)."""
         self.pub_kin.publish(kinematics_msg(sample_rows(samples, offset)))
-        picked, self.mark = grid_select(samples, offset, self.mark, self.dense_period,
-                                        self.rest_period, flight_period=self.flight_period)
-        if not picked:
-            return
-        on_grid = [samples[i] for i in picked]
-        if self.marker_rate_hz > 0.0:
-            cap = 1.0 / self.marker_rate_hz
-            marked, self.marker_mark = grid_select(
-                on_grid, offset, self.marker_mark, max(self.dense_period, cap),
-                self.rest_period, flight_period=max(self.flight_period, cap))
-        else:
-            marked = []
-        marked = set(marked)
-        for k, s in enumerate(on_grid):
+        for i, marked in self.grid.select(samples, offset):
+            s = samples[i]
             t = s.t + offset
-            xi = fractions(t)
-            js, ext = joint_msgs(s, t)
-            self.pub_joints.publish(js)
-            for d, msg in ext.items():
-                self.pub_ext[d].publish(msg)
-            self.pub_samples.publish(samples_msg(s, t, self.desc, xi))
-            if k in marked:
-                arr = self.frames(s, t, xi)
-                if arr is not None:
-                    self.pub_markers.publish(arr)
+            for topic, msg in grid_messages(s, t, self.desc, fractions(t), self.frames,
+                                            marked):
+                self.pubs[topic].publish(msg)

@@ -93,6 +93,21 @@ def test_flight_and_landing_on_their_own_period():
         assert len(times) == round((hi - lo) / rate / period)
 
 
+def test_viz_grid_marks_a_thinner_subset_and_carries_its_marks(snap_samples):
+    """VizGrid: the grid of grid_select, and markers on a subset of it no closer than
+    1 / marker_rate_hz; fed in pieces, the same selection as at once."""
+    whole = so.VizGrid(DENSE, REST, 2e-3, 1000.0).select(snap_samples, 0.0)
+    picked, _ = so.grid_select(snap_samples, 0.0, None, DENSE, REST, flight_period=2e-3)
+    assert [i for i, _m in whole] == picked
+    marked = [snap_samples[i] for i, m in whole if m]
+    dyn = [s.t for s in marked if s.phase == 'SNAPPING']
+    assert len(dyn) >= 5 and min(b - a for a, b in zip(dyn, dyn[1:])) >= 1e-3 - 1e-12
+    grid, pieces = so.VizGrid(DENSE, REST, 2e-3, 1000.0), []
+    for a in range(0, len(snap_samples), 37):
+        pieces += [(i + a, m) for i, m in grid.select(snap_samples[a:a + 37], 0.0)]
+    assert pieces == whole
+
+
 def test_the_snap_is_on_the_grid_frame_by_frame(snap_samples):
     s = snap_samples
     onset = next(x.t for x in s if x.phase == 'SNAPPING')
