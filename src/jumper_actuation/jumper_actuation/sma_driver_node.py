@@ -39,7 +39,8 @@ from std_srvs.srv import SetBool
 
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
                                            default_use_sim_time, load_node_description,
-                                           qos_latched, qos_liveness, run_node)
+                                           qos_latched, qos_liveness, run_node,
+                                           set_timer_period)
 
 from . import niti
 from .heater import ThermalState, TimeConstants
@@ -232,10 +233,7 @@ class SmaDriver(QuietShutdown, Node):
         self._set_timer_period(REST_PERIOD_S if resting else self.period)
 
     def _set_timer_period(self, period: float) -> None:
-        ns = int(period * 1e9)
-        if self.timer.timer_period_ns != ns:
-            self.timer.timer_period_ns = ns
-            self.timer.reset()             # the new period counts from now
+        set_timer_period(self.timer, period, restart=True)
 
     _sent_xi = None
     _sent_t = -math.inf

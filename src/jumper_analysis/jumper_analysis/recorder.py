@@ -51,7 +51,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
-from jumper_description.ros_params import Param, ParameterError, declare_params, split_ros_args
+from jumper_description.ros_params import (Param, ParameterError, declare_params,
+                                           set_timer_period, split_ros_args)
 
 from . import bag_io
 from .bag_io import BagError, QosSpec
@@ -271,9 +272,7 @@ class RecorderNode(Node):
         timer = self.discovery_timer
         period = self.discovery_period if len(self.subs) != known else min(
             2.0 * timer.timer_period_ns * 1e-9, DISCOVERY_MAX_S)
-        if int(period * 1e9) != timer.timer_period_ns:
-            timer.timer_period_ns = int(period * 1e9)
-            timer.reset()
+        set_timer_period(timer, period, restart=True)
         live = [s for s in self.subs.values() if s is not None]
         if not self.ready and live and all(s.get_publisher_count() > 0 for s in live):
             self.ready = True

@@ -303,6 +303,18 @@ def load_node_description(path: str):
 QOS_DEPTH_STREAM = 1000
 
 
+def set_timer_period(timer, period_s: float, *, restart: bool) -> bool:
+    """Give an rclpy timer a new period (``Timer.timer_period_ns``) if it differs; True if
+    it changed. ``restart``: the new period counts from now (else from the last call)."""
+    ns = int(period_s * 1e9)
+    if timer.timer_period_ns == ns:
+        return False
+    timer.timer_period_ns = ns
+    if restart:
+        timer.reset()
+    return True
+
+
 def qos_latched(depth: int = 1):
     """Transient local, reliable (depth 1 by default): state that late joiners must see.
     A deeper history keeps every transition of a fast sequence for a slow reader."""

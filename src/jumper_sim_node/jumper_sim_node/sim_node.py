@@ -48,7 +48,7 @@ from jumper_actuation.sequencer import DRIVERS
 from jumper_actuation.sync import Ack, ProtocolError, SyncGate
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
                                            load_node_description, qos_latched, qos_liveness,
-                                           run_node)
+                                           run_node, set_timer_period)
 
 from .cycle_engine import make_cycle
 from .cycle_runner import CycleRunner
@@ -288,9 +288,7 @@ class SimNode(QuietShutdown, Node):
     _clock_sent = -math.inf
 
     def _set_tick(self, period: float):
-        ns = int(period * 1e9)
-        if self.timer.timer_period_ns != ns:
-            self.timer.timer_period_ns = ns
+        set_timer_period(self.timer, period, restart=False)
 
     def _idle(self, wall: float):
         self._set_tick(IDLE_TICK_S)
