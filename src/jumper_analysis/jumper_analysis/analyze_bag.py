@@ -77,7 +77,7 @@ def trajectory_of(rows, info: dict, desc):
 DRIVERS = ('f1', 'f2_left', 'f2_right')
 PHASE_TOPIC = '/jumper/phase'
 JOINTS_TOPIC = '/jumper/joint_states'
-SAMPLES_TOPIC = '/jumper/samples'
+SAMPLES_TOPIC = bag_io.SAMPLES_TOPIC
 #: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
 KEPT_TOPICS = (bag_io.KINEMATICS_TOPIC, bag_io.SIM_INFO_TOPIC, bag_io.JUMP_TOPIC,
                PHASE_TOPIC, JOINTS_TOPIC, SAMPLES_TOPIC,
@@ -211,14 +211,11 @@ def write_plots(bag, out_dir, traj) -> list[str]:
         if fr:
             any_act = True
             axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
-    sm = bag.decoded(SAMPLES_TOPIC)
-    if sm:                    # the fractions the simulator used, on its sim-time grid
-        names = list(sm[0][1].name)
-        for key, label in (('xi_f1', 'f1 (simulator)'), ('xi_f2', 'f2 (simulator)')):
-            if key in names:
-                k = names.index(key)
-                axs[2].plot(_t(sm), [m.position[k] for _, m in sm], '--', lw=0.9,
-                            label=label)
+    # the fractions the simulator used, on its sim-time grid
+    sim_xi = bag_io.sample_series(bag, ('xi_f1', 'xi_f2'))
+    for key, label in (('xi_f1', 'f1 (simulator)'), ('xi_f2', 'f2 (simulator)')):
+        if key in sim_xi:
+            axs[2].plot(*sim_xi[key], '--', lw=0.9, label=label)
     axs[2].set_ylabel('thermal fraction (hot share)')
     axs[2].set_xlabel('t (s)')
     for ax in axs:

@@ -28,6 +28,8 @@ import numpy as np
 from jumper_sim_node import prb_kinematics
 from jumper_sim_node.markers import heat_colour, structure_lines
 
+from . import bag_io
+
 SNAP_FRAMES = 40          # frames from the release to the liftoff (>= 20 asked)
 LEAD_FRAMES = 4           # at rest before the release
 FLIGHT_FRAMES = 30        # after the liftoff, up to the apex (or the end of the bag)
@@ -210,15 +212,10 @@ def fractions_of(bag, drivers=('f1', 'f2_left', 'f2_right')) -> dict:
     /jumper/samples at their sample stamps) where the bag has them, else the drivers'
     /jumper/<driver>/fraction (stamped by the recorder with its latest /clock: up to a
     tick late, and 10 Hz of sim time)."""
-    samples = bag.decoded('/jumper/samples')
-    if samples:
-        names = list(samples[0][1].name)
-        if 'xi_f1' in names and 'xi_f2' in names:
-            t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
-                          for _, m in samples])
-            x1 = np.array([m.position[names.index('xi_f1')] for _, m in samples])
-            x2 = np.array([m.position[names.index('xi_f2')] for _, m in samples])
-            return {'f1': (t, x1), 'f2_left': (t, x2), 'f2_right': (t, x2)}
+    sim_xi = bag_io.sample_series(bag, ('xi_f1', 'xi_f2'))
+    if len(sim_xi) == 2:
+        return {'f1': sim_xi['xi_f1'], 'f2_left': sim_xi['xi_f2'],
+                'f2_right': sim_xi['xi_f2']}
     out = {}
     for d in drivers:
         msgs = bag.decoded(f'/jumper/{d}/fraction')

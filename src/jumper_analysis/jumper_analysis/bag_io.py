@@ -32,6 +32,7 @@ import numpy as np
 #: Topic of the simulator's kinematic stream and of its run description.
 KINEMATICS_TOPIC = '/jumper/kinematics'
 SIM_INFO_TOPIC = '/jumper/sim/info'
+SAMPLES_TOPIC = '/jumper/samples'
 JUMP_TOPIC = '/jumper/jump'
 BALLAST_NAME = '.ballast'
 BALLAST_BYTES = 256 * 1024
@@ -557,6 +558,18 @@ def kinematics_rows(path, fields) -> np.ndarray:
     """All /jumper/kinematics rows of a bag (validated, one pass)."""
     bag = open_bag(path, keep=[KINEMATICS_TOPIC])
     return rows_of_messages(bag.messages.get(KINEMATICS_TOPIC, []), fields, bag.file)
+
+
+def sample_series(bag: Bag, names) -> dict:
+    """name -> (times s, values) of quantities of /jumper/samples (the simulator's named
+    scalars at their sample stamps), for the ``names`` the bag has; {} without the topic."""
+    msgs = bag.decoded(SAMPLES_TOPIC)
+    if not msgs:
+        return {}
+    have = list(msgs[0][1].name)
+    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in msgs])
+    return {n: (t, np.array([m.position[have.index(n)] for _, m in msgs], dtype=float))
+            for n in names if n in have}
 
 
 def sim_infos_of(bag: Bag) -> list:
