@@ -344,6 +344,23 @@ def in_order(seq, wanted) -> bool:
     return all(any(x == w for x in it) for w in wanted)
 
 
+def full_cycle(probe, seen: dict, graph, timeout: float) -> dict:
+    """From READY_S1: /jumper/snap, a new /jumper/jump, READY_S2, /jumper/reset, READY_S1
+    (each wait up to ``timeout`` s); asserts the sequencer's states and the simulator's
+    phases of one whole cycle, in order. Returns the new jump."""
+    n_state, n_phase, n_jump = len(seen['state']), len(seen['phase']), len(seen['jump'])
+    ans = probe.trigger('/jumper/snap', timeout=30.0)
+    assert ans.success, ans.message
+    probe.wait_for(lambda: len(seen['jump']) > n_jump, timeout, '/jumper/jump')
+    wait_state(probe, seen, 'READY_S2', timeout, graph)
+    ans = probe.trigger('/jumper/reset', timeout=30.0)
+    assert ans.success, ans.message
+    wait_state(probe, seen, 'READY_S1', timeout, graph)
+    assert seen['state'][n_state - 1:] == CYCLE_STATES, seen['state'][n_state - 1:]
+    assert in_order(seen['phase'][max(n_phase - 1, 0):], CYCLE_PHASES), seen['phase']
+    return seen['jump'][-1]
+
+
 def write_description(path, tree: dict = FAST_CYCLE) -> Path:
     """A partial description YAML (applied on top of the default) for every node."""
     import yaml

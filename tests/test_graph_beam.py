@@ -22,17 +22,7 @@ def test_beam_model_runs_the_whole_cycle_through_the_graph(graph, probe, tmp_pat
     G.start_jumper(graph, desc, start='s1', case='with', model='beam',
                    sequencer_extra={'sim_timeout_s': 30.0})
     G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
-    n0 = len(seen['state'])
-    ans = probe.trigger('/jumper/snap')
-    assert ans.success, ans.message
-    probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')
-    jump = seen['jump'][-1]
+    jump = G.full_cycle(probe, seen, graph, 400.0)
     assert jump['model'] == 'beam' and jump['case'] == 'with'
     assert 0.0 < jump['transition_time_s'] < 0.05
     assert jump['vertical_ke_j'] > 0.0
-    G.wait_state(probe, seen, 'READY_S2', 400.0, graph)
-    ans = probe.trigger('/jumper/reset')
-    assert ans.success, ans.message
-    G.wait_state(probe, seen, 'READY_S1', 400.0, graph)
-    assert seen['state'][n0 - 1:] == G.CYCLE_STATES
-    assert G.in_order(seen['phase'], G.CYCLE_PHASES)

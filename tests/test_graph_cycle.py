@@ -23,17 +23,7 @@ def _state(seen):
 
 def test_full_cycle_states_and_phases_in_order(jumper):
     graph, probe, seen = jumper
-    n0 = len(seen['state'])
-    ans = probe.trigger('/jumper/snap')
-    assert ans.success, ans.message
-    probe.wait_for(lambda: seen['jump'], 30.0, '/jumper/jump')
-    G.wait_state(probe, seen, 'READY_S2', 60.0, graph)
-    ans = probe.trigger('/jumper/reset')
-    assert ans.success, ans.message
-    G.wait_state(probe, seen, 'READY_S1', 90.0, graph)
-    assert seen['state'][n0 - 1:] == G.CYCLE_STATES
-    assert G.in_order(seen['phase'], G.CYCLE_PHASES)
-    jump = seen['jump'][-1]
+    jump = G.full_cycle(probe, seen, graph, 90.0)
     assert jump['model'] == 'prb' and jump['case'] == 'with'
     assert 0.0 < jump['transition_time_s'] < 0.05
     assert jump['jump_height_com_m'] < jump['jump_height_eq17_m']

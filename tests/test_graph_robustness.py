@@ -187,12 +187,7 @@ def test_no_false_fault_under_load_with_recorder_and_a_call_storm(graph, probe, 
         name = ('/jumper/reset', '/jumper/sequencer/clear_fault', '/jumper/sim/release')[k % 3]
         assert not probe.trigger(name, timeout=30.0).success
     for _cycle in range(3):
-        n_jump = len(seen['jump'])
-        assert probe.trigger('/jumper/snap', timeout=30.0).success
-        G.wait_state(probe, seen, 'READY_S2', 180.0, graph)
-        assert probe.trigger('/jumper/reset', timeout=30.0).success
-        G.wait_state(probe, seen, 'READY_S1', 180.0, graph)
-        assert len(seen['jump']) > n_jump
+        G.full_cycle(probe, seen, graph, 180.0)
     assert 'FAULT' not in seen['state'], seen['status']
     assert all(p.poll() is None for p in cpu_hogs)
 
