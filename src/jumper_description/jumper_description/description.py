@@ -323,11 +323,16 @@ class Losses:
                 + self.parasitic_top_midspan + self.parasitic_bottom_midspan)
 
     @property
+    def spring_end_mass(self) -> float:
+        """kg moving with each end of each NiTi spring."""
+        return self.spring_end_fraction * self.spring_mass
+
+    @property
     def any(self) -> bool:
         """True when some loss changes the models (spring mass counts only when it moves
         mass to the spring ends)."""
         return (self.foot_friction > 0.0 or self.fold_damping > 0.0 or self.parasitic_total > 0.0
-                or self.spring_mass * self.spring_end_fraction > 0.0)
+                or self.spring_end_mass > 0.0)
 
 
 @dataclass(frozen=True)
@@ -690,7 +695,7 @@ def _losses(v: Mapping, total: float, actuation: Actuation) -> Losses:
         spring_mass=s('actuator_spring_mass_g'),
         spring_end_fraction=v['losses']['actuator_spring_end_fraction'])
     springs = 2.0 * (actuation.f1_share_per_half + actuation.f2_springs_per_half)
-    moved = 2.0 * losses.spring_end_fraction * losses.spring_mass * springs
+    moved = 2.0 * losses.spring_end_mass * springs
     if moved >= total:
         raise DescriptionError('losses.actuator_spring_mass_g',
                                f'{springs:g} springs moving {moved * 1e3:.2f} g to their ends '

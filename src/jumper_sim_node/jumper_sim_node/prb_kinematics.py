@@ -57,7 +57,7 @@ class Geometry:
         ends (desc.losses; F1 ends at the tape mid-spans, F2 ends at the attachment points)."""
         lo, act = d.losses, d.actuation
         f1, n2 = act.f1_share_per_half, act.f2_springs_per_half
-        end = lo.spring_end_fraction * lo.spring_mass          # mass at each spring end
+        end = lo.spring_end_mass                               # mass at each spring end
         moved = 2.0 * end * (f1 + n2)                          # per half model
         return cls(a=d.leaf.length, b=d.tape.length, alpha=d.corner.alpha, l1=d.corner.l1,
                    l2=d.corner.l2, l0=d.actuation.niti.unstretched_length,
