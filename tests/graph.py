@@ -357,7 +357,13 @@ def full_cycle(probe, seen: dict, graph, timeout: float) -> dict:
     assert ans.success, ans.message
     wait_state(probe, seen, 'READY_S1', timeout, graph)
     assert seen['state'][n_state - 1:] == CYCLE_STATES, seen['state'][n_state - 1:]
-    assert in_order(seen['phase'][max(n_phase - 1, 0):], CYCLE_PHASES), seen['phase']
+    # the simulator's phases come from another writer than the sequencer's states: the last
+    # one may reach the probe after READY_S1
+    try:
+        probe.wait_for(lambda: in_order(seen['phase'][max(n_phase - 1, 0):], CYCLE_PHASES),
+                       10.0, 'the phases of one cycle in order')
+    except AssertionError as exc:
+        raise AssertionError(f'{exc}: {seen["phase"]}') from None
     return seen['jump'][-1]
 
 

@@ -88,7 +88,7 @@ def test_driver_killed_mid_reset_faults_then_recovers(jumper, tmp_path):
     ans = probe.trigger('/jumper/sim/reset_simulation')
     assert ans.success, ans.message
     G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
-    assert seen['phase'][-1] == 'S1'
+    probe.wait_for(lambda: seen['phase'] and seen['phase'][-1] == 'S1', 10.0, 'phase S1')
     ans = probe.trigger('/jumper/snap')
     assert ans.success, ans.message
     G.wait_state(probe, seen, 'SNAPPING', 5.0, graph)

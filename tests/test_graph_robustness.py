@@ -101,7 +101,10 @@ def test_bad_input_is_refused_and_crashes_nobody(jumper):
     assert not ans.success and 'owned by /jumper/sequencer' in ans.message
     assert not graph.dead(), graph.dead()
     assert G.wait_state(probe, seen, 'READY_S1', 5.0, graph)
-    assert seen['phase'][-1] == 'S1'                     # nothing snapped by itself
+    # nothing snapped by itself (the simulator's latched phase may reach the probe after the
+    # sequencer's state: separate writers, separately discovered)
+    probe.wait_for(lambda: seen['phase'] and seen['phase'][-1] == 'S1', 10.0, 'phase S1')
+    assert 'SNAPPING' not in seen['phase'], seen['phase']
     # pause: /clock goes on at a low wall rate, at the paused time
     clock = probe.collect('/clock', Clock, 10, lambda m: m.clock.sec + 1e-9 * m.clock.nanosec)
     assert probe.trigger('/jumper/sim/pause').success
@@ -215,7 +218,10 @@ def test_model_that_refuses_to_step_is_published_and_faults_with_the_reason(grap
     status = probe.wait_for(lambda: seen['status'] and seen['status'][-1][0] == 'FAULT'
                             and seen['status'][-1], 10.0, 'FAULT status')
     assert 'simulator stopped' in status[1] and 'injected NaN' in status[1], status
-    assert 'AIRBORNE' in seen['phase'] and 'S2' not in seen['phase']
+    # the phases come from the simulator's own (latched, depth 20) writer, which a loaded
+    # machine may match after the sequencer's FAULT has arrived: wait for them
+    probe.wait_for(lambda: 'AIRBORNE' in seen['phase'], 30.0, 'phase AIRBORNE')
+    assert 'S2' not in seen['phase'], seen['phase']
     probe.wait_for(lambda: seen['info'] and 'injected NaN' in seen['info'][-1]['stopped'],
                    10.0, '/jumper/sim/info naming the stop')
     probe.wait_for(lambda: heating and heating[-1] == 'off', 10.0, 'F1 off after the FAULT')
