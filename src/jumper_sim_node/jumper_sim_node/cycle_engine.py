@@ -73,7 +73,8 @@ CALM_INERTIA = 1e-3                # |inertial force| / M_lock below this: calm
 CALM_RATE = 0.02                   # rad/s
 SETTLE_WINDOW_S = 0.1              # s of uninterrupted calm = settled
 RESET_DEPARTURE = math.radians(0.5)   # theta below cold S2 by this: RESETTING
-QS_MAX_SHIFT = 2e-4                # rad, largest equilibrium shift a projection may take
+QS_MAX_SHIFT = 1e-2                # rad: a projection follows a moving fraction chunk by chunk
+#                                    (the reset moves theta ~3e-3 rad per 5 ms chunk)
 KINK_MARGIN = math.radians(0.05)   # no projection this close to a tape breakpoint
 TIME_EPS = 1e-12                   # s
 GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a time to it

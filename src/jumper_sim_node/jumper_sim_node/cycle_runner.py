@@ -295,7 +295,7 @@ class _Schedule:
 
 def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float = 0.1,
                    f2_heat_below: float = 0.05, f2_cool_to: float = 0.01,
-                   max_time: float = 80.0, stage_timeout_tau: float = 8.0,
+                   max_time: float = 80.0, stage_timeout_tau: float = 20.0,
                    sample_rate_hz: float = 20000.0, quasistatic_rate_hz: float = 200.0,
                    dynamic_chunk_s: float = DYNAMIC_CHUNK_S, model: str = 'prb',
                    max_quasistatic_chunk_s: float = MAX_QUASISTATIC_CHUNK_S,
@@ -309,8 +309,9 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
     ``f2_heat_below``, its cool_fraction: heat F2 until S1; F2 off); the run ends once both
     F2 are below ``f2_cool_to`` with the structure quasistatic in S1. A stage that does not
     finish (F1 heating that does not snap within ``stage_timeout_tau`` heating time
-    constants, a reset timeout, any sequencer FAULT, or the run past ``max_time``) ends the
-    run with ``completed=False`` and a one-line ``failure``. ``stop_at_phase`` ends the run
+    constants, F2 heating that does not bring it back to S1 within as long: 10 s by default,
+    the beam's free-leaf reset on the default design takes 6.5 s; any sequencer FAULT, or the
+    run past ``max_time``) ends the run with ``completed=False`` and a one-line ``failure``. ``stop_at_phase`` ends the run
     (``completed=False``, no failure) at the end of the chunk that enters that phase (e.g.
     'LANDED': the jump is known). ``cycle``: a CycleEngine built by the caller (a model with
     its own options, e.g. BeamModel(circular=True)), started in S1; it replaces ``model``,

@@ -64,6 +64,27 @@ def bracketed_root(fun, lo: float, hi: float, xtol: float = 1e-15) -> float:
                         rtol=4 * np.finfo(float).eps))
 
 
+def root_along_force(fun, x: float, max_shift: float, first_step: float) -> float | None:
+    """The stable root of ``fun`` (a generalised force) that the structure at rest at ``x``
+    moves to quasistatically: searched from x in the direction of fun(x), by steps doubling
+    from ``first_step``, no further than ``max_shift``; the first bracket where fun changes
+    sign is refined by Brent's method. None if there is no sign change within max_shift (a
+    fold: the equilibrium is lost)."""
+    q = float(fun(x))
+    if q == 0.0:
+        return float(x)
+    d = 1.0 if q > 0.0 else -1.0
+    a, step = float(x), float(first_step)
+    while True:
+        b = x + d * min(step, max_shift)
+        qb = float(fun(b))
+        if (qb <= 0.0) if d > 0.0 else (qb >= 0.0):
+            return b if qb == 0.0 else bracketed_root(fun, min(a, b), max(a, b))
+        if step >= max_shift:
+            return None
+        a, step = b, 2.0 * step
+
+
 def bisect_increasing(f, lo, hi, iters=60):
     """The batch form of the root finding: vectorised bisection for an increasing f with
     f(lo) < 0 < f(hi) (arrays of designs)."""

@@ -34,7 +34,7 @@ from dataclasses import replace
 
 from jumper_description.description import Description
 
-from .prb_equilibria import (bracketed_root, equilibrium_angle, tape_buckled_rotation,
+from .prb_equilibria import (equilibrium_angle, root_along_force, tape_buckled_rotation,
                              tape_kinks)
 from .integrators import Dop853Step
 from .prb_dynamics import PrbParameters, ScalarPrb, kinetic_terms, vertical_kinetic_terms
@@ -46,6 +46,7 @@ ATOL_FRICTION = 1e-13                      # W_fric (integrated in contact only)
 RTOL_REF = 1e-10
 V_STICK = 1e-4                             # m/s, touchdown slower than this is plastic
 SLIP_RATE = 1e-3                           # rad/s, friction's regularised sign (cycle only)
+SEARCH_FIRST_STEP = 1.0 / 1024             # of max_shift: equilibrium_near's first step
 
 
 class PrbModel:
@@ -90,18 +91,16 @@ class PrbModel:
 
     # -- quasistatic equilibrium -----------------------------------------------------------
     def equilibrium_near(self, y, mode: Mode, max_shift: float):
-        """The stable root of Q (at rest, mode's fractions) within max_shift of y's theta,
-        by the one solver (prb_equilibria.bracketed_root), or None when Q does not fall
-        through zero in that bracket."""
+        """The stable root of Q (at rest, mode's fractions) that y's theta moves to: searched
+        in the direction of Q, within max_shift, by the one solver
+        (prb_equilibria.root_along_force), or None where there is none (a fold)."""
         s = self._scalar(mode)
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
 
         def q_at(th):
             return s.generalized_force(th, 0.0, xi1, xi2, f1)
-        lo, hi = y[0] - max_shift, y[0] + max_shift
-        if not (q_at(lo) > 0.0 and q_at(hi) < 0.0):
-            return None
-        return [bracketed_root(q_at, lo, hi), 0.0, 0.0, 0.0, y[4], y[5]]
+        root = root_along_force(q_at, y[0], max_shift, max_shift * SEARCH_FIRST_STEP)
+        return None if root is None else [root, 0.0, 0.0, 0.0, y[4], y[5]]
 
     # -- integration ---------------------------------------------------------------------
     def _rhs(self, mode: Mode):

@@ -2,23 +2,26 @@
 numbers of the README's full-cycle table, each with the source of its value and tolerance.
 
 Source of the pinned values: ``run_full_cycle(load_description(), case=...)`` at the
-default DOP853 tolerance (rtol 1e-10), measured 2026-12-16 after the deterministic coupling
-change (87bb4e8: cycle_runner, the real Sequencer operating the schedule); the values before
-it (engine refactor, fixed 5 ms chunks) differ by less than 7e-12 relative. Source of the
-tolerances: the same run with rtol tightened 100x (1e-12, the cycle engine's ``rtol``),
-which moves each figure by the amount in ``RTOL_CHANGE`` below (the larger of the two
-code versions' changes: that is the integration error of the pinned value); a figure must
-stay within 10 x that change. So a change of the physics, the schedule, the event location
-or the ledger fails here, while the integration error cannot.
+default DOP853 tolerance (rtol 1e-10), measured 2026-12-21 after the quasistatic phases
+follow a moving fraction (cycle_engine.QS_MAX_SHIFT 1e-2 rad with the search along the
+force, prb_equilibria.root_along_force: F1's heating in S1 and F2's in the reset are
+projected chunk by chunk up to the tape's breakpoints, instead of integrating the small
+oscillation each 5 ms step of the held fraction excited; 'with': onset +3.2 ms, transition
+time -0.10 %, KE +9e-5; 'without': onset +0.6 ms, transition time -2.0 %, KE +4e-6).
+Source of the tolerances: the same run with rtol tightened 100x (1e-12, the cycle engine's
+``rtol``), which moves each figure by the amount in ``RTOL_CHANGE`` below (the integration
+error of the pinned value); a figure must stay within 10 x that change. So a change of the
+physics, the schedule, the event location or the ledger fails here, while the integration
+error cannot.
 
-Measured change rtol 1e-10 -> 1e-12 ('with' / 'without'): snap onset 1.4e-10 / 5.1e-11 s;
-transition time 1.3e-11 / 1.9e-12 s; vertical KE 3.2e-12 / 1.1e-11 J; Eq. 17 height
-4.7e-12 / 1.6e-11 m; COM rise 5.6e-12 / 4.5e-11 m; touchdowns of the landing (before the
-reset) 7 / 10 both times; xi1 at onset identical (a closed form of the chunk's time,
-derived below); max |ledger residual| over the run 1.9e-10 / 2.1e-10 J at 1e-10 and
-1.3e-11 / 1.4e-11 J at 1e-12 (so it is integration error). Not pinned: the total
-touchdown count, because the hops after the reset's reverse snap are not converged in the
-integration ('with': 28 touchdowns at rtol 1e-10, 37 at 1e-12; 'without': 55 both).
+Measured change rtol 1e-10 -> 1e-12 ('with' / 'without'): snap onset 4.5e-11 / 1.1e-11 s;
+transition time 5.8e-12 / 2.2e-12 s; vertical KE 4.2e-12 / 5.1e-11 J; Eq. 17 height
+6.1e-12 / 7.4e-11 m; COM rise 7.6e-12 / 6.2e-11 m; touchdowns of the landing (before the
+reset) 7 / 9 both times, and of the whole run 26 / 29 both times (the reset's reverse snap
+now starts from the equilibrium at the breakpoint, and its hops converge: pinned too); xi1
+at onset identical (a closed form of the chunk's time, derived below); max |ledger
+residual| over the run 2.3e-10 / 3.3e-10 J at 1e-10 and 4.2e-12 / 8.3e-12 J at 1e-12 (so it
+is integration error).
 """
 from __future__ import annotations
 
@@ -36,27 +39,27 @@ D = load_description()
 
 #: Pinned values (see the module doc for their source).
 PINNED = {
-    'with': {'snap_onset_time': 0.4223274801898895, 'transition_time': 0.007918047817050355,
-             'ke_vertical': 0.13861044786637455, 'eq17_height': 0.20185007698612864,
-             'com_rise': 0.19409515993978815, 'landing_touchdowns': 7},
-    'without': {'snap_onset_time': 0.3319196392061833,
-                'transition_time': 0.007017498190133309,
-                'ke_vertical': 0.21673070348247386, 'eq17_height': 0.3156119171144224,
-                'com_rise': 0.3046339988733989, 'landing_touchdowns': 10},
+    'with': {'snap_onset_time': 0.42555490393949885, 'transition_time': 0.007909945083173942,
+             'ke_vertical': 0.13862349929680304, 'eq17_height': 0.20186908300102377,
+             'com_rise': 0.1941131919741759, 'landing_touchdowns': 7, 'touchdowns': 26},
+    'without': {'snap_onset_time': 0.3325390339856633,
+                'transition_time': 0.006874925983985758,
+                'ke_vertical': 0.2167315949960755, 'eq17_height': 0.31561321537217923,
+                'com_rise': 0.30463522848124314, 'landing_touchdowns': 9, 'touchdowns': 29},
 }
 
 #: |change| when rtol is tightened 1e-10 -> 1e-12 (measured, see the module doc).
 RTOL_CHANGE = {
-    'with': {'snap_onset_time': 1.38e-10, 'transition_time': 1.29e-11, 'ke_vertical': 3.21e-12,
-             'eq17_height': 4.68e-12, 'com_rise': 5.63e-12},
-    'without': {'snap_onset_time': 5.12e-11, 'transition_time': 1.95e-12,
-                'ke_vertical': 1.09e-11, 'eq17_height': 1.59e-11, 'com_rise': 4.52e-11},
+    'with': {'snap_onset_time': 4.47e-11, 'transition_time': 5.77e-12, 'ke_vertical': 4.15e-12,
+             'eq17_height': 6.05e-12, 'com_rise': 7.60e-12},
+    'without': {'snap_onset_time': 1.08e-11, 'transition_time': 2.21e-12,
+                'ke_vertical': 5.09e-11, 'eq17_height': 7.41e-11, 'com_rise': 6.22e-11},
 }
 SAFETY = 10.0
 
-#: Largest |ledger residual| over the run at rtol 1e-10: 9.1e-11 J ('with'), 2.1e-10 J
+#: Largest |ledger residual| over the run at rtol 1e-10: 2.3e-10 J ('with'), 3.3e-10 J
 #: ('without'); the bound is 10 x the larger one.
-RESIDUAL_BOUND_J = SAFETY * 2.09e-10
+RESIDUAL_BOUND_J = SAFETY * 3.32e-10
 
 
 @pytest.fixture(scope='module', params=['with', 'without'])
@@ -81,13 +84,15 @@ def test_eq17_height_is_ke_over_4mg(cycle):
         cycle.jump['ke_vertical'] / (4.0 * m * g), rel=1e-14)
 
 
-def test_landing_touchdown_count_pinned(cycle):
-    """The touchdowns of the landing, before the reset starts: unchanged when rtol is
-    tightened 100x, so exact. (The reset's hops are not converged: not pinned.)"""
+def test_touchdown_counts_pinned(cycle):
+    """The touchdowns of the landing (before the reset starts) and of the whole run:
+    unchanged when rtol is tightened 100x, so exact."""
     t_reset = cycle.schedule['heat_f2']
-    landing = [e for e in cycle.events if e['name'] == 'touchdown' and e['t'] < t_reset]
+    touchdowns = [e for e in cycle.events if e['name'] == 'touchdown']
+    landing = [e for e in touchdowns if e['t'] < t_reset]
     assert len(landing) == PINNED[cycle.case]['landing_touchdowns']
     assert landing[0]['t'] == cycle.jump['touchdown_time']
+    assert len(touchdowns) == PINNED[cycle.case]['touchdowns']
 
 
 def test_ledger_residual_bounded(cycle):
@@ -113,19 +118,18 @@ def test_xi1_at_onset_is_the_chunk_midpoint_fraction(cycle):
     i = int(h['t'].searchsorted(t_on))
     assert h['xi1'][i] == pytest.approx(expected, rel=1e-12)
     assert h['xi1'][i - 1] == h['xi1'][i]            # the sample before is in the chunk
-    pinned = {'with': 0.47533745789340875, 'without': 0.3718648948103608}[cycle.case]
+    pinned = {'with': 0.48055793741295183, 'without': 0.3718648948103592}[cycle.case]
     assert h['xi1'][i] == pytest.approx(pinned, rel=1e-12)
 
 
-def test_onset_within_one_chunk_of_the_static_limit(cycle):
+def test_onset_in_the_first_chunk_past_the_static_limit(cycle):
     """Independent of the cycle engine: the S1 equilibrium exists up to the fraction xi1*
     at which the generalised force at the tape's peak rotation (at rest, F2 cold) is zero.
-    So no chunk before the onset may hold a fraction above xi1* (the structure would have
-    had no equilibrium to rest on). The held fraction steps up every 5 ms, and each step
-    excites a lightly damped oscillation about the new equilibrium whose overshoot can
-    carry theta over the peak slightly before xi1*: the onset may precede the static limit,
-    but by less than one chunk's step (measured: 'with' snaps at xi1 = 0.47534 for
-    xi1* = 0.47646, step 0.00527; 'without' at 0.37186, the first chunk past xi1* = 0.37079)."""
+    The structure follows its equilibrium quasistatically while F1 heats (projected chunk
+    by chunk up to KINK_MARGIN below the peak, then integrated), so it snaps in the first
+    chunk whose held fraction exceeds xi1*: the chunk before holds less (measured: 'with'
+    snaps at xi1 = 0.48056 for xi1* = 0.47646, step 0.00527; 'without' at 0.37186 for
+    0.37079)."""
     p = PrbParameters.from_description(D, case=cycle.case)
     k = kinematics(p.geometry, D.tape_law.lock_rotation)
 
@@ -139,5 +143,4 @@ def test_onset_within_one_chunk_of_the_static_limit(cycle):
     i = int(h['t'].searchsorted(t_on))
     before = h['xi1'][h['t'] <= a][-1]                # the chunk before the onset
     on = h['xi1'][i]
-    assert before < xi_star, (before, xi_star)
-    assert on + (on - before) > xi_star, (before, on, xi_star)
+    assert before < xi_star < on, (before, on, xi_star)
