@@ -273,22 +273,41 @@ class Probe:
         return store[-1] if store else None
 
     # ------------------------------------------------------------------ services
-    def call(self, srv_type, name: str, request=None, timeout: float = 5.0):
-        """Call a service and return its response (AssertionError on timeout)."""
+    def call(self, srv_type, name: str, request=None, timeout: float = 5.0,
+             resend_after: float | None = None):
+        """Call a service and return its response (AssertionError on timeout).
+
+        ``resend_after`` (s), for idempotent services only: send the request again when no
+        response has come by then. A loaded machine can match the service's response
+        writer to this client's reader after the request arrived; the server then drops
+        the response ("failed to send response (timeout): client will not receive
+        response", rmw_fastrtps) and the call would wait forever."""
         client = self._clients.get(name)
         if client is None:
             client = self.node.create_client(srv_type, name)
             self._clients[name] = client
         if not client.wait_for_service(timeout_sec=timeout):
             raise AssertionError(f'service {name} not available after {timeout:g} s')
-        future = client.call_async(request if request is not None else srv_type.Request())
-        future.add_done_callback(lambda _f: self.notify())
-        self.wait_for(future.done, timeout, f'response of {name}')
-        return future.result()
+        req = request if request is not None else srv_type.Request()
+        deadline = time.monotonic() + timeout
+        futures = []
+        while True:
+            futures.append(client.call_async(req))
+            futures[-1].add_done_callback(lambda _f: self.notify())
+            left = deadline - time.monotonic()
+            wait = left if resend_after is None else min(left, resend_after)
+            try:
+                done = self.wait_for(lambda: next((f for f in futures if f.done()), None),
+                                     max(wait, 0.0), f'response of {name}')
+                return done.result()
+            except AssertionError:
+                if time.monotonic() >= deadline:
+                    raise AssertionError(f'timed out after {timeout:g} s waiting for the '
+                                         f'response of {name} ({len(futures)} sent)') from None
 
-    def trigger(self, name: str, timeout: float = 5.0):
+    def trigger(self, name: str, timeout: float = 5.0, resend_after: float | None = None):
         from std_srvs.srv import Trigger
-        return self.call(Trigger, name, Trigger.Request(), timeout)
+        return self.call(Trigger, name, Trigger.Request(), timeout, resend_after)
 
     def set_parameters(self, node_name: str, params: dict, timeout: float = 5.0):
         """SetParameters on ``node_name`` (fully qualified); list of SetParametersResult."""

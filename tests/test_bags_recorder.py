@@ -393,7 +393,8 @@ def test_player_start_paused_resume_and_offset(installed, dds, tmp_path):
                              '--start-offset', f'{offset_ns * 1e-9:.9f}',
                              '--wait-for-subscribers', '10'], g.log_dir / 'player.log')
         g.procs['player'] = pl
-        first = probe.trigger('/jumper/player/pause', timeout=30)
+        # pause is idempotent (it answers 'already paused'): resent if a response is lost
+        first = probe.trigger('/jumper/player/pause', timeout=30, resend_after=5.0)
         assert not first.success and 'already' in first.message      # it starts paused
         assert got == [] and pl.alive()
         assert probe.trigger('/jumper/player/resume').success
