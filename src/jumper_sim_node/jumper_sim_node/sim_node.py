@@ -58,6 +58,7 @@ from .trajectory import STREAM_FIELDS
 
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
 IDLE_TICK_S = 0.2              # ... at rest (r > 0), held, paused or stopped
+QS_TICK_S = 0.02               # ... quasistatic under moving fractions (r > 0)
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
 MAX_LAG_S = 0.5                # wall s the sim may stay behind after a tick's work before
@@ -282,10 +283,19 @@ class SimNode(QuietShutdown, Node):
         if moved or self.t_pub > self._clock_sent:
             self._publish_clock()
             self._clock_sent = self.t_pub
-        busy = self.rtf == 0.0 and not self._resting() or not self.runner.cycle.quasistatic
-        self._set_tick(TICK_S if busy and self.gate.held is None else IDLE_TICK_S)
+        self._set_tick(self._tick_period())
 
     _clock_sent = -math.inf
+
+    def _tick_period(self) -> float:
+        """TICK_S while the structure moves (or as fast as possible), QS_TICK_S while it is
+        quasistatic under moving fractions (r > 0: its 5 ms chunks are cheap, but at the
+        idle period they fell behind real time), IDLE_TICK_S at rest or held."""
+        if self.gate.held is not None or self._resting():
+            return IDLE_TICK_S
+        if self.rtf == 0.0 or not self.runner.cycle.quasistatic:
+            return TICK_S
+        return QS_TICK_S
 
     def _set_tick(self, period: float):
         set_timer_period(self.timer, period, restart=False)
