@@ -41,9 +41,13 @@ the located state (a few nm).
 
 Damping (only while F1 is taut, as the PRB model): viscous moments -c_r r_dot on both end
 rotations, c_r = zeta omega (phi^T M phi) / ((phi_rb^2 + phi_rt^2) / 2) / 2 ... chosen so
-that the lowest mode (omega, phi) of the linearised cold S2 equilibrium has damping ratio
-zeta = desc.full_cycle.structural_damping_ratio; with a circular leaf (phi_rb = -phi_rt =
-dtheta) this is the PRB's c = 2 zeta sqrt(K A) on theta. ``damping`` is that c (2 c_r).
+that the lowest mode (omega, phi) of the linearised cold equilibrium of the corner's side
+has damping ratio zeta = desc.full_cycle.structural_damping_ratio: S1's while theta (the
+trailing corner) is below the tape's peak rotation, S2's from it on, the same for both
+corners (S2's coefficient alone gave S1's lowest mode, mostly leaf bending at 84.5 Hz,
+zeta / 10, and the reset rang down for 6 s; a side per corner damped the still locked
+corner 10 x while the other swung, and the snap started with a hop). With a circular leaf (phi_rb = -phi_rt = dtheta) this is the PRB's c = 2 zeta
+sqrt(K A) on theta, side by side. ``damping`` and ``damping_s1`` are those c (2 c_r).
 Its work is integrated by the trapezoidal rule over every step.
 
 Integration: HHT-alpha of beam_core (desc.beam.hht_alpha) with its automated step size
@@ -246,26 +250,45 @@ class BeamModel:
         for am in sys.attached:
             inert[3 * am.point.node:3 * am.point.node + 3] = True
         self._light = np.flatnonzero(~inert)           # dofs without inertia
-        self._damp = None
+        self._damp_c = None                 # (S1 side, S2 side) corner coefficients
         self._eq_cache: dict = {}
-        self.damping = 0.0
+        self.damping = self.damping_s1 = 0.0
         s2 = self.equilibrium('s2')
         self._calm_shapes = []
         if s2 is not None:
-            self._damp = self._damping_diag(s2, desc.full_cycle.structural_damping_ratio)
-            self.damping = 2.0 * float(self._damp[self._rb])
-            for eq in (self.equilibrium('s1'), s2):
+            zeta = desc.full_cycle.structural_damping_ratio
+            self.s2_mode = self._lowest_mode(s2)[:2]
+            s1 = self.equilibrium('s1')
+            c2 = self._corner_damping(s2, zeta)
+            c1 = c2 if s1 is None else self._corner_damping(s1, zeta)
+            self._damp_c = (c1, c2)
+            self.damping, self.damping_s1 = 2.0 * c2, 2.0 * c1
+            for eq in (s1, s2):
                 if eq is not None:
                     phi = self._lowest_mode(eq)[1]
                     phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
                     self._calm_shapes.append((self.theta(eq), phi))
 
     # -- mode and layout -----------------------------------------------------------------
-    def _set_mode(self, mode: Mode):
+    def _set_mode(self, mode: Mode, u=None):
+        """The laws of ``mode``; the corner damping (F1 taut) of the configuration u's sides
+        (u None: a static use, where no damping force acts)."""
         self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
         self._fr.f1_taut = not mode.f1_slack
         self._foot.active = bool(mode.contact)
-        self.sys.damp_diag = None if mode.f1_slack else self._damp
+        self.sys.damp_diag = (None if mode.f1_slack or self._damp_c is None or u is None
+                              else self._damping_at(u))
+
+    def _damping_at(self, u):
+        """The corners' viscous coefficient of theta's side (the trailing corner, as the
+        engine's tape events): S1's below the tape's peak rotation, S2's from it on."""
+        side = int(min(self.corners(u)) >= self.lock_rotation)
+        d = self._eq_cache.get(('damp', side))
+        if d is None:
+            d = np.zeros(self.sys.ndof)
+            d[self._rb] = d[self._rt] = self._damp_c[side]
+            self._eq_cache[('damp', side)] = d
+        return d
 
     def _foot_index(self):
         self._foot.active = True
@@ -292,7 +315,7 @@ class BeamModel:
         if y.key == mode:
             return y
         if y.cache.get('key') != mode:
-            self._set_mode(mode)
+            self._set_mode(mode, y.hs.u)
             hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
                                   where=' (mode change)', unchecked=self._light)
             hs.a[self._light] = 0.0
@@ -307,7 +330,7 @@ class BeamModel:
 
     def _hht(self, y0: BeamState, h: float, mode: Mode):
         """One HHT step of size h from the consistent y0: (BeamState, error) or BeamError."""
-        self._set_mode(mode)
+        self._set_mode(mode, y0.hs.u)
         if h < H_TINY:
             new = self._drift(y0.hs, h)
         else:
@@ -548,16 +571,12 @@ class BeamModel:
             raise BeamError('no vibration mode at the equilibrium: no damping reference')
         return math.sqrt(lam[i]), vr[:n, i].real, B[:n, :n]
 
-    def _damping_diag(self, s2: BeamState, zeta: float):
-        """Viscous coefficients on the end rotations giving the lowest mode of the
-        linearised cold S2 equilibrium the damping ratio zeta (see the module doc)."""
-        omega, phi, M = self._lowest_mode(s2)
+    def _corner_damping(self, eq: BeamState, zeta: float) -> float:
+        """The viscous coefficient on both end rotations that gives the lowest mode of the
+        linearised cold equilibrium eq the damping ratio zeta (see the module doc)."""
+        omega, phi, M = self._lowest_mode(eq)
         mm = float(phi @ M @ phi)
-        c_r = 2.0 * zeta * omega * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
-        out = np.zeros(self.sys.ndof)
-        out[self._rb] = out[self._rt] = c_r
-        self.s2_mode = (omega, phi)
-        return out
+        return 2.0 * zeta * omega * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
 
     # -- integration ---------------------------------------------------------------------
     def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
@@ -662,7 +681,7 @@ class BeamModel:
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         if not at_rest and y.origin is None and y.key != mode:
             y = self._consistent(y, mode)
-        self._set_mode(mode)
+        self._set_mode(mode, y.hs.u)
         sys, st = self.sys, self.st
         u = y.hs.u
         z0 = np.zeros(sys.ndof)

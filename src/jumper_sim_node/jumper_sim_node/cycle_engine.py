@@ -17,11 +17,15 @@ Cycle and phases (``CycleEngine.phase``)::
 * F1 slack: during the dynamic snap F1 exerts no force (the folds outrun the contracting
   actuator, paper Sec. 3.3). Modelled choice: F1 goes slack when theta passes the foot of the
   tape's drop (slackening at the peak itself would let the unbuckled tape throw the
-  structure back to S1) and is taut again at the first touchdown (or, with no jump, at the
-  first turning point theta_dot = 0). Paper mode: slack from release.
+  structure back to S1) and is taut again at the landing, the first touchdown after the
+  liftoff (or, with no jump, at the first turning point theta_dot = 0; a touchdown within
+  the snap, of feet that hopped before it, leaves F1 slack). Paper mode: slack from release.
 * ``SNAPPING -> AIRBORNE``: the ground force per foot crosses zero downwards: liftoff.
 * ``AIRBORNE -> LANDED``: the foot height returns to 0 (touchdown: the model's impact law).
-  Any later liftoff (a hop of the vibrating structure) and touchdown keep the phase.
+  Any later liftoff (a hop of the vibrating structure) and touchdown keep the phase. A
+  touchdown slower than GRAZE_SPEED within GRAZE_S of the liftoff is a graze (event
+  'graze'): the beam's flexible leaf can let the feet leave and come back at once while the
+  structure rises; the phase stays AIRBORNE and the next liftoff is the flight's.
 * ``LANDED -> S2``: settled (below). Without a jump SNAPPING goes straight to S2.
 * ``S2 -> RESETTING``: theta falls RESET_DEPARTURE below the cold S2 equilibrium (only F2
   can push it there: every F1 state pushes theta up).
@@ -79,6 +83,8 @@ KINK_MARGIN = math.radians(0.05)   # no projection this close to a tape breakpoi
 TIME_EPS = 1e-12                   # s
 GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a time to it
 MAX_EVENTS_PER_CALL = 10000
+GRAZE_SPEED = 1e-3                 # m/s: a touchdown slower than this, within GRAZE_S of
+GRAZE_S = 2e-3                     # s    the liftoff, is a graze, not the landing
 _BREAKPOINTS = ('x1_zero', 'x2_zero')   # actuator slack points: segment ends, no event logged
 
 __all__ = ['CycleEngine', 'CycleError', 'CycleSample', 'SAMPLE_FIELDS', 'PHASES', 'MODELS',
@@ -148,7 +154,7 @@ class CycleEngine:
                              'not bistable')
         self._s1_state = s1
         self.theta_s1, self.theta_s2 = model.theta(s1), model.theta(s2)
-        self.damping = model.damping
+        self.damping, self.damping_s1 = model.damping, model.damping_s1
         self.kinks = model.kinks
         self.lock_rotation = model.lock_rotation
         self.buckled_rotation = model.buckled_rotation
@@ -541,10 +547,19 @@ class CycleEngine:
         self._y = y
         self._w['impact_loss'] += loss
         first = self._phase == 'AIRBORNE'
+        if first and abs(z_dot) < GRAZE_SPEED and self._t - self.liftoff.t < GRAZE_S:
+            # the feet only grazed the ground (a flexible leaf's feet can leave and return
+            # at once while the structure rises): still the jump, not its landing
+            self._contact = not rebounds
+            self._event('graze', z_dot=z_dot, impact_loss=loss)
+            self._calm_since = None
+            return
         if first:
             self._set_phase('LANDED')
         self._event('touchdown', z_dot=z_dot, impact_loss=loss)
-        if self._f1_slack:
+        if self._f1_slack and self._phase != 'SNAPPING':
+            # the landing; not the feet coming down in the snap from a hop before it (the
+            # beam's top tape unlocks first): F1 stays slack for the rest of the snap
             self._set_slack(False)
         self._contact = not rebounds
         if self._contact and self.model.ground_force(self._y, self.mode) < 0.0:

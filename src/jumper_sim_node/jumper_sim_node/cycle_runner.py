@@ -355,7 +355,7 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
                                                                     op.schedule, model),
                        completed=op.done, failure=op.failure,
                        wall_time_s=time.perf_counter() - wall0,
-                       extra={'damping': cyc.damping,
+                       extra={'damping': cyc.damping, 'damping_s1': cyc.damping_s1,
                               'snapped': math.isfinite(cyc.snap_onset_time),
                               'chunks': len(lh['t']), 'sequencer': op.seq.history},
                        model=model)

@@ -11,7 +11,11 @@ W_fric) only (z = z_dot = 0 exactly), flight the first five (no friction in flig
 
 Damping: a viscous moment -c theta_dot with c = 2 zeta sqrt(K A), zeta =
 desc.full_cycle.structural_damping_ratio, K = -dQ/dtheta and A the generalised mass at the
-cold S2 equilibrium (its linearised mode); it acts while F1 is taut. The fold damping of
+cold equilibrium of the side theta is on: S1's (theta below the tape's peak rotation) or
+S2's, so that the lowest mode of either rest state rings down with the ratio zeta
+(DEVIATION, modelled choice: one coefficient, S2's, left S1's mode at zeta / 4 and the
+beam's at zeta / 10). The side changes at the peak rotation, a tape breakpoint, so an
+integration segment never straddles it. It acts while F1 is taut. The fold damping of
 desc.losses acts all the time, on top of it.
 
 Friction (desc.losses.foot_friction): Coulomb at the feet in contact with a regularised
@@ -64,11 +68,13 @@ class PrbModel:
         self.reference_moment = p0.tape_law.lock_moment
         self.restitution = desc.full_cycle.touchdown_restitution
         self._free = ScalarPrb(p0)
-        theta_s2 = equilibrium_angle(p0, 's2')
-        self.damping = (0.0 if theta_s2 is None else
-                        damping_coefficient(p0, theta_s2,
-                                            desc.full_cycle.structural_damping_ratio))
-        self._damped = ScalarPrb(replace(p0, damping=p0.damping + self.damping))
+        zeta = desc.full_cycle.structural_damping_ratio
+        theta_s1, theta_s2 = equilibrium_angle(p0, 's1'), equilibrium_angle(p0, 's2')
+        self.damping = 0.0 if theta_s2 is None else damping_coefficient(p0, theta_s2, zeta)
+        self.damping_s1 = (self.damping if theta_s1 is None else
+                           damping_coefficient(p0, theta_s1, zeta))
+        self._damped = tuple(ScalarPrb(replace(p0, damping=p0.damping + c))
+                             for c in (self.damping_s1, self.damping))
         self._g = p0.gravity
         self._fsal = None          # (state, mode, f) of the last step: first stage reused
 
@@ -86,15 +92,19 @@ class PrbModel:
     def lift_off(self, y) -> list:
         return [y[0], y[1], 0.0, 0.0, y[4], y[5]]
 
-    def _scalar(self, mode: Mode) -> ScalarPrb:
-        return self._free if mode.f1_slack else self._damped
+    def _scalar(self, mode: Mode, theta: float) -> ScalarPrb:
+        """The equations of mode at theta: undamped while F1 is slack, else damped with the
+        coefficient of theta's side (S1 below the peak rotation, S2 from it on)."""
+        if mode.f1_slack:
+            return self._free
+        return self._damped[0] if theta < self.lock_rotation else self._damped[1]
 
     # -- quasistatic equilibrium -----------------------------------------------------------
     def equilibrium_near(self, y, mode: Mode, max_shift: float):
         """The stable root of Q (at rest, mode's fractions) that y's theta moves to: searched
         in the direction of Q, within max_shift, by the one solver
         (prb_equilibria.root_along_force), or None where there is none (a fold)."""
-        s = self._scalar(mode)
+        s = self._free                   # at rest: no damping force
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
 
         def q_at(th):
@@ -103,8 +113,8 @@ class PrbModel:
         return None if root is None else [root, 0.0, 0.0, 0.0, y[4], y[5]]
 
     # -- integration ---------------------------------------------------------------------
-    def _rhs(self, mode: Mode):
-        s = self._scalar(mode)
+    def _rhs(self, mode: Mode, theta: float):
+        s = self._scalar(mode, theta)
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
         c = s.damping
         if mode.contact:
@@ -125,7 +135,7 @@ class PrbModel:
 
     def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
         scale = rtol / RTOL_REF
-        fun = self._rhs(mode)
+        fun = self._rhs(mode, y[0])
         if mode.contact:
             yr = [y[0], y[1], y[4], y[5]]
             atol = (ATOL[0] * scale, ATOL[1] * scale, ATOL[4] * scale, ATOL_FRICTION * scale)
@@ -141,7 +151,7 @@ class PrbModel:
     def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
         th = y[0]
         vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
-        s = self._scalar(mode)
+        s = self._scalar(mode, th)
         k = s.kinematics(th)
         if not mode.f1_slack:
             vals['x1_zero'] = k.x1           # F1 law's breakpoint: slack below x1 = 0
@@ -156,7 +166,8 @@ class PrbModel:
         return vals
 
     def ground_force(self, y, mode: Mode) -> float:
-        return self._scalar(mode).contact(y[0], y[1], mode.xi1, mode.xi2, not mode.f1_slack)[1]
+        return self._scalar(mode, y[0]).contact(y[0], y[1], mode.xi1, mode.xi2,
+                                                not mode.f1_slack)[1]
 
     def impact(self, y, restitution: float):
         s = self._free
@@ -198,7 +209,7 @@ class PrbModel:
         return 2.0 * s.f1_share * s.actuator_energy(s.kinematics(y[0]).x1, xi1)
 
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
-        s = self._scalar(mode)
+        s = self._scalar(mode, y[0])
         th, thd = y[0], y[1]
         k, a_mass, b_mass, q, f1, f2 = s.point(th, thd, mode.xi1, mode.xi2, not mode.f1_slack)
         _, _, d, e, mh, a_h = s.mass(k)
@@ -255,10 +266,11 @@ def mode_stiffness_and_mass(p: PrbParameters, theta: float, xi1=0.0, xi2=0.0):
     return float(kq), float(a)
 
 
-def damping_coefficient(p: PrbParameters, theta_s2: float, zeta: float) -> float:
-    """c = 2 zeta sqrt(K A) of the linearised cold S2 mode (N m s/rad per half)."""
-    kq, a = mode_stiffness_and_mass(p, theta_s2)
+def damping_coefficient(p: PrbParameters, theta_eq: float, zeta: float) -> float:
+    """c = 2 zeta sqrt(K A) of the linearised cold mode about the equilibrium theta_eq (N m
+    s/rad per half)."""
+    kq, a = mode_stiffness_and_mass(p, theta_eq)
     if kq <= 0.0:
-        raise ValueError(f'the S2 equilibrium at {math.degrees(theta_s2):.3f} deg is not '
+        raise ValueError(f'the equilibrium at {math.degrees(theta_eq):.3f} deg is not '
                          'stable (K <= 0): no damping reference')
     return 2.0 * zeta * math.sqrt(kq * a)

@@ -83,7 +83,8 @@ class StructureModel(Protocol):
     buckled_rotation: float        # foot of the tape's drop (rad): F1 slack crossing it up
     kinks: tuple                   # tape breakpoints (rad)
     reference_moment: float        # M_lock (N m): scale of the engine's calm test
-    damping: float                 # structural damping coefficient while F1 is taut
+    damping: float                 # structural damping coefficient while F1 is taut (S2 side)
+    damping_s1: float              # ... on the S1 side (theta below lock_rotation)
 
     def rest_state(self, theta: float) -> Any:
         """At rest in contact with the corners at theta, the rest placed quasistatically."""

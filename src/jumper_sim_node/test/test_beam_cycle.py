@@ -50,3 +50,30 @@ def test_circular_beam_cycle_to_s2_equals_the_prb_cycle_and_its_ledger_closes():
     assert b.liftoff.v_com == pytest.approx(p.liftoff.v_com, rel=5e-3)
     assert b.touchdown.t - b.liftoff.t == pytest.approx(p.touchdown.t - p.liftoff.t, rel=5e-3)
     assert b.ledger['relative_residual'] <= 1e-6
+
+
+@pytest.mark.slow
+def test_free_leaf_default_design_runs_the_whole_cycle():
+    """The real beam (free leaf, default design, 'with', gravity): S1 -> snap -> flight ->
+    landing -> S2 -> reset -> S1 under the real Sequencer (about 35 s wall). Its top tape
+    unlocks first (the feet hop in S1), and its flexible leaf lets the feet graze the ground
+    right after the liftoff: F1 stays slack from the snap to the landing (a touchdown within
+    the snap, or a graze, does not end the jump), the flight lasts (measured 0.447 s), the
+    reset rings down with S1's damping (measured: back in S1 at 13.86 s), and the ledger
+    closes to 1e-6 of the S1 strain energy."""
+    d = load_description()
+    eng = CycleEngine(BeamModel(d, 'with'), d, start='s1', sample_rate_hz=2000.0)
+    r = run_full_cycle(d, cycle=eng)
+    assert r.completed, r.failure
+    assert [ph for ph, _ in eng.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
+                                               'RESETTING', 'S1']
+    names = [(e['name'], e['phase']) for e in eng.events]
+    slack = names.index(('f1_slack', 'SNAPPING'))
+    taut = next(i for i, n in enumerate(names) if n[0] == 'f1_taut')
+    landing = names.index(('touchdown', 'LANDED'))
+    assert slack < names.index(('liftoff', 'AIRBORNE')) < landing == taut - 1
+    assert all(ph == 'AIRBORNE' for name, ph in names if name == 'graze')
+    assert eng.touchdown.t - eng.liftoff.t > 0.3
+    assert r.jump['com_rise'] > 0.1
+    assert eng.phase_log[-1][1] < 20.0
+    assert eng.ledger['relative_residual'] <= 1e-6

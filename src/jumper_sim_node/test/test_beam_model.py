@@ -85,6 +85,7 @@ def test_circular_leaf_equilibria_energies_and_damping_equal_the_prb_model(circu
             assert eb[part] == pytest.approx(ep[part], rel=1e-8, abs=1e-10)
     # the PRB's central difference of Q (h = 1e-7 rad) limits the agreement to ~1e-8
     assert circular.damping == pytest.approx(prb.damping, rel=1e-6)
+    assert circular.damping_s1 == pytest.approx(prb.damping_s1, rel=1e-6)
 
 
 def test_free_beam_equilibria_are_static_and_near_the_prb_ones(beam):

@@ -2,26 +2,28 @@
 numbers of the README's full-cycle table, each with the source of its value and tolerance.
 
 Source of the pinned values: ``run_full_cycle(load_description(), case=...)`` at the
-default DOP853 tolerance (rtol 1e-10), measured 2026-12-21 after the quasistatic phases
-follow a moving fraction (cycle_engine.QS_MAX_SHIFT 1e-2 rad with the search along the
-force, prb_equilibria.root_along_force: F1's heating in S1 and F2's in the reset are
-projected chunk by chunk up to the tape's breakpoints, instead of integrating the small
-oscillation each 5 ms step of the held fraction excited; 'with': onset +3.2 ms, transition
-time -0.10 %, KE +9e-5; 'without': onset +0.6 ms, transition time -2.0 %, KE +4e-6).
+default DOP853 tolerance (rtol 1e-10), measured 2026-12-21 after two changes of the physics:
+(1) the quasistatic phases follow a moving fraction (cycle_engine.QS_MAX_SHIFT 1e-2 rad with
+the search along the force, prb_equilibria.root_along_force: F1's heating in S1 and F2's in
+the reset are projected chunk by chunk up to the tape's breakpoints, instead of integrating
+the small oscillation each 5 ms step of the held fraction excited), (2) the structural
+damping has a coefficient per side (S1's below the tape's peak rotation, so that S1's mode
+rings down with the description's ratio too, prb_model). Against the values before both
+('with' / 'without'): onset +3.0 / +0.6 ms, transition time +1.6 % / -1.6 %, KE +9e-5 /
++3e-6 relative.
 Source of the tolerances: the same run with rtol tightened 100x (1e-12, the cycle engine's
 ``rtol``), which moves each figure by the amount in ``RTOL_CHANGE`` below (the integration
 error of the pinned value); a figure must stay within 10 x that change. So a change of the
 physics, the schedule, the event location or the ledger fails here, while the integration
 error cannot.
 
-Measured change rtol 1e-10 -> 1e-12 ('with' / 'without'): snap onset 4.5e-11 / 1.1e-11 s;
-transition time 5.8e-12 / 2.2e-12 s; vertical KE 4.2e-12 / 5.1e-11 J; Eq. 17 height
-6.1e-12 / 7.4e-11 m; COM rise 7.6e-12 / 6.2e-11 m; touchdowns of the landing (before the
-reset) 7 / 9 both times, and of the whole run 26 / 29 both times (the reset's reverse snap
-now starts from the equilibrium at the breakpoint, and its hops converge: pinned too); xi1
-at onset identical (a closed form of the chunk's time, derived below); max |ledger
-residual| over the run 2.3e-10 / 3.3e-10 J at 1e-10 and 4.2e-12 / 8.3e-12 J at 1e-12 (so it
-is integration error).
+Measured change rtol 1e-10 -> 1e-12 ('with' / 'without'): snap onset 5.2e-11 / 5.6e-10 s;
+transition time 1.5e-11 / 9.9e-10 s; vertical KE 1.8e-12 / 6.4e-11 J; Eq. 17 height
+2.7e-12 / 9.3e-11 m; COM rise 1.6e-11 / 1.1e-10 m; touchdowns of the landing (before the
+reset) 7 / 10 both times, and of the whole run 24 / 32 both times (pinned too); xi1 at onset
+identical (a closed form of the chunk's time, derived below); max |ledger residual| over the
+run 6.1e-10 / 3.1e-10 J at 1e-10 and 5.6e-12 / 7.2e-12 J at 1e-12 (so it is integration
+error).
 """
 from __future__ import annotations
 
@@ -39,27 +41,27 @@ D = load_description()
 
 #: Pinned values (see the module doc for their source).
 PINNED = {
-    'with': {'snap_onset_time': 0.42555490393949885, 'transition_time': 0.007909945083173942,
-             'ke_vertical': 0.13862349929680304, 'eq17_height': 0.20186908300102377,
-             'com_rise': 0.1941131919741759, 'landing_touchdowns': 7, 'touchdowns': 26},
-    'without': {'snap_onset_time': 0.3325390339856633,
-                'transition_time': 0.006874925983985758,
-                'ke_vertical': 0.2167315949960755, 'eq17_height': 0.31561321537217923,
-                'com_rise': 0.30463522848124314, 'landing_touchdowns': 9, 'touchdowns': 29},
+    'with': {'snap_onset_time': 0.4253127830134054, 'transition_time': 0.008043817243552576,
+             'ke_vertical': 0.1386233810980169, 'eq17_height': 0.2018689108752248,
+             'com_rise': 0.19411302822538634, 'landing_touchdowns': 7, 'touchdowns': 24},
+    'without': {'snap_onset_time': 0.3324909789360704,
+                'transition_time': 0.0069033027036004,
+                'ke_vertical': 0.21673133363333907, 'eq17_height': 0.315612834765311,
+                'com_rise': 0.3046348695908271, 'landing_touchdowns': 10, 'touchdowns': 32},
 }
 
 #: |change| when rtol is tightened 1e-10 -> 1e-12 (measured, see the module doc).
 RTOL_CHANGE = {
-    'with': {'snap_onset_time': 4.47e-11, 'transition_time': 5.77e-12, 'ke_vertical': 4.15e-12,
-             'eq17_height': 6.05e-12, 'com_rise': 7.60e-12},
-    'without': {'snap_onset_time': 1.08e-11, 'transition_time': 2.21e-12,
-                'ke_vertical': 5.09e-11, 'eq17_height': 7.41e-11, 'com_rise': 6.22e-11},
+    'with': {'snap_onset_time': 5.15e-11, 'transition_time': 1.54e-11, 'ke_vertical': 1.84e-12,
+             'eq17_height': 2.68e-12, 'com_rise': 1.58e-11},
+    'without': {'snap_onset_time': 5.59e-10, 'transition_time': 9.85e-10,
+                'ke_vertical': 6.37e-11, 'eq17_height': 9.28e-11, 'com_rise': 1.10e-10},
 }
 SAFETY = 10.0
 
-#: Largest |ledger residual| over the run at rtol 1e-10: 2.3e-10 J ('with'), 3.3e-10 J
+#: Largest |ledger residual| over the run at rtol 1e-10: 6.1e-10 J ('with'), 3.1e-10 J
 #: ('without'); the bound is 10 x the larger one.
-RESIDUAL_BOUND_J = SAFETY * 3.32e-10
+RESIDUAL_BOUND_J = SAFETY * 6.05e-10
 
 
 @pytest.fixture(scope='module', params=['with', 'without'])

@@ -217,15 +217,19 @@ def test_touchdown_impulse(e):
     assert lost == pytest.approx(2 * loss, rel=1e-12)
 
 
-def test_damping_ratio_of_the_s2_mode():
-    """A small free vibration about the cold S2 decays with the description's ratio."""
+@pytest.mark.parametrize('state, amplitude', [('S1', 2e-4), ('S2', 2e-3)])
+def test_damping_ratio_of_each_rest_state_mode(state, amplitude):
+    """A small free vibration about the cold S1 or S2 decays with the description's ratio
+    (each side has its own coefficient, prb_model's module doc). About S1 (120 Hz) an
+    amplitude of 2e-3 rad lifts the feet: 2e-4 stays in contact."""
     c = PrbCycle(D, start='paper')
     c.release()
     c._set_slack(False)                   # F1 taut: damping acts
-    c._phase = 'S2'
-    th0 = c.theta_s2
-    c._y = [th0 + 2e-3, 0.0, 0.0, 0.0, 0.0, 0.0]
+    c._phase = 'S2'                       # no snap onset, no reset: a free vibration
+    th0 = c.theta_s2 if state == 'S2' else c.theta_s1
+    c._y = [th0 + amplitude, 0.0, 0.0, 0.0, 0.0, 0.0]
     out = c.advance(0.3, 0.0, 0.0)
+    assert not any(e['name'] == 'hop' for e in c.events)
     th = np.array([s.theta for s in out]) - th0
     peaks = [i for i in range(1, len(th) - 1) if th[i] > th[i - 1] and th[i] >= th[i + 1]]
     assert len(peaks) >= 5
