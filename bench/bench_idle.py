@@ -2,7 +2,13 @@
 """Idle cost of the whole graph (issue 10 item 4): the six nodes and the recorder at rest in
 READY_S1 at realtime_factor 1, CPU time of each process over a window (from
 /proc/<pid>/stat), in % of one core (goal: <= 10 % in total). Prints figures; asserts
-nothing. Run inside the sourced install (``make bench``)."""
+nothing. Run inside the sourced install (``make bench``).
+
+``bench_idle.py [WINDOW_S] [--test-dds]``: by default the nodes run with Fast DDS's own
+discovery settings, as a user's graph does (participants announce themselves every 3 s);
+``--test-dds`` keeps the integration tests' profile (tests/fastdds_profile.xml: an
+announcement every 250 ms and a 3 s lease, so that tests discover nodes quickly), whose
+discovery traffic is part of the figure then."""
 from __future__ import annotations
 
 import os
@@ -26,12 +32,16 @@ def cpu_seconds(pid: int) -> float:
 
 
 def main() -> int:
-    window = float(sys.argv[1]) if len(sys.argv) > 1 else WINDOW_S
+    args = [a for a in sys.argv[1:] if a != '--test-dds']
+    window = float(args[0]) if args else WINDOW_S
     env = G.setup_environment()
+    if '--test-dds' not in sys.argv[1:]:
+        os.environ.pop('FASTRTPS_DEFAULT_PROFILES_FILE')
+    dds = os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', "Fast DDS's defaults")
     work = Path(tempfile.mkdtemp(prefix='bench-idle-'))
     desc = G.write_description(work / 'fast.yaml')
     print(f'idle bench (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, realtime_factor 1, READY_S1, '
-          f'window {window:g} s, logs in {work})')
+          f'window {window:g} s, DDS profile: {dds}, logs in {work})')
     with G.Graph(work / 'logs') as graph, G.Probe('bench_idle') as probe:
         seen = G.watch(probe)
         G.start_jumper(graph, desc, realtime_factor=1.0)
