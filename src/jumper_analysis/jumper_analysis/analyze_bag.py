@@ -76,11 +76,12 @@ def trajectory_of(rows, info: dict, desc):
 
 DRIVERS = ('f1', 'f2_left', 'f2_right')
 PHASE_TOPIC = '/jumper/phase'
+MARKERS_TOPIC = '/jumper/markers'    # the beam's own outlines for the animation
 JOINTS_TOPIC = '/jumper/joint_states'
 SAMPLES_TOPIC = bag_io.SAMPLES_TOPIC
 #: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
 KEPT_TOPICS = (bag_io.KINEMATICS_TOPIC, bag_io.SIM_INFO_TOPIC, bag_io.JUMP_TOPIC,
-               PHASE_TOPIC, JOINTS_TOPIC, SAMPLES_TOPIC,
+               PHASE_TOPIC, JOINTS_TOPIC, SAMPLES_TOPIC, MARKERS_TOPIC,
                *(f'/jumper/{d}/{k}' for d in DRIVERS
                  for k in ('state', 'fraction', 'extension')))
 

@@ -11,8 +11,10 @@ stamps (tested). The lines are the simulator's /jumper/markers
 (``jumper_sim_node.markers.structure_lines``): tapes, feet, circular leaves, F1 and the
 two F2 springs, the springs coloured by their thermal fraction (teal cold, red hot) from
 /jumper/samples (the simulator's own, at its sample stamps; else /jumper/<driver>/fraction).
-For a beam
-model the drawing is its pseudo-rigid equivalent (the same corner heights).
+For a beam model the drawing is the beam's own deformed outline, the recorded
+/jumper/markers frames (``markers.beam_lines``, stamped in sim time, every 0.25 ms of the
+snap): the frame at or before each time; without markers in the bag, its pseudo-rigid
+equivalent (the same corner heights).
 
 Phase on each frame: /jumper/phase as recorded, except that the snap's own transitions
 (SNAPPING at the release, AIRBORNE at the located liftoff, LANDED at the first touchdown)
@@ -155,12 +157,16 @@ WIDTHS = {'tape': 1.6, 'leaf': 2.2, 'feet': 3.0, 'f1': 1.4, 'f2': 1.4}
 
 class Drawer:
     """The structure of one run drawn into matplotlib axes: :meth:`setup` creates the
-    artists once, :meth:`update` moves them to the recorded row of a time."""
+    artists once, :meth:`update` moves them to the recorded row of a time. ``outlines``
+    (:func:`outlines_of`): the model's own recorded shapes, drawn instead of the
+    pseudo-rigid lines of theta."""
 
-    def __init__(self, traj, g, tl: Timeline, fractions: dict):
+    def __init__(self, traj, g, tl: Timeline, fractions: dict, outlines=None):
         self.traj, self.g, self.tl, self.fr = traj, g, tl, fractions
         self.t = np.asarray(traj.t, dtype=float)
         self.theta, self.z = configuration(traj, g)
+        self.outlines = outlines
+        self.outline_t = (np.array([t for t, _ in outlines]) if outlines else None)
 
     def row(self, t: float) -> int:
         """The recorded row at or just before t (no interpolation: what the bag holds)."""
@@ -177,9 +183,17 @@ class Drawer:
         half = 0.5 * self.g.b + self.g.l2 + 0.01
         return (-half * 1e3, half * 1e3), (-10.0, max(top, 0.08) * 1e3)
 
+    def parts_at(self, t: float, i: int) -> list:
+        """[(part, (n, 2) points, NaN rows between segments)] at time t (row i)."""
+        if self.outlines:
+            k = max(0, int(np.searchsorted(self.outline_t, t + 1e-12, side='right')) - 1)
+            return self.outlines[k][1]
+        return [(part, np.asarray(pts)) for part, pts in
+                structure_parts(self.g, float(self.theta[i]), float(self.z[i]))]
+
     def setup(self, ax, lims):
         ax.axhline(0.0, color='k', lw=1.0)
-        parts = structure_parts(self.g, 0.1, 0.0)
+        parts = (self.outlines[0][1] if self.outlines else structure_parts(self.g, 0.1, 0.0))
         lines = [ax.plot([], [], color=COLOURS.get(p, 'k'), lw=WIDTHS[p],
                          solid_capstyle='round')[0] for p, _ in parts]
         com = ax.plot([], [], 'k+', ms=8)[0]
@@ -196,8 +210,7 @@ class Drawer:
         heat = {'f1': heat_colour(self.xi('f1', t)),
                 'f2': heat_colour(float(np.nanmean([self.xi('f2_left', t),
                                                     self.xi('f2_right', t)])))}
-        for line, (part, pts) in zip(lines, structure_parts(self.g, float(self.theta[i]),
-                                                            float(self.z[i])), strict=True):
+        for line, (part, pts) in zip(lines, self.parts_at(t, i), strict=True):
             arr = np.asarray(pts) * 1e3
             line.set_data(arr[:, 0], arr[:, 1])
             if part in heat:
@@ -225,6 +238,26 @@ def fractions_of(bag, drivers=('f1', 'f2_left', 'f2_right')) -> dict:
     return out
 
 
+def outlines_of(bag, topic='/jumper/markers') -> list:
+    """[(t s, [(part, (n, 2) points)])] of the recorded marker frames, by their sim-time
+    stamps: each LINE_LIST part as one polyline with NaN rows between its segments (the
+    ground and the centre of mass are drawn by the Drawer)."""
+    out = []
+    for _t, msg in bag.decoded(topic):
+        parts = []
+        for m in msg.markers:
+            if m.ns in ('ground', 'com') or not m.points:
+                continue
+            seg = np.array([(p.y, p.z) for p in m.points], dtype=float).reshape(-1, 2, 2)
+            gap = np.full((len(seg), 1, 2), np.nan)
+            parts.append((m.ns, np.concatenate([seg, gap], axis=1).reshape(-1, 2)))
+        if parts:
+            st = msg.markers[0].header.stamp
+            out.append((st.sec + 1e-9 * st.nanosec, parts))
+    out.sort(key=lambda x: x[0])
+    return out
+
+
 def phases_of(bag, topic='/jumper/phase') -> list:
     return [(t * 1e-9, str(m.data)) for t, m in bag.decoded(topic)]
 
@@ -240,7 +273,8 @@ def write_animation(out_dir, traj, desc, liftoff: float, bag) -> list[str]:
     out.mkdir(parents=True, exist_ok=True)
     g = prb_kinematics.Geometry.from_description(desc)
     tl = timeline(traj, liftoff, phases_of(bag))
-    dr = Drawer(traj, g, tl, fractions_of(bag))
+    outlines = outlines_of(bag) if traj.model == 'beam' else None
+    dr = Drawer(traj, g, tl, fractions_of(bag), outlines or None)
     label = f'{traj.model}, case {traj.case}'
     times = frame_times(tl)
     fig, ax = plt.subplots(figsize=(4.4, 4.4), dpi=80)

@@ -291,7 +291,7 @@ class BeamSnapResult:
         return self.newton_iterations / max(self.steps + self.rejected_steps, 1)
 
 
-def _shape(st: BeamStructure, u):
+def structure_shape(st: BeamStructure, u):
     """Node coordinates (n, 2) and the rigid points of the deformed structure."""
     sys = st.system
     nodes = sys.X0 + np.column_stack([u[0::3], u[1::3]])
@@ -403,7 +403,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
                          gravity=gravity, circular=circular)
     sys = st.system
     u, _ = place_structure(st, desc.snap.start_angle)
-    release_shape = _shape(st, u)
+    release_shape = structure_shape(st, u)
     for c in st.rotation_constraints:
         c.active = False
     scale = sys.constraint_scale()
@@ -480,7 +480,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
     traj = _trajectory(st, _series(st, states, sigs), t_lift, case, mass_model, gravity, desc,
                        sample_rate_hz)
     return BeamSnapResult(
-        trajectory=traj, liftoff_shape=_shape(st, u_lift), liftoff_time=t_lift,
+        trajectory=traj, liftoff_shape=structure_shape(st, u_lift), liftoff_time=t_lift,
         reaction_liftoff_time=t_lift_r, steps=n_acc, rejected_steps=n_rej,
         newton_iterations=n_newton, max_newton_iterations=max_newton, hht_alpha=alpha,
         tol=tol, n_elements=st.n_elements, mass_model=mass_model, full=full, case=case,

@@ -73,7 +73,8 @@ from scipy.optimize import brentq
 
 from jumper_description.description import Description
 
-from .beam import DEFAULT_TOL, build_structure, place_structure, vertical_state
+from .beam import (DEFAULT_TOL, build_structure, place_structure, structure_shape,
+                   vertical_state)
 from .beam_core import BeamError, LinearConstraint, RotarySpring, Spring, band_to_dense
 from .beam_hht import HhtState, consistent_state, hht_step, impulse, inertia_force
 from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
@@ -84,6 +85,10 @@ from .integrators import IntegrationError
 from .structure_model import Mode
 
 __all__ = ['BeamModel', 'BeamState', 'BeamError']
+
+#: the named points of BeamModel.shape after the leaf, in its order
+SHAPE_POINTS = ('corner_bottom', 'corner_top', 'mid_bottom', 'mid_top', 'attach_bottom',
+                'attach_top', 'foot')
 
 SCAN_STEP = math.radians(0.5)       # rad, holding-moment scan of the equilibrium search
 H_MAX = 1e-3                        # s, largest HHT step of the cycle
@@ -677,6 +682,15 @@ class BeamModel:
         ln = math.hypot(d[0], d[1])
         x = ln - sp.l0
         return x, float(d @ (vb - va)) / ln, (float(sp.force(x)) if active else 0.0)
+
+    def shape(self, y) -> tuple:
+        """The half model's outline (structure_model.StructureModel.shape) at y's
+        displacements (a dense-output state's interpolated ones: a picture, not a
+        computation)."""
+        sh = structure_shape(self.st, y.hs.u)
+        leaf = tuple((float(x), float(z)) for x, z in sh['nodes'][sh['leaves'][0]])
+        pts = sh['points']
+        return (leaf,) + tuple((float(pts[k][0]), float(pts[k][1])) for k in SHAPE_POINTS)
 
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         if not at_rest and y.origin is None and y.key != mode:

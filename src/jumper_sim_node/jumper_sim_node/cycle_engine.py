@@ -141,6 +141,7 @@ class CycleEngine:
             raise ValueError(f'rtol must lie in [1e-13, 1e-4], got {rtol!r}')
         self.quasistatic_ratio = int(round(ratio))
         self.rtol = float(rtol)
+        self.shape_ratio = 0        # > 0: the model's outline on every shape_ratio-th sample
         self.model = model
         self.desc = desc
         self.case = model.case
@@ -212,7 +213,10 @@ class CycleEngine:
 
     @property
     def state(self) -> CycleSample:
-        return self._sample_of(self._point(self._y), self._t, self._phase)
+        x = self._t * self.sample_rate_hz
+        j = round(x)                       # an outline only on the grid (not at events)
+        shape = self._shape_at(j, self._y) if abs(x - j) < GRID_EPS else None
+        return self._sample_of(self._point(self._y), self._t, self._phase, shape)
 
     def release(self) -> None:
         """Paper mode: let go of the structure held at desc.snap.start_angle."""
@@ -290,11 +294,19 @@ class CycleEngine:
         at_rest = self._held or (self._qs and self._contact)
         return self.model.sample_values(y, self.mode, at_rest)
 
-    def _sample_of(self, point, t, phase) -> CycleSample:
+    def _sample_of(self, point, t, phase, shape=None) -> CycleSample:
         vals, _, ke = point
         return new_sample((float(t), phase, bool(self._contact)) + tuple(vals)
                           + (float(self._xi[0]), float(self._xi[1]), self._f1_slack,
-                             self.quasistatic, ke))
+                             self.quasistatic, ke), shape)
+
+    def _on_shape_grid(self, j: int) -> bool:
+        """Outlines are asked for on grid index j: every ``shape_ratio``-th (0: never)."""
+        return bool(self.shape_ratio) and j % self.shape_ratio == 0
+
+    def _shape_at(self, j: int, y):
+        """The model's outline of y (StructureModel.shape) on grid index j, or None."""
+        return self.model.shape(y) if self._on_shape_grid(j) else None
 
     def _grid(self, ta, tb):
         """Integer grid indices j with ta < j / rate <= tb (a range)."""
@@ -373,10 +385,14 @@ class CycleEngine:
             if len(emit):
                 point = self._point(self._y)
                 phase = self._phase
+                outline = None                  # the same for every sample: computed once
                 for j in emit:
                     t = j / r
+                    if outline is None and self._on_shape_grid(j):
+                        outline = self.model.shape(self._y)
                     out.append(self._sample_of(
-                        point, t, 'S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase))
+                        point, t, 'S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase,
+                        outline if self._on_shape_grid(j) else None))
             if t_s1 is not None:
                 self._set_phase('S1', t_s1)
         self._t = float(tb)
@@ -493,7 +509,7 @@ class CycleEngine:
             point = self._point(y)
             vals = point[0]
             settled = self._classify(t, vals[0], contact, point[1], vals[1])
-            out.append(self._sample_of(point, t, self._phase))
+            out.append(self._sample_of(point, t, self._phase, self._shape_at(j, y)))
             if settled and self._phase in ('S1', 'S2', 'RESETTING') and self._project(y):
                 self._qs = True
                 self._t = t

@@ -6,7 +6,7 @@ structure model's sample values (structure_model.SAMPLE_VALUES), the fractions a
 from __future__ import annotations
 
 import operator
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -54,16 +54,20 @@ class CycleSample:
     f1_slack: bool = False
     quasistatic: bool = False
     kinetic_energy: float = 0.0   # whole structure, J (all velocity components)
+    #: the model's own outline where it has one and the engine was asked for it on this
+    #: sample (StructureModel.shape: the beam's deformed leaf), else None; not a column
+    shape: tuple | None = field(default=None, compare=False)
 
 
-SAMPLE_FIELDS = tuple(f.name for f in fields(CycleSample))
+SAMPLE_FIELDS = tuple(f.name for f in fields(CycleSample) if f.name != 'shape')
 
 
-def new_sample(values) -> CycleSample:
-    """CycleSample(*values) without the frozen dataclass's per-field __setattr__ (the
-    samples are built at 20 kHz); equal to the constructor's result."""
+def new_sample(values, shape: tuple | None = None) -> CycleSample:
+    """CycleSample(*values, shape=shape) without the frozen dataclass's per-field
+    __setattr__ (the samples are built at 20 kHz); equal to the constructor's result."""
     s = object.__new__(CycleSample)
     s.__dict__.update(zip(SAMPLE_FIELDS, values))
+    s.__dict__['shape'] = shape
     return s
 
 

@@ -1,8 +1,11 @@
 """Line strips of the structure for /jumper/markers and the bag animation (pure: no rclpy).
 
-The shapes are the pseudo-rigid model's own (``prb_kinematics``): tapes, feet, the two
-circular leaves, F1 on the axis and the two F2 springs beside the leaves, coloured by their
-thermal fraction (:func:`heat_colour`), plus the ground line and the centre of mass.
+The shapes are the structure model's own: the pseudo-rigid model's (``prb_kinematics``:
+:func:`structure_lines` of theta, circular leaves) or, for the beam, its half model's
+deformed leaf and rigid points (:func:`beam_lines` of ``BeamModel.shape``, mirrored on the
+axis). Parts: tapes, feet, the two leaves, F1 on the axis and the two F2 springs beside the
+leaves, coloured by their thermal fraction (:func:`heat_colour`); the ground line and the
+centre of mass are added by the callers.
 """
 from __future__ import annotations
 
@@ -65,4 +68,22 @@ def structure_lines(g, theta: float, z: float, xi1: float = math.nan,
                     0.003))
     out.append(('f1', [(0.0, zb + 0.5 * g.b * sn), (0.0, zt - 0.5 * g.b * sn)],
                 heat_colour(xi1), 0.003))
+    return out
+
+
+def beam_lines(shape: tuple, xi1: float = math.nan, xi2: float = math.nan) -> list:
+    """The parts of :func:`structure_lines` from a beam outline (``BeamModel.shape``: leaf
+    nodes, then the corners, tape midpoints, F2 attachment points and the foot of the half
+    model, (x, z) with x from the axis), mirrored on the axis."""
+    leaf, cb, ct, mb, mt, ab, at, foot = shape
+
+    def m(p):
+        return (-p[0], p[1])
+    out = [('tape', [m(foot), m(cb), mb, cb, foot], TAPE, 0.002),
+           ('tape', [m(ct), mt, ct], TAPE, 0.002)]
+    for f in (m, lambda p: p):               # left, then right: as structure_lines
+        out.append(('leaf', [f(p) for p in leaf], LEAF, 0.002))
+        out.append(('feet', [f(cb), f(foot)], FEET, 0.004))
+        out.append(('f2', [f(ab), f(at)], heat_colour(xi2), 0.003))
+    out.append(('f1', [mb, mt], heat_colour(xi1), 0.003))
     return out

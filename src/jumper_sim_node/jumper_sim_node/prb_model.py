@@ -208,6 +208,10 @@ class PrbModel:
         s = self._free
         return 2.0 * s.f1_share * s.actuator_energy(s.kinematics(y[0]).x1, xi1)
 
+    def shape(self, y) -> None:
+        """None: the PRB outline is that of theta (markers.structure_lines)."""
+        return None
+
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         s = self._scalar(mode, y[0])
         th, thd = y[0], y[1]

@@ -129,6 +129,8 @@ class SimNode(QuietShutdown, Node):
             raise
         except Exception as exc:  # noqa: BLE001 - a model that cannot start: one line
             raise ParameterError(f'cannot start model {p["model"]}: {exc}') from None
+        if p['model'] == 'beam':         # the beam's deformed outline for the markers
+            cycle.shape_ratio = max(1, round(p['viz_period_s'] * p['publish_rate_hz']))
         self.runner = CycleRunner(cycle, TimeConstants.of(self.desc.actuation.niti))
         self.gate = SyncGate(f'{os.getpid()}-{time.monotonic_ns()}', p['sync_timeout_s'])
         self.rtf = p['realtime_factor']
@@ -161,7 +163,7 @@ class SimNode(QuietShutdown, Node):
             if p['publish_clock'] else None
         self.out = SimOutputs(self, self.desc, self.geometry, p['viz_period_s'],
                               p['viz_rest_period_s'], p['marker_rate_hz'],
-                              p['viz_flight_period_s'])
+                              p['viz_flight_period_s'], shaped=p['model'] == 'beam')
         self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',

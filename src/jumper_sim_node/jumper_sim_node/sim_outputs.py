@@ -10,15 +10,18 @@
   landing cost more than real time, measured 0.88 of wall time at realtime_factor 1 against
   1.004 at 2 ms); at rest (S1, S2, RESETTING) a sample
   when the shape or the forces changed, at most every ``rest_period``, and an unchanged
-  state again after ``REPEAT_S``; the first sample of every phase always. On that grid,
-  each message stamped with the sample's own sim time:
+  state again after ``REPEAT_S``; the first sample of every phase always. With the beam
+  (``shaped``) only samples that carry its outline are on the grid (the engine attaches
+  it every viz_period_s: ``CycleEngine.shape_ratio``). On that grid, each message stamped
+  with the sample's own sim time:
   - ``/jumper/joint_states`` (sensor_msgs/JointState: the four corner rotations, base_z),
   - ``/jumper/<actuator>/extension`` (sensor_msgs/JointState: extension, rate, force),
   - ``/jumper/samples`` (sensor_msgs/JointState, one named entry per quantity:
     :data:`SAMPLE_QUANTITIES`; position = value, velocity = its time derivative or NaN,
     effort NaN): plottable as scalars in PlotJuggler and Foxglove,
-  - ``/jumper/markers`` (visualization_msgs/MarkerArray: ``markers.structure_lines``, the
-    ground, the centre of mass), thinned further to ``marker_rate_hz`` (0 = off).
+  - ``/jumper/markers`` (visualization_msgs/MarkerArray: the model's own shape,
+    ``markers.structure_lines`` of theta or the beam's ``markers.beam_lines``, the ground,
+    the centre of mass), thinned further to ``marker_rate_hz`` (0 = off).
 
 The grid selection and the message builders are plain functions (no rclpy; tested
 without a node); :class:`SimOutputs` only owns the publishers.
@@ -37,7 +40,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from jumper_actuation.sequencer import DRIVERS
 from jumper_description.ros_params import qos_stream
 
-from .markers import COM, GROUND, ground_line, structure_lines
+from .markers import COM, GROUND, beam_lines, ground_line, structure_lines
 from .trajectory import STREAM_FIELDS, eq15_contact_force
 
 CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corner_top_right')
@@ -91,13 +94,16 @@ def _same(a: tuple, b: tuple) -> bool:
 
 def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
                 rest_period: float, repeat_s: float = REPEAT_S,
-                flight_period: float | None = None) -> tuple:
+                flight_period: float | None = None, shaped: bool = False) -> tuple:
     """(indices of ``samples`` on the visualisation grid, the new mark); times are
-    ``s.t + offset``; ``flight_period`` None: ``dense_period`` in every dynamic phase.
-    Rules in the module doc; pure."""
+    ``s.t + offset``; ``flight_period`` None: ``dense_period`` in every dynamic phase;
+    ``shaped``: only samples that carry the model's outline (the beam's, on the engine's
+    outline grid) are candidates. Rules in the module doc; pure."""
     flight = dense_period if flight_period is None else flight_period
     picked = []
     for i, s in enumerate(samples):
+        if shaped and s.shape is None:
+            continue
         t = s.t + offset
         key = state_key(s)
         if mark is None or s.phase != mark.phase:
@@ -184,7 +190,8 @@ def _marker(ns: str, ident: int, kind: int, width: float) -> Marker:
 
 
 class MarkerFrames:
-    """The structure at a sample (pseudo-rigid shapes, actuators coloured by fraction),
+    """The structure at a sample (the beam's own outline where the sample carries one, else
+    the pseudo-rigid shape of theta; actuators coloured by fraction),
     the ground and the centre of mass, in the y-z plane of frame ``jumper``: one
     LINE_LIST marker per part (namespaces tape, leaf, feet, f1, f2, ground) and a sphere
     (com), always the same ids. Converting a Marker for publishing costs ~35 us plus
@@ -211,10 +218,13 @@ class MarkerFrames:
     def __call__(self, s, t: float, fractions: tuple) -> MarkerArray | None:
         """The frame of sample s at node time t; None where the sample has no
         pseudo-rigid configuration (theta NaN)."""
-        if not math.isfinite(s.theta):
+        if s.shape is not None:                 # the model's own outline (the beam)
+            lines = beam_lines(s.shape, *fractions)
+        elif not math.isfinite(s.theta):
             return None
-        z = float(s.z) if math.isfinite(s.z) else 0.0
-        lines = structure_lines(self.g, float(s.theta), z, *fractions)
+        else:
+            z = float(s.z) if math.isfinite(s.z) else 0.0
+            lines = structure_lines(self.g, float(s.theta), z, *fractions)
         lines.append(('ground', ground_line(self.g), GROUND, 0.001))
         parts = self.parts(lines)
         if self.array is None:
@@ -244,9 +254,10 @@ class VizGrid:
     (0 = no markers), their marks carried from call to call."""
 
     def __init__(self, dense_period: float, rest_period: float, flight_period: float,
-                 marker_rate_hz: float):
+                 marker_rate_hz: float, shaped: bool = False):
         self.dense_period, self.rest_period = dense_period, rest_period
         self.flight_period, self.marker_rate_hz = flight_period, marker_rate_hz
+        self.shaped = shaped                    # pick only samples with the model's outline
         self.mark: Mark | None = None           # the joint-state / samples grid
         self.marker_mark: Mark | None = None    # the (thinner) marker grid
 
@@ -254,7 +265,8 @@ class VizGrid:
         """[(index into samples, marked)] of the samples on the grid, in order; ``marked``:
         a marker frame too. Times are ``s.t + offset``."""
         picked, self.mark = grid_select(samples, offset, self.mark, self.dense_period,
-                                        self.rest_period, flight_period=self.flight_period)
+                                        self.rest_period, flight_period=self.flight_period,
+                                        shaped=self.shaped)
         on_grid = [samples[i] for i in picked]
         marked: set = set()
         if on_grid and self.marker_rate_hz > 0.0:
@@ -285,9 +297,9 @@ class SimOutputs:
     """The publishers of the simulator's sample outputs on their grids (:class:`VizGrid`)."""
 
     def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,
-                 marker_rate_hz: float, flight_period: float):
+                 marker_rate_hz: float, flight_period: float, shaped: bool = False):
         self.desc, self.geometry = desc, geometry
-        self.grid = VizGrid(dense_period, rest_period, flight_period, marker_rate_hz)
+        self.grid = VizGrid(dense_period, rest_period, flight_period, marker_rate_hz, shaped)
         qos = qos_stream()       # reliable, deep: at r = 0 bursts of a snap reach a recorder
         self.pub_kin = node.create_publisher(Float64MultiArray, '/jumper/kinematics', qos)
         topics = {'/jumper/joint_states': JointState, '/jumper/samples': JointState,

@@ -22,7 +22,7 @@ DENSE, REST = 0.25e-3, 0.1
 
 def fake(t, phase, theta=0.3, **kw):
     base = dict(t=t, phase=phase, theta=theta, z=0.0, x1=0.01, x2=0.02, f1_force=1.0,
-                f2_force=2.0)
+                f2_force=2.0, shape=None)
     base.update(kw)
     return SimpleNamespace(**base)
 
@@ -38,6 +38,18 @@ def test_dynamic_phase_every_dense_period_and_every_phase_start():
     assert all(b - a == pytest.approx(DENSE, abs=1e-12) for a, b in zip(snap, snap[1:]))
     assert len(snap) == 20 and len(picked) == 20 + 21
     assert mark.t == times[-1] and mark.phase == 'AIRBORNE'
+
+
+def test_shaped_grid_takes_only_samples_with_an_outline():
+    """The beam's grid (shaped): outlines on every 5th sample from k = 3 on; the phase
+    starts at k = 100 and 101 have none, so its first frame is the first outline after it."""
+    rate = 20000.0
+    samples = [fake(k / rate, 'SNAPPING' if k < 101 else 'AIRBORNE',
+                    shape=('outline', k) if k % 5 == 3 else None) for k in range(203)]
+    picked, _ = so.grid_select(samples, 0.0, None, DENSE, REST, shaped=True)
+    assert picked and all(samples[i].shape is not None for i in picked)
+    assert picked[0] == 3 and 103 in picked
+    assert len([i for i in picked if i < 101]) == 20          # every 0.25 ms in SNAPPING
 
 
 def test_batches_give_the_grid_of_one_batch():
