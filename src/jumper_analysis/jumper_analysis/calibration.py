@@ -7,6 +7,12 @@ fitted so that the pseudo-rigid-body snap (prb_snap.simulate_snap, the descripti
 Eq. 17 or centre-of-mass height) gives 0.163 m in the case 'without', then the case 'with'
 is PREDICTED with no further fitting and compared with 0.145 m. Nothing else is tuned.
 
+The same for the beam model (``model='beam'``: beam.simulate_beam_snap, simplified mass,
+the description's gravity, jump_metrics' heights) with the losses it has, the parasitic
+and the spring-end masses (beam._loss_masses; friction and fold damping it refuses).
+:func:`calibrate_all` runs the calibrations as parallel points through
+``parallel.run_points`` (local processes, or a Dask cluster), one calibration a point.
+
 Root solve: the workspace's one bracketed solver (prb_equilibria.bracketed_root, Brent) on
 height(p) - target over [0, p_hi], p_hi doubled from a first guess until the height falls
 below the target (or the loss's admissible range ends: then the loss cannot explain the
@@ -35,6 +41,9 @@ from jumper_sim_node.prb_snap import SnapError, simulate_snap
 PHYSICAL_HEIGHT_M = {'without': 0.163, 'with': 0.145}
 FIT_CASE, PREDICT_CASE = 'without', 'with'
 METRICS = ('eq17', 'com')
+MODELS = ('prb', 'beam')
+#: the losses the beam model has (beam.unsupported_losses refuses the others)
+BEAM_LOSSES = ('parasitic_mass', 'spring_mass')
 
 
 @dataclass(frozen=True)
@@ -74,12 +83,20 @@ class CalibrationError(ValueError):
     """A request the calibration cannot honour (one line)."""
 
 
-def jump_height(desc: Description, case: str, metric: str = 'eq17') -> float:
-    """Height (m) of the PRB snap of ``desc`` (its losses, its gravity): Eq. 17 or the
-    centre-of-mass ballistic height; 0 when the snap has no liftoff."""
+def jump_height(desc: Description, case: str, metric: str = 'eq17',
+                model: str = 'prb') -> float:
+    """Height (m) of the ``model`` snap of ``desc`` (its losses, its gravity): Eq. 17 or
+    the centre-of-mass ballistic height; 0 when the snap has no liftoff."""
     if metric not in METRICS:
         raise CalibrationError(f'metric must be one of {METRICS}, got {metric!r}')
     g = desc.environment.gravity
+    if model == 'beam':
+        from jumper_sim_node.beam import simulate_beam_snap
+        from .jump_metrics import jump_metrics
+        j = jump_metrics(simulate_beam_snap(desc, case, gravity=g).trajectory, g=g)
+        if j is None:
+            return 0.0
+        return j.jump_height_eq17_m if metric == 'eq17' else j.jump_height_com_m
     try:
         lo = simulate_snap(desc, case, gravity=g).liftoff
     except SnapError:
@@ -97,6 +114,7 @@ def with_loss(desc: Description, loss: str, value: float) -> Description:
 @dataclass(frozen=True)
 class Calibration:
     loss: str
+    model: str                    # 'prb' or 'beam'
     key: str
     unit: str
     metric: str
@@ -133,10 +151,15 @@ def _equivalent(desc: Description, loss: str, value: float) -> dict:
 
 
 def calibrate(desc: Description, loss: str, metric: str = 'eq17',
-              target: float = PHYSICAL_HEIGHT_M[FIT_CASE]) -> Calibration:
-    """Fit ``loss`` alone on the case 'without' (``target`` m), predict 'with'."""
+              target: float = PHYSICAL_HEIGHT_M[FIT_CASE], model: str = 'prb') -> Calibration:
+    """Fit ``loss`` alone on the case 'without' (``target`` m), predict 'with', with the
+    ``model``'s snap."""
     if loss not in LOSSES:
         raise CalibrationError(f'loss must be one of {tuple(LOSSES)}, got {loss!r}')
+    if model not in MODELS:
+        raise CalibrationError(f'model must be one of {MODELS}, got {model!r}')
+    if model == 'beam' and loss not in BEAM_LOSSES:
+        raise CalibrationError(f'the beam model has no {loss} (it has {BEAM_LOSSES})')
     spec = LOSSES[loss]
     try:
         clean = with_loss(desc, loss, 0.0)
@@ -148,15 +171,15 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
             d = with_loss(desc, loss, value)
         except DescriptionError:             # beyond what the description admits
             return math.nan
-        return jump_height(d, case, metric)
+        return jump_height(d, case, metric, model)
 
-    h0 = jump_height(clean, FIT_CASE, metric)
-    lossless = {c: jump_height(clean, c, metric) for c in PHYSICAL_HEIGHT_M}
+    h0 = jump_height(clean, FIT_CASE, metric, model)
+    lossless = {c: jump_height(clean, c, metric, model) for c in PHYSICAL_HEIGHT_M}
     hi, h_hi = spec.guess, height(spec.guess)
     while h_hi > target and hi < spec.upper:
         hi = min(2.0 * hi, spec.upper)
         h_hi = height(hi)
-    common = dict(loss=loss, key=spec.key, unit=spec.unit, metric=metric, fitted_case=FIT_CASE,
+    common = dict(loss=loss, model=model, key=spec.key, unit=spec.unit, metric=metric, fitted_case=FIT_CASE,
                   predicted_case=PREDICT_CASE, lossless_heights_m=lossless)
     if not (h0 > target > h_hi):            # no root in [0, upper]: cannot explain it
         h_end = h_hi if math.isfinite(h_hi) else h0
@@ -181,9 +204,27 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
                                     f'{spec.plausible_note}', equivalent=eq, **common)
 
 
-def calibrate_all(desc: Description, metrics=('eq17',)) -> list:
-    """Every single-loss calibration, for each metric."""
-    return [calibrate(desc, loss, metric) for metric in metrics for loss in LOSSES]
+def calibration_points(metrics=('eq17',), models=MODELS) -> list:
+    """(loss, metric, model) of every single-loss calibration the models have."""
+    return [(loss, metric, model) for model in models for metric in metrics for loss in LOSSES
+            if model == 'prb' or loss in BEAM_LOSSES]
+
+
+def _calibrate_point(desc: Description, loss: str, metric: str, model: str) -> Calibration:
+    return calibrate(desc, loss, metric, model=model)
+
+
+def calibrate_all(desc: Description, metrics=('eq17',), models=MODELS, *,
+                  workers: int | None = 1, scheduler: str | None = None,
+                  progress=None) -> list:
+    """Every single-loss calibration, for each metric and model, one calibration a point
+    through the executor (parallel.executor: ``workers`` local processes, None one per core,
+    1 in this process; or the Dask cluster at ``scheduler``); in the order of
+    :func:`calibration_points`. ``progress(done, total)`` after each."""
+    from . import parallel
+    points = [(desc, *p) for p in calibration_points(metrics, models)]
+    with parallel.executor(workers, scheduler) as ex:
+        return parallel.run_points(ex, _calibrate_point, points, progress)
 
 
 def height_curves(desc: Description, loss: str, values, metric: str = 'eq17') -> dict:
@@ -236,6 +277,7 @@ def snap_ledger(desc: Description, case: str, dt: float = 1e-5) -> dict:
     return out
 
 
-__all__ = ['FIT_CASE', 'LEDGER_PARTS', 'LOSSES', 'METRICS', 'PHYSICAL_HEIGHT_M',
-           'PREDICT_CASE', 'Calibration', 'CalibrationError', 'Loss', 'calibrate',
-           'calibrate_all', 'height_curves', 'jump_height', 'snap_ledger', 'with_loss']
+__all__ = ['BEAM_LOSSES', 'FIT_CASE', 'LEDGER_PARTS', 'LOSSES', 'METRICS', 'MODELS',
+           'PHYSICAL_HEIGHT_M', 'PREDICT_CASE', 'Calibration', 'CalibrationError', 'Loss',
+           'calibrate', 'calibrate_all', 'calibration_points', 'height_curves', 'jump_height',
+           'snap_ledger', 'with_loss']

@@ -242,22 +242,28 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     return paths
 
 
-def calibrated_rows(desc: Description) -> tuple:
+def calibrated_rows(desc: Description, workers: int | None = 1,
+                    scheduler: str | None = None) -> tuple:
     """(rows, calibrations): each loss alone fitted on the physical row's 'without'
-    (0.163 m, Eq. 17 height of the PRB snap with gravity) and 'with' predicted
-    (jumper_analysis.calibration); a row for every loss that can reach the fit."""
+    (0.163 m, Eq. 17 height of the snap with gravity: the PRB's, and the beam's for the
+    losses it has) and 'with' predicted (jumper_analysis.calibration, one calibration a
+    point on the executor of ``workers`` / ``scheduler``); a row for every loss that can
+    reach the fit."""
     from . import calibration as cal
-    cals = cal.calibrate_all(desc)
+    cals = cal.calibrate_all(desc, workers=workers, scheduler=scheduler)
     rows = []
     for c in cals:
         if c.value is None:
             continue
+        beam = c.model == 'beam'
+        snap = 'beam.simulate_beam_snap (simplified mass)' if beam else 'prb_snap.simulate_snap'
+        name = f'{c.loss}, beam' if beam else c.loss
         cases = {c.fitted_case: {'jump_height_eq17_m': c.fitted_height_m, 'fitted': True},
                  c.predicted_case: {'jump_height_eq17_m': c.predicted_height_m,
                                     'fitted': False,
                                     'predicted_error_m': c.predicted_error_m}}
-        rows.append(_finish({'row': f'{CALIBRATED}: {c.loss})',
-                             'source': f'prb_snap.simulate_snap with g and {c.key} = '
+        rows.append(_finish({'row': f'{CALIBRATED}: {name})',
+                             'source': f'{snap} with g and {c.key} = '
                                        f'{c.value:.4g} {c.unit}'.rstrip()
                                        + f' fitted on {c.fitted_case!r}; {c.plausibility}',
                              'cases': cases}))
@@ -270,6 +276,7 @@ def calibration_figures(desc: Description, out_dir, calibrations: list) -> list:
     from . import calibration as cal
     from . import plots
     out = Path(out_dir)
+    calibrations = [c for c in calibrations if c['model'] == 'prb']   # the PRB's curves
     fitted = [c for c in calibrations if c['value'] is not None]
     panels, ledgers = [], []
     for c in calibrations:
@@ -294,7 +301,8 @@ def check_sample_rate(sample_rate_hz: float) -> None:
 
 
 def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
-                 out_dir=DEFAULT_OUT, plots: bool = True, full_cycle: bool = True) -> dict:
+                 out_dir=DEFAULT_OUT, plots: bool = True, full_cycle: bool = True,
+                 workers: int | None = 1, scheduler: str | None = None) -> dict:
     """Everything the CLI prints, as a JSON-safe dict. Raises ReportError / EquilibriumError
     for an impossible design."""
     from . import energy_bound as eb
@@ -305,9 +313,15 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     eq = eqm.equilibria(desc)
     snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
     rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
-    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
+    from jumper_sim_node.beam import unsupported_losses
+    beam_out = unsupported_losses(desc)
+    if beam_out is None:
+        beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
+    else:
+        beam_rows, beam_figs = [], []
+        notes.append(f'beam rows left out: {beam_out}')
     rows += beam_rows
-    cal_rows, calibrations = calibrated_rows(desc)
+    cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
     rows += cal_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
     figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
@@ -394,18 +408,28 @@ def main(argv=None) -> int:
     parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
                         metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
                                            'the simulator node\'s snap publish rate)')
+    parser.add_argument('--workers', type=int, default=1, metavar='N',
+                        help='local processes for the loss calibrations, one calibration a '
+                             'process (default 1: in this process)')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='a Dask distributed scheduler for the calibrations, e.g. '
+                             'tcp://host:8786 (instead of --workers)')
     args = parser.parse_args(argv)
     try:        # the request first: description (YAML + numpy only) and options
         desc = load_description(args.description, args.overrides or None)
         check_sample_rate(args.sample_rate)
+        if args.workers < 1:
+            raise ReportError(f'--workers must be >= 1, got {args.workers}')
     except (DescriptionError, ReportError) as exc:
         print(f'report: error: {exc}', file=sys.stderr)
         return 2
     from .equilibria import EquilibriumError     # the numeric stack, for a valid request
+    from .parallel import ParallelError
     try:
         rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
-                           plots=not args.no_plots, full_cycle=not args.no_cycle)
-    except (ReportError, EquilibriumError) as exc:
+                           plots=not args.no_plots, full_cycle=not args.no_cycle,
+                           workers=args.workers, scheduler=args.scheduler)
+    except (ReportError, EquilibriumError, ParallelError) as exc:
         print(f'report: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:

@@ -43,3 +43,34 @@ def test_fit_reproduces_the_physical_row_and_losses_only_lower_the_jump():
 def test_bad_loss_is_one_line():
     with pytest.raises(cal.CalibrationError, match='loss must be one of'):
         cal.calibrate(D, 'glue')
+
+
+def test_beam_calibration_fits_its_mass_losses_and_refuses_the_others():
+    """The beam model's parasitic mass fitted on 'without' reproduces 0.163 m with the
+    beam's own snap; friction is refused with one line (the beam has none)."""
+    c = cal.calibrate(D, 'parasitic_mass', model='beam')
+    assert c.model == 'beam' and c.value is not None
+    d = cal.with_loss(D, 'parasitic_mass', c.value)
+    assert cal.jump_height(d, 'without', model='beam') == pytest.approx(0.163, abs=1e-6)
+    assert c.lossless_heights_m['without'] > cal.jump_height(D, 'without')   # beam > PRB
+    with pytest.raises(cal.CalibrationError, match='the beam model has no friction'):
+        cal.calibrate(D, 'friction', model='beam')
+
+
+@pytest.fixture(scope='module')
+def serial():
+    return cal.calibrate_all(D, models=('beam',), workers=1)
+
+
+def test_calibrations_on_local_processes_equal_serial(serial):
+    assert cal.calibrate_all(D, models=('beam',), workers=2) == serial
+
+
+def test_calibrations_on_a_dask_cluster_equal_serial(serial):
+    """A LocalCluster with 2 workers through --scheduler's code path: bit-identical."""
+    from distributed import LocalCluster
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        out = cal.calibrate_all(D, models=('beam',), scheduler=cluster.scheduler_address)
+    assert out == serial
+    assert [c.loss for c in out] == list(cal.BEAM_LOSSES)

@@ -171,12 +171,17 @@ def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
     are the ones checked above (losses off by default)."""
     rep, _ = rep_json
     rows = {r['row']: r for r in rep['rows']}
-    cals = {c['loss']: c for c in rep['calibration']}
-    assert set(cals) == {'friction', 'parasitic_mass', 'fold_damping', 'spring_mass'}
+    cals = {(c['loss'], c['model']): c for c in rep['calibration']}
+    assert set(cals) == {(loss, 'prb') for loss in ('friction', 'parasitic_mass',
+                                                    'fold_damping', 'spring_mass')} | \
+        {('parasitic_mass', 'beam'), ('spring_mass', 'beam')}
     fitted = [c for c in cals.values() if c['value'] is not None]
-    assert {c['loss'] for c in fitted} >= {'friction', 'fold_damping'}
+    assert {(c['loss'], c['model']) for c in fitted} >= {('friction', 'prb'),
+                                                          ('fold_damping', 'prb'),
+                                                          ('parasitic_mass', 'beam')}
     for c in fitted:
-        row = rows[f'with losses (calibrated: {c["loss"]})']['cases']
+        name = c['loss'] + (', beam' if c['model'] == 'beam' else '')
+        row = rows[f'with losses (calibrated: {name})']['cases']
         assert row['without']['jump_height_eq17_m'] == pytest.approx(0.163, abs=1e-6)
         assert row['without']['paper']['jump_height_eq17_m'] == 0.163
         pred = row['with']['jump_height_eq17_m']
@@ -210,6 +215,8 @@ def test_text_table(capsys, tmp_path):
     (['--description', '/nonexistent/x.yaml'], 'cannot read'),
     (['--set', 'leaf_spring.bending_stiffness_Nmm2=3000'], 'no S2'),
     (['--sample-rate', '-5'], 'sample-rate'),
+    (['--workers', '0'], '--workers must be >= 1'),
+    (['--scheduler', 'tcp://127.0.0.1:1'], 'cannot reach the Dask scheduler'),
     # NiTi cold force so strong that the snap never starts: no liftoff
     (['--set', 'actuators.cold_plateau_N=400'], 'with reset actuation'),
 ])

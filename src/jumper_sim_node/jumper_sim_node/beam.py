@@ -216,6 +216,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                                          m_rod, j_rod, 'tape bottom' + tag))
             attached.append(AttachedMass(Point(nt, (-sx * 0.25 * b * c0, -0.25 * b * s0)),
                                          m_rod, j_rod, 'tape top' + tag))
+        _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag)
     f_ext[1::3] -= node_mass * gravity
     system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, node_inertia,
                     f_ext, attached=attached, springs=springs, pconstraints=pcs,
@@ -289,6 +290,40 @@ class BeamSnapResult:
     @property
     def mean_newton_iterations(self) -> float:
         return self.newton_iterations / max(self.steps + self.rejected_steps, 1)
+
+
+def unsupported_losses(desc) -> str | None:
+    """Why the beam model cannot take desc's losses (one line), or None: it has the
+    parasitic and spring-end masses, not yet foot friction or fold damping."""
+    lo = desc.losses
+    if lo.foot_friction > 0.0 or lo.fold_damping > 0.0:
+        return ('the beam model has no foot friction or fold damping (losses.foot_friction, '
+                'losses.fold_damping): set them to 0, or use the pseudo-rigid model')
+    return None
+
+
+def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag):
+    """desc.losses' point masses on one side, as the PRB geometry has them
+    (prb_kinematics.Geometry.from_description): the parasitic masses at the corners and at
+    the tapes' mid-spans (half of each on this side: the mid-span is on the axis), and the
+    share of each NiTi spring's mass that moves with its ends (F1 ends at the mid-spans, F2
+    ends at the attachment points), taken from the corners (total unchanged). Friction and
+    fold damping are not in the beam model: refused (BeamError), not ignored."""
+    lo, act = desc.losses, desc.actuation
+    why = unsupported_losses(desc)
+    if why:
+        raise BeamError(why)
+    f1, n2, end = act.f1_share_per_half, act.f2_springs_per_half, lo.spring_end_mass
+    node_mass[nb] -= end * (f1 + n2)
+    node_mass[nt] -= end * (f1 + n2)
+    for point, m, label in ((Point(nt), lo.parasitic_top_corners, 'parasitic top corner'),
+                            (Point(nb), lo.parasitic_bottom_corners, 'parasitic bottom corner'),
+                            (mid_t, 0.5 * lo.parasitic_top_midspan + f1 * end, 'top mid-span'),
+                            (mid_b, 0.5 * lo.parasitic_bottom_midspan + f1 * end,
+                             'bottom mid-span'),
+                            (att_t, n2 * end, 'F2 top end'), (att_b, n2 * end, 'F2 bottom end')):
+        if m > 0.0:
+            attached.append(AttachedMass(point, float(m), 0.0, label + tag))
 
 
 def structure_shape(st: BeamStructure, u):

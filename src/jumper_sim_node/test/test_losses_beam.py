@@ -1,0 +1,54 @@
+"""desc.losses in the beam model: the parasitic masses and the springs' end masses as point
+masses (beam._loss_masses), friction and fold damping refused with one line (not ignored).
+Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with
+the same added masses the lowest mode of the linearised cold S2 equilibrium must have the
+PRB's frequency sqrt(K / A), A the generalised mass with the added masses
+(prb_kinematics.Geometry.from_description)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from jumper_description import load_description
+from jumper_sim_node.beam import BeamError, build_structure, unsupported_losses
+from jumper_sim_node.beam_model import BeamModel
+from jumper_sim_node.prb_dynamics import PrbParameters
+from jumper_sim_node.prb_equilibria import equilibrium_angle
+from jumper_sim_node.prb_model import mode_stiffness_and_mass
+
+BASE = load_description()
+
+
+def _prb_omega(desc) -> float:
+    p = PrbParameters.from_description(desc)
+    k, a = mode_stiffness_and_mass(p, equilibrium_angle(p, 's2'))
+    return math.sqrt(k / a)
+
+
+@pytest.mark.parametrize('losses', [
+    {},
+    {'losses.parasitic_mass_top_corners_g': 10.0},
+    {'losses.parasitic_mass_bottom_tape_midspan_g': 20.0},
+    {'losses.actuator_spring_mass_g': 4.0, 'losses.actuator_spring_end_fraction': 0.3},
+])
+def test_added_masses_shift_the_mode_as_the_prb_one(losses):
+    desc = load_description(overrides=losses)
+    beam = BeamModel(desc, 'with', circular=True)
+    omega = beam._lowest_mode(beam.equilibrium('s2'))[0]
+    assert omega == pytest.approx(_prb_omega(desc), rel=1e-4)
+    if losses:                                      # and the mass matters (not a no-op)
+        assert abs(omega / _prb_omega(BASE) - 1.0) > 1e-3
+    st = build_structure(desc, 'with', circular=True)
+    assert st.total_mass == pytest.approx(BASE.masses.total + desc.losses.parasitic_total,
+                                          rel=1e-12)
+
+
+@pytest.mark.parametrize('loss', ['losses.foot_friction_coefficient',
+                                  'losses.fold_damping_Nmm_s_per_rad'])
+def test_friction_and_fold_damping_are_refused_not_ignored(loss):
+    desc = load_description(overrides={loss: 0.3})
+    why = unsupported_losses(desc)
+    assert why and 'beam model has no foot friction or fold damping' in why
+    with pytest.raises(BeamError, match='no foot friction or fold damping'):
+        BeamModel(desc, 'with')
