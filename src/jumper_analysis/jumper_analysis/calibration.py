@@ -8,8 +8,8 @@ Eq. 17 or centre-of-mass height) gives 0.163 m in the case 'without', then the c
 is PREDICTED with no further fitting and compared with 0.145 m. Nothing else is tuned.
 
 The same for the beam model (``model='beam'``: beam.simulate_beam_snap, simplified mass,
-the description's gravity, jump_metrics' heights) with the losses it has, the parasitic
-and the spring-end masses (beam._loss_masses; friction and fold damping it refuses).
+the description's gravity, jump_metrics' heights) with the losses it has: the parasitic
+and the spring-end masses (beam._loss_masses) and the fold damping (friction it refuses).
 :func:`calibrate_all` runs the calibrations as parallel points through
 ``parallel.run_points`` (local processes, or a Dask cluster), one calibration a point.
 
@@ -43,7 +43,7 @@ FIT_CASE, PREDICT_CASE = 'without', 'with'
 METRICS = ('eq17', 'com')
 MODELS = ('prb', 'beam')
 #: the losses the beam model has (beam.unsupported_losses refuses the others)
-BEAM_LOSSES = ('parasitic_mass', 'spring_mass')
+BEAM_LOSSES = ('parasitic_mass', 'fold_damping', 'spring_mass')
 
 
 @dataclass(frozen=True)

@@ -174,11 +174,12 @@ def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
     cals = {(c['loss'], c['model']): c for c in rep['calibration']}
     assert set(cals) == {(loss, 'prb') for loss in ('friction', 'parasitic_mass',
                                                     'fold_damping', 'spring_mass')} | \
-        {('parasitic_mass', 'beam'), ('spring_mass', 'beam')}
+        {('parasitic_mass', 'beam'), ('fold_damping', 'beam'), ('spring_mass', 'beam')}
     fitted = [c for c in cals.values() if c['value'] is not None]
     assert {(c['loss'], c['model']) for c in fitted} >= {('friction', 'prb'),
                                                           ('fold_damping', 'prb'),
-                                                          ('parasitic_mass', 'beam')}
+                                                          ('parasitic_mass', 'beam'),
+                                                          ('fold_damping', 'beam')}
     for c in fitted:
         name = c['loss'] + (', beam' if c['model'] == 'beam' else '')
         row = rows[f'with losses (calibrated: {name})']['cases']

@@ -77,6 +77,9 @@ class BeamStructure:
     corner_mass: float                # total / 4 (Eq. 15)
     masses_z: np.ndarray              # per-dof masses for vertical bookkeeping (3n,)
     leaf_nodes: list                  # node index arrays of each leaf chain
+    #: desc.losses.fold_damping on every corner rotation (ndof,), or None (always on: the
+    #: system's damp_diag starts as it; beam_model adds the structural damping)
+    fold_damping: np.ndarray | None = None
 
     def theta_bottom(self, u):
         return self.theta0 - u[3 * self.bottom + 2]
@@ -218,9 +221,15 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                                          m_rod, j_rod, 'tape top' + tag))
         _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag)
     f_ext[1::3] -= node_mass * gravity
+    fold = None
+    if desc.losses.fold_damping > 0.0:     # a viscous moment at each corner's fold
+        fold = np.zeros(3 * n)
+        for nodes in leaf_nodes:
+            fold[[3 * nodes[0] + 2, 3 * nodes[-1] + 2]] = desc.losses.fold_damping
     system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, node_inertia,
                     f_ext, attached=attached, springs=springs, pconstraints=pcs,
                     lconstraints=lcs, gravity=gravity, rigid_arcs=circular)
+    system.damp_diag = fold
     masses_z = system.mass_diag.copy()
     masses_z[0::3] = 0.0
     masses_z[2::3] = 0.0
@@ -229,7 +238,8 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     return BeamStructure(system=system, full=full, n_elements=ne, theta0=th0, bottom=0,
                          top=ne, points=points, rotation_constraints=rot_cs,
                          foot_constraints=foot_cs, copies=copies, total_mass=total,
-                         corner_mass=m_total / 4.0, masses_z=masses_z, leaf_nodes=leaf_nodes)
+                         corner_mass=m_total / 4.0, masses_z=masses_z, leaf_nodes=leaf_nodes,
+                         fold_damping=fold)
 
 
 def place_structure(st: BeamStructure, theta: float, *, load_steps: int = 3):
@@ -294,11 +304,10 @@ class BeamSnapResult:
 
 def unsupported_losses(desc) -> str | None:
     """Why the beam model cannot take desc's losses (one line), or None: it has the
-    parasitic and spring-end masses, not yet foot friction or fold damping."""
-    lo = desc.losses
-    if lo.foot_friction > 0.0 or lo.fold_damping > 0.0:
-        return ('the beam model has no foot friction or fold damping (losses.foot_friction, '
-                'losses.fold_damping): set them to 0, or use the pseudo-rigid model')
+    parasitic and spring-end masses and the fold damping, not yet foot friction."""
+    if desc.losses.foot_friction > 0.0:
+        return ('the beam model has no foot friction (losses.foot_friction_coefficient): set '
+                'it to 0, or use the pseudo-rigid model')
     return None
 
 
@@ -307,8 +316,8 @@ def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, 
     (prb_kinematics.Geometry.from_description): the parasitic masses at the corners and at
     the tapes' mid-spans (half of each on this side: the mid-span is on the axis), and the
     share of each NiTi spring's mass that moves with its ends (F1 ends at the mid-spans, F2
-    ends at the attachment points), taken from the corners (total unchanged). Friction and
-    fold damping are not in the beam model: refused (BeamError), not ignored."""
+    ends at the attachment points), taken from the corners (total unchanged). Friction is
+    not in the beam model: refused (BeamError), not ignored."""
     lo, act = desc.losses, desc.actuation
     why = unsupported_losses(desc)
     if why:

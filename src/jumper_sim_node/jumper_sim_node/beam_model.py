@@ -276,13 +276,18 @@ class BeamModel:
 
     # -- mode and layout -----------------------------------------------------------------
     def _set_mode(self, mode: Mode, u=None):
-        """The laws of ``mode``; the corner damping (F1 taut) of the configuration u's sides
-        (u None: a static use, where no damping force acts)."""
+        """The laws of ``mode``; the corner damping: the folds' (desc.losses, always) and
+        the structural one (F1 taut) of the configuration u's side (u None: a static use,
+        where no damping force acts)."""
         self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
         self._fr.f1_taut = not mode.f1_slack
         self._foot.active = bool(mode.contact)
-        self.sys.damp_diag = (None if mode.f1_slack or self._damp_c is None or u is None
-                              else self._damping_at(u))
+        fold = self.st.fold_damping                 # always on (desc.losses)
+        if mode.f1_slack or self._damp_c is None or u is None:
+            self.sys.damp_diag = fold
+        else:
+            d = self._damping_at(u)
+            self.sys.damp_diag = d if fold is None else d + fold
 
     def _damping_at(self, u):
         """The corners' viscous coefficient of theta's side (the trailing corner, as the

@@ -1,5 +1,6 @@
 """desc.losses in the beam model: the parasitic masses and the springs' end masses as point
-masses (beam._loss_masses), friction and fold damping refused with one line (not ignored).
+masses (beam._loss_masses), the fold damping as viscous moments on the corner rotations,
+friction refused with one line (not ignored).
 Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with
 the same added masses the lowest mode of the linearised cold S2 equilibrium must have the
 PRB's frequency sqrt(K / A), A the generalised mass with the added masses
@@ -8,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from jumper_description import load_description
@@ -44,11 +46,32 @@ def test_added_masses_shift_the_mode_as_the_prb_one(losses):
                                           rel=1e-12)
 
 
-@pytest.mark.parametrize('loss', ['losses.foot_friction_coefficient',
-                                  'losses.fold_damping_Nmm_s_per_rad'])
-def test_friction_and_fold_damping_are_refused_not_ignored(loss):
-    desc = load_description(overrides={loss: 0.3})
+def test_fold_damping_gives_the_prb_damping_ratio():
+    """Closed form through the PRB: a viscous moment c at each of the two folds of a half
+    damps the circular leaf's S2 mode with zeta = phi^T C phi / (2 omega phi^T M phi), the
+    PRB's 2 c / (2 sqrt(K A)) (prb_dynamics: 2 folds per half on theta)."""
+    desc = load_description(overrides={'losses.fold_damping_Nmm_s_per_rad': 2.0})
+    beam = BeamModel(desc, 'with', circular=True)
+    omega, phi, M = beam._lowest_mode(beam.equilibrium('s2'))
+    c = beam.st.fold_damping
+    zeta = float(phi @ (c * phi)) / (2.0 * omega * float(phi @ M @ phi))
+    p = PrbParameters.from_description(desc)
+    k, a = mode_stiffness_and_mass(p, equilibrium_angle(p, 's2'))
+    assert p.damping == pytest.approx(2 * 2.0e-3)
+    assert zeta == pytest.approx(p.damping / (2.0 * math.sqrt(k * a)), rel=1e-4)
+
+
+def test_fold_damping_takes_energy_from_the_beam_snap():
+    from jumper_sim_node.beam import simulate_beam_snap
+    damped = load_description(overrides={'losses.fold_damping_Nmm_s_per_rad': 2.0})
+    ke = [float(np.interp(r.liftoff_time, r.trajectory.t, r.trajectory.ke_vertical))
+          for r in (simulate_beam_snap(BASE, 'without'), simulate_beam_snap(damped, 'without'))]
+    assert ke[1] < 0.95 * ke[0]
+
+
+def test_friction_is_refused_not_ignored():
+    desc = load_description(overrides={'losses.foot_friction_coefficient': 0.3})
     why = unsupported_losses(desc)
-    assert why and 'beam model has no foot friction or fold damping' in why
-    with pytest.raises(BeamError, match='no foot friction or fold damping'):
+    assert why and 'beam model has no foot friction' in why
+    with pytest.raises(BeamError, match='no foot friction'):
         BeamModel(desc, 'with')
