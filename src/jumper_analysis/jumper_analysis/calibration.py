@@ -179,8 +179,9 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
     while h_hi > target and hi < spec.upper:
         hi = min(2.0 * hi, spec.upper)
         h_hi = height(hi)
-    common = dict(loss=loss, model=model, key=spec.key, unit=spec.unit, metric=metric, fitted_case=FIT_CASE,
-                  predicted_case=PREDICT_CASE, lossless_heights_m=lossless)
+    common = dict(loss=loss, model=model, key=spec.key, unit=spec.unit, metric=metric,
+                  fitted_case=FIT_CASE, predicted_case=PREDICT_CASE,
+                  lossless_heights_m=lossless)
     if not (h0 > target > h_hi):            # no root in [0, upper]: cannot explain it
         h_end = h_hi if math.isfinite(h_hi) else h0
         return Calibration(value=None, fitted_height_m=None, predicted_height_m=None,

@@ -46,8 +46,9 @@ has damping ratio zeta = desc.full_cycle.structural_damping_ratio: S1's while th
 trailing corner) is below the tape's peak rotation, S2's from it on, the same for both
 corners (S2's coefficient alone gave S1's lowest mode, mostly leaf bending at 84.5 Hz,
 zeta / 10, and the reset rang down for 6 s; a side per corner damped the still locked
-corner 10 x while the other swung, and the snap started with a hop). With a circular leaf (phi_rb = -phi_rt = dtheta) this is the PRB's c = 2 zeta
-sqrt(K A) on theta, side by side. ``damping`` and ``damping_s1`` are those c (2 c_r).
+corner 10 x while the other swung, and the snap started with a hop). With a circular leaf
+(phi_rb = -phi_rt = dtheta) this is the PRB's c = 2 zeta sqrt(K A) on theta, side by side.
+``damping`` and ``damping_s1`` are those c (2 c_r).
 Its work is integrated by the trapezoidal rule over every step.
 
 Integration: HHT-alpha of beam_core (desc.beam.hht_alpha) with its automated step size

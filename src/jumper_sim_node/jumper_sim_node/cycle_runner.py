@@ -309,11 +309,11 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
     ``f2_heat_below``, its cool_fraction: heat F2 until S1; F2 off); the run ends once both
     F2 are below ``f2_cool_to`` with the structure quasistatic in S1. A stage that does not
     finish (F1 heating that does not snap within ``stage_timeout_tau`` heating time
-    constants, F2 heating that does not bring it back to S1 within as long: 10 s by default,
-    the beam's free-leaf reset on the default design takes 6.5 s; any sequencer FAULT, or the
-    run past ``max_time``) ends the run with ``completed=False`` and a one-line ``failure``. ``stop_at_phase`` ends the run
-    (``completed=False``, no failure) at the end of the chunk that enters that phase (e.g.
-    'LANDED': the jump is known). ``cycle``: a CycleEngine built by the caller (a model with
+    constants, F2 heating that does not bring it back to S1 within as long: 10 s by default;
+    any sequencer FAULT, or the run past ``max_time``) ends the run with ``completed=False``
+    and a one-line ``failure``. ``stop_at_phase`` ends the run (``completed=False``, no
+    failure) at the end of the chunk that enters that phase (e.g. 'LANDED': the jump is
+    known). ``cycle``: a CycleEngine built by the caller (a model with
     its own options, e.g. BeamModel(circular=True)), started in S1; it replaces ``model``,
     ``case`` and the two rates."""
     wall0 = time.perf_counter()

@@ -270,9 +270,10 @@ def _segment_integral(t, f, cuts, stride=1):
 def test_damping_is_the_integral_of_c_theta_dot_squared(cycle):
     """Damping c theta_dot per half acts while F1 is taut, c of theta's side (S1's below
     the tape's peak rotation): the booked damping equals the integral of 2 c theta_dot^2
-    over the 50 us samples, split at the events where the integrand jumps. Tolerance: the quadrature's own error estimate |T(h) - T(2h)| (for an
-    O(h^2) rule this is 3x the error of T(h)). Measured: error of T(h) 8.6e-6 J ('with',
-    booked 0.3495 J) and 1.5e-5 J ('without', 0.0823 J); estimate 3.0e-5 and 6.4e-5 J."""
+    over the 50 us samples, split at the events where the integrand jumps. Tolerance: the
+    quadrature's own error estimate |T(h) - T(2h)| (for an O(h^2) rule this is 3x the error
+    of T(h)). Measured (2026-12-21): error of T(h) 9.4e-6 J ('with', booked 0.3558 J) and
+    1.5e-5 J ('without', 0.0879 J); estimate 2.0e-5 and 2.8e-5 J."""
     h = cycle.history
     c2, c1 = cycle.extra['damping'], cycle.extra['damping_s1']
     assert c1 > c2 > 0.0
