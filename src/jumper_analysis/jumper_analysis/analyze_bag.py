@@ -3,7 +3,8 @@
 No DDS: nothing on this path imports rclpy. The bag is read ONCE (``bag_io.open_bag`` on
 ``mcap_scan``) and validated on the way (records, indexes, summary statistics and
 metadata.yaml agree, the kinematics decoded twice; else one line naming the file and exit
-2); the messages of :data:`KEPT_TOPICS` stay in memory for the plots and the animation
+2); the messages of :data:`KEPT_TOPICS` (and /jumper/markers with ``--animate``) stay in
+memory for the plots and the animation
 (:mod:`jumper_analysis.animation`). The
 rows of ``/jumper/kinematics`` rebuild the run's :class:`Trajectory`, with the design from
 ``/jumper/sim/info`` (model, case, description source/overrides, release time), and the
@@ -81,18 +82,20 @@ JOINTS_TOPIC = '/jumper/joint_states'
 SAMPLES_TOPIC = bag_io.SAMPLES_TOPIC
 #: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
 KEPT_TOPICS = (bag_io.KINEMATICS_TOPIC, bag_io.SIM_INFO_TOPIC, bag_io.JUMP_TOPIC,
-               PHASE_TOPIC, JOINTS_TOPIC, SAMPLES_TOPIC, MARKERS_TOPIC,
+               PHASE_TOPIC, JOINTS_TOPIC, SAMPLES_TOPIC,
                *(f'/jumper/{d}/{k}' for d in DRIVERS
                  for k in ('state', 'fraction', 'extension')))
 
 
-def analyze(path, progress=None) -> dict:
+def analyze(path, progress=None, keep_markers: bool = False) -> dict:
     """Validated analysis of one bag, read ONCE: {'bag', 'counts', 'info', 'samples',
-    'result', 'live', 'max_abs_diff', 'notes'} (+ '_traj', '_bag'). Raises BagError."""
+    'result', 'live', 'max_abs_diff', 'notes'} (+ '_traj', '_bag'). ``keep_markers``: keep
+    /jumper/markers too (the animation of a beam bag draws them). Raises BagError."""
     from jumper_sim_node.trajectory import STREAM_FIELDS
 
     from .jump_metrics import G_EQ17, jump_metrics
-    bag = bag_io.open_bag(path, keep=KEPT_TOPICS, progress=progress)
+    keep = KEPT_TOPICS + ((MARKERS_TOPIC,) if keep_markers else ())
+    bag = bag_io.open_bag(path, keep=keep, progress=progress)
     if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
         raise BagError(f'{bag.path}: no {bag_io.KINEMATICS_TOPIC} messages to analyse')
     live = bag_io.diagnostic_values_of(bag)
@@ -293,7 +296,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     progress = Progress('analyze_bag')
     try:
-        out = analyze(args.bag, progress=progress)
+        out = analyze(args.bag, progress=progress, keep_markers=bool(args.animate))
         progress.done()
         traj, bag, desc = out.pop('_traj'), out.pop('_bag'), out.pop('_desc')
         if args.plots:
