@@ -8,8 +8,8 @@ Eq. 17 or centre-of-mass height) gives 0.163 m in the case 'without', then the c
 is PREDICTED with no further fitting and compared with 0.145 m. Nothing else is tuned.
 
 The same for the beam model (``model='beam'``: beam.simulate_beam_snap, simplified mass,
-the description's gravity, jump_metrics' heights) with the losses it has: the parasitic
-and the spring-end masses (beam._loss_masses) and the fold damping (friction it refuses).
+the description's gravity, jump_metrics' heights) with each of its losses: the feet's
+friction, the parasitic and the spring-end masses (beam._loss_masses) and the fold damping.
 :func:`calibrate_all` runs the calibrations as parallel points through
 ``parallel.run_points`` (local processes, or a Dask cluster), one calibration a point.
 
@@ -17,6 +17,9 @@ Root solve: the workspace's one bracketed solver (prb_equilibria.bracketed_root,
 height(p) - target over [0, p_hi], p_hi doubled from a first guess until the height falls
 below the target (or the loss's admissible range ends: then the loss cannot explain the
 measurement on its own, which is a result too). A design without liftoff counts as height 0.
+A "root" where the height jumps across the target is no fit: reported as such (the beam's
+height against mu jumps between 0.15 and 0.20 m for mu 1.4-2, a range no foot has; the cause
+is not analysed).
 
 ``snap_ledger(desc, case)`` books where the strain energy released between release and
 liftoff went: vertical KE, internal (horizontal) KE, friction and damping work (quadrature
@@ -42,8 +45,7 @@ PHYSICAL_HEIGHT_M = {'without': 0.163, 'with': 0.145}
 FIT_CASE, PREDICT_CASE = 'without', 'with'
 METRICS = ('eq17', 'com')
 MODELS = ('prb', 'beam')
-#: the losses the beam model has (beam.unsupported_losses refuses the others)
-BEAM_LOSSES = ('parasitic_mass', 'fold_damping', 'spring_mass')
+FIT_TOL_M = 1e-4          # |fitted height - target| of a fit; more: the height jumps there
 
 
 @dataclass(frozen=True)
@@ -158,8 +160,6 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
         raise CalibrationError(f'loss must be one of {tuple(LOSSES)}, got {loss!r}')
     if model not in MODELS:
         raise CalibrationError(f'model must be one of {MODELS}, got {model!r}')
-    if model == 'beam' and loss not in BEAM_LOSSES:
-        raise CalibrationError(f'the beam model has no {loss} (it has {BEAM_LOSSES})')
     spec = LOSSES[loss]
     try:
         clean = with_loss(desc, loss, 0.0)
@@ -192,13 +192,22 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
                                         f'{spec.unit}'.rstrip(),
                            equivalent={}, **common)
     value = bracketed_root(lambda v: height(v) - target, 0.0, hi, xtol=1e-7 * hi)
+    fitted = height(value)
+    if not abs(fitted - target) <= FIT_TOL_M:     # a jump of the height, not a root
+        return Calibration(value=None, fitted_height_m=None, predicted_height_m=None,
+                           predicted_error_m=None, predicted_rel_error=None,
+                           height_range_m=(h0, h_hi), plausible=None,
+                           plausibility=f'no continuous fit: the height jumps across '
+                                        f'{target:.3f} m near {value:.4g} {spec.unit} (to '
+                                        f'{fitted:.3f} m)'.replace('  ', ' '),
+                           equivalent={}, **common)
     pred = height(value, PREDICT_CASE)
     meas = PHYSICAL_HEIGHT_M[PREDICT_CASE]
     eq = _equivalent(desc, loss, value)
     shown = eq.get('damping_ratio_s2_mode', value)
     lo_p, hi_p = spec.plausible
     ok = lo_p <= shown <= hi_p
-    return Calibration(value=value, fitted_height_m=height(value), predicted_height_m=pred,
+    return Calibration(value=value, fitted_height_m=fitted, predicted_height_m=pred,
                        predicted_error_m=pred - meas, predicted_rel_error=pred / meas - 1.0,
                        height_range_m=(h0, h_hi), plausible=ok,
                        plausibility=f'{"plausible" if ok else "NOT plausible"}: '
@@ -206,9 +215,8 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
 
 
 def calibration_points(metrics=('eq17',), models=MODELS) -> list:
-    """(loss, metric, model) of every single-loss calibration the models have."""
-    return [(loss, metric, model) for model in models for metric in metrics for loss in LOSSES
-            if model == 'prb' or loss in BEAM_LOSSES]
+    """(loss, metric, model) of every single-loss calibration."""
+    return [(loss, metric, model) for model in models for metric in metrics for loss in LOSSES]
 
 
 def _calibrate_point(desc: Description, loss: str, metric: str, model: str) -> Calibration:
@@ -278,7 +286,7 @@ def snap_ledger(desc: Description, case: str, dt: float = 1e-5) -> dict:
     return out
 
 
-__all__ = ['BEAM_LOSSES', 'FIT_CASE', 'LEDGER_PARTS', 'LOSSES', 'METRICS', 'MODELS',
+__all__ = ['FIT_CASE', 'LEDGER_PARTS', 'LOSSES', 'METRICS', 'MODELS',
            'PHYSICAL_HEIGHT_M', 'PREDICT_CASE', 'Calibration', 'CalibrationError', 'Loss',
            'calibrate', 'calibrate_all', 'calibration_points', 'height_curves', 'jump_height',
            'snap_ledger', 'with_loss']

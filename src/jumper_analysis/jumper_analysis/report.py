@@ -313,13 +313,7 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     eq = eqm.equilibria(desc)
     snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
     rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
-    from jumper_sim_node.beam import unsupported_losses
-    beam_out = unsupported_losses(desc)
-    if beam_out is None:
-        beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
-    else:
-        beam_rows, beam_figs = [], []
-        notes.append(f'beam rows left out: {beam_out}')
+    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
     rows += beam_rows
     cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
     rows += cal_rows

@@ -45,16 +45,24 @@ def test_bad_loss_is_one_line():
         cal.calibrate(D, 'glue')
 
 
-def test_beam_calibration_fits_its_mass_losses_and_refuses_the_others():
+def test_beam_calibration_fits_the_physical_row_with_the_beams_own_snap():
     """The beam model's parasitic mass fitted on 'without' reproduces 0.163 m with the
-    beam's own snap; friction is refused with one line (the beam has none)."""
+    beam's own snap, whose lossless jump is higher than the PRB's."""
     c = cal.calibrate(D, 'parasitic_mass', model='beam')
     assert c.model == 'beam' and c.value is not None
     d = cal.with_loss(D, 'parasitic_mass', c.value)
     assert cal.jump_height(d, 'without', model='beam') == pytest.approx(0.163, abs=1e-6)
     assert c.lossless_heights_m['without'] > cal.jump_height(D, 'without')   # beam > PRB
-    with pytest.raises(cal.CalibrationError, match='the beam model has no friction'):
-        cal.calibrate(D, 'friction', model='beam')
+    with pytest.raises(cal.CalibrationError, match='model must be one of'):
+        cal.calibrate(D, 'friction', model='fea')
+
+
+def test_a_jump_of_the_height_is_no_fit():
+    """The beam's height against mu jumps across 0.163 m near mu = 1.58 (measured: 0.196 m
+    at 1.4, 0.150 at 1.5, 0.181 at 1.58, 0.148 at 1.59): Brent's 'root' there is reported
+    as no continuous fit, not as a fitted value."""
+    c = cal.calibrate(D, 'friction', model='beam')
+    assert c.value is None and c.plausibility.startswith('no continuous fit')
 
 
 @pytest.fixture(scope='module')
@@ -73,4 +81,4 @@ def test_calibrations_on_a_dask_cluster_equal_serial(serial):
                       dashboard_address=None) as cluster:
         out = cal.calibrate_all(D, models=('beam',), scheduler=cluster.scheduler_address)
     assert out == serial
-    assert [c.loss for c in out] == list(cal.BEAM_LOSSES)
+    assert [c.loss for c in out] == list(cal.LOSSES)

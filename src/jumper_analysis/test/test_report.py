@@ -172,9 +172,9 @@ def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
     rep, _ = rep_json
     rows = {r['row']: r for r in rep['rows']}
     cals = {(c['loss'], c['model']): c for c in rep['calibration']}
-    assert set(cals) == {(loss, 'prb') for loss in ('friction', 'parasitic_mass',
-                                                    'fold_damping', 'spring_mass')} | \
-        {('parasitic_mass', 'beam'), ('fold_damping', 'beam'), ('spring_mass', 'beam')}
+    assert set(cals) == {(loss, model) for model in ('prb', 'beam')
+                         for loss in ('friction', 'parasitic_mass', 'fold_damping',
+                                      'spring_mass')}
     fitted = [c for c in cals.values() if c['value'] is not None]
     assert {(c['loss'], c['model']) for c in fitted} >= {('friction', 'prb'),
                                                           ('fold_damping', 'prb'),
@@ -192,7 +192,7 @@ def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
         assert pred < c['lossless_heights_m']['with']
     for c in cals.values():
         if c['value'] is None:
-            assert 'cannot reach' in c['plausibility']
+            assert c['plausibility'].startswith(('cannot reach', 'no continuous fit'))
 
 
 def test_figures_written(rep_json):

@@ -46,7 +46,8 @@ import numpy as np
 from jumper_actuation import niti
 from jumper_description.description import Description
 
-from .beam_core import (AttachedMass, BeamError, LinearConstraint, Point, PointConstraint,
+from .beam_core import (AttachedMass, BeamError, Friction, LinearConstraint, Point,
+                        PointConstraint,
                         Spring, System)
 from .beam_hht import HhtState, consistent_acceleration, hht_step
 from .trajectory import Trajectory, vertical_kinetic_energy
@@ -57,6 +58,7 @@ __all__ = ['BeamError', 'BeamSnapResult', 'BeamStructure', 'build_structure',
 #: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
 #: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
 DEFAULT_TOL = 1e-6
+V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam_core.Friction)
 
 
 @dataclass
@@ -230,6 +232,9 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                     f_ext, attached=attached, springs=springs, pconstraints=pcs,
                     lconstraints=lcs, gravity=gravity, rigid_arcs=circular)
     system.damp_diag = fold
+    if desc.losses.foot_friction > 0.0:     # Coulomb at each foot, regularised
+        system.friction = [Friction(points['foot' + tag], desc.losses.foot_friction, V_SLIP)
+                           for tag in ([''] + (['_left'] if full else []))]
     masses_z = system.mass_diag.copy()
     masses_z[0::3] = 0.0
     masses_z[2::3] = 0.0
@@ -302,13 +307,15 @@ class BeamSnapResult:
         return self.newton_iterations / max(self.steps + self.rejected_steps, 1)
 
 
-def unsupported_losses(desc) -> str | None:
-    """Why the beam model cannot take desc's losses (one line), or None: it has the
-    parasitic and spring-end masses and the fold damping, not yet foot friction."""
-    if desc.losses.foot_friction > 0.0:
-        return ('the beam model has no foot friction (losses.foot_friction_coefficient): set '
-                'it to 0, or use the pseudo-rigid model')
-    return None
+def set_friction_normals(st: 'BeamStructure', lam, scale: float, contact: bool = True):
+    """Each foot's friction normal force from the foot constraints' multipliers (the ground
+    force, >= 0; 0 in flight): the lagged normal of the next step."""
+    if not st.system.friction:
+        return
+    P = st.system._build_pattern()
+    for fr, c in zip(st.system.friction, st.foot_constraints):
+        fr.normal = (max(0.0, -float(lam[P['pcs'].index(c)]) * scale)
+                     if contact and c.active else 0.0)
 
 
 def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag):
@@ -316,12 +323,8 @@ def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, 
     (prb_kinematics.Geometry.from_description): the parasitic masses at the corners and at
     the tapes' mid-spans (half of each on this side: the mid-span is on the axis), and the
     share of each NiTi spring's mass that moves with its ends (F1 ends at the mid-spans, F2
-    ends at the attachment points), taken from the corners (total unchanged). Friction is
-    not in the beam model: refused (BeamError), not ignored."""
+    ends at the attachment points), taken from the corners (total unchanged)."""
     lo, act = desc.losses, desc.actuation
-    why = unsupported_losses(desc)
-    if why:
-        raise BeamError(why)
     f1, n2, end = act.f1_share_per_half, act.f2_springs_per_half, lo.spring_end_mass
     node_mass[nb] -= end * (f1 + n2)
     node_mass[nt] -= end * (f1 + n2)
@@ -477,6 +480,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
     t_stop = math.inf
     h_min = 1e-9 * h_init
     while state.t < t_stop:
+        set_friction_normals(st, state.lam, scale)
         if n_acc + n_rej >= max_steps:
             raise BeamError(f'step limit {max_steps} reached at t = {state.t:.6e} s')
         if state.t > t_max:

@@ -76,6 +76,18 @@ class AttachedMass:
 
 
 @dataclass
+class Friction:
+    """Coulomb friction on the horizontal velocity v of a point, regularised:
+    force -mu N clip(v / v_slip, -1, 1) with the normal force N (>= 0) that the caller
+    sets before each step (lagged by one step: the ground force of its start)."""
+
+    point: Point
+    mu: float
+    v_slip: float
+    normal: float = 0.0
+
+
+@dataclass
 class PointConstraint:
     """sum_k sign_k * (coordinate comp_k of point_k) - value = 0 (comp 0 = x, 1 = z)."""
 
@@ -166,6 +178,8 @@ class System:
     #: viscous coefficients per dof (ndof,) or None: force C v, part of the static forces
     #: (weighted by HHT's alpha like the stiffness), only in dynamic assembly
     damp_diag: np.ndarray | None = None
+    #: Friction points (horizontal, regularised Coulomb), only in dynamic assembly
+    friction: list = field(default_factory=list)
 
     def __post_init__(self):
         self.X0 = np.asarray(self.X0, dtype=float)
@@ -222,6 +236,7 @@ class System:
             nodes.update((sp.a.node, sp.b.node))
         for pc in self.pconstraints:
             nodes.update(t[0].node for t in pc.terms)
+        nodes.update(fr.point.node for fr in self.friction)
         return sorted(nodes)
 
     def active_constraints(self):
@@ -405,7 +420,7 @@ class System:
         constraints (cached on their identity), with the flat index of every value that
         :meth:`assemble` writes, in the order it writes them."""
         pcs, lcs = self.active_constraints()
-        key = (tuple(id(c) for c in pcs), tuple(id(c) for c in lcs))
+        key = (tuple(id(c) for c in pcs), tuple(id(c) for c in lcs), len(self.friction))
         if self._pattern is not None and self._pattern['key'] == key:
             return self._pattern
         if key in self._patterns:
@@ -439,6 +454,9 @@ class System:
             blk[np.ix_(si, si)] = True
         for am in self.attached:
             si = [sidx[3 * am.point.node + k] for k in range(3)]
+            blk[np.ix_(si, si)] = True
+        for fr in self.friction:
+            si = [sidx[3 * fr.point.node + k] for k in range(3)]
             blk[np.ix_(si, si)] = True
         for pc in pcs:
             for t in pc.terms:
@@ -500,13 +518,15 @@ class System:
             si = [sidx[3 * i + k] for k in range(3)]
             att_plan.append((am, i, float(am.point.d[0]), float(am.point.d[1]),
                              np.ix_(si, si), si))
+        fric_plan = [(fr, fr.point.node, [sidx[3 * fr.point.node + k] for k in range(3)])
+                     for fr in self.friction]
         self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
                              lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
                              nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
                              spec_ij=(spec_i, spec_j),
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
-                             shape=(nrow, ntot))
+                             fric_plan=fric_plan, shape=(nrow, ntot))
         self._patterns[key] = self._pattern
         return self._pattern
 
@@ -544,6 +564,8 @@ class System:
         self._add_springs(P, ul, F, Kx, kstat)
         if P['att_plan']:
             self._add_attached(P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv)
+        if dynamic and P['fric_plan']:
+            self._add_friction(P, ul, vel, F, Kx, kstat, cv)
         gval, gradcat = self._add_constraints(P, u, ul, lam, scale, F, Kx, kstat, extra)
         if not want_k:
             return F, Fi, gval, None, P
@@ -623,6 +645,40 @@ class System:
                     Kx[sr_, sx_] += cmm * wpx
                     Kx[sr_, sz_] += cmm * wpz
                     Kx[sr_, sr_] += m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)
+
+    def _friction_force(self, fr: Friction, ul, vl):
+        """(force along x, lever wpx, v_x, slope of the regularisation or 0) of one point."""
+        i = fr.point.node
+        d0, d1 = fr.point.d
+        c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
+        wpx = -(s * d0 + c * d1)                       # d x_point / d rotation
+        v = vl[3 * i] + vl[3 * i + 2] * wpx
+        r = v / fr.v_slip
+        f = fr.mu * fr.normal * max(-1.0, min(1.0, r))
+        return f, wpx, v, (fr.mu * fr.normal / fr.v_slip if abs(r) < 1.0 else 0.0)
+
+    def _add_friction(self, P, ul, vel, F, Kx, kstat, cv):
+        """Friction forces (resisting: + f, as the viscous C v) into F; their velocity
+        tangent kstat cv df/dv into Kx (the rotation's lever is taken as fixed in u: the
+        Newton matrix is then approximate there, the residual exact)."""
+        vl = vel.tolist()
+        for fr, i, si in P['fric_plan']:
+            f, wpx, _v, slope = self._friction_force(fr, ul, vl)
+            F[3 * i] += f
+            F[3 * i + 2] += f * wpx
+            if Kx is not None and slope:
+                k = kstat * cv * slope
+                sx_, sr_ = si[0], si[2]
+                Kx[sx_, sx_] += k
+                Kx[sx_, sr_] += k * wpx
+                Kx[sr_, sx_] += k * wpx
+                Kx[sr_, sr_] += k * wpx * wpx
+
+    def friction_power(self, u, v) -> float:
+        """Power the friction points dissipate at (u, v) with their current normals (W)."""
+        ul, vl = u.tolist(), v.tolist()
+        return sum(f * vx for f, _w, vx, _s in
+                   (self._friction_force(fr, ul, vl) for fr in self.friction))
 
     def _add_constraints(self, P, u, ul, lam, scale, F, Kx, kstat, extra):
         """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their

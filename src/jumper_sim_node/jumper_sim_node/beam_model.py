@@ -74,8 +74,8 @@ from scipy.optimize import brentq
 
 from jumper_description.description import Description
 
-from .beam import (DEFAULT_TOL, build_structure, place_structure, structure_shape,
-                   vertical_state)
+from .beam import (DEFAULT_TOL, build_structure, place_structure, set_friction_normals,
+                   structure_shape, vertical_state)
 from .beam_core import BeamError, LinearConstraint, RotarySpring, Spring, band_to_dense
 from .beam_hht import HhtState, consistent_state, hht_step, impulse, inertia_force
 from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
@@ -127,6 +127,7 @@ class BeamState:
     key: Mode | None           # mode for which a, lam, Fs are consistent
     w_damp: float = 0.0        # J, structural damping (whole structure)
     w_num: float = 0.0         # J, HHT's numerical dissipation (whole structure)
+    w_fric: float = 0.0        # J, the feet's friction (whole structure)
     origin: tuple | None = None
     cache: dict = field(default_factory=dict)
     prev: tuple | None = None  # (u of the massless dofs one step back, that step's size)
@@ -327,12 +328,13 @@ class BeamModel:
             return y
         if y.cache.get('key') != mode:
             self._set_mode(mode, y.hs.u)
+            set_friction_normals(self.st, y.hs.lam, self._scale, y.contact and mode.contact)
             hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
                                   where=' (mode change)', unchecked=self._light)
             hs.a[self._light] = 0.0
             hs.Fs[self._light] = 0.0     # no stale imbalance of a light dof into HHT's step
             y.cache['key'], y.cache['cons'] = mode, BeamState(
-                y.t, hs, mode.contact, mode, y.w_damp, y.w_num)
+                y.t, hs, mode.contact, mode, y.w_damp, y.w_num, w_fric=y.w_fric)
         return y.cache['cons']
 
     # -- energies ------------------------------------------------------------------------
@@ -342,6 +344,7 @@ class BeamModel:
     def _hht(self, y0: BeamState, h: float, mode: Mode):
         """One HHT step of size h from the consistent y0: (BeamState, error) or BeamError."""
         self._set_mode(mode, y0.hs.u)
+        set_friction_normals(self.st, y0.hs.lam, self._scale, mode.contact)
         if h < H_TINY:
             new = self._drift(y0.hs, h)
         else:
@@ -380,9 +383,14 @@ class BeamModel:
         if e0 is None:
             e0 = y0.cache['e'] = self._energy_half(y0.hs.u, y0.hs.v)
         e1 = self._energy_half(new.u, new.v)
-        w_n = self.st.copies * (e0 - e1) - w_d
+        w_f = 0.0
+        if self.sys.friction:          # the same lagged normals as the step's forces
+            w_f = self.st.copies * 0.5 * h * (self.sys.friction_power(y0.hs.u, y0.hs.v)
+                                              + self.sys.friction_power(new.u, new.v))
+        w_n = self.st.copies * (e0 - e1) - w_d - w_f
         out = BeamState(y0.t + h, new, mode.contact, mode, y0.w_damp + w_d, y0.w_num + w_n,
-                        prev=(y0.hs.u[self._light], h) if h >= H_TINY else None)
+                        prev=(y0.hs.u[self._light], h) if h >= H_TINY else None,
+                        w_fric=y0.w_fric + w_f)
         out.cache['e'] = e1
         return out, err
 
@@ -429,9 +437,10 @@ class BeamModel:
                     ke_vertical=st.copies * 0.5 * float(mz @ (VZ * VZ)))
 
     def dissipation(self, y) -> dict:
-        """Structural damping, no friction, and HHT's numerical dissipation (J)."""
+        """Structural and fold damping, the feet's friction and HHT's numerical
+        dissipation (J)."""
         y = self._exact(y)
-        return {'damping': y.w_damp, 'friction': 0.0, 'numerical': y.w_num}
+        return {'damping': y.w_damp, 'friction': y.w_fric, 'numerical': y.w_num}
 
     def f1_energy(self, y, xi1: float) -> float:
         y = self._exact(y)
@@ -456,10 +465,10 @@ class BeamModel:
     def theta(self, y) -> float:
         return min(self.corners(y.hs.u))
 
-    def _rest(self, t, u, lam, contact, key, w_damp=0.0, w_num=0.0) -> BeamState:
+    def _rest(self, t, u, lam, contact, key, w_damp=0.0, w_num=0.0, w_fric=0.0) -> BeamState:
         z = np.zeros(self.sys.ndof)
         return BeamState(t, HhtState(t, u, z, z.copy(), lam, None), contact, key, w_damp,
-                         w_num)
+                         w_num, w_fric=w_fric)
 
     def rest_state(self, theta: float) -> BeamState:
         """Placed by rotation control at corner rotation theta (cold F2, F1 slack: the
@@ -549,7 +558,7 @@ class BeamModel:
             u, lam, _ = self.sys.solve_static(y.hs.u, lam0, where=f' at t = {y.t:.6f} s')
         except BeamError:
             return None
-        new = self._rest(y.t, u, lam, True, m, y.w_damp, y.w_num)
+        new = self._rest(y.t, u, lam, True, m, y.w_damp, y.w_num, y.w_fric)
         for a, b in zip(self.corners(y.hs.u), self.corners(u)):
             if abs(b - a) > max_shift:
                 return None
@@ -594,7 +603,8 @@ class BeamModel:
         """One accepted HHT step (``rtol`` unused: the step error is ``tol``)."""
         y0 = self._consistent(y, mode)
         if y0.t != t:
-            y0 = BeamState(t, y0.hs, y0.contact, y0.key, y0.w_damp, y0.w_num)
+            y0 = BeamState(t, y0.hs, y0.contact, y0.key, y0.w_damp, y0.w_num,
+                           w_fric=y0.w_fric)
             y0.hs.t = t
         span = t_bound - t
         h_try = min(max(h, H_TINY), self.h_max)
@@ -657,7 +667,7 @@ class BeamModel:
         u = y.hs.u.copy()
         u[1::3] += LIFT_GAP - float(self.sys.point_state(u, self.st.points['foot'])[0][1])
         hs = HhtState(y.t, u, y.hs.v, y.hs.a, lam, None)
-        return BeamState(y.t, hs, False, None, y.w_damp, y.w_num)
+        return BeamState(y.t, hs, False, None, y.w_damp, y.w_num, w_fric=y.w_fric)
 
     def impact(self, y, restitution: float) -> tuple:
         y = self._exact(y)
@@ -676,7 +686,8 @@ class BeamModel:
         rebounds = e > 0.0 and -e * v_foot > 0.0
         nc = len(target) - (1 if rebounds else 0)
         hs = HhtState(y.t, u, v_new, y.hs.a.copy(), np.zeros(nc), None)
-        return BeamState(y.t, hs, not rebounds, None, y.w_damp, y.w_num), float(loss), rebounds
+        out = BeamState(y.t, hs, not rebounds, None, y.w_damp, y.w_num, w_fric=y.w_fric)
+        return out, float(loss), rebounds
 
     # -- samples -------------------------------------------------------------------------
     def _spring_values(self, u, v, a, sp: Spring, active: bool):
@@ -764,4 +775,5 @@ class BeamStep:
         w = self.y0
         return BeamState(t, hs, self.mode.contact, None,
                          (1 - s) * w.w_damp + s * self.y.w_damp,
-                         (1 - s) * w.w_num + s * self.y.w_num, origin=(w, self.mode, t))
+                         (1 - s) * w.w_num + s * self.y.w_num, origin=(w, self.mode, t),
+                         w_fric=(1 - s) * w.w_fric + s * self.y.w_fric)

@@ -1,6 +1,7 @@
 """desc.losses in the beam model: the parasitic masses and the springs' end masses as point
 masses (beam._loss_masses), the fold damping as viscous moments on the corner rotations,
-friction refused with one line (not ignored).
+the feet's Coulomb friction (beam_core.Friction: regularised, its normal force the ground
+force at the start of each step).
 Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with
 the same added masses the lowest mode of the linearised cold S2 equilibrium must have the
 PRB's frequency sqrt(K / A), A the generalised mass with the added masses
@@ -13,11 +14,13 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam import BeamError, build_structure, unsupported_losses
+from jumper_sim_node.beam import build_structure, simulate_beam_snap
 from jumper_sim_node.beam_model import BeamModel
+from jumper_sim_node.cycle_engine import CycleEngine
 from jumper_sim_node.prb_dynamics import PrbParameters
 from jumper_sim_node.prb_equilibria import equilibrium_angle
 from jumper_sim_node.prb_model import mode_stiffness_and_mass
+from jumper_sim_node.prb_snap import simulate_snap
 
 BASE = load_description()
 
@@ -62,16 +65,38 @@ def test_fold_damping_gives_the_prb_damping_ratio():
 
 
 def test_fold_damping_takes_energy_from_the_beam_snap():
-    from jumper_sim_node.beam import simulate_beam_snap
     damped = load_description(overrides={'losses.fold_damping_Nmm_s_per_rad': 2.0})
     ke = [float(np.interp(r.liftoff_time, r.trajectory.t, r.trajectory.ke_vertical))
           for r in (simulate_beam_snap(BASE, 'without'), simulate_beam_snap(damped, 'without'))]
     assert ke[1] < 0.95 * ke[0]
 
 
-def test_friction_is_refused_not_ignored():
-    desc = load_description(overrides={'losses.foot_friction_coefficient': 0.3})
-    why = unsupported_losses(desc)
-    assert why and 'beam model has no foot friction' in why
-    with pytest.raises(BeamError, match='no foot friction'):
-        BeamModel(desc, 'with')
+def _ke(result):
+    return float(np.interp(result.liftoff_time, result.trajectory.t,
+                           result.trajectory.ke_vertical))
+
+
+def test_friction_takes_from_the_snap_what_it_takes_from_the_prb_snap():
+    """Closed form through the PRB (whose friction is tested against a sliding block): the
+    circular beam's liftoff KE with mu = 0.3, relative to mu = 0, is the PRB's ratio to
+    1 % (measured 0.9125 against 0.9182: the beam's normal force lags by a step)."""
+    rough = load_description(overrides={'losses.foot_friction_coefficient': 0.3})
+    beam = _ke(simulate_beam_snap(rough, 'without', circular=True)) / \
+        _ke(simulate_beam_snap(BASE, 'without', circular=True))
+    prb = simulate_snap(rough, 'without').liftoff.ke_vertical / \
+        simulate_snap(BASE, 'without').liftoff.ke_vertical
+    assert beam < 0.95 and beam == pytest.approx(prb, rel=1e-2)
+
+
+def test_friction_work_is_booked_and_the_ledger_closes():
+    """Paper-mode snap and flight on the cycle engine: the feet's friction books its own
+    ledger line, and what the lagged normal force misses (HHT's 'numerical' line) is small
+    beside it (measured 0.0134 J of friction, 0.0006 J numerical)."""
+    rough = load_description(overrides={'losses.foot_friction_coefficient': 0.3})
+    eng = CycleEngine(BeamModel(rough, 'with', circular=True), rough, start='paper')
+    eng.release()
+    eng.advance(0.05, 0.0, 0.0)
+    led = eng.ledger
+    assert eng.phase == 'AIRBORNE' and led['friction_dissipated'] > 5e-3
+    assert abs(led['numerical_dissipated']) < 0.1 * led['friction_dissipated']
+    assert led['relative_residual'] < 1e-9
