@@ -101,7 +101,7 @@ def test_cli_json_and_plots(bag, tmp_path, capsys):
         assert data['result'][key] == pytest.approx(getattr(ref, key), rel=1e-9), key
     names = sorted(p.name for p in plots.glob('*.png'))
     assert names == ['actuators.png', 'contact_force.png', 'corner_rotations.png',
-                     'energy_split.png']
+                     'energy_split.png', 'feet.png']
     for n in names:
         with Image.open(plots / n) as im:
             im.load()

@@ -739,7 +739,8 @@ class BeamModel:
         vals = (th, thd, thdd, float(fp[1]), float(fv[1]), float(fa[1]),
                 g['z_bottom'], g['v_bottom'], g['a_bottom'], g['z_top'], g['v_top'],
                 g['a_top'], g['z_com'], g['v_com'], g['a_com'], g['ke_vertical'], lam,
-                x1, x1d, f1, x2, x2d, f2, self._laws.tape_moment(th), m_leaf)
+                x1, x1d, f1, x2, x2d, f2, self._laws.tape_moment(th), m_leaf,
+                float(fp[0]), float(fv[0]))
         # inertial generalised force (the calm test): the inertia forces on the lowest
         # mode shape of the nearer cold equilibrium (S1 or S2), normalised to a unit mean
         # corner rotation; with a circular leaf at that equilibrium A thdd + B thd^2

@@ -49,6 +49,8 @@ class CycleSample:
     f2_force: float
     m_tape: float             # moment of one tape end, N m
     m_leaf: float             # M_ls, N m
+    y_foot: float             # the foot's horizontal distance from the axis, m
+    y_foot_dot: float         # its rate (the feet slide as the corners rotate), m/s
     xi1: float = 0.0
     xi2: float = 0.0
     f1_slack: bool = False

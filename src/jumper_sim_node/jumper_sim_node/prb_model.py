@@ -76,6 +76,7 @@ class PrbModel:
         self._damped = tuple(ScalarPrb(replace(p0, damping=p0.damping + c))
                              for c in (self.damping_s1, self.damping))
         self._g = p0.gravity
+        self._foot_arm = 0.5 * p0.geometry.b + p0.geometry.l2   # axis -> foot, along the tape
         self._fsal = None          # (state, mode, f) of the last step: first stage reused
 
     # -- states --------------------------------------------------------------------------
@@ -236,7 +237,8 @@ class PrbModel:
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
                 *centre_of_mass(s.mass_height(k), d, e, mh, z, zd, zdd, thd, thdd),
                 2.0 * vertical_kinetic_terms(a_mass, a_h, d, mh, thd, zd), lam,
-                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf)
+                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf,
+                self._foot_arm * math.cos(th), -self._foot_arm * math.sin(th) * thd)
         return vals, a_mass * thdd + b_mass * w2, ke_total
 
 

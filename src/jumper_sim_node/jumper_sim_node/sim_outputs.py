@@ -69,8 +69,12 @@ SAMPLE_QUANTITIES = (
     ('f1_force_n', 'f1_force', None),
     ('f2_force_n', 'f2_force', None),
 )
-SAMPLE_NAMES = tuple(q[0] for q in SAMPLE_QUANTITIES) + ('contact_force_eq15_n', 'xi_f1',
+#: ... then the Eq. 15 force and the fractions, then quantities added later (at the end: the
+#: indices of the older entries, which Foxglove layouts address, stay as they were)
+LATER_QUANTITIES = (('y_foot_m', 'y_foot', 'y_foot_dot'),)
+SAMPLE_NAMES = (tuple(q[0] for q in SAMPLE_QUANTITIES) + ('contact_force_eq15_n', 'xi_f1',
                                                           'xi_f2')
+                + tuple(q[0] for q in LATER_QUANTITIES))
 
 
 # ------------------------------------------------------------------------ the grid
@@ -176,6 +180,8 @@ def samples_msg(s, t: float, desc, fractions: tuple) -> JointState:
                                      s.a_top))
     pos += [force, float(fractions[0]), float(fractions[1])]
     vel += [NAN, NAN, NAN]
+    pos += [float(getattr(s, a)) for _n, a, _r in LATER_QUANTITIES]
+    vel += [float(getattr(s, r)) for _n, _a, r in LATER_QUANTITIES]
     return _joint_state(stamp_of(t), FRAME, SAMPLE_NAMES, pos, vel, [NAN] * len(pos))
 
 

@@ -40,7 +40,7 @@ from typing import Any, NamedTuple, Protocol
 SAMPLE_VALUES = ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot', 'z_ddot', 'z_bottom',
                  'v_bottom', 'a_bottom', 'z_top', 'v_top', 'a_top', 'z_com', 'v_com', 'a_com',
                  'ke_vertical', 'ground_force_per_foot', 'x1', 'x1_dot', 'f1_force', 'x2',
-                 'x2_dot', 'f2_force', 'm_tape', 'm_leaf')
+                 'x2_dot', 'f2_force', 'm_tape', 'm_leaf', 'y_foot', 'y_foot_dot')
 
 #: Keys of :meth:`StructureModel.energies` (whole structure, J).
 ENERGY_PARTS = ('strain', 'actuator_elastic', 'kinetic', 'gravity')

@@ -77,3 +77,13 @@ def test_free_leaf_outline_bends_and_keeps_its_ends():
     length = float(np.sum(np.hypot(*np.diff(leaf, axis=0).T)))
     assert length == pytest.approx(D.leaf.length, rel=1e-4)
     assert abs(foot[1]) < 1e-9
+
+
+def test_the_feet_slide_as_the_prb_feet(snap_samples):
+    """y_foot (the foot's distance from the axis, /jumper/samples y_foot_m) of the circular
+    beam is the PRB's (b/2 + L2) cos(theta), and its rate -(b/2 + L2) sin(theta) theta_dot."""
+    arm = 0.5 * D.tape.length + D.corner.l2
+    for s in snap_samples[::10]:
+        assert s.y_foot == pytest.approx(arm * math.cos(s.theta), abs=1e-7)
+        assert s.y_foot_dot == pytest.approx(-arm * math.sin(s.theta) * s.theta_dot,
+                                             rel=2e-3, abs=1e-5)
