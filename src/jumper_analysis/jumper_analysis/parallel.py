@@ -20,6 +20,7 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
+import sys
 
 
 class ParallelError(RuntimeError):
@@ -72,6 +73,23 @@ def executor(workers: int | None = None, scheduler: str | None = None):
         yield pool
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def progress_bar(prog: str, unit: str, stream=None, tty_only: bool = False):
+    """A ``progress(done, total)`` that draws ``prog [###...] done/total unit`` on stderr
+    (``tty_only``: only where stderr is a terminal, so that a captured stderr holds only
+    the errors)."""
+    def show(done, total):
+        out = sys.stderr if stream is None else stream
+        if tty_only and not out.isatty():
+            return
+        width = 30
+        k = int(width * done / total) if total else width
+        out.write(f'\r{prog} [{"#" * k}{"." * (width - k)}] {done}/{total} {unit}')
+        if done >= total:
+            out.write('\n')
+        out.flush()
+    return show
 
 
 def run_points(ex: cf.Executor, fn, points, progress=None) -> list:

@@ -250,7 +250,9 @@ def calibrated_rows(desc: Description, workers: int | None = 1,
     point on the executor of ``workers`` / ``scheduler``); a row for every loss that can
     reach the fit."""
     from . import calibration as cal
-    cals = cal.calibrate_all(desc, workers=workers, scheduler=scheduler)
+    from .parallel import progress_bar
+    cals = cal.calibrate_all(desc, workers=workers, scheduler=scheduler,
+                             progress=progress_bar('report', 'calibrations', tty_only=True))
     rows = []
     for c in cals:
         if c.value is None:

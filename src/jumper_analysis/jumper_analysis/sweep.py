@@ -225,18 +225,6 @@ def write_csv(path, axes, out) -> str:
     return str(path)
 
 
-def _progress_bar(stream=None):
-    def show(done, total):
-        out = sys.stderr if stream is None else stream
-        width = 30
-        k = int(width * done / total) if total else width
-        out.write(f'\rsweep [{"#" * k}{"." * (width - k)}] {done}/{total} designs')
-        if done >= total:
-            out.write('\n')
-        out.flush()
-    return show
-
-
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog='sweep', description='Jump height, transition time and reset margin over a grid '
@@ -272,6 +260,7 @@ def main(argv=None) -> int:
             raise SweepError(f'--workers must be >= 1, got {args.workers}')
         axes = [parse_vary(v) for v in args.vary]
         desc = load_description(args.description, args.overrides or None)
+        from .parallel import progress_bar
         if args.model == 'beam':
             from .beam_sweep import run_beam_sweep
             from .parallel import ParallelError
@@ -279,12 +268,12 @@ def main(argv=None) -> int:
                 out = run_beam_sweep(args.description, args.overrides, axes, KEYS, COLUMNS,
                                      case=args.case, gravity=args.gravity,
                                      workers=args.workers, scheduler=args.scheduler,
-                                     progress=_progress_bar())
+                                     progress=progress_bar('sweep', 'designs'))
             except ParallelError as exc:
                 raise SweepError(str(exc)) from None
         else:
             out = run_sweep(desc, axes, case=args.case, gravity=args.gravity,
-                            progress=_progress_bar())
+                            progress=progress_bar('sweep', 'designs'))
         csv_path = write_csv(Path(args.out) / 'sweep.csv', axes, out)
         png = None
         if not args.no_plot and len(axes) in (1, 2):
