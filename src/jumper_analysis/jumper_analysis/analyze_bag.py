@@ -138,6 +138,27 @@ def plot_window(traj) -> tuple:
     return lo, hi
 
 
+def _feet_figure(bag, plt):
+    """The feet's horizontal motion from /jumper/samples (y_foot_m and its rate): they
+    slide as the corners rotate, and the feet's friction acts on that motion."""
+    pos = bag_io.sample_series(bag, ('y_foot_m',))
+    rate = bag_io.sample_series(bag, ('y_foot_m',), field='velocity')
+    fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    if pos:
+        t, y = pos['y_foot_m']
+        axs[0].plot(t * 1e3, y * 1e3, '.-', ms=2, lw=0.8)
+        axs[1].plot(t * 1e3, rate['y_foot_m'][1], '.-', ms=2, lw=0.8)
+    else:
+        axs[0].text(0.5, 0.5, 'no y_foot_m in /jumper/samples of this bag', ha='center',
+                    transform=axs[0].transAxes)
+    axs[0].set_ylabel('foot, from the axis (mm)')
+    axs[1].set_ylabel('foot velocity (m/s)')
+    axs[1].axhline(0.0, color='k', lw=0.5)
+    axs[1].set_xlabel('t (ms)')
+    axs[0].set_title("The feet's horizontal motion (/jumper/samples y_foot_m)")
+    return fig
+
+
 def write_plots(bag, out_dir, traj) -> list[str]:
     """PNGs of the run (a :class:`bag_io.Bag` read with :data:`KEPT_TOPICS`) next to each
     other in ``out_dir``; returns the written paths."""
@@ -231,23 +252,7 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     axs[0].set_title('Actuators: extension, force, fraction')
     save(fig, 'actuators.png', scale=1.0)
 
-    # the feet's horizontal motion (they slide as the corners rotate; the friction acts on it)
-    pos = bag_io.sample_series(bag, ('y_foot_m',))
-    rate = bag_io.sample_series(bag, ('y_foot_m',), field='velocity')
-    fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    if pos:
-        t, y = pos['y_foot_m']
-        axs[0].plot(t * 1e3, y * 1e3, '.-', ms=2, lw=0.8)
-        axs[1].plot(t * 1e3, rate['y_foot_m'][1], '.-', ms=2, lw=0.8)
-    else:
-        axs[0].text(0.5, 0.5, 'no y_foot_m in /jumper/samples of this bag', ha='center',
-                    transform=axs[0].transAxes)
-    axs[0].set_ylabel('foot, from the axis (mm)')
-    axs[1].set_ylabel('foot velocity (m/s)')
-    axs[1].axhline(0.0, color='k', lw=0.5)
-    axs[1].set_xlabel('t (ms)')
-    axs[0].set_title("The feet's horizontal motion (/jumper/samples y_foot_m)")
-    save(fig, 'feet.png')
+    save(_feet_figure(bag, plt), 'feet.png')
 
     fig, ax = plt.subplots(figsize=(7, 4))
     ke = np.asarray(traj.ke_vertical)

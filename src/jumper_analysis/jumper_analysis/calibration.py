@@ -198,8 +198,9 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
                            predicted_error_m=None, predicted_rel_error=None,
                            height_range_m=(h0, h_hi), plausible=None,
                            plausibility=f'no continuous fit: the height jumps across '
-                                        f'{target:.3f} m near {value:.4g} {spec.unit} (to '
-                                        f'{fitted:.3f} m)'.replace('  ', ' '),
+                                        f'{target:.3f} m near {value:.4g}'
+                                        f'{" " + spec.unit if spec.unit else ""} (to '
+                                        f'{fitted:.3f} m)',
                            equivalent={}, **common)
     pred = height(value, PREDICT_CASE)
     meas = PHYSICAL_HEIGHT_M[PREDICT_CASE]

@@ -312,9 +312,9 @@ def set_friction_normals(st: 'BeamStructure', lam, scale: float, contact: bool =
     force, >= 0; 0 in flight): the lagged normal of the next step."""
     if not st.system.friction:
         return
-    P = st.system._build_pattern()
+    pcs = st.system.active_constraints()[0]          # the multipliers' order
     for fr, c in zip(st.system.friction, st.foot_constraints):
-        fr.normal = (max(0.0, -float(lam[P['pcs'].index(c)]) * scale)
+        fr.normal = (max(0.0, -float(lam[pcs.index(c)]) * scale)
                      if contact and c.active else 0.0)
 
 

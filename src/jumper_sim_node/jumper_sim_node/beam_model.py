@@ -260,36 +260,42 @@ class BeamModel:
         self._damp_c = None                 # (S1 side, S2 side) corner coefficients
         self._eq_cache: dict = {}
         self.damping = self.damping_s1 = 0.0
-        s2 = self.equilibrium('s2')
         self._calm_shapes = []
-        if s2 is not None:
-            zeta = desc.full_cycle.structural_damping_ratio
-            self.s2_mode = self._lowest_mode(s2)[:2]
-            s1 = self.equilibrium('s1')
-            c2 = self._corner_damping(s2, zeta)
-            c1 = c2 if s1 is None else self._corner_damping(s1, zeta)
-            self._damp_c = (c1, c2)
-            self.damping, self.damping_s1 = 2.0 * c2, 2.0 * c1
-            for eq in (s1, s2):
-                if eq is not None:
-                    phi = self._lowest_mode(eq)[1]
-                    phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
-                    self._calm_shapes.append((self.theta(eq), phi))
+        self._calibrate_damping(desc.full_cycle.structural_damping_ratio)
+
+    def _calibrate_damping(self, zeta: float):
+        """The corner coefficient of each side from the lowest mode of its cold equilibrium
+        (S1's, S2's; S2's for both where there is no S1), and those modes' shapes for the
+        calm test, normalised to a unit mean corner rotation (each mode computed once)."""
+        s2 = self.equilibrium('s2')
+        if s2 is None:
+            return
+        modes = [(eq, self._lowest_mode(eq)) for eq in (self.equilibrium('s1'), s2)
+                 if eq is not None]
+        c1, c2 = (self._corner_damping(mode, zeta) for _eq, mode in (modes[0], modes[-1]))
+        self._damp_c = (c1, c2)
+        self.damping, self.damping_s1 = 2.0 * c2, 2.0 * c1
+        for eq, (_omega, phi, _m) in modes:
+            phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
+            self._calm_shapes.append((self.theta(eq), phi))
 
     # -- mode and layout -----------------------------------------------------------------
-    def _set_mode(self, mode: Mode, u=None):
-        """The laws of ``mode``; the corner damping: the folds' (desc.losses, always) and
-        the structural one (F1 taut) of the configuration u's side (u None: a static use,
-        where no damping force acts)."""
+    def _set_mode(self, mode: Mode, y: BeamState | None = None):
+        """The laws of ``mode`` at the state y (None: a static use, where no damping or
+        friction force acts): the corner damping, the folds' (desc.losses, always) and the
+        structural one (F1 taut) of y's side, and the feet's friction normal forces from y's
+        ground force (lagged: the force of the step's start)."""
         self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
         self._fr.f1_taut = not mode.f1_slack
         self._foot.active = bool(mode.contact)
         fold = self.st.fold_damping                 # always on (desc.losses)
-        if mode.f1_slack or self._damp_c is None or u is None:
+        if mode.f1_slack or self._damp_c is None or y is None:
             self.sys.damp_diag = fold
         else:
-            d = self._damping_at(u)
+            d = self._damping_at(y.hs.u)
             self.sys.damp_diag = d if fold is None else d + fold
+        if y is not None:
+            set_friction_normals(self.st, y.hs.lam, self._scale, y.contact and mode.contact)
 
     def _damping_at(self, u):
         """The corners' viscous coefficient of theta's side (the trailing corner, as the
@@ -327,8 +333,7 @@ class BeamModel:
         if y.key == mode:
             return y
         if y.cache.get('key') != mode:
-            self._set_mode(mode, y.hs.u)
-            set_friction_normals(self.st, y.hs.lam, self._scale, y.contact and mode.contact)
+            self._set_mode(mode, y)
             hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
                                   where=' (mode change)', unchecked=self._light)
             hs.a[self._light] = 0.0
@@ -343,8 +348,7 @@ class BeamModel:
 
     def _hht(self, y0: BeamState, h: float, mode: Mode):
         """One HHT step of size h from the consistent y0: (BeamState, error) or BeamError."""
-        self._set_mode(mode, y0.hs.u)
-        set_friction_normals(self.st, y0.hs.lam, self._scale, mode.contact)
+        self._set_mode(mode, y0)
         if h < H_TINY:
             new = self._drift(y0.hs, h)
         else:
@@ -591,10 +595,11 @@ class BeamModel:
             raise BeamError('no vibration mode at the equilibrium: no damping reference')
         return math.sqrt(lam[i]), vr[:n, i].real, B[:n, :n]
 
-    def _corner_damping(self, eq: BeamState, zeta: float) -> float:
-        """The viscous coefficient on both end rotations that gives the lowest mode of the
-        linearised cold equilibrium eq the damping ratio zeta (see the module doc)."""
-        omega, phi, M = self._lowest_mode(eq)
+    def _corner_damping(self, mode: tuple, zeta: float) -> float:
+        """The viscous coefficient on both end rotations that gives the lowest mode
+        (omega, phi, M) of a linearised cold equilibrium the damping ratio zeta (see the
+        module doc)."""
+        omega, phi, M = mode
         mm = float(phi @ M @ phi)
         return 2.0 * zeta * omega * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
 
@@ -712,7 +717,7 @@ class BeamModel:
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         if not at_rest and y.origin is None and y.key != mode:
             y = self._consistent(y, mode)
-        self._set_mode(mode, y.hs.u)
+        self._set_mode(mode, y)
         sys, st = self.sys, self.st
         u = y.hs.u
         z0 = np.zeros(sys.ndof)

@@ -388,11 +388,12 @@ class CycleEngine:
                 outline = None                  # the same for every sample: computed once
                 for j in emit:
                     t = j / r
-                    if outline is None and self._on_shape_grid(j):
-                        outline = self.model.shape(self._y)
+                    shape = None
+                    if self._on_shape_grid(j):
+                        outline = shape = outline or self.model.shape(self._y)
                     out.append(self._sample_of(
                         point, t, 'S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase,
-                        outline if self._on_shape_grid(j) else None))
+                        shape))
             if t_s1 is not None:
                 self._set_phase('S1', t_s1)
         self._t = float(tb)

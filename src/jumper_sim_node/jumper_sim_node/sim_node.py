@@ -163,7 +163,8 @@ class SimNode(QuietShutdown, Node):
             if p['publish_clock'] else None
         self.out = SimOutputs(self, self.desc, self.geometry, p['viz_period_s'],
                               p['viz_rest_period_s'], p['marker_rate_hz'],
-                              p['viz_flight_period_s'], shaped=p['model'] == 'beam')
+                              p['viz_flight_period_s'],
+                              shaped=self.runner.cycle.shape_ratio > 0)
         self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',
