@@ -347,3 +347,59 @@ def test_each_stage_gets_its_own_full_timeout():
     assert seq.state == READY_S2
     _at(seq, 1e6)                               # READY states have no timeout
     assert seq.state == READY_S2
+
+
+#: How to bring a fresh machine to each state: the events after ``ready()``, each with the
+#: phase and fractions the structure would show there.
+_ROUTE = {
+    WAITING: [],
+    READY_S1: [],
+    SNAPPING: [('snap',), ('phase', 'SNAPPING')],
+    COOLING_F1: [('snap',), ('fraction', 'f1', 0.9), ('phase', 'S2')],
+    READY_S2: [('snap',), ('fraction', 'f1', 0.9), ('phase', 'S2'), ('fraction', 'f1', 0.0)],
+    RESETTING: [('snap',), ('phase', 'S2'), ('fraction', 'f1', 0.0), ('reset',),
+                ('fraction', 'f2_left', 0.5), ('phase', 'RESETTING')],
+    COOLING_F2: [('snap',), ('phase', 'S2'), ('fraction', 'f1', 0.0), ('reset',),
+                 ('fraction', 'f2_left', 0.9), ('phase', 'S1')],
+}
+
+
+def _drive(seq: Sequencer, route) -> None:
+    for event, *args in route:
+        {'snap': seq.request_snap, 'reset': seq.request_reset,
+         'phase': seq.set_phase, 'fraction': seq.fraction}[event](*args)
+
+
+def _full_cycle(seq: Sequencer) -> list:
+    """Snap, S2, F1 cold, reset, S1, F2 cold; the states entered on the way."""
+    start = len(seq.history)
+    _drive(seq, [('snap',), ('fraction', 'f1', 0.9), ('phase', 'SNAPPING'),
+                 ('phase', 'AIRBORNE'), ('phase', 'LANDED'), ('phase', 'S2'),
+                 ('fraction', 'f1', 0.0), ('reset',), ('fraction', 'f2_left', 0.9),
+                 ('fraction', 'f2_right', 0.9), ('phase', 'RESETTING'), ('phase', 'S1'),
+                 ('fraction', 'f2_left', 0.0), ('fraction', 'f2_right', 0.0)])
+    return [s for s, _ in seq.history[start:]]
+
+
+@pytest.mark.parametrize('state', list(_ROUTE))
+def test_fault_in_any_state_clears_to_a_clean_full_cycle(state):
+    """FAULT in any state -> clear_fault + reset_simulation (the structure may be anywhere,
+    heaters warm) -> READY_S1 once every heater is cold -> a clean full cycle."""
+    seq = ready() if state != WAITING else Sequencer()
+    _drive(seq, _ROUTE[state])
+    assert seq.state == state
+    off = {Command('set_heating', d, False) for d in DRIVERS}
+    cmds = seq.call_result(Command('release'), False, 'injected')
+    assert seq.state == FAULT and set(cmds) == off
+    assert seq.clear_fault().accepted and seq.state == WAITING
+    alive(seq, 1.0)                               # the drivers still beat
+    assert set(seq.sim_reset('S1')) == off        # the simulator's reset: heaters off
+    warm = [d for d in DRIVERS if seq.fractions[d] > seq.config.cool_fraction]
+    if warm:
+        assert seq.state == WAITING, f'READY with {warm} warm'
+    for d in DRIVERS:
+        seq.fraction(d, 0.0)
+    seq.tick(0.0, 1.0)
+    assert seq.state == READY_S1, seq.reason
+    assert _full_cycle(seq) == [SNAPPING, COOLING_F1, READY_S2, RESETTING, COOLING_F2,
+                                READY_S1]
