@@ -6,6 +6,7 @@ jump). Prints per-cycle wall time, the jump-height spread (0 expected from the
 deterministic coupling), FAULTs, and each node's RSS growth per cycle. Asserts nothing."""
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import tempfile
@@ -28,7 +29,15 @@ def rss_mb(pid: int) -> float:
 
 
 def main() -> int:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 20
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('cycles', nargs='?', type=int, default=20, help='full cycles (20)')
+    ap.add_argument('--analysis-buffer', type=int, default=None, metavar='ROWS',
+                    help="the analysis node's buffer_samples (default: the node's)")
+    args = ap.parse_args()
+    n = args.cycles
+    if n < 1:
+        ap.error('cycles must be >= 1')
+    analysis = {} if args.analysis_buffer is None else {'buffer_samples': args.analysis_buffer}
     env = G.setup_environment()
     work = Path(tempfile.mkdtemp(prefix='bench-soak-'))
     desc = G.write_description(work / 'fast.yaml')
@@ -44,7 +53,7 @@ def main() -> int:
         clock = probe.collect('/clock', Clock, 10, lambda m: m.clock.sec + 1e-9 * m.clock.nanosec)
         f2 = {d: probe.collect(f'/jumper/{d}/state', JointState, latched,
                                lambda m, d=d: thermal_of(m, d)) for d in ('f2_left', 'f2_right')}
-        G.start_jumper(graph, desc, realtime_factor=0.0)
+        G.start_jumper(graph, desc, realtime_factor=0.0, analysis_extra=analysis)
         G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
 
         def cold():
@@ -78,6 +87,9 @@ def main() -> int:
         rest = heights[1:]
         print(f'  cycles 2-{n} (each after a full cycle of the same engine): spread '
               f'{1e3 * (max(rest) - min(rest)):.3e} mm')
+    rows = args.analysis_buffer or 400000
+    print(f"  (the analysis node's row buffer grows to {rows} rows x 96 B = "
+          f"{rows * 96 / 2**20:.1f} MiB, then stays)")
     for k in rss0:
         print(f'  {k:<10} RSS {rss0[k]:7.1f} -> {rss1[k]:7.1f} MB '
               f'({1e3 * (rss1[k] - rss0[k]) / n:+.1f} kB per cycle)')

@@ -396,7 +396,7 @@ def write_description(path, tree: dict = FAST_CYCLE) -> Path:
 
 def start_jumper(graph: Graph, description_file='', *, start='s1', case='with', model='prb',
                  realtime_factor=0.0, sim_extra=None, sequencer_extra=None,
-                 keys=tuple(NODES), sim_env=None) -> None:
+                 analysis_extra=None, keys=tuple(NODES), sim_env=None) -> None:
     """Start the six nodes (sim, three drivers, sequencer, analysis); ``sim_env``: extra
     environment of the simulator process."""
     desc = {'description_file': str(description_file)}
@@ -407,6 +407,8 @@ def start_jumper(graph: Graph, description_file='', *, start='s1', case='with', 
             graph.start('sim', sim, env=sim_env)
         elif key == 'sequencer':
             graph.start('sequencer', dict(sequencer_extra or {}))
+        elif key == 'analysis':
+            graph.start(key, dict(desc, **(analysis_extra or {})))
         else:
             graph.start(key, dict(desc))
 

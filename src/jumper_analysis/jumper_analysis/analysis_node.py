@@ -26,7 +26,6 @@ from __future__ import annotations
 import json
 import math
 import sys
-from collections import deque
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -41,6 +40,7 @@ from jumper_description.ros_params import (Param, declare_params, default_use_si
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
 from .jump_metrics import (LiftoffDetector, contact_force_eq15, contact_force_momentum)
+from .row_ring import RowRing
 
 REPEAT_S = 1.0     # sim s between repeats of an unchanged contact force
 
@@ -53,7 +53,8 @@ PARAMS = (
     Param('force_rate_hz', 2000.0, 'sim-time rate of the contact force topics (every '
           'sample when the stream is slower)', low=1.0, high=1.0e6),
     Param('buffer_samples', 400000, 'rows kept to analyse a snap whose release time '
-          'arrives after its samples', low=1000, high=10000000, read_only=True),
+          'arrives after its samples (memory: 96 bytes a row)', low=1000, high=10000000,
+          read_only=True),
 )
 
 SUMMARY = ('Live jump analysis (node /jumper/analysis): /jumper/contact_force, '
@@ -111,7 +112,7 @@ class AnalysisNode(QuietShutdown, Node):
         self.next_force_t = -math.inf
         self.force_key = None
         self.force_t = -math.inf
-        self.buffer = deque(maxlen=p['buffer_samples'])
+        self.buffer = RowRing(p['buffer_samples'], len(STREAM_FIELDS))
         self.info = {}
         self.model = 'prb'
         self.case = 'with'
@@ -171,12 +172,7 @@ class AnalysisNode(QuietShutdown, Node):
         # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
         self.first_grid = math.ceil(float(release) * self.rate - 1e-6)
         # rows that arrived before the release time did: feed them in order
-        tail = []
-        for row in reversed(self.buffer):
-            tail.append(row)
-            if row[0] < float(release):
-                break
-        self._feed(tail[::-1])
+        self._feed(self.buffer.from_last_before(float(release)))
 
     def _feed(self, rows):
         det = self.detector
