@@ -40,6 +40,7 @@ from jumper_description.ros_params import (Param, declare_params, default_use_si
                                            qos_latched, qos_liveness, run_node)
 
 from .heater import ThermalState, thermal_of
+from .lean_events import LeanEvents
 from .quiet_shutdown import QuietShutdown
 from .sequencer import DRIVERS, FAULT, Command, Sequencer, SequencerConfig
 from .sync import Ack, HeaterCommand, ProtocolError, Sync
@@ -78,7 +79,7 @@ def key_values(msg) -> dict:
     return {kv.key: kv.value for kv in msg.values}
 
 
-class SequencerNode(QuietShutdown, Node):
+class SequencerNode(QuietShutdown, LeanEvents, Node):
     def __init__(self):
         super().__init__('sequencer', namespace='jumper')
         default_use_sim_time(self)

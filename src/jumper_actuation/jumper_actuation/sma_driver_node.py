@@ -44,6 +44,7 @@ from jumper_description.ros_params import (Param, ParameterError, declare_params
 
 from . import niti
 from .heater import ThermalState, TimeConstants
+from .lean_events import LeanEvents
 from .quiet_shutdown import QuietShutdown
 from .sync import HeaterCommand, ProtocolError
 
@@ -74,7 +75,7 @@ def key_values(msg) -> dict:
     return {kv.key: kv.value for kv in msg.values}
 
 
-class SmaDriver(QuietShutdown, Node):
+class SmaDriver(QuietShutdown, LeanEvents, Node):
     def __init__(self):
         super().__init__('f1', namespace='jumper')
         name = self.get_name()

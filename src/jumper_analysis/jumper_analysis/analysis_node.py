@@ -33,6 +33,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
 
+from jumper_actuation.lean_events import LeanEvents
 from jumper_actuation.quiet_shutdown import QuietShutdown
 from jumper_description.ros_params import (Param, declare_params, default_use_sim_time,
                                            load_node_description, qos_latched, qos_stream,
@@ -97,7 +98,7 @@ def result_values(result, extra: dict) -> list:
     return [(k, repr(float(v)) if isinstance(v, float) else str(v)) for k, v in merged.items()]
 
 
-class AnalysisNode(QuietShutdown, Node):
+class AnalysisNode(QuietShutdown, LeanEvents, Node):
     def __init__(self):
         super().__init__('analysis', namespace='jumper')
         default_use_sim_time(self)

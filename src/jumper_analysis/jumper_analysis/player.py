@@ -35,6 +35,7 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from jumper_actuation.lean_events import LeanEvents
 from jumper_description.ros_params import split_ros_args
 
 from . import bag_io
@@ -163,7 +164,7 @@ def main(argv=None) -> int:
 
 
 
-class PlayerNode(Node):
+class PlayerNode(LeanEvents, Node):
     """/jumper/player: a publisher per replayed topic with its recorded QoS, /clock, and
     ~/pause, ~/resume (std_srvs/Trigger, as rosbag2's player). The services only flip
     the :class:`PlaybackClock` and wake the pacing loop (they never block)."""
