@@ -1,6 +1,7 @@
 """``ros2 run jumper_analysis recorder [--ros-args -p label:=run -p output_dir:=bags]``.
 
-Node /jumper/recorder: records ``/clock`` and every ``/jumper/...`` topic into
+Node /jumper/recorder: records ``/clock`` and every ``/jumper/...`` topic but the liveness
+heartbeats (``.../heartbeat``, see :func:`wanted`) into
 ``<output_dir>/<UTC time>_<label>/`` (rosbag2, metadata version 9, one MCAP file, CDR) with
 rosbags, through :class:`jumper_analysis.bag_io.BagWriter`.
 
@@ -51,6 +52,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
+from jumper_actuation.lean_events import LeanEvents
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
                                            set_timer_period, split_ros_args)
 
@@ -93,8 +95,12 @@ def bag_dir_name(label: str, now: datetime | None = None) -> str:
 
 
 def wanted(topic: str) -> bool:
+    """/clock and the graph's topics, but not the recorder's own nor the liveness
+    heartbeats: they are wall-clock signs of life of the processes (meaningless on the sim
+    time of a bag, and a replay of them would make a dead driver look alive to a live
+    sequencer), and at rest they were a third of what the recorder received."""
     return (topic == '/clock' or topic.startswith('/jumper/')) and \
-        not topic.startswith('/jumper/recorder/')
+        not topic.startswith('/jumper/recorder/') and not topic.endswith('/heartbeat')
 
 
 def stamp_ns(raw: bytes) -> int | None:
@@ -219,7 +225,7 @@ class BagThread(threading.Thread):
         return totals
 
 
-class RecorderNode(Node):
+class RecorderNode(LeanEvents, Node):
     """/jumper/recorder: discovery timer, raw subscriptions, ~/stop (module doc)."""
 
     def __init__(self):
