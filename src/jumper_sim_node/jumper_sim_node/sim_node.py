@@ -21,10 +21,10 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
 * Driver states (``/jumper/<driver>/state``) are validated (frame, fields, range, the time
   constants of this node's description, a stamp not in the future of the simulation);
   what is refused is logged once per cause and never used.
-* ``/clock`` is published after the data of each revealed step, and at 5 Hz of wall time
-  while paused, held or stopped. ``/jumper/sim/heartbeat`` (steady clock) carries liveness,
-  paused and a stop reason (a model that fails to step stops the simulation: published, and
-  the sequencer FAULTs with the reason).
+* ``/clock`` is published after the data of each revealed step (every 0.5 s wall at rest),
+  and at 5 Hz of wall time while paused, held or stopped. ``/jumper/sim/heartbeat`` (steady
+  clock) carries liveness, paused and a stop reason (a model that fails to step stops the
+  simulation: published, and the sequencer FAULTs with the reason).
 """
 from __future__ import annotations
 
@@ -43,6 +43,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from jumper_actuation.heater import TimeConstants, thermal_of
+from jumper_actuation.lean_events import LeanEvents
 from jumper_actuation.quiet_shutdown import QuietShutdown
 from jumper_actuation.sequencer import DRIVERS
 from jumper_actuation.sync import Ack, ProtocolError, SyncGate
@@ -57,7 +58,11 @@ from .sim_outputs import SimOutputs, stamp_of
 from .trajectory import STREAM_FIELDS
 
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
-IDLE_TICK_S = 0.2              # ... at rest (r > 0), held, paused or stopped
+REST_TICK_S = 0.5              # ... at rest: nothing moves; /clock and the stream at 2 Hz
+                               # (each message wakes every node: at 5 Hz the graph's idle
+                               # cost was 1.5 % of a core more); requests, acks and driver
+                               # states are served by callbacks, not by this tick
+IDLE_TICK_S = 0.2              # ... held, paused or stopped (the /clock keepalive)
 QS_TICK_S = 0.02               # ... quasistatic under moving fractions (r > 0)
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
@@ -113,7 +118,7 @@ def make_model(desc, model, start, case, rate, qs_rate):
                       quasistatic_rate_hz=qs_rate)
 
 
-class SimNode(QuietShutdown, Node):
+class SimNode(QuietShutdown, LeanEvents, Node):
     def __init__(self):
         super().__init__('sim', namespace='jumper')
         p = declare_params(self, PARAMS, self._on_param)
@@ -256,7 +261,7 @@ class SimNode(QuietShutdown, Node):
     def _keep_up(self, wall: float):
         """After a tick's work: still more than MAX_LAG_S behind the pacing (the computation
         cannot keep up, a long hold) drops real time. Judged after the work, not before it:
-        the published time lags by a tick period between ticks (0.2 s at rest), and a hold
+        the published time lags by a tick period between ticks (0.5 s at rest), and a hold
         by its length; both are caught up, not dropped."""
         if self.anchor is None:
             return
@@ -293,12 +298,23 @@ class SimNode(QuietShutdown, Node):
     def _tick_period(self) -> float:
         """TICK_S while the structure moves (or as fast as possible), QS_TICK_S while it is
         quasistatic under moving fractions (r > 0: its 5 ms chunks are cheap, but at the
-        idle period they fell behind real time), IDLE_TICK_S at rest or held."""
-        if self.gate.held is not None or self._resting():
+        idle period they fell behind real time), IDLE_TICK_S held, REST_TICK_S at rest."""
+        if self.gate.held is not None:
             return IDLE_TICK_S
+        if self._resting():
+            if self.gate.hold_requested or self.pending_phases is not None:
+                return self._until_chunk_end()
+            return REST_TICK_S
         if self.rtf == 0.0 or not self.runner.cycle.quasistatic:
             return TICK_S
         return QS_TICK_S
+
+    def _until_chunk_end(self) -> float:
+        """Wall s until the current chunk's end may be revealed: a requested hold or a phase
+        sync waits there, and a rest tick (0.5 s) would serve it late (r = 1 lost pace at
+        every hold, a snap request waited up to a rest tick)."""
+        rate = self.rtf if self.rtf > 0.0 else RESTING_PACE
+        return min(REST_TICK_S, max(TICK_S, (self.runner.t - self.t_pub) / rate))
 
     def _set_tick(self, period: float):
         set_timer_period(self.timer, period, restart=False)
