@@ -27,7 +27,7 @@ def heat_colour(xi: float):
 
 def ground_line(g, margin: float = 0.01) -> list:
     """[(y, z)] of the ground under the structure, ``margin`` beyond the feet."""
-    half = 0.5 * g.b + g.l2 + margin
+    half = g.foot_arm + margin
     return [(-half, 0.0), (half, 0.0)]
 
 
@@ -55,7 +55,7 @@ def structure_lines(g, theta: float, z: float, xi1: float = math.nan,
     cs, sn = math.cos(theta), math.sin(theta)
     yc = 0.5 * g.b * cs
     zb, zt = z + float(k.xb), z + float(k.xt)
-    foot = 0.5 * g.b + g.l2
+    foot = g.foot_arm
     out = [('tape', [(-foot * cs, z), (-yc, zb), (0.0, zb + 0.5 * g.b * sn), (yc, zb),
                      (foot * cs, z)], TAPE, 0.002),
            ('tape', [(-yc, zt), (0.0, zt - 0.5 * g.b * sn), (yc, zt)], TAPE, 0.002)]

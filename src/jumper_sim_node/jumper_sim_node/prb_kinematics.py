@@ -84,10 +84,16 @@ class Geometry:
                 + self.m_f2_top + self.m_f2_bottom)
 
     @property
+    def foot_arm(self):
+        """b/2 + L2, m: the axis to the foot tip along the bottom tape's line (the tip's
+        horizontal distance from the axis is foot_arm * cos(theta))."""
+        return 0.5 * self.b + self.l2
+
+    @property
     def foot_lever(self):
-        """(b/2 + L2) / (b/2): the foot tip's horizontal distance from the axis is
-        (b/2 + L2) cos(theta), so its rate is foot_lever * y' per unit theta_dot."""
-        return 1.0 + 2.0 * self.l2 / self.b
+        """foot_arm / (b/2): the foot tip's horizontal rate is foot_lever * y' per unit
+        theta_dot."""
+        return self.foot_arm / (0.5 * self.b)
 
     @property
     def straight_leaf_angle(self) -> float:

@@ -76,7 +76,7 @@ class PrbModel:
         self._damped = tuple(ScalarPrb(replace(p0, damping=p0.damping + c))
                              for c in (self.damping_s1, self.damping))
         self._g = p0.gravity
-        self._foot_arm = 0.5 * p0.geometry.b + p0.geometry.l2   # axis -> foot, along the tape
+        self._foot_arm = p0.geometry.foot_arm
         self._fsal = None          # (state, mode, f) of the last step: first stage reused
 
     # -- states --------------------------------------------------------------------------
