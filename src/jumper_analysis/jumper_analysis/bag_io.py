@@ -330,9 +330,12 @@ class Bag:
         try:
             return [(t, deserialize(raw, msgtype)) for t, raw in raws]
         except Exception:  # noqa: BLE001 (any rosbags decoding failure: second decoder)
-            from mcap_ros2._dynamic import generate_dynamic
-            decode = generate_dynamic(msgtype, typestore().generate_msgdef(msgtype)[0])
-            return [(t, decode[msgtype](raw)) for t, raw in raws]
+            from mcap.records import Schema
+            from mcap_ros2.decoder import DecoderFactory
+            schema = Schema(id=1, name=msgtype, encoding='ros2msg',
+                            data=typestore().generate_msgdef(msgtype, ros_version=2)[0].encode())
+            decode = DecoderFactory().decoder_for('cdr', schema)
+            return [(t, decode(raw)) for t, raw in raws]
 
     def in_time_order(self, topics) -> list:
         return time_ordered(self.messages, topics)

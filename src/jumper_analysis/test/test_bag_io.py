@@ -315,3 +315,27 @@ def test_plot_window_cuts_a_long_rest_before_the_release():
     assert hi == t[-1]
     assert lo == pytest.approx(late.release_time - 0.1 * (t[-1] - late.release_time))
     assert t[0] < lo < late.release_time
+
+
+def test_decoded_falls_back_to_the_mcap_decoder_for_rclpy_bytes():
+    """rclpy serializes a JointState with empty trailing arrays in fewer bytes than rosbags
+    reads (no padding after the last sequence length): rosbags refuses them; the second
+    decoder (mcap-ros2's public DecoderFactory) reads them with the same values."""
+    from pathlib import Path
+
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    from jumper_analysis.bag_io import Bag, TopicInfo
+
+    msg = JointState(name=['theta'], position=[0.25], velocity=[], effort=[])
+    msg.header.stamp.sec, msg.header.frame_id = 3, 'x'
+    raw = serialize_message(msg)
+    topic = '/jumper/joint_states'
+    bag = Bag(path=Path('.'), topics={topic: TopicInfo(topic, 'sensor_msgs/msg/JointState',
+                                                       1, [])},
+              counts={topic: 1}, start_ns=0, end_ns=0, messages={topic: [(7, raw)]})
+    [(t, out)] = bag.decoded(topic)
+    assert t == 7 and list(out.name) == ['theta'] and list(out.position) == [0.25]
+    assert out.header.stamp.sec == 3 and out.header.frame_id == 'x'
+    assert list(out.velocity) == [] and list(out.effort) == []
