@@ -46,9 +46,9 @@ import numpy as np
 from jumper_actuation import niti
 from jumper_description.description import Description
 
-from .beam_core import (AttachedMass, BeamError, Friction, LinearConstraint, Point,
-                        PointConstraint,
-                        Spring, System)
+from .beam_core import System
+from .beam_parts import (AttachedMass, BeamError, Friction, LinearConstraint, Point,
+                         PointConstraint, Spring)
 from .beam_hht import HhtState, consistent_acceleration, hht_step
 from .trajectory import Trajectory, vertical_kinetic_energy
 
@@ -58,7 +58,7 @@ __all__ = ['BeamError', 'BeamSnapResult', 'BeamStructure', 'build_structure',
 #: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
 #: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
 DEFAULT_TOL = 1e-6
-V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam_core.Friction)
+V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam_parts.Friction)
 
 
 @dataclass

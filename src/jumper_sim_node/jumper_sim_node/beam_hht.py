@@ -26,7 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .beam_core import BeamError, System, band_to_dense
+from .beam_assembly import band_to_dense
+from .beam_core import System
+from .beam_parts import BeamError
 
 
 def _converged(e, prev, tol):

@@ -76,7 +76,8 @@ from jumper_description.description import Description
 
 from .beam import (DEFAULT_TOL, build_structure, place_structure, set_friction_normals,
                    structure_shape, vertical_state)
-from .beam_core import BeamError, LinearConstraint, RotarySpring, Spring, band_to_dense
+from .beam_assembly import band_to_dense
+from .beam_parts import BeamError, LinearConstraint, RotarySpring, Spring
 from .beam_hht import HhtState, consistent_state, hht_step, impulse, inertia_force
 from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
 from .prb_equilibria import tape_buckled_rotation, tape_kinks

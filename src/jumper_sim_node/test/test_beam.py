@@ -11,8 +11,9 @@ from scipy.integrate import solve_ivp
 from jumper_description import load_description
 from jumper_analysis.jump_metrics import jump_metrics
 from jumper_sim_node import prb_snap
-from jumper_sim_node.beam import BeamError, build_structure, simulate_beam_snap
-from jumper_sim_node.beam_core import LinearConstraint, System
+from jumper_sim_node.beam import build_structure, simulate_beam_snap
+from jumper_sim_node.beam_core import System
+from jumper_sim_node.beam_parts import BeamError, LinearConstraint
 from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration
 from jumper_sim_node.prb_kinematics import kinematics
 
@@ -190,7 +191,7 @@ def test_assembled_tangent_is_the_derivative_of_the_residual():
     import dataclasses
 
     from jumper_sim_node.beam import place_structure
-    from jumper_sim_node.beam_core import band_to_dense
+    from jumper_sim_node.beam_assembly import band_to_dense
     st = build_structure(D, 'with', mass_model='distributed', gravity=9.81)
     u, _ = place_structure(st, D.snap.start_angle)
     for c in st.rotation_constraints:

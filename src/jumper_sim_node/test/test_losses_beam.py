@@ -1,6 +1,6 @@
 """desc.losses in the beam model: the parasitic masses and the springs' end masses as point
 masses (beam._loss_masses), the fold damping as viscous moments on the corner rotations,
-the feet's Coulomb friction (beam_core.Friction: regularised, its normal force the ground
+the feet's Coulomb friction (beam_parts.Friction: regularised, its normal force the ground
 force at the start of each step).
 Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with
 the same added masses the lowest mode of the linearised cold S2 equilibrium must have the
