@@ -27,12 +27,14 @@ FAST = load_description(overrides={'actuators.heating_time_constant_s': 0.2,
 def test_circular_beam_cycle_to_s2_equals_the_prb_cycle_and_its_ledger_closes():
     """S1 -> F1 heat -> snap -> flight -> landing and hops -> S2 (the dynamic part of the
     cycle; the reset's reverse snap is the same machinery, run in bench/bench_beam.py).
-    Snap onset, liftoff, touchdown (LANDED) and the jump to 0.5 %; the settling into S2
-    (calm for 0.1 s after the last hop, a threshold crossing of a decaying vibration) to
-    3 % (measured 1.5 % later for the beam: the damping acts through corner rotation
-    rates that the beam differentiates numerically); the ledger to 1e-6."""
+    Every phase time (S2 included), the jump and the landing's hop to 0.5 %; the ledger to
+    1e-6. The beam runs at HHT tolerance 1e-7: the settling into S2 (calm for 0.1 s after
+    the last touchdown) comes after a 0.44 s hop that the landing bounces into, and HHT's
+    error at that impact moves the hop's touchdown and so S2. Measured against the PRB's S2
+    (1.4226 s): +0.70 % at the default tolerance 1e-6, +0.39 % at 3e-7, +0.22 % at 1e-7
+    (converging; the element count makes no difference to a circular leaf)."""
     runs = {}
-    for name, model in (('beam', BeamModel(FAST, 'with', circular=True)),
+    for name, model in (('beam', BeamModel(FAST, 'with', circular=True, tol=1e-7)),
                         ('prb', PrbModel(FAST, 'with'))):
         eng = CycleEngine(model, FAST, start='s1')
         r = run_full_cycle(FAST, cycle=eng, stop_at_phase='S2')
@@ -41,9 +43,13 @@ def test_circular_beam_cycle_to_s2_equals_the_prb_cycle_and_its_ledger_closes():
     b, p = runs['beam'], runs['prb']
     assert [ph for ph, _ in b.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2']
     assert [ph for ph, _ in p.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2']
-    for (ph, tb), (_, tp) in zip(b.phase_log[1:4], p.phase_log[1:4]):
+    for (ph, tb), (_, tp) in zip(b.phase_log[1:], p.phase_log[1:]):
         assert tb == pytest.approx(tp, rel=5e-3), ph
-    assert b.phase_log[4][1] == pytest.approx(p.phase_log[4][1], rel=3e-2)
+    hops = [[e['t'] for e in eng.events if e['name'] in ('hop', 'touchdown')][:4]
+            for eng in (b, p)]
+    assert len(hops[0]) == len(hops[1]) == 4, hops       # landing, hop, touchdown, hop
+    hop_b, hop_p = hops[0][2] - hops[0][1], hops[1][2] - hops[1][1]
+    assert hop_b == pytest.approx(hop_p, rel=5e-3), hops  # the 0.44 s hop after landing
     assert b.liftoff.t - b.snap_onset_time == pytest.approx(p.liftoff.t - p.snap_onset_time,
                                                             rel=5e-3)
     assert b.liftoff.ke_vertical == pytest.approx(p.liftoff.ke_vertical, rel=5e-3)
