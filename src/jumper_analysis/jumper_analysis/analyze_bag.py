@@ -161,27 +161,34 @@ def _feet_figure(bag, plt):
 
 def write_plots(bag, out_dir, traj) -> list[str]:
     """PNGs of the run (a :class:`bag_io.Bag` read with :data:`KEPT_TOPICS`) next to each
-    other in ``out_dir``; returns the written paths."""
+    other in ``out_dir``, all on the run's plot window; returns the written paths."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from .jump_metrics import contact_force_eq15, contact_force_momentum
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    t_ms = np.asarray(traj.t) * 1e3
     lo, hi = plot_window(traj)
-
-    def save(fig, name, scale=1e3):
+    written = []
+    for name, fig, scale in (
+            ('contact_force.png', _contact_figure(traj, plt), 1e3),
+            ('corner_rotations.png', _rotations_figure(bag, plt), 1e3),
+            ('actuators.png', _actuators_figure(bag, plt), 1.0),
+            ('feet.png', _feet_figure(bag, plt), 1e3),
+            ('energy_split.png', _energy_figure(traj, plt), 1e3)):
         for ax in fig.axes:
             ax.set_xlim(lo * scale, hi * scale)
-        p = out / name
+        path = out / name
         fig.tight_layout()
-        fig.savefig(p, dpi=100)
+        fig.savefig(path, dpi=100)
         plt.close(fig)
-        written.append(str(p))
+        written.append(str(path))
+    return written
 
+
+def _contact_figure(traj, plt):
+    from .jump_metrics import contact_force_eq15, contact_force_momentum
+    t_ms = np.asarray(traj.t) * 1e3
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(t_ms, contact_force_momentum(traj), label='momentum balance, per foot')
     ax.plot(t_ms, contact_force_eq15(traj), label='Eq. 15 R (with its sign)')
@@ -190,8 +197,10 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     ax.set_ylabel('contact force (N)')
     ax.legend()
     ax.set_title('Contact force by both definitions')
-    save(fig, 'contact_force.png')
+    return fig
 
+
+def _rotations_figure(bag, plt):
     js = bag.decoded(JOINTS_TOPIC)
     fig, ax = plt.subplots(figsize=(7, 4))
     if js:
@@ -213,8 +222,10 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     ax.set_xlabel('t (ms)')
     ax.set_ylabel('rotation (deg)')
     ax.set_title('Corner rotations')
-    save(fig, 'corner_rotations.png')
+    return fig
 
+
+def _actuators_figure(bag, plt):
     fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     any_act = False
     for name in DRIVERS:
@@ -250,10 +261,11 @@ def write_plots(bag, out_dir, traj) -> list[str]:
         axs[0].text(0.5, 0.5, 'no actuator topics in this bag', ha='center',
                     transform=axs[0].transAxes)
     axs[0].set_title('Actuators: extension, force, fraction')
-    save(fig, 'actuators.png', scale=1.0)
+    return fig
 
-    save(_feet_figure(bag, plt), 'feet.png')
 
+def _energy_figure(traj, plt):
+    t_ms = np.asarray(traj.t) * 1e3
     fig, ax = plt.subplots(figsize=(7, 4))
     ke = np.asarray(traj.ke_vertical)
     ke_com = 0.5 * traj.total_mass * np.asarray(traj.v_com) ** 2
@@ -264,8 +276,7 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     ax.set_ylabel('energy (mJ)')
     ax.legend()
     ax.set_title('Energy split')
-    save(fig, 'energy_split.png')
-    return written
+    return fig
 
 
 # --------------------------------------------------------------------------------- CLI
