@@ -115,126 +115,47 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     if ne < 2:
         raise ValueError(f'n_elements must be >= 2, got {ne}')
     a, b = desc.leaf.length, desc.tape.length
-    l1, l2 = desc.corner.l1, desc.corner.l2
     th0 = desc.straight_leaf_angle
     c0, s0 = math.cos(th0), math.sin(th0)
-    EI = desc.leaf.bending_stiffness
-    EA = desc.material.youngs_modulus * desc.leaf.thickness * desc.leaf.depth
-    xc, zc = 0.5 * b * c0, l2 * s0
     sides = [1.0, -1.0] if full else [1.0]
     nn = ne + 1
     X0 = np.zeros((nn * len(sides), 2))
-    n1, n2 = [], []
     for k, sx in enumerate(sides):
-        X0[k * nn:(k + 1) * nn, 0] = sx * xc
-        X0[k * nn:(k + 1) * nn, 1] = zc + np.linspace(0.0, a, nn)
-        n1.append(k * nn + np.arange(ne))
-        n2.append(k * nn + np.arange(1, nn))
-    n1, n2 = np.concatenate(n1), np.concatenate(n2)
-    nel = len(n1)
+        X0[k * nn:(k + 1) * nn, 0] = sx * 0.5 * b * c0
+        X0[k * nn:(k + 1) * nn, 1] = desc.corner.l2 * s0 + np.linspace(0.0, a, nn)
+    n1 = np.concatenate([k * nn + np.arange(ne) for k in range(len(sides))])
     n = len(X0)
-    node_mass = np.zeros(n)
-    node_inertia = np.zeros(n)
-    f_ext = np.zeros(3 * n)
-    attached = []
-    m_total = desc.masses.total
-    m_star = desc.tape_law.post_buckled_moment
-    spring = desc.actuation.niti
-    l0 = spring.unstretched_length
-    # force: niti's scalar Eq. 2 (the Newton loop calls it with one float); stiffness and
-    # energy (the energy on whole series of states): the vectorised laws
-    fK, fE = [lambda x, law=law: law(spring, x) for law in (niti.cold_stiffness, niti.cold_energy)]
-    def fF(x):
-        return niti.cold_force_scalar(spring, float(x))
-    points, springs, pcs, rot_cs, foot_cs, lcs = {}, [], [], [], [], []
+    node_mass, node_inertia, f_ext = np.zeros(n), np.zeros(n), np.zeros(3 * n)
+    attached, points, springs, pcs, rot_cs, foot_cs, lcs = [], {}, [], [], [], [], []
     leaf_nodes = []
+    m_star = desc.tape_law.post_buckled_moment
     for k, sx in enumerate(sides):
         nb, nt = k * nn, k * nn + ne
         leaf_nodes.append(np.arange(nb, nt + 1))
         tag = '' if k == 0 else '_left'
-        mid_b = Point(nb, (-sx * 0.5 * b * c0, 0.5 * b * s0))
-        foot = Point(nb, (sx * l2 * c0, -l2 * s0))
-        att_b = Point(nb, (sx * l1 * c0, -l1 * s0))
-        mid_t = Point(nt, (-sx * 0.5 * b * c0, -0.5 * b * s0))
-        att_t = Point(nt, (sx * l1 * c0, l1 * s0))
-        points.update({'mid_bottom' + tag: mid_b, 'foot' + tag: foot,
-                       'attach_bottom' + tag: att_b, 'mid_top' + tag: mid_t,
-                       'attach_top' + tag: att_t, 'corner_bottom' + tag: Point(nb),
-                       'corner_top' + tag: Point(nt)})
-        # tape moments: theta_b = th0 - sx r_b, theta_t = th0 + sx r_t, V = M* theta
-        if tape_plateau:
+        points.update(_side_points(desc, nb, nt, sx, tag))
+        if tape_plateau:        # tape moments: theta_b = th0 - sx r_b, theta_t = th0 + sx r_t
             f_ext[3 * nb + 2] += sx * m_star
             f_ext[3 * nt + 2] -= sx * m_star
-        # supports
-        foot_c = PointConstraint([(foot, 1, 1.0)], 0.0, 'foot z' + tag)
-        foot_cs.append(foot_c)
-        pcs.append(foot_c)
-        if k == 0:
-            pcs.append(PointConstraint([(mid_b, 0, 1.0)], 0.0, 'bottom mid x'))
-            pcs.append(PointConstraint([(mid_t, 0, 1.0)], 0.0, 'top mid x'))
-        else:     # hinges: the left halves share the midpoints of the right halves
-            for comp in (0, 1):
-                pcs.append(PointConstraint([(mid_b, comp, 1.0),
-                                            (points['mid_bottom'], comp, -1.0)], 0.0,
-                                           f'bottom hinge {"xz"[comp]}'))
-                pcs.append(PointConstraint([(mid_t, comp, 1.0),
-                                            (points['mid_top'], comp, -1.0)], 0.0,
-                                           f'top hinge {"xz"[comp]}'))
-        # rotation control for the placement: theta_b = theta_t = theta (value set later)
-        rb = LinearConstraint((3 * nb + 2,), (1.0,), 0.0, 'rotation bottom' + tag, active=False)
-        rt = LinearConstraint((3 * nt + 2,), (1.0,), 0.0, 'rotation top' + tag, active=False)
-        rb.side, rt.side = sx, sx
-        rb.which, rt.which = 'bottom', 'top'
-        # rotation control: not where it is redundant (the left bottom body is fixed by the
-        # bottom hinge and its foot; a circular leaf fixes its top end)
-        for c in ([rb] if k == 0 else []) + ([] if circular else [rt]):
-            rot_cs.append(c)
-            lcs.append(c)
-        if circular:
-            ids = np.arange(nb, nt + 1)
-            for i in range(ne - 1):
-                lcs.append(LinearConstraint(
-                    (3 * ids[i] + 2, 3 * ids[i + 1] + 2, 3 * ids[i + 2] + 2),
-                    (1.0, -2.0, 1.0), 0.0, 'constant curvature'))
+        _side_constraints(points, k, sx, nb, nt, tag, circular, pcs, foot_cs, rot_cs, lcs)
         # 'without': F_cold = 0, so no spring at all (a zero spring would only couple the
         # two corners in the Newton matrix and double its bandwidth)
         if case == 'with' and desc.actuation.f2_springs_per_half > 0:
-            springs.append(Spring(att_b, att_t, l0, fF, fK, fE,
+            springs.append(Spring(points['attach_bottom' + tag], points['attach_top' + tag],
+                                  desc.actuation.niti.unstretched_length,
+                                  *_cold_spring_laws(desc.actuation.niti),
                                   count=float(desc.actuation.f2_springs_per_half),
                                   label='F2' + tag))
-        # masses
         node_inertia[[nb, nt]] += corner_inertia
-        if mass_model == 'simplified':
-            node_mass[nb] += m_total / 4.0 - 0.5 * leaf_mass
-            node_mass[nt] += m_total / 4.0 - 0.5 * leaf_mass
-            node_mass[nb + 1:nt] += leaf_mass / (ne - 1)
-        else:
-            m_leaf = desc.masses.leaf_each
-            node_mass[leaf_nodes[-1]] += m_leaf / ne
-            node_mass[nb] -= 0.5 * m_leaf / ne
-            node_mass[nt] -= 0.5 * m_leaf / ne
-            node_mass[nb] += desc.masses.corner_piece
-            node_mass[nt] += desc.masses.corner_piece
-            m_rod = 0.5 * desc.masses.tape_each
-            j_rod = m_rod * (0.5 * b) ** 2 / 12.0
-            attached.append(AttachedMass(Point(nb, (-sx * 0.25 * b * c0, 0.25 * b * s0)),
-                                         m_rod, j_rod, 'tape bottom' + tag))
-            attached.append(AttachedMass(Point(nt, (-sx * 0.25 * b * c0, -0.25 * b * s0)),
-                                         m_rod, j_rod, 'tape top' + tag))
-        _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag)
+        _side_masses(desc, mass_model, node_mass, attached, points, nb, nt, sx, tag,
+                     leaf_mass)
     f_ext[1::3] -= node_mass * gravity
-    fold = None
-    if desc.losses.fold_damping > 0.0:     # a viscous moment at each corner's fold
-        fold = np.zeros(3 * n)
-        for nodes in leaf_nodes:
-            fold[[3 * nodes[0] + 2, 3 * nodes[-1] + 2]] = desc.losses.fold_damping
-    system = System(X0, n1, n2, np.full(nel, EA), np.full(nel, EI), node_mass, node_inertia,
-                    f_ext, attached=attached, springs=springs, pconstraints=pcs,
-                    lconstraints=lcs, gravity=gravity, rigid_arcs=circular)
-    system.damp_diag = fold
-    if desc.losses.foot_friction > 0.0:     # Coulomb at each foot, regularised
-        system.friction = [Friction(points['foot' + tag], desc.losses.foot_friction, V_SLIP)
-                           for tag in ([''] + (['_left'] if full else []))]
+    EI = desc.leaf.bending_stiffness
+    EA = desc.material.youngs_modulus * desc.leaf.thickness * desc.leaf.depth
+    system = System(X0, n1, n1 + 1, np.full(len(n1), EA), np.full(len(n1), EI), node_mass,
+                    node_inertia, f_ext, attached=attached, springs=springs,
+                    pconstraints=pcs, lconstraints=lcs, gravity=gravity, rigid_arcs=circular)
+    fold = _losses(desc, system, points, leaf_nodes, full)
     masses_z = system.mass_diag.copy()
     masses_z[0::3] = 0.0
     masses_z[2::3] = 0.0
@@ -242,9 +163,113 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     total = copies * (float(np.sum(node_mass)) + sum(am.m for am in attached))
     return BeamStructure(system=system, full=full, n_elements=ne, theta0=th0, bottom=0,
                          top=ne, points=points, rotation_constraints=rot_cs,
-                         foot_constraints=foot_cs, copies=copies, total_mass=total,
-                         corner_mass=m_total / 4.0, masses_z=masses_z, leaf_nodes=leaf_nodes,
-                         fold_damping=fold)
+                         foot_constraints=foot_cs, copies=copies,
+                         total_mass=total, corner_mass=desc.masses.total / 4.0,
+                         masses_z=masses_z, leaf_nodes=leaf_nodes, fold_damping=fold)
+
+
+def _cold_spring_laws(spring):
+    """(force, stiffness, energy) of a cold NiTi spring: niti's scalar Eq. 2 for the force
+    (the Newton loop calls it with one float), the vectorised laws for stiffness and energy
+    (the energy on whole series of states)."""
+    def force(x):
+        return niti.cold_force_scalar(spring, float(x))
+
+    def stiffness(x):
+        return niti.cold_stiffness(spring, x)
+
+    def energy(x):
+        return niti.cold_energy(spring, x)
+    return force, stiffness, energy
+
+
+def _side_points(desc, nb, nt, sx, tag) -> dict:
+    """The named points of one half: tape midpoints, foot, F2 attachments, corners."""
+    b, l1, l2 = desc.tape.length, desc.corner.l1, desc.corner.l2
+    th0 = desc.straight_leaf_angle
+    c0, s0 = math.cos(th0), math.sin(th0)
+    return {'mid_bottom' + tag: Point(nb, (-sx * 0.5 * b * c0, 0.5 * b * s0)),
+            'foot' + tag: Point(nb, (sx * l2 * c0, -l2 * s0)),
+            'attach_bottom' + tag: Point(nb, (sx * l1 * c0, -l1 * s0)),
+            'mid_top' + tag: Point(nt, (-sx * 0.5 * b * c0, -0.5 * b * s0)),
+            'attach_top' + tag: Point(nt, (sx * l1 * c0, l1 * s0)),
+            'corner_bottom' + tag: Point(nb), 'corner_top' + tag: Point(nt)}
+
+
+def _side_constraints(points, k, sx, nb, nt, tag, circular, pcs, foot_cs, rot_cs, lcs):
+    """One half's supports (the foot on the ground; the right half's tape midpoints on the
+    axis, the left half hinged to them), its rotation controls for the placement and, for
+    a circular leaf, the constant-curvature constraints; appended to the lists."""
+    mid_b, mid_t = points['mid_bottom' + tag], points['mid_top' + tag]
+    foot_c = PointConstraint([(points['foot' + tag], 1, 1.0)], 0.0, 'foot z' + tag)
+    foot_cs.append(foot_c)
+    pcs.append(foot_c)
+    if k == 0:
+        pcs.append(PointConstraint([(mid_b, 0, 1.0)], 0.0, 'bottom mid x'))
+        pcs.append(PointConstraint([(mid_t, 0, 1.0)], 0.0, 'top mid x'))
+    else:     # hinges: the left halves share the midpoints of the right halves
+        for comp in (0, 1):
+            pcs.append(PointConstraint([(mid_b, comp, 1.0), (points['mid_bottom'], comp, -1.0)],
+                                       0.0, f'bottom hinge {"xz"[comp]}'))
+            pcs.append(PointConstraint([(mid_t, comp, 1.0), (points['mid_top'], comp, -1.0)],
+                                       0.0, f'top hinge {"xz"[comp]}'))
+    # rotation control for the placement: theta_b = theta_t = theta (value set later)
+    rb = LinearConstraint((3 * nb + 2,), (1.0,), 0.0, 'rotation bottom' + tag, active=False)
+    rt = LinearConstraint((3 * nt + 2,), (1.0,), 0.0, 'rotation top' + tag, active=False)
+    rb.side, rt.side = sx, sx
+    rb.which, rt.which = 'bottom', 'top'
+    # not where it is redundant (the left bottom body is fixed by the bottom hinge and its
+    # foot; a circular leaf fixes its top end)
+    for c in ([rb] if k == 0 else []) + ([] if circular else [rt]):
+        rot_cs.append(c)
+        lcs.append(c)
+    if circular:
+        for i in range(nb, nt - 1):
+            lcs.append(LinearConstraint((3 * i + 2, 3 * i + 5, 3 * i + 8), (1.0, -2.0, 1.0),
+                                        0.0, 'constant curvature'))
+
+
+def _side_masses(desc, mass_model, node_mass, attached, points, nb, nt, sx, tag, leaf_mass):
+    """One half's masses: 'simplified', a quarter of the total at each corner (less the
+    regularising ``leaf_mass`` spread on the leaf's inner nodes); 'distributed', the
+    leaf's own mass on its nodes, the corner pieces, and each tape half as a rod attached
+    to its corner; then the losses' point masses."""
+    ne = nt - nb
+    if mass_model == 'simplified':
+        node_mass[nb] += desc.masses.total / 4.0 - 0.5 * leaf_mass
+        node_mass[nt] += desc.masses.total / 4.0 - 0.5 * leaf_mass
+        node_mass[nb + 1:nt] += leaf_mass / (ne - 1)
+    else:
+        m_leaf = desc.masses.leaf_each
+        node_mass[nb:nt + 1] += m_leaf / ne
+        node_mass[nb] += desc.masses.corner_piece - 0.5 * m_leaf / ne
+        node_mass[nt] += desc.masses.corner_piece - 0.5 * m_leaf / ne
+        b, th0 = desc.tape.length, desc.straight_leaf_angle
+        c0, s0 = math.cos(th0), math.sin(th0)
+        m_rod = 0.5 * desc.masses.tape_each
+        j_rod = m_rod * (0.5 * b) ** 2 / 12.0
+        attached.append(AttachedMass(Point(nb, (-sx * 0.25 * b * c0, 0.25 * b * s0)),
+                                     m_rod, j_rod, 'tape bottom' + tag))
+        attached.append(AttachedMass(Point(nt, (-sx * 0.25 * b * c0, -0.25 * b * s0)),
+                                     m_rod, j_rod, 'tape top' + tag))
+    _loss_masses(desc, attached, node_mass, nb, nt, points['mid_bottom' + tag],
+                 points['mid_top' + tag], points['attach_bottom' + tag],
+                 points['attach_top' + tag], tag)
+
+
+def _losses(desc, system, points, leaf_nodes, full):
+    """The description's fold damping (a viscous moment at each corner; returned, also set
+    as the system's damping) and foot friction (Coulomb at each foot, regularised)."""
+    fold = None
+    if desc.losses.fold_damping > 0.0:
+        fold = np.zeros(system.ndof)
+        for nodes in leaf_nodes:
+            fold[[3 * nodes[0] + 2, 3 * nodes[-1] + 2]] = desc.losses.fold_damping
+    system.damp_diag = fold
+    if desc.losses.foot_friction > 0.0:
+        system.friction = [Friction(points['foot' + tag], desc.losses.foot_friction, V_SLIP)
+                           for tag in ([''] + (['_left'] if full else []))]
+    return fold
 
 
 def place_structure(st: BeamStructure, theta: float, *, load_steps: int = 3):
