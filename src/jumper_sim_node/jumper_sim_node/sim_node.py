@@ -66,8 +66,13 @@ IDLE_TICK_S = 0.2              # ... held, paused or stopped (the /clock keepali
 QS_TICK_S = 0.02               # ... quasistatic under moving fractions (r > 0)
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
-MAX_LAG_S = 0.5                # wall s the sim may stay behind after a tick's work before
-                               # it drops real time (holds, the idle tick: caught up)
+MAX_LAG_S = 2.0                # wall s the sim may stay behind after a tick's work before
+                               # it drops real time; less is caught up (holds, the rest
+                               # tick, and the 20 kHz dynamics, which this node computes
+                               # and publishes at 0.5-1x real time on the 2-core machine:
+                               # 1.2-1.4 s behind after a FAST_CYCLE jump, caught up in
+                               # the quasistatic phases; at 0.5 s real time was dropped
+                               # and r = 1 ran at 0.58-0.63 of wall time)
 KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or stopped
 ACK_TOPIC = '/jumper/sequencer/ack'
 
