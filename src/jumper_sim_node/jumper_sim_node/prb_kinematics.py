@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -67,10 +68,11 @@ class Geometry:
                    m_bottom_mid=0.5 * lo.parasitic_bottom_midspan + f1 * end,
                    m_f2_top=n2 * end, m_f2_bottom=n2 * end)
 
-    @property
+    @cached_property
     def extra_masses(self):
         """The point masses beyond the corner lumps as the ``extra`` argument of
-        :func:`mass_terms` (None when there are none: the lumped model of the paper)."""
+        :func:`mass_terms` (None when there are none: the lumped model of the paper). Cached:
+        the test for none costs ~90 us and the dynamics ask for it at every evaluation."""
         ms = (self.m_top, self.m_bottom, self.m_top_mid, self.m_bottom_mid, self.m_f2_top,
               self.m_f2_bottom)
         if not any(np.any(np.asarray(v) != 0.0) for v in ms):
