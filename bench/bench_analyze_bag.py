@@ -2,7 +2,7 @@
 """analyze_bag speed on generated bags of the demo's size (~11 MB) and of a long run
 (~150 MB), and what one pass costs against the old five-pass reading.
 
-The bags are written with ``jumper_analysis.bag_io.BagWriter`` from the PRB full cycle
+The bags are written with ``jumper_analysis.bag_write.BagWriter`` from the PRB full cycle
 (``run_full_cycle``, default design: snap, hops, reset; 27.6 s of sim time) streamed as
 the simulator does (one tick = /clock, 40 rows of /jumper/kinematics, per driver state +
 fraction; and on the simulator's visualisation grid, ``sim_outputs.grid_select`` with its
@@ -77,9 +77,9 @@ def write_bag(path, history, res, desc, target_mb: float, marker_rate_hz: float)
     import numpy as np
     from jumper_sim_node.trajectory import STREAM_FIELDS
 
-    from jumper_analysis import bag_io
+    from jumper_analysis import bag_io, bag_write
     from jumper_analysis.bag_io import QosSpec, serialize, to_rosbags_qos
-    w = bag_io.BagWriter(path, ballast=False)
+    w = bag_write.BagWriter(path, ballast=False)
     rel = [to_rosbags_qos(QosSpec(depth=1000))]
     latched = [to_rosbags_qos(QosSpec(depth=1, durability=1))]
     c = {'/clock': w.add('/clock', 'rosgraph_msgs/msg/Clock', rel),
@@ -100,7 +100,7 @@ def write_bag(path, history, res, desc, target_mb: float, marker_rate_hz: float)
             'total_mass_kg': desc.masses.total, 'corner_mass_kg': desc.masses.lumped,
             'gravity_m_s2': desc.environment.gravity, 'eq15_factor': desc.eq15_factor,
             'release_time_s': onset, 'stream_fields': list(STREAM_FIELDS)}
-    w.write(c['info'], 0, serialize(bag_io.string_msg(json.dumps(info)),
+    w.write(c['info'], 0, serialize(bag_write.string_msg(json.dumps(info)),
                                     'std_msgs/msg/String'))
     phases = list(res.phases)
     target = target_mb * 1e6
@@ -112,16 +112,16 @@ def write_bag(path, history, res, desc, target_mb: float, marker_rate_hz: float)
         rows[:, 0] += off
         for name, t in phases:
             w.write(c['phase'], round((t + off) * 1e9),
-                    serialize(bag_io.string_msg(name), 'std_msgs/msg/String'))
+                    serialize(bag_write.string_msg(name), 'std_msgs/msg/String'))
         g = 0
         for i in range(0, len(rows), ROWS_PER_MSG):
             if w.bytes_written >= target:
                 break
             j = min(i + ROWS_PER_MSG, len(rows)) - 1
             t_ns = round(rows[j, 0] * 1e9)
-            w.write(c['/clock'], t_ns, serialize(bag_io.clock_msg(t_ns),
+            w.write(c['/clock'], t_ns, serialize(bag_write.clock_msg(t_ns),
                                                  'rosgraph_msgs/msg/Clock'))
-            w.write(c['kin'], t_ns, serialize(bag_io.float64_multiarray(
+            w.write(c['kin'], t_ns, serialize(bag_write.float64_multiarray(
                 rows[i:j + 1], STREAM_FIELDS), 'std_msgs/msg/Float64MultiArray'))
             # the grid samples of this tick (header stamps those of cycle 1: serialized
             # once; the bench times reading, the stamps are not analysed)
@@ -131,7 +131,7 @@ def write_bag(path, history, res, desc, target_mb: float, marker_rate_hz: float)
                 g += 1
             for d, key, xi in (('f1', 'x1', 'xi1'), ('f2_left', 'x2', 'xi2'),
                                ('f2_right', 'x2', 'xi2')):
-                w.write(c[f'{d}/state'], t_ns, serialize(bag_io.joint_state_msg(
+                w.write(c[f'{d}/state'], t_ns, serialize(bag_write.joint_state_msg(
                     t_ns, [d], [float(history[key][j])]), 'sensor_msgs/msg/JointState'))
                 w.write(c[f'{d}/fraction'], t_ns,
                         serialize(f64(data=float(history[xi][j])), 'std_msgs/msg/Float64'))

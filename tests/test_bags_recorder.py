@@ -354,13 +354,13 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
 
 
 def _small_bag(tmp_path):
-    from jumper_analysis import bag_io
+    from jumper_analysis import bag_io, bag_write
     from jumper_description.description import load_description
     from jumper_sim_node.prb_snap import simulate_snap
     desc = load_description()
     traj = simulate_snap(desc, 'with', sample_rate_hz=20000.0).trajectory
     path = tmp_path / 'small'
-    counts = bag_io.write_trajectory_bag(path, traj, {'model': 'prb'}, rows_per_msg=10)
+    counts = bag_write.write_trajectory_bag(path, traj, {'model': 'prb'}, rows_per_msg=10)
     return path, counts, bag_io.open_bag(path)
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from . import bag_io, mcap_scan
+from . import bag_io, bag_write, mcap_scan
 from .bag_io import BagError
 
 DAMAGED_SUFFIX = '.damaged'
@@ -101,7 +101,7 @@ def recover(path) -> dict:
     if tmp_root.exists():
         shutil.rmtree(tmp_root)
     new = tmp_root / bag.name
-    w = bag_io.BagWriter(new, ballast=False,         # compressed as it was recorded
+    w = bag_write.BagWriter(new, ballast=False,         # compressed as it was recorded
                          compression='zstd' if 'zstd' in scan.compression else 'none')
     conns = {}
     for ch in scan.channels.values():

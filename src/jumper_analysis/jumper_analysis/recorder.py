@@ -3,7 +3,7 @@
 Node /jumper/recorder: records ``/clock`` and every ``/jumper/...`` topic but the liveness
 heartbeats (``.../heartbeat``, see :func:`wanted`) into
 ``<output_dir>/<UTC time>_<label>/`` (rosbag2, metadata version 9, one MCAP file, CDR) with
-rosbags, through :class:`jumper_analysis.bag_io.BagWriter`.
+rosbags, through :class:`jumper_analysis.bag_write.BagWriter`.
 
 * Topics are discovered with ``get_topic_names_and_types`` on a timer (its period
   doubling up to ``DISCOVERY_MAX_S`` while no new topic appears) and subscribed raw
@@ -56,7 +56,7 @@ from jumper_actuation.lean_events import LeanEvents
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
                                            set_timer_period, split_ros_args)
 
-from . import bag_io
+from . import bag_io, bag_write
 from .bag_io import BagError, QosSpec
 
 DISCOVERY_MAX_S = 2.0      # wall s between discoveries once the topics are known
@@ -139,7 +139,7 @@ class Split:
     duration_ns: int = 0
     size_bytes: int = 0
 
-    def due(self, writer: bag_io.BagWriter, first_t: int | None, t: int) -> bool:
+    def due(self, writer: bag_write.BagWriter, first_t: int | None, t: int) -> bool:
         return bool((self.size_bytes and writer.bytes_written >= self.size_bytes) or
                     (self.duration_ns and first_t is not None
                      and t - first_t >= self.duration_ns))
@@ -241,7 +241,7 @@ class RecorderNode(LeanEvents, Node):
         compression, interval = p['compression'], p['chunk_interval_s']
 
         def new_writer(path):
-            return bag_io.BagWriter(path, compression=compression,
+            return bag_write.BagWriter(path, compression=compression,
                                     chunk_interval_s=interval)
         split = Split(duration_ns=round(p['split_duration_s'] * 1e9),
                       size_bytes=round(p['split_size_mb'] * 1e6))

@@ -124,9 +124,9 @@ def test_animate_without_liftoff_is_one_line_exit_2(tmp_path, capsys):
     """A run whose feet never leave the ground: nothing to animate, one line, exit 2."""
     from test_bag_io import INFO, synthetic_traj
 
-    from jumper_analysis import bag_io
+    from jumper_analysis import bag_write
     traj = synthetic_traj(n=40)          # ends before the force reaches zero
-    bag_io.write_trajectory_bag(tmp_path / 'run', traj, INFO)
+    bag_write.write_trajectory_bag(tmp_path / 'run', traj, INFO)
     assert analyze_bag.main([str(tmp_path / 'run'), '--animate', str(tmp_path / 'a')]) == 2
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and 'no liftoff' in err

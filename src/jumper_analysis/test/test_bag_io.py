@@ -17,7 +17,7 @@ from jumper_analysis.jump_metrics import jump_metrics
 from jumper_description.description import load_description
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
-from jumper_analysis import analyze_bag, bag_io
+from jumper_analysis import analyze_bag, bag_io, bag_write
 
 W = 2 * math.pi * 40.0     # rad/s: a_com = A cos(W t) crosses zero at t = pi / (2 W)
 A = 300.0                  # m/s^2
@@ -52,7 +52,7 @@ def bag(tmp_path):
     live = {k: jump[k] for k in analyze_bag.JUMP_KEYS}
     live['model'] = 'prb'
     path = tmp_path / 'run'
-    counts = bag_io.write_trajectory_bag(path, traj, INFO, rows_per_msg=10, jump=live)
+    counts = bag_write.write_trajectory_bag(path, traj, INFO, rows_per_msg=10, jump=live)
     return path, counts, traj
 
 
@@ -196,11 +196,11 @@ class _FullDisk:
 
 def test_full_disk_mid_run_leaves_a_readable_consistent_bag(tmp_path):
     path = tmp_path / 'full'
-    w = bag_io.BagWriter(path)
+    w = bag_write.BagWriter(path)
     conn = w.add(bag_io.KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray',
                  [bag_io.to_rosbags_qos(bag_io.QosSpec())])
     w._storage.bio = _FullDisk(w._storage.bio, 3 * 2**20 + 12345)
-    raw = bag_io.serialize(bag_io.float64_multiarray(np.ones((100, len(STREAM_FIELDS))),
+    raw = bag_io.serialize(bag_write.float64_multiarray(np.ones((100, len(STREAM_FIELDS))),
                                                      STREAM_FIELDS),
                            'std_msgs/msg/Float64MultiArray')
     written = 0
@@ -229,7 +229,7 @@ def test_unwritable_output_directory(tmp_path):
             ro = Path('/proc/self')
             assert ro.is_dir() and not os.access(ro, os.W_OK)
         with pytest.raises(BagError, match='not writable') as e:
-            bag_io.BagWriter(ro / 'bag')
+            bag_write.BagWriter(ro / 'bag')
         assert str(ro) in str(e.value) and '\n' not in str(e.value)
     finally:
         (tmp_path / 'ro').chmod(0o700)
@@ -244,7 +244,7 @@ def test_output_directory_that_cannot_exist(tmp_path):
     blocker = tmp_path / 'a_file'
     blocker.write_text('not a directory')
     with pytest.raises(BagError, match='cannot create output directory'):
-        bag_io.BagWriter(blocker / 'bags' / 'run')
+        bag_write.BagWriter(blocker / 'bags' / 'run')
 
 
 def test_description_from_sim_info_source_string():

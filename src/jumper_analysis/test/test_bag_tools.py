@@ -12,7 +12,7 @@ from jumper_analysis.bag_io import BagError
 from jumper_sim_node.trajectory import STREAM_FIELDS
 from test_bag_io import INFO, synthetic_traj
 
-from jumper_analysis import analyze_bag, bag_info, bag_io, mcap_scan, recorder
+from jumper_analysis import analyze_bag, bag_info, bag_io, bag_write, mcap_scan, recorder
 
 KIN = 'std_msgs/msg/Float64MultiArray'
 
@@ -20,12 +20,12 @@ KIN = 'std_msgs/msg/Float64MultiArray'
 def _kin_raw(i, rows=40):
     block = np.full((rows, len(STREAM_FIELDS)), float(i))
     block[:, 0] = (i * rows + np.arange(rows)) * 5e-5
-    return bag_io.serialize(bag_io.float64_multiarray(block, STREAM_FIELDS), KIN)
+    return bag_io.serialize(bag_write.float64_multiarray(block, STREAM_FIELDS), KIN)
 
 
 def _writer_with(path, n, **kw):
     """A BagWriter with n kinematics messages (3.9 kB each) written, NOT closed."""
-    w = bag_io.BagWriter(path, ballast=False, **kw)
+    w = bag_write.BagWriter(path, ballast=False, **kw)
     c = w.add(bag_io.KINEMATICS_TOPIC, KIN, [bag_io.to_rosbags_qos(bag_io.QosSpec())])
     for i in range(n):
         w.write(c, i * 2_000_000, _kin_raw(i))
@@ -34,7 +34,7 @@ def _writer_with(path, n, **kw):
 
 def test_summary_and_json(tmp_path, capsys):
     path = tmp_path / 'run'
-    counts = bag_io.write_trajectory_bag(path, synthetic_traj(), INFO)
+    counts = bag_write.write_trajectory_bag(path, synthetic_traj(), INFO)
     info = bag_info.summary(path)
     assert {t['topic']: t['count'] for t in info['topics']} == counts
     assert info['messages'] == sum(counts.values())
@@ -50,7 +50,7 @@ def test_summary_and_json(tmp_path, capsys):
 
 def test_missing_metadata_points_to_recover(tmp_path, capsys):
     path = tmp_path / 'run'
-    bag_io.write_trajectory_bag(path, synthetic_traj(), INFO)
+    bag_write.write_trajectory_bag(path, synthetic_traj(), INFO)
     (path / 'metadata.yaml').unlink()
     assert bag_info.main([str(path)]) == 2
     err = capsys.readouterr().err
@@ -117,12 +117,12 @@ def test_zstd_chunks_read_by_both_readers(tmp_path):
     _writer_with(plain, 300).close()
     assert bag.size < 0.5 * bag_io.open_bag(plain).size     # constant blocks compress
     with pytest.raises(BagError, match='compression'):
-        bag_io.BagWriter(tmp_path / 'x', compression='lz5')
+        bag_write.BagWriter(tmp_path / 'x', compression='lz5')
 
 
 def test_split_by_duration_makes_complete_parts(tmp_path):
     base = tmp_path / 'run'
-    th = recorder.BagThread(lambda p: bag_io.BagWriter(p, ballast=False), base,
+    th = recorder.BagThread(lambda p: bag_write.BagWriter(p, ballast=False), base,
                             logging.getLogger('test'), recorder.Split(duration_ns=100_000_000))
     th.start()
     th.q.put(('__add__', bag_io.KINEMATICS_TOPIC, (KIN, [])))
@@ -143,7 +143,7 @@ def test_scanner_agrees_with_the_mcap_library(tmp_path):
     from mcap.reader import make_reader
     path = tmp_path / 'run'
     traj = synthetic_traj(n=4000)
-    bag_io.write_trajectory_bag(path, traj, INFO, rows_per_msg=2)
+    bag_write.write_trajectory_bag(path, traj, INFO, rows_per_msg=2)
     f = next(path.glob('*.mcap'))
     s = mcap_scan.scan(f, keep=None)
     with open(f, 'rb') as fh:
