@@ -69,20 +69,18 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
-from scipy.optimize import brentq
 
 from jumper_description.description import Description
 
-from .beam import (DEFAULT_TOL, build_structure, place_structure, set_friction_normals,
+from .beam import (DEFAULT_TOL, build_structure, set_friction_normals,
                    structure_shape, vertical_state)
-from .beam_assembly import band_to_dense
-from .beam_parts import BeamError, LinearConstraint, RotarySpring, Spring
+from .beam_parts import BeamError, RotarySpring, Spring
+from .beam_laws import Fractions, actuator_laws, tape_laws
+from .beam_statics import BeamStatics
 from .beam_hht import HhtState, consistent_state, hht_step, impulse, inertia_force
-from .prb_dynamics import PrbParameters, ScalarPrb, actuator_energy
+from .prb_dynamics import PrbParameters, ScalarPrb
 from .prb_equilibria import tape_buckled_rotation, tape_kinks
 from .prb_model import V_STICK
-from .cycle_engine import KINK_MARGIN
 from .integrators import IntegrationError
 from .structure_model import Mode
 
@@ -92,7 +90,6 @@ __all__ = ['BeamModel', 'BeamState', 'BeamError']
 SHAPE_POINTS = ('corner_bottom', 'corner_top', 'mid_bottom', 'mid_top', 'attach_bottom',
                 'attach_top', 'foot')
 
-SCAN_STEP = math.radians(0.5)       # rad, holding-moment scan of the equilibrium search
 H_MAX = 1e-3                        # s, largest HHT step of the cycle
 #: Largest step growth. The Newmark recursion of (v, a) on dofs without inertia (the leaf,
 #: the end rotations: HHT's high-frequency limit) has spectral radius 0.82 at a constant
@@ -134,63 +131,7 @@ class BeamState:
     prev: tuple | None = None  # (u of the massless dofs one step back, that step's size)
 
 
-class _Fractions:
-    """The mode's actuator state, read by the spring laws at every evaluation."""
-
-    def __init__(self):
-        self.xi1 = self.xi2 = 0.0
-        self.f1_taut = True
-
-
-_FD = 1e-9      # m or rad: central difference of a law for its tangent (exact off kinks)
-
-
-def _either(scalar, vector):
-    """One float (the Newton loop) -> the scalar law, arrays (energy series) -> vectorised."""
-    def law(x):
-        if np.size(x) == 1:
-            return scalar(float(np.asarray(x).reshape(-1)[0]))
-        return vector(x)
-    return law
-
-
-def _actuator_laws(prb: ScalarPrb, params: PrbParameters, fr: _Fractions, which: int):
-    """(force, stiffness, energy) of one NiTi spring (per member) at the held fraction:
-    prb_dynamics' actuator law (niti's mixed law, or xi F_hot without reset actuation);
-    F1 exerts nothing while slack. The tangent is a central difference of the force."""
-    def xi():
-        return (fr.xi1 if fr.f1_taut else None) if which == 1 else fr.xi2
-
-    def force(x):
-        k = xi()
-        return 0.0 if k is None else prb.actuator_force(x, k)
-
-    def stiffness(x):
-        k = xi()
-        if k is None:
-            return 0.0
-        return (prb.actuator_force(x + _FD, k) - prb.actuator_force(x - _FD, k)) / (2 * _FD)
-
-    def energy_scalar(x):
-        k = xi()
-        return 0.0 if k is None else prb.actuator_energy(x, k)
-
-    def energy_vector(x):
-        k = xi()
-        x = np.asarray(x, dtype=float)
-        return 0.0 * x if k is None else actuator_energy(params, x, k)
-    return force, stiffness, _either(energy_scalar, energy_vector)
-
-
-def _tape_laws(prb: ScalarPrb, law):
-    """(moment, stiffness, energy) of one tape end: ScalarPrb's scalar tape law (held equal
-    to TapeLaw's), TapeLaw.energy_at on arrays, the tangent by central difference."""
-    def stiffness(th):
-        return (prb.tape_moment(th + _FD) - prb.tape_moment(th - _FD)) / (2 * _FD)
-    return prb.tape_moment, stiffness, _either(prb.tape_energy, law.energy_at)
-
-
-class BeamModel:
+class BeamModel(BeamStatics):
     """The beam model of ``desc`` for ``case`` 'with' (cold F2 force, Eq. 2) or 'without'."""
 
     name = 'beam'
@@ -221,16 +162,16 @@ class BeamModel:
         self._params = params = PrbParameters.from_description(desc, case=case)
         self._laws = prb = ScalarPrb(params)
         self._rb, self._rt = 3 * st.bottom + 2, 3 * st.top + 2
-        sys.rotary = [RotarySpring(self._rb, -1.0, st.theta0, *_tape_laws(prb, law),
+        sys.rotary = [RotarySpring(self._rb, -1.0, st.theta0, *tape_laws(prb, law),
                                    'tape bottom'),
-                      RotarySpring(self._rt, 1.0, st.theta0, *_tape_laws(prb, law), 'tape top')]
-        self._fr = _Fractions()
+                      RotarySpring(self._rt, 1.0, st.theta0, *tape_laws(prb, law), 'tape top')]
+        self._fr = Fractions()
         l0, p = desc.actuation.niti.unstretched_length, st.points
         self._f1 = Spring(p['mid_bottom'], p['mid_top'], l0,
-                          *_actuator_laws(prb, params, self._fr, 1),
+                          *actuator_laws(prb, params, self._fr, 1),
                           count=float(params.f1_share), label='F1')
         self._f2 = Spring(p['attach_bottom'], p['attach_top'], l0,
-                          *_actuator_laws(prb, params, self._fr, 2),
+                          *actuator_laws(prb, params, self._fr, 2),
                           count=float(params.f2_count), label='F2')
         sys.springs = [self._f1] + ([self._f2] if self._f2.count > 0 else [])
         self._foot = st.foot_constraints[0]
@@ -263,22 +204,6 @@ class BeamModel:
         self.damping = self.damping_s1 = 0.0
         self._calm_shapes = []
         self._calibrate_damping(desc.full_cycle.structural_damping_ratio)
-
-    def _calibrate_damping(self, zeta: float):
-        """The corner coefficient of each side from the lowest mode of its cold equilibrium
-        (S1's, S2's; S2's for both where there is no S1), and those modes' shapes for the
-        calm test, normalised to a unit mean corner rotation (each mode computed once)."""
-        s2 = self.equilibrium('s2')
-        if s2 is None:
-            return
-        modes = [(eq, self._lowest_mode(eq)) for eq in (self.equilibrium('s1'), s2)
-                 if eq is not None]
-        c1, c2 = (self._corner_damping(mode, zeta) for _eq, mode in (modes[0], modes[-1]))
-        self._damp_c = (c1, c2)
-        self.damping, self.damping_s1 = 2.0 * c2, 2.0 * c1
-        for eq, (_omega, phi, _m) in modes:
-            phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
-            self._calm_shapes.append((self.theta(eq), phi))
 
     # -- mode and layout -----------------------------------------------------------------
     def _set_mode(self, mode: Mode, y: BeamState | None = None):
@@ -474,135 +399,6 @@ class BeamModel:
         z = np.zeros(self.sys.ndof)
         return BeamState(t, HhtState(t, u, z, z.copy(), lam, None), contact, key, w_damp,
                          w_num, w_fric=w_fric)
-
-    def rest_state(self, theta: float) -> BeamState:
-        """Placed by rotation control at corner rotation theta (cold F2, F1 slack: the
-        paper's snap start) and let go: at rest, not in equilibrium."""
-        self._set_mode(Mode(True, True, 0.0, 0.0))
-        u, _ = place_structure(self.st, theta)
-        for c in self.st.rotation_constraints:
-            c.active = False
-        nc = self.sys._build_pattern()['nc']
-        return self._rest(0.0, u, np.zeros(nc), True, None)
-
-    def _mean_rotation_constraint(self):
-        if 'mean' not in self._eq_cache:
-            c = LinearConstraint((self._rb, self._rt), (-0.5, 0.5), 0.0, 'mean rotation',
-                                 active=False)
-            self.sys.lconstraints.append(c)
-            self._eq_cache['mean'] = c
-        return self._eq_cache['mean']
-
-    def _held_at(self, th, u0, lam0):
-        """Static equilibrium with the mean corner rotation held at th: (u, lam, Q) with Q
-        = -dV/dtheta the holding moment (its multiplier)."""
-        c = self._mean_rotation_constraint()
-        c.value = th - self.st.theta0
-        u, lam, _ = self.sys.solve_static(u0, lam0, where=f' (mean rotation held at '
-                                                          f'{math.degrees(th):.3f} deg)')
-        P = self.sys._build_pattern()
-        j = len(P['pcs']) + P['lcs'].index(c)
-        return u, lam, float(lam[j]) * self._scale
-
-    def equilibrium(self, branch: str, xi1: float = 0.0, xi2: float = 0.0):
-        """Stable equilibrium in contact on 's1' (tape rising branch, the root nearest the
-        peak) or 's2' (beyond the foot of the drop, the first root): the mean rotation is
-        held (Q the holding moment) from a symmetric placement on the branch, Q scanned in
-        SCAN_STEP for its fall through zero, the root polished (brentq), the hold
-        released and Newton run on the free structure."""
-        if branch not in ('s1', 's2'):
-            raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")
-        key = (branch, float(xi1), float(xi2))
-        if key not in self._eq_cache:
-            self._eq_cache[key] = self._find_equilibrium(branch, Mode(True, False, xi1, xi2))
-        return self._eq_cache[key]
-
-    def _find_equilibrium(self, branch, mode):
-        self._set_mode(mode)
-        law = self.desc.tape_law
-        if branch == 's1':
-            th, stop, d = law.lock_rotation - 0.5 * SCAN_STEP, law.lock_rotation - 0.35, -1.0
-        else:
-            th, stop, d = (self.buckled_rotation + 0.5 * SCAN_STEP,
-                           min(law.rotation[-1], 1.4), 1.0)
-        u, _ = place_structure(self.st, th)
-        for c in self.st.rotation_constraints:
-            c.active = False
-        mean = self._mean_rotation_constraint()
-        mean.active = True
-        try:
-            u, lam, q = self._held_at(th, u, None)
-            while d * (stop - th) > 0.0:
-                th_n = th + d * SCAN_STEP
-                u_n, lam_n, q_n = self._held_at(th_n, u, lam)
-                lo, hi = (th_n, th) if d < 0 else (th, th_n)
-                q_lo, q_hi = (q_n, q) if d < 0 else (q, q_n)
-                if q_lo > 0.0 >= q_hi:
-                    start = (u, lam)
-                    root = brentq(lambda x: self._held_at(x, *start)[2], lo, hi, xtol=1e-13)
-                    u, lam, _ = self._held_at(root, u, lam)
-                    break
-                th, u, lam, q = th_n, u_n, lam_n, q_n
-            else:
-                return None
-            P = self.sys._build_pattern()
-            lam = np.delete(lam, len(P['pcs']) + P['lcs'].index(mean))
-        except BeamError:
-            return None
-        finally:
-            mean.active = False
-        u, lam, _ = self.sys.solve_static(u, lam, where=f' ({branch} equilibrium)')
-        return self._rest(0.0, u, lam, True, mode)
-
-    def equilibrium_near(self, y, mode: Mode, max_shift: float):
-        y = self._exact(y)
-        m = Mode(True, mode.f1_slack, mode.xi1, mode.xi2)
-        lam0 = self._to_layout(y.hs.lam, y.contact, True)
-        self._set_mode(m)
-        try:
-            u, lam, _ = self.sys.solve_static(y.hs.u, lam0, where=f' at t = {y.t:.6f} s')
-        except BeamError:
-            return None
-        new = self._rest(y.t, u, lam, True, m, y.w_damp, y.w_num, y.w_fric)
-        for a, b in zip(self.corners(y.hs.u), self.corners(u)):
-            if abs(b - a) > max_shift:
-                return None
-            if any(min(a, b) - KINK_MARGIN < r < max(a, b) + KINK_MARGIN for r in self.kinks):
-                return None                 # a tape near or past a breakpoint: dynamics
-        new.hs.Fs = self.sys.assemble(u, lam, scale=self._scale, want_k=False)[0]
-        return new
-
-    def _lowest_mode(self, eq: BeamState):
-        """(omega, phi, M) of the lowest vibration mode of the linearised constrained
-        structure at the equilibrium eq (generalised eigenproblem of the KKT tangent
-        against the mass matrix; massless directions have infinite eigenvalues)."""
-        sys, n = self.sys, self.sys.ndof
-        self._set_mode(eq.key)
-        sys.damp_diag = None
-        _, _, _, ab, P = sys.assemble(eq.hs.u, eq.hs.lam, scale=self._scale)
-        K = band_to_dense(ab, P)
-        z = np.zeros(n)
-        Mfull = band_to_dense(sys.assemble(eq.hs.u, None, kstat=0.0, vel=z, acc=z, cm=1.0,
-                                           cv=0.0, scale=1.0, kcol=1.0)[3], P)
-        B = np.zeros_like(K)
-        B[:n, :n] = Mfull[:n, :n]
-        w, vr = scipy.linalg.eig(K, B, homogeneous_eigvals=True)
-        al, be = w
-        ok = np.abs(be) > 1e-12 * np.abs(al)
-        lam = np.where(ok, (al / np.where(ok, be, 1.0)).real, np.inf)
-        lam = np.where(lam > 0.0, lam, np.inf)
-        i = int(np.argmin(lam))
-        if not math.isfinite(lam[i]):
-            raise BeamError('no vibration mode at the equilibrium: no damping reference')
-        return math.sqrt(lam[i]), vr[:n, i].real, B[:n, :n]
-
-    def _corner_damping(self, mode: tuple, zeta: float) -> float:
-        """The viscous coefficient on both end rotations that gives the lowest mode
-        (omega, phi, M) of a linearised cold equilibrium the damping ratio zeta (see the
-        module doc)."""
-        omega, phi, M = mode
-        mm = float(phi @ M @ phi)
-        return 2.0 * zeta * omega * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
 
     # -- integration ---------------------------------------------------------------------
     def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
