@@ -58,7 +58,7 @@ from .sim_outputs import SimOutputs, stamp_of
 from .trajectory import STREAM_FIELDS
 
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
-REST_TICK_S = 0.5              # ... at rest: nothing moves; /clock and the stream at 2 Hz
+REST_TICK_S = 0.5              # ... at rest at r > 0: /clock and the stream at 2 Hz
                                # (each message wakes every node: at 5 Hz the graph's idle
                                # cost was 1.5 % of a core more); requests, acks and driver
                                # states are served by callbacks, not by this tick
@@ -309,7 +309,9 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         if self._resting():
             if self.gate.hold_requested or self.pending_phases is not None:
                 return self._until_chunk_end()
-            return REST_TICK_S
+            # r = 0 paces rest at RESTING_PACE: a longer tick would only make it lumpier
+            # (every rest stretch of a cycle waited up to a tick: 5.4 -> 6.5 s a soak cycle)
+            return REST_TICK_S if self.rtf > 0.0 else IDLE_TICK_S
         if self.rtf == 0.0 or not self.runner.cycle.quasistatic:
             return TICK_S
         return QS_TICK_S
