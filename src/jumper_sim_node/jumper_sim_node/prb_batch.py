@@ -94,8 +94,44 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
         raise SnapError(f"case must be 'with' or 'without', got {case!r}")
     if not (dt > 0.0 and t_end > 0.0):
         raise SnapError(f'dt and t_end must be > 0, got dt={dt!r}, t_end={t_end!r}')
-    if start_angle is None:
-        start_angle = tape_law.regain_stiffness_rotation
+    p, th0 = _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity,
+                               tape_law.regain_stiffness_rotation if start_angle is None
+                               else start_angle, damping, friction)
+
+    def acc(th, w, pp=p):
+        thdd, lam, _ = dyn.contact_acceleration(pp, th, w, 0.0, 0.0, f1_active=False)
+        return thdd, lam
+
+    def rk4(th, w, a1, h, pp=p):
+        return theta_rk4_step(lambda t_, w_: acc(t_, w_, pp), th, w, a1, h)
+
+    with np.errstate(all='ignore'):
+        status, th, w, a, t0, steps = _march(p, th0, acc, rk4, dt,
+                                             math.ceil(t_end / dt - 1e-9), friction)
+        ok = np.flatnonzero(status == 0)
+        out_th = np.where(status == 0, np.nan, th)
+        out_w = np.where(status == 0, np.nan, w)
+        out_t = np.full(th0.size, np.nan)
+        if ok.size:
+            s = _locate_batch(acc, rk4, _take(p, ok), th[ok], w[ok], a[ok], float(dt))
+            out_t[ok] = t0[ok] + s
+            out_th[ok], out_w[ok] = rk4(th[ok], w[ok], a[ok], s, _take(p, ok))
+        geo = p.geometry
+        k = kinematics(geo, out_th)
+        vb, vt = k.xb_d * out_w, k.xt_d * out_w
+        ke = 2.0 * dyn.vertical_kinetic_energy(p, out_th, out_w)       # Eq. 16
+        _, _, dm, _, mh, _ = mass_matrix(geo, k)
+        success = status == 0
+        nan = np.where(success, 1.0, np.nan)
+    return BatchSnapResult(
+        t_liftoff=out_t, theta=out_th, theta_dot=out_w, v_bottom=vb * nan, v_top=vt * nan,
+        ke_vertical=ke * nan, v_com=dm * out_w / mh * nan, total_mass=2.0 * geo.half_mass,
+        success=success, status=status, steps=steps, dt=float(dt))
+
+
+def _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity, start_angle,
+                      damping, friction):
+    """(PrbParameters with (N,) arrays, start angles (N,)) of the designs broadcast."""
     names = [f.name for f in fields(Geometry)]
     arrays = [np.asarray(getattr(geometry, n), dtype=float) for n in names]
     shape = np.broadcast_shapes(*(a.shape for a in arrays), np.shape(f2_count),
@@ -110,74 +146,54 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
                           f1_share=0.5, gravity=float(gravity),
                           unilateral=(case == 'without'), damping=float(damping),
                           friction=float(friction))
-    th0 = np.broadcast_to(np.asarray(start_angle, float), (n_des,)).copy()
+    return p, np.broadcast_to(np.asarray(start_angle, float), (n_des,)).copy()
 
-    def acc(th, w, pp=p):
-        thdd, lam, _ = dyn.contact_acceleration(pp, th, w, 0.0, 0.0, f1_active=False)
-        return thdd, lam
 
-    def rk4(th, w, a1, h, pp=p):
-        return theta_rk4_step(lambda t_, w_: acc(t_, w_, pp), th, w, a1, h)
-
-    with np.errstate(all='ignore'):
-        th, w = th0.copy(), np.zeros(n_des)
-        a, lam = acc(th, w)
-        status = np.full(n_des, -1, dtype=int)        # -1: still running
-        status[~(a > 0.0)] = 1
-        status[(status == -1) & ~(lam > 0.0)] = 2
-        t0 = np.zeros(n_des)                          # start time of the crossing step
-        steps = 0
-        n_max = math.ceil(t_end / dt - 1e-9)
-        # working set: the designs still in contact; compacted as designs lift off so the
-        # cost per step follows the number of running designs (no per-design Python loop)
-        idx = np.flatnonzero(status == -1)
-        q, ths, ws, as_, th0s = _take(p, idx), th[idx], w[idx], a[idx], th0[idx]
-        run = np.ones(idx.size, dtype=bool)
-        while idx.size and steps < n_max:
-            th1, w1 = rk4(ths, ws, as_, dt, q)
-            a1, lam1 = acc(th1, w1, q)
-            crossed = run & (lam1 <= 0.0)
-            bad = run & ~crossed & ~((th1 >= th0s - 1e-12) & (th1 < 0.5 * math.pi)
-                                     & np.isfinite(th1) & np.isfinite(w1)
-                                     & ((w1 >= 0.0) | (friction == 0.0)))   # stuck feet
-            if np.any(crossed):          # keep the step-start state: located below
-                gi = idx[crossed]
-                status[gi], t0[gi] = 0, steps * dt
-                th[gi], w[gi], a[gi] = ths[crossed], ws[crossed], as_[crossed]
-            if np.any(bad):
-                gi = idx[bad]
-                status[gi], th[gi], w[gi] = 4, th1[bad], w1[bad]
-            run &= ~(crossed | bad)
-            ths = np.where(run, th1, ths)
-            ws = np.where(run, w1, ws)
-            as_ = np.where(run, a1, as_)
-            steps += 1
-            if run.sum() < 0.75 * run.size:
-                keep = np.flatnonzero(run)
-                idx, ths, ws, as_, th0s = idx[keep], ths[keep], ws[keep], as_[keep], th0s[keep]
-                q = _take(q, keep)
-                run = np.ones(idx.size, dtype=bool)
-        gi = idx[run]
-        status[gi], th[gi], w[gi] = 3, ths[run], ws[run]
-
-        ok = np.flatnonzero(status == 0)
-        out_th = np.where(status == 0, np.nan, th)
-        out_w = np.where(status == 0, np.nan, w)
-        out_t = np.full(n_des, np.nan)
-        if ok.size:
-            s = _locate_batch(acc, rk4, _take(p, ok), th[ok], w[ok], a[ok], float(dt))
-            out_t[ok] = t0[ok] + s
-            out_th[ok], out_w[ok] = rk4(th[ok], w[ok], a[ok], s, _take(p, ok))
-        k = kinematics(geo, out_th)
-        vb, vt = k.xb_d * out_w, k.xt_d * out_w
-        ke = 2.0 * dyn.vertical_kinetic_energy(p, out_th, out_w)       # Eq. 16
-        _, _, dm, _, mh, _ = mass_matrix(geo, k)
-        success = status == 0
-        nan = np.where(success, 1.0, np.nan)
-    return BatchSnapResult(
-        t_liftoff=out_t, theta=out_th, theta_dot=out_w, v_bottom=vb * nan, v_top=vt * nan,
-        ke_vertical=ke * nan, v_com=dm * out_w / mh * nan, total_mass=2.0 * geo.half_mass,
-        success=success, status=status, steps=steps, dt=float(dt))
+def _march(p, th0, acc, rk4, dt, n_max, friction):
+    """RK4 steps of every design until its ground force crosses zero (status 0, the state
+    at the start of the crossing step kept for the location), it fails (1: no positive
+    acceleration at the start, 2: no positive ground force, 4: a bad state) or n_max steps
+    pass (3). Returns (status, theta, theta_dot, theta_ddot, t0, steps)."""
+    n_des = th0.size
+    th, w = th0.copy(), np.zeros(n_des)
+    a, lam = acc(th, w)
+    status = np.full(n_des, -1, dtype=int)        # -1: still running
+    status[~(a > 0.0)] = 1
+    status[(status == -1) & ~(lam > 0.0)] = 2
+    t0 = np.zeros(n_des)                          # start time of the crossing step
+    steps = 0
+    # working set: the designs still in contact; compacted as designs lift off so the
+    # cost per step follows the number of running designs (no per-design Python loop)
+    idx = np.flatnonzero(status == -1)
+    q, ths, ws, as_, th0s = _take(p, idx), th[idx], w[idx], a[idx], th0[idx]
+    run = np.ones(idx.size, dtype=bool)
+    while idx.size and steps < n_max:
+        th1, w1 = rk4(ths, ws, as_, dt, q)
+        a1, lam1 = acc(th1, w1, q)
+        crossed = run & (lam1 <= 0.0)
+        bad = run & ~crossed & ~((th1 >= th0s - 1e-12) & (th1 < 0.5 * math.pi)
+                                 & np.isfinite(th1) & np.isfinite(w1)
+                                 & ((w1 >= 0.0) | (friction == 0.0)))   # stuck feet
+        if np.any(crossed):          # keep the step-start state: located below
+            gi = idx[crossed]
+            status[gi], t0[gi] = 0, steps * dt
+            th[gi], w[gi], a[gi] = ths[crossed], ws[crossed], as_[crossed]
+        if np.any(bad):
+            gi = idx[bad]
+            status[gi], th[gi], w[gi] = 4, th1[bad], w1[bad]
+        run &= ~(crossed | bad)
+        ths = np.where(run, th1, ths)
+        ws = np.where(run, w1, ws)
+        as_ = np.where(run, a1, as_)
+        steps += 1
+        if run.sum() < 0.75 * run.size:
+            keep = np.flatnonzero(run)
+            idx, ths, ws, as_, th0s = idx[keep], ths[keep], ws[keep], as_[keep], th0s[keep]
+            q = _take(q, keep)
+            run = np.ones(idx.size, dtype=bool)
+    gi = idx[run]
+    status[gi], th[gi], w[gi] = 3, ths[run], ws[run]
+    return status, th, w, a, t0, steps
 
 
 def _locate_batch(acc, rk4, q, ths, ws, as_, dt, max_iter=50):
