@@ -465,12 +465,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
     Raises BeamError (naming time, step and residual) on Newton failure, step collapse or
     no liftoff before ``t_max``; ValueError on bad arguments."""
     alpha = float(desc.beam.hht_alpha if hht_alpha is None else hht_alpha)
-    if not 0.0 <= alpha <= 1.0 / 3.0 + 1e-12:
-        raise ValueError(f'hht_alpha must be in [0, 1/3] (SAMCEF convention), got {alpha}')
-    if not tol > 0.0:
-        raise ValueError(f'tol must be > 0, got {tol}')
-    if sample_rate_hz is not None and not sample_rate_hz > 0.0:
-        raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
+    _check_snap_arguments(alpha, tol, sample_rate_hz, fixed_step)
     st = build_structure(desc, case, mass_model=mass_model, n_elements=n_elements, full=full,
                          gravity=gravity, circular=circular)
     sys = st.system
@@ -483,81 +478,119 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
     P = sys._build_pattern()
     foot_idx = [P['pcs'].index(c) for c in st.foot_constraints]
     m_half = float(np.sum(st.masses_z)) + sum(am.m for am in sys.attached)
-    sigs = [_signals(st, state, scale, foot_idx, m_half)]
-    if not sigs[0][1] > 0.0:
+    sig0 = _signals(st, state, scale, foot_idx, m_half)
+    if not sig0[1] > 0.0:
         raise BeamError(f'the feet do not press on the ground at release (momentum force '
-                        f'{sigs[0][1]:.4g} N): no snap to lift off from')
-    states = [state]
-    if fixed_step is not None and not fixed_step > 0.0:
-        raise ValueError(f'fixed_step must be > 0, got {fixed_step}')
-    h = h_init if fixed_step is None else float(fixed_step)
-    beta = 0.25 * (1.0 + alpha) ** 2
-    err_c = abs(beta - 1.0 / 6.0)
-    massive = np.zeros(sys.ndof, dtype=bool)
-    massive[0::3] = sys.mass_diag[0::3] > 0
-    massive[1::3] = sys.mass_diag[1::3] > 0
-    for am in sys.attached:
-        massive[3 * am.point.node:3 * am.point.node + 3] = True
-    massive = np.flatnonzero(massive)
-    lref = desc.leaf.length
-    n_acc = n_rej = n_newton = max_newton = 0
-    t_lift = t_lift_r = math.nan
-    t_stop = math.inf
-    h_min = 1e-9 * h_init
-    while state.t < t_stop:
-        set_friction_normals(st, state.lam, scale)
-        if n_acc + n_rej >= max_steps:
-            raise BeamError(f'step limit {max_steps} reached at t = {state.t:.6e} s')
-        if state.t > t_max:
-            raise BeamError(f'no liftoff within {t_max} s after release (t = {state.t:.4e} s, '
-                            f'momentum force {sigs[-1][1]:.4g} N)')
-        new, its = hht_step(sys, state, h, alpha, scale=scale)
-        n_newton += its
-        max_newton = max(max_newton, its)
-        if new is None:
-            n_rej += 1
-            if fixed_step is not None:
-                raise BeamError(f'Newton failed at t = {state.t:.6e} s (step {n_acc + 1}, '
-                                f'fixed h = {h:.3e} s, {its} iterations)')
-            h *= 0.25
-            if h < h_min:
-                raise BeamError(f'Newton failed and the step collapsed at t = {state.t:.6e} s '
-                                f'(step {n_acc + 1}, h = {h:.3e} s, {its} iterations without '
-                                'convergence)')
-            continue
-        err = err_c * h * h * float(np.abs(new.a[massive] - state.a[massive]).max()) / lref
-        if fixed_step is None and err > tol and h > h_min * 10:
-            n_rej += 1
-            h *= max(0.2, 0.9 * (tol / err) ** (1.0 / 3.0))
-            continue
-        row = _signals(st, new, scale, foot_idx, m_half)
-        n_acc += 1
-        prev = sigs[-1]
-        if math.isnan(t_lift) and prev[1] > 0.0 >= row[1]:
-            f0, f1 = prev[1], row[1]
-            t_lift = prev[0] + f0 / (f0 - f1) * (row[0] - prev[0])
-            t_stop = row[0] + (2.0 / sample_rate_hz if sample_rate_hz else 0.0)
-        if math.isnan(t_lift_r) and prev[2] > 0.0 >= row[2]:
-            f0, f1 = prev[2], row[2]
-            t_lift_r = prev[0] + f0 / (f0 - f1) * (row[0] - prev[0])
-        sigs.append(row)
-        states.append(new)
-        state = new
-        if fixed_step is None:
-            fac = 0.9 * (tol / max(err, 1e-300)) ** (1.0 / 3.0)
-            h = min(h * min(2.0, max(0.5, fac)), h_max)
+                        f'{sig0[1]:.4g} N): no snap to lift off from')
+    run = _SnapRun(st, scale, foot_idx, m_half, alpha, tol, desc.leaf.length, h_init,
+                   h_max, t_max, max_steps, fixed_step, sample_rate_hz)
+    run.march(state, sig0)
+    t_lift, states = run.t_lift, run.states
     # liftoff shape: interpolate the two states around the crossing
     i = next(k for k in range(1, len(states)) if states[k].t >= t_lift)
     w = (t_lift - states[i - 1].t) / (states[i].t - states[i - 1].t)
     u_lift = (1.0 - w) * states[i - 1].u + w * states[i].u
-    traj = _trajectory(st, _series(st, states, sigs), t_lift, case, mass_model, gravity, desc,
-                       sample_rate_hz)
+    traj = _trajectory(st, _series(st, states, run.sigs), t_lift, case, mass_model, gravity,
+                       desc, sample_rate_hz)
     return BeamSnapResult(
         trajectory=traj, liftoff_shape=structure_shape(st, u_lift), liftoff_time=t_lift,
-        reaction_liftoff_time=t_lift_r, steps=n_acc, rejected_steps=n_rej,
-        newton_iterations=n_newton, max_newton_iterations=max_newton, hht_alpha=alpha,
-        tol=tol, n_elements=st.n_elements, mass_model=mass_model, full=full, case=case,
-        release_shape=release_shape)
+        reaction_liftoff_time=run.t_lift_r, steps=run.n_acc, rejected_steps=run.n_rej,
+        newton_iterations=run.n_newton, max_newton_iterations=run.max_newton,
+        hht_alpha=alpha, tol=tol, n_elements=st.n_elements, mass_model=mass_model, full=full,
+        case=case, release_shape=release_shape)
+
+
+def _check_snap_arguments(alpha, tol, sample_rate_hz, fixed_step):
+    if not 0.0 <= alpha <= 1.0 / 3.0 + 1e-12:
+        raise ValueError(f'hht_alpha must be in [0, 1/3] (SAMCEF convention), got {alpha}')
+    if not tol > 0.0:
+        raise ValueError(f'tol must be > 0, got {tol}')
+    if sample_rate_hz is not None and not sample_rate_hz > 0.0:
+        raise ValueError(f'sample_rate_hz must be > 0, got {sample_rate_hz}')
+    if fixed_step is not None and not fixed_step > 0.0:
+        raise ValueError(f'fixed_step must be > 0, got {fixed_step}')
+
+
+class _SnapRun:
+    """The HHT steps of the paper-mode snap from release to just after liftoff: step
+    control on the massive dofs' acceleration change (the local error of HHT's Newmark
+    update, beta - 1/6), the liftoff located on the momentum force and on the reaction
+    (linear between the steps around each zero). Keeps every accepted state and its
+    signals."""
+
+    def __init__(self, st, scale, foot_idx, m_half, alpha, tol, lref, h_init, h_max, t_max,
+                 max_steps, fixed_step, sample_rate_hz):
+        self.st, self.scale, self.foot_idx, self.m_half = st, scale, foot_idx, m_half
+        self.alpha, self.tol, self.lref = alpha, tol, lref
+        self.h = h_init if fixed_step is None else float(fixed_step)
+        self.h_min, self.h_max, self.t_max = 1e-9 * h_init, h_max, t_max
+        self.max_steps, self.fixed_step, self.rate = max_steps, fixed_step, sample_rate_hz
+        self.err_c = abs(0.25 * (1.0 + alpha) ** 2 - 1.0 / 6.0)
+        sys = st.system
+        massive = np.zeros(sys.ndof, dtype=bool)
+        massive[0::3] = sys.mass_diag[0::3] > 0
+        massive[1::3] = sys.mass_diag[1::3] > 0
+        for am in sys.attached:
+            massive[3 * am.point.node:3 * am.point.node + 3] = True
+        self.massive = np.flatnonzero(massive)
+        self.n_acc = self.n_rej = self.n_newton = self.max_newton = 0
+        self.t_lift = self.t_lift_r = math.nan
+        self.states, self.sigs = [], []
+
+    def march(self, state, sig0):
+        self.states, self.sigs = [state], [sig0]
+        t_stop = math.inf
+        while state.t < t_stop:
+            new = self._accepted_step(state)
+            if new is None:
+                continue
+            row = _signals(self.st, new, self.scale, self.foot_idx, self.m_half)
+            prev = self.sigs[-1]
+            if math.isnan(self.t_lift) and prev[1] > 0.0 >= row[1]:
+                self.t_lift = prev[0] + prev[1] / (prev[1] - row[1]) * (row[0] - prev[0])
+                t_stop = row[0] + (2.0 / self.rate if self.rate else 0.0)
+            if math.isnan(self.t_lift_r) and prev[2] > 0.0 >= row[2]:
+                self.t_lift_r = prev[0] + prev[2] / (prev[2] - row[2]) * (row[0] - prev[0])
+            self.sigs.append(row)
+            self.states.append(new)
+            state = new
+
+    def _accepted_step(self, state):
+        """One HHT step from state: the new state, or None when the step was rejected (h
+        reduced); raises BeamError on a step limit, no liftoff or a collapsed step."""
+        st, sys = self.st, self.st.system
+        set_friction_normals(st, state.lam, self.scale)
+        if self.n_acc + self.n_rej >= self.max_steps:
+            raise BeamError(f'step limit {self.max_steps} reached at t = {state.t:.6e} s')
+        if state.t > self.t_max:
+            raise BeamError(f'no liftoff within {self.t_max} s after release (t = '
+                            f'{state.t:.4e} s, momentum force {self.sigs[-1][1]:.4g} N)')
+        h = self.h
+        new, its = hht_step(sys, state, h, self.alpha, scale=self.scale)
+        self.n_newton += its
+        self.max_newton = max(self.max_newton, its)
+        if new is None:
+            self.n_rej += 1
+            if self.fixed_step is not None:
+                raise BeamError(f'Newton failed at t = {state.t:.6e} s (step {self.n_acc + 1}'
+                                f', fixed h = {h:.3e} s, {its} iterations)')
+            self.h = h * 0.25
+            if self.h < self.h_min:
+                raise BeamError(f'Newton failed and the step collapsed at t = {state.t:.6e} '
+                                f's (step {self.n_acc + 1}, h = {self.h:.3e} s, {its} '
+                                'iterations without convergence)')
+            return None
+        m = self.massive
+        err = self.err_c * h * h * float(np.abs(new.a[m] - state.a[m]).max()) / self.lref
+        if self.fixed_step is None and err > self.tol and h > self.h_min * 10:
+            self.n_rej += 1
+            self.h = h * max(0.2, 0.9 * (self.tol / err) ** (1.0 / 3.0))
+            return None
+        self.n_acc += 1
+        if self.fixed_step is None:
+            fac = 0.9 * (self.tol / max(err, 1e-300)) ** (1.0 / 3.0)
+            self.h = min(h * min(2.0, max(0.5, fac)), self.h_max)
+        return new
 
 
 _SERIES = ('z_bottom', 'v_bottom', 'a_bottom', 'z_top', 'v_top', 'a_top', 'z_com', 'v_com',
