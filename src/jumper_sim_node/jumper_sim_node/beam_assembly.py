@@ -61,23 +61,7 @@ class Assembly:
         e6 = self._edofs6
         put('el', e6[I36], e6[J36])                      # (36, ne)
         put('diag', np.arange(ndof), np.arange(ndof))
-        # special block: only the entries some piece touches (a spring: its two nodes' dofs;
-        # an attached mass: its node's; a point constraint's Hessian: the rotation dof), so
-        # that pieces on different nodes do not couple them in the band
-        blk = np.zeros((ns, ns), dtype=bool)
-        for sp in self.springs:
-            si = [sidx[3 * i + k] for i in (sp.a.node, sp.b.node) for k in range(3)]
-            blk[np.ix_(si, si)] = True
-        for am in self.attached:
-            si = [sidx[3 * am.point.node + k] for k in range(3)]
-            blk[np.ix_(si, si)] = True
-        for fr in self.friction:
-            si = [sidx[3 * fr.point.node + k] for k in range(3)]
-            blk[np.ix_(si, si)] = True
-        for pc in pcs:
-            for t in pc.terms:
-                k = sidx[3 * t[0].node + 2]
-                blk[k, k] = True
+        blk = self._special_block(pcs, sidx, ns)
         spec_i, spec_j = np.nonzero(blk)
         put('spec', sdofs[spec_i], sdofs[spec_j])
         # point constraints: the 3 dofs of each node they touch
@@ -111,17 +95,40 @@ class Assembly:
                 put(name + '_col', e6, m)
         rows = np.concatenate(rows)
         cols = np.concatenate(cols)
-        mat = scipy.sparse.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(ntot, ntot))
-        mat = (mat + mat.T).tocsr()
-        perm = reverse_cuthill_mckee(mat, symmetric_mode=True)
-        inv = np.empty_like(perm)
-        inv[perm] = np.arange(ntot)
-        pr_, pc_ = inv[rows], inv[cols]
-        lower = int(np.max(pr_ - pc_))
-        upper = int(np.max(pc_ - pr_))
-        nrow = 2 * lower + upper + 1       # LAPACK gbsv layout: lower extra rows for fill-in
-        # A[i, j] at ab[lower + upper + i - j, j]; ab Fortran-ordered (column j contiguous)
-        flat = pc_ * nrow + (lower + upper + pr_ - pc_)
+        perm, inv, lower, upper, nrow, flat = _band_layout(rows, cols, ntot)
+        spring_plan, att_plan, fric_plan = self._piece_plans(sidx)
+        self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
+                             lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
+                             nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
+                             spec_ij=(spec_i, spec_j),
+                             pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
+                             pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
+                             fric_plan=fric_plan, shape=(nrow, ntot))
+        self._patterns[key] = self._pattern
+        return self._pattern
+
+    def _special_block(self, pcs, sidx, ns):
+        """The entries of the special nodes' block that some piece touches (a spring: its
+        two nodes' dofs; an attached mass or a friction point: its node's; a point
+        constraint's Hessian: the rotation dof), so that pieces on different nodes do not
+        couple them in the band."""
+        blk = np.zeros((ns, ns), dtype=bool)
+        for sp in self.springs:
+            si = [sidx[3 * i + k] for i in (sp.a.node, sp.b.node) for k in range(3)]
+            blk[np.ix_(si, si)] = True
+        for node in [am.point.node for am in self.attached] + [fr.point.node
+                                                                for fr in self.friction]:
+            si = [sidx[3 * node + k] for k in range(3)]
+            blk[np.ix_(si, si)] = True
+        for pc in pcs:
+            for t in pc.terms:
+                k = sidx[3 * t[0].node + 2]
+                blk[k, k] = True
+        return blk
+
+    def _piece_plans(self, sidx):
+        """What assemble needs of each spring, attached mass and friction point: its dofs
+        and their places in the special block."""
         spring_plan = []
         for sp in self.springs:
             ia, ib = sp.a.node, sp.b.node
@@ -136,15 +143,7 @@ class Assembly:
                              np.ix_(si, si), si))
         fric_plan = [(fr, fr.point.node, [sidx[3 * fr.point.node + k] for k in range(3)])
                      for fr in self.friction]
-        self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
-                             lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
-                             nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
-                             spec_ij=(spec_i, spec_j),
-                             pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
-                             pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
-                             fric_plan=fric_plan, shape=(nrow, ntot))
-        self._patterns[key] = self._pattern
-        return self._pattern
+        return spring_plan, att_plan, fric_plan
 
     # ---------------------------------------------------------------- assembly
     def assemble(self, u, lam, *, kstat=1.0, vel=None, acc=None, cm=0.0, cv=0.0,
@@ -427,6 +426,23 @@ class Assembly:
         raise BeamError(f'static Newton did not converge{where} after {max_iter} '
                         f'iterations (residual {res:.3e})')
 
+
+
+def _band_layout(rows, cols, ntot):
+    """Reverse Cuthill-McKee order of the symmetric pattern (rows, cols) and its LAPACK
+    gbsv band layout: (perm, inv, lower, upper, nrow, flat index of every entry)."""
+    mat = scipy.sparse.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(ntot, ntot))
+    mat = (mat + mat.T).tocsr()
+    perm = reverse_cuthill_mckee(mat, symmetric_mode=True)
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(ntot)
+    pr_, pc_ = inv[rows], inv[cols]
+    lower = int(np.max(pr_ - pc_))
+    upper = int(np.max(pc_ - pr_))
+    nrow = 2 * lower + upper + 1       # LAPACK gbsv layout: lower extra rows for fill-in
+    # A[i, j] at ab[lower + upper + i - j, j]; ab Fortran-ordered (column j contiguous)
+    flat = pc_ * nrow + (lower + upper + pr_ - pc_)
+    return perm, inv, lower, upper, nrow, flat
 
 def band_to_dense(ab, P):
     """Dense matrix (original ordering) of a band matrix built by :meth:`System.assemble`."""
