@@ -439,6 +439,7 @@ class BeamModel(BeamStatics):
         th = self.theta(y)
         vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
         u = y.hs.u
+        vals['first_unlock'] = self.lock_rotation - max(self.corners(u))
         if not mode.f1_slack:
             vals['x1_zero'] = self._extension(u, self._f1)
         if self._f2.count > 0:

@@ -12,15 +12,19 @@ Cycle and phases (``CycleEngine.phase``)::
 
 * ``S1``: start at rest on the cold S1 equilibrium (``start='s1'``), or, with
   ``start='paper'``, held at ``desc.snap.start_angle`` until :meth:`CycleEngine.release`.
-* ``S1 -> SNAPPING``: theta crosses the tape's peak (lock) rotation upwards (the tape
-  buckles, equilibrium is lost); paper mode: at ``release()``.
+* ``S1 -> SNAPPING``: the first tape unlocks: theta crosses the tape's peak (lock)
+  rotation upwards (the tape buckles, equilibrium is lost), or, for a model whose corners
+  can differ, the leading corner does first (its ``first_unlock`` event; theta is the
+  trailing corner's); paper mode: at ``release()``.
 * F1 slack: during the dynamic snap F1 exerts no force (the folds outrun the contracting
   actuator, paper Sec. 3.3). Modelled choice: F1 goes slack when theta passes the foot of the
   tape's drop (slackening at the peak itself would let the unbuckled tape throw the
   structure back to S1) and is taut again at the landing, the first touchdown after the
   liftoff (or, with no jump, at the first turning point theta_dot = 0; a touchdown within
   the snap, of feet that hopped before it, leaves F1 slack). Paper mode: slack from release.
-* ``SNAPPING -> AIRBORNE``: the ground force per foot crosses zero downwards: liftoff.
+* ``SNAPPING -> AIRBORNE``: the ground force per foot crosses zero downwards once the
+  tapes are buckled (theta past the drop): liftoff. Before that the feet can only hop (the
+  first tape's release shakes an asymmetric snap): a hop, the phase stays.
 * ``AIRBORNE -> LANDED``: the foot height returns to 0 (touchdown: the model's impact law).
   Any later liftoff (a hop of the vibrating structure) and touchdown keep the phase. A
   touchdown slower than GRAZE_SPEED within GRAZE_S of the liftoff is a graze (event
@@ -522,10 +526,13 @@ class CycleEngine:
         the event function was negative before the crossing."""
         if isinstance(name, tuple):
             self._tape_event(self.kinks[name[1]], rising)
+        elif name == 'first_unlock':
+            if self._phase == 'S1':
+                self._start_snap()
         elif name == 'liftoff':
             self._contact = False
             self._y = self.model.lift_off(self._y)
-            if self._phase == 'SNAPPING':
+            if self._phase == 'SNAPPING' and self._buckled:
                 self._jumped = True
                 self._set_phase('AIRBORNE')
                 self.liftoff = self.state
@@ -549,14 +556,19 @@ class CycleEngine:
             kind = 'tape_unlock' if up else 'tape_lock'
         self._event(kind, rotation=r, up=bool(up))
         if kind == 'tape_unlock' and self._phase == 'S1':
-            self._set_phase('SNAPPING')
-            self.snap_onset_time = self._t
-            self._event('snap_onset')
+            self._start_snap()
         if (up and r == self.buckled_rotation and self._phase == 'SNAPPING'
                 and not self._buckled):
             self._buckled = True
             self._set_slack(True)
         self._calm_since = None
+
+    def _start_snap(self):
+        """The snap's onset: the first tape unlocks (theta's own unlock when the corners
+        move together; the leading corner's, 'first_unlock', when they can differ)."""
+        self._set_phase('SNAPPING')
+        self.snap_onset_time = self._t
+        self._event('snap_onset')
 
     def _impact(self):
         z_dot = float(self.state.z_dot)

@@ -27,7 +27,10 @@ Energies are of the WHOLE structure (J). The event names a model reports:
 * ``'liftoff'``: ground force per foot (contact only);
 * ``'touchdown'``: foot height (flight only);
 * ``'turnaround'``: theta_dot (the engine asks for it while it waits for the first turning
-  point of a snap without a jump).
+  point of a snap without a jump);
+* ``'first_unlock'`` (models whose two corners can differ): the tape peak's rotation minus
+  the LEADING corner's rotation, so that it falls through zero when the first tape unlocks
+  (theta is the trailing corner's: its own unlock comes later). The snap starts there.
 """
 from __future__ import annotations
 

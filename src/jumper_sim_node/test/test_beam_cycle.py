@@ -62,7 +62,10 @@ def test_circular_beam_cycle_to_s2_equals_the_prb_cycle_and_its_ledger_closes():
 def test_free_leaf_default_design_runs_the_whole_cycle():
     """The real beam (free leaf, default design, 'with', gravity): S1 -> snap -> flight ->
     landing -> S2 -> reset -> S1 under the real Sequencer (about 35 s wall). Its top tape
-    unlocks first (the feet hop in S1), and its flexible leaf lets the feet graze the ground
+    unlocks first: the snap starts there ('first_unlock'), before theta's (the trailing
+    corner's) own unlock, and the feet hop before the tapes are buckled (hops, not the
+    jump: measured onset -> liftoff 7.23 ms, the paper's ~7 ms; from theta's unlock it was
+    3.07 ms). Its flexible leaf lets the feet graze the ground
     right after the liftoff: F1 stays slack from the snap to the landing (a touchdown within
     the snap, or a graze, does not end the jump), the flight lasts (measured 0.447 s), the
     reset rings down with S1's damping (measured: back in S1 at 13.86 s), and the ledger
@@ -74,6 +77,10 @@ def test_free_leaf_default_design_runs_the_whole_cycle():
     assert [ph for ph, _ in eng.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
                                                'RESETTING', 'S1']
     names = [(e['name'], e['phase']) for e in eng.events]
+    onset = names.index(('snap_onset', 'SNAPPING'))
+    unlock = next(i for i, (n, ph) in enumerate(names) if n == 'tape_unlock')
+    assert onset < unlock and names[unlock][1] == 'SNAPPING'
+    assert 5e-3 < eng.liftoff.t - eng.snap_onset_time < 9e-3   # the paper's ~7 ms
     slack = names.index(('f1_slack', 'SNAPPING'))
     taut = next(i for i, n in enumerate(names) if n[0] == 'f1_taut')
     landing = names.index(('touchdown', 'LANDED'))
