@@ -350,7 +350,25 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
     if overrides:
         tree = _merge(dict(tree), parse_overrides(overrides), SCHEMA)
     v = _validated_tree(tree, SCHEMA)
+    material, leaf, tape, corner = _geometry(v)
+    masses = _masses(v, material, leaf)
+    tape_law = _tape_law(v)
+    actuation = _actuation(v)
+    snap = _snap(v, corner, tape_law)
+    losses = _losses(v, masses.total, actuation)
+    raw = tuple(sorted(_flatten(v)))
+    return Description(
+        name=v['name'], source=source, material=material, leaf=leaf, tape=tape,
+        corner=corner, masses=masses, tape_law=tape_law, actuation=actuation, snap=snap,
+        beam=BeamModel(v['beam_model']['hht_alpha'], v['beam_model']['leaf_elements']),
+        environment=Environment(v['environment']['gravity_m_s2']),
+        full_cycle=FullCycle(v['full_cycle']['structural_damping_ratio'],
+                             v['full_cycle']['touchdown_restitution']),
+        losses=losses, raw=raw)
 
+
+def _geometry(v: Mapping) -> tuple:
+    """(Material, LeafSpring, TapeSpring, Corner), checked against each other."""
     def s(section, key):
         return _si(v, section, key)
 
@@ -371,28 +389,33 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
     if corner.l1 >= tape.length / 2.0:
         raise DescriptionError('corner.actuator_offset_L1_mm',
                                'must be shorter than half the tape length')
+    return material, leaf, tape, corner
 
-    total, piece = s('mass', 'total_g'), s('mass', 'corner_piece_g')
-    leaf_each = material.density * leaf.length * thick * depth
+
+def _masses(v: Mapping, material: Material, leaf: LeafSpring) -> Masses:
+    """The total, the corner pieces, the leaves from their density, the tapes the rest."""
+    total, piece = _si(v, 'mass', 'total_g'), _si(v, 'mass', 'corner_piece_g')
+    leaf_each = material.density * leaf.length * leaf.thickness * leaf.depth
     tape_each = (total - 4.0 * piece - 2.0 * leaf_each) / 2.0
     if tape_each <= 0.0:
         raise DescriptionError('mass.corner_piece_g',
                                '4 corner pieces + 2 leaves '
                                f'({(4 * piece + 2 * leaf_each) * 1e3:.2f} g) leave no mass '
                                f'for the tapes out of total_g ({total * 1e3:.2f} g)')
-    masses = Masses(total, piece, leaf_each, tape_each)
+    return Masses(total, piece, leaf_each, tape_each)
 
-    tape_law = _tape_law(v)
+
+def _actuation(v: Mapping) -> Actuation:
+    """The NiTi spring's laws (Eqs. 1-2, checked) and the springs' counts."""
+    def s(key):
+        return _si(v, 'actuators', key)
 
     act = v['actuators']
     niti = NitiSpring(
-        unstretched_length=s('actuators', 'unstretched_length_mm'),
-        free_stroke=s('actuators', 'free_stroke_mm'),
-        blocked_force=act['blocked_force_N'],
-        hot_stiffness=s('actuators', 'hot_stiffness_N_per_mm'),
-        cold_plateau=act['cold_plateau_N'],
-        cold_decay=s('actuators', 'cold_decay_per_mm'),
-        cold_stiffness=s('actuators', 'cold_stiffness_N_per_mm'),
+        unstretched_length=s('unstretched_length_mm'), free_stroke=s('free_stroke_mm'),
+        blocked_force=act['blocked_force_N'], hot_stiffness=s('hot_stiffness_N_per_mm'),
+        cold_plateau=act['cold_plateau_N'], cold_decay=s('cold_decay_per_mm'),
+        cold_stiffness=s('cold_stiffness_N_per_mm'),
         heating_time_constant=act['heating_time_constant_s'],
         cooling_time_constant=act['cooling_time_constant_s'])
     if niti.cold_plateau == 0.0 and niti.cold_stiffness == 0.0:
@@ -403,9 +426,12 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
     if niti.cold_stiffness >= niti.hot_stiffness:
         raise DescriptionError('actuators.cold_stiffness_N_per_mm',
                                'must be below hot_stiffness_N_per_mm (hot NiTi is stiffer)')
-    actuation = Actuation(niti, act['f2_springs_per_half'], act['f1_share_per_half'])
+    return Actuation(niti, act['f2_springs_per_half'], act['f1_share_per_half'])
 
-    snap = Snap(s('snap', 'start_angle_deg'))
+
+def _snap(v: Mapping, corner: Corner, tape_law: TapeLaw) -> Snap:
+    """The paper-mode start angle, below the straight leaf as the tape's peak must be."""
+    snap = Snap(_si(v, 'snap', 'start_angle_deg'))
     straight = math.pi / 2.0 - corner.alpha
     if straight <= snap.start_angle:
         raise DescriptionError(
@@ -416,17 +442,7 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
         raise DescriptionError('tape_law.rotation_deg',
                                'the peak moment must lie below the straight-leaf angle '
                                f'{math.degrees(straight):.3f} deg')
-
-    losses = _losses(v, total, actuation)
-    raw = tuple(sorted(_flatten(v)))
-    return Description(
-        name=v['name'], source=source, material=material, leaf=leaf, tape=tape,
-        corner=corner, masses=masses, tape_law=tape_law, actuation=actuation, snap=snap,
-        beam=BeamModel(v['beam_model']['hht_alpha'], v['beam_model']['leaf_elements']),
-        environment=Environment(v['environment']['gravity_m_s2']),
-        full_cycle=FullCycle(v['full_cycle']['structural_damping_ratio'],
-                             v['full_cycle']['touchdown_restitution']),
-        losses=losses, raw=raw)
+    return snap
 
 
 def _losses(v: Mapping, total: float, actuation: Actuation) -> Losses:
