@@ -94,10 +94,15 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
             ax[1].plot(s[:, 0], s[:, 1], label=f'{name} fraction')
     ax[1].set_xlabel('sim time (s)')
     ax[1].set_ylabel('transformation fraction')
+    marks = {}                         # labels at one sim time (READY_S2 and reset) as one
     for label, t0 in timeline:
+        marks.setdefault(round(t0, 3), []).append(label)
+    for t0, labels in marks.items():
         ax[1].axvline(t0, color='0.8', lw=0.8)
-        ax[1].text(t0, 1.02, label, rotation=90, fontsize=7, va='bottom')
+        ax[1].text(t0, 1.02, ', '.join(labels), rotation=90, fontsize=7, va='bottom')
     ax[1].legend(loc='center right')
+    if timeline:      # the cycle, not the rest before and after it (r = 0 rests at 10x)
+        ax[1].set_xlim(timeline[0][1] - 2.0, timeline[-1][1] + 2.0)
     fig.tight_layout()
     path = run_dir / 'cycle.png'
     fig.savefig(path, dpi=120)
