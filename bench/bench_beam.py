@@ -28,7 +28,8 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node', 'jumper
 
 from jumper_analysis.jump_metrics import jump_metrics  # noqa: E402
 from jumper_description import load_description  # noqa: E402
-from jumper_sim_node.beam import DEFAULT_TOL, simulate_beam_snap  # noqa: E402
+from jumper_sim_node.beam import DEFAULT_TOL  # noqa: E402
+from jumper_sim_node.beam_snap import simulate_beam_snap  # noqa: E402
 from jumper_sim_node.beam_model import BeamModel  # noqa: E402
 from jumper_sim_node.cycle_engine import CycleEngine, CycleError  # noqa: E402
 from jumper_sim_node.cycle_runner import run_full_cycle  # noqa: E402

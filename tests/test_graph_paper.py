@@ -53,13 +53,13 @@ def _offline_paper_jump(d, model: str) -> dict:
 def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
     """model=beam, start=paper runs the beam on the cycle engine; /jumper/jump equals
     jump_metrics on the same engine's snap run offline to 0.1 %, and the report's beam row
-    function (beam.simulate_beam_snap, without the cycle model's regularising leaf mass and
+    function (beam_snap.simulate_beam_snap, without the cycle model's regularising leaf mass and
     corner inertia) to 1 % (measured -0.2 % on the transition time, -0.5 % on the KE), the
     peak force to 2 % (measured -1.4 %: the replay's is the nodal sum of HHT's
     accelerations, the engine's the foot's multiplier)."""
     from jumper_analysis.jump_metrics import jump_metrics
     from jumper_description.description import load_description
-    from jumper_sim_node.beam import simulate_beam_snap
+    from jumper_sim_node.beam_snap import simulate_beam_snap
     desc = G.write_description(tmp_path / 'fast.yaml')
     d = load_description(str(desc))
     ref = _offline_paper_jump(d, 'beam')

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from jumper_description.description import Description
-from jumper_sim_node.beam import simulate_beam_snap
+from jumper_sim_node.beam_snap import simulate_beam_snap
 
 from .jump_metrics import contact_force_eq15, contact_force_momentum, jump_metrics
 

@@ -26,7 +26,7 @@ METRICS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vert
 def beam_point(description_file, overrides: tuple, case: str, gravity: float,
                mass_model: str = 'simplified') -> dict:
     """The beam snap of one design: the METRICS (NaN on failure) and a ``reason``."""
-    from jumper_sim_node.beam import simulate_beam_snap
+    from jumper_sim_node.beam_snap import simulate_beam_snap
     from jumper_sim_node.beam_parts import BeamError
 
     from .jump_metrics import jump_metrics

@@ -7,7 +7,7 @@ fitted so that the pseudo-rigid-body snap (prb_snap.simulate_snap, the descripti
 Eq. 17 or centre-of-mass height) gives 0.163 m in the case 'without', then the case 'with'
 is PREDICTED with no further fitting and compared with 0.145 m. Nothing else is tuned.
 
-The same for the beam model (``model='beam'``: beam.simulate_beam_snap, simplified mass,
+The same for the beam model (``model='beam'``: beam_snap.simulate_beam_snap, simplified mass,
 the description's gravity, jump_metrics' heights) with each of its losses: the feet's
 friction, the parasitic and the spring-end masses (beam._loss_masses) and the fold damping.
 :func:`calibrate_all` runs the calibrations as parallel points through
@@ -93,7 +93,7 @@ def jump_height(desc: Description, case: str, metric: str = 'eq17',
         raise CalibrationError(f'metric must be one of {METRICS}, got {metric!r}')
     g = desc.environment.gravity
     if model == 'beam':
-        from jumper_sim_node.beam import simulate_beam_snap
+        from jumper_sim_node.beam_snap import simulate_beam_snap
         from .jump_metrics import jump_metrics
         j = jump_metrics(simulate_beam_snap(desc, case, gravity=g).trajectory, g=g)
         if j is None:

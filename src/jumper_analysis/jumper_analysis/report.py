@@ -258,7 +258,8 @@ def calibrated_rows(desc: Description, workers: int | None = 1,
         if c.value is None:
             continue
         beam = c.model == 'beam'
-        snap = 'beam.simulate_beam_snap (simplified mass)' if beam else 'prb_snap.simulate_snap'
+        snap = ('beam_snap.simulate_beam_snap (simplified mass)' if beam
+                else 'prb_snap.simulate_snap')
         name = f'{c.loss}, beam' if beam else c.loss
         cases = {c.fitted_case: {'jump_height_eq17_m': c.fitted_height_m, 'fitted': True},
                  c.predicted_case: {'jump_height_eq17_m': c.predicted_height_m,

@@ -5,7 +5,7 @@ import pytest
 
 from jumper_analysis import beam_report
 from jumper_description import load_description
-from jumper_sim_node.beam import simulate_beam_snap
+from jumper_sim_node.beam_snap import simulate_beam_snap
 
 D = load_description()
 

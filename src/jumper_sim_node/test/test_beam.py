@@ -11,7 +11,8 @@ from scipy.integrate import solve_ivp
 from jumper_description import load_description
 from jumper_analysis.jump_metrics import jump_metrics
 from jumper_sim_node import prb_snap
-from jumper_sim_node.beam import build_structure, simulate_beam_snap
+from jumper_sim_node.beam import build_structure
+from jumper_sim_node.beam_snap import simulate_beam_snap
 from jumper_sim_node.beam_core import System
 from jumper_sim_node.beam_parts import BeamError, LinearConstraint
 from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam import build_structure, simulate_beam_snap
+from jumper_sim_node.beam import build_structure
+from jumper_sim_node.beam_snap import simulate_beam_snap
 from jumper_sim_node.beam_model import BeamModel
 from jumper_sim_node.cycle_engine import CycleEngine
 from jumper_sim_node.prb_dynamics import PrbParameters
