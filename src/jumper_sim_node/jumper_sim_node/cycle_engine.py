@@ -70,6 +70,7 @@ import math
 from jumper_description.description import Description
 
 from .cycle_samples import SAMPLE_FIELDS, CycleSample, new_sample
+from .events import first_event
 from .integrators import IntegrationError
 from .structure_model import ENERGY_PARTS, LOSS_PARTS, Mode, StructureModel
 
@@ -89,7 +90,7 @@ GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a tim
 MAX_EVENTS_PER_CALL = 10000
 GRAZE_SPEED = 1e-3                 # m/s: a touchdown slower than this, within GRAZE_S of
 GRAZE_S = 2e-3                     # s    the liftoff, is a graze, not the landing
-_BREAKPOINTS = ('x1_zero', 'x2_zero')   # actuator slack points: segment ends, no event logged
+BREAKPOINTS = ('x1_zero', 'x2_zero')    # actuator slack points: segment ends, no event logged
 
 __all__ = ['CycleEngine', 'CycleError', 'CycleSample', 'SAMPLE_FIELDS', 'PHASES', 'MODELS',
            'make_cycle']
@@ -427,46 +428,6 @@ class CycleEngine:
         turnaround = self._phase == 'SNAPPING' and self._f1_slack and not self._jumped
         return self.model.event_values(y, self.mode, turnaround)
 
-    @staticmethod
-    def _crossed(name, a, b):
-        if isinstance(name, tuple) or name in _BREAKPOINTS:     # either direction
-            return a != 0.0 and b != 0.0 and (a > 0.0) != (b > 0.0)
-        if name == 'touchdown':
-            return a >= 0.0 and b < 0.0
-        return a > 0.0 and b <= 0.0 if name == 'turnaround' else a > 0.0 and b < 0.0
-
-    def _locate(self, step, name, ga):
-        """Bisection on the dense output: the earliest time after the crossing."""
-        lo, hi = step.t_old, step.t
-        sa = ga > 0.0
-        for _ in range(200):
-            if hi - lo <= 1e-14 * max(1.0, abs(hi)):
-                break
-            mid = 0.5 * (lo + hi)
-            g = self._event_values(step(mid))[name]
-            if name == 'touchdown':
-                before = g >= 0.0
-            elif name == 'turnaround':
-                before = g > 0.0
-            else:
-                before = (g > 0.0) == sa and g != 0.0
-            if before:
-                lo = mid
-            else:
-                hi = mid
-        return hi
-
-    def _first_event(self, step, g_prev, g_new):
-        """(name, time, rising) of the earliest event crossed in step, or None."""
-        hit = None
-        for name, gb in g_new.items():
-            ga = g_prev.get(name)
-            if ga is not None and self._crossed(name, ga, gb):
-                te = self._locate(step, name, ga)
-                if hit is None or te < hit[1]:
-                    hit = (name, te, ga < 0.0)
-        return hit
-
     def _integrate(self, t_target, out):
         """Steps of the model between events up to t_target (samples into ``out``)."""
         n_events = 0
@@ -479,7 +440,7 @@ class CycleEngine:
             while True:
                 step = model.step(t, y, h_abs, t_target, mode, self.rtol)
                 g_new = self._event_values(step.y)
-                hit = self._first_event(step, g_prev, g_new)
+                hit = first_event(step, g_prev, g_new, self._event_values, BREAKPOINTS)
                 t_end = hit[1] if hit else step.t
                 y_end = step(t_end) if hit else step.y
                 t_qs = self._process(step, step.t_old, t_end, out)
@@ -540,7 +501,7 @@ class CycleEngine:
             else:
                 self._event('hop')
             self._calm_since = None
-        elif name in _BREAKPOINTS:              # the step restarts on the breakpoint
+        elif name in BREAKPOINTS:               # the step restarts on the breakpoint
             return
         elif name == 'turnaround':
             self._set_slack(False)
