@@ -2,23 +2,6 @@
 to the executor's wait set; a call that passes its own handlers keeps them."""
 from __future__ import annotations
 
-import pytest
-
-
-@pytest.fixture(scope='module')
-def context(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
-    mp.setenv('ROS_LOG_DIR', str(tmp_path_factory.mktemp('ros_log')))
-    import rclpy
-    from rclpy.context import Context
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
-        mp.undo()
 
 
 def _waitables(context, lean: bool, **kwargs) -> int:
@@ -39,7 +22,8 @@ def _waitables(context, lean: bool, **kwargs) -> int:
         node.destroy_node()
 
 
-def test_no_default_event_handlers_and_explicit_ones_kept(context):
+def test_no_default_event_handlers_and_explicit_ones_kept(rclpy_context):
+    context = rclpy_context
     from rclpy.event_handler import PublisherEventCallbacks
     plain, lean = _waitables(context, False), _waitables(context, True)
     assert plain >= lean + 6, (plain, lean)       # at least one handler per entity dropped

@@ -32,24 +32,9 @@ SPECS = [
 _names = (f'ros_params_test_{i}' for i in itertools.count())
 
 
-@pytest.fixture(scope='module')
-def context(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'OFF')
-    mp.setenv('ROS_LOG_DIR', str(tmp_path_factory.mktemp('ros_log')))
-    import rclpy
-    from rclpy.context import Context
-    ctx = Context()
-    rclpy.init(context=ctx)
-    try:
-        yield ctx
-    finally:
-        rclpy.try_shutdown(context=ctx)
-        mp.undo()
-
-
 @pytest.fixture
-def make_node(context):
+def make_node(rclpy_context):
+    context = rclpy_context
     """make_node(*ros_args) -> an rclpy Node whose start-up values are ``ros_args``."""
     from rclpy.node import Node
     nodes = []
