@@ -44,23 +44,25 @@ def start_extra_processes(graph, run_dir: Path) -> None:
 
 
 def collect_run(probe):
-    """Subscriptions for the plots: kinematic rows, fractions and the state timelines."""
+    """Subscriptions for the plots: kinematic rows, the simulator's fractions (stamped
+    /jumper/samples) and the sim time of the latest row (the state timelines)."""
     import numpy as np
-    from std_msgs.msg import Float64, Float64MultiArray
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
     from jumper_description.ros_params import qos_stream
-    clock = {'t': 0.0}
     rows = probe.collect('/jumper/kinematics', Float64MultiArray, qos_stream(),
                          lambda m: np.asarray(m.data, dtype=float).reshape(-1, 12))
 
-    def stamp_last(rows_list):
-        if rows_list:
-            clock['t'] = float(rows_list[-1][-1, 0])
-        return clock['t']
+    def xi(m):
+        t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        value = dict(zip(m.name, m.position))
+        return t, value['xi_f1'], value['xi_f2']
 
-    fractions = {d: probe.collect(f'/jumper/{d}/fraction', Float64, 50,
-                                  lambda m, r=rows: (stamp_last(r), m.data))
-                 for d in ('f1', 'f2_left', 'f2_right')}
-    return rows, fractions, lambda: stamp_last(rows)
+    samples = probe.collect('/jumper/samples', JointState, qos_stream(), xi)
+
+    def sim_now():
+        return float(rows[-1][-1, 0]) if rows else 0.0
+    return rows, samples, sim_now
 
 
 def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
@@ -88,14 +90,21 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
     ax[0].set_ylabel('height above ground (mm)')
     ax[0].legend()
     ax[0].set_title('full cycle through the node graph (/jumper/kinematics)')
-    for name, series in fractions.items():
-        if series:
-            s = np.array(series)
-            ax[1].plot(s[:, 0], s[:, 1], label=f'{name} fraction')
+    if fractions:          # the simulator's own, on its stamped grid (the heaters' law)
+        xi = np.array(sorted(fractions))
+        ax[1].plot(xi[:, 0], xi[:, 1], label='F1 fraction')
+        ax[1].plot(xi[:, 0], xi[:, 2], label='F2 fraction (left and right)')
     ax[1].set_xlabel('sim time (s)')
     ax[1].set_ylabel('transformation fraction')
     marks = {}                         # labels at one sim time (READY_S2 and reset) as one
+    xi = np.array(sorted(fractions)) if fractions else np.zeros((0, 3))
     for label, t0 in timeline:
+        # a request takes effect at the sim time of its hold, after the latest row the
+        # probe had when the answer came: mark where its heater switched on
+        col = {'snap': 1, 'reset': 2}.get(label)
+        on = np.flatnonzero((xi[:, 0] >= t0) & (xi[:, col] > 0.0)) if col else []
+        if len(on):
+            t0 = xi[on[0] - 1 if on[0] else 0, 0]
         marks.setdefault(round(t0, 3), []).append(label)
     for t0, labels in marks.items():
         ax[1].axvline(t0, color='0.8', lw=0.8)
@@ -208,7 +217,7 @@ def main(argv=None) -> int:
         print(f'phases: {" -> ".join(seen["phase"])}')
         (run_dir / 'jump.json').write_text(json.dumps({'graph': jump, 'twin_row': ref},
                                                       indent=2, default=str))
-        for path in plot_run(run_dir, list(rows), fractions, timeline, jump, desc_file):
+        for path in plot_run(run_dir, list(rows), list(fractions), timeline, jump, desc_file):
             print(f'wrote {path}')
         return 0
     except (AssertionError, RuntimeError) as exc:
