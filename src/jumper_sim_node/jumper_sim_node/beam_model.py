@@ -436,10 +436,11 @@ class BeamModel(BeamStatics):
         return BeamStep(y0, y1, mode, h_next)
 
     def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
-        th = self.theta(y)
-        vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
         u = y.hs.u
-        vals['first_unlock'] = self.lock_rotation - max(self.corners(u))
+        corners = self.corners(u)
+        th = min(corners)                              # self.theta(y): the trailing corner
+        vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
+        vals['first_unlock'] = self.lock_rotation - max(corners)
         if not mode.f1_slack:
             vals['x1_zero'] = self._extension(u, self._f1)
         if self._f2.count > 0:

@@ -309,8 +309,8 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         if self._resting():
             if self.gate.hold_requested or self.pending_phases is not None:
                 return self._until_chunk_end()
-            # r = 0 paces rest at RESTING_PACE: a longer tick would only make it lumpier
-            # (every rest stretch of a cycle waited up to a tick: 5.4 -> 6.5 s a soak cycle)
+            # the idle cost the longer tick cuts is r > 0's; r = 0 keeps its 0.2 s rest
+            # tick (pacing rest at RESTING_PACE in 2 s of sim per tick, as before)
             return REST_TICK_S if self.rtf > 0.0 else IDLE_TICK_S
         if self.rtf == 0.0 or not self.runner.cycle.quasistatic:
             return TICK_S
