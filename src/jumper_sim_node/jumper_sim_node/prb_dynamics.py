@@ -172,8 +172,8 @@ def generalized_force(p: PrbParameters, k: Kinematics, theta_dot, xi1, xi2,
                    p.f2_count, p.f1_share, p.damping)
 
 
-def _terms(p: PrbParameters, theta, theta_dot, xi1, xi2, f1_active):
-    k = kinematics(p.geometry, theta)
+def _terms(p: PrbParameters, theta, theta_dot, xi1, xi2, f1_active, k=None):
+    k = kinematics(p.geometry, theta) if k is None else k
     mass = mass_matrix(p.geometry, k)
     q = generalized_force(p, k, theta_dot, xi1, xi2, f1_active, mass)
     return k, mass, q
@@ -197,19 +197,20 @@ def friction_of(p: PrbParameters, y_d, theta_dot, q, M):
 
 
 def contact_acceleration(p: PrbParameters, theta, theta_dot, xi1=0.0, xi2=0.0,
-                         f1_active=True):
+                         f1_active=True, k=None):
     """Feet on the ground: (theta_ddot, lam per foot, k) with lam = D thdd + E thd^2 + M g
-    (friction at the feet included)."""
-    k, (A, B, D, E, M, _), q = _terms(p, theta, theta_dot, xi1, xi2, f1_active)
+    (friction at the feet included). ``k``: kinematics(theta) if already computed (here
+    and below: a time series' arrays pay numpy's overhead once)."""
+    k, (A, B, D, E, M, _), q = _terms(p, theta, theta_dot, xi1, xi2, f1_active, k)
     fr, moving = friction_of(p, k.y_d, theta_dot, q, M)
     thdd, lam = contact_terms(A, B, q, theta_dot, D, E, M, p.gravity, fr, moving)
     return thdd, lam, k
 
 
 def flight_acceleration(p: PrbParameters, theta, theta_dot, xi1=0.0, xi2=0.0,
-                        f1_active=True):
+                        f1_active=True, k=None):
     """Airborne (lam = 0): (theta_ddot, z_ddot, k) from the 2x2 mass matrix."""
-    k, (A, B, D, E, M, _), q = _terms(p, theta, theta_dot, xi1, xi2, f1_active)
+    k, (A, B, D, E, M, _), q = _terms(p, theta, theta_dot, xi1, xi2, f1_active, k)
     thdd, zdd = flight_terms(A, B, q, theta_dot, D, E, M, p.gravity)
     return thdd, zdd, k
 
@@ -222,9 +223,9 @@ def friction_power(p: PrbParameters, theta, theta_dot, xi1=0.0, xi2=0.0, f1_acti
     return fr * lam * np.asarray(theta_dot, dtype=float)
 
 
-def kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0):
+def kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0, k=None):
     """T of the half model, J."""
-    k = kinematics(p.geometry, theta)
+    k = kinematics(p.geometry, theta) if k is None else k
     A, _, D, _, M, _ = mass_matrix(p.geometry, k)
     return kinetic_terms(A, D, M, theta_dot, z_dot)
 
@@ -234,19 +235,20 @@ def vertical_kinetic_terms(A, A_h, D, M, thd, zd):
     return kinetic_terms(A - A_h, D, M, thd, zd)
 
 
-def vertical_kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0):
+def vertical_kinetic_energy(p: PrbParameters, theta, theta_dot, z_dot=0.0, k=None):
     """Vertical share of T of the half model (Eq. 16 per half), J."""
-    k = kinematics(p.geometry, theta)
+    k = kinematics(p.geometry, theta) if k is None else k
     A, _, D, _, M, A_h = mass_matrix(p.geometry, k)
     return vertical_kinetic_terms(A, A_h, D, M, theta_dot, z_dot)
 
 
-def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active=True):
+def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active=True,
+                     k=None):
     """V of the half model at fixed actuator fractions: leaf + 2 tape ends + actuators +
     gravity, J. Its theta-derivative is -Q without damping."""
     g = p.geometry
-    k = kinematics(g, theta)
-    v = leaf_energy(g, theta) + 2.0 * p.tape_law.energy_at(k.theta)
+    k = kinematics(g, theta) if k is None else k
+    v = leaf_energy(g, k.theta) + 2.0 * p.tape_law.energy_at(k.theta)
     v = v + p.f2_count * actuator_energy(p, k.x2, xi2)
     if f1_active:
         v = v + p.f1_share * actuator_energy(p, k.x1, xi1)
@@ -417,7 +419,11 @@ class ScalarPrb:
     def contact(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                 f1_active: bool = True):
         """(theta_ddot, lam per foot): prb_dynamics.contact_acceleration."""
-        return self.contact_power(th, thd, xi1, xi2, f1_active)[:2]
+        A, B, q, D, E, M, y_d = self._core(th, thd, xi1, xi2, f1_active)
+        if self._lever == 0.0:        # no friction (the paper's snap): the hot loop's path
+            return contact_terms(A, B, q, thd, D, E, M, self.gravity)
+        fr, moving = slip_terms(self._lever, y_d, thd, q, M, self.gravity, self.slip_rate)
+        return contact_terms(A, B, q, thd, D, E, M, self.gravity, fr, moving)
 
     def contact_power(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                       f1_active: bool = True):

@@ -380,8 +380,8 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     g = p.geometry
     m = g.m
     k = kinematics(g, th)
-    thdd_c, lam, _ = dyn.contact_acceleration(p, th, w, 0.0, 0.0, f1_active=False)
-    thdd_f, zdd_f, _ = dyn.flight_acceleration(p, th, w, 0.0, 0.0, f1_active=False)
+    thdd_c, lam, _ = dyn.contact_acceleration(p, th, w, 0.0, 0.0, f1_active=False, k=k)
+    thdd_f, zdd_f, _ = dyn.flight_acceleration(p, th, w, 0.0, 0.0, f1_active=False, k=k)
     thdd = np.where(cont, thdd_c, thdd_f)
     zdd = np.where(cont, 0.0, zdd_f)
     lam = np.where(cont, lam, 0.0)
@@ -390,11 +390,11 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     a_b = zdd + k.xb_d * thdd + k.xb_dd * w * w
     a_t = zdd + k.xt_d * thdd + k.xt_dd * w * w
     _, _, dm, em, mh, _ = mass_matrix(g, k)    # every point mass (corner lumps + losses)
-    ke_v = 2.0 * dyn.vertical_kinetic_energy(p, th, w, zd)      # Eq. 16
+    ke_v = 2.0 * dyn.vertical_kinetic_energy(p, th, w, zd, k=k)      # Eq. 16
     z_c, v_c, a_c = centre_of_mass(mass_height(g.m, g.extra_masses, k.xb, k.xt, k.y_d), dm,
                                    em, mh, z, zd, zdd, w, thdd)
-    kin = 2.0 * dyn.kinetic_energy(p, th, w, zd)
-    pot = 2.0 * dyn.potential_energy(p, th, z, 0.0, 0.0, f1_active=False)
+    kin = 2.0 * dyn.kinetic_energy(p, th, w, zd, k=k)
+    pot = 2.0 * dyn.potential_energy(p, th, z, 0.0, 0.0, f1_active=False, k=k)
     factor = g.eq15_factor
     traj = Trajectory(
         model='prb', case=case, t=t, contact=cont,
@@ -412,7 +412,7 @@ def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
     vb, vt = float(kl.xb_d * wl), float(kl.xt_d * wl)
     _, _, dm, _, mh, _ = mass_matrix(g, kl)
     lo = Liftoff(t=tl, theta=thl, theta_dot=wl, v_bottom=vb, v_top=vt,
-                 ke_vertical=float(2.0 * dyn.vertical_kinetic_energy(p, thl, wl)),
+                 ke_vertical=float(2.0 * dyn.vertical_kinetic_energy(p, thl, wl, k=kl)),
                  total_mass=float(2.0 * mh), v_centre=float(dm * wl / mh))
     return SnapResult(trajectory=traj, liftoff=lo, steps=int(steps), integrator=integrator,
                       dt=dt, case=case, gravity=float(p.gravity),
