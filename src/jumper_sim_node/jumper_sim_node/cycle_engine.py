@@ -5,40 +5,8 @@ Beyond the paper (Santer 2010 analyses the snap S1 -> S2 and the quasistatic res
 separately): one continuous simulation, gravity on, with the actuator fractions xi1 (F1) and
 xi2 (F2) as inputs held constant over each :meth:`CycleEngine.advance` call.
 
-Cycle and phases (``CycleEngine.phase``)::
-
-    S1 --snap onset--> SNAPPING --liftoff--> AIRBORNE --touchdown--> LANDED --settled--> S2
-    S2 --theta moves back--> RESETTING --settled near S1--> S1
-
-* ``S1``: start at rest on the cold S1 equilibrium (``start='s1'``), or, with
-  ``start='paper'``, held at ``desc.snap.start_angle`` until :meth:`CycleEngine.release`.
-* ``S1 -> SNAPPING``: the first tape unlocks: theta crosses the tape's peak (lock)
-  rotation upwards (the tape buckles, equilibrium is lost), or, for a model whose corners
-  can differ, the leading corner does first (its ``first_unlock`` event; theta is the
-  trailing corner's); paper mode: at ``release()``.
-* F1 slack: during the dynamic snap F1 exerts no force (the folds outrun the contracting
-  actuator, paper Sec. 3.3). Modelled choice: F1 goes slack when theta passes the foot of the
-  tape's drop (slackening at the peak itself would let the unbuckled tape throw the
-  structure back to S1) and is taut again at the landing, the first touchdown after the
-  liftoff (or, with no jump, at the first turning point theta_dot = 0; a touchdown within
-  the snap, of feet that hopped before it, leaves F1 slack). Paper mode: slack from release.
-* ``SNAPPING -> AIRBORNE``: the ground force per foot crosses zero downwards once the
-  tapes are buckled (theta past the drop): liftoff. Before that the feet can only hop (the
-  first tape's release shakes an asymmetric snap): a hop, the phase stays.
-* ``AIRBORNE -> LANDED``: the foot height returns to 0 (touchdown: the model's impact law).
-  Any later liftoff (a hop of the vibrating structure) and touchdown keep the phase. A
-  touchdown slower than GRAZE_SPEED within GRAZE_S of the liftoff is a graze (event
-  'graze'): the beam's flexible leaf can let the feet leave and come back at once while the
-  structure rises; the phase stays AIRBORNE and the next liftoff is the flight's.
-* ``LANDED -> S2``: settled (below). Without a jump SNAPPING goes straight to S2.
-* ``S2 -> RESETTING``: theta falls RESET_DEPARTURE below the cold S2 equilibrium (only F2
-  can push it there: every F1 state pushes theta up).
-* ``RESETTING -> S1``: settled with theta below the tape's peak rotation (rising branch).
-
-Settled: for SETTLE_WINDOW_S without interruption the feet are down, the inertial
-generalised force is below CALM_INERTIA * M_lock and |theta_dot| is below CALM_RATE (the
-window spans several periods of the slowest mode, so a turning point of a vibration does
-not count).
+Cycle and phases (``CycleEngine.phase``): S1 -> SNAPPING -> AIRBORNE -> LANDED -> S2 ->
+RESETTING -> S1, the phase machine and its settle test in :mod:`jumper_sim_node.cycle_phases`.
 
 Quasistatic: while settled in S1, S2 or RESETTING, the structure is projected onto the
 equilibrium of the current fractions at each ``advance`` (the model's equilibrium_near):
@@ -69,6 +37,7 @@ import math
 
 from jumper_description.description import Description
 
+from .cycle_phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, CyclePhases
 from .cycle_samples import SAMPLE_FIELDS, CycleSample, new_sample
 from .events import first_event
 from .integrators import IntegrationError
@@ -78,19 +47,11 @@ PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 MODELS = ('prb', 'beam')
 
 RTOL = 1e-10                       # default relative tolerance of the model's integrator
-CALM_INERTIA = 1e-3                # |inertial force| / M_lock below this: calm
-CALM_RATE = 0.02                   # rad/s
-SETTLE_WINDOW_S = 0.1              # s of uninterrupted calm = settled
-RESET_DEPARTURE = math.radians(0.5)   # theta below cold S2 by this: RESETTING
 QS_MAX_SHIFT = 1e-2                # rad: a projection follows a moving fraction chunk by chunk
 #                                    (the reset moves theta ~3e-3 rad per 5 ms chunk)
 KINK_MARGIN = math.radians(0.05)   # no projection this close to a tape breakpoint
-TIME_EPS = 1e-12                   # s
 GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a time to it
 MAX_EVENTS_PER_CALL = 10000
-GRAZE_SPEED = 1e-3                 # m/s: a touchdown slower than this, within GRAZE_S of
-GRAZE_S = 2e-3                     # s    the liftoff, is a graze, not the landing
-BREAKPOINTS = ('x1_zero', 'x2_zero')    # actuator slack points: segment ends, no event logged
 
 __all__ = ['CycleEngine', 'CycleError', 'CycleSample', 'SAMPLE_FIELDS', 'PHASES', 'MODELS',
            'make_cycle']
@@ -124,7 +85,7 @@ def _positive(name, val):
     return float(val)
 
 
-class CycleEngine:
+class CycleEngine(CyclePhases):
     """Event-driven simulation of the whole actuation cycle of ``model``, advanced in chunks.
 
     ``advance(t_target, xi_f1, xi_f2)`` integrates from ``.t`` to ``t_target`` with the
@@ -277,14 +238,6 @@ class CycleEngine:
             self._phase = phase
             self.phase_log.append((phase, float(self._t if t is None else t)))
 
-    def _set_slack(self, slack: bool):
-        if slack == self._f1_slack:
-            return
-        e = float(self.model.f1_energy(self._y, self._xi[0]))
-        self._w['f1_slack_exchange'] += -e if slack else e
-        self._f1_slack = slack
-        self._event('f1_slack' if slack else 'f1_taut', f1_energy=e)
-
     def _set_fractions(self, xi1, xi2):
         if (xi1, xi2) == self._xi:
             return
@@ -403,26 +356,6 @@ class CycleEngine:
                 self._set_phase('S1', t_s1)
         self._t = float(tb)
 
-    def _classify(self, t, th, contact, inertia, thd):
-        """Settle / reset transitions at grid time t (no change of physics)."""
-        calm = (contact and abs(inertia) < CALM_INERTIA * self._m_ref
-                and abs(thd) < CALM_RATE)
-        if not calm:
-            self._calm_since = None
-        elif self._calm_since is None:
-            self._calm_since = t
-        settled = calm and t - self._calm_since >= SETTLE_WINDOW_S - TIME_EPS
-        ph = self._phase
-        if ph == 'LANDED' and settled and not self._f1_slack:
-            self._set_phase('S2', t)
-        elif ph == 'SNAPPING' and settled and not self._f1_slack and self._buckled:
-            self._set_phase('S2', t)
-        elif ph == 'S2' and th < self.theta_s2 - RESET_DEPARTURE:
-            self._set_phase('RESETTING', t)
-        elif ph == 'RESETTING' and settled and th < self.lock_rotation:
-            self._set_phase('S1', t)
-        return settled
-
     # -- integration ---------------------------------------------------------------------
     def _event_values(self, y) -> dict:
         turnaround = self._phase == 'SNAPPING' and self._f1_slack and not self._jumped
@@ -481,81 +414,3 @@ class CycleEngine:
                 self._t = t
                 return t
         return None
-
-    def _apply(self, name, rising=True):
-        """The event at self._t (state self._y): change mode, phase, ledger. ``rising``:
-        the event function was negative before the crossing."""
-        if isinstance(name, tuple):
-            self._tape_event(self.kinks[name[1]], rising)
-        elif name == 'first_unlock':
-            if self._phase == 'S1':
-                self._start_snap()
-        elif name == 'liftoff':
-            self._contact = False
-            self._y = self.model.lift_off(self._y)
-            if self._phase == 'SNAPPING' and self._buckled:
-                self._jumped = True
-                self._set_phase('AIRBORNE')
-                self.liftoff = self.state
-                self._event('liftoff', ke_vertical=self.liftoff.ke_vertical)
-            else:
-                self._event('hop')
-            self._calm_since = None
-        elif name in BREAKPOINTS:               # the step restarts on the breakpoint
-            return
-        elif name == 'turnaround':
-            self._set_slack(False)
-            self._event('snap_turnaround')
-        elif name == 'touchdown':
-            self._impact()
-        else:
-            raise AssertionError(name)
-
-    def _tape_event(self, r, up):
-        kind = 'tape_breakpoint'
-        if r == self.lock_rotation:
-            kind = 'tape_unlock' if up else 'tape_lock'
-        self._event(kind, rotation=r, up=bool(up))
-        if kind == 'tape_unlock' and self._phase == 'S1':
-            self._start_snap()
-        if (up and r == self.buckled_rotation and self._phase == 'SNAPPING'
-                and not self._buckled):
-            self._buckled = True
-            self._set_slack(True)
-        self._calm_since = None
-
-    def _start_snap(self):
-        """The snap's onset: the first tape unlocks (theta's own unlock when the corners
-        move together; the leading corner's, 'first_unlock', when they can differ)."""
-        self._set_phase('SNAPPING')
-        self.snap_onset_time = self._t
-        self._event('snap_onset')
-
-    def _impact(self):
-        z_dot = float(self.state.z_dot)
-        y, loss, rebounds = self.model.impact(self._y, self.restitution)
-        self._y = y
-        self._w['impact_loss'] += loss
-        first = self._phase == 'AIRBORNE'
-        if first and abs(z_dot) < GRAZE_SPEED and self._t - self.liftoff.t < GRAZE_S:
-            # the feet only grazed the ground (a flexible leaf's feet can leave and return
-            # at once while the structure rises): still the jump, not its landing
-            self._contact = not rebounds
-            self._event('graze', z_dot=z_dot, impact_loss=loss)
-            self._calm_since = None
-            return
-        if first:
-            self._set_phase('LANDED')
-        self._event('touchdown', z_dot=z_dot, impact_loss=loss)
-        if self._f1_slack and self._phase != 'SNAPPING':
-            # the landing; not the feet coming down in the snap from a hop before it (the
-            # beam's top tape unlocks first): F1 stays slack for the rest of the snap
-            self._set_slack(False)
-        self._contact = not rebounds
-        if self._contact and self.model.ground_force(self._y, self.mode) < 0.0:
-            self._contact = False
-            self._y = self.model.lift_off(self._y)
-            self._event('hop')
-        if first:
-            self.touchdown = self.state
-        self._calm_since = None
