@@ -128,13 +128,16 @@ class Assembly:
 
     def _piece_plans(self, sidx):
         """What assemble needs of each spring, attached mass and friction point: its dofs
-        and their places in the special block."""
+        and their places in the special block (a spring's: flat indices into it)."""
+        ns = len(sidx)
         spring_plan = []
         for sp in self.springs:
             ia, ib = sp.a.node, sp.b.node
             dofs = np.array([3 * ia, 3 * ia + 1, 3 * ia + 2, 3 * ib, 3 * ib + 1, 3 * ib + 2])
-            si = [sidx[int(x)] for x in dofs]
-            spring_plan.append((sp, dofs, np.ix_(si, si), si[2], si[5]))
+            si = np.array([sidx[int(x)] for x in dofs])
+            flat = (si[:, None] * ns + si[None, :]).ravel()     # the 6 x 6 block in Kx
+            spring_plan.append((sp, dofs.tolist(), flat, int(si[2] * (ns + 1)),
+                                int(si[5] * (ns + 1))))
         att_plan = []
         for am in self.attached:
             i = am.point.node
@@ -176,7 +179,7 @@ class Assembly:
         ns = P['ns']
         Kx = np.zeros((ns, ns)) if want_k else None     # kstat * static + inertia tangent
         ul = u.tolist()
-        self._add_springs(P, ul, F, Kx, kstat)
+        self._add_springs(P, u, F, Kx, kstat)
         if P['att_plan']:
             self._add_attached(P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv)
         if dynamic and P['fric_plan']:
@@ -188,36 +191,49 @@ class Assembly:
                         scale=scale, kcol=kcol, dynamic=dynamic)
         return F, Fi, gval, ab, P
 
-    def _add_springs(self, P, ul, F, Kx, kstat):
+    def spring_geometry(self, u, sp) -> tuple:
+        """A two-point spring at the displacements u (ndof,): its length l, direction
+        (nx, nz) and the attachment arms w = R(r) d of its ends, (l, nx, nz, wax, waz, wbx,
+        wbz). On Python floats: the springs' scalar code (assembly, energy, rates) costs
+        half the instructions it does with small arrays."""
+        ia, ib = sp.a.node, sp.b.node
+        xa, za, ra = u[3 * ia:3 * ia + 3].tolist()
+        xb, zb, rb = u[3 * ib:3 * ib + 3].tolist()
+        (Xa, Za), (Xb, Zb) = self._X0l[ia], self._X0l[ib]
+        ca, sa = math.cos(ra), math.sin(ra)
+        cb, sb = math.cos(rb), math.sin(rb)
+        dax, daz = sp.a.d
+        dbx, dbz = sp.b.d
+        wax, waz = ca * dax - sa * daz, sa * dax + ca * daz
+        wbx, wbz = cb * dbx - sb * dbz, sb * dbx + cb * dbz
+        dxv = Xb + xb + wbx - Xa - xa - wax
+        dzv = Zb + zb + wbz - Za - za - waz
+        ln = math.hypot(dxv, dzv)
+        return ln, dxv / ln, dzv / ln, wax, waz, wbx, wbz
+
+    def _add_springs(self, P, u, F, Kx, kstat):
         """Two-point springs (scalar): forces into F, kstat x tangent into Kx (or None)."""
-        X0l = self._X0l
-        for sp, dofs, ix, sa, sb in P['spring_plan']:
-            ia, ib = sp.a.node, sp.b.node
-            ca, sa_ = math.cos(ul[3 * ia + 2]), math.sin(ul[3 * ia + 2])
-            cb, sb_ = math.cos(ul[3 * ib + 2]), math.sin(ul[3 * ib + 2])
-            dax, daz = sp.a.d
-            dbx, dbz = sp.b.d
-            wax, waz = ca * dax - sa_ * daz, sa_ * dax + ca * daz
-            wbx, wbz = cb * dbx - sb_ * dbz, sb_ * dbx + cb * dbz
-            dxv = X0l[ib][0] + ul[3 * ib] + wbx - X0l[ia][0] - ul[3 * ia] - wax
-            dzv = X0l[ib][1] + ul[3 * ib + 1] + wbz - X0l[ia][1] - ul[3 * ia + 1] - waz
-            ln = math.hypot(dxv, dzv)
-            nx, nz = dxv / ln, dzv / ln
+        Kf = None if Kx is None else Kx.reshape(-1)          # a view of the block
+        outer = np.multiply.outer
+        for sp, dofs, flat, sa, sb in P['spring_plan']:
+            ln, nx, nz, wax, waz, wbx, wbz = self.spring_geometry(u, sp)
             x = ln - sp.l0
             fo = sp.count * float(sp.force(x))
             # w_perp = (-wz, wx); columns of d dvec / d dofs: -e_x, -e_z, -wpa, e_x, e_z, wpb
             nwpa, nwpb = -nx * waz + nz * wax, -nx * wbz + nz * wbx
-            dl = np.array([-nx, -nz, -nwpa, nx, nz, nwpb])
-            F[dofs] += fo * dl
-            if Kx is not None:
+            dl = (-nx, -nz, -nwpa, nx, nz, nwpb)
+            for k in range(6):
+                F[dofs[k]] += fo * dl[k]
+            if Kf is not None:
                 kk = sp.count * float(sp.stiffness(x))
                 mwpa, mwpb = nz * waz + nx * wax, nz * wbz + nx * wbx   # m = (-nz, nx)
-                jm = np.array([nz, -nx, -mwpa, -nz, nx, mwpb])
-                kl = (kstat * kk) * np.multiply.outer(dl, dl) + \
-                    (kstat * fo / ln) * np.multiply.outer(jm, jm)
-                Kx[ix] += kl
-                Kx[sa, sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
-                Kx[sb, sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
+                dla = np.array(dl)
+                jm = np.array((nz, -nx, -mwpa, -nz, nx, mwpb))
+                kl = (kstat * kk) * outer(dla, dla)
+                kl += (kstat * fo / ln) * outer(jm, jm)
+                Kf[flat] += kl.ravel()
+                Kf[sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
+                Kf[sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
 
     def _add_attached(self, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):
         """Attached masses (scalar): gravity into F and, with ``vel``, inertia into Fi;

@@ -282,7 +282,9 @@ class System(Assembly):
         """Strain + springs + constant loads + gravity of attached masses, J
         (u: (ndof,) -> float, or (m, ndof) -> (m,))."""
         u = np.asarray(u, dtype=float)
-        U = np.atleast_2d(u)
+        if u.ndim == 1:
+            return self._potential_energy_one(u)
+        U = u
         v = self.strain_energy(U) - U @ self.f_ext
         for sp in self.springs:
             pa, _ = self._points(U, sp.a)
@@ -294,7 +296,19 @@ class System(Assembly):
             v = v + am.m * self.gravity * pos[1]
         for rs in self.rotary:
             v = v + np.asarray(rs.energy(rs.angle(U)), dtype=float)
-        return float(v[0]) if u.ndim == 1 else v
+        return v
+
+    def _potential_energy_one(self, u) -> float:
+        """potential_energy of one state (ndof,): the springs, masses and rotary springs on
+        floats (the cycle's ledger asks for it at every step)."""
+        v = self.strain_energy(u) - float(u @ self.f_ext)
+        for sp in self.springs:
+            v += sp.count * float(sp.energy(self.spring_geometry(u, sp)[0] - sp.l0))
+        for am in self.attached:
+            v += am.m * self.gravity * float(self.point_state(u, am.point)[0][1])
+        for rs in self.rotary:
+            v += float(rs.energy(rs.theta0 + rs.sign * float(u[rs.dof])))
+        return v
 
     def kinetic_energy(self, u, vel):
         """Kinetic energy, J (u, vel: (ndof,) -> float, or (m, ndof) -> (m,))."""

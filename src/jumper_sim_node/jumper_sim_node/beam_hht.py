@@ -102,14 +102,15 @@ def consistent_acceleration(sys: System, u, scale, where=''):
 
 
 def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
-             tol: float = 1e-10, max_iter: int = 12):
+             tol: float = 1e-10, max_iter: int = 12, guess=None):
     """One HHT-alpha step (SAMCEF convention: 0 <= alpha <= 1/3, beta = (1+alpha)^2/4,
     gamma = 1/2 + alpha) of
 
         M a_{n+1} + (1-alpha) F(u_{n+1}, lam_{n+1}) + alpha F(u_n, lam_n) = 0,  g(u_{n+1}) = 0
 
-    with Newton iterations on the consistent tangent, stopped by :func:`_converged`. Returns
-    (new state, iterations) or (None, iterations) when Newton fails."""
+    with Newton iterations on the consistent tangent, stopped by :func:`_converged`, from
+    a = a_n, lam = lam_n, or with ``guess`` = (dofs, u) from those displacements on the dofs
+    given. Returns (new state, iterations) or (None, iterations) when Newton fails."""
     beta = 0.25 * (1.0 + alpha) ** 2
     gamma = 0.5 + alpha
     cm = 1.0 / (beta * h * h)
@@ -121,6 +122,8 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     base = u0 + h * v0 + h * h * (0.5 - beta) * a0
     vbase = v0 + h * (1.0 - gamma) * a0
     u = u0 + h * v0 + 0.5 * h * h * a0
+    if guess is not None:
+        u[guess[0]] = guess[1]
     lam = st.lam.copy()
     k1 = 1.0 - alpha
     aFs = alpha * st.Fs

@@ -65,19 +65,18 @@ ledger line ``numerical_dissipated``).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from jumper_description.description import Description
 
-from .beam import (DEFAULT_TOL, build_structure, set_friction_normals,
-                   structure_shape, vertical_state)
+from .beam import DEFAULT_TOL, build_structure, set_friction_normals
 from .beam_parts import BeamError, RotarySpring, Spring
 from .beam_laws import Fractions, actuator_laws, tape_laws
+from .beam_outputs import BeamOutputs
 from .beam_statics import BeamStatics
-from .beam_hht import HhtState, consistent_state, hht_step, impulse, inertia_force
+from .beam_hht import HhtState, consistent_state, hht_step, impulse
 from .prb_dynamics import PrbParameters, ScalarPrb
 from .prb_equilibria import tape_buckled_rotation, tape_kinks
 from .prb_model import V_STICK
@@ -85,10 +84,6 @@ from .integrators import IntegrationError
 from .structure_model import Mode
 
 __all__ = ['BeamModel', 'BeamState', 'BeamError']
-
-#: the named points of BeamModel.shape after the leaf, in its order
-SHAPE_POINTS = ('corner_bottom', 'corner_top', 'mid_bottom', 'mid_top', 'attach_bottom',
-                'attach_top', 'foot')
 
 H_MAX = 1e-3                        # s, largest HHT step of the cycle
 #: Largest step growth. The Newmark recursion of (v, a) on dofs without inertia (the leaf,
@@ -129,9 +124,10 @@ class BeamState:
     origin: tuple | None = None
     cache: dict = field(default_factory=dict)
     prev: tuple | None = None  # (u of the massless dofs one step back, that step's size)
+    prev2: tuple | None = None  # ... two steps back (BeamModel._light_guess)
 
 
-class BeamModel(BeamStatics):
+class BeamModel(BeamOutputs, BeamStatics):
     """The beam model of ``desc`` for ``case`` 'with' (cold F2 force, Eq. 2) or 'without'."""
 
     name = 'beam'
@@ -280,7 +276,7 @@ class BeamModel(BeamStatics):
         else:
             with np.errstate(over='ignore', invalid='ignore'):    # a diverging trial:
                 new, its = hht_step(self.sys, y0.hs, h, self.alpha,  # rejected below
-                                    scale=self._scale)
+                                    scale=self._scale, guess=self._light_guess(y0, h))
             if new is None:
                 raise BeamError(f'HHT Newton failed at t = {y0.t:.6e} s (h = {h:.3e} s, '
                                 f'{its} iterations)')
@@ -320,9 +316,25 @@ class BeamModel(BeamStatics):
         w_n = self.st.copies * (e0 - e1) - w_d - w_f
         out = BeamState(y0.t + h, new, mode.contact, mode, y0.w_damp + w_d, y0.w_num + w_n,
                         prev=(y0.hs.u[self._light], h) if h >= H_TINY else None,
-                        w_fric=y0.w_fric + w_f)
+                        w_fric=y0.w_fric + w_f, prev2=y0.prev if h >= H_TINY else None)
         out.cache['e'] = e1
         return out, err
+
+    def _light_guess(self, y0: BeamState, h: float):
+        """Newton's start for the dofs without inertia, (dofs, u at t0 + h): the quadratic
+        through their last three values. They follow the massive dofs quasi-statically, and
+        HHT's start at a = a_n (0 for them) left them the largest first correction (~3e-4
+        of the leaf length, against ~2e-6 for the massive dofs); this start takes the mean
+        Newton iterations of the default cycle from 2.89 to 2.72 a step. None without two
+        steps of history (the start of a segment)."""
+        if y0.prev is None or y0.prev2 is None:
+            return None
+        (u1, h1), (u2, h2) = y0.prev, y0.prev2
+        l0 = (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2))
+        l1 = -h * (h + h1 + h2) / (h1 * h2)
+        l2 = h * (h + h1) / ((h1 + h2) * h2)
+        f = self._light
+        return f, l0 * y0.hs.u[f] + l1 * u1 + l2 * u2
 
     def _drift(self, hs: HhtState, h: float) -> HhtState:
         """A step shorter than H_TINY by Taylor expansion at constant acceleration and
@@ -335,66 +347,7 @@ class BeamModel(BeamStatics):
         Fs[self._light] = 0.0
         return HhtState(hs.t + h, u, v, hs.a.copy(), hs.lam.copy(), Fs)
 
-    def energies(self, y, mode: Mode) -> dict:
-        y = self._exact(y)
-        self._set_mode(mode)
-        u, v, sys, c = y.hs.u, y.hs.v, self.sys, self.st.copies
-        rot = sum(float(rs.energy(rs.angle(u))) for rs in sys.rotary)
-        act = 0.0
-        for sp in sys.springs:
-            x = self._extension(u, sp)
-            act += sp.count * float(sp.energy(x))
-        z_com = self._vertical(u, v, v)['z_com']
-        return {'strain': c * (sys.strain_energy(u) + rot), 'actuator_elastic': c * act,
-                'kinetic': c * sys.kinetic_energy(u, v),
-                'gravity': c * self._m_half * self._g * z_com}
-
-    def _vertical(self, u, v, a) -> dict:
-        """beam.vertical_state of one state as floats; without attached masses (the
-        simplified model) the same sums written out on the two corner nodes."""
-        st, sys = self.st, self.sys
-        if sys.attached:
-            vs = vertical_state(st, u[None], v[None], a[None])
-            return {k: float(x[0]) for k, x in vs.items()}
-        b, t, mz = st.bottom, st.top, self._mz_nodes
-        Z = sys.X0[:, 1] + u[1::3]
-        VZ, AZ = v[1::3], a[1::3]
-        m = self._m_half
-        return dict(z_bottom=float(Z[b]), v_bottom=float(VZ[b]), a_bottom=float(AZ[b]),
-                    z_top=float(Z[t]), v_top=float(VZ[t]), a_top=float(AZ[t]),
-                    z_com=float(Z @ mz) / m, v_com=float(VZ @ mz) / m,
-                    a_com=float(AZ @ mz) / m,
-                    ke_vertical=st.copies * 0.5 * float(mz @ (VZ * VZ)))
-
-    def dissipation(self, y) -> dict:
-        """Structural and fold damping, the feet's friction and HHT's numerical
-        dissipation (J)."""
-        y = self._exact(y)
-        return {'damping': y.w_damp, 'friction': y.w_fric, 'numerical': y.w_num}
-
-    def f1_energy(self, y, xi1: float) -> float:
-        y = self._exact(y)
-        x = self._extension(y.hs.u, self._f1)
-        return self.st.copies * self._f1.count * self._laws.actuator_energy(x, xi1)
-
-    def _extension(self, u, sp: Spring) -> float:
-        pa = self.sys.point_state(u, sp.a)[0]
-        pb = self.sys.point_state(u, sp.b)[0]
-        return float(math.hypot(*(pb - pa)) - sp.l0)
-
-    # -- states and equilibria -----------------------------------------------------------
-    def corners(self, u) -> tuple:
-        """(theta_b, theta_t): the bottom and top corner rotations (rad)."""
-        return (self.st.theta0 - float(u[self._rb]), self.st.theta0 + float(u[self._rt]))
-
-    def _lead(self, u) -> tuple:
-        """(dof, sign) of the trailing corner (theta's): theta = theta0 + sign u[dof]."""
-        th_b, th_t = self.corners(u)
-        return (self._rt, 1.0) if th_t <= th_b else (self._rb, -1.0)
-
-    def theta(self, y) -> float:
-        return min(self.corners(y.hs.u))
-
+    # -- states -------------------------------------------------------------------------
     def _rest(self, t, u, lam, contact, key, w_damp=0.0, w_num=0.0, w_fric=0.0) -> BeamState:
         z = np.zeros(self.sys.ndof)
         return BeamState(t, HhtState(t, u, z, z.copy(), lam, None), contact, key, w_damp,
@@ -492,69 +445,6 @@ class BeamModel(BeamStatics):
         hs = HhtState(y.t, u, v_new, y.hs.a.copy(), np.zeros(nc), None)
         out = BeamState(y.t, hs, not rebounds, None, y.w_damp, y.w_num, w_fric=y.w_fric)
         return out, float(loss), rebounds
-
-    # -- samples -------------------------------------------------------------------------
-    def _spring_values(self, u, v, a, sp: Spring, active: bool):
-        """(extension x, its rate, force per member) of an actuator spring."""
-        sys = self.sys
-        pa, va, _ = sys.point_kinematics(u, v, a, sp.a)
-        pb, vb, _ = sys.point_kinematics(u, v, a, sp.b)
-        d = pb - pa
-        ln = math.hypot(d[0], d[1])
-        x = ln - sp.l0
-        return x, float(d @ (vb - va)) / ln, (float(sp.force(x)) if active else 0.0)
-
-    def shape(self, y) -> tuple:
-        """The half model's outline (structure_model.StructureModel.shape) at y's
-        displacements (a dense-output state's interpolated ones: a picture, not a
-        computation)."""
-        sh = structure_shape(self.st, y.hs.u)
-        leaf = tuple((float(x), float(z)) for x, z in sh['nodes'][sh['leaves'][0]])
-        pts = sh['points']
-        return (leaf,) + tuple((float(pts[k][0]), float(pts[k][1])) for k in SHAPE_POINTS)
-
-    def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
-        if not at_rest and y.origin is None and y.key != mode:
-            y = self._consistent(y, mode)
-        self._set_mode(mode, y)
-        sys, st = self.sys, self.st
-        u = y.hs.u
-        z0 = np.zeros(sys.ndof)
-        v, a = (z0, z0) if at_rest else (y.hs.v, y.hs.a)
-        th = self.theta(y)
-        dof, sign = self._lead(u)
-        thd, thdd = sign * float(v[dof]), sign * float(a[dof])
-        fp, fv, fa = sys.point_kinematics(u, v, a, st.points['foot'])
-        g = self._vertical(u, v, a)
-        if at_rest:
-            lam = 0.5 * st.total_mass * self._g
-        else:
-            lam = self.ground_force(y, mode)
-        # the centre of mass's acceleration by the momentum balance of the half (gravity and
-        # the foot's force are its only external forces): exact, where the nodal sum of
-        # HHT's accelerations (alpha-shifted balance, a light leaf) scatters by ~0.5 % of g
-        # in flight and would blur the liftoff the analysis locates on it
-        g['a_com'] = lam / self._m_half - self._g
-        x1, x1d, f1 = self._spring_values(u, v, a, self._f1, not mode.f1_slack)
-        x2, x2d, f2 = self._spring_values(u, v, a, self._f2, self._f2.count > 0)
-        mid = len(sys.n1) // 2
-        m_leaf = -float(sys.EI[mid]) * (float(u[3 * sys.n2[mid] + 2])
-                                        - float(u[3 * sys.n1[mid] + 2])) / float(sys.L[mid])
-        vals = (th, thd, thdd, float(fp[1]), float(fv[1]), float(fa[1]),
-                g['z_bottom'], g['v_bottom'], g['a_bottom'], g['z_top'], g['v_top'],
-                g['a_top'], g['z_com'], g['v_com'], g['a_com'], g['ke_vertical'], lam,
-                x1, x1d, f1, x2, x2d, f2, self._laws.tape_moment(th), m_leaf,
-                float(fp[0]), float(fv[0]))
-        # inertial generalised force (the calm test): the inertia forces on the lowest
-        # mode shape of the nearer cold equilibrium (S1 or S2), normalised to a unit mean
-        # corner rotation; with a circular leaf at that equilibrium A thdd + B thd^2
-        inertia = 0.0
-        if not at_rest and self._calm_shapes:
-            phi = min(self._calm_shapes, key=lambda c: abs(c[0] - th))[1]
-            inertia = float(phi @ inertia_force(sys, u, v, a))
-        ke = 0.0 if at_rest else st.copies * sys.kinetic_energy(u, v)
-        return vals, inertia, ke
-
 
 class BeamStep:
     """An accepted HHT step from y0 (consistent with ``mode``) to y1, with dense output."""
