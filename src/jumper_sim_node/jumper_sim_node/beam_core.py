@@ -307,7 +307,7 @@ class System(Assembly):
         for am in self.attached:
             v += am.m * self.gravity * float(self.point_state(u, am.point)[0][1])
         for rs in self.rotary:
-            v += float(rs.energy(rs.theta0 + rs.sign * float(u[rs.dof])))
+            v += float(rs.energy(float(rs.angle(u))))
         return v
 
     def kinetic_energy(self, u, vel):
