@@ -378,26 +378,27 @@ class ScalarPrb:
     # -- the equations of motion ---------------------------------------------------------
     def point(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
               f1_active: bool = True):
-        """Everything at one state in one pass: (kinematics, A, B, Q, F1, F2) with F1, F2
-        the force of one F1 / F2 spring (F1 = 0 when not active). Accelerations from these:
-        :meth:`contact_from` / :meth:`flight_from`."""
+        """Everything at one state in one pass: (kinematics, mass, Q, F1, F2) with mass the
+        (A, B, D, E, M, A_h) of :meth:`mass` and F1, F2 the force of one F1 / F2 spring
+        (F1 = 0 when not active). Accelerations from these: :meth:`contact_from` /
+        :meth:`flight_from`."""
         k = self.kinematics(th)
-        _, _, D, _, _, _ = mass = self.mass(k)
+        mass = self.mass(k)
         f2 = self.actuator_force(k.x2, xi2)
         f1 = self.actuator_force(k.x1, xi1) if f1_active else 0.0
-        q = q_terms(self.tape_moment(th), k.m_leaf, f1, k.x1_d, f2, k.x2_d, self.gravity * D,
-                    thd, self.f2_count, self.f1_share, self.damping)
-        return k, mass[0], mass[1], q, f1, f2
+        q = q_terms(self.tape_moment(th), k.m_leaf, f1, k.x1_d, f2, k.x2_d,
+                    self.gravity * mass[2], thd, self.f2_count, self.f1_share, self.damping)
+        return k, mass, q, f1, f2
 
-    def contact_from(self, k: ScalarKinematics, A: float, B: float, q: float, thd: float):
+    def contact_from(self, k: ScalarKinematics, mass: tuple, q: float, thd: float):
         """(theta_ddot, lam per foot) from the terms of :meth:`point`."""
-        _, _, D, E, M, _ = self.mass(k)
+        A, B, D, E, M, _ = mass
         fr, moving = self.slip(k.y_d, thd, q, M)
         return contact_terms(A, B, q, thd, D, E, M, self.gravity, fr, moving)
 
-    def flight_from(self, k: ScalarKinematics, A: float, B: float, q: float, thd: float):
+    def flight_from(self, k: ScalarKinematics, mass: tuple, q: float, thd: float):
         """(theta_ddot, z_ddot) from the terms of :meth:`point`."""
-        _, _, D, E, M, _ = self.mass(k)
+        A, B, D, E, M, _ = mass
         return flight_terms(A, B, q, thd, D, E, M, self.gravity)
 
     def _core(self, th, thd, xi1, xi2, f1_active):

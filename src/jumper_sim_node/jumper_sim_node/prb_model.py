@@ -216,16 +216,16 @@ class PrbModel:
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         s = self._scalar(mode, y[0])
         th, thd = y[0], y[1]
-        k, a_mass, b_mass, q, f1, f2 = s.point(th, thd, mode.xi1, mode.xi2, not mode.f1_slack)
-        _, _, d, e, mh, a_h = s.mass(k)
+        k, mass, q, f1, f2 = s.point(th, thd, mode.xi1, mode.xi2, not mode.f1_slack)
+        a_mass, b_mass, d, e, mh, a_h = mass
         if at_rest:
             thd = thdd = z = zd = zdd = 0.0
             lam = mh * self._g
         elif mode.contact:
-            thdd, lam = s.contact_from(k, a_mass, b_mass, q, thd)
+            thdd, lam = s.contact_from(k, mass, q, thd)
             z = zd = zdd = 0.0
         else:
-            thdd, zdd = s.flight_from(k, a_mass, b_mass, q, thd)
+            thdd, zdd = s.flight_from(k, mass, q, thd)
             lam = 0.0
             z, zd = y[2], y[3]
         w2 = thd * thd

@@ -108,16 +108,16 @@ def test_scalar_prb_equals_the_vectorised_functions(case, gravity, f2, damping):
             got = np.array([s.contact(a, b, *xi, f1) for a, b in zip(th, thd)])
             fgot = np.array([s.flight(a, b, *xi, f1) for a, b in zip(th, thd)])
             pts = [s.point(a, b, *xi, f1) for a, b in zip(th, thd)]
-            assert _close([pt[3] for pt in pts], q)
-            pgot = np.array([s.contact_from(pt[0], *pt[1:4], b) for pt, b in zip(pts, thd)])
-            pfgot = np.array([s.flight_from(pt[0], *pt[1:4], b) for pt, b in zip(pts, thd)])
+            assert _close([pt[2] for pt in pts], q)
+            pgot = np.array([s.contact_from(*pt[:3], b) for pt, b in zip(pts, thd)])
+            pfgot = np.array([s.flight_from(*pt[:3], b) for pt, b in zip(pts, thd)])
             for x, ref in ((got[:, 0], ct), (got[:, 1], cl), (fgot[:, 0], ft),
                            (fgot[:, 1], fz), (pgot[:, 0], ct), (pgot[:, 1], cl),
                            (pfgot[:, 0], ft), (pfgot[:, 1], fz)):
                 assert _close(x, ref), (xi, f1)
             f1_ref = actuator_force(p, k.x1, xi[0]) if f1 else 0.0 * th
-            assert _close([pt[4] for pt in pts], f1_ref)
-            assert _close([pt[5] for pt in pts], actuator_force(p, k.x2, xi[1]))
+            assert _close([pt[3] for pt in pts], f1_ref)
+            assert _close([pt[4] for pt in pts], actuator_force(p, k.x2, xi[1]))
             v = potential_energy(p, th, z, *xi, f1_active=f1)
             assert _close([s.potential_energy(a, c, *xi, f1) for a, c in zip(th, z)], v)
             f = [s.actuator_force(x, xi[1]) for x in k.x2]
