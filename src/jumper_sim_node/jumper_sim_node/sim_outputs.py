@@ -28,7 +28,9 @@ without a node); :class:`SimOutputs` only owns the publishers.
 """
 from __future__ import annotations
 
+import array
 import math
+import operator
 from dataclasses import dataclass
 
 import numpy as np
@@ -133,9 +135,12 @@ def stamp_of(t: float):
     return Time(sec=sec, nanosec=nsec)
 
 
+_STREAM_ROW = operator.attrgetter(*STREAM_FIELDS)
+
+
 def sample_rows(samples, offset: float) -> np.ndarray:
     """(n, len(STREAM_FIELDS)) rows of samples, t shifted by offset."""
-    rows = np.array([[getattr(s, f) for f in STREAM_FIELDS] for s in samples], dtype=float)
+    rows = np.array(list(map(_STREAM_ROW, samples)), dtype=float)
     rows[:, 0] += offset
     return rows
 
@@ -145,7 +150,9 @@ def kinematics_msg(rows: np.ndarray) -> Float64MultiArray:
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label='sample', size=n, stride=n * w),
                       MultiArrayDimension(label=','.join(STREAM_FIELDS), size=w, stride=w)]
-    msg.data = rows.ravel().tolist()
+    data = array.array('d')          # rosidl takes an array('d') as it is; a list it checks
+    data.frombytes(np.ascontiguousarray(rows, dtype=float).tobytes())   # element by element
+    msg.data = data                                                    # twice (~3 us a row)
     return msg
 
 
