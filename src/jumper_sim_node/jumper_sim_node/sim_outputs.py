@@ -217,6 +217,19 @@ class MarkerFrames:
         self.array = None
 
     @staticmethod
+    def _fill(m: Marker, seg) -> None:
+        """m's points at the (y, z) of seg: the Points of the last frame refilled where
+        their number is the same (a new Point costs ~1.7 us, refilling one ~0.4 us: the
+        publish before has serialized them)."""
+        pts = m.points
+        if len(pts) != len(seg):
+            m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in seg]
+            return
+        for p, (py, pz) in zip(pts, seg):
+            p.y = float(py)
+            p.z = float(pz)
+
+    @staticmethod
     def parts(lines) -> dict:
         """{part: (segment end points [(y, z), ...], rgb, width)} of structure lines."""
         out = {}
@@ -250,7 +263,7 @@ class MarkerFrames:
         for m, (seg, rgb, _w) in zip(items, parts.values()):
             m.header.stamp = stamp
             m.color.r, m.color.g, m.color.b = (float(c) for c in rgb)
-            m.points = [Point(x=0.0, y=float(py), z=float(pz)) for py, pz in seg]
+            self._fill(m, seg)
         com = items[-1]
         com.header.stamp = stamp
         com.color.r, com.color.g, com.color.b = COM
