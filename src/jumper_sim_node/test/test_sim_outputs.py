@@ -149,6 +149,26 @@ def test_messages_of_a_sample(snap_samples):
     assert named['contact_force_eq15_n'] != 0.0
 
 
+def test_refilled_marker_frames_equal_fresh_ones_when_the_point_counts_change(snap_samples):
+    """MarkerFrames refills the last frame's Points where a part keeps its number of points
+    and builds new ones where it changes (a beam outline of 11 and of 7 leaf nodes, the PRB
+    shape between them): every frame equals the one a fresh MarkerFrames builds."""
+    g = Geometry.from_description(D)
+    prb = next(x for x in snap_samples if x.phase == 'AIRBORNE')
+
+    def beam(n):
+        leaf = tuple((0.02 + 0.01 * math.sin(k), 0.01 * k) for k in range(n))
+        named = ((0.03, 0.0), (0.03, 0.1), (0.0, 0.0), (0.0, 0.1), (0.04, 0.0),
+                 (0.04, 0.1), (0.05, 0.0))
+        return fake(prb.t, 'AIRBORNE', theta=0.4, z_com=0.05, shape=(leaf,) + named)
+
+    frames = so.MarkerFrames(g)
+    for s in (prb, beam(11), beam(11), beam(7), prb, prb):
+        got = frames(s, s.t, (0.5, 0.25))
+        want = so.MarkerFrames(g)(s, s.t, (0.5, 0.25))
+        assert got.markers == want.markers
+
+
 def test_markers_of_a_sample(snap_samples):
     g = Geometry.from_description(D)
     s = next(x for x in snap_samples if x.phase == 'AIRBORNE')
