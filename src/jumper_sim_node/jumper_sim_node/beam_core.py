@@ -282,33 +282,31 @@ class System(Assembly):
         """Strain + springs + constant loads + gravity of attached masses, J
         (u: (ndof,) -> float, or (m, ndof) -> (m,))."""
         u = np.asarray(u, dtype=float)
-        if u.ndim == 1:
-            return self._potential_energy_one(u)
-        U = u
-        v = self.strain_energy(U) - U @ self.f_ext
+        val = float if u.ndim == 1 else _floats      # one state on Python floats: the
+        v = self.strain_energy(u) - val(u @ self.f_ext)   # cycle's ledger asks every step
         for sp in self.springs:
-            pa, _ = self._points(U, sp.a)
-            pb, _ = self._points(U, sp.b)
-            d = pb - pa
-            v = v + sp.count * np.asarray(sp.energy(np.hypot(d[0], d[1]) - sp.l0), dtype=float)
+            v = v + sp.count * val(sp.energy(self._spring_length(u, sp) - sp.l0))
         for am in self.attached:
-            pos, _ = self._points(U, am.point)
-            v = v + am.m * self.gravity * pos[1]
+            v = v + am.m * self.gravity * self._height(u, am.point)
         for rs in self.rotary:
-            v = v + np.asarray(rs.energy(rs.angle(U)), dtype=float)
+            v = v + val(rs.energy(val(rs.angle(u))))
         return v
 
-    def _potential_energy_one(self, u) -> float:
-        """potential_energy of one state (ndof,): the springs, masses and rotary springs on
-        floats (the cycle's ledger asks for it at every step)."""
-        v = self.strain_energy(u) - float(u @ self.f_ext)
-        for sp in self.springs:
-            v += sp.count * float(sp.energy(self.spring_geometry(u, sp)[0] - sp.l0))
-        for am in self.attached:
-            v += am.m * self.gravity * float(self.point_state(u, am.point)[0][1])
-        for rs in self.rotary:
-            v += float(rs.energy(float(rs.angle(u))))
-        return v
+    def _spring_length(self, u, sp):
+        """A two-point spring's length: u (ndof,) -> float (spring_geometry), (m, ndof) ->
+        (m,)."""
+        if u.ndim == 1:
+            return self.spring_geometry(u, sp)[0]
+        pa, _ = self._points(u, sp.a)
+        pb, _ = self._points(u, sp.b)
+        d = pb - pa
+        return np.hypot(d[0], d[1])
+
+    def _height(self, u, p: Point):
+        """A point's height: u (ndof,) -> float, (m, ndof) -> (m,)."""
+        if u.ndim == 1:
+            return float(self.point_state(u, p)[0][1])
+        return self._points(u, p)[0][1]
 
     def kinetic_energy(self, u, vel):
         """Kinetic energy, J (u, vel: (ndof,) -> float, or (m, ndof) -> (m,))."""
@@ -329,6 +327,10 @@ class System(Assembly):
 
     def length_scale(self):
         return float(np.sum(self.L))
+
+
+def _floats(x) -> np.ndarray:
+    return np.asarray(x, dtype=float)
 
 
 # series of g, (dg/dh) / h and (d2g/dh2) / 4 in powers of h^2 (h = D/2)

@@ -421,9 +421,7 @@ class ScalarPrb:
                 f1_active: bool = True):
         """(theta_ddot, lam per foot): prb_dynamics.contact_acceleration."""
         A, B, q, D, E, M, y_d = self._core(th, thd, xi1, xi2, f1_active)
-        if self._lever == 0.0:        # no friction (the paper's snap): the hot loop's path
-            return contact_terms(A, B, q, thd, D, E, M, self.gravity)
-        fr, moving = slip_terms(self._lever, y_d, thd, q, M, self.gravity, self.slip_rate)
+        fr, moving = self.slip(y_d, thd, q, M)
         return contact_terms(A, B, q, thd, D, E, M, self.gravity, fr, moving)
 
     def contact_power(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,

@@ -152,7 +152,7 @@ def kinematics_msg(rows: np.ndarray) -> Float64MultiArray:
                       MultiArrayDimension(label=','.join(STREAM_FIELDS), size=w, stride=w)]
     data = array.array('d')          # rosidl takes an array('d') as it is; a list it checks
     data.frombytes(np.ascontiguousarray(rows, dtype=float).tobytes())   # element by element
-    msg.data = data                                                    # twice (~3 us a row)
+    msg.data = data                                                    # twice (~0.5 us a row)
     return msg
 
 
