@@ -11,9 +11,16 @@ docs/coupling.md). Prints figures; asserts nothing. Run inside the sourced insta
 3. Repeated r = 0 snaps of the FAST_CYCLE design: the spread of the jump (goal 0).
 4. Liveness: wall time from SIGKILL of a driver, and of the simulator, to the sequencer's
    FAULT in READY_S1 (goal <= 2 s; default thresholds).
+
+``bench_graph.py [--hogs N]``: with N busy CPU processes beside the graph for the whole
+bench (the load of tests/test_graph_determinism.py is 4).
 """
 from __future__ import annotations
 
+import argparse
+import os
+import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -53,7 +60,7 @@ def full_cycle(desc_file, log_dir: Path, rtf: float) -> dict:
         if rtf > 0.0:        # at rest again: a lag from the cycle's dynamics is caught up
             time.sleep(2.5)  # within MAX_LAG_S (a measurement window, not a sync)
         window = [(w, s) for w, s in clock if w >= t0]
-        (w_a, s_a), (w_b, s_b) = window[0], window[-1]
+        (w_a, s_a), (w_b, s_b) = pace_ends(window, rtf)
         lag = max((w - w_a) * rtf - (s - s_a) for w, s in window) if rtf > 0.0 else 0.0
         jump = seen['jump'][-1]
         return {'snap_to_jump_s': t_jump - t0, 'cycle_wall_s': t1 - t0, 'jump': jump,
@@ -61,12 +68,53 @@ def full_cycle(desc_file, log_dir: Path, rtf: float) -> dict:
                 'max_lag_s': lag, 'faults': seen['state'].count('FAULT')}
 
 
+def pace_ends(window, rtf: float, span_s: float = 1.0):
+    """The window's two ends for the pace: in its first and in its last ``span_s`` of wall
+    time, the /clock sample received with the least delay (smallest w - s / r). A receipt
+    is never early, only late, so a late first receipt (a loaded machine) would otherwise
+    count as sim time gained (r = 1 read 1.028 beside a test suite)."""
+    if rtf <= 0.0:
+        return window[0], window[-1]
+    head = [x for x in window if x[0] <= window[0][0] + span_s]
+    tail = [x for x in window if x[0] >= window[-1][0] - span_s]
+
+    def delay(x):
+        return x[0] - x[1] / rtf
+    return min(head, key=delay), min(tail, key=delay)
+
+
+def cpu_hogs(n: int) -> list:
+    """n busy processes (each its own process group), killed by stop_hogs."""
+    return [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                             start_new_session=True) for _ in range(n)]
+
+
+def stop_hogs(procs) -> None:
+    for p in procs:
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait(5.0)
+
+
 def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--hogs', type=int, default=0, metavar='N',
+                    help='busy CPU processes beside the graph (default 0)')
+    args = ap.parse_args()
+    if args.hogs < 0:
+        ap.error('--hogs must be >= 0')
+    hogs = cpu_hogs(args.hogs)
+    try:
+        return run(args.hogs)
+    finally:
+        stop_hogs(hogs)
+
+
+def run(n_hogs: int) -> int:
     env = G.setup_environment()
     work = Path(tempfile.mkdtemp(prefix='bench-graph-'))
     fast = G.write_description(work / 'fast.yaml')
     print(f'node graph bench (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, PRB model, start s1, '
-          f'20 kHz stream, logs in {work})')
+          f'20 kHz stream, {n_hogs} busy CPU processes beside it, logs in {work})')
 
     r = full_cycle('', work / 'default', 0.0)
     j = r['jump']
@@ -82,7 +130,8 @@ def main() -> int:
 
     r = full_cycle(fast, work / 'rt1', 1.0)
     print('\n2. FAST_CYCLE design, realtime_factor 1, one full cycle')
-    print(f'  sim time / wall time, snap request to 2.5 s after READY_S1: {r["rate"]:.4f} '
+    print(f'  sim time / wall time, snap request to 2.5 s after READY_S1 (least-delayed '
+          f'/clock receipts of the first and last second): {r["rate"]:.4f} '
           f'({100 * (r["rate"] - 1):+.2f} %, goal within 1 %); {r["sim_s"]:.2f} s of sim; '
           f'largest lag behind wall time {r["max_lag_s"]:.3f} s (caught up at rest while '
           f'below MAX_LAG_S)')
