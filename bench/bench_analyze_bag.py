@@ -58,15 +58,16 @@ def grid_messages(history, desc, marker_rate_hz: float):
     from jumper_sim_node.sim_node import PARAMS
     defaults = {p.name: p.default for p in PARAMS}
     grid = so.VizGrid(defaults['viz_period_s'], defaults['viz_rest_period_s'],
-                      defaults['viz_flight_period_s'], marker_rate_hz)
+                      defaults['viz_flight_period_s'], marker_rate_hz,
+                      extension_rate_hz=defaults['extension_rate_hz'])
     frames = so.MarkerFrames(Geometry.from_description(desc))
     out = []
-    for i, marked in grid.select(samples, 0.0):
+    for i, marked, extended in grid.select(samples, 0.0):
         s = samples[i]
         msgs = [(topic, 'visualization_msgs/msg/MarkerArray' if topic == '/jumper/markers'
                  else 'sensor_msgs/msg/JointState', serialize_message(m))
                 for topic, m in so.grid_messages(s, s.t, desc, (s.xi1, s.xi2), frames,
-                                                 marked)]
+                                                 marked, extended)]
         out.append((i, msgs))
     return out
 

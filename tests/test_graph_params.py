@@ -76,6 +76,8 @@ RUNTIME = {
         ('marker_rate_hz', -5.0, False, 'marker_rate_hz'),
         ('realtime_factor', 2, True, ''),
         ('marker_rate_hz', 5.0, True, ''),
+        ('extension_rate_hz', 0.0, False, 'extension_rate_hz'),
+        ('extension_rate_hz', 250, True, ''),
     ],
     '/jumper/f1': [
         ('heartbeat_rate_hz', 0.0, False, 'heartbeat_rate_hz'),
@@ -134,3 +136,39 @@ def test_runtime_refusals_on_sim_driver_and_analysis(graph, probe, tmp_path):
             else:
                 assert not result.successful and word in result.reason, where
                 assert after == before, where
+
+
+def test_runtime_marker_and_extension_rates_take_effect(graph, probe, tmp_path):
+    """marker_rate_hz and extension_rate_hz set at run time change what the simulator
+    publishes: started without markers and with extensions at 100 Hz, then set to 4000 Hz
+    and 1e6 Hz, the paper-mode snap's first 5 ms carry markers and an extension on every
+    sample of the 0.25 ms visualisation grid (1 at 100 Hz)."""
+    from sensor_msgs.msg import JointState
+    from visualization_msgs.msg import MarkerArray
+
+    def stamp(m):
+        return m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+
+    seen = G.watch(probe)
+    ext = probe.collect('/jumper/f1/extension', JointState, 1000, stamp)
+    marks = probe.collect('/jumper/markers', MarkerArray, 1000, lambda m: stamp(m.markers[0]))
+    desc = G.write_description(tmp_path / 'fast.yaml')
+    graph.start('sim', {'description_file': str(desc), 'start': 'paper',
+                        'realtime_factor': 0, 'marker_rate_hz': 0})
+    probe.wait_for(lambda: seen['info'], 60.0, '/jumper/sim/info')
+    results = probe.set_parameters('/jumper/sim', {'marker_rate_hz': 4000.0,
+                                                   'extension_rate_hz': 1e6}, timeout=20.0)
+    assert all(r.successful for r in results), [r.reason for r in results]
+    assert probe.trigger('/jumper/sim/release', timeout=20.0).success
+
+    def release():
+        times = [i.get('release_time_s') for i in seen['info']]
+        return next((t for t in reversed(times) if t is not None), None)
+    probe.wait_for(release, 60.0, 'release_time_s in /jumper/sim/info')
+    t0 = release()
+
+    def in_snap(times):
+        return sum(t0 - 1e-9 <= t < t0 + 5e-3 for t in times)
+    probe.wait_for(lambda: in_snap(ext) >= 20, 60.0, 'an extension every 0.25 ms')
+    probe.wait_for(lambda: in_snap(marks) >= 1, 60.0, 'markers in the snap')
+    assert not graph.dead(), graph.dead()

@@ -225,23 +225,41 @@ def _rotations_figure(bag, plt):
     return fig
 
 
+#: /jumper/samples quantities of each driver's spring: (extension, force)
+SPRING_SAMPLES = {'f1': ('x1_m', 'f1_force_n'), 'f2_left': ('x2_m', 'f2_force_n'),
+                  'f2_right': ('x2_m', 'f2_force_n')}
+
+
+def _spring_series(bag, name) -> list | None:
+    """[(times, extension m), (times, force N)] of one driver's spring: from /jumper/samples
+    (the simulator's whole visualisation grid) where the bag has it, else from
+    /jumper/<name>/extension (thinned to extension_rate_hz) or the driver's state (one
+    message per heater switch); None without any."""
+    keys = SPRING_SAMPLES[name]
+    series = bag_io.sample_series(bag, keys)
+    if len(series) == 2:
+        return [series[k] for k in keys]
+    st = bag.decoded(f'/jumper/{name}/extension') or bag.decoded(f'/jumper/{name}/state')
+    if not st:
+        return None
+    t = _t(st)
+    out = []
+    for field in ('position', 'effort'):
+        arrs = [np.asarray(getattr(m, field), dtype=float) for _, m in st]
+        out.append((t, np.array([a[0] if a.size else np.nan for a in arrs])))
+    return out
+
+
 def _actuators_figure(bag, plt):
     fig, axs = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     any_act = False
     for name in DRIVERS:
-        # the simulator's extension and force on its sim-time grid where the bag has
-        # them, else the driver's state (one message per heater switch)
-        st = bag.decoded(f'/jumper/{name}/extension') or bag.decoded(f'/jumper/{name}/state')
-        if st:
+        spring = _spring_series(bag, name)
+        if spring is not None:
             any_act = True
-            t = _t(st)
-            for k, (ax, label) in enumerate(zip(axs[:2], ('extension (mm)', 'force (N)'))):
-                vals = []
-                for _, m in st:
-                    arr = np.asarray(m.position if k == 0 else m.effort, dtype=float)
-                    vals.append(arr[0] if arr.size else np.nan)
-                scale = 1e3 if k == 0 else 1.0
-                ax.plot(t, np.asarray(vals) * scale, label=name)
+            labels = ('extension (mm)', 'force (N)')
+            for ax, (t, vals), label, scale in zip(axs[:2], spring, labels, (1e3, 1.0)):
+                ax.plot(t, vals * scale, label=name)
                 ax.set_ylabel(label)
         fr = bag.decoded(f'/jumper/{name}/fraction')
         if fr:

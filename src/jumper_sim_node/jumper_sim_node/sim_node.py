@@ -104,6 +104,8 @@ PARAMS = (
           read_only=True),
     Param('marker_rate_hz', 4000.0, 'sim-time rate cap of /jumper/markers on the '
           'visualisation grid (0 = off)', low=0.0, high=1.0e6),
+    Param('extension_rate_hz', 100.0, 'sim-time rate cap of /jumper/<actuator>/extension '
+          'on the visualisation grid (the drivers\' input)', low=1.0, high=1.0e6),
     Param('sync_timeout_s', 5.0, 'wall s a sync point waits for the sequencer at most',
           low=0.1, high=600.0),
     Param('heartbeat_rate_hz', 2.0, 'steady-clock rate of /jumper/sim/heartbeat', low=0.5,
@@ -174,7 +176,8 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         self.out = SimOutputs(self, self.desc, self.geometry, p['viz_period_s'],
                               p['viz_rest_period_s'], p['marker_rate_hz'],
                               p['viz_flight_period_s'],
-                              shaped=self.runner.cycle.shape_ratio > 0)
+                              shaped=self.runner.cycle.shape_ratio > 0,
+                              extension_rate_hz=p['extension_rate_hz'])
         self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',
@@ -408,7 +411,9 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             self.anchor = None
             self._publish_info()
         elif name == 'marker_rate_hz':
-            self.out.marker_rate_hz = float(value)
+            self.out.grid.marker_rate_hz = float(value)
+        elif name == 'extension_rate_hz':
+            self.out.grid.extension_rate_hz = float(value)
 
     def _on_driver_state(self, driver, msg):
         r = self.runner

@@ -16,6 +16,9 @@
   with the sample's own sim time:
   - ``/jumper/joint_states`` (sensor_msgs/JointState: the four corner rotations, base_z),
   - ``/jumper/<actuator>/extension`` (sensor_msgs/JointState: extension, rate, force),
+    thinned to ``extension_rate_hz`` (the drivers' input: a driver needs its extension
+    only for the force in its state at a switch, and each message wakes its executor;
+    /jumper/samples carries x1, x2 and the forces on the whole grid),
   - ``/jumper/samples`` (sensor_msgs/JointState, one named entry per quantity:
     :data:`SAMPLE_QUANTITIES`; position = value, velocity = its time derivative or NaN,
     effort NaN): plottable as scalars in PlotJuggler and Foxglove,
@@ -275,42 +278,58 @@ class MarkerFrames:
 # ------------------------------------------------------------------------ publishers
 
 class VizGrid:
-    """The stream's two visualisation grids (pure: no rclpy): the joint-state / samples
-    grid (:func:`grid_select`) and the marker grid thinned from it to ``marker_rate_hz``
-    (0 = no markers), their marks carried from call to call."""
+    """The stream's visualisation grids (pure: no rclpy): the joint-state / samples grid
+    (:func:`grid_select`), and two grids thinned from it: the markers' to
+    ``marker_rate_hz`` (0 = no markers) and the extensions' to ``extension_rate_hz``; their
+    marks carried from call to call."""
 
     def __init__(self, dense_period: float, rest_period: float, flight_period: float,
-                 marker_rate_hz: float, shaped: bool = False):
+                 marker_rate_hz: float, shaped: bool = False,
+                 extension_rate_hz: float = math.inf):
         self.dense_period, self.rest_period = dense_period, rest_period
         self.flight_period, self.marker_rate_hz = flight_period, marker_rate_hz
+        self.extension_rate_hz = extension_rate_hz
         self.shaped = shaped                    # pick only samples with the model's outline
         self.mark: Mark | None = None           # the joint-state / samples grid
         self.marker_mark: Mark | None = None    # the (thinner) marker grid
+        self.extension_mark: Mark | None = None  # the (thinner) extension grid
 
     def select(self, samples, offset: float) -> list:
-        """[(index into samples, marked)] of the samples on the grid, in order; ``marked``:
-        a marker frame too. Times are ``s.t + offset``."""
+        """[(index into samples, marked, extended)] of the samples on the grid, in order;
+        ``marked``: a marker frame too, ``extended``: the extensions too. Times are
+        ``s.t + offset``."""
         picked, self.mark = grid_select(samples, offset, self.mark, self.dense_period,
                                         self.rest_period, flight_period=self.flight_period,
                                         shaped=self.shaped)
         on_grid = [samples[i] for i in picked]
-        marked: set = set()
-        if on_grid and self.marker_rate_hz > 0.0:
-            cap = 1.0 / self.marker_rate_hz
-            sub, self.marker_mark = grid_select(
-                on_grid, offset, self.marker_mark, max(self.dense_period, cap),
-                self.rest_period, flight_period=max(self.flight_period, cap))
-            marked = set(sub)
-        return [(i, k in marked) for k, i in enumerate(picked)]
+        marked, self.marker_mark = self._thin(on_grid, offset, self.marker_mark,
+                                              self.marker_rate_hz)
+        extended, self.extension_mark = self._thin(on_grid, offset, self.extension_mark,
+                                                   self.extension_rate_hz)
+        return [(i, k in marked, k in extended) for k, i in enumerate(picked)]
+
+    def _thin(self, on_grid, offset: float, mark, rate_hz: float) -> tuple:
+        """(positions in on_grid no closer than 1 / rate_hz in the dynamic phases, the new
+        mark); rate_hz 0: none."""
+        if not on_grid or rate_hz <= 0.0:
+            return set(), mark
+        if rate_hz == math.inf:
+            return set(range(len(on_grid))), mark
+        cap = 1.0 / rate_hz
+        sub, mark = grid_select(on_grid, offset, mark, max(self.dense_period, cap),
+                                self.rest_period, flight_period=max(self.flight_period, cap))
+        return set(sub), mark
 
 
 def grid_messages(s, t: float, desc, fractions: tuple, frames: MarkerFrames,
-                  marked: bool) -> list:
-    """[(topic, message)] of one sample on the grid at node time t: joint states, the
-    three extensions, /jumper/samples and, if ``marked``, the marker frame."""
+                  marked: bool, extended: bool = True) -> list:
+    """[(topic, message)] of one sample on the grid at node time t: joint states, if
+    ``extended`` the three extensions, /jumper/samples and, if ``marked``, the marker
+    frame."""
     js, ext = joint_msgs(s, t)
     out = [('/jumper/joint_states', js)]
-    out += [(f'/jumper/{d}/extension', m) for d, m in ext.items()]
+    if extended:
+        out += [(f'/jumper/{d}/extension', m) for d, m in ext.items()]
     out.append(('/jumper/samples', samples_msg(s, t, desc, fractions)))
     if marked:
         arr = frames(s, t, fractions)
@@ -323,9 +342,11 @@ class SimOutputs:
     """The publishers of the simulator's sample outputs on their grids (:class:`VizGrid`)."""
 
     def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,
-                 marker_rate_hz: float, flight_period: float, shaped: bool = False):
+                 marker_rate_hz: float, flight_period: float, shaped: bool = False,
+                 extension_rate_hz: float = math.inf):
         self.desc, self.geometry = desc, geometry
-        self.grid = VizGrid(dense_period, rest_period, flight_period, marker_rate_hz, shaped)
+        self.grid = VizGrid(dense_period, rest_period, flight_period, marker_rate_hz, shaped,
+                            extension_rate_hz)
         qos = qos_stream()       # reliable, deep: at r = 0 bursts of a snap reach a recorder
         self.pub_kin = node.create_publisher(Float64MultiArray, '/jumper/kinematics', qos)
         topics = {'/jumper/joint_states': JointState, '/jumper/samples': JointState,
@@ -339,9 +360,9 @@ class SimOutputs:
         """Publish samples (one phase, node time = s.t + offset); ``fractions(t)`` gives
         (xi_f1, xi_f2) at node time t (the heaters' exact law)."""
         self.pub_kin.publish(kinematics_msg(sample_rows(samples, offset)))
-        for i, marked in self.grid.select(samples, offset):
+        for i, marked, extended in self.grid.select(samples, offset):
             s = samples[i]
             t = s.t + offset
             for topic, msg in grid_messages(s, t, self.desc, fractions(t), self.frames,
-                                            marked):
+                                            marked, extended):
                 self.pubs[topic].publish(msg)

@@ -110,14 +110,43 @@ def test_viz_grid_marks_a_thinner_subset_and_carries_its_marks(snap_samples):
     1 / marker_rate_hz; fed in pieces, the same selection as at once."""
     whole = so.VizGrid(DENSE, REST, 2e-3, 1000.0).select(snap_samples, 0.0)
     picked, _ = so.grid_select(snap_samples, 0.0, None, DENSE, REST, flight_period=2e-3)
-    assert [i for i, _m in whole] == picked
-    marked = [snap_samples[i] for i, m in whole if m]
+    assert [i for i, _m, _e in whole] == picked
+    assert all(e for _i, _m, e in whole)          # no extension cap: all of the grid
+    marked = [snap_samples[i] for i, m, _e in whole if m]
     dyn = [s.t for s in marked if s.phase == 'SNAPPING']
     assert len(dyn) >= 5 and min(b - a for a, b in zip(dyn, dyn[1:])) >= 1e-3 - 1e-12
     grid, pieces = so.VizGrid(DENSE, REST, 2e-3, 1000.0), []
     for a in range(0, len(snap_samples), 37):
-        pieces += [(i + a, m) for i, m in grid.select(snap_samples[a:a + 37], 0.0)]
+        pieces += [(i + a, m, e) for i, m, e in grid.select(snap_samples[a:a + 37], 0.0)]
     assert pieces == whole
+
+
+def test_extensions_are_thinned_to_their_rate_and_keep_every_phase_start(snap_samples):
+    """extension_rate_hz: in the dynamic phases no two extension samples closer than
+    1 / rate, the first sample of every phase always; fed in pieces, the same selection;
+    grid_messages leaves the extensions out where a sample is not on their grid."""
+    rate = 400.0
+    whole = so.VizGrid(DENSE, REST, 2e-3, 0.0, extension_rate_hz=rate).select(
+        snap_samples, 0.0)
+    ext = [snap_samples[i] for i, _m, e in whole if e]
+    assert 0 < len(ext) < len(whole)
+    assert not any(m for _i, m, _e in whole)                   # marker_rate_hz 0: none
+    for phase in ('SNAPPING', 'AIRBORNE'):
+        times = [s.t for s in ext if s.phase == phase]
+        first = next(s.t for s in snap_samples if s.phase == phase)
+        assert times[0] == first
+        assert min(b - a for a, b in zip(times, times[1:])) >= 1.0 / rate - 1e-12
+    grid, pieces = so.VizGrid(DENSE, REST, 2e-3, 0.0, extension_rate_hz=rate), []
+    for a in range(0, len(snap_samples), 29):
+        pieces += [(i + a, m, e) for i, m, e in grid.select(snap_samples[a:a + 29], 0.0)]
+    assert pieces == whole
+    frames = so.MarkerFrames(Geometry.from_description(D))
+    s = snap_samples[whole[0][0]]
+    topics = [t for t, _m in so.grid_messages(s, s.t, D, (0.0, 0.0), frames, False, False)]
+    assert topics == ['/jumper/joint_states', '/jumper/samples']
+    topics = [t for t, _m in so.grid_messages(s, s.t, D, (0.0, 0.0), frames, False, True)]
+    assert [t for t in topics if t.endswith('/extension')] == [
+        '/jumper/f1/extension', '/jumper/f2_left/extension', '/jumper/f2_right/extension']
 
 
 def test_the_snap_is_on_the_grid_frame_by_frame(snap_samples):
