@@ -125,6 +125,13 @@ class CycleRunner:
     def heating(self) -> dict:
         return {d: s.heating for d, s in self.thermal.items()}
 
+    def crossing_ahead(self) -> bool:
+        """Whether a cooling fraction will still cross one of the watched thresholds (a chunk
+        end the sequencer decides at): the cooling is not over, however slowly it moves."""
+        t = self.t
+        return any(t < s.time_to_reach(x, self.tc) < math.inf
+                   for s in self.thermal.values() if not s.heating for x in self.watch)
+
     # -- chunking --------------------------------------------------------------------------
     def next_chunk_end(self, limit: int | None = None) -> int:
         """Grid index of the end of the next chunk (> j_abs)."""

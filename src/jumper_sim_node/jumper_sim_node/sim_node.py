@@ -7,8 +7,9 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
 
 * Chunks are computed in sim time; their ends never depend on wall time. With
   ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
-  time reaches them; r = 0 runs as fast as possible (at rest, with every heater off and
-  cold, at ``RESTING_PACE`` times real time: nothing moves, nothing needs computing).
+  time reaches them; r = 0 runs as fast as possible (at rest, every heater off and every
+  fraction past the thresholds the sequencer waits for, at ``RESTING_PACE`` times real
+  time: nothing moves, nothing needs computing).
 * At the end of a chunk in which the structure entered a new phase, after a reset, and when
   the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
@@ -252,8 +253,13 @@ class SimNode(QuietShutdown, LeanEvents, Node):
 
     # -------------------------------------------------------------- stepping
     def _resting(self) -> bool:
+        """Quasistatic, no fraction moving enough to shorten a chunk, and no cooling
+        threshold ahead: at r = 0 a cooling tail ran at RESTING_PACE before (the default
+        design's F2 from 0.024, where its chunks reach 0.25 s, to the sequencer's 0.01:
+        2.6 s of sim, 0.26 s of wall spent waiting for nothing)."""
         r = self.runner
-        return r.cycle.quasistatic and r.next_chunk_end() - r.j_abs >= r.n_max
+        return (r.cycle.quasistatic and r.next_chunk_end() - r.j_abs >= r.n_max
+                and not r.crossing_ahead())
 
     def _target(self, wall: float) -> float:
         """The sim time wall time allows (inf: as fast as possible)."""

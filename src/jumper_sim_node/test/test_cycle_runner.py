@@ -67,6 +67,21 @@ def test_cooling_threshold_ends_a_chunk():
     assert end == math.ceil(t_cold * RATE - 1e-6) < r.n_qs
 
 
+def test_a_crossing_is_ahead_until_the_last_threshold_is_passed():
+    """crossing_ahead: a cooling fraction above a watched threshold (however slowly it
+    moves: its chunks are the longest) still has a crossing ahead; one below all of them,
+    a heating one, or none moving has not."""
+    r = runner(watch_fractions=(0.05, 0.01), max_fraction_step=1.0)
+    assert not r.crossing_ahead()                           # all cold and off
+    r.thermal['f2_left'] = ThermalState(0.0, 0.03, False)   # reaches 0.01 after 0.33 s
+    assert r.next_chunk_end() - r.j_abs == r.n_max and r.crossing_ahead()
+    t_cold = r.thermal['f2_left'].time_to_reach(0.01, r.tc)
+    r.step(r.grid_index(t_cold))
+    assert not r.crossing_ahead()                           # past 0.01: nothing left
+    r.command('f1', True)
+    assert not r.crossing_ahead()                           # heating: no cooling threshold
+
+
 def test_driver_state_equals_a_command_and_future_states_are_refused():
     a, b = runner(), runner()
     a.step(a.next_chunk_end())
