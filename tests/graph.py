@@ -217,13 +217,16 @@ class Probe:
     def __init__(self, name: str = 'probe'):
         import rclpy
         from rclpy.context import Context
-        from rclpy.executors import MultiThreadedExecutor
+        from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         self._rclpy = rclpy
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node(name, namespace='jumper_test', context=self.context)
-        self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
+        # one thread: every callback runs in _spin, so once it has returned none is left
+        # to fail on the destroyed node (a thread pool's leftover handlers printed 'The
+        # following exception was never retrieved: cannot use Destroyable' at exit)
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.cond = threading.Condition()
         self.topics: dict[str, list] = {}
