@@ -8,8 +8,8 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
 * Chunks are computed in sim time; their ends never depend on wall time. With
   ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
   time reaches them; r = 0 runs as fast as possible (at rest, every heater off and every
-  fraction past the thresholds the sequencer waits for, at ``RESTING_PACE`` times real
-  time: nothing moves, nothing needs computing).
+  fraction past the thresholds the sequencer waits for, at ``pacing.RESTING_PACE`` times
+  real time: nothing moves, nothing needs computing; the pacing is ``pacing.Pacing``).
 * At the end of a chunk in which the structure entered a new phase, after a reset, and when
   the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
@@ -54,26 +54,12 @@ from jumper_description.ros_params import (Param, ParameterError, declare_params
 
 from .cycle_engine import make_cycle
 from .cycle_runner import CycleRunner
+from .pacing import IDLE_TICK_S, TICK_S, Pacing
 from .prb_kinematics import Geometry
 from .sim_outputs import SimOutputs, stamp_of
 from .trajectory import STREAM_FIELDS
 
-TICK_S = 0.001                 # wall period of the stepping timer while there is work
-REST_TICK_S = 0.5              # ... at rest at r > 0: /clock and the stream at 2 Hz
-                               # (each message wakes every node: at 5 Hz the graph's idle
-                               # cost was 1.5 % of a core more); requests, acks and driver
-                               # states are served by callbacks, not by this tick
-IDLE_TICK_S = 0.2              # ... held, paused or stopped (the /clock keepalive)
-QS_TICK_S = 0.02               # ... quasistatic under moving fractions (r > 0)
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
-RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
-MAX_LAG_S = 2.0                # wall s the sim may stay behind after a tick's work before
-                               # it drops real time; less is caught up (holds, the rest
-                               # tick, and the 20 kHz dynamics, which this node computes
-                               # and publishes at 0.5-1x real time on the 2-core machine:
-                               # 1.2-1.4 s behind after a FAST_CYCLE jump, caught up in
-                               # the quasistatic phases; at 0.5 s real time was dropped
-                               # and r = 1 ran at 0.58-0.63 of wall time)
 KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or stopped
 ACK_TOPIC = '/jumper/sequencer/ack'
 
@@ -146,14 +132,13 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             cycle.shape_ratio = max(1, round(p['viz_period_s'] * p['publish_rate_hz']))
         self.runner = CycleRunner(cycle, TimeConstants.of(self.desc.actuation.niti))
         self.gate = SyncGate(f'{os.getpid()}-{time.monotonic_ns()}', p['sync_timeout_s'])
-        self.rtf = p['realtime_factor']
+        self.pacing = Pacing(p['realtime_factor'])
         self.paused = False
         self.stopped = ''
         self.queue: list = [cycle.state]  # computed samples not yet revealed (r > 0)
         self.outbox: list = []            # revealed samples not yet published
         self.pending_phases = None        # phases entered in the computed chunk
         self.t_pub = 0.0                  # sim time published on /clock
-        self.anchor = None                # (wall, sim, rate) of the pacing
         self.phase = cycle.phase
         self.release_time = None
         self.left_s1 = False
@@ -168,7 +153,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         self._publish_clock()
         self.get_logger().info(
             f'model {p["model"]}, start {p["start"]}, case {p["case"]}, realtime factor '
-            f'{self.rtf:g}, {p["publish_rate_hz"]:g} Hz; description {self.desc.source}')
+            f'{self.pacing.rtf:g}, {p["publish_rate_hz"]:g} Hz; description {self.desc.source}')
 
     def _make_interfaces(self, p):
         latched = qos_latched()
@@ -227,7 +212,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
                     description=d.source, description_name=d.name,
                     publish_rate_hz=self.p['publish_rate_hz'],
                     quasistatic_rate_hz=self.p['quasistatic_rate_hz'],
-                    realtime_factor=self.rtf, total_mass_kg=d.masses.total,
+                    realtime_factor=self.pacing.rtf, total_mass_kg=d.masses.total,
                     corner_mass_kg=d.masses.lumped, gravity_m_s2=d.environment.gravity,
                     eq15_factor=d.eq15_factor,
                     stream_fields=list(STREAM_FIELDS), release_time_s=self.release_time,
@@ -261,28 +246,6 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         return (r.cycle.quasistatic and r.next_chunk_end() - r.j_abs >= r.n_max
                 and not r.crossing_ahead())
 
-    def _target(self, wall: float) -> float:
-        """The sim time wall time allows (inf: as fast as possible)."""
-        rate = self.rtf if self.rtf > 0.0 else (RESTING_PACE if self._resting() else 0.0)
-        if rate == 0.0:
-            self.anchor = None
-            return math.inf
-        if self.anchor is None or self.anchor[2] != rate:
-            self.anchor = (wall, self.t_pub, rate)
-        w0, s0, _ = self.anchor
-        return s0 + (wall - w0) * rate
-
-    def _keep_up(self, wall: float):
-        """After a tick's work: still more than MAX_LAG_S behind the pacing (the computation
-        cannot keep up, a long hold) drops real time. Judged after the work, not before it:
-        the published time lags by a tick period between ticks (0.5 s at rest), and a hold
-        by its length; both are caught up, not dropped."""
-        if self.anchor is None:
-            return
-        w0, s0, rate = self.anchor
-        if wall - w0 - (self.t_pub - s0) / rate > MAX_LAG_S:
-            self.anchor = (wall - MAX_LAG_S, self.t_pub, rate)
-
     def _on_tick(self):
         wall = time.monotonic()
         held = self.gate.held
@@ -300,7 +263,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         deadline = wall + BUDGET_S
         while time.monotonic() < deadline and self._advance(time.monotonic()):
             moved = True
-        self._keep_up(time.monotonic())
+        self.pacing.keep_up(time.monotonic(), self.t_pub)
         self._flush()
         if moved or self.t_pub > self._clock_sent:
             self._publish_clock()
@@ -310,27 +273,11 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     _clock_sent = -math.inf
 
     def _tick_period(self) -> float:
-        """TICK_S while the structure moves (or as fast as possible), QS_TICK_S while it is
-        quasistatic under moving fractions (r > 0: its 5 ms chunks are cheap, but at the
-        idle period they fell behind real time), IDLE_TICK_S held, REST_TICK_S at rest."""
-        if self.gate.held is not None:
-            return IDLE_TICK_S
-        if self._resting():
-            if self.gate.hold_requested or self.pending_phases is not None:
-                return self._until_chunk_end()
-            # the idle cost the longer tick cuts is r > 0's; r = 0 keeps its 0.2 s rest
-            # tick (pacing rest at RESTING_PACE in 2 s of sim per tick, as before)
-            return REST_TICK_S if self.rtf > 0.0 else IDLE_TICK_S
-        if self.rtf == 0.0 or not self.runner.cycle.quasistatic:
-            return TICK_S
-        return QS_TICK_S
-
-    def _until_chunk_end(self) -> float:
-        """Wall s until the current chunk's end may be revealed: a requested hold or a phase
-        sync waits there, and a rest tick (0.5 s) would serve it late (r = 1 lost pace at
-        every hold, a snap request waited up to a rest tick)."""
-        rate = self.rtf if self.rtf > 0.0 else RESTING_PACE
-        return min(REST_TICK_S, max(TICK_S, (self.runner.t - self.t_pub) / rate))
+        return self.pacing.tick_period(
+            held=self.gate.held is not None, resting=self._resting(),
+            sync_ahead=self.gate.hold_requested or self.pending_phases is not None,
+            quasistatic=self.runner.cycle.quasistatic, t_model=self.runner.t,
+            t_pub=self.t_pub)
 
     def _set_tick(self, period: float):
         set_timer_period(self.timer, period, restart=False)
@@ -343,7 +290,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     def _advance(self, wall: float) -> bool:
         """One step of revealing or computing; False when it must wait (wall, a hold)."""
         r = self.runner
-        target = self._target(wall)
+        target = self.pacing.target(wall, self.t_pub, self._resting)
         if self.queue:
             self._reveal(target)
             if self.queue:
@@ -413,8 +360,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     # -------------------------------------------------------------- callbacks
     def _on_param(self, name, value):
         if name == 'realtime_factor':
-            self.rtf = float(value)
-            self.anchor = None
+            self.pacing.restart(float(value))
             self._publish_info()
         elif name == 'marker_rate_hz':
             self.out.grid.marker_rate_hz = float(value)
@@ -466,7 +412,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         self.stopped = ''
         self.release_time = None
         self.left_s1 = False
-        self.anchor = None
+        self.pacing.restart()
         self.phase = self.runner.cycle.phase
         self._publish_phase()
         self._publish_info()
@@ -486,7 +432,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         res.success = self.paused
         res.message = f'running from {self.now():.6f} s' if self.paused else 'not paused'
         self.paused = False
-        self.anchor = None
+        self.pacing.restart()
         self._publish_info()
         return res
 
