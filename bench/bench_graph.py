@@ -18,9 +18,6 @@ bench (the load of tests/test_graph_determinism.py is 4).
 from __future__ import annotations
 
 import argparse
-import os
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -83,18 +80,6 @@ def pace_ends(window, rtf: float, span_s: float = 1.0):
     return min(head, key=delay), min(tail, key=delay)
 
 
-def cpu_hogs(n: int) -> list:
-    """n busy processes (each its own process group), killed by stop_hogs."""
-    return [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
-                             start_new_session=True) for _ in range(n)]
-
-
-def stop_hogs(procs) -> None:
-    for p in procs:
-        os.killpg(p.pid, signal.SIGKILL)
-        p.wait(5.0)
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--hogs', type=int, default=0, metavar='N',
@@ -102,11 +87,8 @@ def main() -> int:
     args = ap.parse_args()
     if args.hogs < 0:
         ap.error('--hogs must be >= 0')
-    hogs = cpu_hogs(args.hogs)
-    try:
+    with G.cpu_hogs(args.hogs):
         return run(args.hogs)
-    finally:
-        stop_hogs(hogs)
 
 
 def run(n_hogs: int) -> int:

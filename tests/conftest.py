@@ -68,3 +68,11 @@ def probe(ros_env):
         yield p
     finally:
         p.close()
+
+
+@pytest.fixture
+def cpu_hogs():
+    """4 busy CPU processes for the duration of a test (graph.cpu_hogs)."""
+    import graph as graph_mod
+    with graph_mod.cpu_hogs(4) as procs:
+        yield procs

@@ -12,9 +12,11 @@ timeouts (a condition variable notified by every callback: no sleeps as synchron
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -145,6 +147,21 @@ class Proc:
         rc = self.popen.poll()
         self._log.close()
         return rc
+
+
+@contextlib.contextmanager
+def cpu_hogs(n: int = 4):
+    """n busy CPU processes (each its own process group, SIGKILLed on exit) for the
+    duration of the block: the load of the determinism and robustness tests and of
+    ``bench_graph.py --hogs``."""
+    procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
+                              start_new_session=True) for _ in range(n)]
+    try:
+        yield procs
+    finally:
+        for proc in procs:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(5.0)
 
 
 class Graph:

@@ -10,10 +10,6 @@ F1 heater switched on (the sequencer's stamped /jumper/f1/command)."""
 from __future__ import annotations
 
 import math
-import os
-import signal
-import subprocess
-import sys
 
 import pytest
 
@@ -95,19 +91,6 @@ def test_graph_jump_equals_run_full_cycle(ros_env, tmp_path, design, rtf):
     assert_same_jump(jump, reference_jump(design, t_heat))
     _HEIGHTS.append(jump['jump_height_eq17_m'])
     assert max(_HEIGHTS) - min(_HEIGHTS) < 1e-6 * _HEIGHTS[0]      # the same in every run
-
-
-@pytest.fixture
-def cpu_hogs():
-    """4 busy processes (each its own process group) for the duration of a test."""
-    procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
-                              start_new_session=True) for _ in range(4)]
-    try:
-        yield procs
-    finally:
-        for p in procs:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait(5.0)
 
 
 def test_graph_jump_under_cpu_load_equals_run_full_cycle(ros_env, tmp_path, design,

@@ -159,21 +159,6 @@ def test_stalled_driver_is_a_warning_not_a_fault(graph, probe, tmp_path):
     assert 'FAULT' not in seen['state']
 
 
-@pytest.fixture
-def cpu_hogs():
-    """4 busy processes (each its own process group) for the duration of a test."""
-    import subprocess
-    import sys
-    procs = [subprocess.Popen([sys.executable, '-c', 'while True: pass'],
-                              start_new_session=True) for _ in range(4)]
-    try:
-        yield procs
-    finally:
-        for p in procs:
-            os.killpg(p.pid, signal.SIGKILL)
-            p.wait(5.0)
-
-
 def test_no_false_fault_under_load_with_recorder_and_a_call_storm(graph, probe, tmp_path,
                                                                   cpu_hogs):
     """4 CPU hogs, the recorder, 300 refused service calls, then 3 full cycles: no FAULT,
