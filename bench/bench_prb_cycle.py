@@ -51,9 +51,10 @@ def full_cycles():
               f'{j["eq17_height"]:7.4f} {j["com_ballistic_height"]:6.4f} '
               f'{r.ledger["relative_residual"]:10.2e}  {"-".join(r.phase_sequence)}')
         speedup = BEFORE_FULL_CYCLE_S[case] / r.wall_time_s
-        print(f'         best of 3; before the scalar fast path {BEFORE_FULL_CYCLE_S[case]:.2f} s: '
-              f'{speedup:.1f}x faster (goal >= {GOAL_SPEEDUP:.0f}x: '
-              f'{"met" if speedup >= GOAL_SPEEDUP else "NOT met"})')
+        print(f'         best of 3; {speedup:.1f}x faster than the stored time before the '
+              f'scalar fast path, {BEFORE_FULL_CYCLE_S[case]:.2f} s (goal >= '
+              f'{GOAL_SPEEDUP:.0f}x; that reference was measured once, so the ratio moves '
+              'with the machine\'s speed, up to 2x within an hour)')
         led = r.ledger
         print('         ledger (J): ' + ', '.join(
             f'{k} {led[k]:.4f}' for k in ('initial_mechanical', 'mechanical', 'actuator_work',
