@@ -52,7 +52,8 @@ def session_domain_id(low: int = 10, high: int = 59) -> int:
     can lock exclusively (``fcntl.flock``, non-blocking) is ours, and the open file is kept
     for the life of the process, so concurrent test runs, demos and benches never share a
     domain. The kernel drops the lock when the process exits (also on SIGKILL), so a crashed
-    run frees its id. The lock files are close-on-exec: node processes do not hold them.
+    run frees its id. Node processes started by :class:`Proc` inherit the locks, so an id
+    stays held while a node of its graph lives, also one orphaned by a killed harness.
     Starting from a pid-derived id spreads concurrent sessions over the range. Each call
     takes a fresh id (one session may need more than one); AssertionError when all are held.
     """
@@ -98,7 +99,15 @@ def setup_environment(domain_id: int | None = None, log_dir: str | None = None) 
     env = dds_environment(domain_id, log_dir)
     os.environ.update(env)
     os.environ.pop('FASTDDS_BUILTIN_TRANSPORTS', None)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _interrupt)
     return env
+
+
+def _interrupt(signum, _frame):
+    """SIGTERM as an interrupt: Python's default exits at once, without the ``finally``
+    blocks that stop the graph (a `timeout` around a bench left its six nodes running)."""
+    raise KeyboardInterrupt(f'signal {signum}')
 
 
 def executable(package: str, name: str) -> Path:
@@ -113,8 +122,12 @@ class Proc:
         self.argv = argv
         self.log_path = log_path
         self._log = open(log_path, 'wb')
+        # the node inherits the domain-id locks: a node orphaned by a killed harness (its
+        # own session survives the harness) keeps its domain id held, so no later run
+        # joins its graph (a demo once met an orphaned simulator's latched phase)
         self.popen = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL, start_new_session=True,
+                                      pass_fds=tuple(f.fileno() for f in _held_domain_locks),
                                       env=None if env is None else {**os.environ, **env})
 
     @property
