@@ -125,12 +125,21 @@ class CycleRunner:
     def heating(self) -> dict:
         return {d: s.heating for d, s in self.thermal.items()}
 
+    def _crossings(self):
+        """The sim times after now at which a cooling fraction crosses a watched threshold
+        (the thresholds are cooling thresholds: a heating fraction has none)."""
+        t = self.t
+        for s in self.thermal.values():
+            if not s.heating:
+                for x in self.watch:
+                    tx = s.time_to_reach(x, self.tc)
+                    if t < tx < math.inf:
+                        yield tx
+
     def crossing_ahead(self) -> bool:
         """Whether a cooling fraction will still cross one of the watched thresholds (a chunk
         end the sequencer decides at): the cooling is not over, however slowly it moves."""
-        t = self.t
-        return any(t < s.time_to_reach(x, self.tc) < math.inf
-                   for s in self.thermal.values() if not s.heating for x in self.watch)
+        return any(True for _ in self._crossings())
 
     # -- chunking --------------------------------------------------------------------------
     def next_chunk_end(self, limit: int | None = None) -> int:
@@ -150,13 +159,9 @@ class CycleRunner:
             n = self.n_dyn
         end = j + n
         t_end = end / self.rate
-        for s in self.thermal.values():
-            if s.heating:
-                continue                  # the thresholds are cooling thresholds
-            for x in self.watch:
-                tx = s.time_to_reach(x, self.tc)
-                if t < tx < t_end:
-                    end = min(end, max(j + 1, self.grid_index(tx)))
+        for tx in self._crossings():
+            if tx < t_end:
+                end = min(end, max(j + 1, self.grid_index(tx)))
         if limit is not None and j < limit < end:
             end = limit
         return end

@@ -94,7 +94,7 @@ class Pacing:
             return IDLE_TICK_S
         if resting:
             if sync_ahead:
-                rate = self.rtf if self.rtf > 0.0 else RESTING_PACE
+                rate = self.rate(lambda: True)
                 return min(REST_TICK_S, max(TICK_S, (t_model - t_pub) / rate))
             return REST_TICK_S if self.rtf > 0.0 else IDLE_TICK_S
         if self.rtf == 0.0 or not quasistatic:
