@@ -386,7 +386,7 @@ class BeamModel(BeamOutputs, BeamStatics):
         h_next = min(h * min(GROWTH, max(0.5, fac)), self.h_max)
         if h >= span and h < h_try:          # cut by t_bound: keep the size it tried
             h_next = max(h_next, min(h_try, self.h_max))
-        return BeamStep(y0, y1, mode, h_next)
+        return BeamStep(y0, y1, mode, h_next, self._light)
 
     def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
         u = y.hs.u
@@ -399,7 +399,7 @@ class BeamModel(BeamOutputs, BeamStatics):
         if self._f2.count > 0:
             vals['x2_zero'] = self._extension(u, self._f2)
         if mode.contact:
-            vals['liftoff'] = self.ground_force(y, mode)
+            vals['liftoff'] = self.contact_force(y, mode)
             if turnaround:       # the mean corner rate: the snap's own turning point
                 v = y.hs.v
                 vals['turnaround'] = 0.5 * (float(v[self._rt]) - float(v[self._rb]))
@@ -415,6 +415,35 @@ class BeamModel(BeamOutputs, BeamStatics):
             y = self._consistent(y, mode)
         return -float(y.hs.lam[self._foot_index()]) * self._scale
 
+    def contact_force(self, y, mode: Mode) -> float:
+        """Ground force per foot of the state consistent with the contact ``mode`` at y's
+        (u, v) (N; the liftoff event). Not HHT's multiplier: that one belongs to the
+        alpha-shifted balance, and after a change of step size it carries a period-2
+        oscillation of up to ~0.4 N (the weight per foot is 0.34 N) against this force, so
+        a liftoff located on it released feet the ground still pushed (+0.14 N) and they
+        fell back at once (a 'graze' 3e-8 s later). With this force, contact and flight
+        agree at the switch: the freed foot's acceleration is -W N (W > 0, the foot's
+        inverse effective mass), i.e. zero at N = 0 and upward for N < 0."""
+        c = y.cache.get('n_cons')
+        if c is not None and c[0] == mode:
+            return c[1]
+        span = y.cache.get('span')
+        if span is not None:
+            # inside a step: linear between the step's ends. The dense output's massless
+            # dofs (cubic on backward-difference rates) miss the leaf's equilibrium by
+            # ~1e-8 m, which the axial stiffness of an element (~1e8 N/m) turns into ~1 N
+            y0, y1, frac = span
+            n = ((1.0 - frac) * self.contact_force(y0, mode)
+                 + frac * self.contact_force(y1, mode))
+            y.cache['n_cons'] = (mode, n)
+            return n
+        self._set_mode(mode, y)
+        hs = consistent_state(self.sys, y.t, y.hs.u, y.hs.v, self._scale,
+                              where=' (contact force)', unchecked=self._light)
+        n = -float(hs.lam[self._foot_index()]) * self._scale
+        y.cache['n_cons'] = (mode, n)
+        return n
+
     def lift_off(self, y) -> BeamState:
         """The flight state of y with the feet LIFT_GAP above the ground (a rigid shift of
         picometres: the foot constraint holds them at z = 0 to rounding, and a flight that
@@ -422,8 +451,13 @@ class BeamModel(BeamOutputs, BeamStatics):
         y = self._exact(y)
         lam = self._to_layout(y.hs.lam, y.contact, False)
         u = y.hs.u.copy()
+        # index-3 HHT holds the feet at z = 0 but leaves their vertical velocity at up to
+        # ~5e-5 m/s either way: projected onto the contact constraints (G v = 0; a
+        # foot leaving at -5e-5 m/s crossed LIFT_GAP again within 2e-8 s)
+        self._foot.active = True
+        v, _ = impulse(self.sys, u, y.hs.v, np.zeros(self.sys._build_pattern()['nc']))
         u[1::3] += LIFT_GAP - float(self.sys.point_state(u, self.st.points['foot'])[0][1])
-        hs = HhtState(y.t, u, y.hs.v, y.hs.a, lam, None)
+        hs = HhtState(y.t, u, v, y.hs.a, lam, None)
         return BeamState(y.t, hs, False, None, y.w_damp, y.w_num, w_fric=y.w_fric)
 
     def impact(self, y, restitution: float) -> tuple:
@@ -449,8 +483,9 @@ class BeamModel(BeamOutputs, BeamStatics):
 class BeamStep:
     """An accepted HHT step from y0 (consistent with ``mode``) to y1, with dense output."""
 
-    def __init__(self, y0: BeamState, y1: BeamState, mode: Mode, h_next: float):
+    def __init__(self, y0: BeamState, y1: BeamState, mode: Mode, h_next: float, light=None):
         self.y0, self.y, self.mode = y0, y1, mode
+        self.light = light
         self.t_old, self.t, self.h_next = y0.t, y1.t, h_next
 
     def __call__(self, t: float) -> BeamState:
@@ -466,9 +501,32 @@ class BeamStep:
              + (3 * s2 - 2 * s3) * a1.u + (s3 - s2) * h * a1.v)
         v = ((6 * s2 - 6 * s) / h * (a0.u - a1.u) + (3 * s2 - 4 * s + 1) * a0.v
              + (3 * s2 - 2 * s) * a1.v)
+        if self.light is not None:
+            # quintic Hermite in (u, v, a) on the dofs with inertia: the cubic's curvature
+            # at the step start, (6 du - h (4 v0 + 2 v1)) / h^2, ignores a0; after a liftoff
+            # (foot at rest LIFT_GAP up, accelerating upwards) it dipped below the ground
+            # within 0.3 us of a 90 us step and located touchdowns there. The massless
+            # dofs (a = 0 by construction) keep the cubic.
+            s4, s5 = s2 * s2, s2 * s3
+            du = a1.u - a0.u
+            uq = (a0.u + h * (s - 6 * s3 + 8 * s4 - 3 * s5) * a0.v
+                  + h * h * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * a0.a
+                  + (10 * s3 - 15 * s4 + 6 * s5) * du
+                  + h * (-4 * s3 + 7 * s4 - 3 * s5) * a1.v
+                  + h * h * (0.5 * s3 - s4 + 0.5 * s5) * a1.a)
+            vq = ((30 * s2 - 60 * s3 + 30 * s4) / h * du
+                  + (1 - 18 * s2 + 32 * s3 - 15 * s4) * a0.v
+                  + h * (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * a0.a
+                  + (-12 * s2 + 28 * s3 - 15 * s4) * a1.v
+                  + h * (1.5 * s2 - 4 * s3 + 2.5 * s4) * a1.a)
+            f = self.light
+            uq[f], vq[f] = u[f], v[f]
+            u, v = uq, vq
         hs = HhtState(t, u, v, (1 - s) * a0.a + s * a1.a, (1 - s) * a0.lam + s * a1.lam, None)
         w = self.y0
-        return BeamState(t, hs, self.mode.contact, None,
-                         (1 - s) * w.w_damp + s * self.y.w_damp,
-                         (1 - s) * w.w_num + s * self.y.w_num, origin=(w, self.mode, t),
-                         w_fric=(1 - s) * w.w_fric + s * self.y.w_fric)
+        out = BeamState(t, hs, self.mode.contact, None,
+                        (1 - s) * w.w_damp + s * self.y.w_damp,
+                        (1 - s) * w.w_num + s * self.y.w_num, origin=(w, self.mode, t),
+                        w_fric=(1 - s) * w.w_fric + s * self.y.w_fric)
+        out.cache['span'] = (w, self.y, s)
+        return out
