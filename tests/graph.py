@@ -217,8 +217,11 @@ class Graph:
         return None if proc is None else proc.stop(timeout)
 
     def stop_all(self, timeout: float = 5.0) -> dict:
+        """Stop every process, the last started first: the sequencer and the analysis
+        before the drivers and the simulator they watch (stopped the other way round, the
+        sequencer saw the simulator go silent and logged a FAULT at every shutdown)."""
         codes = {}
-        for key in list(self.procs):
+        for key in reversed(list(self.procs)):
             codes[key] = self.stop(key, timeout)
         return codes
 
@@ -291,8 +294,10 @@ class Probe:
 
     # ------------------------------------------------------------------ topics
     def collect(self, topic: str, msg_type, qos=10, transform=None) -> list:
-        """Append every message (or ``transform(msg)``) of ``topic`` to a list."""
-        store = self.topics.setdefault(topic, [])
+        """Append every message (or ``transform(msg)``) of ``topic`` to a list of its own
+        (one subscription a call: two views of one topic do not share a list)."""
+        store: list = []
+        self.topics.setdefault(topic, store)
 
         def cb(msg):
             store.append(msg if transform is None else transform(msg))
@@ -447,17 +452,20 @@ def start_jumper(graph: Graph, description_file='', *, start='s1', case='with', 
 
 
 def watch(probe: Probe) -> dict:
-    """Collect the graph's state topics; returns {name: list} of their values."""
+    """Collect the graph's state topics; returns {name: list} of their values. The
+    transitions come from the history topics (every one, in order; the state topics keep
+    only the current value)."""
     from diagnostic_msgs.msg import DiagnosticStatus
     from std_msgs.msg import String
     import rclpy.qos as q
     latched = q.QoSProfile(depth=100, reliability=q.ReliabilityPolicy.RELIABLE,
                            durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
     return {
-        'state': probe.collect('/jumper/sequencer/state', String, latched, lambda m: m.data),
-        'status': probe.collect('/jumper/sequencer/status', DiagnosticStatus, latched,
+        'state': probe.collect('/jumper/sequencer/history', DiagnosticStatus, latched,
+                               lambda m: m.name),
+        'status': probe.collect('/jumper/sequencer/history', DiagnosticStatus, latched,
                                 lambda m: (m.name, m.message)),
-        'phase': probe.collect('/jumper/phase', String, latched, lambda m: m.data),
+        'phase': probe.collect('/jumper/phase/history', String, latched, lambda m: m.data),
         'jump': probe.collect('/jumper/jump', DiagnosticStatus, latched, jump_values),
         'info': probe.collect('/jumper/sim/info', String, latched,
                               lambda m: __import__('json').loads(m.data)),

@@ -130,3 +130,8 @@ def test_recording_and_clean_shutdown(demo):
     codes = re.search(r'^stopped: (\{.*\})$', stdout, re.M)
     assert codes, stdout[-1000:]
     assert set(ast.literal_eval(codes.group(1)).values()) == {0}, codes.group(1)
+    # a normal shutdown is not an error (the sequencer once logged 'FAULT: simulator
+    # missing' at every demo's end: the simulator was stopped before it)
+    for log in sorted((run / 'nodes').glob('*.log')):
+        errors = [ln for ln in log.read_text().splitlines() if '[ERROR]' in ln]
+        assert not errors, (log.name, errors[:3])

@@ -15,6 +15,11 @@ checked where the node wakes anyway, so stopping costs no wakeups of its own at 
 callback that still meets a context already shut down ends quietly; any other exception
 propagates.
 
+A callback that computes for long (the simulator's model step: seconds for a beam chunk
+full of contact events) runs its computation inside :func:`interruptible`: there the first
+signal raises ``KeyboardInterrupt`` at once, in plain Python between the computation's own
+bytecodes (no rclpy call is inside), so the node stops within the 2 s its users expect.
+
 :meth:`QuietShutdown.create_beat` runs a periodic callback (a liveness
 heartbeat) in a thread of its own on the steady clock: the executor serves one callback at a
 time, so a long one (the simulator's stepping on a loaded machine) would hold a heartbeat
@@ -23,6 +28,7 @@ timer back and make a live node look dead. A beat only reads the node's state an
 """
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 
@@ -30,12 +36,30 @@ WAKE_PERIOD_S = 2.0                # the backstop: a node that receives nothing 
 
 
 _STOP = []            # the signals received
+_COMPUTING = []       # open interruptible() sections
 
 
 def _note(signum, _frame):
     _STOP.append(signum)
-    if len(_STOP) > 1:                 # a second signal: stop now, wherever we are
+    if len(_STOP) > 1 or _COMPUTING:   # a second signal, or a pure computation: stop now
         raise KeyboardInterrupt(signal.Signals(signum).name)
+
+
+def stop_requested() -> bool:
+    """Whether SIGINT or SIGTERM has been received."""
+    return bool(_STOP)
+
+
+@contextlib.contextmanager
+def interruptible():
+    """A pure computation (no rclpy call inside) that the first signal interrupts at once
+    (KeyboardInterrupt); one received before it starts stops it before it begins."""
+    _wake()
+    _COMPUTING.append(True)
+    try:
+        yield
+    finally:
+        _COMPUTING.pop()
 
 
 def interrupt_on_signals() -> None:

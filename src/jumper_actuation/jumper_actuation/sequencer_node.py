@@ -13,7 +13,10 @@ sequencer decides at the sim time of the events it reacts to.
   asks the simulator for a hold (``hold`` in the ack) and its commands take effect at that
   hold's sim time; abort and FAULT switch the heaters off at once;
 * publishes ``/jumper/sequencer/state`` (std_msgs/String) and ``/jumper/sequencer/status``
-  (diagnostic_msgs/DiagnosticStatus: name = state, message = reason), transient local;
+  (diagnostic_msgs/DiagnosticStatus: name = state, message = reason), transient local,
+  depth 1: a late joiner (``ros2 topic echo --once``) reads the current state; every
+  transition in order also goes to ``/jumper/sequencer/history`` (DiagnosticStatus: name =
+  state, message = reason, values ``seq`` and ``from``; transient local, the last 50);
 * liveness: the drivers' ``/jumper/<driver>/heartbeat`` and ``/jumper/sim/heartbeat``
   (steady clock): silent for ``stall_warning_s`` is a logged stall, for
   ``driver_timeout_s``/``sim_timeout_s`` a FAULT; fractions from the drivers' stamped
@@ -73,6 +76,7 @@ SUMMARY = ('Snap/reset sequencer of the jumper (node /jumper/sequencer): /jumper
            '/jumper/sequencer/state.')
 
 NAME = '/jumper/sequencer'
+HISTORY_DEPTH = 50            # transitions kept for late joiners of /jumper/sequencer/history
 
 
 def key_values(msg) -> dict:
@@ -106,10 +110,11 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
         self.warned_stall = set()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         latched = qos_latched()
-        self.pub_state = self.create_publisher(String, '/jumper/sequencer/state',
-                                               qos_latched(20))
+        self.pub_state = self.create_publisher(String, '/jumper/sequencer/state', latched)
         self.pub_status = self.create_publisher(DiagnosticStatus, '/jumper/sequencer/status',
-                                                qos_latched(20))
+                                                latched)
+        self.pub_history = self.create_publisher(DiagnosticStatus, '/jumper/sequencer/history',
+                                                 qos_latched(HISTORY_DEPTH))
         self.pub_ack = self.create_publisher(DiagnosticStatus, '/jumper/sequencer/ack',
                                              latched)
         self.pub_cmd = {d: self.create_publisher(DiagnosticStatus, f'/jumper/{d}/command', 10)
@@ -136,6 +141,8 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
         self.last_tick = self._wall()
         self.create_timer(self.tick_period, self._on_tick, clock=self.steady)
         self._published = -1
+        self._transitions = 0                   # transitions published on the history
+        self._last_state = ''
         self._publish_state()
 
     # -------------------------------------------------------------- helpers
@@ -227,10 +234,16 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
         if self._published < 0:                  # start-up: the initial state
             entries = [(self.seq.state, self.seq.reason)] + list(history)
         for state, reason in entries:
+            level = DiagnosticStatus.ERROR if state == FAULT else DiagnosticStatus.OK
             self.pub_state.publish(String(data=state))
-            self.pub_status.publish(DiagnosticStatus(
-                level=DiagnosticStatus.ERROR if state == FAULT else DiagnosticStatus.OK,
-                name=state, message=reason, hardware_id='sequencer'))
+            self.pub_status.publish(DiagnosticStatus(level=level, name=state, message=reason,
+                                                     hardware_id='sequencer'))
+            self._transitions += 1
+            self.pub_history.publish(DiagnosticStatus(
+                level=level, name=state, message=reason, hardware_id='sequencer',
+                values=[KeyValue(key='seq', value=str(self._transitions)),
+                        KeyValue(key='from', value=self._last_state)]))
+            self._last_state = state
             if state == FAULT:
                 self.get_logger().error(f'{state}: {reason}')
             else:

@@ -2,8 +2,10 @@
 
 Everything is computed by ``jumper_analysis.jump_metrics`` (the functions the report and the
 offline bag analysis use): ``contact_force_momentum`` / ``contact_force_eq15`` on each
-message's rows (rebuilt as a ``Trajectory``), and ``LiftoffDetector`` fed the rows in order,
-which gives the same ``JumpResult`` as ``jump_metrics`` on the same rows.
+message's rows (rebuilt as a ``Trajectory``), and ``JumpDetector`` fed the rows in order,
+which gives the same ``SnapJump`` as ``snap_jump`` (analyze_bag) on the same rows: the jump
+of ``jumper_sim_node.flights``, the snap's flight with the highest centre-of-mass apex,
+known at its landing.
 
 * subscribes ``/jumper/kinematics`` (std_msgs/Float64MultiArray, rows of
   ``trajectory.STREAM_FIELDS``; reliable, deep history) and ``/jumper/sim/info`` (the
@@ -12,11 +14,16 @@ which gives the same ``JumpResult`` as ``jump_metrics`` on the same rows.
   per foot by the vertical momentum balance, N) and ``/jumper/contact_force_eq15`` (same
   type, Eq. 15 with its sign), at most ``force_rate_hz`` of sim time (every sample of a
   slower stream); an unchanged force (a structure at rest) is repeated once per sim second;
-* after each liftoff ``/jumper/jump`` (diagnostic_msgs/DiagnosticStatus, transient local)
-  with KeyValues liftoff_time_s, transition_time_s, vertical_ke_j, jump_height_eq17_m,
-  jump_height_com_m, peak_contact_force_n, model (values as ``repr`` so they round-trip),
-  plus case, release_time_s, snap and the sample count received during the snap against
-  the count the publish rate implies.
+* at each snap's landing ``/jumper/jump`` (diagnostic_msgs/DiagnosticStatus, transient
+  local, depth 1) with KeyValues liftoff_time_s, transition_time_s, vertical_ke_j,
+  jump_height_eq17_m, jump_height_com_m, peak_contact_force_n, model (values as ``repr``
+  so they round-trip), the flight (landing_time_s, flight_time_s, com_rise_m), the snap's
+  precursor flights (count, air time, largest rise), warning, plus case, release_time_s,
+  snap (the simulator's snap count: tells a new result from the last), stamp_s (the sim
+  time of the landing, when the result became known) and the grid samples received during
+  the snap against the count the publish rate implies. A warning (Eq. 17 height and the
+  measured COM rise of the flight more than a factor 2 apart) sets level WARN and is
+  logged.
 
 Masses, gravity and the Eq. 15 factor come from the node's own ``description_file`` (it
 must describe the same design as the simulator's; a mismatch is logged).
@@ -40,7 +47,8 @@ from jumper_description.ros_params import (Param, declare_params, default_use_si
                                            run_node)
 from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
-from .jump_metrics import (LiftoffDetector, contact_force_eq15, contact_force_momentum)
+from .jump_metrics import (JumpDetector, buckled_time_of, contact_force_eq15,
+                           contact_force_momentum)
 from .row_ring import RowRing
 
 REPEAT_S = 1.0     # sim s between repeats of an unchanged contact force
@@ -81,8 +89,9 @@ def check_info(info) -> dict:
     for key in ('total_mass_kg', 'gravity_m_s2'):
         if info.get(key) is not None:
             out[key] = _finite(info[key], key, True)
-    if info.get('release_time_s') is not None:
-        out['release_time_s'] = _finite(info['release_time_s'], 'release_time_s')
+    for key in ('release_time_s', 'buckled_time_s'):
+        if info.get(key) is not None:
+            out[key] = _finite(info[key], key)
     if not isinstance(info.get('snap_count', 0), int):
         raise ValueError('snap_count must be an integer')
     return out
@@ -162,14 +171,18 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         release = info.get('release_time_s')
         if release is None:
             return
-        key = (info.get('snap_count'), float(release))
+        key = (info.get('snap_count'), float(release), buckled_time_of(info))
         if key == self.snap_key:
             return
+        if self.snap_key is not None and key[:2] == self.snap_key[:2] \
+                and self.detector is not None and self.detector.done:
+            self.snap_key = key                # this snap's jump is out already
+            return
         self.snap_key = key
-        self.detector = LiftoffDetector(total_mass=self.total_mass, gravity=self.gravity,
-                                        release_time=float(release), model=self.model,
-                                        case=self.case, g=self.gravity)
-        self.snap_rows = 0
+        # a new snap, or news of its buckling: the detector reads the snap's rows anew
+        self.detector = JumpDetector(total_mass=self.total_mass, gravity=self.gravity,
+                                     release_time=float(release), buckled_time=key[2],
+                                     model=self.model, case=self.case, g=self.gravity)
         # the simulator's snap samples lie on the absolute grid k / publish_rate_hz
         self.first_grid = math.ceil(float(release) * self.rate - 1e-6)
         # rows that arrived before the release time did: feed them in order
@@ -180,31 +193,39 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         if det is None or det.done or len(rows) == 0:
             return
         for row in rows:
-            if row[0] * self.rate >= self.first_grid - 1e-6:
-                self.snap_rows += 1
             result = det.feed(row)
             if result is not None:
-                self._publish_jump(result)
+                self._publish_jump(result, float(row[0]))
                 return
 
-    def _publish_jump(self, result):
+    def _publish_jump(self, result, stamp: float):
         det = self.detector
         # grid samples strictly before the liftoff: one located on a sample (the first
         # airborne one, where a steep drop of the force clips the extrapolation) is not one
-        expected = math.ceil(result.liftoff_time_s * self.rate - 1e-6) - self.first_grid
+        last = math.ceil(result.liftoff_time_s * self.rate - 1e-6)
+        k = self.buffer.from_last_before(det.release_time)[:, 0] * self.rate
+        on_grid = np.abs(k - np.round(k)) < 1e-6          # not the events' own samples
+        received = int(np.count_nonzero(on_grid & (k > self.first_grid - 1e-6)
+                                        & (k < last - 1e-6)))
+        expected = last - self.first_grid
         extra = dict(case=self.case, release_time_s=float(det.release_time),
-                     snap=self.snap_key[0],
-                     snap_samples_received=self.snap_rows - 1,
+                     snap=self.snap_key[0], stamp_s=stamp,
+                     snap_samples_received=received,
                      snap_samples_expected=expected)
         kv = KeyValue
         st = DiagnosticStatus(
-            level=DiagnosticStatus.OK, name='jumper/jump',
+            level=DiagnosticStatus.WARN if result.warning else DiagnosticStatus.OK,
+            name='jumper/jump',
             message=(f'liftoff after {1e3 * result.transition_time_s:.4f} ms, '
-                     f'Eq. 17 height {1e3 * result.jump_height_eq17_m:.2f} mm'),
+                     f'Eq. 17 height {1e3 * result.jump_height_eq17_m:.2f} mm, COM rise '
+                     f'{1e3 * result.com_rise_m:.2f} mm, {result.precursor_flights} '
+                     f'precursor flight(s)'),
             hardware_id=self.model)
         st.values = [kv(key=k, value=v) for k, v in result_values(result, extra)]
         self.pub_jump.publish(st)
         self.get_logger().info(st.message)
+        if result.warning:
+            self.get_logger().warning(f'snap {self.snap_key[0]}: {result.warning}')
 
     def _on_kinematics(self, msg):
         w = len(STREAM_FIELDS)

@@ -7,9 +7,11 @@ metadata.yaml agree, the kinematics decoded twice; else one line naming the file
 memory for the plots and the animation
 (:mod:`jumper_analysis.animation`). The
 rows of ``/jumper/kinematics`` rebuild the run's :class:`Trajectory`, with the design from
-``/jumper/sim/info`` (model, case, description source/overrides, release time), and the
-SAME analysis core as the live analysis node and the report
-(``jumper_analysis.jump_metrics.jump_metrics``) gives the jump results. The live
+``/jumper/sim/info`` (model, case, description source/overrides, release and buckling
+times), and the SAME analysis core as the live analysis node
+(``jumper_analysis.jump_metrics.snap_jump``: the jump, the snap's flight with the highest
+centre-of-mass apex) gives the jump results; the paper's liftoff (Table 1's first vanishing
+of the foot reaction, ``jump_metrics``) is printed beside them where it differs. The live
 ``/jumper/jump`` recorded in the bag, when there is one, is printed next to them with the
 largest difference.
 """
@@ -65,6 +67,8 @@ def trajectory_of(rows, info: dict, desc):
     """The run's Trajectory; masses, gravity and the Eq. 15 factor as the simulator
     announced them in /jumper/sim/info (the description's where it did not)."""
     from jumper_sim_node.trajectory import Trajectory
+
+    from .jump_metrics import buckled_time_of
     release = info.get('release_time_s')
     return Trajectory.from_stream_rows(
         rows, model=str(info.get('model', 'prb')), case=str(info.get('case', 'with')),
@@ -72,7 +76,8 @@ def trajectory_of(rows, info: dict, desc):
         corner_mass=float(info.get('corner_mass_kg', desc.masses.lumped)),
         gravity=float(info.get('gravity_m_s2', desc.environment.gravity)),
         eq15_factor=float(info.get('eq15_factor', desc.eq15_factor)),
-        release_time=0.0 if release is None else float(release))
+        release_time=0.0 if release is None else float(release),
+        buckled_time=buckled_time_of(info))
 
 
 DRIVERS = ('f1', 'f2_left', 'f2_right')
@@ -93,7 +98,7 @@ def analyze(path, progress=None, keep_markers: bool = False) -> dict:
     /jumper/markers too (the animation of a beam bag draws them). Raises BagError."""
     from jumper_sim_node.trajectory import STREAM_FIELDS
 
-    from .jump_metrics import G_EQ17, jump_metrics
+    from .jump_metrics import G_EQ17, jump_metrics, snap_jump
     keep = KEPT_TOPICS + ((MARKERS_TOPIC,) if keep_markers else ())
     bag = bag_io.open_bag(path, keep=keep, progress=progress)
     if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
@@ -108,15 +113,26 @@ def analyze(path, progress=None, keep_markers: bool = False) -> dict:
     rows = bag_io.rows_of_messages(bag.messages[bag_io.KINEMATICS_TOPIC], STREAM_FIELDS,
                                    bag.file)
     traj = trajectory_of(rows, info, desc)
-    res = jump_metrics(traj, model=traj.model, case=traj.case, g=G_EQ17)
+    g = traj.gravity                             # Eq. 17's g: the run's own
+    res = snap_jump(traj, g=g) if g > 0.0 else None
     result = res.as_dict() if res is not None else None
+    paper = jump_metrics(traj, g=g if g > 0.0 else G_EQ17)
+    paper = paper.as_dict() if paper is not None else None
+    if result is None and paper is not None:
+        notes.append('gravity 0 in this run: a jump never lands, only the paper\'s liftoff '
+                     'is defined' if g <= 0.0 else "the recording ends before the snap's "
+                     "landing: the jump is not known yet, the paper's liftoff is shown")
+    shown = result if result is not None else paper
     diff = None
-    if result is not None and live:
-        d = [abs(result[k] - live[k]) for k in JUMP_KEYS
+    if shown is not None and live:
+        d = [abs(shown[k] - live[k]) for k in JUMP_KEYS
              if isinstance(live.get(k), float) and math.isfinite(live[k])]
         diff = max(d) if d else None
+    if result is not None and result['warning']:
+        notes.append(result['warning'])
     return {'bag': str(bag.path), 'counts': bag.counts, 'info': info, 'samples': len(traj),
-            'result': result, 'live': live, 'max_abs_diff': diff, 'notes': notes,
+            'result': result, 'paper_liftoff': paper, 'live': live, 'max_abs_diff': diff,
+            'notes': notes,
             '_traj': traj, '_bag': bag, '_desc': desc}
 
 
@@ -159,9 +175,11 @@ def _feet_figure(bag, plt):
     return fig
 
 
-def write_plots(bag, out_dir, traj) -> list[str]:
+def write_plots(bag, out_dir, traj, result=None, paper=None) -> list[str]:
     """PNGs of the run (a :class:`bag_io.Bag` read with :data:`KEPT_TOPICS`) next to each
-    other in ``out_dir``, all on the run's plot window; returns the written paths."""
+    other in ``out_dir``, all on the run's plot window (the contact force also zoomed on
+    the snap; ``result``, ``paper``: the jump's and the paper's liftoff dicts); returns the
+    written paths."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -171,12 +189,12 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     lo, hi = plot_window(traj)
     written = []
     for name, fig, scale in (
-            ('contact_force.png', _contact_figure(traj, plt), 1e3),
+            ('contact_force.png', _contact_figure(traj, plt, (lo, hi), result, paper), None),
             ('corner_rotations.png', _rotations_figure(bag, plt), 1e3),
             ('actuators.png', _actuators_figure(bag, plt), 1.0),
             ('feet.png', _feet_figure(bag, plt), 1e3),
             ('energy_split.png', _energy_figure(traj, plt), 1e3)):
-        for ax in fig.axes:
+        for ax in fig.axes if scale else ():
             ax.set_xlim(lo * scale, hi * scale)
         path = out / name
         fig.tight_layout()
@@ -186,17 +204,42 @@ def write_plots(bag, out_dir, traj) -> list[str]:
     return written
 
 
-def _contact_figure(traj, plt):
+def snap_zoom(traj, result: dict | None, paper: dict | None) -> tuple:
+    """(start, end) s of the contact force's zoom: from 1 ms before the snap's onset to 2 ms
+    after the jump's liftoff (and the paper's first one), 20 ms when there is none."""
+    rel = float(traj.release_time)
+    ends = [d['liftoff_time_s'] for d in (result, paper) if d is not None]
+    return rel - 1e-3, (max(ends) if ends else rel + 18e-3) + 2e-3
+
+
+def _contact_figure(traj, plt, window, result=None, paper=None):
+    """The contact force by both definitions: zoomed on the snap (onset to liftoff, with
+    the jump's liftoff and, where it differs, the paper's first vanishing of the force),
+    and over the whole run's window below."""
     from .jump_metrics import contact_force_eq15, contact_force_momentum
     t_ms = np.asarray(traj.t) * 1e3
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(t_ms, contact_force_momentum(traj), label='momentum balance, per foot')
-    ax.plot(t_ms, contact_force_eq15(traj), label='Eq. 15 R (with its sign)')
-    ax.axhline(0.0, color='k', lw=0.5)
-    ax.set_xlabel('t (ms)')
-    ax.set_ylabel('contact force (N)')
-    ax.legend()
-    ax.set_title('Contact force by both definitions')
+    fm, fe = contact_force_momentum(traj), contact_force_eq15(traj)
+    fig, axs = plt.subplots(2, 1, figsize=(8, 6.5))
+    zoom = snap_zoom(traj, result, paper)
+    for ax, (lo, hi) in zip(axs, (zoom, window)):
+        sel = (t_ms >= lo * 1e3) & (t_ms <= hi * 1e3)
+        ax.plot(t_ms[sel], fm[sel], '.-', ms=2, lw=0.8, label='momentum balance, per foot')
+        ax.plot(t_ms[sel], fe[sel], lw=0.8, label='Eq. 15 R (with its sign)')
+        ax.axhline(0.0, color='k', lw=0.5)
+        ax.axvline(traj.release_time * 1e3, color='0.5', ls=':', lw=1, label='snap onset')
+        if result is not None:
+            ax.axvline(result['liftoff_time_s'] * 1e3, color='C3', lw=1,
+                       label='liftoff of the jump')
+        if paper is not None and (result is None or paper['liftoff_time_s']
+                                  != result['liftoff_time_s']):
+            ax.axvline(paper['liftoff_time_s'] * 1e3, color='C2', ls='--', lw=1,
+                       label="paper's liftoff (first zero)")
+        ax.set_xlim(lo * 1e3, hi * 1e3)
+        ax.set_ylabel('contact force (N)')
+    axs[0].set_title('Contact force by both definitions: the snap')
+    axs[1].set_title('... the whole run')
+    axs[1].set_xlabel('t (ms)')
+    axs[0].legend(fontsize=7)
     return fig
 
 
@@ -324,12 +367,30 @@ class Progress:
             self.shown = False
 
 
-def _fmt(result: dict, live: dict | None) -> str:
-    lines = [f'{"quantity":24s} {"from bag rows":>16s} {"live /jumper/jump":>18s}']
+FLIGHT_KEYS = ('landing_time_s', 'flight_time_s', 'com_rise_m', 'precursor_flights',
+               'precursor_air_time_s', 'precursor_largest_rise_m')
+
+
+def _fmt_paper(paper: dict, live: dict | None) -> str:
+    head = "the paper's liftoff"
+    lines = [f'{head:24s} {"from bag rows":>16s} {"live /jumper/jump":>18s}']
     for k in JUMP_KEYS:
         lv = live.get(k) if live else None
-        lvs = f'{lv:18.9g}' if isinstance(lv, float) else f'{"-":>18s}'
-        lines.append(f'{k:24s} {result[k]:16.9g} {lvs}')
+        lvs = f'{float(lv):18.9g}' if isinstance(lv, (int, float)) else f'{"-":>18s}'
+        lines.append(f'{k:24s} {paper[k]:16.9g} {lvs}')
+    return '\n'.join(lines)
+
+
+def _fmt(result: dict, live: dict | None, paper: dict | None) -> str:
+    lines = [f'{"the jump":24s} {"from bag rows":>16s} {"live /jumper/jump":>18s}']
+    for k in JUMP_KEYS + FLIGHT_KEYS:
+        lv = live.get(k) if live else None
+        lvs = f'{float(lv):18.9g}' if isinstance(lv, (int, float)) else f'{"-":>18s}'
+        lines.append(f'{k:24s} {float(result[k]):16.9g} {lvs}')
+    if paper is not None and paper['liftoff_time_s'] != result['liftoff_time_s']:
+        lines.append("the paper's liftoff (Table 1: the first zero of the foot reaction) "
+                     'is not the jump here:')
+        lines += [f'{k:24s} {paper[k]:16.9g}' for k in JUMP_KEYS]
     return '\n'.join(lines)
 
 
@@ -352,13 +413,15 @@ def main(argv=None) -> int:
         progress.done()
         traj, bag, desc = out.pop('_traj'), out.pop('_bag'), out.pop('_desc')
         if args.plots:
-            out['plots'] = write_plots(bag, args.plots, traj)
+            out['plots'] = write_plots(bag, args.plots, traj, out['result'],
+                                       out['paper_liftoff'])
         if args.animate:
-            if out['result'] is None:
+            shown = out['result'] or out['paper_liftoff']
+            if shown is None:
                 raise BagError(f'{bag.path}: no liftoff in this run: no snap to animate')
             from .animation import write_animation
             out['animation'] = write_animation(args.animate, traj, desc,
-                                               out['result']['liftoff_time_s'], bag)
+                                               shown['liftoff_time_s'], bag)
     except BagError as exc:
         progress.done()
         print(f'analyze_bag: error: {exc}', file=sys.stderr)
@@ -375,10 +438,12 @@ def main(argv=None) -> int:
               f'case {traj.case})')
         for n in out['notes']:
             print(f'note: {n}')
-        if out['result'] is None:
+        if out['result'] is None and out['paper_liftoff'] is None:
             print('no liftoff in this run')
+        elif out['result'] is None:
+            print(_fmt_paper(out['paper_liftoff'], out['live']))
         else:
-            print(_fmt(out['result'], out['live']))
+            print(_fmt(out['result'], out['live'], out['paper_liftoff']))
             if out['max_abs_diff'] is not None:
                 print(f'largest |bag - live| difference: {out["max_abs_diff"]:.3g}')
         for p in out.get('plots', []) + out.get('animation', []):

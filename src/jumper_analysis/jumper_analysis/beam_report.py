@@ -79,6 +79,26 @@ def rows(desc: Description, sample_rate_hz=None) -> list[dict]:
     return out
 
 
+TWIN_ROW = 'beam + gravity (the twin), paper mode'
+
+
+def twin_row(desc: Description, sample_rate_hz=None) -> dict:
+    """The beam's paper-mode snap with the description's gravity on the cycle engine, to
+    its landing (simplified mass): what the live graph publishes for ``model:=beam
+    start:=paper``. The row's figures are the paper's liftoff (Table 1's definition, on the
+    same samples); ``main_flight`` is the jump (jumper_sim_node.flights)."""
+    from .paper_snap import DEFAULT_RATE_HZ, main_flight
+    rate = DEFAULT_RATE_HZ if sample_rate_hz is None else sample_rate_hz
+    cases = {}
+    for case in CASES:
+        mf = main_flight(desc, 'beam', case, rate)
+        cases[case] = dict(mf['paper_liftoff'], main_flight=mf)
+    return {'row': TWIN_ROW, 'cases': cases,
+            'source': f'cycle_runner.run_paper_snap (beam, simplified mass, g = '
+                      f'{desc.environment.gravity:g} m/s^2, {rate:g} Hz), jump_metrics and '
+                      'snap_jump'}
+
+
 def figures(desc: Description, out_dir) -> list[Path]:
     """Fig. 5b (R vs t, both cases, Eq. 15 and momentum balance) and the deformed shapes at
     liftoff (Fig. 6-like); PNG paths."""

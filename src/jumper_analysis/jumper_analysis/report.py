@@ -9,10 +9,19 @@ Rows (each for the cases 'without' and 'with' reset actuation):
   located inside the step (``prb_snap.simulate_snap(...).liftoff``).
 * ``analytic model + gravity (the twin)``: the same snap with the description's gravity,
   SAMPLED at ``--sample-rate`` (default 20000 Hz, the simulator node's snap publish rate) and
-  analysed by ``jump_metrics`` exactly as the live analysis node does on /jumper/kinematics.
-  The node-graph test compares /jumper/jump with this row. The row also carries
-  ``event_located`` (the integrator's own liftoff) and the sampled-vs-event relative errors.
+  analysed by ``jump_metrics``. The node-graph test compares /jumper/jump with this row. The
+  row also carries ``event_located`` (the integrator's own liftoff) and the sampled-vs-event
+  relative errors, and ``main_flight``: the jump (jumper_sim_node.flights, the snap's
+  flight with the highest apex) of the paper-mode snap on the cycle engine to its landing
+  (``cycle_runner.run_paper_snap``, analysed by ``snap_jump`` as the live node does).
 * the beam model's rows (``jumper_analysis.beam_report``, hook below).
+
+Every Table 1 row keeps the paper's liftoff (the first vanishing of the foot reaction after
+the release), so it stays comparable with the paper; where the jump's flight is another one
+(a precursor hop came first) the text report prints the main flight's figures beside it.
+The rows at gravity 0 (Eq. 4) have no main flight: without gravity no flight lands. The
+relative differences to the paper are given only for the paper's design (no ``--set``, no
+``--description``); the report's first line names the design it ran.
 
 JSON (``--json``): ``{"description": ..., "sample_rate_hz": ..., "rows": [row, ...],
 "reset": {...}, "equilibria": {...}, "one_tape_bent": {...}, "upper_bound_countings": [...],
@@ -66,7 +75,8 @@ PAPER_TABLE1 = {
 }
 #: rows compared with another Table 1 row's values
 PAPER_ALIAS = {'analytic model + gravity (the twin)': 'analytic model',
-               'distributed mass': 'full FEA'}
+               'distributed mass': 'full FEA',
+               'beam + gravity (the twin), paper mode': 'simplified FEA'}
 
 
 class ReportError(ValueError):
@@ -153,6 +163,14 @@ def analytic_row(desc: Description, snaps: dict | None = None) -> dict:
                               'located in the step', 'cases': cases})
 
 
+def _main_flight(desc, model, case, sample_rate_hz) -> dict:
+    from .paper_snap import PaperSnapError, main_flight
+    try:
+        return main_flight(desc, model, case, sample_rate_hz)
+    except PaperSnapError as exc:
+        raise ReportError(str(exc)) from None
+
+
 def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) -> dict:
     from .jump_metrics import jump_metrics
     g = desc.environment.gravity
@@ -172,7 +190,8 @@ def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) 
                 'peak_contact_force_n': r.peak_contact_force_n, 'event_located': ev,
                 'sampled_vs_event': {k: (vals_k / ev[k] - 1.0) for k, vals_k in (
                     ('vertical_ke_j', r.vertical_ke_j),
-                    ('transition_time_s', r.transition_time_s))}}
+                    ('transition_time_s', r.transition_time_s))},
+                'main_flight': _main_flight(desc, 'prb', case, sample_rate_hz)}
         cases[case] = vals
     return _finish({'row': 'analytic model + gravity (the twin)',
                     'source': f'prb_snap.simulate_snap with g = {g:g} m/s^2, sampled at '
@@ -199,11 +218,18 @@ def _group_beam_rows(flat) -> list:
     return list(grouped.values())
 
 
-def beam_hook(desc: Description, sample_rate_hz: float, out_dir):
-    """(rows, figures) of the beam model (jumper_analysis.beam_report). A failure of the
-    beam model is a failure of the report, not a note."""
+def beam_hook(desc: Description, sample_rate_hz: float, out_dir, twin: bool = True):
+    """(rows, figures) of the beam model (jumper_analysis.beam_report; ``twin``: with its
+    paper-mode snap with gravity to the landing). A failure of the beam model is a failure
+    of the report, not a note."""
     from . import beam_report
     rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    if twin:
+        from .paper_snap import PaperSnapError
+        try:
+            rows.append(_finish(beam_report.twin_row(desc, sample_rate_hz)))
+        except PaperSnapError as exc:
+            raise ReportError(str(exc)) from None
     figs = [] if out_dir is None else [str(p) for p in beam_report.figures(desc, out_dir)]
     return rows, figs
 
@@ -316,19 +342,40 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     eq = eqm.equilibria(desc)
     snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
     rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
-    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None)
+    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None,
+                                     twin=full_cycle)
+    if not full_cycle:
+        notes.append("the beam's paper-mode snap with gravity to its landing skipped "
+                     '(--no-cycle)')
     rows += beam_rows
     cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
     rows += cal_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
     figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
             + calibration_figures(desc, out_dir, calibrations) if plots else [])
+    paper_design = is_paper_design(desc)
+    if not paper_design:
+        for row in rows:
+            for vals in row['cases'].values():
+                vals['rel_diff'] = None           # the paper's numbers are another design's
     return _clean({
-        'description': desc.source, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
+        'description': desc.source, 'overrides': overrides_of(desc),
+        'paper_design': paper_design, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
         'reset': {r.reading: r.as_dict() for r in resets},
         'equilibria': eq.as_dict(), 'one_tape_bent': eqm.one_tape_bent_check(desc).as_dict(),
         'upper_bound_countings': eb.counting_table(desc), 'calibration': calibrations,
         'figures': figs, 'notes': notes})
+
+
+def is_paper_design(desc: Description) -> bool:
+    """Whether ``desc`` is the paper's design (the default description, nothing changed)."""
+    return desc.raw == load_description().raw
+
+
+def overrides_of(desc: Description) -> list:
+    """The key = value pairs where ``desc`` differs from the default description."""
+    base = dict(load_description().raw)
+    return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
 
 
 def _fmt(v, scale=1.0, digits=4):
@@ -339,8 +386,26 @@ def _pct(v):
     return '' if v is None else f'({100 * v:+.1f}%)'
 
 
+def _main_flight_line(v: dict) -> str | None:
+    """The main flight beside a Table 1 row, when it is not the paper's first liftoff."""
+    mf = v.get('main_flight')
+    if not mf or not mf['differs']:
+        return None
+    return (f'{"":<41} {"":<8}   main flight (the jump): KE {_fmt(mf["vertical_ke_j"])} J, '
+            f's Eq.17 {_fmt(mf["jump_height_eq17_m"])} m, COM rise '
+            f'{_fmt(mf["com_rise_m"])} m, t {_fmt(mf["transition_time_s"], 1e3)} ms, after '
+            f'{mf["precursor_flights"]} precursor flight(s)')
+
+
 def format_report(rep: dict) -> str:
-    lines = ['Table 1 (model vs paper, relative difference):', '']
+    if rep['paper_design']:
+        lines = ['design: the paper\'s (santer2010.yaml)', '',
+                 'Table 1 (model vs paper, relative difference):', '']
+    else:
+        lines = [f'design: {rep["description"]}',
+                 f'  differs from the paper\'s in: {", ".join(rep["overrides"]) or "-"}', '',
+                 'Table 1 rows for this design (the paper\'s figures are for its own '
+                 'design: no comparison):', '']
     head = f'{"row":<41} {"case":<8} {"KE (J)":>18} {"s Eq.17 (m)":>18} {"s com (m)":>10} ' \
            f'{"t (ms)":>16}'
     lines += [head, '-' * len(head)]
@@ -354,6 +419,9 @@ def format_report(rep: dict) -> str:
                      + _pct(rd.get(k)) for k in KEYS]
             lines.append(f'{row["row"]:<41} {case:<8} {cells[0]:>18} {cells[1]:>18} '
                          f'{_fmt(v["jump_height_com_m"]):>10} {cells[3]:>16}')
+            extra = _main_flight_line(v)
+            if extra:
+                lines.append(extra)
     lines.append('')
     for reading, r in rep['reset'].items():
         lines.append(f'reset ({reading}: {r["f2_springs_per_half"]:g} F2 per half, F1 share '
@@ -373,9 +441,11 @@ def format_report(rep: dict) -> str:
                      f'({100 * c["rel_diff"]:+.1f}% vs 0.319 m)')
     for c in rep['calibration']:
         if c['value'] is None:
-            lines.append(f'calibration, {c["loss"]} alone: {c["plausibility"]}')
+            lines.append(f'calibration ({c["model"]} model), {c["loss"]} alone: '
+                         f'{c["plausibility"]}')
             continue
-        lines.append(f'calibration, {c["loss"]} alone: {c["key"]} = {c["value"]:.4g} '
+        lines.append(f'calibration ({c["model"]} model), {c["loss"]} alone: '
+                     f'{c["key"]} = {c["value"]:.4g} '
                      f'{c["unit"]} fits {c["fitted_case"]} {c["fitted_height_m"]:.3f} m; '
                      f'predicts {c["predicted_case"]} {c["predicted_height_m"]:.3f} m '
                      f'({1e3 * c["predicted_error_m"]:+.1f} mm, '
@@ -401,7 +471,8 @@ def main(argv=None) -> int:
                         help=f'directory for the PNG figures (default {DEFAULT_OUT})')
     parser.add_argument('--no-plots', action='store_true', help='write no figures')
     parser.add_argument('--no-cycle', action='store_true',
-                        help='skip the full-cycle simulation and its plot (it takes tens of s)')
+                        help="skip the full-cycle simulation and its plot, and the beam's "
+                             'paper-mode snap with gravity to its landing (tens of s)')
     parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
                         metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
                                            'the simulator node\'s snap publish rate)')

@@ -75,12 +75,16 @@ def test_offered_qos_stored(bag):
 
 
 def test_analyze_equals_core_and_closed_form(bag):
+    """Gravity 0 (Eq. 4's dynamics): no jump ever lands, so the analysis gives the paper's
+    liftoff only, with the note; it is the core's and the closed form's."""
     path, _, traj = bag
     out = analyze_bag.analyze(path)
+    assert out['result'] is None and any('gravity 0' in n for n in out['notes'])
     ref = jump_metrics(traj).as_dict()
     for k in analyze_bag.JUMP_KEYS:
-        assert out['result'][k] == pytest.approx(ref[k], abs=1e-12)
+        assert out['paper_liftoff'][k] == pytest.approx(ref[k], abs=1e-12)
     assert out['max_abs_diff'] <= 1e-9
+    out['result'] = out['paper_liftoff']
     # closed form: liftoff at pi/(2W), v_com = A/W there; linear interpolation between
     # samples of a cosine: error <= (A W^2 DT^2 / 8) / |a'| ~ W DT^2 / 8 in time
     assert out['result']['liftoff_time_s'] == pytest.approx(math.pi / (2 * W), abs=W * DT**2)
@@ -98,7 +102,7 @@ def test_cli_json_and_plots(bag, tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     ref = jump_metrics(traj)
     for key in ('vertical_ke_j', 'jump_height_eq17_m', 'transition_time_s'):
-        assert data['result'][key] == pytest.approx(getattr(ref, key), rel=1e-9), key
+        assert data['paper_liftoff'][key] == pytest.approx(getattr(ref, key), rel=1e-9), key
     names = sorted(p.name for p in plots.glob('*.png'))
     assert names == ['actuators.png', 'contact_force.png', 'corner_rotations.png',
                      'energy_split.png', 'feet.png']
@@ -129,8 +133,8 @@ def test_cli_process_json_without_rclpy(bag):
     rc, out, err = _cli(path)
     assert rc == 0, err
     data = json.loads(out)
-    assert data['result']['vertical_ke_j'] == pytest.approx(jump_metrics(traj).vertical_ke_j,
-                                                            abs=1e-12)
+    assert data['paper_liftoff']['vertical_ke_j'] == pytest.approx(
+        jump_metrics(traj).vertical_ke_j, abs=1e-12)
 
 
 def test_truncated_bag_is_refused_naming_the_file(bag):

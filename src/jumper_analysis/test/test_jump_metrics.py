@@ -1,18 +1,24 @@
-"""Contact force, liftoff and jump metrics (jumper_analysis.jump_metrics)."""
+"""Contact force, liftoff and jump metrics (jumper_analysis.jump_metrics): the paper's
+liftoff (jump_metrics) and the jump of jumper_sim_node.flights (JumpDetector, snap_jump)."""
+
+import math
 
 import numpy as np
 import pytest
 from jumper_analysis.jump_metrics import (
     ZERO_FORCE_TOL_N,
-    JumpResult,
-    LiftoffDetector,
+    JumpDetector,
+    SnapJump,
     contact_force_eq15,
     contact_force_momentum,
     jump_metrics,
     locate_liftoff,
+    plausibility,
+    snap_jump,
 )
 from jumper_description.description import load_description
 from jumper_sim_node import prb_snap
+from jumper_sim_node.cycle_runner import run_full_cycle
 from jumper_sim_node.trajectory import Trajectory
 
 
@@ -69,7 +75,7 @@ def test_no_crossing_gives_none():
     traj = linear_trajectory(t_cross=1.0)
     assert locate_liftoff(traj) is None
     assert jump_metrics(traj) is None
-    det = LiftoffDetector(total_mass=0.07, gravity=0.0)
+    det = JumpDetector(total_mass=0.07, gravity=9.81)
     assert det.feed_many(traj.stream_rows()) is None and not det.done
 
 
@@ -83,25 +89,64 @@ def test_crossings_before_release_are_ignored():
     assert jump_metrics(shifted) is None
 
 
-def _detector_for(traj, g=9.81):
-    return LiftoffDetector(total_mass=traj.total_mass, gravity=traj.gravity,
-                           release_time=traj.release_time, g=g, model=traj.model,
-                           case=traj.case)
+@pytest.fixture(scope='module')
+def cycle_to_landing():
+    """The PRB cycle of the default design up to its landing (its samples carry the
+    event-located liftoff and touchdown)."""
+    d = load_description()
+    return d, run_full_cycle(d, stop_at_phase='LANDED')
 
 
-@pytest.mark.parametrize('release', [0.0, 0.0031])
-def test_online_detector_equals_batch(release):
-    traj = linear_trajectory(release=release, t_cross=release + 0.0047, gravity=9.81)
-    det = _detector_for(traj)
+def _detector_for(traj, g):
+    return JumpDetector(total_mass=traj.total_mass, gravity=traj.gravity,
+                        release_time=traj.release_time, buckled_time=traj.buckled_time,
+                        g=g, model=traj.model, case=traj.case)
+
+
+def test_online_detector_equals_snap_jump_and_the_engine(cycle_to_landing):
+    """Rows one at a time (the live node) give snap_jump's result (analyze_bag) to the bit,
+    and both give the engine's own event-located jump: the stream carries the liftoff's
+    sample."""
+    d, res = cycle_to_landing
+    traj, g = res.trajectory(), d.environment.gravity
+    det = _detector_for(traj, g)
     out = None
     for row in traj.stream_rows():
         got = det.feed(list(row))
         out = out or got
-    assert isinstance(out, JumpResult)
-    assert out == jump_metrics(traj)
+    assert isinstance(out, SnapJump)
+    assert out == snap_jump(traj, g=g)
     assert det.feed(traj.stream_rows()[0]) is None     # done until reset
     det.reset()
     assert det.feed_many(traj.stream_rows()) == out
+    j = res.jump
+    assert out.liftoff_time_s == j['liftoff_time']
+    assert out.vertical_ke_j == j['ke_vertical']
+    assert out.jump_height_eq17_m == pytest.approx(j['eq17_height'], rel=1e-14)
+    assert out.landing_time_s == j['touchdown_time']
+    assert out.com_rise_m == pytest.approx(j['com_rise'], rel=1e-12)
+    # a single flight: the paper's liftoff is the jump's, and the figures are plausible
+    assert jump_metrics(traj, g=g).liftoff_time_s == out.liftoff_time_s
+    assert out.precursor_flights == 0 and out.warning == ''
+
+
+def test_without_the_buckling_time_no_landing_is_judged(cycle_to_landing):
+    d, res = cycle_to_landing
+    traj = res.trajectory()
+    det = JumpDetector(total_mass=traj.total_mass, gravity=traj.gravity,
+                       release_time=traj.release_time, g=d.environment.gravity,
+                       model=traj.model, case=traj.case)
+    assert det.feed_many(traj.stream_rows()) is None
+    det.reset(buckled_time=traj.buckled_time)
+    assert det.feed_many(traj.stream_rows()) == snap_jump(traj, g=d.environment.gravity)
+
+
+def test_plausibility_flags_a_factor_two():
+    assert plausibility(0.20, 0.19) == ''
+    assert plausibility(0.20, 0.101) == ''
+    assert 'factor 2' in plausibility(0.20, 0.099)
+    assert 'factor 2' in plausibility(4.7e-7, 2.8e-8)
+    assert plausibility(0.0, 0.0) != ''
 
 
 def test_as_dict_keys():
@@ -153,7 +198,10 @@ def test_sampled_liftoff_converges_to_the_event_located_one(desc, case):
     assert errs[1][0] < 1e-3 and errs[1][1] < 1e-3       # 20 kHz: within 0.1 %
 
 
-def test_online_detector_equals_batch_on_prb_rows(desc):
+def test_the_paper_mode_snap_lands_for_snap_jump_only_when_its_flight_is_in(desc):
+    """simulate_snap stops just after the liftoff: its trajectory has no landing, so the
+    jump is not known yet (None); its paper liftoff is."""
     res = prb_snap.simulate_snap(desc, 'with', gravity=9.81, sample_rate_hz=20000.0)
-    traj = res.trajectory
-    assert _detector_for(traj).feed_many(traj.stream_rows()) == jump_metrics(traj)
+    assert math.isnan(res.trajectory.buckled_time)
+    assert snap_jump(res.trajectory) is None
+    assert jump_metrics(res.trajectory) is not None

@@ -19,7 +19,8 @@ while quasistatic (projected, or held in paper mode).
 
 Integration: the model's adaptive steps in segments between events (tape breakpoints, the
 actuators' slack points, liftoff, touchdown, F1 slack/taut), located by bisection on the
-step's dense output.
+step's dense output. A contact event (liftoff, touchdown) also adds its own sample, off the
+grid, so that the samples carry the exact liftoff and touchdown states.
 
 Energy ledger (whole structure), closed up to integration error: strain + actuator elastic
 + kinetic + gravity = initial + actuator_work + f1_slack_exchange - dissipated -
@@ -40,6 +41,7 @@ from jumper_description.description import Description
 from .cycle_phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, CyclePhases
 from .cycle_samples import SAMPLE_FIELDS, CycleSample, new_sample
 from .events import first_event
+from .flights import FlightLog
 from .integrators import IntegrationError
 from .structure_model import ENERGY_PARTS, LOSS_PARTS, Mode, StructureModel
 
@@ -126,6 +128,10 @@ class CycleEngine(CyclePhases):
         self.lock_rotation = model.lock_rotation
         self.buckled_rotation = model.buckled_rotation
         self.restitution = desc.full_cycle.touchdown_restitution
+        self.gravity = float(desc.environment.gravity)
+        if not self.gravity > 0.0:
+            raise CycleError(f'the cycle needs gravity > 0 (got {self.gravity:g} m/s^2): '
+                             'without it a jump never comes down')
         self._m_ref = model.reference_moment
         self._strain_ref = model.energies(s1, Mode(True, False, 0.0, 0.0))['strain']
         self.reset()
@@ -149,15 +155,17 @@ class CycleEngine(CyclePhases):
         self._xi = (0.0, 0.0)
         self._h = 1e-5
         self._calm_since = 0.0 if self.start == 's1' else None
-        self._jumped = False
         self._buckled = False
         self._w = {'actuator_work': 0.0, 'f1_slack_exchange': 0.0,
                    'quasistatic_relaxation': 0.0, 'impact_loss': 0.0}
         self.events: list = []
+        self._rows: list = []                      # samples at contact events (off the grid)
         self.phase_log: list = [('S1', 0.0)]
-        self.liftoff: CycleSample | None = None
-        self.touchdown: CycleSample | None = None
+        self.liftoff: CycleSample | None = None     # the jump's liftoff (flights.FlightLog)
+        self.touchdown: CycleSample | None = None   # the landing (after the impulse)
+        self.flights: FlightLog | None = None       # the snap's flights, from its onset
         self.snap_onset_time = float('nan')
+        self.buckled_time = float('nan')            # the tapes buckled (paper mode: release)
         self._e0 = self._mechanical(self._y)
 
     @property
@@ -195,7 +203,8 @@ class CycleEngine(CyclePhases):
         self._released = True
         self._set_slack(True)
         self._set_phase('SNAPPING')
-        self.snap_onset_time = self._t
+        self.snap_onset_time = self.buckled_time = self._t
+        self.flights = FlightLog(self._t, self.gravity)
         self._buckled = True
         self._calm_since = None
         self._event('release')
@@ -234,7 +243,7 @@ class CycleEngine(CyclePhases):
     def _set_phase(self, phase, t=None):
         if phase != self._phase:
             if phase == 'S1':              # back in S1: the next snap buckles and jumps anew
-                self._buckled = self._jumped = False
+                self._buckled = False
             self._phase = phase
             self.phase_log.append((phase, float(self._t if t is None else t)))
 
@@ -358,7 +367,7 @@ class CycleEngine(CyclePhases):
 
     # -- integration ---------------------------------------------------------------------
     def _event_values(self, y) -> dict:
-        turnaround = self._phase == 'SNAPPING' and self._f1_slack and not self._jumped
+        turnaround = self._phase == 'SNAPPING' and self._f1_slack
         return self.model.event_values(y, self.mode, turnaround)
 
     def _integrate(self, t_target, out):
@@ -389,6 +398,8 @@ class CycleEngine(CyclePhases):
                         raise CycleError(f'more than {MAX_EVENTS_PER_CALL} events in one '
                                          f'advance near t = {self._t:.6f} s (chattering)')
                     self._apply(hit[0], hit[2])
+                    rows, self._rows = self._rows, []
+                    out.extend(r for r in rows if not out or r.t > out[-1].t)
                     break
                 g_prev = g_new
                 if step.t >= t_target:

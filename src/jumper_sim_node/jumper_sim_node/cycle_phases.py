@@ -15,17 +15,20 @@ Cycle and phases (``CycleEngine.phase``)::
 * F1 slack: during the dynamic snap F1 exerts no force (the folds outrun the contracting
   actuator, paper Sec. 3.3). Modelled choice: F1 goes slack when theta passes the foot of the
   tape's drop (slackening at the peak itself would let the unbuckled tape throw the
-  structure back to S1) and is taut again at the landing, the first touchdown after the
-  liftoff (or, with no jump, at the first turning point theta_dot = 0; a touchdown within
-  the snap, of feet that hopped before it, leaves F1 slack). Paper mode: slack from release.
-* ``SNAPPING -> AIRBORNE``: the ground force per foot crosses zero downwards once the
-  tapes are buckled (theta past the drop): liftoff. Before that the feet can only hop (the
+  structure back to S1) and is taut again at the landing (below), or, while the feet are
+  down in SNAPPING, at the snap's first turning point theta_dot = 0 (a snap without a
+  jump); a touchdown within the snap's window leaves it slack. Paper mode: slack from
+  release.
+* ``SNAPPING -> AIRBORNE``: a liftoff (the ground force per foot crosses zero downwards)
+  once the tapes are buckled (theta past the drop). Before that the feet can only hop (the
   first tape's release shakes an asymmetric snap): a hop, the phase stays.
-* ``AIRBORNE -> LANDED``: the foot height returns to 0 (touchdown: the model's impact law).
-  Any later liftoff (a hop of the vibrating structure) and touchdown keep the phase. A
-  touchdown slower than GRAZE_SPEED within GRAZE_S of the liftoff is a graze (event
-  'graze'): the beam's flexible leaf can let the feet leave and come back at once while the
-  structure rises; the phase stays AIRBORNE and the next liftoff is the flight's.
+* ``AIRBORNE -> LANDED``: the landing of :mod:`jumper_sim_node.flights`: the touchdown
+  that ends a flight in which the centre of mass turned over in the air. A touchdown that
+  ends a flight which did not turn over (the feet back on the ground while the structure
+  still rises: the ground pushes again) returns to SNAPPING; the next liftoff is AIRBORNE
+  again. The jump is the snap's flight with the highest apex (flights.FlightLog.jump, the
+  one definition the analysis shares); its liftoff sample is :attr:`CycleEngine.liftoff`.
+  Later liftoffs and touchdowns (the vibrating structure's bouts) keep LANDED.
 * ``LANDED -> S2``: settled (below). Without a jump SNAPPING goes straight to S2.
 * ``S2 -> RESETTING``: theta falls RESET_DEPARTURE below the cold S2 equilibrium (only F2
   can push it there: every F1 state pushes theta up).
@@ -39,14 +42,15 @@ not count).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
+
+from . import flights
 
 TIME_EPS = 1e-12                   # s, the cycle's time comparisons
 CALM_INERTIA = 1e-3                # |inertial force| / M_lock below this: calm
 CALM_RATE = 0.02                   # rad/s
 SETTLE_WINDOW_S = 0.1              # s of uninterrupted calm = settled
 RESET_DEPARTURE = math.radians(0.5)   # theta below cold S2 by this: RESETTING
-GRAZE_SPEED = 1e-3                 # m/s: a touchdown slower than this, within GRAZE_S of
-GRAZE_S = 2e-3                     # s    the liftoff, is a graze, not the landing
 BREAKPOINTS = ('x1_zero', 'x2_zero')    # actuator slack points: segment ends, no event logged
 
 
@@ -91,16 +95,7 @@ class CyclePhases:
             if self._phase == 'S1':
                 self._start_snap()
         elif name == 'liftoff':
-            self._contact = False
-            self._y = self.model.lift_off(self._y)
-            if self._phase == 'SNAPPING' and self._buckled:
-                self._jumped = True
-                self._set_phase('AIRBORNE')
-                self.liftoff = self.state
-                self._event('liftoff', ke_vertical=self.liftoff.ke_vertical)
-            else:
-                self._event('hop')
-            self._calm_since = None
+            self._lift()
         elif name in BREAKPOINTS:               # the step restarts on the breakpoint
             return
         elif name == 'turnaround':
@@ -121,6 +116,7 @@ class CyclePhases:
         if (up and r == self.buckled_rotation and self._phase == 'SNAPPING'
                 and not self._buckled):
             self._buckled = True
+            self.buckled_time = self._t
             self._set_slack(True)
         self._calm_since = None
 
@@ -129,33 +125,61 @@ class CyclePhases:
         move together; the leading corner's, 'first_unlock', when they can differ)."""
         self._set_phase('SNAPPING')
         self.snap_onset_time = self._t
+        self.flights = flights.FlightLog(self._t, self.gravity)
         self._event('snap_onset')
+
+    def _event_row(self, sample):
+        """A sample at a contact event, off the grid: the stream carries the exact liftoff
+        and touchdown (flights.FlightLog is fed the same states the engine has); one per
+        instant (a touchdown that lifts off again at once gives the touchdown's)."""
+        rows = self._rows
+        if not rows or rows[-1].t < sample.t:
+            rows.append(sample)
+
+    def _lift(self, rebound: bool = False):
+        """The feet leave the ground at self._t (``rebound``: the impact already sent them
+        up): a flight of the snap's FlightLog (a jump candidate once the tapes are buckled:
+        AIRBORNE) or a hop outside the snap."""
+        if not rebound:
+            self._contact = False
+            self._y = self.model.lift_off(self._y)
+        self._calm_since = None
+        log = None if self._phase == 'S1' else self.flights
+        s = self.state
+        if not rebound:                        # the last instant of contact: force zero
+            self._event_row(replace(s, contact=True))
+        if log is None:                        # before the snap: a hop in S1
+            self._event('hop')
+            return
+        log.liftoff(self._t, s.z_com, s.v_com, s.ke_vertical, buckled=self._buckled,
+                    payload=s)
+        if self._phase in ('SNAPPING', 'AIRBORNE') and self._buckled:
+            self._set_phase('AIRBORNE')
+            self.liftoff = log.jump.payload
+            self._event('liftoff', ke_vertical=s.ke_vertical, v_com=s.v_com)
+        else:
+            self._event('hop')
 
     def _impact(self):
         z_dot = float(self.state.z_dot)
         y, loss, rebounds = self.model.impact(self._y, self.restitution)
         self._y = y
         self._w['impact_loss'] += loss
-        first = self._phase == 'AIRBORNE'
-        if first and abs(z_dot) < GRAZE_SPEED and self._t - self.liftoff.t < GRAZE_S:
-            # the feet only grazed the ground (a flexible leaf's feet can leave and return
-            # at once while the structure rises): still the jump, not its landing
-            self._contact = not rebounds
-            self._event('graze', z_dot=z_dot, impact_loss=loss)
-            self._calm_since = None
-            return
-        if first:
-            self._set_phase('LANDED')
-        self._event('touchdown', z_dot=z_dot, impact_loss=loss)
-        if self._f1_slack and self._phase != 'SNAPPING':
-            # the landing; not the feet coming down in the snap from a hop before it (the
-            # beam's top tape unlocks first): F1 stays slack for the rest of the snap
-            self._set_slack(False)
+        log = self.flights
+        kind = log.touchdown(self._t) if log is not None and log.airborne else None
+        landing = kind == flights.LANDING
         self._contact = not rebounds
-        if self._contact and self.model.ground_force(self._y, self.mode) < 0.0:
-            self._contact = False
-            self._y = self.model.lift_off(self._y)
-            self._event('hop')
-        if first:
+        lifts = not self._contact or self.model.ground_force(self._y, self.mode) < 0.0
+        if landing:
+            self._set_phase('LANDED')
+            self.liftoff = log.jump.payload
             self.touchdown = self.state
+        elif self._phase == 'AIRBORNE' and not lifts:
+            self._set_phase('SNAPPING')        # the ground pushes again: the snap goes on
+        self._event('touchdown', z_dot=z_dot, impact_loss=loss, landing=landing)
+        self._event_row(self.state)
+        if landing:
+            self._set_slack(False)
+        if lifts:                              # back in the air at once (a bounce)
+            self._lift(rebound=not self._contact)
         self._calm_since = None

@@ -214,7 +214,8 @@ class CycleResult:
     def trajectory(self) -> Trajectory:
         return history_trajectory(self.history, self.desc, self.model, self.case,
                                   self.jump.get('snap_onset_time', 0.0),
-                                  self.jump.get('liftoff_time', float('nan')))
+                                  self.jump.get('liftoff_time', float('nan')),
+                                  self.jump.get('buckled_time', float('nan')))
 
 
 LEDGER_KEYS = ('residual', 'relative_residual', 'mechanical', 'actuator_work',
@@ -373,6 +374,34 @@ def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float =
                        model=model)
 
 
+def run_paper_snap(desc: Description, *, model: str = 'prb', case: str = 'with',
+                   sample_rate_hz: float = 20000.0, hold_s: float = 1e-3,
+                   max_time: float = 5.0) -> CycleResult:
+    """The paper's snap on the cycle engine, with the description's gravity, to its landing:
+    held at ``desc.snap.start_angle`` for ``hold_s``, released (F1 slack, the fractions 0),
+    run in the simulator's 5 ms chunks until LANDED (the jump is known; ``completed``) or
+    S2 without a landing, at most ``max_time`` s (``failure``). What the simulator node
+    does with ``start:=paper`` and /jumper/sim/release, without the graph."""
+    wall0 = time.perf_counter()
+    cyc = make_cycle(desc, model=model, start='paper', case=case,
+                     sample_rate_hz=sample_rate_hz)
+    samples = [cyc.state] + cyc.advance(hold_s, 0.0, 0.0)
+    cyc.release()
+    t, failure = hold_s, None
+    while cyc.phase not in ('LANDED', 'S2'):
+        if t > max_time:
+            failure = f'no landing within {max_time:g} s of the release (phase {cyc.phase})'
+            break
+        t += DYNAMIC_CHUNK_S
+        samples += cyc.advance(t, 0.0, 0.0)
+    h = sample_arrays(samples)
+    return CycleResult(desc=desc, case=case, history=h, phases=list(cyc.phase_log),
+                       events=list(cyc.events), jump=jump_metrics_of(cyc, h, desc),
+                       ledger=cyc.ledger, ledger_history={}, schedule={'release': hold_s},
+                       equilibria={}, completed=cyc.phase == 'LANDED', failure=failure,
+                       wall_time_s=time.perf_counter() - wall0, model=model)
+
+
 def _equilibria(cyc, h: dict, desc: Description, case: str, schedule: dict,
                 model: str) -> dict:
     eqs = {'theta_s1': cyc.theta_s1, 'theta_s2': cyc.theta_s2, 'theta_end': cyc.state.theta}
@@ -398,10 +427,16 @@ def _equilibria(cyc, h: dict, desc: Description, case: str, schedule: dict,
 
 
 def jump_metrics_of(cyc, h: dict, desc: Description) -> dict:
-    """The jump of a cycle from its event-located liftoff and touchdown samples."""
+    """The jump of a cycle (flights.FlightLog's, the definition the analysis shares) from
+    its event-located liftoff and landing samples, with the snap's precursor flights and
+    later bouts."""
     g = desc.environment.gravity
     m4 = 4.0 * desc.masses.lumped
-    out = {'snap_onset_time': cyc.snap_onset_time, 'jumped': cyc.liftoff is not None}
+    out = {'snap_onset_time': cyc.snap_onset_time, 'buckled_time': cyc.buckled_time,
+           'jumped': cyc.liftoff is not None, 'landed': cyc.touchdown is not None}
+    log = cyc.flights
+    if log is not None:
+        out.update(log.summary())
     if cyc.liftoff is None:
         return out
     lo = cyc.liftoff
@@ -411,13 +446,14 @@ def jump_metrics_of(cyc, h: dict, desc: Description) -> dict:
         'v_com': lo.v_com, 'com_ballistic_height': lo.v_com ** 2 / (2.0 * g),
         'theta_liftoff': lo.theta,
     })
-    air = h['phase'] == 'AIRBORNE'
+    td = cyc.touchdown
+    air = (h['t'] >= lo.t) & (h['t'] <= (td.t if td is not None else math.inf))
     if np.any(air):
         out['apex_foot_height'] = float(np.max(h['z'][air]))
         out['com_rise'] = float(np.max(h['z_com'][air]) - lo.z_com)
-    if cyc.touchdown is not None:
-        out['touchdown_time'] = cyc.touchdown.t
-        out['flight_time'] = cyc.touchdown.t - lo.t
-        td = [e for e in cyc.events if e['name'] == 'touchdown']
-        out['impact_loss'] = td[0]['impact_loss'] if td else float('nan')
+    if td is not None:
+        out['touchdown_time'] = td.t
+        out['flight_time'] = td.t - lo.t
+        out['impact_loss'] = next(e['impact_loss'] for e in cyc.events
+                                  if e['name'] == 'touchdown' and e['landing'])
     return out

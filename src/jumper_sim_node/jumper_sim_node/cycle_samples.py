@@ -93,7 +93,8 @@ def sample_arrays(samples) -> dict:
     return out
 
 
-def history_trajectory(h: dict, desc: Description, model, case, release_time, liftoff_time):
+def history_trajectory(h: dict, desc: Description, model, case, release_time, liftoff_time,
+                       buckled_time=float('nan')):
     m = desc.masses.lumped
     extras = {k: h[k] for k in ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot',
                                 'ground_force_per_foot', 'x1', 'f1_force', 'x2', 'f2_force',
@@ -105,7 +106,7 @@ def history_trajectory(h: dict, desc: Description, model, case, release_time, li
         z_com=h['z_com'], v_com=h['v_com'], a_com=h['a_com'], ke_vertical=h['ke_vertical'],
         total_mass=4.0 * m, corner_mass=m, gravity=desc.environment.gravity,
         eq15_factor=desc.eq15_factor, release_time=release_time,
-        event_liftoff_time=liftoff_time, extras=extras)
+        event_liftoff_time=liftoff_time, buckled_time=buckled_time, extras=extras)
 
 
 def samples_to_trajectory(samples, desc: Description, model: str = 'prb', case: str = 'with',

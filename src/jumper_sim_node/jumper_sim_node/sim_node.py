@@ -45,7 +45,7 @@ from std_srvs.srv import Trigger
 
 from jumper_actuation.heater import TimeConstants, thermal_of
 from jumper_actuation.lean_events import LeanEvents
-from jumper_actuation.quiet_shutdown import QuietShutdown
+from jumper_actuation.quiet_shutdown import QuietShutdown, interruptible, stop_requested
 from jumper_actuation.sequencer import DRIVERS
 from jumper_actuation.sync import Ack, ProtocolError, SyncGate
 from jumper_description.ros_params import (Param, ParameterError, declare_params,
@@ -60,6 +60,11 @@ from .sim_outputs import SimOutputs, stamp_of
 from .trajectory import STREAM_FIELDS
 
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
+HISTORY_DEPTH = 50             # phases kept for late joiners of /jumper/phase/history
+#: The engine's events published on /jumper/contact (cycle_phases: 'liftoff' starts a flight
+#: of the snap once the tapes are buckled, 'hop' any other, 'touchdown' ends one)
+CONTACT_EVENTS = ('liftoff', 'hop', 'touchdown')
+CONTACT_KEYS = ('z_dot', 'impact_loss', 'landing', 'ke_vertical', 'v_com')
 KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or stopped
 ACK_TOPIC = '/jumper/sequencer/ack'
 
@@ -141,8 +146,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         self.t_pub = 0.0                  # sim time published on /clock
         self.phase = cycle.phase
         self.release_time = None
+        self.buckled_time = None
         self.left_s1 = False
         self.snap_count = 0
+        self.events_seen = 0              # engine events published on /jumper/contact
         self.refused: dict = {}
         self.clock_wall = -math.inf
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -164,7 +171,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
                               p['viz_flight_period_s'],
                               shaped=self.runner.cycle.shape_ratio > 0,
                               extension_rate_hz=p['extension_rate_hz'])
-        self.pub_phase = self.create_publisher(String, '/jumper/phase', qos_latched(20))
+        self.pub_phase = self.create_publisher(String, '/jumper/phase', latched)
+        self.pub_phase_history = self.create_publisher(String, '/jumper/phase/history',
+                                                       qos_latched(HISTORY_DEPTH))
+        self.pub_contact = self.create_publisher(DiagnosticStatus, '/jumper/contact', 100)
         self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
         self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',
                                               qos_latched(10))
@@ -205,6 +215,25 @@ class SimNode(QuietShutdown, LeanEvents, Node):
 
     def _publish_phase(self):
         self.pub_phase.publish(String(data=self.phase))
+        self.pub_phase_history.publish(String(data=self.phase))
+
+    def _publish_contacts(self, t_until: float):
+        """The engine's raw contact events (every liftoff and touchdown, the jump's and the
+        hops') up to sim time ``t_until`` on /jumper/contact, in order."""
+        events = self.runner.cycle.events
+        while self.events_seen < len(events) and \
+                events[self.events_seen]['t'] + self.offset <= t_until + 1e-12:
+            e = events[self.events_seen]
+            self.events_seen += 1
+            if e['name'] not in CONTACT_EVENTS:
+                continue
+            st = DiagnosticStatus(level=DiagnosticStatus.OK, name=e['name'],
+                                  message=e['phase'], hardware_id='sim')
+            st.values = [KeyValue(key='t_s', value=repr(e['t'] + self.offset)),
+                         KeyValue(key='phase', value=e['phase'])] + [
+                KeyValue(key=k, value=repr(float(e[k])) if isinstance(e[k], float)
+                         else str(e[k]).lower()) for k in CONTACT_KEYS if k in e]
+            self.pub_contact.publish(st)
 
     def _publish_info(self):
         d = self.desc
@@ -216,6 +245,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
                     corner_mass_kg=d.masses.lumped, gravity_m_s2=d.environment.gravity,
                     eq15_factor=d.eq15_factor,
                     stream_fields=list(STREAM_FIELDS), release_time_s=self.release_time,
+                    buckled_time_s=self.buckled_time,
                     snap_count=self.snap_count, paused=self.paused, stopped=self.stopped,
                     f2_fraction='mean of f2_left and f2_right')
         self.pub_info.publish(String(data=json.dumps(info)))
@@ -309,8 +339,11 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         if r.t >= target:
             return False
         try:
-            samples, phases = r.step()
+            with interruptible():         # Ctrl-C stops a long chunk at once
+                samples, phases = r.step()
         except Exception as exc:  # noqa: BLE001 - the model refuses to step: say why
+            if stop_requested():          # an interrupt that surfaced as another error
+                raise KeyboardInterrupt('stopped while stepping') from None
             self._stop(f'model step failed: {type(exc).__name__}: {str(exc)[:200]}')
             return False
         self.queue = samples
@@ -350,11 +383,18 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             self.get_logger().info(f'snap onset at t = {self.release_time:.6f} s (xi_f1 '
                                    f'{xi1:.4f}, xi_f2 {xi2:.4f})')
             self._publish_info()
+        tb = self.runner.cycle.buckled_time
+        if self.release_time is not None and self.buckled_time is None \
+                and samples[-1].t >= tb:       # NaN (not buckled yet): False
+            self.buckled_time = self.offset + tb
+            self._publish_info()
         self.out.publish(samples, self.offset, self.runner.fractions)
+        self._publish_contacts(samples[-1].t + self.offset)
         if samples[-1].phase != 'S1':
             self.left_s1 = True
         elif self.left_s1:
             self.release_time = None       # back in S1: ready for the next snap
+            self.buckled_time = None
             self.left_s1 = False
 
     # -------------------------------------------------------------- callbacks
@@ -406,11 +446,12 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     def _on_reset(self, _req, res):
         self._flush()
         self.runner.reset()
+        self.events_seen = 0
         self.queue = [self.runner.cycle.state]     # the stream restarts with the new state
         self.pending_phases = None
         self.t_pub = max(self.t_pub, self.runner.t)
         self.stopped = ''
-        self.release_time = None
+        self.release_time = self.buckled_time = None
         self.left_s1 = False
         self.pacing.restart()
         self.phase = self.runner.cycle.phase

@@ -72,6 +72,7 @@ class Trajectory:
     eq15_factor: float          # b / (b + 2 L2)
     release_time: float = 0.0   # s, start of the snap on this time axis
     event_liftoff_time: float = float('nan')   # s, located by the integrator itself
+    buckled_time: float = float('nan')  # s, the tapes buckled (NaN: at the release)
     extras: dict = field(default_factory=dict)  # model-specific series (theta, ...)
 
     def __len__(self) -> int:
@@ -85,10 +86,12 @@ class Trajectory:
     @classmethod
     def from_stream_rows(cls, rows, *, model: str, case: str, total_mass: float,
                          corner_mass: float, gravity: float, eq15_factor: float,
-                         release_time: float = 0.0) -> 'Trajectory':
+                         release_time: float = 0.0,
+                         buckled_time: float = float('nan')) -> 'Trajectory':
         """Rebuild from streamed rows (live topic or bag)."""
         rows = np.asarray(rows, dtype=float).reshape(-1, len(STREAM_FIELDS))
         cols = {f: rows[:, i] for i, f in enumerate(STREAM_FIELDS)}
         cols['contact'] = cols['contact'] > 0.5
         return cls(model=model, case=case, total_mass=total_mass, corner_mass=corner_mass,
-                   gravity=gravity, eq15_factor=eq15_factor, release_time=release_time, **cols)
+                   gravity=gravity, eq15_factor=eq15_factor, release_time=release_time,
+                   buckled_time=buckled_time, **cols)

@@ -61,32 +61,37 @@ def test_circular_beam_cycle_to_s2_equals_the_prb_cycle_and_its_ledger_closes():
 @pytest.mark.slow
 def test_free_leaf_default_design_runs_the_whole_cycle():
     """The real beam (free leaf, default design, 'with', gravity): S1 -> snap -> flight ->
-    landing -> S2 -> reset -> S1 under the real Sequencer (about 35 s wall). Its top tape
+    landing -> S2 -> reset -> S1 under the real Sequencer (about 45 s wall). Its top tape
     unlocks first: the snap starts there ('first_unlock'), before theta's (the trailing
-    corner's) own unlock, and the feet hop before the tapes are buckled (hops, not the
-    jump: measured onset -> liftoff 7.23 ms, the paper's ~7 ms; from theta's unlock it was
-    3.07 ms). Its flexible leaf lets the feet graze the ground
-    right after the liftoff: F1 stays slack from the snap to the landing (a touchdown within
-    the snap, or a graze, does not end the jump), the flight lasts (measured 0.447 s), the
-    reset rings down with S1's damping (measured: back in S1 at 13.86 s), and the ledger
-    closes to 1e-6 of the S1 strain energy."""
+    corner's) own unlock. The feet leave the ground three times before the jump (the
+    flights of jumper_sim_node.flights, all physical, docs/models.md "The jump"): a
+    sub-micrometre hop at 0.18 ms and a 0.78 ms hop before the tapes are buckled, and,
+    after the buckling, a 0.21 ms flight of the feet (the bottom corners swing the foot
+    tips back onto the ground while the centre of mass still rises: AIRBORNE -> SNAPPING),
+    after which the ground pushes for 0.76 ms more; the jump is the flight that follows,
+    8.209 ms after the onset (measured 2026-12-23), and F1 stays slack from the buckling to
+    its landing. The flight lasts 0.446 s, the reset rings down with S1's damping (back in
+    S1 at 13.96 s), and the ledger closes to 1e-6 of the S1 strain energy."""
     d = load_description()
     eng = CycleEngine(BeamModel(d, 'with'), d, start='s1', sample_rate_hz=2000.0)
     r = run_full_cycle(d, cycle=eng)
     assert r.completed, r.failure
-    assert [ph for ph, _ in eng.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2',
-                                               'RESETTING', 'S1']
+    assert [ph for ph, _ in eng.phase_log] == ['S1', 'SNAPPING', 'AIRBORNE', 'SNAPPING',
+                                               'AIRBORNE', 'LANDED', 'S2', 'RESETTING', 'S1']
     names = [(e['name'], e['phase']) for e in eng.events]
     onset = names.index(('snap_onset', 'SNAPPING'))
     unlock = next(i for i, (n, ph) in enumerate(names) if n == 'tape_unlock')
     assert onset < unlock and names[unlock][1] == 'SNAPPING'
-    assert 5e-3 < eng.liftoff.t - eng.snap_onset_time < 9e-3   # the paper's ~7 ms
+    j = r.jump
+    assert j['transition_time'] == pytest.approx(8.209e-3, rel=1e-3)
+    assert j['ke_vertical'] == pytest.approx(0.18472, rel=1e-3)
+    assert j['precursor_flights'] == 3
+    assert eng.liftoff.t == eng.phase_log[4][1]          # the last AIRBORNE is the jump's
     slack = names.index(('f1_slack', 'SNAPPING'))
     taut = next(i for i, n in enumerate(names) if n[0] == 'f1_taut')
     landing = names.index(('touchdown', 'LANDED'))
     assert slack < names.index(('liftoff', 'AIRBORNE')) < landing == taut - 1
-    assert all(ph == 'AIRBORNE' for name, ph in names if name == 'graze')
-    assert eng.touchdown.t - eng.liftoff.t > 0.3
-    assert r.jump['com_rise'] > 0.1
-    assert eng.phase_log[-1][1] < 20.0
+    assert j['flight_time'] == pytest.approx(0.4461, rel=1e-3)
+    assert j['com_rise'] == pytest.approx(j['com_ballistic_height'], rel=1e-4)
+    assert eng.phase_log[-1][1] == pytest.approx(13.956, rel=1e-3)
     assert eng.ledger['relative_residual'] <= 1e-6

@@ -92,12 +92,20 @@ def test_flight_is_ballistic(cycle_with):
 
 
 def test_quasistatic_samples_are_thinned(cycle_with):
+    """Quasistatic samples on k / 200 Hz, dynamic ones on k / RATE, and one more at each
+    contact event (off the grid: the located liftoff and touchdown, in time order)."""
     h = cycle_with.history
     t = h['t'][h['quasistatic']]
     k = t * 200.0
     assert np.allclose(k, np.round(k), atol=1e-6)
-    dyn = h['t'][(h['phase'] == 'SNAPPING')]
+    k = h['t'] * RATE
+    grid = np.abs(k - np.round(k)) < 1e-6
+    dyn = h['t'][(h['phase'] == 'SNAPPING') & grid]
     assert np.allclose(np.diff(dyn), 1 / RATE, rtol=1e-6)
+    contact = sorted({e['t'] for e in cycle_with.events
+                      if e['name'] in ('liftoff', 'hop', 'touchdown')})
+    np.testing.assert_allclose(h['t'][~grid], contact, rtol=0, atol=1e-12)
+    assert np.all(np.diff(h['t']) > 0.0)
 
 
 def test_too_weak_heating_never_snaps_and_says_so():
@@ -186,7 +194,10 @@ def test_chunked_advance_gives_the_same_samples():
     n = len(many)
     assert len(one) == n and n > 500
     for other in (one, odd[:n]):
-        assert [s.t for s in other] == [s.t for s in many]
+        # grid samples at the same times; the events' own samples where the event is
+        assert [s.t for s in other if s.t * 20000 == round(s.t * 20000)] == \
+            [s.t for s in many if s.t * 20000 == round(s.t * 20000)]
+        assert np.allclose([s.t for s in other], [s.t for s in many], rtol=0, atol=1e-10)
         assert [s.phase for s in other] == [s.phase for s in many]
         assert np.allclose([s.theta for s in other], [s.theta for s in many], rtol=0,
                            atol=1e-9)
