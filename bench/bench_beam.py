@@ -53,7 +53,7 @@ def _cycle_row(label, res):
     t_end = float(res.history['t'][-1])
     phases = ' '.join(f'{p} {t:.4f}' for p, t in res.phases)
     td = sum(1 for e in res.events if e['name'] == 'touchdown')
-    hops = sum(1 for e in res.events if e['name'] == 'hop')
+    hops = sum(1 for e in res.events if e['name'] in ('hop', 'liftoff'))
     print(f'   {label}: completed {res.completed} {res.failure or ""}')
     print(f'      phases (s): {phases}')
     if j.get('jumped'):
@@ -61,7 +61,15 @@ def _cycle_row(label, res):
               f'{j["transition_time"] * 1e3:.3f} ms, KE {j["ke_vertical"]:.4f} J, Eq. 17 '
               f'{j["eq17_height"]:.4f} m, COM rise {j.get("com_rise", float("nan")):.4f} m, '
               f'flight {j.get("flight_time", float("nan")):.4f} s')
-    print(f'      touchdowns {td}, hops {hops}; ledger (J): initial '
+    if 'precursor_flights' in j:
+        print(f'      the snap\'s flights (jumper_sim_node.flights): '
+              f'{j["precursor_flights"]} precursor(s) '
+              f'({j["precursor_air_time_s"] * 1e3:.3f} ms in the air, largest COM rise '
+              f'{j["precursor_largest_rise_m"] * 1e3:.3f} mm), the jump, '
+              f'{j["later_flights"]} later bout(s) to the end of the run '
+              f'({j["later_air_time_s"]:.3f} s in the air, largest rise '
+              f'{j["later_largest_rise_m"] * 1e3:.1f} mm)')
+    print(f'      all contact events: touchdowns {td}, liftoffs {hops}; ledger (J): initial '
           f'{led["initial_mechanical"]:.4f}, actuator work {led["actuator_work"]:+.4f}, '
           f'F1 slack {led["f1_slack_exchange"]:+.4f}, damping {-led["damping_dissipated"]:+.4f}, '
           f'numerical {-led.get("numerical_dissipated", 0.0):+.4f}, '

@@ -309,7 +309,8 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
     """SIGKILL mid-run (the publisher still up; zstd chunks): no metadata.yaml,
     analyze_bag refuses;
     bag_info --recover rebuilds the bag from the closed chunks with one line on the loss;
-    analyze_bag then gives the snap's jump as the analysis core does on the same rows."""
+    analyze_bag then gives the snap's liftoff as the analysis core does on the same rows (the
+    stream ends before a landing: the paper's reading, the jump not known yet)."""
     from jumper_analysis import bag_io, mcap_scan
     from jumper_analysis.jump_metrics import jump_metrics
     out = tmp_path / 'bags'
@@ -347,7 +348,9 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
     assert bag_io.open_bag(bag).compression == ('zstd',)  # rewritten as recorded
     rc, o, err = _installed('analyze_bag', bag, '--json')
     assert rc == 0, err
-    got = json.loads(o)['result']
+    data = json.loads(o)
+    assert data['result'] is None and any('before the snap' in n for n in data['notes'])
+    got = data['paper_liftoff']
     ref = jump_metrics(traj).as_dict()
     for k in ('liftoff_time_s', 'vertical_ke_j', 'jump_height_eq17_m'):
         assert got[k] == pytest.approx(ref[k], rel=1e-12)

@@ -4,9 +4,9 @@ relative on every key (transition_time_s included), at realtime_factor 0 and 1, 
 repeated runs, and with 4 busy CPU processes beside the graph (docs/coupling.md). Every
 run of the module starts a fresh graph; their heights must agree with each other too.
 
-The reference is the analysis function (jump_metrics, what the analysis node computes
-online) on run_full_cycle's trajectory with the snap requested at the sim time the graph's
-F1 heater switched on (the sequencer's stamped /jumper/f1/command)."""
+The reference is the analysis function (snap_jump, what the analysis node computes online)
+on run_full_cycle's trajectory with the snap requested at the sim time the graph's F1
+heater switched on (the sequencer's stamped /jumper/f1/command)."""
 from __future__ import annotations
 
 import math
@@ -24,16 +24,16 @@ _REFERENCES: dict = {}
 
 
 def reference_jump(desc_file, t_heat: float) -> dict:
-    """jump_metrics of run_full_cycle(heat_f1_at=t_heat), stopped once landed."""
+    """snap_jump of run_full_cycle(heat_f1_at=t_heat), stopped once landed."""
     key = (str(desc_file), t_heat)
     if key not in _REFERENCES:
-        from jumper_analysis.jump_metrics import jump_metrics
+        from jumper_analysis.jump_metrics import snap_jump
         from jumper_description.description import load_description
         from jumper_sim_node.cycle_runner import run_full_cycle
         desc = load_description(str(desc_file))
         res = run_full_cycle(desc, heat_f1_at=t_heat, sample_rate_hz=RATE,
                              stop_at_phase='LANDED')
-        jm = jump_metrics(res.trajectory(), g=desc.environment.gravity)
+        jm = snap_jump(res.trajectory(), g=desc.environment.gravity)
         assert jm is not None, 'run_full_cycle did not jump'
         out = jm.as_dict()
         out['release_time_s'] = res.jump['snap_onset_time']

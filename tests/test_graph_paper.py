@@ -19,7 +19,7 @@ def test_paper_mode_snap_matches_report_row(graph, probe, tmp_path):
     G.wait_state(probe, seen, 'READY_S1', 20.0, graph)
     answer = probe.trigger('/jumper/snap')
     assert answer.success, answer.message
-    probe.wait_for(lambda: seen['jump'], 20.0, '/jumper/jump')
+    probe.wait_for(lambda: seen['jump'], 60.0, '/jumper/jump')     # at the landing
     jump = seen['jump'][-1]
     ref = G.reference_jump(desc, 'with')
     for key in KEYS:
@@ -32,27 +32,19 @@ def test_paper_mode_snap_matches_report_row(graph, probe, tmp_path):
 
 
 def _offline_paper_jump(d, model: str) -> dict:
-    """jump_metrics of the cycle engine's paper-mode snap run in this process (the code
-    path of the simulator node: make_cycle + CycleRunner), released at rest."""
-    from jumper_actuation.heater import TimeConstants
-    from jumper_analysis.jump_metrics import jump_metrics
-    from jumper_sim_node.cycle_engine import make_cycle
-    from jumper_sim_node.cycle_runner import CycleRunner
-    from jumper_sim_node.cycle_samples import samples_to_trajectory
-    cyc = make_cycle(d, model=model, start='paper', case='with', sample_rate_hz=20000.0)
-    runner = CycleRunner(cyc, TimeConstants.of(d.actuation.niti))
-    rows = runner.step()[0][-1:]              # the held state's sample at the release
-    cyc.release()
-    release = cyc.snap_onset_time
-    while rows[-1].t < release + 0.05:
-        rows += runner.step()[0]
-    traj = samples_to_trajectory(rows, d, model=model, case='with', release_time=release)
-    return jump_metrics(traj, g=d.environment.gravity).as_dict()
+    """The jump (snap_jump, what the analysis node computes) of the cycle engine's
+    paper-mode snap run in this process to its landing (cycle_runner.run_paper_snap: the
+    simulator node's engine, released at rest, the same 5 ms chunks)."""
+    from jumper_analysis.jump_metrics import snap_jump
+    from jumper_sim_node.cycle_runner import run_paper_snap
+    res = run_paper_snap(d, model=model, case='with', sample_rate_hz=20000.0)
+    assert res.completed, res.failure
+    return snap_jump(res.trajectory(), g=d.environment.gravity).as_dict()
 
 
 def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
     """model=beam, start=paper runs the beam on the cycle engine; /jumper/jump equals
-    jump_metrics on the same engine's snap run offline to 0.1 %, and the report's beam row
+    snap_jump on the same engine's snap run offline to 0.1 %, and the report's beam row
     function (beam_snap.simulate_beam_snap, without the cycle model's regularising leaf mass and
     corner inertia) to 1 % (measured -0.2 % on the transition time, -0.5 % on the KE), the
     peak force to 2 % (measured -1.4 %: the replay's is the nodal sum of HHT's
@@ -71,7 +63,7 @@ def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
     G.wait_state(probe, seen, 'READY_S1', 30.0, graph)
     answer = probe.trigger('/jumper/snap')
     assert answer.success, answer.message
-    probe.wait_for(lambda: seen['jump'], 20.0, '/jumper/jump')
+    probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')    # at the landing
     jump = seen['jump'][-1]
     assert jump['release_time_s'] + ref['transition_time_s'] == pytest.approx(
         jump['liftoff_time_s'], abs=1e-9)

@@ -206,9 +206,39 @@ def test_figures_written(rep_json):
 
 
 def test_text_table(capsys, tmp_path):
-    assert report.main(['--no-plots', '--out', str(tmp_path)]) == 0
+    assert report.main(['--no-plots', '--no-cycle', '--out', str(tmp_path)]) == 0
     text = capsys.readouterr().out
+    assert text.startswith("design: the paper's")
     assert 'perfect transfer' in text and 'reset (consistent' in text
+    assert 'calibration (prb model), friction alone' in text
+    assert 'calibration (beam model), fold_damping alone' in text
+
+
+def test_twin_rows_main_flight_is_the_paper_liftoff_for_the_paper_design(rep_json):
+    """The paper-mode snap with gravity has one flight for the PRB: the jump's liftoff is
+    the paper's (the cycle engine's event-located one, against the RK4 snap's)."""
+    rep, _ = rep_json
+    tw = {r['row']: r for r in rep['rows']}['analytic model + gravity (the twin)']['cases']
+    for case in ('without', 'with'):
+        mf = tw[case]['main_flight']
+        assert not mf['differs'] and mf['precursor_flights'] == 0 and mf['warning'] == ''
+        for key in ('transition_time_s', 'vertical_ke_j'):
+            assert mf[key] == pytest.approx(tw[case]['event_located'][key], rel=1e-5), key
+    assert rep['paper_design'] and rep['overrides'] == []
+
+
+def test_a_changed_design_is_named_and_not_compared_with_the_paper(capsys, tmp_path):
+    argv = ['--no-plots', '--no-cycle', '--out', str(tmp_path), '--set',
+            'corner.alpha_deg=57']
+    assert report.main(argv + ['--json']) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert not rep['paper_design'] and rep['overrides'] == ['corner.alpha_deg=57.0']
+    assert all(v['rel_diff'] is None for r in rep['rows'] for v in r['cases'].values())
+    assert report.main(argv) == 0
+    text = capsys.readouterr().out
+    assert "differs from the paper's in: corner.alpha_deg=57.0" in text
+    table = text.split('reset (')[0]
+    assert '%)' not in table and 'no comparison' in table
 
 
 @pytest.mark.parametrize('argv, needle', [

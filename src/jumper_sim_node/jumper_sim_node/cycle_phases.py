@@ -52,6 +52,7 @@ CALM_RATE = 0.02                   # rad/s
 SETTLE_WINDOW_S = 0.1              # s of uninterrupted calm = settled
 RESET_DEPARTURE = math.radians(0.5)   # theta below cold S2 by this: RESETTING
 BREAKPOINTS = ('x1_zero', 'x2_zero')    # actuator slack points: segment ends, no event logged
+SNAP_PHASES = ('SNAPPING', 'AIRBORNE', 'LANDED')   # the phases whose flights the snap logs
 
 
 class CyclePhases:
@@ -144,11 +145,11 @@ class CyclePhases:
             self._contact = False
             self._y = self.model.lift_off(self._y)
         self._calm_since = None
-        log = None if self._phase == 'S1' else self.flights
+        log = self.flights if self._phase in SNAP_PHASES else None
         s = self.state
         if not rebound:                        # the last instant of contact: force zero
             self._event_row(replace(s, contact=True))
-        if log is None:                        # before the snap: a hop in S1
+        if log is None:                        # not in a snap: a hop in S1, S2, RESETTING
             self._event('hop')
             return
         log.liftoff(self._t, s.z_com, s.v_com, s.ke_vertical, buckled=self._buckled,
