@@ -2,7 +2,7 @@
 """analyze_bag speed on generated bags of the demo's size (~11 MB) and of a long run
 (~150 MB), and what one pass costs against the old five-pass reading.
 
-The bags are written with ``jumper_analysis.bag_write.BagWriter`` from the PRB full cycle
+The bags are written with ``jumper_analysis.bags.write.BagWriter`` from the PRB full cycle
 (``run_full_cycle``, default design: snap, hops, reset; 27.6 s of sim time) streamed as
 the simulator does (one tick = /clock, 40 rows of /jumper/kinematics, per driver state +
 fraction; and on the simulator's visualisation grid, ``sim_outputs.grid_select`` with its
@@ -39,8 +39,8 @@ DRIVERS = ('f1', 'f2_left', 'f2_right')
 
 def full_cycle():
     """(history dict, CycleResult) of the default design's full cycle."""
-    from jumper_description.description import load_description
-    from jumper_sim_node.cycle_runner import run_full_cycle
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.cycle.runner import run_full_cycle
     desc = load_description()
     res = run_full_cycle(desc)
     return res.history, res, desc
@@ -50,12 +50,13 @@ def grid_messages(history, desc, marker_rate_hz: float):
     """[(row index, [(topic, type, CDR bytes), ...])] of the simulator's visualisation grid
     over one cycle: the messages sim_outputs builds, serialized by rclpy."""
     from rclpy.serialization import serialize_message
-    from jumper_sim_node import sim_outputs as so
-    from jumper_sim_node.cycle_samples import SAMPLE_FIELDS, new_sample
-    from jumper_sim_node.prb_kinematics import Geometry
+
+    from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, new_sample
+    from jumper_sim_node.models.prb.kinematics import Geometry
+    from jumper_sim_node.node import outputs as so
     cols = [history[f] for f in SAMPLE_FIELDS]
     samples = [new_sample(v) for v in zip(*cols)]
-    from jumper_sim_node.sim_node import PARAMS
+    from jumper_sim_node.node.sim_node import PARAMS
     defaults = {p.name: p.default for p in PARAMS}
     grid = so.VizGrid(defaults['viz_period_s'], defaults['viz_rest_period_s'],
                       defaults['viz_flight_period_s'], marker_rate_hz,
@@ -76,10 +77,11 @@ def write_bag(path, history, res, desc, target_mb: float, marker_rate_hz: float)
     """A bag of full cycles back to back, streamed like the simulator, cut once its file
     reaches ``target_mb`` (the first cycle's snap comes early, so any size holds it)."""
     import numpy as np
-    from jumper_sim_node.trajectory import STREAM_FIELDS
 
-    from jumper_analysis import bag_io, bag_write
-    from jumper_analysis.bag_io import QosSpec, serialize, to_rosbags_qos
+    from jumper_analysis.bags import read as bag_io
+    from jumper_analysis.bags import write as bag_write
+    from jumper_analysis.bags.read import QosSpec, serialize, to_rosbags_qos
+    from jumper_sim_node.models.trajectory import STREAM_FIELDS
     w = bag_write.BagWriter(path, ballast=False)
     rel = [to_rosbags_qos(QosSpec(depth=1000))]
     latched = [to_rosbags_qos(QosSpec(depth=1, durability=1))]
@@ -152,7 +154,7 @@ def run_cli(args, repeat=3) -> tuple[float, float, str]:
     for _ in range(repeat):
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
-        p = subprocess.run([sys.executable, '-m', 'jumper_analysis.analyze_bag', *args],
+        p = subprocess.run([sys.executable, '-m', 'jumper_analysis.bags.analyze', *args],
                            capture_output=True, text=True, env=env, check=False)
         wall = time.perf_counter() - t0
         r1 = resource.getrusage(resource.RUSAGE_CHILDREN)

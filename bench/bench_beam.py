@@ -1,4 +1,4 @@
-"""Benchmark of the beam model of the snap (jumper_sim_node.beam); prints figures.
+"""Benchmark of the beam model of the snap (jumper_sim_node.models.beam.structure); prints figures.
 
 1. Tolerance sweep of the automated steps (simplified mass, 40 elements, 'without'): the
    coarsest tolerance at which the liftoff time moves < 0.1 % against the next finer one.
@@ -8,7 +8,7 @@
    machine is shared: best-of-N wall time approaches the CPU time when the load allows.
 3. Convergence table: 10/20/40/80 elements at the default tolerance, and the step tolerance
    divided by 8 (about halving the step, the error estimate being O(h^3)).
-4. The beam's full cycle (jumper_sim_node.beam_model on the cycle engine, run by
+4. The beam's full cycle (jumper_sim_node.models.beam.model on the cycle engine, run by
    cycle_runner.run_full_cycle with the real Sequencer; default design, gravity on):
    phase times, touchdowns, jump, energy ledger and its residual, wall time (goal <= 60 s
    for 'with') and real-time factor; beside the PRB cycle and the beam with a circular
@@ -26,14 +26,14 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node', 'jumper_analysis'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
-from jumper_analysis.jump_metrics import jump_metrics  # noqa: E402
+from jumper_analysis.metrics.jump import jump_metrics  # noqa: E402
 from jumper_description import load_description  # noqa: E402
-from jumper_sim_node.beam import DEFAULT_TOL  # noqa: E402
-from jumper_sim_node.beam_snap import simulate_beam_snap  # noqa: E402
-from jumper_sim_node.beam_model import BeamModel  # noqa: E402
-from jumper_sim_node.cycle_engine import CycleEngine, CycleError  # noqa: E402
-from jumper_sim_node.cycle_runner import run_full_cycle  # noqa: E402
-from jumper_sim_node.prb_model import PrbModel  # noqa: E402
+from jumper_sim_node.cycle.engine import CycleEngine, CycleError  # noqa: E402
+from jumper_sim_node.cycle.runner import run_full_cycle  # noqa: E402
+from jumper_sim_node.models.beam.model import BeamModel  # noqa: E402
+from jumper_sim_node.models.beam.snap import simulate_beam_snap  # noqa: E402
+from jumper_sim_node.models.beam.structure import DEFAULT_TOL  # noqa: E402
+from jumper_sim_node.models.prb.model import PrbModel  # noqa: E402
 
 
 def wall(fn, repeat=5):
@@ -62,7 +62,7 @@ def _cycle_row(label, res):
               f'{j["eq17_height"]:.4f} m, COM rise {j.get("com_rise", float("nan")):.4f} m, '
               f'flight {j.get("flight_time", float("nan")):.4f} s')
     if 'precursor_flights' in j:
-        print(f'      the snap\'s flights (jumper_sim_node.flights): '
+        print(f'      the snap\'s flights (jumper_sim_node.cycle.flights): '
               f'{j["precursor_flights"]} precursor(s) '
               f'({j["precursor_air_time_s"] * 1e3:.3f} ms in the air, largest COM rise '
               f'{j["precursor_largest_rise_m"] * 1e3:.3f} mm), the jump, '

@@ -60,8 +60,8 @@ def main():
                                                                             '')]),
            'MPLBACKEND': 'Agg'}
     describe = command('jumper_description', 'describe', 'jumper_description.cli')
-    report = command('jumper_analysis', 'report', 'jumper_analysis.report')
-    sweep = command('jumper_analysis', 'sweep', 'jumper_analysis.sweep')
+    report = command('jumper_analysis', 'report', 'jumper_analysis.design.report')
+    sweep = command('jumper_analysis', 'sweep', 'jumper_analysis.design.sweep')
     how = 'installed executables' if len(describe) == 1 else 'python -m (not built)'
     print(f'{RUNS} runs each, {how}; load average {os.getloadavg()[0]:.1f} on '
           f'{os.cpu_count()} CPUs')
@@ -72,8 +72,9 @@ def main():
         measure('python -c pass (interpreter start)', [sys.executable, '-c', 'pass'], env,
                 None)
         measure('import the numeric stack (old extra cost)',
-                [sys.executable, '-c', 'import jumper_analysis.report, jumper_analysis.reset, '
-                 'jumper_analysis.equilibria, jumper_sim_node.prb_snap'], env, None)
+                [sys.executable, '-c', 'import jumper_analysis.design.report, '
+                 'jumper_analysis.design.reset, jumper_analysis.design.equilibria, '
+                 'jumper_sim_node.models.prb.snap'], env, None)
         measure('describe --set corner.alpha_deg=foo', describe + ['--set',
                                                                    'corner.alpha_deg=foo'], env)
         measure('describe BOMB.yaml (alias bomb)', describe + [str(bomb)], env)

@@ -1,4 +1,4 @@
-"""Benchmark of the PRB full actuation cycle (jumper_sim_node.prb_cycle); prints figures.
+"""Benchmark of the PRB full actuation cycle (jumper_sim_node.cycle.prb_cycle); prints figures.
 
 1. run_full_cycle per case (best of 3): wall time, simulated time, samples, phases, jump,
    ledger closure, and the speed-up over the figures before the scalar fast path.
@@ -19,10 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
-from jumper_actuation import niti
+from jumper_actuation.laws import niti
 from jumper_description import load_description
-from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.prb_cycle import PrbCycle
+from jumper_sim_node.cycle.prb_cycle import PrbCycle
+from jumper_sim_node.cycle.runner import run_full_cycle
 
 D = load_description()
 

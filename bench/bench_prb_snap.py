@@ -1,4 +1,4 @@
-"""Benchmark of the paper-mode 1-DOF snap (jumper_sim_node.prb_snap); prints figures.
+"""Benchmark of the paper-mode 1-DOF snap (jumper_sim_node.models.prb.snap); prints figures.
 
 1. Results vs Santer Table 1 (analytic model), gravity 0 (Eq. 4) and gravity on.
 2. Convergence of RK4 in the step, and the coarsest step at which the liftoff time and the
@@ -21,9 +21,9 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
 from jumper_description import load_description
-from jumper_sim_node.prb_kinematics import Geometry
-from jumper_sim_node.prb_batch import DEFAULT_BATCH_DT, batch_snap
-from jumper_sim_node.prb_snap import DEFAULT_DT, simulate_snap
+from jumper_sim_node.models.prb.batch import DEFAULT_BATCH_DT, batch_snap
+from jumper_sim_node.models.prb.kinematics import Geometry
+from jumper_sim_node.models.prb.snap import DEFAULT_DT, simulate_snap
 
 D = load_description()
 G = D.environment.gravity

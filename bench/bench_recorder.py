@@ -28,7 +28,7 @@ def publishers(node):
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-    from jumper_sim_node.trajectory import STREAM_FIELDS
+    from jumper_sim_node.models.trajectory import STREAM_FIELDS
     m = len(STREAM_FIELDS)
     kin = Float64MultiArray()
     kin.layout.dim = [MultiArrayDimension(label='sample', size=40, stride=40 * m),
@@ -57,7 +57,7 @@ def publishers(node):
 def run_phase(tmp, label, hz, seconds):
     from rclpy.duration import Duration
 
-    from jumper_analysis import bag_io
+    from jumper_analysis.bags import read as bag_io
     out = Path(tmp) / label
     with Graph(Path(tmp) / f'logs-{label}') as g, Probe(f'bench_{label}') as probe:
         pubs, tick = publishers(probe.node)

@@ -18,7 +18,7 @@ sys.path.insert(0, str(REPO / 'tests'))
 
 import graph as G  # noqa: E402
 
-from jumper_actuation.heater import thermal_of  # noqa: E402
+from jumper_actuation.laws.heater import thermal_of  # noqa: E402
 
 
 def rss_mb(pid: int) -> float:
@@ -43,9 +43,9 @@ def main() -> int:
     desc = G.write_description(work / 'fast.yaml')
     print(f'soak bench: {n} full cycles, realtime_factor 0 (ROS_DOMAIN_ID '
           f'{env["ROS_DOMAIN_ID"]}, logs in {work})')
+    import rclpy.qos as q
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    import rclpy.qos as q
     latched = q.QoSProfile(depth=10, reliability=q.ReliabilityPolicy.RELIABLE,
                            durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
     with G.Graph(work / 'logs') as graph, G.Probe('soak') as probe:

@@ -1,9 +1,9 @@
-"""Sweep throughput: designs per second of jumper_analysis.sweep.run_sweep (batch PRB snap +
+"""Sweep throughput: designs per second of jumper_analysis.design.sweep.run_sweep (batch PRB snap +
 vectorised S1/S2 + reset margin). Goal: 10,000 designs in <= 1 s. Prints figures only."""
 import time
 
-from jumper_analysis import sweep
-from jumper_description.description import load_description
+from jumper_analysis.design import sweep
+from jumper_description.design.description import load_description
 
 
 def main():

@@ -1,5 +1,5 @@
 """Benchmark of the beam-model sweep (sweep --model beam): designs per second with 1 and 2
-local workers (jumper_analysis.parallel), the same grid each time; prints figures.
+local workers (jumper_analysis.design.parallel), the same grid each time; prints figures.
 
 A design is the beam model's paper-mode snap (simplified mass, 'with'); worker start-up
 (spawned processes importing the workspace) is included, as a user pays it.
@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from jumper_analysis.beam_sweep import run_beam_sweep
-from jumper_analysis.sweep import COLUMNS, KEYS
+from jumper_analysis.design.beam_sweep import run_beam_sweep
+from jumper_analysis.design.sweep import COLUMNS, KEYS
 
 AXES = [('alpha_deg', np.linspace(50.0, 60.0, 8))]
 

@@ -25,7 +25,7 @@ sys.path.insert(0, str(REPO / 'tests'))
 
 import graph as G  # noqa: E402  (the launch-free harness shared with the tests)
 
-from jumper_analysis.recorder import demo_recording  # noqa: E402
+from jumper_analysis.bags.recorder import demo_recording  # noqa: E402
 
 #: Folder the demo's recording goes to (``--bags``; default the repository's bags/).
 BAGS_DIR = REPO / 'bags'
@@ -49,7 +49,8 @@ def collect_run(probe):
     import numpy as np
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
-    from jumper_description.ros_params import qos_stream
+
+    from jumper_description.ros.params import qos_stream
     rows = probe.collect('/jumper/kinematics', Float64MultiArray, qos_stream(),
                          lambda m: np.asarray(m.data, dtype=float).reshape(-1, 12))
 
@@ -70,9 +71,10 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     import numpy as np
-    from jumper_analysis.jump_metrics import contact_force_eq15, contact_force_momentum
-    from jumper_description.description import load_description
-    from jumper_sim_node.trajectory import Trajectory
+
+    from jumper_analysis.metrics.jump import contact_force_eq15, contact_force_momentum
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.models.trajectory import Trajectory
 
     data = np.vstack(rows)
     data = data[np.argsort(data[:, 0], kind='stable')]

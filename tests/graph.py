@@ -22,7 +22,7 @@ import threading
 import time
 from pathlib import Path
 
-from jumper_analysis.bag_io import key_values
+from jumper_analysis.bags.read import key_values
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -455,9 +455,9 @@ def watch(probe: Probe) -> dict:
     """Collect the graph's state topics; returns {name: list} of their values. The
     transitions come from the history topics (every one, in order; the state topics keep
     only the current value)."""
+    import rclpy.qos as q
     from diagnostic_msgs.msg import DiagnosticStatus
     from std_msgs.msg import String
-    import rclpy.qos as q
     latched = q.QoSProfile(depth=100, reliability=q.ReliabilityPolicy.RELIABLE,
                            durability=q.DurabilityPolicy.TRANSIENT_LOCAL)
     return {

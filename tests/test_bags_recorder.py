@@ -37,11 +37,12 @@ def dds(tmp_path_factory):
 def _publish_run(probe):
     """Publishers on the probe: latched /jumper/phase and /jumper/sim/info, reliable /clock,
     /jumper/kinematics and /jumper/joint_states, and one topic outside /jumper."""
-    from jumper_sim_node.trajectory import STREAM_FIELDS
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+
+    from jumper_sim_node.models.trajectory import STREAM_FIELDS
     latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     node = probe.node
     pubs = {
@@ -88,7 +89,7 @@ EXPECTED = {'/jumper/phase': 1, '/jumper/sim/info': 1, '/clock': N_CLOCK,
 
 
 def _record(tmp_path, stop_with):
-    from jumper_analysis import bag_io
+    from jumper_analysis.bags import read as bag_io
     out = tmp_path / 'bags'
     with Graph(tmp_path / 'logs') as g, Probe('pub') as probe:
         pubs, run = _publish_run(probe)
@@ -133,8 +134,8 @@ def test_recorder_counts_both_readers(installed, dds, tmp_path, stop_with):
     js = [t for t, _m in bag_io.series(path, '/jumper/joint_states')]
     assert js == [(i + 1) * 100_000 + 7 for i in range(0, N_KIN, 2)]
     assert max(times['/jumper/kinematics']) == max(times['/clock'])
-    rows = bag_io.kinematics_rows(path, __import__('jumper_sim_node.trajectory', fromlist=['x'])
-                                  .STREAM_FIELDS)
+    from jumper_sim_node.models.trajectory import STREAM_FIELDS
+    rows = bag_io.kinematics_rows(path, STREAM_FIELDS)
     assert rows.shape == (N_KIN * ROWS, 12)
     np.testing.assert_array_equal(rows.reshape(-1), np.arange(rows.size, dtype=float))
 
@@ -209,7 +210,7 @@ def test_recorder_full_disk_keeps_a_readable_bag(installed, dds, tmp_path):
     from rclpy.duration import Duration
     from std_msgs.msg import Float64MultiArray
 
-    from jumper_analysis import bag_io
+    from jumper_analysis.bags import read as bag_io
     out = tmp_path / 'bags'
     exe = executable('jumper_analysis', 'recorder')
     with Graph(tmp_path / 'logs') as g, Probe('pub_full') as probe:
@@ -242,8 +243,8 @@ def test_recorder_full_disk_keeps_a_readable_bag(installed, dds, tmp_path):
 def test_demo_recording_hook(installed, dds, tmp_path, capsys):
     """scripts/demo.py's hook: starts the recorder in a Graph, returns once it has matched
     every topic (so nothing published afterwards is missed), prints the bag's path."""
-    from jumper_analysis import bag_io
-    from jumper_analysis.recorder import demo_recording
+    from jumper_analysis.bags import read as bag_io
+    from jumper_analysis.bags.recorder import demo_recording
     with Graph(tmp_path / 'logs') as g, Probe('pub_demo') as probe:
         pubs, run = _publish_run(probe)
         path = demo_recording(g, tmp_path, output_dir=str(tmp_path / 'bags'))
@@ -258,12 +259,13 @@ def test_demo_recording_hook(installed, dds, tmp_path, capsys):
 def _snap_stream(probe):
     """Publishers of the paper snap as the simulator streams it (latched /jumper/sim/info,
     /clock and 10-row /jumper/kinematics), and the Trajectory they carry."""
-    from jumper_description.description import load_description
-    from jumper_sim_node.prb_snap import simulate_snap
-    from jumper_sim_node.trajectory import STREAM_FIELDS
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from rosgraph_msgs.msg import Clock
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.models.prb.snap import simulate_snap
+    from jumper_sim_node.models.trajectory import STREAM_FIELDS
     desc = load_description()
     traj = simulate_snap(desc, 'with', gravity=desc.environment.gravity,
                          sample_rate_hz=20000.0).trajectory
@@ -311,8 +313,9 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
     bag_info --recover rebuilds the bag from the closed chunks with one line on the loss;
     analyze_bag then gives the snap's liftoff as the analysis core does on the same rows (the
     stream ends before a landing: the paper's reading, the jump not known yet)."""
-    from jumper_analysis import bag_io, mcap_scan
-    from jumper_analysis.jump_metrics import jump_metrics
+    from jumper_analysis.bags import mcap_scan
+    from jumper_analysis.bags import read as bag_io
+    from jumper_analysis.metrics.jump import jump_metrics
     out = tmp_path / 'bags'
     with Graph(tmp_path / 'logs') as g, Probe('pub_kill') as probe:
         pubs, run, traj = _snap_stream(probe)
@@ -357,9 +360,10 @@ def test_sigkilled_recording_is_recovered_and_analysed(installed, dds, tmp_path)
 
 
 def _small_bag(tmp_path):
-    from jumper_analysis import bag_io, bag_write
-    from jumper_description.description import load_description
-    from jumper_sim_node.prb_snap import simulate_snap
+    from jumper_analysis.bags import read as bag_io
+    from jumper_analysis.bags import write as bag_write
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.models.prb.snap import simulate_snap
     desc = load_description()
     traj = simulate_snap(desc, 'with', sample_rate_hz=20000.0).trajectory
     path = tmp_path / 'small'
@@ -409,5 +413,5 @@ def test_player_start_paused_resume_and_offset(installed, dds, tmp_path):
 
 
 def bag_io_kept(path, topic):
-    from jumper_analysis import bag_io
+    from jumper_analysis.bags import read as bag_io
     return bag_io.open_bag(path, keep=[topic]).messages[topic]

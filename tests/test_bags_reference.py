@@ -50,7 +50,7 @@ def _need_bag() -> Path:
 
 
 def test_reference_bag_small_and_readable_by_both_readers():
-    from jumper_analysis import bag_io
+    from jumper_analysis.bags import read as bag_io
     bag = _need_bag()
     size = sum(f.stat().st_size for f in bag.rglob('*') if f.is_file())
     assert size <= 2 * 2**20, f'{bag}: {size} bytes > 2 MB'
@@ -68,7 +68,9 @@ def test_reference_bag_shows_the_snap_frame_by_frame():
     /jumper/kinematics; joint states and samples share their stamps, and the markers' are
     among them."""
     import numpy as np
-    from jumper_analysis import analyze_bag, bag_io
+
+    from jumper_analysis.bags import analyze as analyze_bag
+    from jumper_analysis.bags import read as bag_io
     bag = _need_bag()
     out = analyze_bag.analyze(bag)
     traj = out['_traj']
@@ -163,7 +165,8 @@ def test_replay_onto_live_analysis_node_reproduces_jump(installed, tmp_path):
     bag = _need_bag()
     sys.path.insert(0, str(HERE))
     import graph as G
-    from jumper_analysis import bag_io
+
+    from jumper_analysis.bags import read as bag_io
     recorded = bag_io.diagnostic_values(bag)
     saved = dict(os.environ)
     G.setup_environment(domain_id=G.session_domain_id(75, 89), log_dir=str(tmp_path / 'log'))

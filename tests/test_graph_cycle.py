@@ -2,9 +2,8 @@
 to reset), refused calls, and a driver killed mid-reset."""
 from __future__ import annotations
 
-import pytest
-
 import graph as G
+import pytest
 
 pytestmark = pytest.mark.integration
 

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import math
 
-import pytest
-
 import graph as G
+import pytest
 
 pytestmark = pytest.mark.integration
 
@@ -27,9 +26,9 @@ def reference_jump(desc_file, t_heat: float) -> dict:
     """snap_jump of run_full_cycle(heat_f1_at=t_heat), stopped once landed."""
     key = (str(desc_file), t_heat)
     if key not in _REFERENCES:
-        from jumper_analysis.jump_metrics import snap_jump
-        from jumper_description.description import load_description
-        from jumper_sim_node.cycle_runner import run_full_cycle
+        from jumper_analysis.metrics.jump import snap_jump
+        from jumper_description.design.description import load_description
+        from jumper_sim_node.cycle.runner import run_full_cycle
         desc = load_description(str(desc_file))
         res = run_full_cycle(desc, heat_f1_at=t_heat, sample_rate_hz=RATE,
                              stop_at_phase='LANDED')

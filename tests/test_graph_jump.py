@@ -3,7 +3,7 @@
 For both models, on the default design and on the fast-cycle one (graph.FAST_CYCLE), the
 launch-free graph snaps from S1 with a recorder running. Its /jumper/jump must equal
 ``cycle_runner.run_full_cycle``'s jump (the engine's own event-located figures, the
-definition of jumper_sim_node.flights) for the same F1 heat time, and ``analyze_bag`` on
+definition of jumper_sim_node.cycle.flights) for the same F1 heat time, and ``analyze_bag`` on
 the recording must equal both. The figures are pinned too (measured 2026-12-23), so that a
 change of the models' answers is seen here and not only as a live/core disagreement.
 
@@ -18,11 +18,12 @@ import signal
 import subprocess
 import time
 
+import graph as G
 import numpy as np
 import pytest
 
-import graph as G
-from jumper_analysis import animation, bag_io
+from jumper_analysis.bags import read as bag_io
+from jumper_analysis.plots import animation
 from jumper_description import load_description
 
 pytestmark = pytest.mark.integration
@@ -45,7 +46,7 @@ RATE = 20000.0
 
 
 def _core_jump(desc_file, model: str, t_heat: float) -> dict:
-    from jumper_sim_node.cycle_runner import run_full_cycle
+    from jumper_sim_node.cycle.runner import run_full_cycle
     desc = load_description(str(desc_file) if desc_file else None)
     res = run_full_cycle(desc, model=model, heat_f1_at=t_heat, sample_rate_hz=RATE,
                          stop_at_phase='LANDED')

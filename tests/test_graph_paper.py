@@ -2,9 +2,8 @@
 "analytic model + gravity" row (same function, same 20 kHz grid) to 0.1 %."""
 from __future__ import annotations
 
-import pytest
-
 import graph as G
+import pytest
 
 pytestmark = pytest.mark.integration
 
@@ -35,8 +34,8 @@ def _offline_paper_jump(d, model: str) -> dict:
     """The jump (snap_jump, what the analysis node computes) of the cycle engine's
     paper-mode snap run in this process to its landing (cycle_runner.run_paper_snap: the
     simulator node's engine, released at rest, the same 5 ms chunks)."""
-    from jumper_analysis.jump_metrics import snap_jump
-    from jumper_sim_node.cycle_runner import run_paper_snap
+    from jumper_analysis.metrics.jump import snap_jump
+    from jumper_sim_node.cycle.runner import run_paper_snap
     res = run_paper_snap(d, model=model, case='with', sample_rate_hz=20000.0)
     assert res.completed, res.failure
     return snap_jump(res.trajectory(), g=d.environment.gravity).as_dict()
@@ -49,9 +48,9 @@ def test_beam_model_paper_mode_through_the_graph(graph, probe, tmp_path):
     corner inertia) to 1 % (measured -0.2 % on the transition time, -0.5 % on the KE), the
     peak force to 2 % (measured -1.4 %: the replay's is the nodal sum of HHT's
     accelerations, the engine's the foot's multiplier)."""
-    from jumper_analysis.jump_metrics import jump_metrics
-    from jumper_description.description import load_description
-    from jumper_sim_node.beam_snap import simulate_beam_snap
+    from jumper_analysis.metrics.jump import jump_metrics
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.models.beam.snap import simulate_beam_snap
     desc = G.write_description(tmp_path / 'fast.yaml')
     d = load_description(str(desc))
     ref = _offline_paper_jump(d, 'beam')

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import subprocess
 
-import pytest
-
 import graph as G
+import pytest
 
 pytestmark = pytest.mark.integration
 

@@ -7,9 +7,8 @@ import json
 import os
 import signal
 
-import pytest
-
 import graph as G
+import pytest
 
 pytestmark = pytest.mark.integration
 

@@ -11,9 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
-
 import graph as G
+import pytest
 
 SLEEPER = [sys.executable, '-c', 'import time; time.sleep(120)']
 

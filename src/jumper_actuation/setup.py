@@ -1,6 +1,6 @@
 """ament_python package jumper_actuation (see package.xml)."""
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 
@@ -35,8 +35,8 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'sma_driver = jumper_actuation.sma_driver_node:main',
-            'sequencer = jumper_actuation.sequencer_node:main',
+            'sma_driver = jumper_actuation.nodes.sma_driver_node:main',
+            'sequencer = jumper_actuation.nodes.sequencer_node:main',
         ],
     },
 )

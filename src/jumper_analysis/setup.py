@@ -1,6 +1,6 @@
 """ament_python package jumper_analysis (see package.xml)."""
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 
@@ -35,13 +35,13 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'report = jumper_analysis.report:main',
-            'sweep = jumper_analysis.sweep:main',
-            'analysis_node = jumper_analysis.analysis_node:main',
-            'recorder = jumper_analysis.recorder:main',
-            'player = jumper_analysis.player:main',
-            'analyze_bag = jumper_analysis.analyze_bag:main',
-            'bag_info = jumper_analysis.bag_info:main',
+            'report = jumper_analysis.design.report:main',
+            'sweep = jumper_analysis.design.sweep:main',
+            'analysis_node = jumper_analysis.nodes.analysis_node:main',
+            'recorder = jumper_analysis.bags.recorder:main',
+            'player = jumper_analysis.bags.player:main',
+            'analyze_bag = jumper_analysis.bags.analyze:main',
+            'bag_info = jumper_analysis.bags.info:main',
         ],
     },
 )

@@ -1,6 +1,6 @@
 """ament_python package jumper_description (see package.xml)."""
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 

@@ -1,6 +1,6 @@
 """ament_python package jumper_sim_node (see package.xml)."""
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 
@@ -36,7 +36,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'sim_node = jumper_sim_node.sim_node:main',
+            'sim_node = jumper_sim_node.node.sim_node:main',
         ],
     },
 )

@@ -7,7 +7,7 @@ the model steps again). Nothing in the installed nodes knows about it.
 import os
 
 if os.environ.get('JUMPER_FAULT') == 'step_airborne':
-    from jumper_sim_node.cycle_runner import CycleRunner
+    from jumper_sim_node.cycle.runner import CycleRunner
 
     _step = CycleRunner.step
     _failed = []

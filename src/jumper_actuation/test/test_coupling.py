@@ -7,11 +7,20 @@ import math
 
 import pytest
 
-from jumper_actuation import niti
-from jumper_actuation.heater import ThermalState, TimeConstants
-from jumper_actuation.sequencer import (DRIVERS, FAULT, READY_S1, READY_S2, SNAPPING,
-                                        WAITING, Command, Sequencer, SequencerConfig)
-from jumper_actuation.sync import Ack, HeaterCommand, ProtocolError, Sync, SyncGate
+from jumper_actuation.laws import niti
+from jumper_actuation.laws.heater import ThermalState, TimeConstants
+from jumper_actuation.protocol.sync import Ack, HeaterCommand, ProtocolError, Sync, SyncGate
+from jumper_actuation.sequencing.sequencer import (
+    DRIVERS,
+    FAULT,
+    READY_S1,
+    READY_S2,
+    SNAPPING,
+    WAITING,
+    Command,
+    Sequencer,
+    SequencerConfig,
+)
 
 TC = TimeConstants(0.5, 3.0)
 

@@ -3,12 +3,11 @@ to the executor's wait set; a call that passes its own handlers keeps them."""
 from __future__ import annotations
 
 
-
 def _waitables(context, lean: bool, **kwargs) -> int:
     from rclpy.node import Node
     from std_msgs.msg import Float64
 
-    from jumper_actuation.lean_events import LeanEvents
+    from jumper_description.ros.events import LeanEvents
 
     cls = type('LeanNode', (LeanEvents, Node), {}) if lean else Node
     node = cls(f'lean_events_{int(lean)}_{len(kwargs)}', context=context,

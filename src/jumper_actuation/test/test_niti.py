@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from jumper_actuation import niti
+from jumper_actuation.laws import niti
 from jumper_description import load_description
 
 S = load_description().actuation.niti

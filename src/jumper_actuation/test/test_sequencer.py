@@ -1,13 +1,24 @@
-"""Invariants of the pure snap/reset state machine (jumper_actuation.sequencer)."""
+"""Invariants of the pure snap/reset state machine (jumper_actuation.sequencing.sequencer)."""
 from __future__ import annotations
 
 import copy
 
 import pytest
 
-from jumper_actuation.sequencer import (COOLING_F1, COOLING_F2, DRIVERS, FAULT, READY_S1,
-                                        READY_S2, RESETTING, SNAPPING, WAITING, Command,
-                                        Sequencer, SequencerConfig)
+from jumper_actuation.sequencing.sequencer import (
+    COOLING_F1,
+    COOLING_F2,
+    DRIVERS,
+    FAULT,
+    READY_S1,
+    READY_S2,
+    RESETTING,
+    SNAPPING,
+    WAITING,
+    Command,
+    Sequencer,
+    SequencerConfig,
+)
 
 
 def alive(seq: Sequencer, wall: float, fractions=None):

@@ -1,8 +1,8 @@
 """The /jumper/jump KeyValues of the analysis node: every key once, floats round-trip."""
 from __future__ import annotations
 
-from jumper_analysis.analysis_node import result_values
-from jumper_analysis.jump_metrics import JumpResult
+from jumper_analysis.metrics.jump import JumpResult
+from jumper_analysis.nodes.analysis_node import result_values
 
 
 def test_every_key_once_and_the_extra_case_wins():

@@ -6,12 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from jumper_description.description import load_description
-from jumper_sim_node import prb_kinematics
-from jumper_sim_node.trajectory import Trajectory
 from PIL import Image
 
-from jumper_analysis import analyze_bag, animation
+from jumper_analysis.bags import analyze as analyze_bag
+from jumper_analysis.plots import animation
+from jumper_description.design.description import load_description
+from jumper_sim_node.models.prb import kinematics as prb_kinematics
+from jumper_sim_node.models.trajectory import Trajectory
 
 REPO = Path(__file__).resolve().parents[3]
 REFERENCE = next((REPO / 'bags' / 'reference').glob('*_paper_prb'))
@@ -124,7 +125,7 @@ def test_animate_without_liftoff_is_one_line_exit_2(tmp_path, capsys):
     """A run whose feet never leave the ground: nothing to animate, one line, exit 2."""
     from test_bag_io import INFO, synthetic_traj
 
-    from jumper_analysis import bag_write
+    from jumper_analysis.bags import write as bag_write
     traj = synthetic_traj(n=40)          # ends before the force reaches zero
     bag_write.write_trajectory_bag(tmp_path / 'run', traj, INFO)
     assert analyze_bag.main([str(tmp_path / 'run'), '--animate', str(tmp_path / 'a')]) == 2

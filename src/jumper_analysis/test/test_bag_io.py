@@ -12,12 +12,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from jumper_analysis.bag_io import BagError
-from jumper_analysis.jump_metrics import jump_metrics
-from jumper_description.description import load_description
-from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
 
-from jumper_analysis import analyze_bag, bag_io, bag_write
+from jumper_analysis.bags import analyze as analyze_bag
+from jumper_analysis.bags import read as bag_io
+from jumper_analysis.bags import write as bag_write
+from jumper_analysis.bags.read import BagError
+from jumper_analysis.metrics.jump import jump_metrics
+from jumper_description.design.description import load_description
+from jumper_sim_node.models.trajectory import STREAM_FIELDS, Trajectory
 
 W = 2 * math.pi * 40.0     # rad/s: a_com = A cos(W t) crosses zero at t = pi / (2 W)
 A = 300.0                  # m/s^2
@@ -118,7 +120,7 @@ def test_cli_json_and_plots(bag, tmp_path, capsys):
 
 def _cli(path):
     """analyze_bag as a process: (rc, stdout, stderr). Proves the no-rclpy path too."""
-    code = ('import sys, jumper_analysis.analyze_bag as a; rc = a.main(sys.argv[1:]); '
+    code = ('import sys, jumper_analysis.bags.analyze as a; rc = a.main(sys.argv[1:]); '
             'assert "rclpy" not in sys.modules; sys.exit(rc)')
     env = dict(os.environ)
     env['PYTHONPATH'] = os.pathsep.join(sys.path)
@@ -262,7 +264,7 @@ def test_description_from_sim_info_source_string():
 
 
 def test_player_refuses_bad_bags_and_unknown_topics(bag, capsys):
-    from jumper_analysis import player
+    from jumper_analysis.bags import player
     path, _, _ = bag
     assert player.main([str(path), '--topics', '/jumper/nope']) == 2
     err = capsys.readouterr().err
@@ -277,7 +279,7 @@ def test_player_refuses_bad_bags_and_unknown_topics(bag, capsys):
 def test_player_clock_rate_pause_resume_and_default_topics():
     """PlaybackClock on a fake wall clock: bag time runs at the rate, stands still while
     paused (resume continues from there), rate 0 makes everything due at once."""
-    from jumper_analysis import player
+    from jumper_analysis.bags import player
     wall = [100.0]
     c = player.PlaybackClock(10**9, 2.0, now=lambda: wall[0])
     wall[0] += 0.5
@@ -299,7 +301,7 @@ def test_player_clock_rate_pause_resume_and_default_topics():
 
 
 def test_player_refuses_an_offset_past_the_end(bag, capsys):
-    from jumper_analysis import player
+    from jumper_analysis.bags import player
     path, _, _ = bag
     assert player.main([str(path), '--start-offset', '99']) == 2
     err = capsys.readouterr().err
@@ -330,7 +332,7 @@ def test_decoded_falls_back_to_the_mcap_decoder_for_rclpy_bytes():
     from rclpy.serialization import serialize_message
     from sensor_msgs.msg import JointState
 
-    from jumper_analysis.bag_io import Bag, TopicInfo
+    from jumper_analysis.bags.read import Bag, TopicInfo
 
     msg = JointState(name=['theta'], position=[0.25], velocity=[], effort=[])
     msg.header.stamp.sec, msg.header.frame_id = 3, 'x'

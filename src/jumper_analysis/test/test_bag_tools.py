@@ -8,11 +8,15 @@ import shutil
 
 import numpy as np
 import pytest
-from jumper_analysis.bag_io import BagError
-from jumper_sim_node.trajectory import STREAM_FIELDS
 from test_bag_io import INFO, synthetic_traj
 
-from jumper_analysis import analyze_bag, bag_info, bag_io, bag_write, mcap_scan, recorder
+from jumper_analysis.bags import analyze as analyze_bag
+from jumper_analysis.bags import info as bag_info
+from jumper_analysis.bags import mcap_scan, recorder
+from jumper_analysis.bags import read as bag_io
+from jumper_analysis.bags import write as bag_write
+from jumper_analysis.bags.read import BagError
+from jumper_sim_node.models.trajectory import STREAM_FIELDS
 
 KIN = 'std_msgs/msg/Float64MultiArray'
 

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import pytest
 
-from jumper_analysis import beam_report
+from jumper_analysis.design import beam_report
 from jumper_description import load_description
-from jumper_sim_node.beam_snap import simulate_beam_snap
+from jumper_sim_node.models.beam.snap import simulate_beam_snap
 
 D = load_description()
 

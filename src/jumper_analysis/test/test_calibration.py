@@ -2,7 +2,7 @@
 ledger (issue 12)."""
 import pytest
 
-from jumper_analysis import calibration as cal
+from jumper_analysis.design import calibration as cal
 from jumper_description import load_description
 
 D = load_description()

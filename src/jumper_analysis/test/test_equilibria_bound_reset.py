@@ -3,12 +3,12 @@ import math
 
 import numpy as np
 import pytest
-from jumper_description.description import load_description
-from jumper_sim_node.prb_kinematics import Geometry
 
-from jumper_analysis import energy_bound as eb
-from jumper_analysis import equilibria as eqm
-from jumper_analysis import reset as rs
+from jumper_analysis.design import energy_bound as eb
+from jumper_analysis.design import equilibria as eqm
+from jumper_analysis.design import reset as rs
+from jumper_description.design.description import load_description
+from jumper_sim_node.models.prb.kinematics import Geometry
 
 
 @pytest.fixture(scope='module')
@@ -100,9 +100,8 @@ def test_reset_margin_positive_and_formula(desc):
     assert r.possible and r.min_margin > 0
     assert r.theta[0] > r.theta[-1]          # S2 -> S1
     # required F2 by the explicit Eq. 18 form
-    from jumper_sim_node.prb_kinematics import kinematics
-
-    from jumper_actuation import niti
+    from jumper_actuation.laws import niti
+    from jumper_sim_node.models.prb.kinematics import kinematics
     k = kinematics(Geometry.from_description(desc), r.theta)
     f1 = niti.cold_force(desc.actuation.niti, k.x1)
     m_t = desc.tape_law.moment_at(r.theta)

@@ -1,11 +1,12 @@
-"""Contact force, liftoff and jump metrics (jumper_analysis.jump_metrics): the paper's
-liftoff (jump_metrics) and the jump of jumper_sim_node.flights (JumpDetector, snap_jump)."""
+"""Contact force, liftoff and jump metrics (jumper_analysis.metrics.jump): the paper's
+liftoff (jump_metrics) and the jump of jumper_sim_node.cycle.flights (JumpDetector, snap_jump)."""
 
 import math
 
 import numpy as np
 import pytest
-from jumper_analysis.jump_metrics import (
+
+from jumper_analysis.metrics.jump import (
     ZERO_FORCE_TOL_N,
     JumpDetector,
     SnapJump,
@@ -16,10 +17,10 @@ from jumper_analysis.jump_metrics import (
     plausibility,
     snap_jump,
 )
-from jumper_description.description import load_description
-from jumper_sim_node import prb_snap
-from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.trajectory import Trajectory
+from jumper_description.design.description import load_description
+from jumper_sim_node.cycle.runner import run_full_cycle
+from jumper_sim_node.models.prb import snap as prb_snap
+from jumper_sim_node.models.trajectory import Trajectory
 
 
 def linear_trajectory(n=101, t_end=0.01, t_cross=0.0061234, gravity=0.0, release=0.0,
@@ -157,7 +158,7 @@ def test_as_dict_keys():
 
 
 # ---------------------------------------------------------------------------------------
-# On the PRB snap (jumper_sim_node.prb_snap)
+# On the PRB snap (jumper_sim_node.models.prb.snap)
 # ---------------------------------------------------------------------------------------
 
 

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from distributed import LocalCluster
 
-from jumper_analysis import parallel
-from jumper_analysis.beam_sweep import beam_point, run_beam_sweep
-from jumper_analysis.sweep import COLUMNS, KEYS
+from jumper_analysis.design import parallel
+from jumper_analysis.design.beam_sweep import beam_point, run_beam_sweep
+from jumper_analysis.design.sweep import COLUMNS, KEYS
 
 #: two designs either side of the default alpha = 55 deg (the default's beam row is known)
 AXES = [('alpha_deg', np.array([52.0, 58.0]))]
@@ -97,7 +97,7 @@ def test_dask_local_cluster_equals_serial(serial):
     (['--scheduler', 'tcp://127.0.0.1:1'], 'cannot reach the Dask scheduler'),
 ])
 def test_cli_refusals(tmp_path, args, reason):
-    p = subprocess.run([sys.executable, '-m', 'jumper_analysis.sweep', '--model', 'beam',
+    p = subprocess.run([sys.executable, '-m', 'jumper_analysis.design.sweep', '--model', 'beam',
                         '--vary', 'alpha_deg=55', '--out', str(tmp_path), *args],
                        capture_output=True, text=True, timeout=120,
                        env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})

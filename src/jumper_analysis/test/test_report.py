@@ -3,7 +3,7 @@ import json
 
 import pytest
 
-from jumper_analysis import report
+from jumper_analysis.design import report
 
 KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
 
@@ -91,10 +91,13 @@ def _eq4_reference(case):
     from scipy.integrate import quad
     from scipy.optimize import brentq
 
-    from jumper_description.description import load_description
-    from jumper_sim_node.prb_dynamics import (PrbParameters, generalized_force,
-                                              potential_energy)
-    from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.models.prb.dynamics import (
+        PrbParameters,
+        generalized_force,
+        potential_energy,
+    )
+    from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
     d = load_description()
     p = PrbParameters.from_description(d, case=case, gravity=0.0)
     geo, m, th0 = p.geometry, p.geometry.m, d.snap.start_angle
@@ -258,9 +261,9 @@ def test_errors_exit_2_with_one_line(capsys, tmp_path, argv, needle):
 
 
 def test_full_cycle_plot_from_a_trajectory(tmp_path):
-    from jumper_analysis import plots
-    from jumper_description.description import load_description
-    from jumper_sim_node import prb_snap
+    from jumper_analysis.plots import figures as plots
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.models.prb import snap as prb_snap
     traj = prb_snap.simulate_snap(load_description(), 'with', gravity=9.81,
                                   sample_rate_hz=5000.0).trajectory
     path = plots.full_cycle(tmp_path / 'cycle.png', traj)

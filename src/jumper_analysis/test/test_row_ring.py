@@ -1,4 +1,4 @@
-"""The analysis node's bounded row memory (jumper_analysis.row_ring) against a deque."""
+"""The analysis node's bounded row memory (jumper_analysis.nodes.row_ring) against a deque."""
 from __future__ import annotations
 
 from collections import deque
@@ -6,7 +6,7 @@ from collections import deque
 import numpy as np
 import pytest
 
-from jumper_analysis.row_ring import RowRing
+from jumper_analysis.nodes.row_ring import RowRing
 
 
 def _rows(start, n, width=3):

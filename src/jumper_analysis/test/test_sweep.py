@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from jumper_analysis import equilibria as eqm
-from jumper_analysis import reset as rs
-from jumper_analysis import sweep
-from jumper_description.description import load_description
-from jumper_sim_node import prb_snap
+from jumper_analysis.design import equilibria as eqm
+from jumper_analysis.design import reset as rs
+from jumper_analysis.design import sweep
+from jumper_description.design.description import load_description
+from jumper_sim_node.models.prb import snap as prb_snap
 
 
 def assert_figure(path, min_size=(400, 300)):

@@ -9,7 +9,7 @@ import json
 import math
 import sys
 
-from .description import Description, DescriptionError, load_description
+from jumper_description.design.description import Description, DescriptionError, load_description
 
 
 def summary_rows(d: Description) -> list[tuple[str, str, str]]:

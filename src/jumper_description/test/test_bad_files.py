@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from jumper_description import DescriptionError, load_description
-from jumper_description import yaml_safe
+from jumper_description.design import yaml_safe
 
 GOOD = 'corner:\n  alpha_deg: 50\n'
 #: longest message any refusal may print (the values are never echoed in full)

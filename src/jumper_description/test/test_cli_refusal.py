@@ -20,7 +20,8 @@ module, call, args = sys.argv[1], sys.argv[2] == 'main', sys.argv[3:]
 mod = importlib.import_module(module)
 rc = mod.main(args) if call else None
 heavy = sorted({m.split('.')[0] for m in sys.modules if m.split('.')[0] in %r}
-               | {m for m in sys.modules if m.startswith('jumper_analysis.') and m != module})
+               | {m for m in sys.modules if m.startswith('jumper_analysis.') and m != module
+                  and not module.startswith(m + '.')})     # the CLI's own subpackage
 print(json.dumps({'rc': rc, 'heavy': heavy}))
 ''' % (HEAVY,)
 
@@ -38,24 +39,25 @@ def _probe(module: str, args, call: bool = True):
     return result['rc'], result['heavy'], proc.stderr
 
 
+REPORT, SWEEP = 'jumper_analysis.design.report', 'jumper_analysis.design.sweep'
 REFUSALS = [
     ('describe', 'jumper_description.cli', ['--set', 'corner.alpha_deg=foo'],
      'corner.alpha_deg: must be a number'),
-    ('report', 'jumper_analysis.report', ['--set', 'corner.alpha_deg=foo'],
+    ('report', REPORT, ['--set', 'corner.alpha_deg=foo'],
      'corner.alpha_deg: must be a number'),
-    ('report', 'jumper_analysis.report', ['--set', 'corner.nope=1'], 'corner.nope: unknown key'),
-    ('report', 'jumper_analysis.report', ['--set', 'snap.start_angle_deg=40'],
+    ('report', REPORT, ['--set', 'corner.nope=1'], 'corner.nope: unknown key'),
+    ('report', REPORT, ['--set', 'snap.start_angle_deg=40'],
      'snap.start_angle_deg: must be below the straight-leaf angle'),
-    ('report', 'jumper_analysis.report', ['--set', 'corner.alpha_deg=[&a 1, *a]'], 'aliases'),
-    ('report', 'jumper_analysis.report', ['--description', '{bomb}'], 'aliases'),
-    ('report', 'jumper_analysis.report', ['--sample-rate', '-5'],
+    ('report', REPORT, ['--set', 'corner.alpha_deg=[&a 1, *a]'], 'aliases'),
+    ('report', REPORT, ['--description', '{bomb}'], 'aliases'),
+    ('report', REPORT, ['--sample-rate', '-5'],
      '--sample-rate must be a positive number'),
-    ('sweep', 'jumper_analysis.sweep', ['--vary', 'alpha_deg=50', '--set', 'corner.alpha_deg=95'],
+    ('sweep', SWEEP, ['--vary', 'alpha_deg=50', '--set', 'corner.alpha_deg=95'],
      'corner.alpha_deg: must be < 90'),
-    ('sweep', 'jumper_analysis.sweep', ['--vary', 'alpha_deg=50', '--set', 'x.y=1'],
+    ('sweep', SWEEP, ['--vary', 'alpha_deg=50', '--set', 'x.y=1'],
      'x: unknown key'),
-    ('sweep', 'jumper_analysis.sweep', ['--vary', 'nope=1:2:3'], 'not a sweepable key'),
-    ('sweep', 'jumper_analysis.sweep', ['--vary', 'alpha_deg=50', '--description', '{bomb}'],
+    ('sweep', SWEEP, ['--vary', 'nope=1:2:3'], 'not a sweepable key'),
+    ('sweep', SWEEP, ['--vary', 'alpha_deg=50', '--description', '{bomb}'],
      'aliases'),
 ]
 
@@ -77,13 +79,13 @@ def test_refusal_is_one_line_exit_2_without_the_numeric_stack(tmp_path, prog, mo
 
 def test_the_probe_sees_the_numeric_stack():
     """Control: the same probe reports scipy and the simulator once they are imported."""
-    _, heavy, _ = _probe('jumper_analysis.equilibria', [], call=False)
+    _, heavy, _ = _probe('jumper_analysis.design.equilibria', [], call=False)
     assert 'scipy' in heavy and 'jumper_sim_node' in heavy
 
 
 def test_a_valid_sweep_does_load_the_simulator(tmp_path):
     """Control: a valid request gets past validation and imports the simulator."""
-    rc, heavy, _ = _probe('jumper_analysis.sweep',
+    rc, heavy, _ = _probe(SWEEP,
                           ['--vary', 'alpha_deg=55', '--no-plot', '--out', str(tmp_path)])
     assert rc == 0 and (tmp_path / 'sweep.csv').is_file()
-    assert 'jumper_sim_node' in heavy and 'jumper_analysis.reset' in heavy
+    assert 'jumper_sim_node' in heavy and 'jumper_analysis.design.reset' in heavy

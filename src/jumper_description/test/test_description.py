@@ -13,7 +13,7 @@ import yaml
 
 from jumper_description import DescriptionError, load_description
 from jumper_description.cli import main as describe_main
-from jumper_description.description import default_description_path
+from jumper_description.design.description import default_description_path
 
 
 @pytest.fixture(scope='module')
@@ -244,7 +244,7 @@ def test_missing_key(tmp_path):
     del data['corner']['alpha_deg']
     f = tmp_path / 'full.yaml'
     f.write_text(yaml.safe_dump(data))
-    from jumper_description.description import build_description
+    from jumper_description.design.description import build_description
     with pytest.raises(DescriptionError, match=r'^corner\.alpha_deg: missing key'):
         build_description(data)
 

@@ -15,9 +15,15 @@ import math
 
 import pytest
 
-from jumper_description.ros_params import (Param, ParameterError, coerce_value,
-                                           declare_params, run_node, split_ros_args,
-                                           usage_text)
+from jumper_description.ros.params import (
+    Param,
+    ParameterError,
+    coerce_value,
+    declare_params,
+    run_node,
+    split_ros_args,
+    usage_text,
+)
 
 SPECS = [
     Param('rate_hz', 200.0, 'a float with a range', low=1.0, high=1000.0),

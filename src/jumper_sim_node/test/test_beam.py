@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from jumper_analysis.metrics.jump import jump_metrics
 from jumper_description import load_description
-from jumper_analysis.jump_metrics import jump_metrics
-from jumper_sim_node import prb_snap
-from jumper_sim_node.beam import build_structure
-from jumper_sim_node.beam_snap import simulate_beam_snap
-from jumper_sim_node.beam_core import System
-from jumper_sim_node.beam_parts import BeamError, LinearConstraint
-from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration
-from jumper_sim_node.prb_kinematics import kinematics
+from jumper_sim_node.models.beam.parts import BeamError, LinearConstraint
+from jumper_sim_node.models.beam.snap import simulate_beam_snap
+from jumper_sim_node.models.beam.structure import build_structure
+from jumper_sim_node.models.beam.system import System
+from jumper_sim_node.models.prb import snap as prb_snap
+from jumper_sim_node.models.prb.dynamics import PrbParameters, contact_acceleration
+from jumper_sim_node.models.prb.kinematics import kinematics
 
 D = load_description()
 
@@ -191,8 +191,8 @@ def test_assembled_tangent_is_the_derivative_of_the_residual():
     spring, mass and constraint terms are not lost beside the element stiffness."""
     import dataclasses
 
-    from jumper_sim_node.beam import place_structure
-    from jumper_sim_node.beam_assembly import band_to_dense
+    from jumper_sim_node.models.beam.assembly import band_to_dense
+    from jumper_sim_node.models.beam.structure import place_structure
     st = build_structure(D, 'with', mass_model='distributed', gravity=9.81)
     u, _ = place_structure(st, D.snap.start_angle)
     for c in st.rotation_constraints:

@@ -13,10 +13,10 @@ from __future__ import annotations
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam_model import BeamModel
-from jumper_sim_node.cycle_engine import CycleEngine
-from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.prb_model import PrbModel
+from jumper_sim_node.cycle.engine import CycleEngine
+from jumper_sim_node.cycle.runner import run_full_cycle
+from jumper_sim_node.models.beam.model import BeamModel
+from jumper_sim_node.models.prb.model import PrbModel
 
 FAST = load_description(overrides={'actuators.heating_time_constant_s': 0.2,
                                    'actuators.cooling_time_constant_s': 0.3,
@@ -64,7 +64,7 @@ def test_free_leaf_default_design_runs_the_whole_cycle():
     landing -> S2 -> reset -> S1 under the real Sequencer (about 45 s wall). Its top tape
     unlocks first: the snap starts there ('first_unlock'), before theta's (the trailing
     corner's) own unlock. The feet leave the ground three times before the jump (the
-    flights of jumper_sim_node.flights, all physical, docs/models.md "The jump"): a
+    flights of jumper_sim_node.cycle.flights, all physical, docs/models.md "The jump"): a
     sub-micrometre hop at 0.18 ms and a 0.78 ms hop before the tapes are buckled, and,
     after the buckling, a 0.21 ms flight of the feet (the bottom corners swing the foot
     tips back onto the ground while the centre of mass still rises: AIRBORNE -> SNAPPING),

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam import vertical_state
-from jumper_sim_node.beam_hht import impulse
-from jumper_sim_node.beam_model import BeamModel
-from jumper_sim_node.cycle_engine import CycleEngine
-from jumper_sim_node.prb_equilibria import equilibrium_angle
-from jumper_sim_node.prb_model import V_STICK, PrbModel
-from jumper_sim_node.structure_model import SAMPLE_VALUES, Mode
+from jumper_sim_node.cycle.engine import CycleEngine
+from jumper_sim_node.models.beam.hht import impulse
+from jumper_sim_node.models.beam.model import BeamModel
+from jumper_sim_node.models.beam.structure import vertical_state
+from jumper_sim_node.models.prb.equilibria import equilibrium_angle
+from jumper_sim_node.models.prb.model import V_STICK, PrbModel
+from jumper_sim_node.models.structure import SAMPLE_VALUES, Mode
 
 D = load_description()
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam_model import BeamModel
-from jumper_sim_node.cycle_engine import CycleEngine
-from jumper_sim_node.markers import beam_lines, structure_lines
-from jumper_sim_node.prb_kinematics import Geometry
+from jumper_sim_node.cycle.engine import CycleEngine
+from jumper_sim_node.models.beam.model import BeamModel
+from jumper_sim_node.models.outline import beam_lines, structure_lines
+from jumper_sim_node.models.prb.kinematics import Geometry
 
 D = load_description()
 G = Geometry.from_description(D)

@@ -32,10 +32,10 @@ import math
 import pytest
 from scipy.optimize import brentq
 
-from jumper_description.description import load_description
-from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.prb_dynamics import PrbParameters, generalized_force
-from jumper_sim_node.prb_kinematics import kinematics
+from jumper_description.design.description import load_description
+from jumper_sim_node.cycle.runner import run_full_cycle
+from jumper_sim_node.models.prb.dynamics import PrbParameters, generalized_force
+from jumper_sim_node.models.prb.kinematics import kinematics
 
 D = load_description()
 

@@ -28,11 +28,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from jumper_actuation import niti
-from jumper_description.description import load_description
-from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.prb_dynamics import PrbParameters, kinetic_energy, potential_energy
-from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
+from jumper_actuation.laws import niti
+from jumper_description.design.description import load_description
+from jumper_sim_node.cycle.runner import run_full_cycle
+from jumper_sim_node.models.prb.dynamics import PrbParameters, kinetic_energy, potential_energy
+from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
 
 D = load_description()
 SPRING = D.actuation.niti
@@ -313,7 +313,7 @@ def test_initial_and_final_energy_and_the_independent_closure(cycle):
 def test_every_loss_has_its_own_line_and_the_closure_sums_them(cycle):
     """The ledger books each key of the model's dissipation() as ``<key>_dissipated``
     (LOSS_PARTS at least) and closes on their sum; lossless defaults: no friction."""
-    from jumper_sim_node.structure_model import LOSS_PARTS
+    from jumper_sim_node.models.structure import LOSS_PARTS
     led = cycle.ledger
     lines = [k for k in led if k.endswith('_dissipated')]
     assert set(f'{k}_dissipated' for k in LOSS_PARTS) <= set(lines)

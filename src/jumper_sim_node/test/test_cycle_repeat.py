@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import pytest
 
-from jumper_actuation.heater import TimeConstants
-from jumper_description.description import load_description
-from jumper_sim_node.cycle_engine import make_cycle
-from jumper_sim_node.cycle_runner import CycleRunner
+from jumper_actuation.laws.heater import TimeConstants
+from jumper_description.design.description import load_description
+from jumper_sim_node.cycle.engine import make_cycle
+from jumper_sim_node.cycle.runner import CycleRunner
 
 FAST = {'actuators.heating_time_constant_s': 0.2, 'actuators.cooling_time_constant_s': 0.3,
         'full_cycle.structural_damping_ratio': 0.2}

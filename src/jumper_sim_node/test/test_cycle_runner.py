@@ -6,12 +6,18 @@ import math
 
 import pytest
 
-from jumper_actuation.heater import ThermalState, TimeConstants
-from jumper_actuation.sequencer import (COOLING_F1, COOLING_F2, READY_S1, READY_S2,
-                                        RESETTING, SNAPPING)
-from jumper_description.description import load_description
-from jumper_sim_node.cycle_engine import make_cycle
-from jumper_sim_node.cycle_runner import CycleRunner, run_full_cycle
+from jumper_actuation.laws.heater import ThermalState, TimeConstants
+from jumper_actuation.sequencing.sequencer import (
+    COOLING_F1,
+    COOLING_F2,
+    READY_S1,
+    READY_S2,
+    RESETTING,
+    SNAPPING,
+)
+from jumper_description.design.description import load_description
+from jumper_sim_node.cycle.engine import make_cycle
+from jumper_sim_node.cycle.runner import CycleRunner, run_full_cycle
 
 FAST = {'actuators.heating_time_constant_s': 0.2, 'actuators.cooling_time_constant_s': 0.3,
         'full_cycle.structural_damping_ratio': 0.2}

@@ -5,7 +5,8 @@ import math
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from jumper_sim_node.flights import LANDING, LATER, PRECURSOR, Flight, FlightLog
+
+from jumper_sim_node.cycle.flights import LANDING, LATER, PRECURSOR, Flight, FlightLog
 
 G = 9.81
 

@@ -8,9 +8,9 @@ import pytest
 from scipy.integrate import DOP853
 
 from jumper_description import load_description
-from jumper_sim_node.integrators import Dop853Step, IntegrationError, rk4_step
-from jumper_sim_node.prb_model import ATOL, RTOL_REF, PrbModel
-from jumper_sim_node.structure_model import Mode
+from jumper_sim_node.integrators.explicit import Dop853Step, IntegrationError, rk4_step
+from jumper_sim_node.models.prb.model import ATOL, RTOL_REF, PrbModel
+from jumper_sim_node.models.structure import Mode
 
 D = load_description()
 

@@ -14,14 +14,14 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.beam import build_structure
-from jumper_sim_node.beam_snap import simulate_beam_snap
-from jumper_sim_node.beam_model import BeamModel
-from jumper_sim_node.cycle_engine import CycleEngine
-from jumper_sim_node.prb_dynamics import PrbParameters
-from jumper_sim_node.prb_equilibria import equilibrium_angle
-from jumper_sim_node.prb_model import mode_stiffness_and_mass
-from jumper_sim_node.prb_snap import simulate_snap
+from jumper_sim_node.cycle.engine import CycleEngine
+from jumper_sim_node.models.beam.model import BeamModel
+from jumper_sim_node.models.beam.snap import simulate_beam_snap
+from jumper_sim_node.models.beam.structure import build_structure
+from jumper_sim_node.models.prb.dynamics import PrbParameters
+from jumper_sim_node.models.prb.equilibria import equilibrium_angle
+from jumper_sim_node.models.prb.model import mode_stiffness_and_mass
+from jumper_sim_node.models.prb.snap import simulate_snap
 
 BASE = load_description()
 

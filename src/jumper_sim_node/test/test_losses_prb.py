@@ -20,12 +20,12 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node import prb_dynamics as dyn
-from jumper_sim_node.integrators import rk4_step
-from jumper_sim_node.prb_equilibria import equilibrium_angle
-from jumper_sim_node.prb_kinematics import Geometry, kinematics, mass_matrix
-from jumper_sim_node.prb_model import mode_stiffness_and_mass
-from jumper_sim_node.prb_snap import simulate_snap
+from jumper_sim_node.integrators.explicit import rk4_step
+from jumper_sim_node.models.prb import dynamics as dyn
+from jumper_sim_node.models.prb.equilibria import equilibrium_angle
+from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, mass_matrix
+from jumper_sim_node.models.prb.model import mode_stiffness_and_mass
+from jumper_sim_node.models.prb.snap import simulate_snap
 
 D = load_description()
 G = D.environment.gravity
@@ -262,7 +262,7 @@ def test_damped_free_vibration_decays_at_c_over_2a():
 # --------------------------------------------------------------------------- cycle ledger
 @pytest.fixture(scope='module')
 def lossy_cycle():
-    from jumper_sim_node.cycle_runner import run_full_cycle
+    from jumper_sim_node.cycle.runner import run_full_cycle
     d = _with(foot_friction_coefficient=0.3, fold_damping_Nmm_s_per_rad=0.2,
               parasitic_mass_top_tape_midspan_g=5.0)
     res = run_full_cycle(d, case='with', stop_at_phase='S2')

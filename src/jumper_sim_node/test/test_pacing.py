@@ -6,8 +6,15 @@ import math
 
 import pytest
 
-from jumper_sim_node.pacing import (IDLE_TICK_S, MAX_LAG_S, QS_TICK_S, REST_TICK_S,
-                                    RESTING_PACE, TICK_S, Pacing)
+from jumper_sim_node.node.pacing import (
+    IDLE_TICK_S,
+    MAX_LAG_S,
+    QS_TICK_S,
+    REST_TICK_S,
+    RESTING_PACE,
+    TICK_S,
+    Pacing,
+)
 
 
 def never():

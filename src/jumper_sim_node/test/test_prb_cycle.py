@@ -8,15 +8,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from jumper_description import load_description
-from jumper_sim_node.cycle_runner import run_full_cycle
-from jumper_sim_node.cycle_engine import PHASES, CycleError
-from jumper_sim_node.cycle_samples import CycleSample, samples_to_trajectory
-from jumper_sim_node.prb_cycle import PrbCycle
-from jumper_sim_node.prb_equilibria import equilibrium_angle
-from jumper_sim_node.prb_model import PrbModel, mode_stiffness_and_mass
-from jumper_sim_node.prb_dynamics import PrbParameters, contact_acceleration, kinetic_energy
-from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
-from jumper_sim_node.trajectory import STREAM_FIELDS
+from jumper_sim_node.cycle.engine import PHASES, CycleError
+from jumper_sim_node.cycle.prb_cycle import PrbCycle
+from jumper_sim_node.cycle.runner import run_full_cycle
+from jumper_sim_node.cycle.samples import CycleSample, samples_to_trajectory
+from jumper_sim_node.models.prb.dynamics import PrbParameters, contact_acceleration, kinetic_energy
+from jumper_sim_node.models.prb.equilibria import equilibrium_angle
+from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
+from jumper_sim_node.models.prb.model import PrbModel, mode_stiffness_and_mass
+from jumper_sim_node.models.trajectory import STREAM_FIELDS
 
 D = load_description()
 G = D.environment.gravity
@@ -170,7 +170,7 @@ def test_paper_mode_liftoff_matches_the_paper_mode_snap(case):
     assert t_lift == pytest.approx(t_ref, rel=1e-6)
     assert c.liftoff.ke_vertical == pytest.approx(ke_ref, rel=1e-6)
     try:
-        from jumper_sim_node.prb_snap import simulate_snap
+        from jumper_sim_node.models.prb.snap import simulate_snap
     except ImportError:
         return
     snap = simulate_snap(D, case, integrator='adaptive', gravity=G)
@@ -305,7 +305,7 @@ def test_samples_to_trajectory():
 def test_node_style_stepping_snaps_from_the_quasistatic_approach():
     """1 ms chunks with the thermal law (the simulator node's use): the approach to the
     peak is projected quasistatically, then integrated; the tape unlocks going up."""
-    from jumper_actuation import niti
+    from jumper_actuation.laws import niti
     c = PrbCycle(D, case='with')
     xi1, sp = 0.0, D.actuation.niti
     seen_qs_heating = False

@@ -6,13 +6,21 @@ import math
 import numpy as np
 import pytest
 
-from jumper_actuation import niti
+from jumper_actuation.laws import niti
 from jumper_description import load_description
-from jumper_sim_node.prb_dynamics import (
-    PrbParameters, ScalarKinematics, ScalarPrb, actuator_energy, actuator_force,
-    contact_acceleration, flight_acceleration, generalized_force, kinetic_energy,
-    potential_energy)
-from jumper_sim_node.prb_kinematics import generalized_mass, kinematics
+from jumper_sim_node.models.prb.dynamics import (
+    PrbParameters,
+    ScalarKinematics,
+    ScalarPrb,
+    actuator_energy,
+    actuator_force,
+    contact_acceleration,
+    flight_acceleration,
+    generalized_force,
+    kinetic_energy,
+    potential_energy,
+)
+from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
 
 D = load_description()
 TH = np.linspace(math.radians(3.5), math.radians(33), 60)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node.prb_kinematics import Geometry, kinematics, leaf_energy
+from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, leaf_energy
 
 G = Geometry.from_description(load_description())
 TH = np.linspace(math.radians(-3), math.radians(40), 401)

@@ -8,12 +8,17 @@ import numpy as np
 import pytest
 
 from jumper_description import load_description
-from jumper_sim_node import prb_dynamics as dyn
-from jumper_sim_node.prb_kinematics import Geometry
-from jumper_sim_node.prb_batch import batch_snap, batch_snap_description, stack_geometries
-from jumper_sim_node.prb_snap import (DEFAULT_DT, SnapError, scalar_model, simulate_snap,
-                                      snap_parameters)
-from jumper_sim_node.trajectory import STREAM_FIELDS, Trajectory
+from jumper_sim_node.models.prb import dynamics as dyn
+from jumper_sim_node.models.prb.batch import batch_snap, batch_snap_description, stack_geometries
+from jumper_sim_node.models.prb.kinematics import Geometry
+from jumper_sim_node.models.prb.snap import (
+    DEFAULT_DT,
+    SnapError,
+    scalar_model,
+    simulate_snap,
+    snap_parameters,
+)
+from jumper_sim_node.models.trajectory import STREAM_FIELDS, Trajectory
 
 D = load_description()
 G = D.environment.gravity

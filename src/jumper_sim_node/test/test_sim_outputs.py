@@ -7,14 +7,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from jumper_actuation.heater import TimeConstants
-from jumper_description.description import load_description
-from jumper_sim_node import sim_outputs as so
-from jumper_sim_node.cycle_engine import make_cycle
-from jumper_sim_node.cycle_runner import CycleRunner
-from jumper_sim_node.markers import heat_colour, structure_lines
-from jumper_sim_node.prb_kinematics import Geometry
-from jumper_sim_node.trajectory import eq15_contact_force
+from jumper_actuation.laws.heater import TimeConstants
+from jumper_description.design.description import load_description
+from jumper_sim_node.cycle.engine import make_cycle
+from jumper_sim_node.cycle.runner import CycleRunner
+from jumper_sim_node.models.outline import heat_colour, structure_lines
+from jumper_sim_node.models.prb.kinematics import Geometry
+from jumper_sim_node.models.trajectory import eq15_contact_force
+from jumper_sim_node.node import outputs as so
 
 D = load_description()
 DENSE, REST = 0.25e-3, 0.1
@@ -237,7 +237,7 @@ def test_foxglove_layout_plots_the_named_quantities():
     import json
     import re
     from pathlib import Path
-    path = Path(so.__file__).resolve().parents[1] / 'layouts' / 'jumper.foxglove.json'
+    path = Path(so.__file__).resolve().parents[2] / 'layouts' / 'jumper.foxglove.json'
     layout = json.loads(path.read_text())
     conf = layout['configById']
     plotted = set()

@@ -1,0 +1,516 @@
+"""``report [--description FILE] [--set k=v ...] [--json] [--out DIR] [--sample-rate HZ]``:
+Table 1 of the paper beside what the models give, the reset margin, and the figures.
+
+Rows (each for the cases 'without' and 'with' reset actuation):
+
+* ``perfect transfer``: the upper bound of Eq. 3 (energy_bound, default actuator counting
+  'snap'); no transition time, no centre-of-mass height.
+* ``analytic model``: the paper's 1-DOF snap, Eq. 4 (gravity 0), RK4 with the liftoff
+  located inside the step (``prb_snap.simulate_snap(...).liftoff``).
+* ``analytic model + gravity (the twin)``: the same snap with the description's gravity,
+  SAMPLED at ``--sample-rate`` (default 20000 Hz, the simulator node's snap publish rate) and
+  analysed by ``jump_metrics``. The node-graph test compares /jumper/jump with this row. The
+  row also carries ``event_located`` (the integrator's own liftoff) and the sampled-vs-event
+  relative errors, and ``main_flight``: the jump (jumper_sim_node.cycle.flights, the snap's
+  flight with the highest apex) of the paper-mode snap on the cycle engine to its landing
+  (``cycle_runner.run_paper_snap``, analysed by ``snap_jump`` as the live node does).
+* the beam model's rows (``jumper_analysis.design.beam_report``, hook below).
+
+Every Table 1 row keeps the paper's liftoff (the first vanishing of the foot reaction after
+the release), so it stays comparable with the paper; where the jump's flight is another one
+(a precursor hop came first) the text report prints the main flight's figures beside it.
+The rows at gravity 0 (Eq. 4) have no main flight: without gravity no flight lands. The
+relative differences to the paper are given only for the paper's design (no ``--set``, no
+``--description``); the report's first line names the design it ran.
+
+JSON (``--json``): ``{"description": ..., "sample_rate_hz": ..., "rows": [row, ...],
+"reset": {...}, "equilibria": {...}, "one_tape_bent": {...}, "upper_bound_countings": [...],
+"figures": [...], "notes": [...]}`` with each row
+``{"row": name, "source": text, "cases": {"without": CASE, "with": CASE}}`` and
+``CASE = {"vertical_ke_j", "jump_height_eq17_m", "jump_height_com_m", "transition_time_s",
+"paper": {same four keys or null}, "rel_diff": {same keys: model / paper - 1 or null}}``
+(null where a quantity does not apply). Units: J, m, s.
+
+Beam hook (``jumper_analysis.design.beam_report``, another module): ``rows(desc, sample_rate_hz)``
+returns a list of row dicts in the format above (``row``, ``source``, ``cases`` with the four
+keys per case; ``paper`` and ``rel_diff`` are filled in here from the row name when it is a
+Table 1 row, e.g. 'simplified FEA', 'full FEA'); ``figures(desc, out_dir)`` returns a list of
+PNG paths it wrote. A failure inside them fails the report (it is our own model).
+
+Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_moment_rotation.png,
+fig5a_contact_force.png, fig8_reset.png, full_cycle.png (unless ``--no-cycle`` is given;
+the full cycle takes seconds), plus the beam figures.
+Bad input or an impossible design (no S2, no liftoff): one line on stderr, exit 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from jumper_description.design.description import Description, DescriptionError, load_description
+
+# The analysis modules (scipy, the simulator's PRB model) are imported where they are used:
+# main refuses a bad command line before the numeric stack is loaded.
+
+DEFAULT_OUT = 'reports/latest'
+DEFAULT_SAMPLE_RATE_HZ = 20000.0
+CASES = ('without', 'with')
+KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
+
+#: Table 1 of the paper: (vertical KE J, s m, t s) per row and case; None = not given.
+PAPER_TABLE1 = {
+    'perfect transfer': {'without': (0.382, 0.556, None), 'with': (0.219, 0.319, None)},
+    'analytic model': {'without': (0.174, 0.254, 0.0061), 'with': (0.100, 0.146, 0.0072)},
+    'simplified FEA': {'without': (0.132, 0.193, 0.0064), 'with': (0.074, 0.107, 0.0074)},
+    'full FEA': {'without': (0.237, 0.345, 0.0068), 'with': (0.153, 0.222, 0.0078)},
+    'physical model': {'without': (None, 0.163, None), 'with': (None, 0.145, None)},
+}
+#: rows compared with another Table 1 row's values
+PAPER_ALIAS = {'analytic model + gravity (the twin)': 'analytic model',
+               'distributed mass': 'full FEA',
+               'beam + gravity (the twin), paper mode': 'simplified FEA'}
+
+
+class ReportError(ValueError):
+    """An impossible design or request (one line)."""
+
+
+#: prefix of the rows of one loss calibrated on the physical row (compared with it)
+CALIBRATED = 'with losses (calibrated'
+
+
+def _paper(row_name: str, case: str):
+    name = 'physical model' if row_name.startswith(CALIBRATED) else row_name
+    ref = PAPER_TABLE1.get(PAPER_ALIAS.get(name, name))
+    if ref is None:
+        return None
+    ke, s, t = ref[case]
+    return {'vertical_ke_j': ke, 'jump_height_eq17_m': s, 'jump_height_com_m': None,
+            'transition_time_s': t}
+
+
+def _finish(row: dict) -> dict:
+    """Fill paper values and relative differences into a row dict."""
+    for case, vals in row['cases'].items():
+        for k in KEYS:
+            vals.setdefault(k, None)
+        paper = _paper(row['row'], case)
+        vals['paper'] = paper
+        vals['rel_diff'] = None if paper is None else {
+            k: (vals[k] / paper[k] - 1.0 if vals.get(k) is not None and paper[k] else None)
+            for k in KEYS}
+    return row
+
+
+def _clean(x):
+    """JSON-safe: numpy scalars to float, NaN to None."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def _snap_module():
+    from jumper_sim_node.models.prb import (
+        snap as prb_snap,  # here, not at import: a bad --set refuses fast
+    )
+    return prb_snap
+
+
+def _simulate(desc, case, **kw):
+    prb_snap = _snap_module()
+    try:
+        return prb_snap.simulate_snap(desc, case, **kw)
+    except prb_snap.SnapError as exc:
+        raise ReportError(f'{case} reset actuation: {exc}') from None
+
+
+def upper_bound_row(desc: Description) -> dict:
+    from jumper_analysis.design import energy_bound as eb
+    cases = {}
+    for case in CASES:
+        b = eb.energy_bound(desc, case)
+        cases[case] = {'vertical_ke_j': b.energy, 'jump_height_eq17_m': b.height,
+                       'u_eps_j': b.u_eps, 'u_act_j': b.u_act}
+    return _finish({'row': 'perfect transfer',
+                    'source': "Eq. 3, U_act counted from the snap start to S2 (counting "
+                              "'snap'), 2 F2 springs", 'cases': cases})
+
+
+def analytic_row(desc: Description, snaps: dict | None = None) -> dict:
+    g = desc.environment.gravity
+    cases = {}
+    for case in CASES:
+        res = snaps[case] if snaps else _simulate(desc, case, gravity=0.0)
+        lo = res.liftoff
+        cases[case] = {'vertical_ke_j': lo.ke_vertical, 'jump_height_eq17_m': lo.eq17_height(g),
+                       'jump_height_com_m': lo.com_height(g), 'transition_time_s': lo.t}
+    return _finish({'row': 'analytic model',
+                    'source': 'prb_snap.simulate_snap, Eq. 4 (gravity 0), RK4, liftoff '
+                              'located in the step', 'cases': cases})
+
+
+def _main_flight(desc, model, case, sample_rate_hz) -> dict:
+    from jumper_analysis.design.paper_snap import PaperSnapError, main_flight
+    try:
+        return main_flight(desc, model, case, sample_rate_hz)
+    except PaperSnapError as exc:
+        raise ReportError(str(exc)) from None
+
+
+def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) -> dict:
+    from jumper_analysis.metrics.jump import jump_metrics
+    g = desc.environment.gravity
+    cases = {}
+    for case in CASES:
+        res = _simulate(desc, case, gravity=g, sample_rate_hz=sample_rate_hz)
+        r = jump_metrics(res.trajectory, g=g)
+        if r is None:
+            raise ReportError(f'{case} reset actuation: the sampled twin trajectory has no '
+                              'liftoff')
+        lo = res.liftoff
+        ev = {'vertical_ke_j': lo.ke_vertical, 'jump_height_eq17_m': lo.eq17_height(g),
+              'jump_height_com_m': lo.com_height(g), 'transition_time_s': lo.t}
+        vals = {'vertical_ke_j': r.vertical_ke_j, 'jump_height_eq17_m': r.jump_height_eq17_m,
+                'jump_height_com_m': r.jump_height_com_m,
+                'transition_time_s': r.transition_time_s,
+                'peak_contact_force_n': r.peak_contact_force_n, 'event_located': ev,
+                'sampled_vs_event': {k: (vals_k / ev[k] - 1.0) for k, vals_k in (
+                    ('vertical_ke_j', r.vertical_ke_j),
+                    ('transition_time_s', r.transition_time_s))},
+                'main_flight': _main_flight(desc, 'prb', case, sample_rate_hz)}
+        cases[case] = vals
+    return _finish({'row': 'analytic model + gravity (the twin)',
+                    'source': f'prb_snap.simulate_snap with g = {g:g} m/s^2, sampled at '
+                              f'{sample_rate_hz:g} Hz, jump_metrics', 'cases': cases})
+
+
+def _group_beam_rows(flat) -> list:
+    """beam_report.rows gives one flat dict per (row name, case) (keys ``name``, ``case``,
+    ``model``, the four metrics, paper values and diagnostics); the report's rows hold both
+    cases under ``cases``. Rows already in the report's format pass through."""
+    grouped: dict = {}
+    for r in flat:
+        if 'cases' in r:
+            grouped[r['row']] = dict(r, cases={c: dict(v) for c, v in r['cases'].items()})
+            continue
+        row = grouped.setdefault(r['name'], {
+            'row': r['name'], 'cases': {},
+            'source': (f"beam model ({r.get('model', 'beam')}, {r.get('n_elements')} elements,"
+                       f" HHT alpha {r.get('hht_alpha')}), jump_metrics")})
+        row['cases'][r['case']] = {k: r[k] for k in KEYS}
+        row['cases'][r['case']].update(
+            {k: r[k] for k in ('peak_contact_force_n', 'ke_vertical_top_j',
+                               'ke_vertical_bottom_j', 'steps') if k in r})
+    return list(grouped.values())
+
+
+def beam_hook(desc: Description, sample_rate_hz: float, out_dir, twin: bool = True):
+    """(rows, figures) of the beam model (jumper_analysis.design.beam_report; ``twin``: with its
+    paper-mode snap with gravity to the landing). A failure of the beam model is a failure
+    of the report, not a note."""
+    from jumper_analysis.design import beam_report
+    rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    if twin:
+        from jumper_analysis.design.paper_snap import PaperSnapError
+        try:
+            rows.append(_finish(beam_report.twin_row(desc, sample_rate_hz)))
+        except PaperSnapError as exc:
+            raise ReportError(str(exc)) from None
+    figs = [] if out_dir is None else [str(p) for p in beam_report.figures(desc, out_dir)]
+    return rows, figs
+
+
+def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list,
+            full_cycle: bool = True) -> list:
+    from jumper_analysis.design import equilibria as eqm
+    from jumper_analysis.metrics.jump import contact_force_eq15
+    from jumper_analysis.plots import figures as plots
+    out = Path(out_dir)
+    law = desc.tape_law
+    theta = np.unique(np.concatenate([np.linspace(-0.5 * eq.s1.theta, desc.straight_leaf_angle,
+                                                  3000), np.asarray(law.rotation)]))
+    theta = theta[theta <= desc.straight_leaf_angle]
+    m_t = np.asarray(law.moment_at(theta))
+    unstable = np.asarray(law.stiffness_at(theta)) < 0.0
+    paths = [plots.fig1a(out / 'fig1a_moment_rotation.png', theta, m_t,
+                         eqm.leaf_moment(desc, theta), ~unstable,
+                         [('S1', eq.s1.theta, eq.s1.moment), ('U', eq.u.theta, eq.u.moment),
+                          ('S2', eq.s2.theta, eq.s2.moment)],
+                         (law.lock_rotation, law.lock_moment))]
+    series = []
+    for case in CASES:
+        tr = snaps[case].trajectory
+        series.append((f'{case} reset actuation', tr.t - tr.release_time,
+                       contact_force_eq15(tr)))
+    paths.append(plots.fig5a(out / 'fig5a_contact_force.png', series))
+    paths.append(plots.fig8(out / 'fig8_reset.png',
+                            [(r.reading, r.theta, r.required, r.available) for r in reset_list]))
+    if not full_cycle:
+        notes.append('full-cycle plot skipped (--no-cycle)')
+        return paths
+    from jumper_sim_node.cycle.runner import run_full_cycle
+    res = run_full_cycle(desc)
+    paths.append(plots.full_cycle(out / 'full_cycle.png', res.trajectory()))
+    return paths
+
+
+def calibrated_rows(desc: Description, workers: int | None = 1,
+                    scheduler: str | None = None) -> tuple:
+    """(rows, calibrations): each loss alone fitted on the physical row's 'without'
+    (0.163 m, Eq. 17 height of the snap with gravity: the PRB's, and the beam's for the
+    losses it has) and 'with' predicted (jumper_analysis.design.calibration, one calibration a
+    point on the executor of ``workers`` / ``scheduler``); a row for every loss that can
+    reach the fit."""
+    from jumper_analysis.design import calibration as cal
+    from jumper_analysis.design.parallel import progress_bar
+    cals = cal.calibrate_all(desc, workers=workers, scheduler=scheduler,
+                             progress=progress_bar('report', 'calibrations', tty_only=True))
+    rows = []
+    for c in cals:
+        if c.value is None:
+            continue
+        beam = c.model == 'beam'
+        snap = ('beam_snap.simulate_beam_snap (simplified mass)' if beam
+                else 'prb_snap.simulate_snap')
+        name = f'{c.loss}, beam' if beam else c.loss
+        cases = {c.fitted_case: {'jump_height_eq17_m': c.fitted_height_m, 'fitted': True},
+                 c.predicted_case: {'jump_height_eq17_m': c.predicted_height_m,
+                                    'fitted': False,
+                                    'predicted_error_m': c.predicted_error_m}}
+        rows.append(_finish({'row': f'{CALIBRATED}: {name})',
+                             'source': f'{snap} with g and {c.key} = '
+                                       f'{c.value:.4g} {c.unit}'.rstrip()
+                                       + f' fitted on {c.fitted_case!r}; {c.plausibility}',
+                             'cases': cases}))
+    return rows, [c.as_dict() for c in cals]
+
+
+def calibration_figures(desc: Description, out_dir, calibrations: list) -> list:
+    """The heights against each fittable loss alone (both cases, the physical row as
+    lines) and the snap ledgers at the fitted values (issue 12)."""
+    from jumper_analysis.design import calibration as cal
+    from jumper_analysis.plots import figures as plots
+    out = Path(out_dir)
+    calibrations = [c for c in calibrations if c['model'] == 'prb']   # the PRB's curves
+    fitted = [c for c in calibrations if c['value'] is not None]
+    panels, ledgers = [], []
+    for c in calibrations:
+        spec = cal.LOSSES[c['loss']]
+        top = 2.0 * c['value'] if c['value'] is not None else spec.upper
+        values = np.linspace(0.0, min(top, spec.upper), 17)
+        panels.append((c['key'].split('.')[-1], spec.unit or 'coefficient (-)',
+                       values, cal.height_curves(desc, c['loss'], values), c['value']))
+    for c in fitted:
+        d = cal.with_loss(desc, c['loss'], c['value'])
+        for case in CASES:
+            ledgers.append((f'{c["loss"]} ({case})', cal.snap_ledger(d, case)))
+    return [plots.calibration_heights(out / 'calibration_heights.png', panels,
+                                      cal.PHYSICAL_HEIGHT_M),
+            plots.snap_ledger_bars(out / 'calibration_ledger.png', ledgers)]
+
+
+def check_sample_rate(sample_rate_hz: float) -> None:
+    """ReportError unless the twin row's sample rate is a positive number."""
+    if not (math.isfinite(sample_rate_hz) and sample_rate_hz > 0):
+        raise ReportError(f'--sample-rate must be a positive number, got {sample_rate_hz!r}')
+
+
+def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
+                 out_dir=DEFAULT_OUT, plots: bool = True, full_cycle: bool = True,
+                 workers: int | None = 1, scheduler: str | None = None) -> dict:
+    """Everything the CLI prints, as a JSON-safe dict. Raises ReportError / EquilibriumError
+    for an impossible design."""
+    from jumper_analysis.design import energy_bound as eb
+    from jumper_analysis.design import equilibria as eqm
+    from jumper_analysis.design import reset as rs
+    check_sample_rate(sample_rate_hz)
+    notes: list = []
+    eq = eqm.equilibria(desc)
+    snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
+    rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
+    beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None,
+                                     twin=full_cycle)
+    if not full_cycle:
+        notes.append("the beam's paper-mode snap with gravity to its landing skipped "
+                     '(--no-cycle)')
+    rows += beam_rows
+    cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
+    rows += cal_rows
+    resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
+    figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
+            + calibration_figures(desc, out_dir, calibrations) if plots else [])
+    paper_design = is_paper_design(desc)
+    if not paper_design:
+        for row in rows:
+            for vals in row['cases'].values():
+                vals['rel_diff'] = None           # the paper's numbers are another design's
+    return _clean({
+        'description': desc.source, 'overrides': overrides_of(desc),
+        'paper_design': paper_design, 'sample_rate_hz': sample_rate_hz, 'rows': rows,
+        'reset': {r.reading: r.as_dict() for r in resets},
+        'equilibria': eq.as_dict(), 'one_tape_bent': eqm.one_tape_bent_check(desc).as_dict(),
+        'upper_bound_countings': eb.counting_table(desc), 'calibration': calibrations,
+        'figures': figs, 'notes': notes})
+
+
+def is_paper_design(desc: Description) -> bool:
+    """Whether ``desc`` is the paper's design (the default description, nothing changed)."""
+    return desc.raw == load_description().raw
+
+
+def overrides_of(desc: Description) -> list:
+    """The key = value pairs where ``desc`` differs from the default description."""
+    base = dict(load_description().raw)
+    return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
+
+
+def _fmt(v, scale=1.0, digits=4):
+    return '-' if v is None else f'{v * scale:.{digits}g}'
+
+
+def _pct(v):
+    return '' if v is None else f'({100 * v:+.1f}%)'
+
+
+def _main_flight_line(v: dict) -> str | None:
+    """The main flight beside a Table 1 row, when it is not the paper's first liftoff."""
+    mf = v.get('main_flight')
+    if not mf or not mf['differs']:
+        return None
+    return (f'{"":<41} {"":<8}   main flight (the jump): KE {_fmt(mf["vertical_ke_j"])} J, '
+            f's Eq.17 {_fmt(mf["jump_height_eq17_m"])} m, COM rise '
+            f'{_fmt(mf["com_rise_m"])} m, t {_fmt(mf["transition_time_s"], 1e3)} ms, after '
+            f'{mf["precursor_flights"]} precursor flight(s)')
+
+
+def format_report(rep: dict) -> str:
+    if rep['paper_design']:
+        lines = ['design: the paper\'s (santer2010.yaml)', '',
+                 'Table 1 (model vs paper, relative difference):', '']
+    else:
+        lines = [f'design: {rep["description"]}',
+                 f'  differs from the paper\'s in: {", ".join(rep["overrides"]) or "-"}', '',
+                 'Table 1 rows for this design (the paper\'s figures are for its own '
+                 'design: no comparison):', '']
+    head = f'{"row":<41} {"case":<8} {"KE (J)":>18} {"s Eq.17 (m)":>18} {"s com (m)":>10} ' \
+           f'{"t (ms)":>16}'
+    lines += [head, '-' * len(head)]
+    for row in rep['rows']:
+        for case in CASES:
+            v = row['cases'].get(case)
+            if v is None:
+                continue
+            rd = v.get('rel_diff') or {}
+            cells = [_fmt(v[k], 1e3 if k == 'transition_time_s' else 1.0) + ' '
+                     + _pct(rd.get(k)) for k in KEYS]
+            lines.append(f'{row["row"]:<41} {case:<8} {cells[0]:>18} {cells[1]:>18} '
+                         f'{_fmt(v["jump_height_com_m"]):>10} {cells[3]:>16}')
+            extra = _main_flight_line(v)
+            if extra:
+                lines.append(extra)
+    lines.append('')
+    for reading, r in rep['reset'].items():
+        lines.append(f'reset ({reading}: {r["f2_springs_per_half"]:g} F2 per half, F1 share '
+                     f'{r["f1_share_per_half"]:g}): min margin {r["min_margin_n"]:.3f} N at '
+                     f'{r["theta_min_margin_deg"]:.3f} deg, max required '
+                     f'{r["max_required_n"]:.3f} N -> '
+                     f'{"possible" if r["possible"] else "NOT possible"}')
+    eq = rep['equilibria']
+    lines.append(f'equilibria: S1 {eq["S1"]["theta_deg"]:.3f} deg, U {eq["U"]["theta_deg"]:.3f} '
+                 f'deg, S2 {eq["S2"]["theta_deg"]:.3f} deg')
+    ob = rep['one_tape_bent']
+    lines.append(f'one tape bent (Sec. 2.2): leaf moment on the straight tape '
+                 f'{ob["moment_on_straight_nmm"]:.1f} N mm vs M_lock {ob["lock_moment_nmm"]:.0f}'
+                 f' N mm -> {"no stable one-bent state" if ob["passes"] else "FAILS"}')
+    for c in rep['upper_bound_countings']:
+        lines.append(f'upper bound "with", counting {c["counting"]:<10}: {c["s_en_m"]:.3f} m '
+                     f'({100 * c["rel_diff"]:+.1f}% vs 0.319 m)')
+    for c in rep['calibration']:
+        if c['value'] is None:
+            lines.append(f'calibration ({c["model"]} model), {c["loss"]} alone: '
+                         f'{c["plausibility"]}')
+            continue
+        lines.append(f'calibration ({c["model"]} model), {c["loss"]} alone: '
+                     f'{c["key"]} = {c["value"]:.4g} '
+                     f'{c["unit"]} fits {c["fitted_case"]} {c["fitted_height_m"]:.3f} m; '
+                     f'predicts {c["predicted_case"]} {c["predicted_height_m"]:.3f} m '
+                     f'({1e3 * c["predicted_error_m"]:+.1f} mm, '
+                     f'{100 * c["predicted_rel_error"]:+.1f}% vs 0.145 m); '
+                     f'{c["plausibility"]}')
+    for f in rep['figures']:
+        lines.append(f'figure: {f}')
+    for n in rep['notes']:
+        lines.append(f'note: {n}')
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog='report', description='Table 1 of Santer (2010) beside the models, the reset '
+                                   'margin and the figures (PNG).')
+    parser.add_argument('--description', metavar='FILE',
+                        help='partial or full description YAML on top of santer2010.yaml')
+    parser.add_argument('--set', dest='overrides', action='append', default=[],
+                        metavar='KEY=VALUE', help='override one description key (repeatable)')
+    parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
+    parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
+                        help=f'directory for the PNG figures (default {DEFAULT_OUT})')
+    parser.add_argument('--no-plots', action='store_true', help='write no figures')
+    parser.add_argument('--no-cycle', action='store_true',
+                        help="skip the full-cycle simulation and its plot, and the beam's "
+                             'paper-mode snap with gravity to its landing (tens of s)')
+    parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
+                        metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
+                                           'the simulator node\'s snap publish rate)')
+    parser.add_argument('--workers', type=int, default=1, metavar='N',
+                        help='local processes for the loss calibrations, one calibration a '
+                             'process (default 1: in this process)')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='a Dask distributed scheduler for the calibrations, e.g. '
+                             'tcp://host:8786 (instead of --workers)')
+    args = parser.parse_args(argv)
+    try:        # the request first: description (YAML + numpy only) and options
+        desc = load_description(args.description, args.overrides or None)
+        check_sample_rate(args.sample_rate)
+        if args.workers < 1:
+            raise ReportError(f'--workers must be >= 1, got {args.workers}')
+    except (DescriptionError, ReportError) as exc:
+        print(f'report: error: {exc}', file=sys.stderr)
+        return 2
+    from jumper_analysis.design.equilibria import (
+        EquilibriumError,  # the numeric stack, for a valid request
+    )
+    from jumper_analysis.design.parallel import ParallelError
+    try:
+        rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
+                           plots=not args.no_plots, full_cycle=not args.no_cycle,
+                           workers=args.workers, scheduler=args.scheduler)
+    except (ReportError, EquilibriumError, ParallelError) as exc:
+        print(f'report: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'report: error: cannot write figures to {args.out}: {exc.strerror or exc}',
+              file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(rep, indent=1))
+    else:
+        print(format_report(rep))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,306 @@
+"""``sweep --vary alpha_deg=45:65:21 --vary l2_mm=15:35:11 [--set k=v] [--case with|without]
+[--gravity G] [--out DIR] [--model prb|beam] [--workers N] [--scheduler tcp://host:8786]``:
+jump height (Eq. 17 and centre of mass), transition time and reset margin over a grid of
+designs.
+
+``--model beam`` runs the beam model's paper-mode snap, one design per task on local worker
+processes (``--workers``, default one per core) or a Dask cluster (``--scheduler``):
+jumper_analysis.design.beam_sweep and jumper_analysis.design.parallel. The rest of this page is the
+default ``--model prb``.
+
+Vectorised over designs: one ``prb_batch.batch_snap`` call per chunk of designs (a Geometry
+with array fields; RK4 over all designs at once) and ``reset.reset_margin_batch`` (the
+Eq. 18 reset margin on a (designs x path points) array: 101 points from S1 to S2 plus the
+tape law's break points, where the minimum usually sits); S1 and S2 by a vectorised
+bisection on the monotone branches of Fig. 1a's residual. No Python loop runs per design.
+
+``--vary KEY=LO:HI:N`` (N points, ends included) or ``KEY=V1,V2,...``; repeat for more axes
+(the CSV takes any number; the figure is a line plot for 1 axis, a heat map for 2). KEY is a
+short name or the description key it stands for:
+
+===============  =====================================  ===================================
+short name       description key                        note
+===============  =====================================  ===================================
+``alpha_deg``    corner.alpha_deg                       corner angle
+``l1_mm``        corner.actuator_offset_L1_mm           F2 attachment offset
+``l2_mm``        corner.foot_length_L2_mm               foot length
+``a_mm``         leaf_spring.length_mm                  leaf length
+``b_mm``         tape_spring.length_mm                  tape length
+``ei_nmm2``      leaf_spring.bending_stiffness_Nmm2     EI in use (whatever the source key)
+``mass_g``       mass.total_g                           total mass (m = total / 4)
+``l0_mm``        actuators.unstretched_length_mm        NiTi L0
+``start_deg``    snap.start_angle_deg                   release angle of the snap
+``f2_per_half``  actuators.f2_springs_per_half          F2 springs per half model
+===============  =====================================  ===================================
+
+Other description keys (tape law, NiTi coefficients) are shared by all designs: change them
+with ``--set``. ``--gravity`` is the gravity in the dynamics (default 0, the paper's Eq. 4);
+heights always use the description's g. Designs without S1, S2 or liftoff get NaN and a
+``reason``; they never stop the sweep. Output: ``DIR/sweep.csv`` and
+``DIR/sweep_height.png`` (default DIR ``reports/sweep``); a progress bar on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from jumper_description.design.description import Description, DescriptionError, load_description
+
+if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line before the simulator
+    from jumper_sim_node.models.prb.kinematics import Geometry
+
+DEFAULT_OUT = 'reports/sweep'
+CHUNK = 5000
+DEG = math.pi / 180.0
+
+#: short name -> (description key, target, SI factor); target is a Geometry field,
+#: 'start' (snap start angle) or 'f2' (F2 springs per half)
+KEYS = {
+    'alpha_deg': ('corner.alpha_deg', 'alpha', DEG),
+    'l1_mm': ('corner.actuator_offset_L1_mm', 'l1', 1e-3),
+    'l2_mm': ('corner.foot_length_L2_mm', 'l2', 1e-3),
+    'a_mm': ('leaf_spring.length_mm', 'a', 1e-3),
+    'b_mm': ('tape_spring.length_mm', 'b', 1e-3),
+    'ei_nmm2': ('leaf_spring.bending_stiffness_Nmm2', 'ei', 1e-6),
+    'mass_g': ('mass.total_g', 'm', 1e-3 / 4.0),
+    'l0_mm': ('actuators.unstretched_length_mm', 'l0', 1e-3),
+    'start_deg': ('snap.start_angle_deg', 'start', DEG),
+    'f2_per_half': ('actuators.f2_springs_per_half', 'f2', 1.0),
+}
+_BY_PATH = {v[0]: k for k, v in KEYS.items()}
+COLUMNS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j',
+           'reset_min_margin_n', 'reset_max_required_n', 'theta_s1_deg', 'theta_s2_deg',
+           'reason')
+
+
+class SweepError(ValueError):
+    """Bad sweep request (one line)."""
+
+
+def parse_vary(text: str):
+    """'alpha_deg=45:65:21' or 'alpha_deg=50,55' -> (short name, values array)."""
+    if '=' not in text:
+        raise SweepError(f'--vary {text!r}: expected KEY=LO:HI:N or KEY=V1,V2,...')
+    key, _, spec = text.partition('=')
+    key = key.strip()
+    short = key if key in KEYS else _BY_PATH.get(key)
+    if short is None:
+        raise SweepError(f'--vary {key!r}: not a sweepable key (known: '
+                         f'{", ".join(KEYS)}; or their description keys)')
+    try:
+        if ':' in spec:
+            parts = spec.split(':')
+            if len(parts) != 3:
+                raise ValueError
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+            if n < 1:
+                raise ValueError
+            values = np.linspace(lo, hi, n)
+        else:
+            values = np.array([float(v) for v in spec.split(',')])
+    except ValueError:
+        raise SweepError(f'--vary {text!r}: expected KEY=LO:HI:N (N >= 1 integer) or '
+                         'KEY=V1,V2,...') from None
+    if not np.all(np.isfinite(values)) or values.size == 0:
+        raise SweepError(f'--vary {text!r}: values must be finite numbers')
+    return short, values
+
+
+def equilibria_batch(geo: Geometry, tape_law):
+    """(theta_s1, theta_s2, reason) per design, vectorised (Fig. 1a, no actuators). S1 on the
+    rising branch [rotation[0], lock rotation], S2 on the post-buckled branch [regain,
+    straight leaf]; the residual M_tape - EI phi/a increases on both."""
+    from jumper_sim_node.models.prb.equilibria import bisect_increasing
+    from jumper_sim_node.models.prb.kinematics import kinematics
+    straight = geo.straight_leaf_angle
+
+    def r(th):
+        return np.asarray(tape_law.moment_at(th)) - kinematics(geo, th).m_leaf
+
+    n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
+    lo1 = np.full(n, float(tape_law.rotation[0]))
+    hi1 = np.minimum(np.full(n, tape_law.lock_rotation), straight)
+    lo2 = np.full(n, tape_law.regain_stiffness_rotation)
+    hi2 = straight
+    reason = np.full(n, '', dtype=object)
+    with np.errstate(all='ignore'):
+        ok1 = (r(lo1) < 0.0) & (r(hi1) > 0.0)
+        ok2 = (r(lo2) < 0.0) & (hi2 > lo2)
+        s1 = np.where(ok1, bisect_increasing(r, lo1, hi1), np.nan)
+        s2 = np.where(ok2, bisect_increasing(r, lo2, np.maximum(hi2, lo2)), np.nan)
+    reason[~ok2] = 'no S2 (leaf moment below M* where the tape regains stiffness)'
+    reason[~ok1] = 'no S1 (tape and leaf curves do not cross before the lock)'
+    return s1, s2, reason
+
+
+def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0.0,
+              chunk: int = CHUNK, progress=None, reset_points: int = 101) -> dict:
+    """Evaluate the grid. ``axes`` = [(short name, values), ...]. Returns a dict of (N,)
+    arrays: one per axis (in its YAML unit), COLUMNS, and 'shape'."""
+    from jumper_analysis.design.reset import reset_margin_batch
+    from jumper_sim_node.models.prb import batch as prb_batch
+    from jumper_sim_node.models.prb.kinematics import Geometry
+    if case not in ('with', 'without'):
+        raise SweepError(f"--case must be 'with' or 'without', got {case!r}")
+    names = [a[0] for a in axes]
+    if len(set(names)) != len(names):
+        raise SweepError('each --vary key may appear once')
+    mesh = np.meshgrid(*[a[1] for a in axes], indexing='ij')
+    flat = {name: m.ravel() for name, m in zip(names, mesh)}
+    n = mesh[0].size
+    base = Geometry.from_description(desc)
+    fields = {f: np.full(n, float(getattr(base, f))) for f in base.__dataclass_fields__}
+    start = np.full(n, float(desc.snap.start_angle))
+    f2 = np.full(n, float(desc.actuation.f2_springs_per_half))
+    for name, vals in flat.items():
+        target, factor = KEYS[name][1], KEYS[name][2]
+        if target == 'start':
+            start = vals * factor
+        elif target == 'f2':
+            f2 = vals * factor
+        else:
+            fields[target] = vals * factor
+    geo = Geometry(**fields)
+    s1, s2, reason = equilibria_batch(geo, desc.tape_law)
+    bad_geo = ~((geo.a > 0) & (geo.b > 0) & (geo.l1 > 0) & (geo.l2 > 0) & (geo.ei > 0)
+                & (geo.m > 0) & (geo.l0 > 0) & (geo.alpha > 0) & (geo.alpha < 0.5 * math.pi)
+                & (geo.l1 < 0.5 * geo.b) & (f2 >= 0))
+    reason[bad_geo] = 'invalid design (non-positive size, alpha outside (0, 90) deg or L1 >= b/2)'
+    bad_start = ~bad_geo & ~(start < 0.5 * math.pi - geo.alpha)
+    reason[bad_start] = 'snap start angle not below the straight-leaf angle 90 - alpha'
+    out = {k: np.full(n, np.nan) for k in COLUMNS if k != 'reason'}
+    g = desc.environment.gravity
+    for i0 in range(0, n, chunk):
+        sl = slice(i0, min(n, i0 + chunk))
+        gsl = Geometry(**{f: v[sl] for f, v in fields.items()})
+        with np.errstate(all='ignore'):
+            res = prb_batch.batch_snap(gsl, desc.tape_law, desc.actuation.niti, case=case,
+                                      f2_count=f2[sl], gravity=gravity, start_angle=start[sl])
+            mm, _, mr = reset_margin_batch(gsl, desc.tape_law, desc.actuation.niti,
+                                           theta_s1=s1[sl], theta_s2=s2[sl], f2_count=f2[sl],
+                                           f1_share=desc.actuation.f1_share_per_half,
+                                           n=reset_points)
+        out['transition_time_s'][sl] = res.t_liftoff
+        out['vertical_ke_j'][sl] = res.ke_vertical
+        out['jump_height_eq17_m'][sl] = res.eq17_height(g)
+        out['jump_height_com_m'][sl] = res.com_height(g)
+        out['reset_min_margin_n'][sl] = mm
+        out['reset_max_required_n'][sl] = mr
+        rs_ = reason[sl]
+        fail = (~res.success) & (rs_ == '')
+        rs_[fail] = np.array([f'no liftoff: {prb_batch.BATCH_STATUS.get(int(c), c)}'
+                              for c in res.status[fail]], dtype=object)
+        reason[sl] = rs_
+        if progress is not None:
+            progress(sl.stop, n)
+    bad = reason != ''
+    for k in out:
+        out[k][bad] = np.nan
+    out['theta_s1_deg'] = np.where(bad, np.nan, np.degrees(s1))
+    out['theta_s2_deg'] = np.where(bad, np.nan, np.degrees(s2))
+    out['reason'] = reason
+    out.update({name: vals for name, vals in flat.items()})
+    out['shape'] = tuple(len(a[1]) for a in axes)
+    return out
+
+
+def write_csv(path, axes, out) -> str:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    names = [a[0] for a in axes]
+    with path.open('w', newline='') as fh:
+        w = csv.writer(fh)
+        w.writerow(names + list(COLUMNS))
+        cols = [out[k] for k in names] + [out[k] for k in COLUMNS]
+        for row in zip(*cols):
+            w.writerow([r if isinstance(r, str) else ('nan' if not np.isfinite(r)
+                                                      else f'{r:.9g}') for r in row])
+    return str(path)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        prog='sweep', description='Jump height, transition time and reset margin over a grid '
+                                  'of designs (vectorised PRB snap).')
+    parser.add_argument('--vary', action='append', default=[], metavar='KEY=LO:HI:N',
+                        help='sweep axis (repeatable): ' + ', '.join(KEYS))
+    parser.add_argument('--description', metavar='FILE', help='description YAML')
+    parser.add_argument('--set', dest='overrides', action='append', default=[],
+                        metavar='KEY=VALUE', help='override a description key for all designs')
+    parser.add_argument('--case', default='with', choices=('with', 'without'),
+                        help='reset actuation case (default with)')
+    parser.add_argument('--gravity', type=float, default=0.0,
+                        help='gravity in the dynamics, m/s^2 (default 0: the paper\'s Eq. 4)')
+    parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
+                        help=f'output directory (default {DEFAULT_OUT})')
+    parser.add_argument('--no-plot', action='store_true', help='CSV only')
+    parser.add_argument('--model', default='prb', choices=('prb', 'beam'),
+                        help="'prb': vectorised 1-DOF snap (default); 'beam': the beam model, "
+                             'one design per task on parallel workers')
+    parser.add_argument('--workers', type=int, default=None, metavar='N',
+                        help='--model beam: local worker processes (default: one per core; '
+                             '1 = serial in this process)')
+    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                        help='--model beam: a Dask distributed scheduler, e.g. '
+                             'tcp://host:8786, instead of local processes')
+    args = parser.parse_args(argv)
+    try:
+        if not args.vary:
+            raise SweepError('give at least one --vary KEY=LO:HI:N')
+        if not (math.isfinite(args.gravity) and args.gravity >= 0):
+            raise SweepError(f'--gravity must be >= 0, got {args.gravity}')
+        if args.workers is not None and args.workers < 1:
+            raise SweepError(f'--workers must be >= 1, got {args.workers}')
+        axes = [parse_vary(v) for v in args.vary]
+        desc = load_description(args.description, args.overrides or None)
+        from jumper_analysis.design.parallel import progress_bar
+        if args.model == 'beam':
+            from jumper_analysis.design.beam_sweep import run_beam_sweep
+            from jumper_analysis.design.parallel import ParallelError
+            try:
+                out = run_beam_sweep(args.description, args.overrides, axes, KEYS, COLUMNS,
+                                     case=args.case, gravity=args.gravity,
+                                     workers=args.workers, scheduler=args.scheduler,
+                                     progress=progress_bar('sweep', 'designs'))
+            except ParallelError as exc:
+                raise SweepError(str(exc)) from None
+        else:
+            out = run_sweep(desc, axes, case=args.case, gravity=args.gravity,
+                            progress=progress_bar('sweep', 'designs'))
+        csv_path = write_csv(Path(args.out) / 'sweep.csv', axes, out)
+        png = None
+        if not args.no_plot and len(axes) in (1, 2):
+            from jumper_analysis.plots import figures as plots
+            h = out['jump_height_eq17_m'].reshape(out['shape'])
+            png = plots.sweep_map(Path(args.out) / 'sweep_height.png', axes, h,
+                                  'jump height Eq. 17 (m)',
+                                  f'{args.model.upper()} snap, {args.case} reset actuation')
+    except (SweepError, DescriptionError) as exc:
+        print(f'sweep: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f'sweep: error: cannot write to {args.out}: {exc.strerror or exc}',
+              file=sys.stderr)
+        return 2
+    h = out['jump_height_eq17_m']
+    ok = np.isfinite(h)
+    print(f'{h.size} designs, {int(ok.sum())} with liftoff; CSV {csv_path}'
+          + (f'; figure {png}' if png else ''))
+    if ok.any():
+        i = int(np.nanargmax(h))
+        at = ', '.join(f'{a[0]}={out[a[0]][i]:g}' for a in axes)
+        margin = out['reset_min_margin_n'][i]
+        print(f'highest jump (Eq. 17): {h[i]:.4f} m at {at} (transition '
+              f'{out["transition_time_s"][i] * 1e3:.3f} ms'
+              + (f', reset margin {margin:.3f} N)' if math.isfinite(margin) else ')'))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,271 @@
+"""The frozen design description of the bistable jumper, in SI units (m, kg, s, N, N m,
+rad): one immutable :class:`Description` of frozen dataclasses and tuples flows through
+every model, node and analysis. Built and validated from the YAML by
+:mod:`jumper_description.design.description` (``load_description``), which also re-exports these
+names."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+# ----------------------------------------------------------------------------------------
+# The frozen description (SI units).
+# ----------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Material:
+    youngs_modulus: float      # Pa
+    poisson_ratio: float
+    density: float             # kg/m^3
+
+
+@dataclass(frozen=True)
+class LeafSpring:
+    length: float              # a, m
+    thickness: float           # m
+    depth: float               # m
+    bending_stiffness_printed: float   # N m^2, as printed in the paper
+    bending_stiffness_derived: float   # N m^2, E * depth * thickness^3 / 12
+    bending_stiffness_source: str      # 'printed' | 'derived'
+
+    @property
+    def bending_stiffness(self) -> float:
+        """EI in use, N m^2."""
+        if self.bending_stiffness_source == 'derived':
+            return self.bending_stiffness_derived
+        return self.bending_stiffness_printed
+
+    @property
+    def bending_stiffness_difference(self) -> float:
+        """(derived - printed) / printed."""
+        return self.bending_stiffness_derived / self.bending_stiffness_printed - 1.0
+
+
+@dataclass(frozen=True)
+class TapeSpring:
+    length: float              # b, m
+    arc_length: float          # m
+    radius: float              # m
+    subtended_angle: float     # rad (as printed)
+
+
+@dataclass(frozen=True)
+class Corner:
+    alpha: float               # rad, angle between tape and leaf
+    l1: float                  # m, F2 attachment offset beyond the corner
+    l2: float                  # m, foot length
+
+
+@dataclass(frozen=True)
+class Masses:
+    total: float               # kg
+    corner_piece: float        # kg, detailed model
+    leaf_each: float           # kg, rho * a * t * d
+    tape_each: float           # kg, what remains of the total for each tape spring
+
+    @property
+    def lumped(self) -> float:
+        """m of the 1-DOF model: a quarter of the total, kg."""
+        return self.total / 4.0
+
+
+@dataclass(frozen=True)
+class TapeLaw:
+    """Tape spring moment (N m) as a piecewise-linear function of corner rotation (rad)."""
+
+    rotation: tuple            # rad, strictly increasing
+    moment: tuple              # N m
+    lock_moment: float         # M_lock, N m
+    post_buckled_moment: float  # M*, N m
+    regain_stiffness_rotation: float  # rad
+
+    @property
+    def lock_rotation(self) -> float:
+        """Rotation of the peak moment (onset of buckling), rad."""
+        return float(self.rotation[int(np.argmax(self.moment))])
+
+    def _slopes(self):
+        r = np.asarray(self.rotation)
+        m = np.asarray(self.moment)
+        return r, m, np.diff(m) / np.diff(r)
+
+    def moment_at(self, theta):
+        """M_tape(theta), N m; vectorised. Linear continuation below the first point,
+        constant beyond the last."""
+        r, m, k = self._slopes()
+        th = np.asarray(theta, dtype=float)
+        out = np.interp(th, r, m)
+        below = th < r[0]
+        if np.any(below):
+            out = np.where(below, m[0] + k[0] * (th - r[0]), out)
+        return out if out.ndim else float(out)
+
+    def stiffness_at(self, theta):
+        """dM_tape/dtheta, N m/rad (the slope of the segment holding theta)."""
+        r, _, k = self._slopes()
+        th = np.asarray(theta, dtype=float)
+        idx = np.clip(np.searchsorted(r, th, side='right') - 1, 0, len(k) - 1)
+        out = np.where(th >= r[-1], 0.0, k[idx])
+        return out if out.ndim else float(out)
+
+    def energy_at(self, theta):
+        """Strain energy of one tape end, integral of M_tape from rotation[0] to theta, J."""
+        r, m, k = self._slopes()
+        th = np.asarray(theta, dtype=float)
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(r))])
+        idx = np.clip(np.searchsorted(r, th, side='right') - 1, 0, len(r) - 1)
+        seg_k = np.where(idx < len(k), k[np.minimum(idx, len(k) - 1)], 0.0)
+        seg_k = np.where(th < r[0], k[0], seg_k)
+        dth = th - r[idx]
+        out = cum[idx] + m[idx] * dth + 0.5 * seg_k * dth * dth
+        return out if out.ndim else float(out)
+
+
+@dataclass(frozen=True)
+class NitiSpring:
+    """Coefficients of the NiTi spring laws (Eqs. 1-2) in SI; the laws live in
+    jumper_actuation."""
+
+    unstretched_length: float  # L0, m
+    free_stroke: float         # m
+    blocked_force: float       # N
+    hot_stiffness: float       # N/m
+    cold_plateau: float        # N
+    cold_decay: float          # 1/m
+    cold_stiffness: float      # N/m
+    heating_time_constant: float   # s (assumption)
+    cooling_time_constant: float   # s (assumption)
+
+
+@dataclass(frozen=True)
+class Actuation:
+    niti: NitiSpring
+    f2_springs_per_half: int   # 1 = physically consistent default, 2 = paper's literal Eq. 4
+    f1_share_per_half: float   # 0.5: F1 lies on the symmetry axis
+
+
+@dataclass(frozen=True)
+class Snap:
+    start_angle: float         # rad, absolute corner rotation at release
+
+
+@dataclass(frozen=True)
+class BeamModel:
+    hht_alpha: float
+    leaf_elements: int
+
+
+@dataclass(frozen=True)
+class Environment:
+    gravity: float             # m/s^2
+
+
+@dataclass(frozen=True)
+class FullCycle:
+    structural_damping_ratio: float
+    touchdown_restitution: float
+
+
+@dataclass(frozen=True)
+class Losses:
+    """Energy sinks of the physical prototype (Sec. 4.2, Conclusion), all off by default."""
+
+    foot_friction: float           # Coulomb coefficient mu at the feet
+    fold_damping: float            # viscous moment per corner fold, N m s/rad (always on)
+    parasitic_top_corners: float   # kg at EACH top corner piece
+    parasitic_bottom_corners: float    # kg at EACH bottom corner piece
+    parasitic_top_midspan: float   # kg, one point mass at the mid-span of the top tape
+    parasitic_bottom_midspan: float    # kg, at the mid-span of the bottom tape
+    spring_mass: float             # kg of EACH NiTi spring (0: lumped in the corners)
+    spring_end_fraction: float     # share of a spring's mass moving with each of its ends
+
+    @property
+    def parasitic_total(self) -> float:
+        """Parasitic mass added to the structure, kg."""
+        return (2.0 * (self.parasitic_top_corners + self.parasitic_bottom_corners)
+                + self.parasitic_top_midspan + self.parasitic_bottom_midspan)
+
+    @property
+    def spring_end_mass(self) -> float:
+        """kg moving with each end of each NiTi spring."""
+        return self.spring_end_fraction * self.spring_mass
+
+    @property
+    def any(self) -> bool:
+        """True when some loss changes the models (spring mass counts only when it moves
+        mass to the spring ends)."""
+        return (self.foot_friction > 0.0 or self.fold_damping > 0.0 or self.parasitic_total > 0.0
+                or self.spring_end_mass > 0.0)
+
+
+@dataclass(frozen=True)
+class Description:
+    name: str
+    source: str                # where it came from (files, overrides)
+    material: Material
+    leaf: LeafSpring
+    tape: TapeSpring
+    corner: Corner
+    masses: Masses
+    tape_law: TapeLaw
+    actuation: Actuation
+    snap: Snap
+    beam: BeamModel
+    environment: Environment
+    full_cycle: FullCycle
+    losses: Losses
+    raw: tuple                 # the merged YAML as sorted (key path, value) pairs
+
+    @property
+    def straight_leaf_angle(self) -> float:
+        """Corner rotation at which the leaf is straight: pi/2 - alpha, rad."""
+        return math.pi / 2.0 - self.corner.alpha
+
+    @property
+    def eq15_factor(self) -> float:
+        """b / (b + 2 L2) of Eq. 15 (moments about the symmetry point)."""
+        return eq15_factor(self.tape.length, self.corner.l2)
+
+    def leaf_turning_angle(self, theta):
+        """phi = pi - 2 alpha - 2 theta, rad (0 = straight leaf)."""
+        return leaf_turning_angle(self.corner.alpha, np.asarray(theta, dtype=float))
+
+    def chord(self, theta):
+        """Chord of the circular leaf, c = 2a/phi sin(phi/2) (a at phi = 0), m."""
+        phi = np.asarray(self.leaf_turning_angle(theta), dtype=float)
+        a = self.leaf.length
+        safe = np.where(np.abs(phi) < 1e-8, 1.0, phi)
+        out = np.where(np.abs(phi) < 1e-8, a * (1.0 - phi * phi / 24.0),
+                       2.0 * a / safe * np.sin(safe / 2.0))
+        return out if out.ndim else float(out)
+
+    def as_dict(self) -> dict:
+        """The merged YAML as a nested dict (YAML units)."""
+        out: dict = {}
+        for key, value in self.raw:
+            node = out
+            parts = key.split('.')
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = list(value) if isinstance(value, tuple) else value
+        return out
+
+    def with_overrides(self, overrides) -> 'Description':
+        """A new description: this one's YAML with ``overrides`` applied and validated."""
+        from jumper_description.design.description import (
+            build_description,  # the loader builds this module's
+        )
+        return build_description(self.as_dict(), overrides, source=self.source)  # classes
+
+
+def leaf_turning_angle(alpha, theta):
+    """phi = pi - 2 alpha - 2 theta, the leaf's turning angle at corner rotation theta, rad
+    (0 = straight leaf); floats or arrays."""
+    return math.pi - 2.0 * alpha - 2.0 * theta
+
+
+def eq15_factor(b, l2):
+    """b / (b + 2 L2), Eq. 15's factor from moments about the symmetry point (broadcasts)."""
+    return b / (b + 2.0 * l2)

@@ -1,0 +1,123 @@
+"""The explicit integrators of the pseudo-rigid-body model, written once (no rclpy).
+
+* :func:`rk4_step`: the classical fourth-order Runge-Kutta step on a tuple state whose
+  components are floats or numpy arrays (one design or a batch); the paper-mode snap and the
+  vectorised design sweep both step with it.
+* :class:`Dop853Step`: one accepted step of Dormand and Prince's DOP853 with scipy's error
+  norm, step-size control and dense output (scipy.integrate.DOP853's algorithm, tableau in
+  :mod:`jumper_sim_node.integrators.dop853_tableau`) on lists of plain floats: the full
+  cycle's state has 3 to 5 components, where numpy's per-call overhead dominated the step.
+  test_integrators holds its steps and dense output equal to scipy.integrate.DOP853 (public
+  API) to rounding.
+"""
+from __future__ import annotations
+
+import math
+
+from jumper_sim_node.integrators.dop853_tableau import (
+    DENSE,
+    N_STAGES,
+    N_STAGES_EXTENDED,
+    STAGES,
+    C,
+    _err3,
+    _err5,
+    _step_b,
+)
+
+SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0      # scipy's RungeKutta step control
+ERROR_EXPONENT = -1.0 / 8.0                          # -1 / (error estimator order + 1)
+
+
+class IntegrationError(RuntimeError):
+    """The step size collapsed (one-line message naming the time)."""
+
+
+def rk4_step(f, y: tuple, h, k1: tuple | None = None) -> tuple:
+    """One classical RK4 step of y' = f(y) (autonomous) from the tuple y with step h (a
+    float, or an array for per-design steps); ``k1`` = f(y) when already known."""
+    hh = 0.5 * h
+    k1 = f(y) if k1 is None else k1
+    k2 = f(tuple(a + hh * b for a, b in zip(y, k1)))
+    k3 = f(tuple(a + hh * b for a, b in zip(y, k2)))
+    k4 = f(tuple(a + h * b for a, b in zip(y, k3)))
+    h6 = h / 6.0
+    return tuple(a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                 for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4))
+
+
+class Dop853Step:
+    """One accepted DOP853 step of y' = fun(t, y) (lists of floats); its dense output is
+    built on first use (three more evaluations of the right-hand side).
+
+    Attributes: ``t_old``, ``t``, ``y_old``, ``y``, ``f`` = fun(t, y), ``h`` (the step
+    taken) and ``h_next`` (the size scipy would try next)."""
+
+    __slots__ = ('fun', 't_old', 't', 'y_old', 'y', 'f', 'K', 'h', 'h_next', '_F')
+
+    def __init__(self, fun, t, y, f, h_abs, t_bound, rtol, atol, n_norm=None):
+        """From (t, y, f = fun(t, y)) trying the step h_abs, clipped at t_bound; rejected
+        tries shrink it as scipy's RungeKutta does. ``atol``: per component. ``n_norm``:
+        the dimension of the RMS error norm (default len(y); components a caller does not
+        integrate count as exact zeros)."""
+        min_step = 10.0 * abs(math.nextafter(t, math.inf) - t)
+        h_abs = max(h_abs, min_step)
+        n = len(y)
+        n_norm = n if n_norm is None else n_norm
+        rejected = False
+        while True:
+            if h_abs < min_step:
+                raise IntegrationError(f'integration failed at t = {t:.6f} s (step size '
+                                       'too small)')
+            t_new = min(t + h_abs, t_bound)
+            h = t_new - t
+            h_abs = abs(h)
+            K = [f]
+            for s in range(1, N_STAGES):
+                K.append(fun(t + C[s] * h, STAGES[s](y, K, h)))
+            y_new = _step_b(y, K, h)
+            f_new = fun(t + h, y_new)
+            K.append(f_new)
+            err = _error_norm(_err5(K), _err3(K), y, y_new, h_abs, rtol, atol, n, n_norm)
+            if err < 1.0:
+                factor = (MAX_FACTOR if err == 0.0
+                          else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT))
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs *= factor
+                break
+            h_abs *= max(MIN_FACTOR, SAFETY * err ** ERROR_EXPONENT)
+            rejected = True
+        self.fun, self.t_old, self.t, self.y_old, self.y = fun, t, t_new, y, y_new
+        self.f, self.K, self.h, self.h_next, self._F = f_new, K, h, h_abs, None
+
+    def __call__(self, t):
+        """The dense output (scipy's Dop853DenseOutput) at t, a list of floats."""
+        F = self._F
+        if F is None:
+            K, h, t0, y0 = self.K, self.h, self.t_old, self.y_old
+            for s in range(N_STAGES + 1, N_STAGES_EXTENDED):
+                K.append(self.fun(t0 + C[s] * h, STAGES[s](y0, K, h)))
+            dy = [b - a for a, b in zip(y0, self.y)]
+            f0 = K[0]
+            rows = [dy, [h * a - d for a, d in zip(f0, dy)],
+                    [2.0 * d - h * (a + b) for d, a, b in zip(dy, f0, self.f)]]
+            rows += [[h * v for v in comb(K)] for comb in DENSE]
+            F = self._F = list(zip(*rows[::-1]))      # per component, highest power first
+        x = (t - self.t_old) / self.h
+        x1 = 1.0 - x
+        return [y0 + ((((((c6 * x + c5) * x1 + c4) * x + c3) * x1 + c2) * x + c1) * x1 + c0) * x
+                for y0, (c6, c5, c4, c3, c2, c1, c0) in zip(self.y_old, F)]
+
+
+def _error_norm(e5, e3, y, y_new, h_abs, rtol, atol, n, n_norm) -> float:
+    """scipy's DOP853 error norm: h |e5| / sqrt(|e5|^2 + 0.01 |e3|^2) in the RMS norm."""
+    n5 = n3 = 0.0
+    for i in range(n):
+        sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+        a5, a3 = e5[i] / sc, e3[i] / sc
+        n5 += a5 * a5
+        n3 += a3 * a3
+    if n5 == 0.0 and n3 == 0.0:
+        return 0.0
+    return h_abs * n5 / math.sqrt((n5 + 0.01 * n3) * n_norm)

@@ -1,0 +1,231 @@
+"""HHT-alpha time integration on the beam core (beam_core.System), and the saddle-point
+solves of a moving state.
+
+* :func:`hht_step`: one HHT-alpha step (SAMCEF convention) with Newton on the consistent
+  tangent; :func:`consistent_acceleration`: the start at rest.
+* :func:`consistent_state`: accelerations and multipliers consistent with a new force law
+  or constraint set at the same (u, v); :func:`impulse`: the velocity jump of an impulsive
+  constraint change (touchdown).
+
+Both saddle-point solves use the matrix [[M, G^T], [G, 0]] (M the configuration-dependent
+mass matrix, G the gradients of the active constraints) with a tiny regularising mass on
+massless directions, checked against the unregularised equations.
+
+* consistent_state: M a + G^T lam = -(F(u, v) + gyroscopic(u, v)), G a = -gamma(u, v),
+  gamma = d2g/dt2 at a = 0: the velocity terms of the constraints' second derivative. For a
+  point constraint on p = X + u + R(r) d, gamma = -sign w_c r_dot^2 (w = R(r) d); linear
+  constraints have none; the rigid-arc rows (S, eps of every element) take it from a
+  central second difference of g along v.
+* impulse: M dv + G^T Lam = 0, G (v + dv) = target (the active constraints' velocity after
+  the impact: -e times the feet's vertical velocity before, 0 for the bilateral ones).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from jumper_sim_node.models.beam.assembly import band_to_dense
+from jumper_sim_node.models.beam.parts import BeamError
+from jumper_sim_node.models.beam.system import System
+
+
+def _converged(e, prev, tol):
+    """Stop of the HHT Newton iterations on the size e of the last correction (relative to
+    the leaf length for displacements, rad for rotations; prev: the one before): e < tol, or,
+    converging quadratically (e < prev / 10), the next correction e^3 / prev^2 estimated
+    < tol (the iterate's error is that next correction). Saves the confirming iteration.
+    Checked on every model (simplified, distributed, full, circular, alpha = 0): the true
+    remaining error of an iterate accepted this way is <= 0.3 tol. Not used for statics,
+    whose first corrections (large rotations, stiff axial terms) converge erratically."""
+    return e < tol or (prev < math.inf and e < 0.1 * prev and e * e * e < tol * prev * prev)
+
+
+def inertia_force(sys: System, u, vel, acc):
+    """Generalized inertia forces (d/dt dT/dv - dT/du), (3n,)."""
+    fi = sys.mass_diag * acc
+    for am in sys.attached:
+        i = am.point.node
+        r = float(u[3 * i + 2])
+        c, s = math.cos(r), math.sin(r)
+        d0, d1 = am.point.d
+        wx, wz = c * d0 - s * d1, s * d0 + c * d1
+        wpx, wpz = -wz, wx
+        om, al = float(vel[3 * i + 2]), float(acc[3 * i + 2])
+        atx, atz = float(acc[3 * i]), float(acc[3 * i + 1])
+        m = am.m
+        fi[3 * i] += m * (atx + al * wpx - om * om * wx)
+        fi[3 * i + 1] += m * (atz + al * wpz - om * om * wz)
+        fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * (wx * wx + wz * wz) + am.J) * al
+    return fi
+
+
+@dataclass
+class HhtState:
+    t: float
+    u: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    lam: np.ndarray        # scaled multipliers (lambda = scale * lam)
+    Fs: np.ndarray         # static force F(u, lam) incl. constraint forces
+
+
+def consistent_acceleration(sys: System, u, scale, where=''):
+    """Start at rest: accelerations and multipliers from
+    [[M, G^T], [G, 0]] [a; lam] = [-F(u); 0]. Massless directions (a massless leaf, its
+    rotations) carry no force at a placed equilibrium; a tiny regularising mass there makes
+    the system solvable, and the result is checked against the unregularised equations."""
+    ndof = sys.ndof
+    zero = np.zeros(ndof)
+    F, _, g, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
+                                  scale=1.0, kcol=1.0)
+    m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
+    lref = sys.length_scale()
+    reg = np.zeros(ndof)
+    reg[0::3] = reg[1::3] = 1e-9 * m_ref
+    reg[2::3] = 1e-9 * m_ref * lref * lref
+    reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
+    ab2 = ab.copy(order='F')
+    ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
+    rhs = np.concatenate([-F, np.zeros(P['nc'])])
+    x = sys.solve(ab2, P, rhs)
+    A = band_to_dense(ab, P)
+    resid = float(np.max(np.abs(A @ x - rhs)))
+    fscale = max(float(np.max(np.abs(F))), 1e-30)
+    if resid > 1e-5 * fscale:
+        raise BeamError(f'inconsistent initial accelerations{where}: residual {resid:.3e} N '
+                        '(a massless dof carries an unbalanced force)')
+    a, lam = x[:ndof], x[ndof:] / scale
+    Fs, _, _, _, _ = sys.assemble(u, lam, scale=scale, want_k=False)
+    return HhtState(0.0, np.array(u, dtype=float), np.zeros(ndof), a, lam, Fs)
+
+
+def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
+             tol: float = 1e-10, max_iter: int = 12, guess=None):
+    """One HHT-alpha step (SAMCEF convention: 0 <= alpha <= 1/3, beta = (1+alpha)^2/4,
+    gamma = 1/2 + alpha) of
+
+        M a_{n+1} + (1-alpha) F(u_{n+1}, lam_{n+1}) + alpha F(u_n, lam_n) = 0,  g(u_{n+1}) = 0
+
+    with Newton iterations on the consistent tangent, stopped by :func:`_converged`, from
+    a = a_n, lam = lam_n, or with ``guess`` = (dofs, u) from those displacements on the dofs
+    given. Returns (new state, iterations) or (None, iterations) when Newton fails."""
+    beta = 0.25 * (1.0 + alpha) ** 2
+    gamma = 0.5 + alpha
+    cm = 1.0 / (beta * h * h)
+    cv = gamma / (beta * h)
+    gh = gamma * h
+    ndof = sys.ndof
+    w = sys._du_w
+    u0, v0, a0 = st.u, st.v, st.a
+    base = u0 + h * v0 + h * h * (0.5 - beta) * a0
+    vbase = v0 + h * (1.0 - gamma) * a0
+    u = u0 + h * v0 + 0.5 * h * h * a0
+    if guess is not None:
+        u[guess[0]] = guess[1]
+    lam = st.lam.copy()
+    k1 = 1.0 - alpha
+    aFs = alpha * st.Fs
+    prev = math.inf
+    P = sys._build_pattern()
+    for it in range(1, max_iter + 1):
+        a = (u - base) * cm
+        v = vbase + gh * a
+        Fs, Fi, g, ab, P = sys.assemble(u, lam, kstat=k1, vel=v, acc=a, cm=cm, cv=cv,
+                                        scale=scale, pattern=P)
+        rhs = np.concatenate([Fi + k1 * Fs + aFs, scale * g])
+        np.negative(rhs, out=rhs)
+        dx = sys.solve(ab, P, rhs)
+        if not math.isfinite(float(dx.sum())):       # a NaN or inf anywhere
+            return None, it
+        u = u + dx[:ndof]
+        lam = lam + dx[ndof:]
+        e = float((np.abs(dx[:ndof]) * w).max())
+        if _converged(e, prev, tol):
+            a = (u - base) * cm
+            v = vbase + gh * a
+            fi = inertia_force(sys, u, v, a)
+            Fs_new = -(fi + aFs) / k1
+            return HhtState(st.t + h, u, v, a, lam, Fs_new), it
+        prev = e
+    return None, max_iter
+
+
+def _mass_kkt(sys: System, u):
+    """Band and dense forms of [[M + reg, G^T], [G, 0]] at u (regularised on massless
+    dofs as consistent_acceleration does)."""
+    ndof = sys.ndof
+    zero = np.zeros(ndof)
+    _, _, _, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
+                                  scale=1.0, kcol=1.0)
+    A = band_to_dense(ab, P)
+    m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
+    lref = sys.length_scale()
+    reg = np.zeros(ndof)
+    reg[0::3] = reg[1::3] = 1e-9 * m_ref
+    reg[2::3] = 1e-9 * m_ref * lref * lref
+    reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
+    ab2 = ab.copy(order='F')
+    ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
+    return ab2, A, P
+
+
+def constraint_gamma(sys: System, u, v):
+    """Velocity part of the active constraints' second time derivative, (nc,)."""
+    P = sys._build_pattern()
+    gam = np.zeros(P['nc'])
+    ul, vl = u.tolist(), v.tolist()
+    for j, (pc, _, terms, _) in enumerate(P['pc_plan']):
+        acc = 0.0
+        for (node, d0, d1, comp, sign, _) in terms:
+            r = ul[3 * node + 2]
+            c, s = math.cos(r), math.sin(r)
+            wc = (c * d0 - s * d1) if comp == 0 else (s * d0 + c * d1)
+            om = vl[3 * node + 2]
+            acc -= sign * wc * om * om
+        gam[j] = acc
+    if sys.rigid_arcs:
+        npl = P['npl']
+        vmax = float(np.max(np.abs(v) * sys._du_w)) if len(v) else 0.0
+        if vmax > 0.0:
+            eps = 1e-4 / vmax
+            g = [sys.assemble(u + k * eps * v, None, want_k=False)[2][npl:]
+                 for k in (1.0, 0.0, -1.0)]
+            gam[npl:] = (g[0] - 2.0 * g[1] + g[2]) / (eps * eps)
+    return gam
+
+
+def consistent_state(sys: System, t: float, u, v, scale: float, where: str = '',
+                     unchecked=()):
+    """The HhtState at (u, v) whose accelerations and multipliers satisfy the equations of
+    motion and the acceleration-level constraints exactly (see the module doc). Rows
+    ``unchecked`` (massless dofs whose small static imbalance the regularising mass may
+    take; their accelerations are the caller's to discard) are left out of the check."""
+    ndof = sys.ndof
+    ab2, A, P = _mass_kkt(sys, u)
+    F, Fi, _, _, _ = sys.assemble(u, None, vel=v, acc=np.zeros(ndof), scale=1.0,
+                                  want_k=False)
+    rhs = np.concatenate([-(F + Fi), -constraint_gamma(sys, u, v)])
+    x = sys.solve(ab2, P, rhs)
+    res = np.abs(A @ x - rhs)
+    res[np.asarray(unchecked, dtype=int)] = 0.0
+    resid = float(np.max(res))
+    fscale = max(float(np.max(np.abs(F + Fi))), 1e-30)
+    if resid > 1e-5 * fscale:
+        raise BeamError(f'inconsistent accelerations{where} at t = {t:.6e} s: residual '
+                        f'{resid:.3e} N (a massless dof carries an unbalanced force)')
+    a, lam = x[:ndof], x[ndof:] / scale
+    Fs, _, _, _, _ = sys.assemble(u, lam, scale=scale, vel=v, acc=a, want_k=False)
+    return HhtState(t, np.array(u, dtype=float), np.array(v, dtype=float), a, lam, Fs)
+
+
+def impulse(sys: System, u, v, target):
+    """Velocity after an impulsive constraint change: (v + dv, Lam) with the active
+    constraints' velocities G (v + dv) = target (nc,) and no impulse elsewhere."""
+    ndof = sys.ndof
+    ab2, A, P = _mass_kkt(sys, u)
+    G = A[ndof:, :ndof]
+    rhs = np.concatenate([np.zeros(ndof), np.asarray(target, dtype=float) - G @ v])
+    x = sys.solve(ab2, P, rhs)
+    return v + x[:ndof], x[ndof:]

@@ -1,0 +1,519 @@
+"""Simulator node (/jumper/sim): the structure on sim time, the clock source of the graph.
+
+The physics and the coupling are pure: ``cycle_engine.make_cycle`` (the structure model)
+driven by ``cycle_runner.CycleRunner`` (deterministic chunks, heaters' fractions by the exact
+law from the drivers' stamped states), and the sync protocol ``jumper_actuation.protocol.sync``
+(docs/coupling.md). This node maps time, topics and services onto them.
+
+* Chunks are computed in sim time; their ends never depend on wall time. With
+  ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
+  time reaches them; r = 0 runs as fast as possible (at rest, every heater off and every
+  fraction past the thresholds the sequencer waits for, at ``pacing.RESTING_PACE`` times
+  real time: nothing moves, nothing needs computing; the pacing is ``pacing.Pacing``).
+* At the end of a chunk in which the structure entered a new phase, after a reset, and when
+  the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
+  sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
+  ack and the driver states it announces have arrived (``sync_timeout_s`` of wall time at
+  most, then it goes on with a warning).
+* The revealed samples go out through ``sim_outputs.SimOutputs``: every sample on
+  ``/jumper/kinematics``; joint states, extensions, ``/jumper/samples`` and markers on a
+  sim-time grid taken from the samples (dense in the dynamic phases, sparse at rest),
+  stamped with each sample's sim time.
+* Driver states (``/jumper/<driver>/state``) are validated (frame, fields, range, the time
+  constants of this node's description, a stamp not in the future of the simulation);
+  what is refused is logged once per cause and never used.
+* ``/clock`` is published after the data of each revealed step (every 0.5 s wall at rest),
+  and at 5 Hz of wall time while paused, held or stopped. ``/jumper/sim/heartbeat`` (steady
+  clock) carries liveness, paused and a stop reason (a model that fails to step stops the
+  simulation: published, and the sequencer FAULTs with the reason).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from jumper_actuation.laws.heater import TimeConstants, thermal_of
+from jumper_actuation.protocol.sync import Ack, ProtocolError, SyncGate
+from jumper_actuation.sequencing.sequencer import DRIVERS
+from jumper_description.ros.events import LeanEvents
+from jumper_description.ros.params import (
+    Param,
+    ParameterError,
+    declare_params,
+    load_node_description,
+    qos_latched,
+    qos_liveness,
+    run_node,
+    set_timer_period,
+)
+from jumper_description.ros.shutdown import QuietShutdown, interruptible, stop_requested
+from jumper_sim_node.cycle.engine import make_cycle
+from jumper_sim_node.cycle.runner import CycleRunner
+from jumper_sim_node.models.prb.kinematics import Geometry
+from jumper_sim_node.models.trajectory import STREAM_FIELDS
+from jumper_sim_node.node.outputs import SimOutputs, stamp_of
+from jumper_sim_node.node.pacing import IDLE_TICK_S, TICK_S, Pacing
+
+BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
+HISTORY_DEPTH = 50             # phases kept for late joiners of /jumper/phase/history
+#: The engine's events published on /jumper/contact (cycle_phases: 'liftoff' starts a flight
+#: of the snap once the tapes are buckled, 'hop' any other, 'touchdown' ends one)
+CONTACT_EVENTS = ('liftoff', 'hop', 'touchdown')
+CONTACT_KEYS = ('z_dot', 'impact_loss', 'landing', 'ke_vertical', 'v_com')
+KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or stopped
+ACK_TOPIC = '/jumper/sequencer/ack'
+
+PARAMS = (
+    Param('description_file', '', "partial or full description YAML ('' = default)",
+          read_only=True),
+    Param('model', 'prb', "structure model: 'prb' (pseudo-rigid) or 'beam' (nonlinear beam), "
+          'either start', choices=('prb', 'beam'), read_only=True),
+    Param('start', 's1', "'s1': rest in S1, snap by heating F1; 'paper': held at the "
+          'snap start angle until /jumper/sim/release', choices=('s1', 'paper'),
+          read_only=True),
+    Param('case', 'with', "F2 cold force during the snap: 'with' (Eq. 2) or 'without'",
+          choices=('with', 'without'), read_only=True),
+    Param('realtime_factor', 1.0, 'sim s per wall s (0 = as fast as possible)', low=0.0,
+          high=1000.0),
+    Param('publish_rate_hz', 20000.0, 'sim-time sample rate of /jumper/kinematics in the '
+          'dynamic phases', low=10000.0, high=1.0e6, read_only=True),
+    Param('quasistatic_rate_hz', 200.0, 'sim-time sample rate in the quasistatic phases',
+          low=1.0, high=1.0e5, read_only=True),
+    Param('publish_clock', True, 'publish /clock (this node is the clock source)',
+          read_only=True),
+    Param('viz_period_s', 0.25e-3, 'sim s between samples on the visualisation grid '
+          '(joint_states, extensions, samples, markers) in SNAPPING',
+          low=1.0e-6, high=1.0, read_only=True),
+    Param('viz_flight_period_s', 2.0e-3, 'sim s between samples on the visualisation grid '
+          'in AIRBORNE and LANDED', low=1.0e-6, high=1.0, read_only=True),
+    Param('viz_rest_period_s', 0.1, 'sim s between samples on the visualisation grid at '
+          'rest (only on change; unchanged again after 1 s)', low=1.0e-3, high=10.0,
+          read_only=True),
+    Param('marker_rate_hz', 4000.0, 'sim-time rate cap of /jumper/markers on the '
+          'visualisation grid (0 = off)', low=0.0, high=1.0e6),
+    Param('extension_rate_hz', 100.0, 'sim-time rate cap of /jumper/<actuator>/extension '
+          'on the visualisation grid (the drivers\' input)', low=1.0, high=1.0e6),
+    Param('sync_timeout_s', 5.0, 'wall s a sync point waits for the sequencer at most',
+          low=0.1, high=600.0),
+    Param('heartbeat_rate_hz', 2.0, 'steady-clock rate of /jumper/sim/heartbeat', low=0.5,
+          high=100.0, read_only=True),
+)
+
+SUMMARY = ('Simulator of the bistable jumper (node /jumper/sim): /clock, /jumper/kinematics, '
+           '/jumper/joint_states, /jumper/samples, /jumper/phase, '
+           '/jumper/<actuator>/extension, /jumper/markers, /jumper/sim/info, '
+           '/jumper/sim/sync, /jumper/sim/heartbeat; '
+           'services reset_simulation, pause, unpause, release.')
+
+
+def make_model(desc, model, start, case, rate, qs_rate):
+    """The cycle engine of either structure model (cycle_engine.make_cycle), either start."""
+    return make_cycle(desc, model=model, start=start, case=case, sample_rate_hz=rate,
+                      quasistatic_rate_hz=qs_rate)
+
+
+class SimNode(QuietShutdown, LeanEvents, Node):
+    def __init__(self):
+        super().__init__('sim', namespace='jumper')
+        p = declare_params(self, PARAMS, self._on_param)
+        if self.get_parameter('use_sim_time').value:
+            raise ParameterError('use_sim_time must be false: the sim node is the clock source')
+        self.p = p
+        self.desc = load_node_description(p['description_file'])
+        self.geometry = Geometry.from_description(self.desc)
+        try:
+            cycle = make_model(self.desc, p['model'], p['start'], p['case'],
+                               p['publish_rate_hz'], p['quasistatic_rate_hz'])
+        except ParameterError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a model that cannot start: one line
+            raise ParameterError(f'cannot start model {p["model"]}: {exc}') from None
+        if p['model'] == 'beam':         # the beam's deformed outline for the markers
+            cycle.shape_ratio = max(1, round(p['viz_period_s'] * p['publish_rate_hz']))
+        self.runner = CycleRunner(cycle, TimeConstants.of(self.desc.actuation.niti))
+        self.gate = SyncGate(f'{os.getpid()}-{time.monotonic_ns()}', p['sync_timeout_s'])
+        self.pacing = Pacing(p['realtime_factor'])
+        self.paused = False
+        self.stopped = ''
+        self.queue: list = [cycle.state]  # computed samples not yet revealed (r > 0)
+        self.outbox: list = []            # revealed samples not yet published
+        self.pending_phases = None        # phases entered in the computed chunk
+        self.t_pub = 0.0                  # sim time published on /clock
+        self.phase = cycle.phase
+        self.release_time = None
+        self.buckled_time = None
+        self.left_s1 = False
+        self.snap_count = 0
+        self.events_seen = 0              # engine events published on /jumper/contact
+        self.refused: dict = {}
+        self.clock_wall = -math.inf
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._make_interfaces(p)
+        self._publish_info()
+        self._publish_phase()
+        self._sync('start', [])
+        self._publish_clock()
+        self.get_logger().info(
+            f'model {p["model"]}, start {p["start"]}, case {p["case"]}, realtime factor '
+            f'{self.pacing.rtf:g}, {p["publish_rate_hz"]:g} Hz; description {self.desc.source}')
+
+    def _make_interfaces(self, p):
+        latched = qos_latched()
+        self.pub_clock = self.create_publisher(ClockMsg, '/clock', 10) \
+            if p['publish_clock'] else None
+        self.out = SimOutputs(self, self.desc, self.geometry, p['viz_period_s'],
+                              p['viz_rest_period_s'], p['marker_rate_hz'],
+                              p['viz_flight_period_s'],
+                              shaped=self.runner.cycle.shape_ratio > 0,
+                              extension_rate_hz=p['extension_rate_hz'])
+        self.pub_phase = self.create_publisher(String, '/jumper/phase', latched)
+        self.pub_phase_history = self.create_publisher(String, '/jumper/phase/history',
+                                                       qos_latched(HISTORY_DEPTH))
+        self.pub_contact = self.create_publisher(DiagnosticStatus, '/jumper/contact', 100)
+        self.pub_info = self.create_publisher(String, '/jumper/sim/info', latched)
+        self.pub_sync = self.create_publisher(DiagnosticStatus, '/jumper/sim/sync',
+                                              qos_latched(10))
+        self.pub_hb = self.create_publisher(DiagnosticStatus, '/jumper/sim/heartbeat',
+                                            qos_liveness())
+        for d in DRIVERS:
+            self.create_subscription(JointState, f'/jumper/{d}/state',
+                                     lambda m, d=d: self._on_driver_state(d, m), latched)
+        self.create_subscription(DiagnosticStatus, ACK_TOPIC, self._on_ack, latched)
+        self.create_service(Trigger, '/jumper/sim/reset_simulation', self._on_reset)
+        self.create_service(Trigger, '/jumper/sim/pause', self._on_pause)
+        self.create_service(Trigger, '/jumper/sim/unpause', self._on_unpause)
+        self.create_service(Trigger, '/jumper/sim/release', self._on_release)
+        self.timer = self.create_timer(TICK_S, self._on_tick, clock=self.steady)
+        # liveness in its own thread: a long stepping callback cannot hold it back
+        self.create_beat(1.0 / p['heartbeat_rate_hz'], self._on_heartbeat, 'sim heartbeat')
+
+    # -------------------------------------------------------------- helpers
+    def now(self) -> float:
+        return self.t_pub
+
+    @property
+    def offset(self) -> float:
+        return self.runner.j0 / self.runner.rate
+
+    def _refuse(self, cause: str, detail: str) -> None:
+        n = self.refused.get(cause, 0)
+        self.refused[cause] = n + 1
+        if n == 0 or n in (10, 100, 1000):
+            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
+
+    def _publish_clock(self):
+        self.clock_wall = time.monotonic()
+        if self.pub_clock is not None:
+            msg = ClockMsg()
+            msg.clock = stamp_of(self.t_pub)
+            self.pub_clock.publish(msg)
+
+    def _publish_phase(self):
+        self.pub_phase.publish(String(data=self.phase))
+        self.pub_phase_history.publish(String(data=self.phase))
+
+    def _publish_contacts(self, t_until: float):
+        """The engine's raw contact events (every liftoff and touchdown, the jump's and the
+        hops') up to sim time ``t_until`` on /jumper/contact, in order."""
+        events = self.runner.cycle.events
+        while self.events_seen < len(events) and \
+                events[self.events_seen]['t'] + self.offset <= t_until + 1e-12:
+            e = events[self.events_seen]
+            self.events_seen += 1
+            if e['name'] not in CONTACT_EVENTS:
+                continue
+            st = DiagnosticStatus(level=DiagnosticStatus.OK, name=e['name'],
+                                  message=e['phase'], hardware_id='sim')
+            st.values = [KeyValue(key='t_s', value=repr(e['t'] + self.offset)),
+                         KeyValue(key='phase', value=e['phase'])] + [
+                KeyValue(key=k, value=repr(float(e[k])) if isinstance(e[k], float)
+                         else str(e[k]).lower()) for k in CONTACT_KEYS if k in e]
+            self.pub_contact.publish(st)
+
+    def _publish_info(self):
+        d = self.desc
+        info = dict(model=self.p['model'], case=self.p['case'], start=self.p['start'],
+                    description=d.source, description_name=d.name,
+                    publish_rate_hz=self.p['publish_rate_hz'],
+                    quasistatic_rate_hz=self.p['quasistatic_rate_hz'],
+                    realtime_factor=self.pacing.rtf, total_mass_kg=d.masses.total,
+                    corner_mass_kg=d.masses.lumped, gravity_m_s2=d.environment.gravity,
+                    eq15_factor=d.eq15_factor,
+                    stream_fields=list(STREAM_FIELDS), release_time_s=self.release_time,
+                    buckled_time_s=self.buckled_time,
+                    snap_count=self.snap_count, paused=self.paused, stopped=self.stopped,
+                    f2_fraction='mean of f2_left and f2_right')
+        self.pub_info.publish(String(data=json.dumps(info)))
+
+    def _sync(self, reason: str, phases, detail: str = ''):
+        self._flush()
+        follower = self.count_publishers(ACK_TOPIC) > 0 and reason != 'stopped'
+        s = self.gate.open(self.runner.t, reason, phases, self.runner.cycle.phase,
+                           time.monotonic(), follower, detail)
+        self.pub_sync.publish(DiagnosticStatus(
+            level=DiagnosticStatus.OK, name='sync', message=reason, hardware_id='sim',
+            values=[KeyValue(key=k, value=v) for k, v in s.values()]))
+
+    def _stop(self, reason: str):
+        self.stopped = reason
+        self.get_logger().error(f'simulation stopped at t = {self.runner.t:.6f} s: {reason} '
+                                '(reset_simulation to recover)')
+        self._publish_info()
+        self._sync('stopped', [], reason)
+
+    # -------------------------------------------------------------- stepping
+    def _resting(self) -> bool:
+        """Quasistatic, no fraction moving enough to shorten a chunk, and no cooling
+        threshold ahead: at r = 0 a cooling tail ran at RESTING_PACE before (the default
+        design's F2 from 0.024, where its chunks reach 0.25 s, to the sequencer's 0.01:
+        2.6 s of sim, 0.26 s of wall spent waiting for nothing)."""
+        r = self.runner
+        return (r.cycle.quasistatic and r.next_chunk_end() - r.j_abs >= r.n_max
+                and not r.crossing_ahead())
+
+    def _on_tick(self):
+        wall = time.monotonic()
+        held = self.gate.held
+        if self.stopped or self.paused or not self.gate.release(wall):
+            self._idle(wall)
+            return
+        if held is not None and wall - self.gate.since > 0.5:
+            self.get_logger().warning(f'held {wall - self.gate.since:.2f} s wall at sync '
+                                      f'{held.seq} ({held.reason}, t = {held.t:.6f} s)')
+        if self.gate.timed_out:
+            self.gate.timed_out = False
+            self.get_logger().warning(f'sync point not answered within '
+                                      f'{self.gate.timeout_s:g} s: going on')
+        moved = False
+        deadline = wall + BUDGET_S
+        while time.monotonic() < deadline and self._advance(time.monotonic()):
+            moved = True
+        self.pacing.keep_up(time.monotonic(), self.t_pub)
+        self._flush()
+        if moved or self.t_pub > self._clock_sent:
+            self._publish_clock()
+            self._clock_sent = self.t_pub
+        self._set_tick(self._tick_period())
+
+    _clock_sent = -math.inf
+
+    def _tick_period(self) -> float:
+        return self.pacing.tick_period(
+            held=self.gate.held is not None, resting=self._resting(),
+            sync_ahead=self.gate.hold_requested or self.pending_phases is not None,
+            quasistatic=self.runner.cycle.quasistatic, t_model=self.runner.t,
+            t_pub=self.t_pub)
+
+    def _set_tick(self, period: float):
+        set_timer_period(self.timer, period, restart=False)
+
+    def _idle(self, wall: float):
+        self._set_tick(IDLE_TICK_S)
+        if wall - self.clock_wall >= KEEPALIVE_S:
+            self._publish_clock()
+
+    def _advance(self, wall: float) -> bool:
+        """One step of revealing or computing; False when it must wait (wall, a hold)."""
+        r = self.runner
+        target = self.pacing.target(wall, self.t_pub, self._resting)
+        if self.queue:
+            self._reveal(target)
+            if self.queue:
+                return False
+        if self.t_pub < r.t:
+            self.t_pub = min(target, r.t)
+            if self.t_pub < r.t:
+                return False
+        if self.pending_phases is not None:
+            phases, self.pending_phases = self.pending_phases, None
+            self._sync('phase', phases)
+            return self.gate.held is None
+        if self.gate.hold_requested:
+            self._sync('hold', [])
+            return self.gate.held is None
+        if r.t >= target:
+            return False
+        try:
+            with interruptible():         # Ctrl-C stops a long chunk at once
+                samples, phases = r.step()
+        except Exception as exc:  # noqa: BLE001 - the model refuses to step: say why
+            if stop_requested():          # an interrupt that surfaced as another error
+                raise KeyboardInterrupt('stopped while stepping') from None
+            self._stop(f'model step failed: {type(exc).__name__}: {str(exc)[:200]}')
+            return False
+        self.queue = samples
+        self.pending_phases = phases or None
+        return True
+
+    def _reveal(self, target: float):
+        """Move the queued samples up to sim time ``target`` into the outbox."""
+        off = self.offset
+        n = 0
+        while n < len(self.queue) and self.queue[n].t + off <= target + 1e-12:
+            n += 1
+        if n == 0:
+            return
+        self.outbox.extend(self.queue[:n])
+        self.t_pub = max(self.t_pub, self.queue[n - 1].t + off)
+        self.queue = self.queue[n:]
+
+    def _flush(self):
+        """Publish the outbox: one message per run of equal phase, each phase change
+        between them (before /clock and before a sync: data first)."""
+        batch, self.outbox = self.outbox, []
+        start = 0
+        for i in range(1, len(batch) + 1):
+            if i == len(batch) or batch[i].phase != batch[start].phase:
+                if batch[start].phase != self.phase:
+                    self.phase = batch[start].phase
+                    self._publish_phase()
+                self._publish_samples(batch[start:i])
+                start = i
+
+    def _publish_samples(self, samples):
+        if self.release_time is None and samples[0].phase == 'SNAPPING':
+            self.release_time = self.offset + self.runner.cycle.snap_onset_time
+            self.snap_count += 1
+            xi1, xi2 = self.runner.fractions(self.runner.t)
+            self.get_logger().info(f'snap onset at t = {self.release_time:.6f} s (xi_f1 '
+                                   f'{xi1:.4f}, xi_f2 {xi2:.4f})')
+            self._publish_info()
+        tb = self.runner.cycle.buckled_time
+        if self.release_time is not None and self.buckled_time is None \
+                and samples[-1].t >= tb:       # NaN (not buckled yet): False
+            self.buckled_time = self.offset + tb
+            self._publish_info()
+        self.out.publish(samples, self.offset, self.runner.fractions)
+        self._publish_contacts(samples[-1].t + self.offset)
+        if samples[-1].phase != 'S1':
+            self.left_s1 = True
+        elif self.left_s1:
+            self.release_time = None       # back in S1: ready for the next snap
+            self.buckled_time = None
+            self.left_s1 = False
+
+    # -------------------------------------------------------------- callbacks
+    def _on_param(self, name, value):
+        if name == 'realtime_factor':
+            self.pacing.restart(float(value))
+            self._publish_info()
+        elif name == 'marker_rate_hz':
+            self.out.grid.marker_rate_hz = float(value)
+        elif name == 'extension_rate_hz':
+            self.out.grid.extension_rate_hz = float(value)
+
+    def _on_driver_state(self, driver, msg):
+        r = self.runner
+        try:
+            state, tc = thermal_of(msg, driver)
+        except ValueError as exc:
+            self._refuse(f'bad {driver} state', str(exc))
+            return
+        if tc != r.tc:
+            self._refuse(f'{driver} time constants', f'{tc} differ from this simulator\'s '
+                         f'{r.tc}: check description_file')
+            return
+        j = round(state.t0 * r.rate)
+        if abs(state.t0 * r.rate - j) < 1e-3:          # on the grid (the stamp is in ns)
+            state = type(state)(j / r.rate, state.xi0, state.heating)
+        if state.t0 < r.thermal[driver].t0:
+            self._refuse(f'stale {driver} state', f'stamp {state.t0:.9f} s before the state '
+                         f'in use ({r.thermal[driver].t0:.9f} s)')
+            return
+        try:
+            r.set_thermal(driver, state)
+        except ValueError as exc:
+            self._refuse(f'future {driver} state', str(exc))
+            return
+        self.gate.driver_state(driver, state.t0, state.heating)
+        if self.gate.held is not None:
+            self._on_tick()
+
+    def _on_ack(self, msg):
+        try:
+            ack = Ack.parse({kv.key: kv.value for kv in msg.values})
+        except ProtocolError as exc:
+            self._refuse('bad ack', str(exc))
+            return
+        self.gate.on_ack(ack)
+        self._on_tick()
+
+    def _on_reset(self, _req, res):
+        self._flush()
+        self.runner.reset()
+        self.events_seen = 0
+        self.queue = [self.runner.cycle.state]     # the stream restarts with the new state
+        self.pending_phases = None
+        self.t_pub = max(self.t_pub, self.runner.t)
+        self.stopped = ''
+        self.release_time = self.buckled_time = None
+        self.left_s1 = False
+        self.pacing.restart()
+        self.phase = self.runner.cycle.phase
+        self._publish_phase()
+        self._publish_info()
+        self._sync('reset', [self.phase])
+        res.success = True
+        res.message = f'simulation reset at t = {self.runner.t:.6f} s (phase {self.phase})'
+        return res
+
+    def _on_pause(self, _req, res):
+        res.success = not self.paused
+        res.message = 'already paused' if self.paused else f'paused at {self.now():.6f} s'
+        self.paused = True
+        self._publish_info()
+        return res
+
+    def _on_unpause(self, _req, res):
+        res.success = self.paused
+        res.message = f'running from {self.now():.6f} s' if self.paused else 'not paused'
+        self.paused = False
+        self.pacing.restart()
+        self._publish_info()
+        return res
+
+    def _on_release(self, _req, res):
+        res.success = False
+        cyc = self.runner.cycle
+        if self.p['start'] != 'paper':
+            res.message = "release refused: only in paper mode (start 'paper'); in " \
+                          "start 's1' the snap is driven by heating F1 (/jumper/snap)"
+        elif cyc.phase != 'S1' or math.isfinite(cyc.snap_onset_time):
+            res.message = f'release refused: already released (phase {cyc.phase})'
+        elif self.stopped:
+            res.message = f'release refused: simulation stopped ({self.stopped})'
+        else:
+            cyc.release()                 # at the computed time: on the sample grid
+            res.success = True
+            res.message = f'released at t = {self.runner.t:.6f} s'
+        return res
+
+    def _on_heartbeat(self):
+        st = DiagnosticStatus(level=DiagnosticStatus.ERROR if self.stopped else
+                              DiagnosticStatus.OK, name='sim', hardware_id='sim',
+                              message=self.stopped or ('paused' if self.paused else 'running'))
+        st.values = [KeyValue(key='t_s', value=repr(self.t_pub)),
+                     KeyValue(key='paused', value=str(self.paused).lower()),
+                     KeyValue(key='holding', value='; '.join(self.gate.missing())),
+                     KeyValue(key='stopped', value=self.stopped),
+                     KeyValue(key='sent_steady_s', value=repr(time.monotonic()))]
+        self.pub_hb.publish(st)
+
+
+def main(argv=None) -> int:
+    return run_node('sim_node', SUMMARY, PARAMS, SimNode, argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
