@@ -88,3 +88,42 @@ def test_cli_errors_exit_2(tmp_path, capsys, argv, needle):
     assert sweep.main(argv + ['--out', str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and needle in err
+
+
+def test_actuator_strokes_are_eqs_6_and_7(desc):
+    """f2_stroke_mm is Eq. 7's x2 = c + 2 L1 sin(theta) - L0 at S2 (the closed form
+    (pi - 2 alpha - M* a / EI) / 2), the largest on a dense reset path; f1_stroke_mm is
+    Eq. 6's x1 = c - b sin(theta) - L0 at the release angle (5.075 deg). Paper's design:
+    109.60 mm against the springs' 110 mm free stroke."""
+    out = sweep.run_sweep(desc, [sweep.parse_vary('alpha_deg=55')])
+    a, b, alpha = desc.leaf.length, desc.tape.length, desc.corner.alpha
+    l1, l0 = desc.corner.l1, desc.actuation.niti.unstretched_length
+
+    def chord(th):
+        phi = math.pi - 2.0 * alpha - 2.0 * th
+        return 2.0 * a / phi * np.sin(phi / 2.0)
+
+    s2 = 0.5 * (math.pi - 2 * alpha - desc.tape_law.post_buckled_moment * a
+                / desc.leaf.bending_stiffness)
+    x2 = chord(s2) + 2 * l1 * math.sin(s2) - l0
+    assert out['f2_stroke_mm'][0] == pytest.approx(1e3 * x2, rel=1e-9)
+    assert out['f2_stroke_mm'][0] == pytest.approx(109.604, abs=1e-3)
+    path = np.linspace(math.radians(out['theta_s1_deg'][0]), s2, 2001)
+    assert np.max(chord(path) + 2 * l1 * np.sin(path) - l0) == pytest.approx(x2, rel=1e-12)
+    th = desc.snap.start_angle
+    assert out['f1_stroke_mm'][0] == pytest.approx(
+        1e3 * (chord(th) - b * math.sin(th) - l0), rel=1e-9)
+
+
+def test_evaluate_is_the_grid_point_by_point(desc):
+    """sweep.evaluate on scattered designs (the optimiser's populations) gives each design
+    the same figures as the grid, bit for bit: one code path, and the designs the batch
+    cannot run skip it without changing the others."""
+    axes = [sweep.parse_vary('alpha_deg=40,55,70'), sweep.parse_vary('ei_nmm2=3000,47000')]
+    grid = sweep.run_sweep(desc, axes)
+    order = np.array([5, 0, 3, 1, 4, 2])
+    pts = sweep.evaluate(desc, {k: grid[k][order] for k in ('alpha_deg', 'ei_nmm2')})
+    for k in sweep.NUMERIC:
+        np.testing.assert_array_equal(pts[k], grid[k][order], err_msg=k)
+    assert list(pts['reason']) == list(grid['reason'][order])
+    assert (grid['reason'] != '').any() and (grid['reason'] == '').any()

@@ -4,11 +4,12 @@ a Dask cluster with ``--scheduler``; no rclpy).
 
 Each design point is the base description (``--description`` file and ``--set`` overrides)
 with the sweep axes' description keys set to the point's values (the short names of
-:data:`jumper_analysis.design.sweep.KEYS`, in their YAML units), so a worker rebuilds exactly the
-design the user named. The metrics are jump_metrics' on the beam model's Trajectory (the
-report's beam rows). A design that cannot be built or does not lift off gets NaN and a
-``reason``; it never stops the sweep. The static columns of the PRB sweep (S1, S2, reset
-margin) are left NaN here: they are the PRB model's and ``sweep --model prb`` gives them.
+:data:`jumper_analysis.design.keys.KEYS`, in their YAML units), so a worker rebuilds exactly
+the design the user named (:func:`jumper_analysis.design.keys.design_overrides`). The metrics
+are jump_metrics' on the beam model's Trajectory (the report's beam rows). A design that
+cannot be built or does not lift off gets NaN and a ``reason``; it never stops the sweep.
+The static columns of the PRB sweep (S1, S2, reset margin, the actuator strokes) are left
+NaN here: they are the PRB model's and ``sweep --model prb`` gives them.
 """
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ import math
 import numpy as np
 
 from jumper_analysis.design import parallel
+from jumper_analysis.design.keys import design_overrides
 from jumper_description.design.description import DescriptionError, load_description
 
 METRICS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j')
@@ -45,9 +47,7 @@ def design_points(axes, keys: dict) -> tuple:
     mesh = np.meshgrid(*[a[1] for a in axes], indexing='ij')
     flat = {a[0]: m.ravel() for a, m in zip(axes, mesh)}
     n = mesh[0].size
-    points = [tuple(f'{keys[name][0]}={float(vals[i])!r}' for name, vals in flat.items())
-              for i in range(n)]
-    return flat, points
+    return flat, [design_overrides(flat, i, keys) for i in range(n)]
 
 
 def run_beam_sweep(description_file, base_overrides, axes, keys: dict, columns, *,

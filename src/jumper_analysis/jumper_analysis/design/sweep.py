@@ -36,8 +36,14 @@ short name       description key                        note
 Other description keys (tape law, NiTi coefficients) are shared by all designs: change them
 with ``--set``. ``--gravity`` is the gravity in the dynamics (default 0, the paper's Eq. 4);
 heights always use the description's g. Designs without S1, S2 or liftoff get NaN and a
-``reason``; they never stop the sweep. Output: ``DIR/sweep.csv`` and
-``DIR/sweep_height.png`` (default DIR ``reports/sweep``); a progress bar on stderr.
+``reason``; they never stop the sweep. Besides the jump and the reset margin, each row has
+the actuators' strokes: ``f2_stroke_mm``, the largest F2 extension (Eq. 7's x2) on the reset
+path from S2 to S1 (at S2: x2 grows with theta there), and ``f1_stroke_mm``, the F1
+extension (Eq. 6's x1) at the snap's release angle; compare them with the springs' free
+stroke (110 mm). Designs that cannot be run skip the batch. :func:`evaluate` runs any
+set of designs (``optimize`` calls it with its populations); the table of keys is
+:mod:`jumper_analysis.design.keys`. Output: ``DIR/sweep.csv`` and ``DIR/sweep_height.png``
+(default DIR ``reports/sweep``); a progress bar on stderr.
 """
 from __future__ import annotations
 
@@ -50,6 +56,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from jumper_analysis.design.keys import KEYS, UnknownKey, short_name
 from jumper_description.design.description import Description, DescriptionError, load_description
 
 if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line before the simulator
@@ -57,26 +64,11 @@ if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line bef
 
 DEFAULT_OUT = 'reports/sweep'
 CHUNK = 5000
-DEG = math.pi / 180.0
-
-#: short name -> (description key, target, SI factor); target is a Geometry field,
-#: 'start' (snap start angle) or 'f2' (F2 springs per half)
-KEYS = {
-    'alpha_deg': ('corner.alpha_deg', 'alpha', DEG),
-    'l1_mm': ('corner.actuator_offset_L1_mm', 'l1', 1e-3),
-    'l2_mm': ('corner.foot_length_L2_mm', 'l2', 1e-3),
-    'a_mm': ('leaf_spring.length_mm', 'a', 1e-3),
-    'b_mm': ('tape_spring.length_mm', 'b', 1e-3),
-    'ei_nmm2': ('leaf_spring.bending_stiffness_Nmm2', 'ei', 1e-6),
-    'mass_g': ('mass.total_g', 'm', 1e-3 / 4.0),
-    'l0_mm': ('actuators.unstretched_length_mm', 'l0', 1e-3),
-    'start_deg': ('snap.start_angle_deg', 'start', DEG),
-    'f2_per_half': ('actuators.f2_springs_per_half', 'f2', 1.0),
-}
-_BY_PATH = {v[0]: k for k, v in KEYS.items()}
 COLUMNS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j',
-           'reset_min_margin_n', 'reset_max_required_n', 'theta_s1_deg', 'theta_s2_deg',
-           'reason')
+           'reset_min_margin_n', 'reset_max_required_n', 'f2_stroke_mm', 'f1_stroke_mm',
+           'theta_s1_deg', 'theta_s2_deg', 'reason')
+#: the numeric output columns (every column but ``reason``)
+NUMERIC = tuple(c for c in COLUMNS if c != 'reason')
 
 
 class SweepError(ValueError):
@@ -88,11 +80,10 @@ def parse_vary(text: str):
     if '=' not in text:
         raise SweepError(f'--vary {text!r}: expected KEY=LO:HI:N or KEY=V1,V2,...')
     key, _, spec = text.partition('=')
-    key = key.strip()
-    short = key if key in KEYS else _BY_PATH.get(key)
-    if short is None:
-        raise SweepError(f'--vary {key!r}: not a sweepable key (known: '
-                         f'{", ".join(KEYS)}; or their description keys)')
+    try:
+        short = short_name(key)
+    except UnknownKey as exc:
+        raise SweepError(f'--vary {exc}') from None
     try:
         if ':' in spec:
             parts = spec.split(':')
@@ -143,22 +134,25 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
               chunk: int = CHUNK, progress=None, reset_points: int = 101) -> dict:
     """Evaluate the grid. ``axes`` = [(short name, values), ...]. Returns a dict of (N,)
     arrays: one per axis (in its YAML unit), COLUMNS, and 'shape'."""
-    from jumper_analysis.design.reset import reset_margin_batch
-    from jumper_sim_node.models.prb import batch as prb_batch
-    from jumper_sim_node.models.prb.kinematics import Geometry
-    if case not in ('with', 'without'):
-        raise SweepError(f"--case must be 'with' or 'without', got {case!r}")
     names = [a[0] for a in axes]
     if len(set(names)) != len(names):
         raise SweepError('each --vary key may appear once')
     mesh = np.meshgrid(*[a[1] for a in axes], indexing='ij')
-    flat = {name: m.ravel() for name, m in zip(names, mesh)}
-    n = mesh[0].size
+    out = evaluate(desc, {name: m.ravel() for name, m in zip(names, mesh)}, case=case,
+                   gravity=gravity, chunk=chunk, progress=progress, reset_points=reset_points)
+    out['shape'] = tuple(len(a[1]) for a in axes)
+    return out
+
+
+def _design_arrays(desc: Description, values: dict, n: int):
+    """(Geometry with (n,) fields, start angles, F2 counts) of the base description with
+    the sweep keys in ``values`` ({short name: (n,) array in YAML units}) replaced."""
+    from jumper_sim_node.models.prb.kinematics import Geometry
     base = Geometry.from_description(desc)
     fields = {f: np.full(n, float(getattr(base, f))) for f in base.__dataclass_fields__}
     start = np.full(n, float(desc.snap.start_angle))
     f2 = np.full(n, float(desc.actuation.f2_springs_per_half))
-    for name, vals in flat.items():
+    for name, vals in values.items():
         target, factor = KEYS[name][1], KEYS[name][2]
         if target == 'start':
             start = vals * factor
@@ -166,19 +160,44 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
             f2 = vals * factor
         else:
             fields[target] = vals * factor
-    geo = Geometry(**fields)
-    s1, s2, reason = equilibria_batch(geo, desc.tape_law)
+    return Geometry(**fields), start, f2
+
+
+def _invalid(geo, start, f2, reason):
+    """Mark the designs the batch cannot run (in place in ``reason``)."""
     bad_geo = ~((geo.a > 0) & (geo.b > 0) & (geo.l1 > 0) & (geo.l2 > 0) & (geo.ei > 0)
                 & (geo.m > 0) & (geo.l0 > 0) & (geo.alpha > 0) & (geo.alpha < 0.5 * math.pi)
                 & (geo.l1 < 0.5 * geo.b) & (f2 >= 0))
     reason[bad_geo] = 'invalid design (non-positive size, alpha outside (0, 90) deg or L1 >= b/2)'
     bad_start = ~bad_geo & ~(start < 0.5 * math.pi - geo.alpha)
     reason[bad_start] = 'snap start angle not below the straight-leaf angle 90 - alpha'
-    out = {k: np.full(n, np.nan) for k in COLUMNS if k != 'reason'}
+
+
+def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: float = 0.0,
+             chunk: int = CHUNK, progress=None, reset_points: int = 101) -> dict:
+    """Evaluate any set of designs: ``values`` = {short name: (N,) array in YAML units}
+    (the same N for every key; keys not named keep the description's value). Returns a
+    dict of (N,) arrays: the values and COLUMNS (NaN and a ``reason`` where a design
+    cannot be run). The sweep's grid and the optimiser's populations both come here."""
+    from jumper_analysis.design.reset import reset_margin_batch
+    from jumper_sim_node.models.prb import batch as prb_batch
+    from jumper_sim_node.models.prb.kinematics import Geometry, kinematics
+    if case not in ('with', 'without'):
+        raise SweepError(f"--case must be 'with' or 'without', got {case!r}")
+    values = {name: np.asarray(v, dtype=float).ravel() for name, v in values.items()}
+    sizes = {v.size for v in values.values()}
+    if len(sizes) > 1:
+        raise SweepError(f'every key needs the same number of designs, got {sorted(sizes)}')
+    n = sizes.pop() if sizes else 1
+    geo, start, f2 = _design_arrays(desc, values, n)
+    s1, s2, reason = equilibria_batch(geo, desc.tape_law)
+    _invalid(geo, start, f2, reason)
+    out = {k: np.full(n, np.nan) for k in NUMERIC}
     g = desc.environment.gravity
-    for i0 in range(0, n, chunk):
-        sl = slice(i0, min(n, i0 + chunk))
-        gsl = Geometry(**{f: v[sl] for f, v in fields.items()})
+    run = np.flatnonzero(reason == '')     # the others cannot be run: NaN, their reason
+    for j0 in range(0, run.size, chunk):
+        sl = run[j0:j0 + chunk]
+        gsl = Geometry(**{f: getattr(geo, f)[sl] for f in geo.__dataclass_fields__})
         with np.errstate(all='ignore'):
             res = prb_batch.batch_snap(gsl, desc.tape_law, desc.actuation.niti, case=case,
                                       f2_count=f2[sl], gravity=gravity, start_angle=start[sl])
@@ -186,27 +205,31 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
                                            theta_s1=s1[sl], theta_s2=s2[sl], f2_count=f2[sl],
                                            f1_share=desc.actuation.f1_share_per_half,
                                            n=reset_points)
+            # the actuators' strokes. F2's largest extension on the reset path is at S2:
+            # x2' = c' + 2 L1 cos(theta) > 0 there (the leaf's chord c lengthens as the
+            # leaf straightens). F1's at the snap's release angle.
+            out['f2_stroke_mm'][sl] = 1e3 * kinematics(gsl, s2[sl]).x2
+            out['f1_stroke_mm'][sl] = 1e3 * kinematics(gsl, start[sl]).x1
         out['transition_time_s'][sl] = res.t_liftoff
         out['vertical_ke_j'][sl] = res.ke_vertical
         out['jump_height_eq17_m'][sl] = res.eq17_height(g)
         out['jump_height_com_m'][sl] = res.com_height(g)
         out['reset_min_margin_n'][sl] = mm
         out['reset_max_required_n'][sl] = mr
-        rs_ = reason[sl]
-        fail = (~res.success) & (rs_ == '')
-        rs_[fail] = np.array([f'no liftoff: {prb_batch.BATCH_STATUS.get(int(c), c)}'
-                              for c in res.status[fail]], dtype=object)
-        reason[sl] = rs_
-        if progress is not None:
-            progress(sl.stop, n)
+        fail = ~res.success
+        reason[sl[fail]] = [f'no liftoff: {prb_batch.BATCH_STATUS.get(int(c), c)}'
+                            for c in res.status[fail]]
+        if progress is not None and j0 + chunk < run.size:
+            progress(int(sl[-1]) + 1, n)
+    if progress is not None:
+        progress(n, n)
     bad = reason != ''
     for k in out:
         out[k][bad] = np.nan
     out['theta_s1_deg'] = np.where(bad, np.nan, np.degrees(s1))
     out['theta_s2_deg'] = np.where(bad, np.nan, np.degrees(s2))
     out['reason'] = reason
-    out.update({name: vals for name, vals in flat.items()})
-    out['shape'] = tuple(len(a[1]) for a in axes)
+    out.update(values)
     return out
 
 
