@@ -37,6 +37,7 @@ setup(
         'console_scripts': [
             'report = jumper_analysis.design.report:main',
             'sweep = jumper_analysis.design.sweep:main',
+            'optimize = jumper_analysis.design.optimize:main',
             'analysis_node = jumper_analysis.nodes.analysis_node:main',
             'recorder = jumper_analysis.bags.recorder:main',
             'player = jumper_analysis.bags.player:main',
