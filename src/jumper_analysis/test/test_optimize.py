@@ -143,9 +143,10 @@ def test_single_objective_equals_the_best_of_a_dense_sweep(desc):
 
 def test_random_search_with_the_same_budget_dominates_no_front_point(desc):
     """bench_optimize's problem (6 variables, 2 objectives, 2 constraints) with 10,000
-    evaluations: no feasible design of 10,000 uniform random ones dominates a front point
-    by more than 1 % in both objectives; the front's hypervolume is the larger (measured
-    4.30 against 3.34 at seed 2, reference the worse nadir of the two)."""
+    evaluations at the default 40 generations: no feasible design of 10,000 uniform random
+    ones dominates a front point by more than 1 % in both objectives; the front's
+    hypervolume is the larger (measured 4.31 against 3.34 at seed 2, reference the worse
+    nadir of the two; with 20 generations of 500 one point at this seed was dominated)."""
     variables = [spec.parse_variable(t) for t in (
         'alpha_deg=40:70', 'l1_mm=5:30', 'l2_mm=10:40', 'ei_nmm2=30000:70000', 'a_mm=90:150',
         'b_mm=90:150')]
@@ -153,7 +154,7 @@ def test_random_search_with_the_same_budget_dominates_no_front_point(desc):
     constraints = [spec.parse_constraint('reset_min_margin_n>=1', variables),
                    spec.parse_constraint('f2_stroke_mm<=110', variables)]
     ev = Evaluator(desc, variables, objectives, constraints)
-    archive = run_search(ev, evaluations=10000, population=500, seed=2)
+    archive = run_search(ev, evaluations=10000, population=250, seed=2)
     f = fr.minimised(archive.rows, objectives)
     ok = np.flatnonzero(archive.feasible)
     front = f[ok[fr.non_dominated(f[ok])]]

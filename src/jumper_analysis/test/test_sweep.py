@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from jumper_analysis.design import equilibria as eqm
 from jumper_analysis.design import reset as rs
@@ -127,3 +129,49 @@ def test_evaluate_is_the_grid_point_by_point(desc):
         np.testing.assert_array_equal(pts[k], grid[k][order], err_msg=k)
     assert list(pts['reason']) == list(grid['reason'][order])
     assert (grid['reason'] != '').any() and (grid['reason'] == '').any()
+
+
+#: a design that the bare structure's S1/S2 (Fig. 1a) accept but that is not bistable with
+#: its cold actuators in the 'with' case (an early optimize front point: the cold F2 pulls
+#: it back from S2), and its neighbour on that front, which is
+NOT_BISTABLE = {'alpha_deg': 40.00200635441971, 'l1_mm': 8.91351008421269,
+                'l2_mm': 39.89560192790483, 'ei_nmm2': 31230.556695103478,
+                'a_mm': 125.63030116730442, 'b_mm': 90.11715452365223}
+BISTABLE = {'alpha_deg': 40.019994067884326, 'l1_mm': 12.187044110463747,
+            'l2_mm': 39.97243047395408, 'ei_nmm2': 33018.9715352704,
+            'a_mm': 120.98927557037561, 'b_mm': 90.00578779140508}
+
+
+def _engine_refuses(values: dict, case: str) -> bool:
+    from jumper_analysis.design.keys import design_overrides
+    from jumper_sim_node.cycle.engine import CycleError, make_cycle
+    d = load_description(None, list(design_overrides({k: [v] for k, v in values.items()}, 0)))
+    try:
+        make_cycle(d, model='prb', start='paper', case=case, sample_rate_hz=20000.0)
+    except CycleError as exc:
+        assert 'not bistable' in str(exc)
+        return True
+    return False
+
+
+def test_cold_bistability_is_the_cycle_engines(desc):
+    """A design without a cold S1 or S2 (the cycle engine's equilibria, which the twin and
+    the live graph start from) gets NaN and the reason, exactly where make_cycle refuses."""
+    for values, refused in ((NOT_BISTABLE, True), (BISTABLE, False)):
+        out = sweep.evaluate(desc, {k: [v] for k, v in values.items()}, case='with')
+        assert ('not bistable' in out['reason'][0]) == refused == _engine_refuses(values, 'with')
+        assert np.isnan(out['jump_height_eq17_m'][0]) == refused
+    assert 'no cold S2' in sweep.evaluate(desc, {k: [v] for k, v in NOT_BISTABLE.items()},
+                                          case='with')['reason'][0]
+
+
+@given(x=st.tuples(*[st.floats(0.0, 1.0)] * 6), case=st.sampled_from(['with', 'without']))
+@settings(max_examples=25, deadline=None)
+def test_cold_bistability_agrees_with_the_engine_anywhere(x, case):
+    box = {'alpha_deg': (40, 70), 'l1_mm': (5, 30), 'l2_mm': (10, 40),
+           'ei_nmm2': (30000, 70000), 'a_mm': (90, 150), 'b_mm': (90, 150)}
+    values = {k: lo + u * (hi - lo) for (k, (lo, hi)), u in zip(box.items(), x)}
+    d = load_description()
+    reason = sweep.evaluate(d, {k: [v] for k, v in values.items()}, case=case)['reason'][0]
+    if reason == '' or 'not bistable' in reason:
+        assert ('not bistable' in reason) == _engine_refuses(values, case)

@@ -71,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--evaluations', type=int, default=DEFAULT_EVALUATIONS, metavar='N',
                    help=f'designs to evaluate in all (default {DEFAULT_EVALUATIONS})')
     p.add_argument('--population', type=int, default=None, metavar='P',
-                   help='designs per generation (default: --evaluations / 20, within '
+                   help='designs per generation (default: --evaluations / 40, within '
                         '50-1000)')
     p.add_argument('--seed', type=int, default=1, help='random seed (default 1)')
     p.add_argument('--front-size', type=int, default=DEFAULT_FRONT_SIZE, metavar='N',

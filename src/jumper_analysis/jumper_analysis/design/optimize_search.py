@@ -28,11 +28,13 @@ from jumper_analysis.design.optimize_spec import OptimizeError
 BUILT_IN_VIOLATION = 1e3
 #: default number of generations, and the bounds of the default population (budget /
 #: generations). A batch call costs ~0.15-0.3 s whatever its size up to ~1000 designs (the
-#: fixed-step march runs as long as its slowest design) plus ~0.1 ms a design, so few large
-#: generations are cheap; 20 keeps the front good (on the 6-variable problem of
-#: bench_optimize, 10 generations of 1000 left front points that a random search of the same
-#: budget dominated by more than 1 % in both objectives; 20 of 500 none: docs/optimize.md)
-DEFAULT_GENERATIONS = 20
+#: fixed-step march runs as long as its slowest design) plus ~0.1 ms a design, so the cost
+#: of a run is about its number of generations. 40 keeps the front good: on the 6-variable
+#: problem of bench_optimize with 10,000 evaluations, over seeds 1-5, a uniform random
+#: search of the same budget dominated no front point by more than 1 % in both objectives
+#: with 40 generations of 250, one point at one seed with 20 of 500, and more with 10 of
+#: 1000 (docs/optimize.md)
+DEFAULT_GENERATIONS = 40
 POPULATION_RANGE = (50, 1000)
 
 

@@ -36,7 +36,11 @@ short name       description key                        note
 Other description keys (tape law, NiTi coefficients) are shared by all designs: change them
 with ``--set``. ``--gravity`` is the gravity in the dynamics (default 0, the paper's Eq. 4);
 heights always use the description's g. Designs without S1, S2 or liftoff get NaN and a
-``reason``; they never stop the sweep. Besides the jump and the reset margin, each row has
+``reason``; they never stop the sweep. S1 and S2 are checked twice: the bare structure's
+(Fig. 1a, the ``theta_s1_deg``/``theta_s2_deg`` columns) and, as the cycle engine requires
+before the twin or the live graph can run a design, with the case's cold actuators attached
+and the description's gravity (:func:`cold_bistable_batch`: 'not bistable with the cold
+actuators'). Besides the jump and the reset margin, each row has
 the actuators' strokes: ``f2_stroke_mm``, the largest F2 extension (Eq. 7's x2) on the reset
 path from S2 to S1 (at S2: x2 grows with theta there), and ``f1_stroke_mm``, the F1
 extension (Eq. 6's x1) at the snap's release angle; compare them with the springs' free
@@ -130,6 +134,46 @@ def equilibria_batch(geo: Geometry, tape_law):
     return s1, s2, reason
 
 
+def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason) -> None:
+    """Mark (in place in ``reason``) the designs that are not bistable with their cold
+    actuators attached: the cycle engine's test, which the twin and the live graph start
+    from (``prb_equilibria.equilibrium_angle``: a stable root of the generalised force at
+    rest, Q falling through zero between neighbours of its grid of GRID_POINTS angles, on
+    the tape's rising branch for S1 and past the foot of its drop for S2; the case's cold
+    actuators and the description's gravity). The same predicate on the same grid, in
+    stages that cannot change its answer: a fall-through between two points of a subset of
+    the grid implies one between neighbours of the grid, so only designs without one at
+    the branch's ends, then on every 21st point, are evaluated on the whole grid."""
+    from jumper_sim_node.models.prb import equilibria as prb_equilibria
+    from jumper_sim_node.models.prb.dynamics import PrbParameters
+    from jumper_sim_node.models.prb.kinematics import Geometry
+    law = desc.tape_law
+    branches = (('S1', "the tape's rising branch", law.lock_rotation - 0.35,
+                 law.lock_rotation),
+                ('S2', 'the post-buckled branch', prb_equilibria.tape_buckled_rotation(law),
+                 min(float(law.rotation[-1]), 1.4)))
+    todo = np.flatnonzero(reason == '')
+    for name, where, lo, hi in branches:
+        grid = np.linspace(lo, hi, prb_equilibria.GRID_POINTS)
+        found = np.zeros(todo.size, dtype=bool)
+        for sub in (grid[[0, -1]], grid[::21], grid):
+            rest = todo[~found]
+            if not rest.size:
+                break
+            col = Geometry(**{f: getattr(geo, f)[rest, None] for f in geo.__dataclass_fields__})
+            p = PrbParameters(geometry=col, tape_law=law, niti=desc.actuation.niti,
+                              f2_count=f2[rest, None],
+                              f1_share=desc.actuation.f1_share_per_half,
+                              gravity=desc.environment.gravity, unilateral=(case == 'without'))
+            with np.errstate(all='ignore'):
+                q = prb_equilibria.generalized_force_at_rest(
+                    p, np.broadcast_to(sub, (rest.size, sub.size)))
+            found[~found] = np.any((q[:, :-1] > 0.0) & (q[:, 1:] <= 0.0), axis=1)
+        reason[todo[~found]] = (f'not bistable with the cold actuators: no cold {name} '
+                                f'equilibrium on {where}')
+        todo = todo[found]
+
+
 def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0.0,
               chunk: int = CHUNK, progress=None, reset_points: int = 101) -> dict:
     """Evaluate the grid. ``axes`` = [(short name, values), ...]. Returns a dict of (N,)
@@ -192,6 +236,7 @@ def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: fl
     geo, start, f2 = _design_arrays(desc, values, n)
     s1, s2, reason = equilibria_batch(geo, desc.tape_law)
     _invalid(geo, start, f2, reason)
+    cold_bistable_batch(desc, geo, f2, case, reason)
     out = {k: np.full(n, np.nan) for k in NUMERIC}
     g = desc.environment.gravity
     run = np.flatnonzero(reason == '')     # the others cannot be run: NaN, their reason
