@@ -215,6 +215,25 @@ def test_front_csv_json_and_designs(small, desc):
         assert d.corner.alpha == pytest.approx(math.radians(row['alpha_deg']), rel=1e-15)
 
 
+def test_every_tool_accepts_a_design_as_it_is(small, tmp_path, capsys):
+    """describe, report --description (Table 1: both cases) and the cycle engine the nodes
+    run, in either case, take each designs/NN.yaml unchanged."""
+    from jumper_analysis.design import report
+    from jumper_description.cli import main as describe
+    from jumper_sim_node.cycle.engine import make_cycle
+    out, rows, _ = small
+    for r in rows:
+        path = str(out / 'designs' / f'{r["design"]}.yaml')
+        d = load_description(path)
+        for case in ('with', 'without'):
+            make_cycle(d, model='prb', start='s1', case=case, sample_rate_hz=20000.0)
+    path = str(out / 'designs' / '00.yaml')
+    assert describe([path]) == 0
+    assert report.main(['--description', path, '--no-cycle', '--no-plots', '--out',
+                        str(tmp_path / 'report')]) == 0
+    assert 'santer2010 optimize 00' in capsys.readouterr().out
+
+
 def test_the_base_design_against_the_front(small):
     """The paper's design (the base) through the same batch, and the front design that
     beats its height at an equal or better reset margin."""

@@ -88,35 +88,40 @@ def versus_base(f_front: np.ndarray, f_base: np.ndarray) -> dict | None:
 
 
 def binding(rows: dict, variables, constraints) -> dict:
-    """The share of ``rows`` (the front) at each variable's bounds and on each constraint."""
-    n = max(len(rows['reason']), 1)
-    out = {'variables': {}, 'constraints': {}}
+    """The share of ``rows`` (the front) at each variable's bounds and on each constraint
+    (within BINDING_SHARE of the range, or of the constraint's scale), and their number."""
+    n = len(rows['reason'])
+    out = {'front_designs': n, 'variables': {}, 'constraints': {}}
     for v in variables:
         x = np.asarray(rows[v.name], dtype=float)
         tol = BINDING_SHARE * (v.hi - v.lo)
-        out['variables'][v.name] = {'at_lo': float(np.sum(x <= v.lo + tol)) / n,
-                                    'at_hi': float(np.sum(x >= v.hi - tol)) / n}
+        out['variables'][v.name] = {'at_lo': float(np.sum(x <= v.lo + tol)) / max(n, 1),
+                                    'at_hi': float(np.sum(x >= v.hi - tol)) / max(n, 1)}
     for c in constraints:
         x = np.asarray(rows[c.column], dtype=float)
         out['constraints'][c.text] = float(
-            np.sum(np.abs(x - c.value) <= BINDING_SHARE * c.scale)) / n
+            np.sum(np.abs(x - c.value) <= BINDING_SHARE * c.scale)) / max(n, 1)
     return out
 
 
-def binding_words(b: dict, variables) -> list:
-    """Lines naming what binds: bounds held by half the front or more, active constraints."""
+def binding_words(b: dict, variables, share: float = 0.25) -> list:
+    """Lines naming what binds: the bounds held by at least ``share`` of the front, the
+    constraints active on at least one front design."""
     lines = []
+    n = b['front_designs']
     by_name = {v.name: v for v in variables}
-    for name, share in b['variables'].items():
+    for name, at in b['variables'].items():
         for side in ('at_lo', 'at_hi'):
-            if share[side] >= 0.5:
+            if at[side] >= share:
                 v = by_name[name]
                 bound = v.lo if side == 'at_lo' else v.hi
                 lines.append(f'{name} at its {"lower" if side == "at_lo" else "upper"} '
-                             f'bound {bound:g} in {100 * share[side]:.0f} % of the front')
-    for text, share in b['constraints'].items():
-        if share > 0:
-            lines.append(f'{text} active in {100 * share:.0f} % of the front')
+                             f'bound {bound:g} in {100 * at[side]:.0f} % of the front')
+    for text, active in b['constraints'].items():
+        k = round(active * n)
+        if k:
+            lines.append(f'{text} active in {k} of the {n} front designs '
+                         f'({100 * active:.1f} %)')
     return lines
 
 

@@ -13,7 +13,13 @@ import numpy as np
 from jumper_analysis.design import optimize_front as fr
 from jumper_analysis.design import sweep
 from jumper_analysis.design.keys import design_overrides
-from jumper_analysis.design.optimize_search import Evaluator, progress_bar, run_search, violations
+from jumper_analysis.design.optimize_search import (
+    BISTABLE_IN,
+    Evaluator,
+    progress_bar,
+    run_search,
+    violations,
+)
 from jumper_analysis.design.optimize_spec import base_values
 
 
@@ -66,7 +72,8 @@ def run(args, base, variables, objectives, constraints, population: int) -> int:
 
 def base_design(base, variables, constraints, args) -> dict:
     """The base description's own design (by default the paper's) through the same batch."""
-    rows = sweep.evaluate(base, {}, case=args.case, gravity=args.gravity)
+    rows = sweep.evaluate(base, {}, case=args.case, gravity=args.gravity,
+                          bistable_in=BISTABLE_IN)
     total, _ = violations(rows, constraints)
     out = {k: (rows[k][0] if k == 'reason' else float(rows[k][0])) for k in sweep.COLUMNS}
     return out | base_values(base, variables) | {'violation': float(total[0]),

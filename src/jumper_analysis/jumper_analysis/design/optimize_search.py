@@ -5,8 +5,9 @@ sweep's vectorised PRB code, not a copy).
 
 Feasibility is one pymoo inequality, the total violation ``G <= 0``: the user's constraints
 (relative violations, :class:`~jumper_analysis.design.optimize_spec.Constraint`) plus
-:data:`BUILT_IN_VIOLATION` for a design the batch cannot run (no S1 or S2, no liftoff, an
-invalid geometry: the sweep's ``reason``, kept with the design). NSGA-II ranks feasible
+:data:`BUILT_IN_VIOLATION` for a design the batch cannot run (no S1 or S2, also with the
+cold actuators in either case, as the cycle engine needs them; no liftoff; an invalid
+geometry: the sweep's ``reason``, kept with the design). NSGA-II ranks feasible
 designs by non-domination and crowding and infeasible ones by their violation, so a search
 that starts among infeasible designs is led towards the feasible ones.
 
@@ -26,6 +27,9 @@ from jumper_analysis.design.optimize_spec import OptimizeError
 
 #: the violation of a design the batch cannot run (far above any constraint's)
 BUILT_IN_VIOLATION = 1e3
+#: a design must be bistable with its cold actuators in both cases: report computes both,
+#: and the graph runs either (-p case:=...), from the cycle engine's S1 and S2
+BISTABLE_IN = ('with', 'without')
 #: default number of generations, and the bounds of the default population (budget /
 #: generations). A batch call costs ~0.15-0.3 s whatever its size up to ~1000 designs (the
 #: fixed-step march runs as long as its slowest design) plus ~0.1 ms a design, so the cost
@@ -100,7 +104,8 @@ class Evaluator:
     def __call__(self, x: np.ndarray) -> tuple:
         """(F (N, n_obj) to minimise, G (N, 1), rows) of the designs ``x``."""
         t0 = time.perf_counter()
-        rows = sweep.evaluate(self.desc, self.values(x), case=self.case, gravity=self.gravity)
+        rows = sweep.evaluate(self.desc, self.values(x), case=self.case, gravity=self.gravity,
+                              bistable_in=BISTABLE_IN)
         self.seconds += time.perf_counter() - t0
         total, _ = violations(rows, self.constraints)
         f = np.column_stack([o.minimised(rows[o.column]) for o in self.objectives])
@@ -186,5 +191,5 @@ def progress_bar(objective, stream=None, enabled=True):
     return show
 
 
-__all__ = ['Archive', 'BUILT_IN_VIOLATION', 'DEFAULT_GENERATIONS', 'Evaluator', 'POPULATION_RANGE',
-           'default_population', 'progress_bar', 'run_search', 'violations']
+__all__ = ['Archive', 'BISTABLE_IN', 'BUILT_IN_VIOLATION', 'DEFAULT_GENERATIONS', 'Evaluator',
+           'POPULATION_RANGE', 'default_population', 'progress_bar', 'run_search', 'violations']

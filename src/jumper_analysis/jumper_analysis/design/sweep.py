@@ -134,7 +134,8 @@ def equilibria_batch(geo: Geometry, tape_law):
     return s1, s2, reason
 
 
-def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason) -> None:
+def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason,
+                        label: str = '') -> None:
     """Mark (in place in ``reason``) the designs that are not bistable with their cold
     actuators attached: the cycle engine's test, which the twin and the live graph start
     from (``prb_equilibria.equilibrium_angle``: a stable root of the generalised force at
@@ -143,7 +144,8 @@ def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason)
     actuators and the description's gravity). The same predicate on the same grid, in
     stages that cannot change its answer: a fall-through between two points of a subset of
     the grid implies one between neighbours of the grid, so only designs without one at
-    the branch's ends, then on every 21st point, are evaluated on the whole grid."""
+    the branch's ends, then on every 21st point, are evaluated on the whole grid.
+    ``label`` is added to the reason (the case, where it is not the sweep's)."""
     from jumper_sim_node.models.prb import equilibria as prb_equilibria
     from jumper_sim_node.models.prb.dynamics import PrbParameters
     from jumper_sim_node.models.prb.kinematics import Geometry
@@ -169,8 +171,8 @@ def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason)
                 q = prb_equilibria.generalized_force_at_rest(
                     p, np.broadcast_to(sub, (rest.size, sub.size)))
             found[~found] = np.any((q[:, :-1] > 0.0) & (q[:, 1:] <= 0.0), axis=1)
-        reason[todo[~found]] = (f'not bistable with the cold actuators: no cold {name} '
-                                f'equilibrium on {where}')
+        reason[todo[~found]] = (f'not bistable with the cold actuators{label}: no cold '
+                                f'{name} equilibrium on {where}')
         todo = todo[found]
 
 
@@ -218,11 +220,14 @@ def _invalid(geo, start, f2, reason):
 
 
 def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: float = 0.0,
-             chunk: int = CHUNK, progress=None, reset_points: int = 101) -> dict:
+             chunk: int = CHUNK, progress=None, reset_points: int = 101,
+             bistable_in=()) -> dict:
     """Evaluate any set of designs: ``values`` = {short name: (N,) array in YAML units}
     (the same N for every key; keys not named keep the description's value). Returns a
     dict of (N,) arrays: the values and COLUMNS (NaN and a ``reason`` where a design
-    cannot be run). The sweep's grid and the optimiser's populations both come here."""
+    cannot be run). The sweep's grid and the optimiser's populations both come here.
+    ``bistable_in``: other cases in which a design must be bistable with its cold actuators
+    too (optimize asks for both, so that every tool runs its designs in either case)."""
     from jumper_analysis.design.reset import reset_margin_batch
     from jumper_sim_node.models.prb import batch as prb_batch
     from jumper_sim_node.models.prb.kinematics import Geometry, kinematics
@@ -237,6 +242,9 @@ def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: fl
     s1, s2, reason = equilibria_batch(geo, desc.tape_law)
     _invalid(geo, start, f2, reason)
     cold_bistable_batch(desc, geo, f2, case, reason)
+    for other in bistable_in:
+        if other != case:
+            cold_bistable_batch(desc, geo, f2, other, reason, f" (the '{other}' case)")
     out = {k: np.full(n, np.nan) for k in NUMERIC}
     g = desc.environment.gravity
     run = np.flatnonzero(reason == '')     # the others cannot be run: NaN, their reason
