@@ -128,7 +128,7 @@ def test_hypervolume_of_a_staircase():
 def test_single_objective_equals_the_best_of_a_dense_sweep(desc):
     """Two variables, one objective (the Eq. 17 height over EI and the leaf length, whose
     best lies inside the bounds): the GA's best with 2,000 evaluations equals the best of a
-    101 x 101 sweep grid (10,201 designs) over the same bounds to 0.5 % (measured: +0.18 %,
+    101 x 101 sweep grid (10,201 designs) over the same bounds to 0.5 % (measured: +0.15 %,
     the GA's continuous design beats the grid's)."""
     grid = sweep.run_sweep(desc, [sweep.parse_vary('ei_nmm2=30000:70000:101'),
                                   sweep.parse_vary('a_mm=90:150:101')])
@@ -141,6 +141,7 @@ def test_single_objective_equals_the_best_of_a_dense_sweep(desc):
     assert archive.size == 2000
 
 
+@pytest.mark.slow
 def test_random_search_with_the_same_budget_dominates_no_front_point(desc):
     """bench_optimize's problem (6 variables, 2 objectives, 2 constraints) with 10,000
     evaluations at the default 40 generations: no feasible design of 10,000 uniform random
@@ -215,6 +216,7 @@ def test_front_csv_json_and_designs(small, desc):
         assert d.corner.alpha == pytest.approx(math.radians(row['alpha_deg']), rel=1e-15)
 
 
+@pytest.mark.slow
 def test_every_tool_accepts_a_design_as_it_is(small, tmp_path, capsys):
     """describe, report --description (Table 1: both cases) and the cycle engine the nodes
     run, in either case, take each designs/NN.yaml unchanged."""
