@@ -386,3 +386,18 @@ def test_help_lists_every_option(capsys):
     text = capsys.readouterr().out
     for opt in OPTIONS:
         assert opt in text, opt
+
+
+def test_objectives_and_constraints_on_varied_keys(tmp_path):
+    """A varied key is a column too (as in sweep.csv), named by its short name or its
+    description key; the base design is checked against it like every design."""
+    out = tmp_path / 'o'
+    assert optimize.main(['--vary', 'alpha_deg=45:65', '--vary', 'l2_mm=15:35',
+                          '--maximize', 'jump_height_eq17_m', '--minimize', 'l2_mm',
+                          '--constraint', 'corner.alpha_deg<=60', '--evaluations', '200',
+                          '--population', '50', '--quiet', '--out', str(out)]) == 0
+    doc = json.loads((out / 'front.json').read_text())
+    assert doc['run']['constraints'] == ['alpha_deg<=60']
+    assert all(r['alpha_deg'] <= 60 for r in doc['rows'])
+    assert doc['base_design']['feasible'] and doc['base_design']['l2_mm'] == 25.0
+    assert [r['l2_mm'] for r in doc['rows']] == sorted(r['l2_mm'] for r in doc['rows'])[::-1]

@@ -43,7 +43,8 @@ def _panel(ax, i, j, objectives, data):
                 label='front (every non-dominated design)')
     front = data['front_rows']
     ax.plot([r[cx] for r in front], [r[cy] for r in front], 'o', color='tab:blue', ms=5,
-            label='written designs (designs/NN.yaml)')
+            label=('written designs' if full['reason'].size else 'the least-violating designs')
+            + ' (designs/NN.yaml)')
     for r in front:
         ax.annotate(r['design'], (r[cx], r[cy]), textcoords='offset points', xytext=(4, 3),
                     fontsize=7, color='tab:blue')

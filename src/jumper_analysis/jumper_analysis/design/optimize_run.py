@@ -3,7 +3,6 @@ confirmations, the files and the summary on stdout. The CLI is jumper_analysis.d
 """
 from __future__ import annotations
 
-import platform
 import sys
 import time
 from pathlib import Path
@@ -74,10 +73,10 @@ def base_design(base, variables, constraints, args) -> dict:
     """The base description's own design (by default the paper's) through the same batch."""
     rows = sweep.evaluate(base, {}, case=args.case, gravity=args.gravity,
                           bistable_in=BISTABLE_IN)
+    rows |= {k: np.array([v]) for k, v in base_values(base, variables).items()}
     total, _ = violations(rows, constraints)
-    out = {k: (rows[k][0] if k == 'reason' else float(rows[k][0])) for k in sweep.COLUMNS}
-    return out | base_values(base, variables) | {'violation': float(total[0]),
-                                                 'feasible': bool(total[0] <= 0.0)}
+    out = {k: (v[0] if k == 'reason' else float(v[0])) for k, v in rows.items()}
+    return out | {'violation': float(total[0]), 'feasible': bool(total[0] <= 0.0)}
 
 
 def _versus(vs, full, chosen, objectives, f_all) -> dict | None:
@@ -154,7 +153,7 @@ def run_record(args, variables, objectives, constraints, population, archive, se
         'feasible_evaluations': int(archive.feasible.sum()),
         'search_wall_time_s': search_s, 'batch_wall_time_s': batch_s,
         'evaluations_per_s': archive.size / search_s if search_s > 0 else None,
-        'wall_time_s': wall, 'machine': platform.node(),
+        'wall_time_s': wall,
     }
 
 
@@ -187,9 +186,10 @@ def write_outputs(args, base, rows, overrides, doc, archive, full, objectives,
              if doc['status'] == 'ok' else
              f'optimize: no feasible design in {archive.size}; binding '
              f'{doc["infeasible"]["binding_constraint"]}')
+    front = full if doc['status'] == 'ok' else np.zeros(0, dtype=int)   # none: no front
     files['png'] = front_png(out / 'front.png', objectives, {
         'archive_rows': archive.rows, 'feasible': archive.feasible,
-        'full_front': archive.take(full), 'front_rows': rows, 'beam_columns': beam_cols,
+        'full_front': archive.take(front), 'front_rows': rows, 'beam_columns': beam_cols,
         'base': doc['base_design'], 'constraints': constraints}, title)
     return files
 
