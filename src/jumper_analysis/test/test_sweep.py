@@ -143,9 +143,10 @@ BISTABLE = {'alpha_deg': 40.019994067884326, 'l1_mm': 12.187044110463747,
 
 
 def _engine_refuses(values: dict, case: str) -> bool:
-    from jumper_analysis.design.keys import design_overrides
+    from jumper_analysis.design.beam_sweep import design_overrides
     from jumper_sim_node.cycle.engine import CycleError, make_cycle
-    d = load_description(None, list(design_overrides({k: [v] for k, v in values.items()}, 0)))
+    d = load_description(None, list(design_overrides({k: [v] for k, v in values.items()}, 0,
+                                                     sweep.KEYS)))
     try:
         make_cycle(d, model='prb', start='paper', case=case, sample_rate_hz=20000.0)
     except CycleError as exc:

@@ -4,8 +4,8 @@ a Dask cluster with ``--scheduler``; no rclpy).
 
 Each design point is the base description (``--description`` file and ``--set`` overrides)
 with the sweep axes' description keys set to the point's values (the short names of
-:data:`jumper_analysis.design.keys.KEYS`, in their YAML units), so a worker rebuilds exactly
-the design the user named (:func:`jumper_analysis.design.keys.design_overrides`). The metrics
+:data:`jumper_analysis.design.sweep.KEYS`, in their YAML units), so a worker rebuilds exactly
+the design the user named (:func:`design_overrides`, which optimize uses too). The metrics
 are jump_metrics' on the beam model's Trajectory (the report's beam rows). A design that
 cannot be built or does not lift off gets NaN and a ``reason``; it never stops the sweep.
 The static columns of the PRB sweep (S1, S2, reset margin, the actuator strokes) are left
@@ -18,7 +18,6 @@ import math
 import numpy as np
 
 from jumper_analysis.design import parallel
-from jumper_analysis.design.keys import design_overrides
 from jumper_description.design.description import DescriptionError, load_description
 
 METRICS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j')
@@ -40,6 +39,22 @@ def beam_point(description_file, overrides: tuple, case: str, gravity: float,
     if j is None:
         return {**nan, 'reason': 'no liftoff'}
     return {k: float(getattr(j, k)) for k in METRICS} | {'reason': ''}
+
+
+def design_overrides(values: dict, i: int, keys: dict) -> tuple:
+    """The description overrides (``key.path=value``, YAML units, full precision) that make
+    design ``i`` of ``values`` ({short name: array}) out of the base description: what a
+    worker, a YAML file or a node needs to rebuild exactly the design the batch evaluated.
+    ``keys``: sweep.KEYS. The F2 count is written as the integer it is; ``ei_nmm2`` is the
+    EI in use, so it also makes the printed EI the one the models use (with
+    ``bending_stiffness_source: derived`` the printed value would be ignored)."""
+    out = tuple(f'{keys[name][0]}='
+                + (str(int(round(float(vals[i])))) if keys[name][1] == 'f2'
+                   else repr(float(vals[i])))
+                for name, vals in values.items())
+    if any(keys[name][1] == 'ei' for name in values):
+        out += ('leaf_spring.bending_stiffness_source=printed',)
+    return out
 
 
 def design_points(axes, keys: dict) -> tuple:

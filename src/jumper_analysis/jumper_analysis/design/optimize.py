@@ -37,9 +37,8 @@ import math
 import sys
 
 from jumper_analysis.design import optimize_spec as spec
-from jumper_analysis.design.keys import KEYS
 from jumper_analysis.design.optimize_spec import OptimizeError
-from jumper_analysis.design.sweep import NUMERIC
+from jumper_analysis.design.sweep import KEYS, NUMERIC
 from jumper_description.design.description import DescriptionError, load_description
 
 DEFAULT_OUT = 'reports/optimize'

@@ -11,7 +11,7 @@ import numpy as np
 
 from jumper_analysis.design import optimize_front as fr
 from jumper_analysis.design import sweep
-from jumper_analysis.design.keys import design_overrides
+from jumper_analysis.design.beam_sweep import design_overrides
 from jumper_analysis.design.optimize_search import (
     BISTABLE_IN,
     Evaluator,
@@ -55,8 +55,8 @@ def run(args, base, variables, objectives, constraints, population: int) -> int:
         doc['infeasible'] = {'binding_constraint': name, 'why': why}
         doc['base_design'] = base_row
     rows = front_rows(archive, chosen, variables)
-    overrides = [design_overrides({v.name: archive.rows[v.name] for v in variables}, int(i))
-                 for i in chosen]
+    overrides = [design_overrides({v.name: archive.rows[v.name] for v in variables}, int(i),
+                                  sweep.KEYS) for i in chosen]
     if feasible.size:
         doc['binding'] = fr.binding(archive.take(full), variables, constraints)
         doc['confirm'] = confirm_rows(args, rows, overrides, objectives)

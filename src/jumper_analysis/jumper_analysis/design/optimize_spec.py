@@ -2,7 +2,7 @@
 constraints, each parsed from its command-line text and checked before anything is computed
 (a bad request is one :class:`OptimizeError` line; the CLI exits 2 and writes nothing).
 
-* A **variable** is a key of ``sweep --vary`` (:data:`jumper_analysis.design.keys.KEYS`, the
+* A **variable** is a key of ``sweep --vary`` (:data:`jumper_analysis.design.sweep.KEYS`, the
   same short names or their description keys) with continuous bounds ``LO:HI`` in its YAML
   unit; ``f2_per_half`` is an integer (the description's) and its designs are rounded.
 * An **objective** or a constraint's **column** is a numeric column of ``sweep.csv``: a
@@ -27,8 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_analysis.design.keys import INTEGER_KEYS, KEYS, UnknownKey, short_name
-from jumper_analysis.design.sweep import NUMERIC
+from jumper_analysis.design.sweep import INTEGER_KEYS, KEYS, NUMERIC, UnknownKey, short_name
 from jumper_description.design.description import Description, DescriptionError
 from jumper_description.design.schema import SCHEMA
 

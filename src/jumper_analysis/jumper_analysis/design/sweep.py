@@ -45,8 +45,8 @@ the actuators' strokes: ``f2_stroke_mm``, the largest F2 extension (Eq. 7's x2) 
 path from S2 to S1 (at S2: x2 grows with theta there), and ``f1_stroke_mm``, the F1
 extension (Eq. 6's x1) at the snap's release angle; compare them with the springs' free
 stroke (110 mm). Designs that cannot be run skip the batch. :func:`evaluate` runs any
-set of designs (``optimize`` calls it with its populations); the table of keys is
-:mod:`jumper_analysis.design.keys`. Output: ``DIR/sweep.csv`` and ``DIR/sweep_height.png``
+set of designs (``optimize`` calls it with its populations; it takes the same keys, in
+:data:`KEYS`). Output: ``DIR/sweep.csv`` and ``DIR/sweep_height.png``
 (default DIR ``reports/sweep``); a progress bar on stderr.
 """
 from __future__ import annotations
@@ -60,7 +60,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from jumper_analysis.design.keys import KEYS, UnknownKey, short_name
 from jumper_description.design.description import Description, DescriptionError, load_description
 
 if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line before the simulator
@@ -68,6 +67,26 @@ if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line bef
 
 DEFAULT_OUT = 'reports/sweep'
 CHUNK = 5000
+DEG = math.pi / 180.0
+
+#: short name -> (description key, target, SI factor); target is a Geometry field,
+#: 'start' (snap start angle) or 'f2' (F2 springs per half). ``sweep --vary``,
+#: ``sweep --model beam`` and ``optimize --vary`` take these names.
+KEYS = {
+    'alpha_deg': ('corner.alpha_deg', 'alpha', DEG),
+    'l1_mm': ('corner.actuator_offset_L1_mm', 'l1', 1e-3),
+    'l2_mm': ('corner.foot_length_L2_mm', 'l2', 1e-3),
+    'a_mm': ('leaf_spring.length_mm', 'a', 1e-3),
+    'b_mm': ('tape_spring.length_mm', 'b', 1e-3),
+    'ei_nmm2': ('leaf_spring.bending_stiffness_Nmm2', 'ei', 1e-6),
+    'mass_g': ('mass.total_g', 'm', 1e-3 / 4.0),
+    'l0_mm': ('actuators.unstretched_length_mm', 'l0', 1e-3),
+    'start_deg': ('snap.start_angle_deg', 'start', DEG),
+    'f2_per_half': ('actuators.f2_springs_per_half', 'f2', 1.0),
+}
+#: keys whose description value is an integer
+INTEGER_KEYS = frozenset(k for k, v in KEYS.items() if v[1] == 'f2')
+BY_PATH = {v[0]: k for k, v in KEYS.items()}
 COLUMNS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j',
            'reset_min_margin_n', 'reset_max_required_n', 'f2_stroke_mm', 'f1_stroke_mm',
            'theta_s1_deg', 'theta_s2_deg', 'reason')
@@ -77,6 +96,20 @@ NUMERIC = tuple(c for c in COLUMNS if c != 'reason')
 
 class SweepError(ValueError):
     """Bad sweep request (one line)."""
+
+
+class UnknownKey(ValueError):
+    """A name that is neither a short name of KEYS nor the description key of one."""
+
+
+def short_name(key: str) -> str:
+    """The short name of a key given by its short name or its description key."""
+    key = key.strip()
+    short = key if key in KEYS else BY_PATH.get(key)
+    if short is None:
+        raise UnknownKey(f'{key!r}: not a sweepable key (known: {", ".join(KEYS)}; or their '
+                         'description keys)')
+    return short
 
 
 def parse_vary(text: str):
