@@ -2,33 +2,34 @@
 
 The YAML names its units in its keys (``length_mm``, ``moment_Nmm``); the objects built here
 hold SI values only (m, kg, s, N, N m, rad). One :class:`Description` flows through every
-model, node and analysis; it is immutable (frozen dataclasses, tuples; the classes are in
-:mod:`jumper_description.design.parts` and re-exported here). Every key's type, SI factor and range
-is in :mod:`jumper_description.design.schema`.
+model, node and analysis; it is immutable (frozen dataclasses, tuples; its parts are in
+:mod:`jumper_description.design.parts` and re-exported here). Every key's type, SI factor
+and range is in :mod:`jumper_description.design.schema`; reading, merging, overriding and
+checking the YAML tree key by key is :mod:`jumper_description.design.tree`'s; this module
+converts the checked tree to SI and checks the keys against each other.
 
 ``load_description(path=None, overrides=None)`` reads the default design
 (``config/santer2010.yaml``, from the installed share directory or the source checkout),
 deep-merges a partial YAML file given as ``path`` on top of it, then applies ``overrides``
-(``{'corner.alpha_deg': 50}`` or ``['corner.alpha_deg=50']``), and validates the result. Every
-problem raises :class:`DescriptionError` naming the key path and the reason. YAML (files and
-``--set`` values) is read by :mod:`jumper_description.design.yaml_safe`: bounded in size, depth and
-node count, no aliases, no duplicate keys, UTF-8 only; its refusals are DescriptionErrors too.
+(``{'corner.alpha_deg': 50}`` or ``['corner.alpha_deg=50']``), and validates the result.
+Every problem raises :class:`DescriptionError` naming the key path and the reason. YAML
+(files and ``--set`` values) is read by :mod:`jumper_description.design.yaml_safe`: bounded
+in size, depth and node count, no aliases, no duplicate keys, UTF-8 only; its refusals are
+DescriptionErrors too.
 """
 from __future__ import annotations
 
-import copy
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Mapping
 
 import numpy as np
 
-from jumper_description.design import yaml_safe
-from jumper_description.design.parts import (  # noqa: F401
+from jumper_description.design.parts import (
     Actuation,
     BeamModel,
     Corner,
-    Description,
     Environment,
     FullCycle,
     LeafSpring,
@@ -42,20 +43,76 @@ from jumper_description.design.parts import (  # noqa: F401
     eq15_factor,
     leaf_turning_angle,
 )
-from jumper_description.design.schema import DEG, NMM, SCHEMA, _Field
-from jumper_description.design.yaml_safe import shown, shown_key, shown_path
+from jumper_description.design.schema import DEG, NMM, SCHEMA
+from jumper_description.design.tree import (
+    DescriptionError,
+    flatten,
+    merge,
+    parse_overrides,
+    read_yaml,
+    si,
+    validated_tree,
+)
 
 PACKAGE = 'jumper_description'
 DEFAULT_FILE = 'santer2010.yaml'
 
 
-class DescriptionError(ValueError):
-    """A design description that cannot be used; the message names the key path."""
+@dataclass(frozen=True)
+class Description:
+    name: str
+    source: str                # where it came from (files, overrides)
+    material: Material
+    leaf: LeafSpring
+    tape: TapeSpring
+    corner: Corner
+    masses: Masses
+    tape_law: TapeLaw
+    actuation: Actuation
+    snap: Snap
+    beam: BeamModel
+    environment: Environment
+    full_cycle: FullCycle
+    losses: Losses
+    raw: tuple                 # the merged YAML as sorted (key path, value) pairs
 
-    def __init__(self, key: str, reason: str):
-        self.key = key
-        self.reason = reason
-        super().__init__(f'{shown_key(key)}: {reason}' if key else reason)
+    @property
+    def straight_leaf_angle(self) -> float:
+        """Corner rotation at which the leaf is straight: pi/2 - alpha, rad."""
+        return math.pi / 2.0 - self.corner.alpha
+
+    @property
+    def eq15_factor(self) -> float:
+        """b / (b + 2 L2) of Eq. 15 (moments about the symmetry point)."""
+        return eq15_factor(self.tape.length, self.corner.l2)
+
+    def leaf_turning_angle(self, theta):
+        """phi = pi - 2 alpha - 2 theta, rad (0 = straight leaf)."""
+        return leaf_turning_angle(self.corner.alpha, np.asarray(theta, dtype=float))
+
+    def chord(self, theta):
+        """Chord of the circular leaf, c = 2a/phi sin(phi/2) (a at phi = 0), m."""
+        phi = np.asarray(self.leaf_turning_angle(theta), dtype=float)
+        a = self.leaf.length
+        safe = np.where(np.abs(phi) < 1e-8, 1.0, phi)
+        out = np.where(np.abs(phi) < 1e-8, a * (1.0 - phi * phi / 24.0),
+                       2.0 * a / safe * np.sin(safe / 2.0))
+        return out if out.ndim else float(out)
+
+    def as_dict(self) -> dict:
+        """The merged YAML as a nested dict (YAML units)."""
+        out: dict = {}
+        for key, value in self.raw:
+            node = out
+            parts = key.split('.')
+            for part in parts[:-1]:
+                node = node.setdefault(part, {})
+            node[parts[-1]] = list(value) if isinstance(value, tuple) else value
+        return out
+
+    def with_overrides(self, overrides) -> 'Description':
+        """A new description: this one's YAML with ``overrides`` applied and validated."""
+        return build_description(self.as_dict(), overrides, source=self.source)
 
 
 # ----------------------------------------------------------------------------------------
@@ -83,188 +140,35 @@ def default_description_path() -> Path:
                                f'(neither installed share/{PACKAGE}/config nor source tree)')
 
 
-def _read_yaml(path: Path) -> dict:
-    name = shown_path(path)
-    try:
-        data = yaml_safe.read_file(path)
-    except OSError as exc:
-        raise DescriptionError('', f'cannot read description file {name}: '
-                                   f'{exc.strerror or exc}') from None
-    except yaml_safe.YamlError as exc:
-        raise DescriptionError('', f'{name}: {exc}') from None
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise DescriptionError('', f'{name}: top level must be a mapping of sections')
-    return data
-
-
-def _merge(base: dict, top: Mapping, schema: Mapping, prefix: str = '') -> dict:
-    out = copy.deepcopy(base)
-    for key, value in top.items():
-        path = f'{prefix}{key}'
-        if not isinstance(key, str) or key not in schema:
-            raise DescriptionError(path, f'unknown key (known: {", ".join(sorted(schema))})')
-        sub = schema[key]
-        if isinstance(sub, dict):
-            if not isinstance(value, Mapping):
-                raise DescriptionError(path, 'must be a mapping of keys')
-            out[key] = _merge(out.get(key, {}) if isinstance(out.get(key), dict) else {},
-                              value, sub, path + '.')
-        else:
-            out[key] = value
-    return out
-
-
-def _depth(schema: Mapping) -> int:
-    return 1 + max((_depth(v) for v in schema.values() if isinstance(v, dict)), default=0)
-
-
-_SCHEMA_DEPTH = _depth(SCHEMA)
-
-
-def parse_overrides(overrides) -> dict:
-    """``['a.b=1', ...]`` or ``{'a.b': 1}`` -> nested dict. Values are parsed as YAML."""
-    if overrides is None:
-        return {}
-    if isinstance(overrides, Mapping):
-        items = list(overrides.items())
-    else:
-        items = []
-        for text in overrides:
-            if not isinstance(text, str) or '=' not in text:
-                raise DescriptionError(str(text), 'override must look like key.path=value')
-            key, _, value = text.partition('=')
-            try:
-                parsed = yaml_safe.load_text(value) if value.strip() else None
-            except yaml_safe.YamlError as exc:
-                raise DescriptionError(key.strip(), f'value {shown(value)}: {exc}') from None
-            items.append((key.strip(), parsed))
-    nested: dict = {}
-    for key, value in items:
-        parts = str(key).split('.')
-        if not all(parts):
-            raise DescriptionError(str(key), 'empty key path in override')
-        node = nested
-        for part in parts[:-1]:
-            nxt = node.setdefault(part, {})
-            if not isinstance(nxt, dict):
-                raise DescriptionError(str(key), 'conflicting overrides')
-            node = nxt
-        node[parts[-1]] = value
-        if len(parts) > _SCHEMA_DEPTH:
-            raise DescriptionError(str(key), f'{len(parts)} parts: description keys have at '
-                                             f'most {_SCHEMA_DEPTH} (section.key)')
-    return nested
-
-
 def load_description(path=None, overrides=None) -> Description:
     """The default design, with a partial YAML ``path`` and ``overrides`` applied on top."""
     default = default_description_path()
-    base = _read_yaml(default)
+    base = read_yaml(default)
     sources = [str(default)]
     if path is not None and Path(path).resolve() != default.resolve():
-        base = _merge(base, _read_yaml(Path(path)), SCHEMA)
+        base = merge(base, read_yaml(Path(path)), SCHEMA)
         sources.append(str(path))
     if overrides:
         sources.append('overrides: ' + ', '.join(
-            f'{k}={v}' for k, v in _flatten(parse_overrides(overrides))))
+            f'{k}={v}' for k, v in flatten(parse_overrides(overrides))))
     return build_description(base, overrides, source=' + '.join(sources))
 
 
-def _flatten(tree: Mapping, prefix: str = '') -> Iterable[tuple[str, Any]]:
-    for key, value in tree.items():
-        if isinstance(value, Mapping):
-            yield from _flatten(value, f'{prefix}{key}.')
-        else:
-            yield f'{prefix}{key}', value
-
-
 # ----------------------------------------------------------------------------------------
-# Validation and conversion.
+# Conversion to SI and the checks between keys.
 # ----------------------------------------------------------------------------------------
-def _check_number(path: str, value, spec: _Field):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise DescriptionError(path, f'must be a number, got {type(value).__name__} {shown(value)}')
-    if not math.isfinite(value):
-        raise DescriptionError(path, f'must be finite, got {shown(value)}')
-    if spec.low is not None:
-        bad = value <= spec.low if spec.low_open else value < spec.low
-        if bad:
-            op = '>' if spec.low_open else '>='
-            raise DescriptionError(path, f'must be {op} {spec.low:g}, got {value!r}')
-    if spec.high is not None:
-        bad = value >= spec.high if spec.high_open else value > spec.high
-        if bad:
-            op = '<' if spec.high_open else '<='
-            raise DescriptionError(path, f'must be {op} {spec.high:g}, got {value!r}')
-    return float(value)
-
-
-def _check_field(path: str, value, spec: _Field):
-    if spec.kind == 'str':
-        if not isinstance(value, str) or not value:
-            raise DescriptionError(path, f'must be a non-empty string, got {shown(value)}')
-        if spec.choices and value not in spec.choices:
-            raise DescriptionError(path, f'must be one of {", ".join(spec.choices)}, '
-                                         f'got {shown(value)}')
-        return value
-    if spec.kind == 'int':
-        if isinstance(value, bool) or not isinstance(value, int):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise DescriptionError(path, f'must be an integer, got {shown(value)}')
-        _check_number(path, value, spec)
-        return int(value)
-    if spec.kind == 'float':
-        return _check_number(path, value, spec)
-    if spec.kind == 'floats':
-        if not isinstance(value, (list, tuple)) or len(value) < 2:
-            raise DescriptionError(path, 'must be a list of at least two numbers')
-        return tuple(_check_number(f'{path}[{i}]', v, spec) for i, v in enumerate(value))
-    raise AssertionError(spec.kind)
-
-
-def _validated_tree(tree: Mapping, schema: Mapping, prefix: str = '') -> dict:
-    out = {}
-    for key, sub in schema.items():
-        path = f'{prefix}{key}'
-        if key not in tree:
-            raise DescriptionError(path, 'missing key')
-        if isinstance(sub, dict):
-            if not isinstance(tree[key], Mapping):
-                raise DescriptionError(path, 'must be a mapping of keys')
-            out[key] = _validated_tree(tree[key], sub, path + '.')
-        else:
-            out[key] = _check_field(path, tree[key], sub)
-    for key in tree:
-        if key not in schema:
-            raise DescriptionError(f'{prefix}{key}',
-                                   f'unknown key (known: {", ".join(sorted(schema))})')
-    return out
-
-
-def _si(tree: Mapping, section: str, key: str):
-    spec = SCHEMA[section][key]
-    value = tree[section][key]
-    if isinstance(value, tuple):
-        return tuple(v * spec.factor for v in value)
-    return value * spec.factor
-
-
 def build_description(tree: Mapping, overrides=None, source: str = '') -> Description:
     """Validate a full YAML tree (YAML units) plus overrides into a :class:`Description`."""
     if overrides:
-        tree = _merge(dict(tree), parse_overrides(overrides), SCHEMA)
-    v = _validated_tree(tree, SCHEMA)
+        tree = merge(dict(tree), parse_overrides(overrides), SCHEMA)
+    v = validated_tree(tree, SCHEMA)
     material, leaf, tape, corner = _geometry(v)
     masses = _masses(v, material, leaf)
     tape_law = _tape_law(v)
     actuation = _actuation(v)
     snap = _snap(v, corner, tape_law)
     losses = _losses(v, masses.total, actuation)
-    raw = tuple(sorted(_flatten(v)))
+    raw = tuple(sorted(flatten(v)))
     return Description(
         name=v['name'], source=source, material=material, leaf=leaf, tape=tape,
         corner=corner, masses=masses, tape_law=tape_law, actuation=actuation, snap=snap,
@@ -278,7 +182,7 @@ def build_description(tree: Mapping, overrides=None, source: str = '') -> Descri
 def _geometry(v: Mapping) -> tuple:
     """(Material, LeafSpring, TapeSpring, Corner), checked against each other."""
     def s(section, key):
-        return _si(v, section, key)
+        return si(v, section, key)
 
     material = Material(s('material', 'youngs_modulus_GPa'), v['material']['poisson_ratio'],
                         v['material']['density_kg_m3'])
@@ -302,7 +206,7 @@ def _geometry(v: Mapping) -> tuple:
 
 def _masses(v: Mapping, material: Material, leaf: LeafSpring) -> Masses:
     """The total, the corner pieces, the leaves from their density, the tapes the rest."""
-    total, piece = _si(v, 'mass', 'total_g'), _si(v, 'mass', 'corner_piece_g')
+    total, piece = si(v, 'mass', 'total_g'), si(v, 'mass', 'corner_piece_g')
     leaf_each = material.density * leaf.length * leaf.thickness * leaf.depth
     tape_each = (total - 4.0 * piece - 2.0 * leaf_each) / 2.0
     if tape_each <= 0.0:
@@ -316,7 +220,7 @@ def _masses(v: Mapping, material: Material, leaf: LeafSpring) -> Masses:
 def _actuation(v: Mapping) -> Actuation:
     """The NiTi spring's laws (Eqs. 1-2, checked) and the springs' counts."""
     def s(key):
-        return _si(v, 'actuators', key)
+        return si(v, 'actuators', key)
 
     act = v['actuators']
     niti = NitiSpring(
@@ -339,7 +243,7 @@ def _actuation(v: Mapping) -> Actuation:
 
 def _snap(v: Mapping, corner: Corner, tape_law: TapeLaw) -> Snap:
     """The paper-mode start angle, below the straight leaf as the tape's peak must be."""
-    snap = Snap(_si(v, 'snap', 'start_angle_deg'))
+    snap = Snap(si(v, 'snap', 'start_angle_deg'))
     straight = math.pi / 2.0 - corner.alpha
     if straight <= snap.start_angle:
         raise DescriptionError(
@@ -355,7 +259,7 @@ def _snap(v: Mapping, corner: Corner, tape_law: TapeLaw) -> Snap:
 
 def _losses(v: Mapping, total: float, actuation: Actuation) -> Losses:
     def s(key):
-        return _si(v, 'losses', key)
+        return si(v, 'losses', key)
     losses = Losses(
         foot_friction=v['losses']['foot_friction_coefficient'],
         fold_damping=s('fold_damping_Nmm_s_per_rad'),
@@ -419,8 +323,8 @@ def _tape_law(v: Mapping) -> TapeLaw:
         raise DescriptionError(key + 'moment_Nmm',
                                'must not decrease after regain_stiffness_deg '
                                '(positive stiffness is regained there)')
-    return TapeLaw(rotation=_si(v, 'tape_law', 'rotation_deg'),
-                   moment=_si(v, 'tape_law', 'moment_Nmm'),
+    return TapeLaw(rotation=si(v, 'tape_law', 'rotation_deg'),
+                   moment=si(v, 'tape_law', 'moment_Nmm'),
                    lock_moment=lock * NMM, post_buckled_moment=star * NMM,
                    regain_stiffness_rotation=regain * DEG)
 
@@ -429,5 +333,5 @@ __all__ = [
     'Actuation', 'BeamModel', 'Corner', 'Description', 'DescriptionError', 'Environment',
     'FullCycle', 'LeafSpring', 'Losses', 'Masses', 'Material', 'NitiSpring', 'SCHEMA', 'Snap',
     'TapeLaw', 'TapeSpring', 'build_description', 'default_description_path',
-    'load_description', 'parse_overrides',
+    'eq15_factor', 'leaf_turning_angle', 'load_description', 'parse_overrides',
 ]

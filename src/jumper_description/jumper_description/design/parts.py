@@ -1,8 +1,7 @@
-"""The frozen design description of the bistable jumper, in SI units (m, kg, s, N, N m,
-rad): one immutable :class:`Description` of frozen dataclasses and tuples flows through
-every model, node and analysis. Built and validated from the YAML by
-:mod:`jumper_description.design.description` (``load_description``), which also re-exports these
-names."""
+"""The parts of the frozen design description of the bistable jumper, in SI units (m, kg,
+s, N, N m, rad): frozen dataclasses and tuples, assembled into one immutable
+``Description`` by :mod:`jumper_description.design.description` (``load_description``),
+which also re-exports these names."""
 from __future__ import annotations
 
 import math
@@ -198,66 +197,6 @@ class Losses:
         mass to the spring ends)."""
         return (self.foot_friction > 0.0 or self.fold_damping > 0.0 or self.parasitic_total > 0.0
                 or self.spring_end_mass > 0.0)
-
-
-@dataclass(frozen=True)
-class Description:
-    name: str
-    source: str                # where it came from (files, overrides)
-    material: Material
-    leaf: LeafSpring
-    tape: TapeSpring
-    corner: Corner
-    masses: Masses
-    tape_law: TapeLaw
-    actuation: Actuation
-    snap: Snap
-    beam: BeamModel
-    environment: Environment
-    full_cycle: FullCycle
-    losses: Losses
-    raw: tuple                 # the merged YAML as sorted (key path, value) pairs
-
-    @property
-    def straight_leaf_angle(self) -> float:
-        """Corner rotation at which the leaf is straight: pi/2 - alpha, rad."""
-        return math.pi / 2.0 - self.corner.alpha
-
-    @property
-    def eq15_factor(self) -> float:
-        """b / (b + 2 L2) of Eq. 15 (moments about the symmetry point)."""
-        return eq15_factor(self.tape.length, self.corner.l2)
-
-    def leaf_turning_angle(self, theta):
-        """phi = pi - 2 alpha - 2 theta, rad (0 = straight leaf)."""
-        return leaf_turning_angle(self.corner.alpha, np.asarray(theta, dtype=float))
-
-    def chord(self, theta):
-        """Chord of the circular leaf, c = 2a/phi sin(phi/2) (a at phi = 0), m."""
-        phi = np.asarray(self.leaf_turning_angle(theta), dtype=float)
-        a = self.leaf.length
-        safe = np.where(np.abs(phi) < 1e-8, 1.0, phi)
-        out = np.where(np.abs(phi) < 1e-8, a * (1.0 - phi * phi / 24.0),
-                       2.0 * a / safe * np.sin(safe / 2.0))
-        return out if out.ndim else float(out)
-
-    def as_dict(self) -> dict:
-        """The merged YAML as a nested dict (YAML units)."""
-        out: dict = {}
-        for key, value in self.raw:
-            node = out
-            parts = key.split('.')
-            for part in parts[:-1]:
-                node = node.setdefault(part, {})
-            node[parts[-1]] = list(value) if isinstance(value, tuple) else value
-        return out
-
-    def with_overrides(self, overrides) -> 'Description':
-        """A new description: this one's YAML with ``overrides`` applied and validated."""
-        from jumper_description.design.description import (
-            build_description,  # the loader builds this module's
-        )
-        return build_description(self.as_dict(), overrides, source=self.source)  # classes
 
 
 def leaf_turning_angle(alpha, theta):
