@@ -20,8 +20,10 @@ from jumper_description.ros.params import (
     ParameterError,
     coerce_value,
     declare_params,
+    default_use_sim_time,
     run_node,
     split_ros_args,
+    startup_value,
     usage_text,
 )
 
@@ -134,6 +136,32 @@ def test_bad_startup_values_one_line_naming_the_parameter(make_node, arg, word):
 def test_range_edges_are_admissible(make_node):
     values = _declare(make_node('-p', 'rate_hz:=1.0', '-p', 'count:=100'))
     assert values['rate_hz'] == 1.0 and values['count'] == 100
+
+
+@pytest.mark.parametrize('args,expected', [
+    ((), 'auto'), (('-p', 'mode:=paper'), 'paper'), (('-p', 'mode:=7'), 7)])
+def test_startup_value_reads_what_was_given_and_leaves_nothing_declared(make_node, args,
+                                                                        expected):
+    node = make_node(*args)
+    assert startup_value(node, 'mode', 'auto') == expected
+    assert not node.has_parameter('mode')             # the real declaration comes next
+
+
+def test_bad_startup_value_is_refused_with_what_was_given(make_node):
+    with pytest.raises(ParameterError, match="mode must be a string, got 7"):
+        _declare(make_node('-p', 'mode:=7'))
+
+
+@pytest.mark.parametrize('args,default,expected', [
+    ((), True, True), ((), False, False),
+    (('-p', 'use_sim_time:=false'), True, False),    # given at start-up: kept
+    (('-p', 'use_sim_time:=true'), False, True),
+])
+def test_default_use_sim_time(make_node, args, default, expected):
+    node = make_node(*args)
+    assert default_use_sim_time(node, default) is expected
+    assert node.get_parameter('use_sim_time').value is expected
+    assert node.get_clock().ros_time_is_active is expected   # the time source follows
 
 
 # ------------------------------------------------------------------ run time

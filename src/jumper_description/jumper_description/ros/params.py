@@ -10,9 +10,10 @@ in ``additional_constraints``); a value out of range is refused
 
 A float parameter accepts an integer literal, as ROS users write it: ``-p
 realtime_factor:=0`` (ROS parses ``0`` as an integer), ``realtime_factor: 0`` in a params
-file, or an integer ``set_parameters`` value are stored as the float 0.0 (the start-up
-override is converted before the declaration, run-time values by a pre-set callback), so
-the parameter keeps its static DOUBLE type and range.
+file, or an integer ``set_parameters`` value are stored as the float 0.0 (a start-up value
+that the declaration refuses is read back by :func:`startup_value` and declared as the same
+float; run-time values are converted by a pre-set callback), so the parameter keeps its
+static DOUBLE type and range. Only rclpy's public interface is used.
 
 :func:`run_node` also gives every executable ``--help`` (usage, exit 0, ROS is not started)
 and a clean exit on SIGINT/SIGTERM (``KeyboardInterrupt``/``ExternalShutdownException``
@@ -129,20 +130,21 @@ def declare_params(node, specs: Sequence[Param],
     by_name = {s.name: s for s in specs}
     values = {}
     for spec in specs:
-        default = float(spec.default) if isinstance(spec.default, float) else spec.default
-        if isinstance(spec.default, float):
-            _integer_override_to_float(node, spec.name)
         try:
-            param = node.declare_parameter(spec.name, default, _descriptor(spec))
-        except InvalidParameterValueException:
-            value = _override_value(node, spec.name)
-            raise ParameterError(spec.check(value) or
-                                 f'{spec.name}: value {value!r} out of range '
-                                 f'({spec.constraint_text()})') from None
-        except InvalidParameterTypeException as exc:
-            raise ParameterError(f'{spec.name} must be of type {type(spec.default).__name__}'
-                                 f' ({exc.args[-1] if exc.args else ""})'.rstrip(' ()')) \
-                from None
+            param = node.declare_parameter(spec.name, spec.default, _descriptor(spec))
+        except (InvalidParameterTypeException, InvalidParameterValueException):
+            # a start-up value rclpy refuses: an integer literal for a float parameter
+            # (``-p realtime_factor:=0``) is declared as the same float, so the static
+            # DOUBLE type and its range hold; anything else is refused in one line
+            value = coerce_value(spec, startup_value(node, spec.name, spec.default))
+            reason = spec.check(value)
+            if reason:
+                raise ParameterError(reason) from None
+            try:
+                param = node.declare_parameter(spec.name, value, _descriptor(spec),
+                                               ignore_override=True)
+            except Exception as exc:  # noqa: BLE001 - one clear line for any refusal
+                raise ParameterError(f'{spec.name}: value {value!r}: {exc}') from None
         except Exception as exc:  # noqa: BLE001 - one clear line for any other refusal
             raise ParameterError(f'{spec.name}: {exc}') from None
         value = coerce_value(spec, param.value)
@@ -195,24 +197,17 @@ def coerce_value(spec: Param, value):
     return value
 
 
-def _integer_override_to_float(node, name: str) -> None:
-    """Replace an integer start-up value (``-p name:=0``, ``name: 0`` in a params file) of
-    the float parameter ``name`` by the same float, so the static DOUBLE declaration and its
-    range accept it. The overrides are rclpy's own parsed start-up values."""
-    from rclpy.parameter import Parameter
-    overrides = node._parameter_overrides  # noqa: SLF001 - the only place they exist
-    ov = overrides.get(name)
-    if ov is not None and ov.type_ == Parameter.Type.INTEGER:
-        overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(ov.value))
-
-
-def _override_value(node, name):
-    """The value that was passed for ``name`` at start-up (for the error message)."""
-    try:
-        ov = node._parameter_overrides.get(name)  # noqa: SLF001 - message only
-        return None if ov is None else ov.value
-    except Exception:  # noqa: BLE001
-        return None
+def startup_value(node, name: str, default):
+    """The value given for ``name`` at start-up (``-p name:=value``, a params file), else
+    ``default``. rclpy's public interface has no reader of the start-up values, but a
+    declaration takes them (``declare_parameter``'s documented override rule): ``name`` is
+    declared untyped (any value is accepted), read and undeclared again, before its real
+    declaration."""
+    from rcl_interfaces.msg import ParameterDescriptor
+    value = node.declare_parameter(name, default,
+                                   ParameterDescriptor(dynamic_typing=True)).value
+    node.undeclare_parameter(name)
+    return value
 
 
 def usage_text(prog: str, summary: str, specs: Sequence[Param], extra: str = '') -> str:
@@ -288,12 +283,11 @@ def run_node(prog: str, summary: str, specs: Sequence[Param], make_node: Callabl
 
 def default_use_sim_time(node, default: bool = True) -> bool:
     """Give ``use_sim_time`` the default ``default`` unless it was set at start-up
-    (``-p use_sim_time:=...`` or a params file). Returns the value in use."""
-    from rclpy.parameter import Parameter
-    given = getattr(node, '_parameter_overrides', {})  # start-up values (CLI/params file)
-    if 'use_sim_time' not in given:
-        node.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, default)])
-    return bool(node.get_parameter('use_sim_time').value)
+    (``-p use_sim_time:=...`` or a params file). Returns the value in use. rclpy declared it
+    at construction with the default False; declared again with ``default`` it takes the
+    start-up value once more where there is one (its time source follows the declaration)."""
+    node.undeclare_parameter('use_sim_time')
+    return bool(node.declare_parameter('use_sim_time', default).value)
 
 
 def load_node_description(path: str):
