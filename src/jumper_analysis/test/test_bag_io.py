@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from jumper_actuation.protocol.info import SimInfo
 from jumper_analysis.bags import analyze as analyze_bag
 from jumper_analysis.bags import read as bag_io
 from jumper_analysis.bags import write as bag_write
@@ -255,12 +256,24 @@ def test_output_directory_that_cannot_exist(tmp_path):
 
 def test_description_from_sim_info_source_string():
     base = load_description(overrides=['corner.alpha_deg=50'])
-    desc, notes = analyze_bag.description_of({'description': base.source})
+    desc, notes = analyze_bag.description_of(SimInfo(description=base.source))
     assert desc.corner.alpha == pytest.approx(math.radians(50.0), rel=1e-12)
     assert notes == []
     desc, notes = analyze_bag.description_of(
-        {'description': base.source.split(' + ')[0] + ' + /nonexistent/design.yaml'})
+        SimInfo(description=base.source.split(' + ')[0] + ' + /nonexistent/design.yaml'))
     assert desc.corner.alpha == pytest.approx(load_description().corner.alpha) and notes
+
+
+def test_a_refused_sim_info_is_a_note_and_the_defaults_stand_in(tmp_path):
+    """A /jumper/sim/info that the live nodes refuse (SimInfo.from_json) is refused here
+    too: said in a note, not used; the run is analysed with the description's values."""
+    traj = synthetic_traj()
+    bag_write.write_trajectory_bag(tmp_path / 'run', traj, 'not an object')
+    out = analyze_bag.analyze(tmp_path / 'run')
+    assert out['notes'][0] == ('/jumper/sim/info at 0.000000 s refused: not a JSON object, '
+                               "got 'not an object'")
+    assert out['info'] == SimInfo(version=0).to_dict()
+    assert out['paper_liftoff'] is not None
 
 
 def test_player_refuses_bad_bags_and_unknown_topics(bag, capsys):

@@ -26,7 +26,6 @@ sequencer decides at the sim time of the events it reacts to.
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -40,9 +39,16 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from jumper_actuation.laws.heater import ThermalState, thermal_of
-from jumper_actuation.protocol.sync import Ack, HeaterCommand, ProtocolError, Sync
-from jumper_actuation.sequencing.sequencer import (
+from jumper_actuation.protocol.info import InfoError, SimInfo
+from jumper_actuation.protocol.sync import (
     DRIVERS,
+    Ack,
+    HeaterCommand,
+    ProtocolError,
+    Sync,
+    key_values,
+)
+from jumper_actuation.sequencing.sequencer import (
     FAULT,
     Command,
     Sequencer,
@@ -57,6 +63,7 @@ from jumper_description.ros.params import (
     qos_liveness,
     run_node,
 )
+from jumper_description.ros.refusals import Refusals
 from jumper_description.ros.shutdown import QuietShutdown
 
 PARAMS = (
@@ -90,10 +97,6 @@ NAME = '/jumper/sequencer'
 HISTORY_DEPTH = 50            # transitions kept for late joiners of /jumper/sequencer/history
 
 
-def key_values(msg) -> dict:
-    return {kv.key: kv.value for kv in msg.values}
-
-
 class SequencerNode(QuietShutdown, LeanEvents, Node):
     def __init__(self):
         super().__init__('sequencer', namespace='jumper')
@@ -117,7 +120,7 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
         self.expect: dict = {}
         self.pending = []                       # [future, deadline, sync, epoch]
         self.thermal: dict = {}                 # driver -> (ThermalState, TimeConstants)
-        self.refused: dict = {}
+        self.refuse = Refusals(self.get_logger())
         self.warned_stall = set()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         latched = qos_latched()
@@ -162,12 +165,6 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
 
     def _sim(self) -> float:
         return max(self.get_clock().now().nanoseconds * 1e-9, self.sync_t)
-
-    def _refuse(self, cause: str, detail: str) -> None:
-        n = self.refused.get(cause, 0)
-        self.refused[cause] = n + 1
-        if n == 0 or n in (10, 100, 1000):
-            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
 
     def _fraction(self, d: str, t: float) -> float | None:
         got = self.thermal.get(d)
@@ -295,10 +292,10 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
         try:
             state, tc = thermal_of(msg, driver)
         except ValueError as exc:
-            self._refuse(f'bad {driver} state', str(exc))
+            self.refuse(f'bad {driver} state', str(exc))
             return
         if state.t0 > self._sim() + 1e-6:
-            self._refuse(f'future {driver} state', f'stamp {state.t0:.6f} s is ahead of '
+            self.refuse(f'future {driver} state', f'stamp {state.t0:.6f} s is ahead of '
                          f'sim time {self._sim():.6f} s')
             return
         self.thermal[driver] = (state, tc)
@@ -311,23 +308,19 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
 
     def _on_info(self, msg):
         try:
-            info = json.loads(msg.data)
-            start = info['start']
-        except (ValueError, TypeError, KeyError) as exc:
-            self._refuse('bad /jumper/sim/info', f'{type(exc).__name__}: {str(exc)[:80]}')
-            return
-        if start not in ('s1', 'paper'):
-            self._refuse('bad /jumper/sim/info', f'start {str(start)[:40]!r}')
+            info = SimInfo.from_json(msg.data)
+        except InfoError as exc:
+            self.refuse('bad /jumper/sim/info', str(exc))
             return
         self.info_known = True
         if self.mode_param == 'auto':
-            self.seq.config.mode = start
+            self.seq.config.mode = info.start
 
     def _on_sync(self, msg):
         try:
             sync = Sync.parse(key_values(msg))
         except ProtocolError as exc:
-            self._refuse('bad sync', str(exc))
+            self.refuse('bad sync', str(exc))
             return
         if sync.session != self.session:
             self.session, self.synced, self.sync_t = sync.session, 0, sync.t

@@ -26,7 +26,6 @@ heater on/off since): between switches xi follows the exact law
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 
@@ -39,7 +38,8 @@ from std_srvs.srv import SetBool
 
 from jumper_actuation.laws import niti
 from jumper_actuation.laws.heater import ThermalState, TimeConstants
-from jumper_actuation.protocol.sync import HeaterCommand, ProtocolError
+from jumper_actuation.protocol.info import InfoError, SimInfo
+from jumper_actuation.protocol.sync import DRIVERS, HeaterCommand, ProtocolError, key_values
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
     Param,
@@ -52,9 +52,9 @@ from jumper_description.ros.params import (
     run_node,
     set_timer_period,
 )
+from jumper_description.ros.refusals import Refusals
 from jumper_description.ros.shutdown import QuietShutdown
 
-NAMES = ('f1', 'f2_left', 'f2_right')
 MANUAL = 'manual'
 REST_PERIOD_S = 1.0          # sim s between /fraction messages at rest (the timer slows too)
 REST_DXI = 1e-6              # fraction change per REST_PERIOD_S below which it is at rest
@@ -77,16 +77,12 @@ SUMMARY = ('SMA driver of one NiTi spring (node name f1, f2_left or f2_right, na
            'stamped thermal state, fraction, heartbeat.')
 
 
-def key_values(msg) -> dict:
-    return {kv.key: kv.value for kv in msg.values}
-
-
 class SmaDriver(QuietShutdown, LeanEvents, Node):
     def __init__(self):
         super().__init__('f1', namespace='jumper')
         name = self.get_name()
-        if name not in NAMES:
-            raise ParameterError(f'node name must be one of {", ".join(NAMES)} '
+        if name not in DRIVERS:
+            raise ParameterError(f'node name must be one of {", ".join(DRIVERS)} '
                                  f'(-r __node:=NAME), got {name!r}')
         self.label = name
         default_use_sim_time(self)
@@ -99,7 +95,7 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
         self.state = ThermalState(0.0, p['initial_fraction'], False)
         self.x = 0.0
         self.x_dot = 0.0
-        self.refused = {}                  # cause -> count (logged once per cause)
+        self.refuse = Refusals(self.get_logger())
         self.pub_fraction = self.create_publisher(Float64, '~/fraction', 10)
         self.pub_state = self.create_publisher(JointState, '~/state', qos_latched())
         self.pub_heartbeat = self.create_publisher(DiagnosticStatus, '~/heartbeat',
@@ -127,12 +123,6 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
     def xi(self, t: float | None = None) -> float:
         t = self._now() if t is None else t
         return self.state.at(max(t, self.state.t0), self.tc)
-
-    def _refuse(self, cause: str, detail: str) -> None:
-        n = self.refused.get(cause, 0)
-        self.refused[cause] = n + 1
-        if n == 0 or n in (10, 100, 1000):
-            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
 
     def _switch(self, t: float, heating: bool) -> None:
         if t < self.state.t0:
@@ -175,19 +165,15 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
 
     def _on_info(self, msg):
         try:
-            info = json.loads(msg.data)
-            case = info['case']
-        except (ValueError, TypeError, KeyError) as exc:
-            self._refuse('bad /jumper/sim/info', f'{type(exc).__name__}: {str(exc)[:80]}')
+            info = SimInfo.from_json(msg.data)
+        except InfoError as exc:
+            self.refuse('bad /jumper/sim/info', str(exc))
             return
-        if case not in ('with', 'without'):
-            self._refuse('bad /jumper/sim/info', f'case {str(case)[:40]!r}')
-            return
-        self.unilateral = case == 'without'
+        self.unilateral = info.case == 'without'
 
     def _on_extension(self, msg):
         if len(msg.position) < 1 or len(msg.velocity) < 1 or msg.header.frame_id != self.label:
-            self._refuse('bad extension', 'needs position and velocity for '
+            self.refuse('bad extension', 'needs position and velocity for '
                          f'frame {self.label}')
             return
         x, v = float(msg.position[0]), float(msg.velocity[0])
@@ -198,15 +184,15 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
         try:
             cmd = HeaterCommand.parse(key_values(msg))
         except ProtocolError as exc:
-            self._refuse('bad command', str(exc))
+            self.refuse('bad command', str(exc))
             return
         if self.commander == MANUAL or cmd.commander != self.commander:
-            self._refuse('not the commander', f'command from {cmd.commander!r}; this '
+            self.refuse('not the commander', f'command from {cmd.commander!r}; this '
                          f'heater obeys {self.commander!r}')
             return
         if cmd.t < self.state.t0:
             if self._now() >= self.state.t0:
-                self._refuse('command in the past', f't = {cmd.t:.9f} s before the last '
+                self.refuse('command in the past', f't = {cmd.t:.9f} s before the last '
                              f'switch at {self.state.t0:.9f} s')
                 return
             # sim time went back (a restarted simulator): the state goes on from the

@@ -22,11 +22,18 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from jumper_actuation.sequencing.sequencer import DRIVERS
+from jumper_actuation.protocol.phases import PHASES
 
+#: the SMA drivers (node names under /jumper): F1 and the two F2 springs
+DRIVERS = ('f1', 'f2_left', 'f2_right')
 REASONS = ('start', 'phase', 'hold', 'reset', 'stopped')
-PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 SEQUENCER = '/jumper/sequencer'
+
+
+def key_values(msg) -> dict:
+    """The KeyValues of a DiagnosticStatus (any message with ``values`` of ``key``/``value``)
+    as {key: text}: what the ``parse`` methods below read."""
+    return {kv.key: kv.value for kv in msg.values}
 
 
 class ProtocolError(ValueError):

@@ -38,7 +38,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-DRIVERS = ('f1', 'f2_left', 'f2_right')
+from jumper_actuation.protocol import phases
+from jumper_actuation.protocol.sync import DRIVERS
+
 F2 = ('f2_left', 'f2_right')
 
 WAITING = 'WAITING'
@@ -51,16 +53,15 @@ COOLING_F2 = 'COOLING_F2'
 FAULT = 'FAULT'
 STATES = (WAITING, READY_S1, SNAPPING, COOLING_F1, READY_S2, RESETTING, COOLING_F2, FAULT)
 
-#: Phases the simulator publishes (jumper_sim_node.cycle.prb_cycle).
-PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
-#: Phases the structure may pass through in each sequencer state (anything else = FAULT).
+#: Phases (jumper_actuation.protocol.phases) the structure may pass through in each
+#: sequencer state (anything else = FAULT).
 _ALLOWED_PHASES = {
-    READY_S1: ('S1',),
-    SNAPPING: ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2'),
-    COOLING_F1: ('S2',),
-    READY_S2: ('S2',),
-    RESETTING: ('S2', 'RESETTING', 'S1'),
-    COOLING_F2: ('S1',),
+    READY_S1: (phases.S1,),
+    SNAPPING: (phases.S1, *phases.SNAP_PHASES, phases.S2),
+    COOLING_F1: (phases.S2,),
+    READY_S2: (phases.S2,),
+    RESETTING: (phases.S2, phases.RESETTING, phases.S1),
+    COOLING_F2: (phases.S1,),
 }
 
 
@@ -186,7 +187,7 @@ class Sequencer:
 
     def set_phase(self, phase: str) -> tuple:
         self.phase = phase
-        if self.state == READY_S1 and phase == 'SNAPPING' and self.config.mode == 'paper':
+        if self.state == READY_S1 and phase == phases.SNAPPING and self.config.mode == 'paper':
             self._go(SNAPPING, 'released directly (sim release service)')
             return ()
         if self.state in _ALLOWED_PHASES and phase not in _ALLOWED_PHASES[self.state]:
@@ -281,12 +282,12 @@ class Sequencer:
             sim_ok = not self.config.require_sim or (
                 'sim' in self.last_seen and not self.sim_missing(self.wall))
             if not self.missing_drivers(self.wall) and self._known_cold() and sim_ok:
-                if self.phase == 'S1':
+                if self.phase == phases.S1:
                     self._go(READY_S1, 'structure in S1')
-                elif self.phase == 'S2':
+                elif self.phase == phases.S2:
                     self._go(READY_S2, 'structure in S2')
             return ()
-        if s == SNAPPING and self.phase == 'S2':
+        if s == SNAPPING and self.phase == phases.S2:
             self._go(COOLING_F1, 'snapped to S2; cooling F1')
             if self.config.mode == 'paper':
                 return ()
@@ -294,7 +295,7 @@ class Sequencer:
         if s == COOLING_F1 and self._cold(('f1',)):
             self._go(READY_S2, 'structure in S2, F1 cold')
             return ()
-        if s == RESETTING and self.phase == 'S1':
+        if s == RESETTING and self.phase == phases.S1:
             self._go(COOLING_F2, 'reset to S1; cooling F2')
             return tuple(Command('set_heating', d, False) for d in F2)
         if s == COOLING_F2 and self._cold(F2):

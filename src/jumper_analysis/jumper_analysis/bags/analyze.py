@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from jumper_actuation.protocol.info import SimInfo
+from jumper_actuation.protocol.sync import DRIVERS
 from jumper_analysis.bags import read as bag_io
 from jumper_analysis.bags.read import BagError
 
@@ -32,12 +34,12 @@ JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_heigh
              'jump_height_com_m', 'peak_contact_force_n')
 
 
-def description_of(info: dict):
-    """The Description a run used, from its /jumper/sim/info JSON: ``description`` is the
+def description_of(info: SimInfo):
+    """The Description a run used, from its /jumper/sim/info: ``description`` is the
     source string of ``load_description`` ('<default> + <file> + overrides: k=v, ...').
     A file that does not exist here falls back to the default design (noted)."""
     from jumper_description.design.description import load_description
-    src = str(info.get('description') or '')
+    src = info.description
     parts = [p.strip() for p in src.split(' + ') if p.strip()]
     files = [p for p in parts if not p.startswith('overrides:')]
     overrides = [kv.strip() for p in parts if p.startswith('overrides:')
@@ -50,36 +52,37 @@ def description_of(info: dict):
     return load_description(path, overrides or None), notes
 
 
-def run_info(infos: list, live: dict | None) -> dict:
-    """The /jumper/sim/info message of the analysed snap: the one whose release time is the
-    live /jumper/jump's, else the last one with a release time, else the last one."""
-    released = [i for i in infos if i.get('release_time_s') is not None]
+def run_info(infos: list, live: dict | None) -> SimInfo:
+    """The /jumper/sim/info of the analysed snap: the one whose release time is the live
+    /jumper/jump's, else the last one with a release time, else the last one (a bag without
+    one: the defaults, version 0)."""
+    released = [i for i in infos if i.release_time_s is not None]
     if live and isinstance(live.get('release_time_s'), float):
         for i in reversed(released):
-            if float(i['release_time_s']) == live['release_time_s']:
+            if i.release_time_s == live['release_time_s']:
                 return i
     if released:
         return released[-1]
-    return infos[-1] if infos else {}
+    return infos[-1] if infos else SimInfo(version=0)
 
 
-def trajectory_of(rows, info: dict, desc):
+def _or(announced: float | None, own: float) -> float:
+    return own if announced is None else announced
+
+
+def trajectory_of(rows, info: SimInfo, desc):
     """The run's Trajectory; masses, gravity and the Eq. 15 factor as the simulator
     announced them in /jumper/sim/info (the description's where it did not)."""
-    from jumper_analysis.metrics.jump import buckled_time_of
     from jumper_sim_node.models.trajectory import Trajectory
-    release = info.get('release_time_s')
     return Trajectory.from_stream_rows(
-        rows, model=str(info.get('model', 'prb')), case=str(info.get('case', 'with')),
-        total_mass=float(info.get('total_mass_kg', desc.masses.total)),
-        corner_mass=float(info.get('corner_mass_kg', desc.masses.lumped)),
-        gravity=float(info.get('gravity_m_s2', desc.environment.gravity)),
-        eq15_factor=float(info.get('eq15_factor', desc.eq15_factor)),
-        release_time=0.0 if release is None else float(release),
-        buckled_time=buckled_time_of(info))
+        rows, model=info.model, case=info.case,
+        total_mass=_or(info.total_mass_kg, desc.masses.total),
+        corner_mass=_or(info.corner_mass_kg, desc.masses.lumped),
+        gravity=_or(info.gravity_m_s2, desc.environment.gravity),
+        eq15_factor=_or(info.eq15_factor, desc.eq15_factor),
+        release_time=_or(info.release_time_s, 0.0), buckled_time=info.buckled_time)
 
 
-DRIVERS = ('f1', 'f2_left', 'f2_right')
 PHASE_TOPIC = '/jumper/phase'
 MARKERS_TOPIC = '/jumper/markers'    # the beam's own outlines for the animation
 JOINTS_TOPIC = '/jumper/joint_states'
@@ -102,12 +105,14 @@ def analyze(path, progress=None, keep_markers: bool = False) -> dict:
     if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
         raise BagError(f'{bag.path}: no {bag_io.KINEMATICS_TOPIC} messages to analyse')
     live = bag_io.diagnostic_values_of(bag)
-    info = run_info(bag_io.sim_infos_of(bag), live)
+    infos, refused = bag_io.sim_infos_of(bag)
+    info = run_info(infos, live)
     try:
         desc, notes = description_of(info)
     except Exception as exc:  # noqa: BLE001 (DescriptionError, ...)
         raise BagError(f'{bag.path}: the run description does not load: '
                        f'{" ".join(str(exc).split())}') from None
+    notes = refused + notes
     rows = bag_io.rows_of_messages(bag.messages[bag_io.KINEMATICS_TOPIC], STREAM_FIELDS,
                                    bag.file)
     traj = trajectory_of(rows, info, desc)
@@ -128,7 +133,8 @@ def analyze(path, progress=None, keep_markers: bool = False) -> dict:
         diff = max(d) if d else None
     if result is not None and result['warning']:
         notes.append(result['warning'])
-    return {'bag': str(bag.path), 'counts': bag.counts, 'info': info, 'samples': len(traj),
+    return {'bag': str(bag.path), 'counts': bag.counts, 'info': info.to_dict(),
+            'samples': len(traj),
             'result': result, 'paper_liftoff': paper, 'live': live, 'max_abs_diff': diff,
             'notes': notes,
             '_traj': traj, '_bag': bag, '_desc': desc}

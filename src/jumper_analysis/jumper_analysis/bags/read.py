@@ -20,13 +20,14 @@ not by trusting the summary).
 """
 from __future__ import annotations
 
-import json
 import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from jumper_actuation.protocol.info import InfoError, SimInfo
 
 #: Topic of the simulator's kinematic stream and of its run description.
 KINEMATICS_TOPIC = '/jumper/kinematics'
@@ -393,17 +394,16 @@ def sample_series(bag: Bag, names, field: str = 'position') -> dict:
             for n in names if n in have}
 
 
-def sim_infos_of(bag: Bag) -> list:
-    """The JSON objects of every kept /jumper/sim/info message, in bag order."""
-    out = []
-    for _t, msg in bag.decoded(SIM_INFO_TOPIC):
+def sim_infos_of(bag: Bag) -> tuple[list, list]:
+    """(the :class:`SimInfo` of every kept /jumper/sim/info message, in bag order; one line
+    for each message refused as the live nodes refuse it: ``SimInfo.from_json``)."""
+    infos, refused = [], []
+    for t_ns, msg in bag.decoded(SIM_INFO_TOPIC):
         try:
-            info = json.loads(msg.data)
-        except ValueError as exc:
-            raise BagError(f'{bag.file}: {SIM_INFO_TOPIC} is not JSON: {exc}') from None
-        if isinstance(info, dict):
-            out.append(info)
-    return out
+            infos.append(SimInfo.from_json(msg.data))
+        except InfoError as exc:
+            refused.append(f'{SIM_INFO_TOPIC} at {t_ns * 1e-9:.6f} s refused: {exc}')
+    return infos, refused
 
 
 def diagnostic_values_of(bag: Bag, topic=JUMP_TOPIC):

@@ -305,17 +305,6 @@ class JumpDetector:
         return None
 
 
-def buckled_time_of(info: dict) -> float:
-    """When the snap's tapes buckled (s): the simulator's ``buckled_time_s``; a paper-mode
-    snap starts buckled (its release; recordings older than the key have only that); NaN
-    while not known (no landing can be judged yet)."""
-    if info.get('buckled_time_s') is not None:
-        return float(info['buckled_time_s'])
-    if info.get('start') == 'paper' and info.get('release_time_s') is not None:
-        return float(info['release_time_s'])
-    return math.nan
-
-
 def snap_jump(traj: Trajectory, *, g: float = G_EQ17, model: str | None = None,
               case: str | None = None) -> SnapJump | None:
     """The jump of ``traj`` (its :class:`JumpDetector` fed every row), or None when the
@@ -330,5 +319,5 @@ def snap_jump(traj: Trajectory, *, g: float = G_EQ17, model: str | None = None,
 
 
 __all__ = ['G_EQ17', 'PLAUSIBLE_FACTOR', 'ZERO_FORCE_TOL_N', 'JumpDetector', 'JumpResult',
-           'SnapJump', 'buckled_time_of', 'contact_force_eq15', 'contact_force_momentum',
+           'SnapJump', 'contact_force_eq15', 'contact_force_momentum',
            'jump_metrics', 'locate_liftoff', 'momentum_force', 'plausibility', 'snap_jump']

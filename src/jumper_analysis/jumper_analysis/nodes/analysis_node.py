@@ -30,7 +30,6 @@ must describe the same design as the simulator's; a mismatch is logged).
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 
@@ -40,9 +39,9 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
 
+from jumper_actuation.protocol.info import InfoError, SimInfo
 from jumper_analysis.metrics.jump import (
     JumpDetector,
-    buckled_time_of,
     contact_force_eq15,
     contact_force_momentum,
 )
@@ -57,6 +56,7 @@ from jumper_description.ros.params import (
     qos_stream,
     run_node,
 )
+from jumper_description.ros.refusals import Refusals
 from jumper_description.ros.shutdown import QuietShutdown
 from jumper_sim_node.models.trajectory import STREAM_FIELDS, Trajectory
 
@@ -77,33 +77,6 @@ PARAMS = (
 
 SUMMARY = ('Live jump analysis (node /jumper/analysis): /jumper/contact_force, '
            '/jumper/contact_force_eq15 and /jumper/jump from /jumper/kinematics.')
-
-
-def _finite(v, what: str, positive: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-            or (positive and v <= 0):
-        raise ValueError(f'{what} must be a {"positive " if positive else ""}finite number, '
-                         f'got {str(v)[:40]!r}')
-    return float(v)
-
-
-def check_info(info) -> dict:
-    """The fields of a /jumper/sim/info this node uses, validated (ValueError otherwise)."""
-    if not isinstance(info, dict):
-        raise ValueError(f'not a JSON object: {str(info)[:40]!r}')
-    out = dict(info)
-    if not isinstance(info.get('model'), str) or info.get('case') not in ('with', 'without'):
-        raise ValueError('model must be a string and case with|without')
-    out['publish_rate_hz'] = _finite(info.get('publish_rate_hz'), 'publish_rate_hz', True)
-    for key in ('total_mass_kg', 'gravity_m_s2'):
-        if info.get(key) is not None:
-            out[key] = _finite(info[key], key, True)
-    for key in ('release_time_s', 'buckled_time_s'):
-        if info.get(key) is not None:
-            out[key] = _finite(info[key], key)
-    if not isinstance(info.get('snap_count', 0), int):
-        raise ValueError('snap_count must be an integer')
-    return out
 
 
 def result_values(result, extra: dict) -> list:
@@ -132,14 +105,11 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         self.force_key = None
         self.force_t = -math.inf
         self.buffer = RowRing(p['buffer_samples'], len(STREAM_FIELDS))
-        self.info = {}
-        self.model = 'prb'
-        self.case = 'with'
-        self.rate = 20000.0
+        self.info = SimInfo()                 # until the simulator's arrives
         self.detector = None
         self.snap_key = None                  # (snap_count, release_time) analysed
         self.count = 0
-        self.refused = {}
+        self.refuse = Refusals(self.get_logger())
         self.pub_force = self.create_publisher(WrenchStamped, '/jumper/contact_force', 100)
         self.pub_eq15 = self.create_publisher(WrenchStamped, '/jumper/contact_force_eq15',
                                               100)
@@ -153,34 +123,36 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         if name == 'force_rate_hz':
             self.force_period = 1.0 / float(value)
 
-    def _refuse(self, cause: str, detail: str) -> None:
-        n = self.refused.get(cause, 0)
-        self.refused[cause] = n + 1
-        if n == 0 or n in (10, 100, 1000):
-            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
+    @property
+    def model(self) -> str:
+        return self.info.model
+
+    @property
+    def case(self) -> str:
+        return self.info.case
+
+    @property
+    def rate(self) -> float:
+        """The simulator's sample rate in the snap (Hz): its grid is k / rate."""
+        return self.info.publish_rate_hz
 
     def _on_info(self, msg):
         try:
-            info = check_info(json.loads(msg.data))
-        except (ValueError, TypeError, KeyError) as exc:
-            self._refuse('bad /jumper/sim/info', f'{type(exc).__name__}: {str(exc)[:120]}')
+            info = SimInfo.from_json(msg.data)
+        except InfoError as exc:
+            self.refuse('bad /jumper/sim/info', str(exc))
             return
         self.info = info
-        self.model = info['model']
-        self.case = info['case']
-        self.rate = info['publish_rate_hz']
-        for key, mine in (('total_mass_kg', self.total_mass),
-                          ('gravity_m_s2', self.gravity)):
-            theirs = info.get(key)
-            if theirs is not None and not math.isclose(float(theirs), mine,
-                                                       rel_tol=1e-12):
+        for key, theirs, mine in (('total_mass_kg', info.total_mass_kg, self.total_mass),
+                                  ('gravity_m_s2', info.gravity_m_s2, self.gravity)):
+            if theirs is not None and not math.isclose(theirs, mine, rel_tol=1e-12):
                 self.get_logger().warning(
                     f'simulator {key} {theirs} differs from this node\'s description '
                     f'({mine}): check description_file')
-        release = info.get('release_time_s')
+        release = info.release_time_s
         if release is None:
             return
-        key = (info.get('snap_count'), float(release), buckled_time_of(info))
+        key = (info.snap_count, release, info.buckled_time)
         if key == self.snap_key:
             return
         if self.snap_key is not None and key[:2] == self.snap_key[:2] \
@@ -240,11 +212,11 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         w = len(STREAM_FIELDS)
         data = np.asarray(msg.data, dtype=float)
         if data.size == 0 or data.size % w:
-            self._refuse('bad kinematics', f'{data.size} values are not rows of {w} fields')
+            self.refuse('bad kinematics', f'{data.size} values are not rows of {w} fields')
             return
         rows = data.reshape(-1, w)
         if not np.all(np.isfinite(rows[:, 0])):
-            self._refuse('bad kinematics', 'non-finite sample time')
+            self.refuse('bad kinematics', 'non-finite sample time')
             return
         self.buffer.extend(rows)
         self._publish_forces(rows)

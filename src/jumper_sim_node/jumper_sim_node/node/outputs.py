@@ -37,18 +37,20 @@ import operator
 from dataclasses import dataclass
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from jumper_actuation.sequencing.sequencer import DRIVERS
+from jumper_actuation.protocol.phases import SNAP_PHASES, SNAPPING
+from jumper_actuation.protocol.sync import DRIVERS
 from jumper_description.ros.params import qos_stream
 from jumper_sim_node.models.outline import COM, GROUND, beam_lines, ground_line, structure_lines
 from jumper_sim_node.models.trajectory import STREAM_FIELDS, eq15_contact_force
 
 CORNERS = ('corner_bottom_left', 'corner_bottom_right', 'corner_top_left', 'corner_top_right')
-DYNAMIC_PHASES = ('SNAPPING', 'AIRBORNE', 'LANDED')
+DYNAMIC_PHASES = SNAP_PHASES   # the grid is dense in these
 REPEAT_S = 1.0                 # sim s between repeats of an unchanged state at rest
 EPS_S = 1e-9                   # grid tolerance (sample times are multiples of 1/rate)
 FRAME = 'jumper'
@@ -117,7 +119,7 @@ def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
         if mark is None or s.phase != mark.phase:
             take = True
         elif s.phase in DYNAMIC_PHASES:
-            period = dense_period if s.phase == 'SNAPPING' else flight
+            period = dense_period if s.phase == SNAPPING else flight
             take = t - mark.t >= period - EPS_S
         else:
             dt = t - mark.t
@@ -192,6 +194,23 @@ def samples_msg(s, t: float, desc, fractions: tuple) -> JointState:
     pos += [float(getattr(s, a)) for _n, a, _r in LATER_QUANTITIES]
     vel += [float(getattr(s, r)) for _n, _a, r in LATER_QUANTITIES]
     return _joint_state(stamp_of(t), FRAME, SAMPLE_NAMES, pos, vel, [NAN] * len(pos))
+
+
+#: the keys of an engine event that /jumper/contact carries besides its time and phase
+CONTACT_KEYS = ('z_dot', 'impact_loss', 'landing', 'ke_vertical', 'v_com')
+
+
+def contact_msg(event: dict, offset: float) -> DiagnosticStatus:
+    """/jumper/contact of an engine event (a liftoff, hop or touchdown) at engine time
+    ``event['t']``: name = the event, message = its phase, values t_s (node time) and the
+    :data:`CONTACT_KEYS` it has (floats as repr, others lower case)."""
+    st = DiagnosticStatus(level=DiagnosticStatus.OK, name=event['name'],
+                          message=event['phase'], hardware_id='sim')
+    st.values = [KeyValue(key='t_s', value=repr(event['t'] + offset)),
+                 KeyValue(key='phase', value=event['phase'])] + [
+        KeyValue(key=k, value=repr(float(event[k])) if isinstance(event[k], float)
+                 else str(event[k]).lower()) for k in CONTACT_KEYS if k in event]
+    return st
 
 
 def _marker(ns: str, ident: int, kind: int, width: float) -> Marker:

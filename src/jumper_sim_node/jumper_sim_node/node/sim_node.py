@@ -1,27 +1,31 @@
 """Simulator node (/jumper/sim): the structure on sim time, the clock source of the graph.
 
-The physics and the coupling are pure: ``cycle_engine.make_cycle`` (the structure model)
-driven by ``cycle_runner.CycleRunner`` (deterministic chunks, heaters' fractions by the exact
-law from the drivers' stamped states), and the sync protocol ``jumper_actuation.protocol.sync``
+The physics and the coupling are pure: ``jumper_sim_node.cycle.engine.make_cycle`` (the
+structure model) driven by ``jumper_sim_node.cycle.runner.CycleRunner`` (deterministic
+chunks, heaters' fractions by the exact law from the drivers' stamped states, taken by
+``node.drivers``), and the sync protocol ``jumper_actuation.protocol.sync``
 (docs/coupling.md). This node maps time, topics and services onto them.
 
 * Chunks are computed in sim time; their ends never depend on wall time. With
   ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
   time reaches them; r = 0 runs as fast as possible (at rest, every heater off and every
   fraction past the thresholds the sequencer waits for, at ``pacing.RESTING_PACE`` times
-  real time: nothing moves, nothing needs computing; the pacing is ``pacing.Pacing``).
+  real time: nothing moves, nothing needs computing; the pacing is ``pacing.Pacing``, the
+  samples' way out ``stream.Revealed``).
 * At the end of a chunk in which the structure entered a new phase, after a reset, and when
   the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
   ack and the driver states it announces have arrived (``sync_timeout_s`` of wall time at
   most, then it goes on with a warning).
-* The revealed samples go out through ``sim_outputs.SimOutputs``: every sample on
+* The revealed samples go out through ``outputs.SimOutputs``: every sample on
   ``/jumper/kinematics``; joint states, extensions, ``/jumper/samples`` and markers on a
   sim-time grid taken from the samples (dense in the dynamic phases, sparse at rest),
   stamped with each sample's sim time.
 * Driver states (``/jumper/<driver>/state``) are validated (frame, fields, range, the time
   constants of this node's description, a stamp not in the future of the simulation);
   what is refused is logged once per cause and never used.
+* ``/jumper/sim/info`` (``announce.sim_info``: a ``SimInfo``, the protocol's one schema)
+  at start-up and whenever a field changes: the snap's release and buckling, pause, stop.
 * ``/clock`` is published after the data of each revealed step (every 0.5 s wall at rest),
   and at 5 Hz of wall time while paused, held or stopped. ``/jumper/sim/heartbeat`` (steady
   clock) carries liveness, paused and a stop reason (a model that fails to step stops the
@@ -29,7 +33,6 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import sys
@@ -43,9 +46,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from jumper_actuation.laws.heater import TimeConstants, thermal_of
-from jumper_actuation.protocol.sync import Ack, ProtocolError, SyncGate
-from jumper_actuation.sequencing.sequencer import DRIVERS
+from jumper_actuation.laws.heater import TimeConstants
+from jumper_actuation.protocol.phases import S1
+from jumper_actuation.protocol.sync import DRIVERS, Ack, ProtocolError, SyncGate, key_values
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
     Param,
@@ -57,20 +60,22 @@ from jumper_description.ros.params import (
     run_node,
     set_timer_period,
 )
+from jumper_description.ros.refusals import Refusals
 from jumper_description.ros.shutdown import QuietShutdown, interruptible, stop_requested
 from jumper_sim_node.cycle.engine import make_cycle
 from jumper_sim_node.cycle.runner import CycleRunner
 from jumper_sim_node.models.prb.kinematics import Geometry
-from jumper_sim_node.models.trajectory import STREAM_FIELDS
-from jumper_sim_node.node.outputs import SimOutputs, stamp_of
+from jumper_sim_node.node.announce import SnapLog, sim_info
+from jumper_sim_node.node.drivers import Refused, take_driver_state
+from jumper_sim_node.node.outputs import SimOutputs, contact_msg, stamp_of
 from jumper_sim_node.node.pacing import IDLE_TICK_S, TICK_S, Pacing
+from jumper_sim_node.node.stream import Revealed
 
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 HISTORY_DEPTH = 50             # phases kept for late joiners of /jumper/phase/history
 #: The engine's events published on /jumper/contact (cycle_phases: 'liftoff' starts a flight
 #: of the snap once the tapes are buckled, 'hop' any other, 'touchdown' ends one)
 CONTACT_EVENTS = ('liftoff', 'hop', 'touchdown')
-CONTACT_KEYS = ('z_dot', 'impact_loss', 'landing', 'ke_vertical', 'v_com')
 KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or stopped
 ACK_TOPIC = '/jumper/sequencer/ack'
 
@@ -117,10 +122,47 @@ SUMMARY = ('Simulator of the bistable jumper (node /jumper/sim): /clock, /jumper
            'services reset_simulation, pause, unpause, release.')
 
 
-def make_model(desc, model, start, case, rate, qs_rate):
-    """The cycle engine of either structure model (cycle_engine.make_cycle), either start."""
-    return make_cycle(desc, model=model, start=start, case=case, sample_rate_hz=rate,
-                      quasistatic_rate_hz=qs_rate)
+def start_model(desc, p: dict) -> CycleRunner:
+    """The cycle engine of either structure model (``make_cycle``), either start, in its
+    runner; a model that cannot start: :class:`ParameterError` (one line)."""
+    try:
+        cycle = make_cycle(desc, model=p['model'], start=p['start'], case=p['case'],
+                           sample_rate_hz=p['publish_rate_hz'],
+                           quasistatic_rate_hz=p['quasistatic_rate_hz'])
+    except ParameterError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a model that cannot start: one line
+        raise ParameterError(f'cannot start model {p["model"]}: {exc}') from None
+    if p['model'] == 'beam':         # the beam's deformed outline for the markers
+        cycle.shape_ratio = max(1, round(p['viz_period_s'] * p['publish_rate_hz']))
+    return CycleRunner(cycle, TimeConstants.of(desc.actuation.niti))
+
+
+def release_refusal(start: str, cycle, stopped: str) -> str:
+    """Why /jumper/sim/release is refused now ('' = it is not): only in paper mode, once,
+    while the simulation steps."""
+    if start != 'paper':
+        return ("release refused: only in paper mode (start 'paper'); in start 's1' the "
+                'snap is driven by heating F1 (/jumper/snap)')
+    if cycle.phase != S1 or math.isfinite(cycle.snap_onset_time):
+        return f'release refused: already released (phase {cycle.phase})'
+    if stopped:
+        return f'release refused: simulation stopped ({stopped})'
+    return ''
+
+
+def heartbeat_msg(t_pub: float, paused: bool, stopped: str, holding) -> DiagnosticStatus:
+    """/jumper/sim/heartbeat: liveness (steady clock), paused, what a hold waits for, and
+    why the simulation stopped ('' = it steps)."""
+    st = DiagnosticStatus(level=DiagnosticStatus.ERROR if stopped else DiagnosticStatus.OK,
+                          name='sim', hardware_id='sim',
+                          message=stopped or ('paused' if paused else 'running'))
+    st.values = [KeyValue(key='t_s', value=repr(t_pub)),
+                 KeyValue(key='paused', value=str(paused).lower()),
+                 KeyValue(key='holding', value='; '.join(holding)),
+                 KeyValue(key='stopped', value=stopped),
+                 KeyValue(key='sent_steady_s', value=repr(time.monotonic()))]
+    return st
 
 
 class SimNode(QuietShutdown, LeanEvents, Node):
@@ -132,31 +174,18 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         self.p = p
         self.desc = load_node_description(p['description_file'])
         self.geometry = Geometry.from_description(self.desc)
-        try:
-            cycle = make_model(self.desc, p['model'], p['start'], p['case'],
-                               p['publish_rate_hz'], p['quasistatic_rate_hz'])
-        except ParameterError:
-            raise
-        except Exception as exc:  # noqa: BLE001 - a model that cannot start: one line
-            raise ParameterError(f'cannot start model {p["model"]}: {exc}') from None
-        if p['model'] == 'beam':         # the beam's deformed outline for the markers
-            cycle.shape_ratio = max(1, round(p['viz_period_s'] * p['publish_rate_hz']))
-        self.runner = CycleRunner(cycle, TimeConstants.of(self.desc.actuation.niti))
+        self.runner = start_model(self.desc, p)
+        cycle = self.runner.cycle
         self.gate = SyncGate(f'{os.getpid()}-{time.monotonic_ns()}', p['sync_timeout_s'])
         self.pacing = Pacing(p['realtime_factor'])
         self.paused = False
         self.stopped = ''
-        self.queue: list = [cycle.state]  # computed samples not yet revealed (r > 0)
-        self.outbox: list = []            # revealed samples not yet published
+        self.stream = Revealed(cycle.state)  # computed, revealed, published samples
         self.pending_phases = None        # phases entered in the computed chunk
-        self.t_pub = 0.0                  # sim time published on /clock
         self.phase = cycle.phase
-        self.release_time = None
-        self.buckled_time = None
-        self.left_s1 = False
-        self.snap_count = 0
+        self.snap = SnapLog()             # the snap announced in /jumper/sim/info
         self.events_seen = 0              # engine events published on /jumper/contact
-        self.refused: dict = {}
+        self.refuse = Refusals(self.get_logger())
         self.clock_wall = -math.inf
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._make_interfaces(p)
@@ -200,23 +229,17 @@ class SimNode(QuietShutdown, LeanEvents, Node):
 
     # -------------------------------------------------------------- helpers
     def now(self) -> float:
-        return self.t_pub
+        return self.stream.t_pub
 
     @property
     def offset(self) -> float:
         return self.runner.j0 / self.runner.rate
 
-    def _refuse(self, cause: str, detail: str) -> None:
-        n = self.refused.get(cause, 0)
-        self.refused[cause] = n + 1
-        if n == 0 or n in (10, 100, 1000):
-            self.get_logger().warning(f'refused ({cause}, {n + 1}x): {detail}')
-
     def _publish_clock(self):
         self.clock_wall = time.monotonic()
         if self.pub_clock is not None:
             msg = ClockMsg()
-            msg.clock = stamp_of(self.t_pub)
+            msg.clock = stamp_of(self.stream.t_pub)
             self.pub_clock.publish(msg)
 
     def _publish_phase(self):
@@ -231,30 +254,13 @@ class SimNode(QuietShutdown, LeanEvents, Node):
                 events[self.events_seen]['t'] + self.offset <= t_until + 1e-12:
             e = events[self.events_seen]
             self.events_seen += 1
-            if e['name'] not in CONTACT_EVENTS:
-                continue
-            st = DiagnosticStatus(level=DiagnosticStatus.OK, name=e['name'],
-                                  message=e['phase'], hardware_id='sim')
-            st.values = [KeyValue(key='t_s', value=repr(e['t'] + self.offset)),
-                         KeyValue(key='phase', value=e['phase'])] + [
-                KeyValue(key=k, value=repr(float(e[k])) if isinstance(e[k], float)
-                         else str(e[k]).lower()) for k in CONTACT_KEYS if k in e]
-            self.pub_contact.publish(st)
+            if e['name'] in CONTACT_EVENTS:
+                self.pub_contact.publish(contact_msg(e, self.offset))
 
     def _publish_info(self):
-        d = self.desc
-        info = dict(model=self.p['model'], case=self.p['case'], start=self.p['start'],
-                    description=d.source, description_name=d.name,
-                    publish_rate_hz=self.p['publish_rate_hz'],
-                    quasistatic_rate_hz=self.p['quasistatic_rate_hz'],
-                    realtime_factor=self.pacing.rtf, total_mass_kg=d.masses.total,
-                    corner_mass_kg=d.masses.lumped, gravity_m_s2=d.environment.gravity,
-                    eq15_factor=d.eq15_factor,
-                    stream_fields=list(STREAM_FIELDS), release_time_s=self.release_time,
-                    buckled_time_s=self.buckled_time,
-                    snap_count=self.snap_count, paused=self.paused, stopped=self.stopped,
-                    f2_fraction='mean of f2_left and f2_right')
-        self.pub_info.publish(String(data=json.dumps(info)))
+        info = sim_info(self.p, self.desc, self.pacing.rtf, self.snap, paused=self.paused,
+                        stopped=self.stopped)
+        self.pub_info.publish(String(data=info.to_json()))
 
     def _sync(self, reason: str, phases, detail: str = ''):
         self._flush()
@@ -299,11 +305,11 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         deadline = wall + BUDGET_S
         while time.monotonic() < deadline and self._advance(time.monotonic()):
             moved = True
-        self.pacing.keep_up(time.monotonic(), self.t_pub)
+        self.pacing.keep_up(time.monotonic(), self.stream.t_pub)
         self._flush()
-        if moved or self.t_pub > self._clock_sent:
+        if moved or self.stream.t_pub > self._clock_sent:
             self._publish_clock()
-            self._clock_sent = self.t_pub
+            self._clock_sent = self.stream.t_pub
         self._set_tick(self._tick_period())
 
     _clock_sent = -math.inf
@@ -313,7 +319,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             held=self.gate.held is not None, resting=self._resting(),
             sync_ahead=self.gate.hold_requested or self.pending_phases is not None,
             quasistatic=self.runner.cycle.quasistatic, t_model=self.runner.t,
-            t_pub=self.t_pub)
+            t_pub=self.stream.t_pub)
 
     def _set_tick(self, period: float):
         set_timer_period(self.timer, period, restart=False)
@@ -326,14 +332,15 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     def _advance(self, wall: float) -> bool:
         """One step of revealing or computing; False when it must wait (wall, a hold)."""
         r = self.runner
-        target = self.pacing.target(wall, self.t_pub, self._resting)
-        if self.queue:
-            self._reveal(target)
-            if self.queue:
+        target = self.pacing.target(wall, self.stream.t_pub, self._resting)
+        out = self.stream
+        if out.queue:
+            out.reveal(target, self.offset)
+            if out.queue:
                 return False
-        if self.t_pub < r.t:
-            self.t_pub = min(target, r.t)
-            if self.t_pub < r.t:
+        if out.t_pub < r.t:
+            out.t_pub = min(target, r.t)
+            if out.t_pub < r.t:
                 return False
         if self.pending_phases is not None:
             phases, self.pending_phases = self.pending_phases, None
@@ -352,56 +359,32 @@ class SimNode(QuietShutdown, LeanEvents, Node):
                 raise KeyboardInterrupt('stopped while stepping') from None
             self._stop(f'model step failed: {type(exc).__name__}: {str(exc)[:200]}')
             return False
-        self.queue = samples
+        out.queue = samples
         self.pending_phases = phases or None
         return True
-
-    def _reveal(self, target: float):
-        """Move the queued samples up to sim time ``target`` into the outbox."""
-        off = self.offset
-        n = 0
-        while n < len(self.queue) and self.queue[n].t + off <= target + 1e-12:
-            n += 1
-        if n == 0:
-            return
-        self.outbox.extend(self.queue[:n])
-        self.t_pub = max(self.t_pub, self.queue[n - 1].t + off)
-        self.queue = self.queue[n:]
 
     def _flush(self):
         """Publish the outbox: one message per run of equal phase, each phase change
         between them (before /clock and before a sync: data first)."""
-        batch, self.outbox = self.outbox, []
-        start = 0
-        for i in range(1, len(batch) + 1):
-            if i == len(batch) or batch[i].phase != batch[start].phase:
-                if batch[start].phase != self.phase:
-                    self.phase = batch[start].phase
-                    self._publish_phase()
-                self._publish_samples(batch[start:i])
-                start = i
+        for run in self.stream.take_runs():
+            if run[0].phase != self.phase:
+                self.phase = run[0].phase
+                self._publish_phase()
+            self._publish_samples(run)
 
     def _publish_samples(self, samples):
-        if self.release_time is None and samples[0].phase == 'SNAPPING':
-            self.release_time = self.offset + self.runner.cycle.snap_onset_time
-            self.snap_count += 1
-            xi1, xi2 = self.runner.fractions(self.runner.t)
-            self.get_logger().info(f'snap onset at t = {self.release_time:.6f} s (xi_f1 '
-                                   f'{xi1:.4f}, xi_f2 {xi2:.4f})')
-            self._publish_info()
-        tb = self.runner.cycle.buckled_time
-        if self.release_time is not None and self.buckled_time is None \
-                and samples[-1].t >= tb:       # NaN (not buckled yet): False
-            self.buckled_time = self.offset + tb
-            self._publish_info()
+        cyc = self.runner.cycle
+        self.snap.see(samples[0].phase, samples[-1].t, self.offset, cyc.snap_onset_time,
+                      cyc.buckled_time, self._announce)
         self.out.publish(samples, self.offset, self.runner.fractions)
         self._publish_contacts(samples[-1].t + self.offset)
-        if samples[-1].phase != 'S1':
-            self.left_s1 = True
-        elif self.left_s1:
-            self.release_time = None       # back in S1: ready for the next snap
-            self.buckled_time = None
-            self.left_s1 = False
+
+    def _announce(self, news: str):
+        if news == 'release':
+            xi1, xi2 = self.runner.fractions(self.runner.t)
+            self.get_logger().info(f'snap onset at t = {self.snap.release_time:.6f} s '
+                                   f'(xi_f1 {xi1:.4f}, xi_f2 {xi2:.4f})')
+        self._publish_info()
 
     # -------------------------------------------------------------- callbacks
     def _on_param(self, name, value):
@@ -414,27 +397,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             self.out.grid.extension_rate_hz = float(value)
 
     def _on_driver_state(self, driver, msg):
-        r = self.runner
         try:
-            state, tc = thermal_of(msg, driver)
-        except ValueError as exc:
-            self._refuse(f'bad {driver} state', str(exc))
-            return
-        if tc != r.tc:
-            self._refuse(f'{driver} time constants', f'{tc} differ from this simulator\'s '
-                         f'{r.tc}: check description_file')
-            return
-        j = round(state.t0 * r.rate)
-        if abs(state.t0 * r.rate - j) < 1e-3:          # on the grid (the stamp is in ns)
-            state = type(state)(j / r.rate, state.xi0, state.heating)
-        if state.t0 < r.thermal[driver].t0:
-            self._refuse(f'stale {driver} state', f'stamp {state.t0:.9f} s before the state '
-                         f'in use ({r.thermal[driver].t0:.9f} s)')
-            return
-        try:
-            r.set_thermal(driver, state)
-        except ValueError as exc:
-            self._refuse(f'future {driver} state', str(exc))
+            state = take_driver_state(self.runner, driver, msg)
+        except Refused as exc:
+            self.refuse(exc.cause, exc.detail)
             return
         self.gate.driver_state(driver, state.t0, state.heating)
         if self.gate.held is not None:
@@ -442,9 +408,9 @@ class SimNode(QuietShutdown, LeanEvents, Node):
 
     def _on_ack(self, msg):
         try:
-            ack = Ack.parse({kv.key: kv.value for kv in msg.values})
+            ack = Ack.parse(key_values(msg))
         except ProtocolError as exc:
-            self._refuse('bad ack', str(exc))
+            self.refuse('bad ack', str(exc))
             return
         self.gate.on_ack(ack)
         self._on_tick()
@@ -453,12 +419,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         self._flush()
         self.runner.reset()
         self.events_seen = 0
-        self.queue = [self.runner.cycle.state]     # the stream restarts with the new state
+        self.stream.restart(self.runner.cycle.state, self.runner.t)
         self.pending_phases = None
-        self.t_pub = max(self.t_pub, self.runner.t)
         self.stopped = ''
-        self.release_time = self.buckled_time = None
-        self.left_s1 = False
+        self.snap.forget()
         self.pacing.restart()
         self.phase = self.runner.cycle.phase
         self._publish_phase()
@@ -484,31 +448,17 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         return res
 
     def _on_release(self, _req, res):
-        res.success = False
         cyc = self.runner.cycle
-        if self.p['start'] != 'paper':
-            res.message = "release refused: only in paper mode (start 'paper'); in " \
-                          "start 's1' the snap is driven by heating F1 (/jumper/snap)"
-        elif cyc.phase != 'S1' or math.isfinite(cyc.snap_onset_time):
-            res.message = f'release refused: already released (phase {cyc.phase})'
-        elif self.stopped:
-            res.message = f'release refused: simulation stopped ({self.stopped})'
-        else:
+        refusal = release_refusal(self.p['start'], cyc, self.stopped)
+        if not refusal:
             cyc.release()                 # at the computed time: on the sample grid
-            res.success = True
-            res.message = f'released at t = {self.runner.t:.6f} s'
+        res.success = not refusal
+        res.message = refusal or f'released at t = {self.runner.t:.6f} s'
         return res
 
     def _on_heartbeat(self):
-        st = DiagnosticStatus(level=DiagnosticStatus.ERROR if self.stopped else
-                              DiagnosticStatus.OK, name='sim', hardware_id='sim',
-                              message=self.stopped or ('paused' if self.paused else 'running'))
-        st.values = [KeyValue(key='t_s', value=repr(self.t_pub)),
-                     KeyValue(key='paused', value=str(self.paused).lower()),
-                     KeyValue(key='holding', value='; '.join(self.gate.missing())),
-                     KeyValue(key='stopped', value=self.stopped),
-                     KeyValue(key='sent_steady_s', value=repr(time.monotonic()))]
-        self.pub_hb.publish(st)
+        self.pub_hb.publish(heartbeat_msg(self.stream.t_pub, self.paused, self.stopped,
+                                          self.gate.missing()))
 
 
 def main(argv=None) -> int:
