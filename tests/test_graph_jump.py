@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from jumper_analysis.bags import read as bag_io
-from jumper_analysis.plots import animation
+from jumper_analysis.bags import series
 from jumper_description import load_description
 
 pytestmark = pytest.mark.integration
@@ -151,7 +151,7 @@ def _animate(bag, out, n):
                         '--animate', str(out)], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
     assert (out / 'snap.gif').is_file() and (out / 'shapes.png').is_file()
-    frames = animation.outlines_of(bag_io.open_bag(bag, keep=['/jumper/markers']))
+    frames = series.outlines_of(bag_io.open_bag(bag, keep=['/jumper/markers']))
     leaf = [dict(parts)['leaf'] for _t, parts in frames]
     assert len(frames) > 20 and all(len(a) == 2 * n * 3 for a in leaf)
     assert all(np.isfinite(a[::3]).all() for a in leaf)

@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from jumper_analysis.bags import analyze as analyze_bag
+from jumper_analysis.bags import series
 from jumper_analysis.plots import animation
 from jumper_description.design.description import load_description
 from jumper_sim_node.models.prb import kinematics as prb_kinematics
@@ -98,7 +99,7 @@ def test_animate_reference_bag(reference, tmp_path):
     out, traj, _bag, _desc = reference
     assert analyze_bag.main([str(REFERENCE), '--animate', str(tmp_path)]) == 0
     liftoff = out['result']['liftoff_time_s']
-    tl = animation.timeline(traj, liftoff, animation.phases_of(_bag))
+    tl = animation.timeline(traj, liftoff, series.phases_of(_bag))
     times = animation.frame_times(tl)
     in_snap = times[(times >= tl.onset) & (times <= liftoff)]
     rows = set(np.searchsorted(np.asarray(traj.t), in_snap + 1e-12, side='right'))
@@ -153,9 +154,9 @@ def test_fractions_prefer_the_simulators_samples():
         def decoded(self, topic):
             return self.topics.get(topic, [])
     both = Bag({'/jumper/samples': samples, '/jumper/f1/fraction': fraction})
-    fr = animation.fractions_of(both)
+    fr = series.fractions_of(both)
     np.testing.assert_allclose(fr['f1'][0], [1.25, 1.5])
     np.testing.assert_allclose(fr['f1'][1], [0.2, 0.6])
     np.testing.assert_allclose(fr['f2_right'][1], [0.0, 0.1])
-    only_driver = animation.fractions_of(Bag({'/jumper/f1/fraction': fraction}))
+    only_driver = series.fractions_of(Bag({'/jumper/f1/fraction': fraction}))
     assert list(only_driver) == ['f1'] and list(only_driver['f1'][1]) == [0.9]

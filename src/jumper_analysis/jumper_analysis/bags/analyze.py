@@ -28,7 +28,9 @@ import numpy as np
 from jumper_actuation.protocol.info import SimInfo
 from jumper_actuation.protocol.sync import DRIVERS
 from jumper_analysis.bags import read as bag_io
+from jumper_analysis.bags import series
 from jumper_analysis.bags.read import BagError
+from jumper_analysis.bags.series import MARKERS_TOPIC, PHASE_TOPIC, sample_series
 
 JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m',
              'jump_height_com_m', 'peak_contact_force_n')
@@ -83,8 +85,6 @@ def trajectory_of(rows, info: SimInfo, desc):
         release_time=_or(info.release_time_s, 0.0), buckled_time=info.buckled_time)
 
 
-PHASE_TOPIC = '/jumper/phase'
-MARKERS_TOPIC = '/jumper/markers'    # the beam's own outlines for the animation
 JOINTS_TOPIC = '/jumper/joint_states'
 SAMPLES_TOPIC = bag_io.SAMPLES_TOPIC
 #: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
@@ -161,8 +161,8 @@ def plot_window(traj) -> tuple:
 def _feet_figure(bag, plt):
     """The feet's horizontal motion from /jumper/samples (y_foot_m and its rate): they
     slide as the corners rotate, and the feet's friction acts on that motion."""
-    pos = bag_io.sample_series(bag, ('y_foot_m',))
-    rate = bag_io.sample_series(bag, ('y_foot_m',), field='velocity')
+    pos = sample_series(bag, ('y_foot_m',))
+    rate = sample_series(bag, ('y_foot_m',), field='velocity')
     fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     if pos:
         t, y = pos['y_foot_m']
@@ -283,9 +283,9 @@ def _spring_series(bag, name) -> list | None:
     /jumper/<name>/extension (thinned to extension_rate_hz) or the driver's state (one
     message per heater switch); None without any."""
     keys = SPRING_SAMPLES[name]
-    series = bag_io.sample_series(bag, keys)
-    if len(series) == 2:
-        return [series[k] for k in keys]
+    got = sample_series(bag, keys)
+    if len(got) == 2:
+        return [got[k] for k in keys]
     st = bag.decoded(f'/jumper/{name}/extension') or bag.decoded(f'/jumper/{name}/state')
     if not st:
         return None
@@ -313,7 +313,7 @@ def _actuators_figure(bag, plt):
             any_act = True
             axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
     # the fractions the simulator used, on its sim-time grid
-    sim_xi = bag_io.sample_series(bag, ('xi_f1', 'xi_f2'))
+    sim_xi = sample_series(bag, ('xi_f1', 'xi_f2'))
     for key, label in (('xi_f1', 'f1 (simulator)'), ('xi_f2', 'f2 (simulator)')):
         if key in sim_xi:
             axs[2].plot(*sim_xi[key], '--', lw=0.9, label=label)
@@ -424,8 +424,10 @@ def main(argv=None) -> int:
             if shown is None:
                 raise BagError(f'{bag.path}: no liftoff in this run: no snap to animate')
             from jumper_analysis.plots.animation import write_animation
-            out['animation'] = write_animation(args.animate, traj, desc,
-                                               shown['liftoff_time_s'], bag)
+            out['animation'] = write_animation(
+                args.animate, traj, desc, shown['liftoff_time_s'], series.phases_of(bag),
+                series.fractions_of(bag),
+                series.outlines_of(bag) if traj.model == 'beam' else None)
     except BagError as exc:
         progress.done()
         print(f'analyze_bag: error: {exc}', file=sys.stderr)

@@ -380,20 +380,6 @@ def kinematics_rows(path, fields) -> np.ndarray:
     return rows_of_messages(bag.messages.get(KINEMATICS_TOPIC, []), fields, bag.file)
 
 
-def sample_series(bag: Bag, names, field: str = 'position') -> dict:
-    """name -> (times s, values) of quantities of /jumper/samples (the simulator's named
-    scalars at their sample stamps; ``field`` 'velocity': their rates), for the ``names``
-    the bag has; {} without the topic."""
-    msgs = bag.decoded(SAMPLES_TOPIC)
-    if not msgs:
-        return {}
-    have = list(msgs[0][1].name)
-    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in msgs])
-    return {n: (t, np.array([getattr(m, field)[have.index(n)] for _, m in msgs],
-                            dtype=float))
-            for n in names if n in have}
-
-
 def sim_infos_of(bag: Bag) -> tuple[list, list]:
     """(the :class:`SimInfo` of every kept /jumper/sim/info message, in bag order; one line
     for each message refused as the live nodes refuse it: ``SimInfo.from_json``)."""

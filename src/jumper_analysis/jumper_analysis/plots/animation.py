@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jumper_analysis.bags import read as bag_io
+from jumper_actuation.protocol.phases import SNAP_PHASES
 from jumper_sim_node.models.outline import heat_colour, structure_lines
 from jumper_sim_node.models.prb import kinematics as prb_kinematics
 
@@ -36,7 +36,7 @@ SNAP_FRAMES = 40          # frames from the release to the liftoff (>= 20 asked)
 LEAD_FRAMES = 4           # at rest before the release
 FLIGHT_FRAMES = 30        # after the liftoff, up to the apex (or the end of the bag)
 FRAME_MS = 90             # GIF frame duration (wall)
-DERIVED = ('SNAPPING', 'AIRBORNE', 'LANDED')
+DERIVED = SNAP_PHASES     # the snap's own transitions: from the rows, exact in sim time
 
 
 # ----------------------------------------------------------------------- configuration
@@ -158,8 +158,8 @@ WIDTHS = {'tape': 1.6, 'leaf': 2.2, 'feet': 3.0, 'f1': 1.4, 'f2': 1.4}
 class Drawer:
     """The structure of one run drawn into matplotlib axes: :meth:`setup` creates the
     artists once, :meth:`update` moves them to the recorded row of a time. ``outlines``
-    (:func:`outlines_of`): the model's own recorded shapes, drawn instead of the
-    pseudo-rigid lines of theta."""
+    (``jumper_analysis.bags.series.outlines_of``): the model's own recorded shapes, drawn
+    instead of the pseudo-rigid lines of theta."""
 
     def __init__(self, traj, g, tl: Timeline, fractions: dict, outlines=None):
         self.traj, self.g, self.tl, self.fr = traj, g, tl, fractions
@@ -220,51 +220,13 @@ class Drawer:
         return i
 
 
-def fractions_of(bag, drivers=('f1', 'f2_left', 'f2_right')) -> dict:
-    """driver -> (times s, fractions): the simulator's own fractions (xi_f1, xi_f2 of
-    /jumper/samples at their sample stamps) where the bag has them, else the drivers'
-    /jumper/<driver>/fraction (stamped by the recorder with its latest /clock: up to a
-    tick late, and 10 Hz of sim time)."""
-    sim_xi = bag_io.sample_series(bag, ('xi_f1', 'xi_f2'))
-    if len(sim_xi) == 2:
-        return {'f1': sim_xi['xi_f1'], 'f2_left': sim_xi['xi_f2'],
-                'f2_right': sim_xi['xi_f2']}
-    out = {}
-    for d in drivers:
-        msgs = bag.decoded(f'/jumper/{d}/fraction')
-        if msgs:
-            out[d] = (np.array([t for t, _ in msgs]) * 1e-9,
-                      np.array([float(m.data) for _, m in msgs]))
-    return out
-
-
-def outlines_of(bag, topic='/jumper/markers') -> list:
-    """[(t s, [(part, (n, 2) points)])] of the recorded marker frames, by their sim-time
-    stamps: each LINE_LIST part as one polyline with NaN rows between its segments (the
-    ground and the centre of mass are drawn by the Drawer)."""
-    out = []
-    for _t, msg in bag.decoded(topic):
-        parts = []
-        for m in msg.markers:
-            if m.ns in ('ground', 'com') or not m.points:
-                continue
-            seg = np.array([(p.y, p.z) for p in m.points], dtype=float).reshape(-1, 2, 2)
-            gap = np.full((len(seg), 1, 2), np.nan)
-            parts.append((m.ns, np.concatenate([seg, gap], axis=1).reshape(-1, 2)))
-        if parts:
-            st = msg.markers[0].header.stamp
-            out.append((st.sec + 1e-9 * st.nanosec, parts))
-    out.sort(key=lambda x: x[0])
-    return out
-
-
-def phases_of(bag, topic='/jumper/phase') -> list:
-    return [(t * 1e-9, str(m.data)) for t, m in bag.decoded(topic)]
-
-
-def write_animation(out_dir, traj, desc, liftoff: float, bag) -> list[str]:
+def write_animation(out_dir, traj, desc, liftoff: float, phases, fractions: dict,
+                    outlines=None) -> list[str]:
     """``snap.gif`` (the snap, sim time and phase on every frame) and ``shapes.png``
-    (the shapes at the key instants the bag covers) in ``out_dir``; the paths."""
+    (the shapes at the key instants the run covers) in ``out_dir``; the paths. What the
+    recording holds besides the rows (``jumper_analysis.bags.series``): ``phases`` [(t s,
+    phase)] as recorded, ``fractions`` {driver: (times s, fractions)}, and for a beam run
+    its ``outlines`` [(t s, parts)] (None: the pseudo-rigid lines of theta)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -272,9 +234,8 @@ def write_animation(out_dir, traj, desc, liftoff: float, bag) -> list[str]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     g = prb_kinematics.Geometry.from_description(desc)
-    tl = timeline(traj, liftoff, phases_of(bag))
-    outlines = outlines_of(bag) if traj.model == 'beam' else None
-    dr = Drawer(traj, g, tl, fractions_of(bag), outlines or None)
+    tl = timeline(traj, liftoff, phases)
+    dr = Drawer(traj, g, tl, fractions, outlines or None)
     label = f'{traj.model}, case {traj.case}'
     times = frame_times(tl)
     fig, ax = plt.subplots(figsize=(4.4, 4.4), dpi=80)
