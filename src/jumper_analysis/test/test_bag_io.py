@@ -206,7 +206,7 @@ def test_full_disk_mid_run_leaves_a_readable_consistent_bag(tmp_path):
     w = bag_write.BagWriter(path)
     conn = w.add(bag_io.KINEMATICS_TOPIC, 'std_msgs/msg/Float64MultiArray',
                  [bag_io.to_rosbags_qos(bag_io.QosSpec())])
-    w._storage.bio = _FullDisk(w._storage.bio, 3 * 2**20 + 12345)
+    w.storage.bio = _FullDisk(w.storage.bio, 3 * 2**20 + 12345)    # the file fills up
     raw = bag_io.serialize(bag_write.float64_multiarray(np.ones((100, len(STREAM_FIELDS))),
                                                      STREAM_FIELDS),
                            'std_msgs/msg/Float64MultiArray')

@@ -2,15 +2,18 @@
 scanner against the independent mcap reader. No DDS."""
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import logging
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 from test_bag_io import INFO, synthetic_traj
 
 from jumper_analysis.bags import analyze as analyze_bag
+from jumper_analysis.bags import chunked
 from jumper_analysis.bags import info as bag_info
 from jumper_analysis.bags import mcap_scan, recorder
 from jumper_analysis.bags import read as bag_io
@@ -67,7 +70,7 @@ def test_recover_a_writer_that_never_closed(tmp_path, capsys):
     says what was lost; analyze_bag then accepts it."""
     path = tmp_path / 'killed'
     w = _writer_with(path, 800)                      # ~3 MB: 2 full 1 MiB chunks on disk
-    on_disk = w._good['counts']                      # what the closed chunks hold
+    on_disk = w.on_disk                              # what the closed chunks hold
     snapshot = tmp_path / 'snap'
     shutil.copytree(path, snapshot)                  # the directory as a SIGKILL leaves it
     w.close()
@@ -103,11 +106,30 @@ def test_chunk_interval_bounds_what_a_kill_loses(tmp_path):
     """chunk_interval_s = 0 keeps 1 MiB chunks; a tiny interval closes a chunk after each
     message, so everything written is on disk."""
     w = _writer_with(tmp_path / 'a', 20, chunk_interval_s=1e-9)
-    assert sum(w._good['counts'].values()) >= 19     # the last may still be pending
+    assert sum(w.on_disk.values()) >= 19             # the last may still be pending
     w.close()
     assert bag_io.open_bag(tmp_path / 'a').chunks >= 19
     w = _writer_with(tmp_path / 'b', 20)
-    assert sum(w._good['counts'].values()) == 0
+    assert sum(w.on_disk.values()) == 0
+    w.close()
+
+
+def test_the_writer_subclass_is_pinned_to_the_installed_rosbags():
+    """ChunkedMcapStorage relies on the internals of rosbags' MCAP storage writer of one
+    release: a different rosbags (installed or pinned) fails here until the subclass has
+    been checked against it and ROSBAGS_VERSION moved."""
+    assert importlib.metadata.version('rosbags') == chunked.ROSBAGS_VERSION
+    req = (Path(__file__).resolve().parents[3] / 'requirements.txt').read_text().split()
+    assert f'rosbags=={chunked.ROSBAGS_VERSION}' in req
+
+
+def test_every_closed_chunk_is_on_disk_and_the_pending_one_is_not(tmp_path):
+    """What a SIGKILL leaves: the file holds the complete chunks up to the writer's mark,
+    flushed (no bytes in Python's buffer), and nothing of the pending chunk."""
+    w = _writer_with(tmp_path / 'k', 800)
+    mark = w.storage.mark
+    assert (tmp_path / 'k' / 'k.mcap').stat().st_size == mark.offset == w.bytes_written
+    assert 0 < sum(w.on_disk.values()) < 800 == sum(w.counts.values())
     w.close()
 
 

@@ -1,5 +1,6 @@
 """Bag writing: :class:`BagWriter`, the rosbags MCAP v9 writer of the recorder and bag_info
-that survives I/O errors with a readable, consistent bag (see :mod:`jumper_analysis.bags.read`
+that survives I/O errors with a readable, consistent bag (on rosbags' public API and the
+pinned subclass of :mod:`jumper_analysis.bags.chunked`; see :mod:`jumper_analysis.bags.read`
 for the conventions), and the writers of synthetic bags for tests and offline runs."""
 from __future__ import annotations
 
@@ -31,14 +32,17 @@ class BagWriter:
     """A rosbags MCAP v9 writer that survives I/O errors with a readable, consistent bag.
 
     ``add(topic, msgtype, qos_profiles)`` returns a connection; ``write(conn, t_ns, raw)``
-    appends a CDR message; ``close()`` finishes the bag. After an ``OSError`` in ``write``
-    the writer is ``failed`` (the error is re-raised once); ``close()`` then saves what the
-    last complete chunk held. ``counts`` are the per-topic messages that are in the bag.
+    appends a CDR message; ``close()`` finishes the bag. Every closed chunk is flushed to
+    the file (:mod:`jumper_analysis.bags.chunked`), with ``chunk_interval_s`` > 0 at least
+    that often: a killed process loses the open chunk only. After an ``OSError`` in
+    ``write`` the writer is ``failed`` (the error is re-raised once); ``close()`` then saves
+    what the last complete chunk held. ``counts`` are the per-topic messages that are in
+    the bag, ``on_disk`` those of the complete chunks.
     """
 
     def __init__(self, path, *, ballast: bool = True, compression: str = 'none',
                  chunk_interval_s: float = 0.0):
-        from rosbags.rosbag2 import StoragePlugin, Writer
+        from jumper_analysis.bags.chunked import ChunkedWriter
         self.path = Path(path)
         if compression not in COMPRESSIONS:
             raise BagError(f'compression must be one of {", ".join(COMPRESSIONS)}, '
@@ -52,7 +56,7 @@ class BagWriter:
                                f'{exc.strerror or exc}') from None
         if not os.access(parent, os.W_OK | os.X_OK):
             raise BagError(f'{parent}: output directory is not writable')
-        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self._writer = ChunkedWriter(self.path)
         if compression == 'zstd':      # MCAP chunk compression (rosbag2's "storage" mode)
             from rosbags.rosbag2 import CompressionFormat, CompressionMode
             self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
@@ -75,30 +79,10 @@ class BagWriter:
                 self._abort_quietly()
                 raise BagError(f'{self.path}: cannot write (disk full?): '
                                f'{exc.strerror or exc}') from None
-        self._storage = self._writer.storage
+        self.storage = self._writer.storage    # its file side (ChunkedMcapStorage)
         self._conns = {}
         self.failed: OSError | None = None
         self.closed = False
-        self._snapshot()
-        # observe chunk closes to keep a consistent rollback point
-        orig_close_chunk = self._storage.close_chunk
-
-        def close_chunk():
-            orig_close_chunk()
-            self._storage.bio.flush()
-            self._snapshot()
-            self._chunk_opened = None
-        self._storage.close_chunk = close_chunk
-
-    # rollback point: file offset after the last complete chunk, and the counters then
-    def _snapshot(self):
-        s, _w = self._storage, self._writer
-        # (the storage counters already include the message that closed the chunk; the
-        # writer's are updated after storage.write returns)
-        self._good = {'offset': s.bio.tell(), 'chunks': len(s.chunks),
-                          'stats': dict(s.channel_stats), 'counts': dict(s.channel_stats),
-                          'mst': s.message_start_time, 'met': s.message_end_time,
-                          'mint': s.message_start_time, 'maxt': s.message_end_time}
 
     def add(self, topic: str, msgtype: str, qos_profiles=()):
         """Connection for ``topic`` (``msgtype`` like 'std_msgs/msg/String'); rosbags Qos list."""
@@ -118,7 +102,10 @@ class BagWriter:
         try:
             if self._chunk_opened is None:
                 self._chunk_opened = time.monotonic()
+            mark = self.storage.mark
             self._writer.write(conn, int(t_ns), bytes(raw))
+            if self.storage.mark is not mark:     # the message filled the chunk: closed
+                self._chunk_opened = None
         except OSError as exc:
             self.failed = exc
             raise
@@ -132,7 +119,8 @@ class BagWriter:
                 or time.monotonic() - self._chunk_opened < self.chunk_interval_s:
             return
         try:
-            self._storage.close_chunk()
+            self._writer.flush_chunk()
+            self._chunk_opened = None
         except OSError as exc:
             self.failed = exc
             raise
@@ -140,45 +128,20 @@ class BagWriter:
     @property
     def bytes_written(self) -> int:
         """Bytes of the MCAP file so far (closed chunks; the pending one is in memory)."""
-        return self._storage.bio.tell()
+        return self.storage.mark.offset
+
+    @property
+    def on_disk(self) -> dict:
+        """Per-topic messages of the complete chunks: what a kill now would leave."""
+        return self._by_topic(self.storage.mark.counts)
 
     @property
     def counts(self) -> dict:
-        src = self._good['counts'] if self.failed is not None else self._writer.counts
-        return {c.topic: src.get(c.id, 0) for c in self._conns.values()}
+        return self._by_topic(self.storage.mark.counts if self.failed is not None
+                              else self._writer.counts)
 
-    def _rollback(self):
-        """Cut the file back to the last complete chunk and restore the counters."""
-        s, w, g = self._storage, self._writer, self._good
-        from collections import defaultdict
-        from io import BytesIO
-
-        from rosbags.rosbag2.storage_mcap import PendingChunk
-        old = s.bio
-        fd = None
-        with contextlib.suppress(Exception):
-            fd = os.dup(old.fileno())
-        with contextlib.suppress(Exception):
-            os.close(old.fileno())   # drop the unflushed buffer: close() below cannot flush
-        with contextlib.suppress(Exception):
-            old.close()
-        if fd is None:
-            raise OSError(f'{self.path}: lost the bag file handle')
-        os.ftruncate(fd, g['offset'])
-        nb = os.fdopen(fd, 'r+b')
-        nb.seek(g['offset'])
-        s.bio = nb
-        del s.chunks[g['chunks']:]
-        s.chunk = PendingChunk(2**63 - 1, 0, BytesIO(), defaultdict(list))
-        s.channel_stats = dict(g['stats'])
-        for cid in list(s.channel_stats):
-            s.channel_stats.setdefault(cid, 0)
-        for c in self._conns.values():
-            s.channel_stats.setdefault(c.id, 0)
-        s.message_start_time, s.message_end_time = g['mst'], g['met']
-        w.counts.clear()
-        w.counts.update({c.id: g['counts'].get(c.id, 0) for c in self._conns.values()})
-        w.min_timestamp, w.max_timestamp = g['mint'], g['maxt']
+    def _by_topic(self, counts: dict) -> dict:
+        return {c.topic: counts.get(c.id, 0) for c in self._conns.values()}
 
     def close(self) -> dict:
         """Finish the bag (after a failure: what the last complete chunk held); counts."""
@@ -189,17 +152,15 @@ class BagWriter:
                 self._ballast.unlink()
             self._ballast = None
         if self.failed is not None:
-            self._rollback()
+            self._writer.rollback()
         try:
             self._writer.close()
         except OSError as exc:
-            if self.failed is None:
-                self.failed = exc
-                self._rollback()
-                self._writer.storage = self._storage
-                self._writer.close()
-            else:
+            if self.failed is not None or self._writer.storage is None:
                 raise
+            self.failed = exc
+            self._writer.rollback()
+            self._writer.close()
         self.closed = True
         return self.counts
 
