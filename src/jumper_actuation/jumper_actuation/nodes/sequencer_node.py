@@ -39,14 +39,14 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from jumper_actuation.laws.heater import ThermalState, thermal_of
-from jumper_actuation.protocol.info import InfoError, SimInfo
+from jumper_actuation.protocol.info import info_of
 from jumper_actuation.protocol.sync import (
     DRIVERS,
     Ack,
     HeaterCommand,
-    ProtocolError,
     Sync,
     key_values,
+    parsed,
 )
 from jumper_actuation.sequencing.sequencer import (
     FAULT,
@@ -307,20 +307,16 @@ class SequencerNode(QuietShutdown, LeanEvents, Node):
         self._run(self.seq.simulator(self._wall(), str(stopped)[:300]))
 
     def _on_info(self, msg):
-        try:
-            info = SimInfo.from_json(msg.data)
-        except InfoError as exc:
-            self.refuse('bad /jumper/sim/info', str(exc))
+        info = info_of(msg, self.refuse)
+        if info is None:
             return
         self.info_known = True
         if self.mode_param == 'auto':
             self.seq.config.mode = info.start
 
     def _on_sync(self, msg):
-        try:
-            sync = Sync.parse(key_values(msg))
-        except ProtocolError as exc:
-            self.refuse('bad sync', str(exc))
+        sync = parsed(Sync, msg, self.refuse, 'bad sync')
+        if sync is None:
             return
         if sync.session != self.session:
             self.session, self.synced, self.sync_t = sync.session, 0, sync.t

@@ -38,8 +38,8 @@ from std_srvs.srv import SetBool
 
 from jumper_actuation.laws import niti
 from jumper_actuation.laws.heater import ThermalState, TimeConstants
-from jumper_actuation.protocol.info import InfoError, SimInfo
-from jumper_actuation.protocol.sync import DRIVERS, HeaterCommand, ProtocolError, key_values
+from jumper_actuation.protocol.info import info_of
+from jumper_actuation.protocol.sync import DRIVERS, HeaterCommand, parsed
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
     Param,
@@ -164,12 +164,9 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
             self.get_logger().info(f'commander now {self.commander}')
 
     def _on_info(self, msg):
-        try:
-            info = SimInfo.from_json(msg.data)
-        except InfoError as exc:
-            self.refuse('bad /jumper/sim/info', str(exc))
-            return
-        self.unilateral = info.case == 'without'
+        info = info_of(msg, self.refuse)
+        if info is not None:
+            self.unilateral = info.case == 'without'
 
     def _on_extension(self, msg):
         if len(msg.position) < 1 or len(msg.velocity) < 1 or msg.header.frame_id != self.label:
@@ -181,10 +178,8 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
             self.x, self.x_dot = x, v
 
     def _on_command(self, msg):
-        try:
-            cmd = HeaterCommand.parse(key_values(msg))
-        except ProtocolError as exc:
-            self.refuse('bad command', str(exc))
+        cmd = parsed(HeaterCommand, msg, self.refuse, 'bad command')
+        if cmd is None:
             return
         if self.commander == MANUAL or cmd.commander != self.commander:
             self.refuse('not the commander', f'command from {cmd.commander!r}; this '

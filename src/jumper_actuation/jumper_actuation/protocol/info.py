@@ -107,6 +107,16 @@ class SimInfo:
         return cls(**values)
 
 
+def info_of(msg, refuse) -> SimInfo | None:
+    """The :class:`SimInfo` of a /jumper/sim/info message (its ``data``), or None after
+    ``refuse('bad /jumper/sim/info', reason)``: how every node reads it."""
+    try:
+        return SimInfo.from_json(msg.data)
+    except InfoError as exc:
+        refuse('bad /jumper/sim/info', str(exc))
+        return None
+
+
 # ------------------------------------------------------------------------ the checks
 
 def _shown(value) -> str:

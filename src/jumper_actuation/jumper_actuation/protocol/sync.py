@@ -40,6 +40,17 @@ class ProtocolError(ValueError):
     """A message that does not follow the protocol (the reason in one line)."""
 
 
+def parsed(kind, msg, refuse, cause: str):
+    """``kind.parse`` (:class:`Sync`, :class:`Ack`, :class:`HeaterCommand`) of a
+    DiagnosticStatus's KeyValues, or None after ``refuse(cause, reason)``: how every node
+    reads a message of this protocol."""
+    try:
+        return kind.parse(key_values(msg))
+    except ProtocolError as exc:
+        refuse(cause, str(exc))
+        return None
+
+
 def _float(values: dict, key: str) -> float:
     try:
         v = float(values[key])

@@ -428,15 +428,9 @@ def main(argv=None) -> int:
                 args.animate, traj, desc, shown['liftoff_time_s'], series.phases_of(bag),
                 series.fractions_of(bag),
                 series.outlines_of(bag) if traj.model == 'beam' else None)
-    except BagError as exc:
+    except (BagError, OSError) as exc:
         progress.done()
-        print(f'analyze_bag: error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
-        progress.done()
-        print(f'analyze_bag: error: {exc.filename or args.bag}: {exc.strerror or exc}',
-              file=sys.stderr)
-        return 2
+        return bag_io.refused('analyze_bag', exc, args.bag)
     if args.json:
         print(json.dumps(out, indent=2, sort_keys=True, default=str))
     else:

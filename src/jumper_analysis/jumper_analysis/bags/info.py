@@ -151,13 +151,8 @@ def main(argv=None) -> int:
                   else f'bag_info: {out["line"]}')
             return 0
         info = summary(args.bag)
-    except BagError as exc:
-        print(f'bag_info: error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f'bag_info: error: {exc.filename or args.bag}: {exc.strerror or exc}',
-              file=sys.stderr)
-        return 2
+    except (BagError, OSError) as exc:
+        return bag_io.refused('bag_info', exc, args.bag)
     print(json.dumps(info, indent=2, sort_keys=True) if args.json else format_summary(info))
     return 0
 

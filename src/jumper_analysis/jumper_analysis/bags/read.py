@@ -21,6 +21,7 @@ not by trusting the summary).
 from __future__ import annotations
 
 import struct
+import sys
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -86,23 +87,16 @@ def _qostime(ns):
 
 def to_rosbags_qos(spec: QosSpec, *, deadline_ns=0, lifespan_ns=0, lease_ns=0):
     """rosbags ``Qos`` of a :class:`QosSpec` (0 durations = 'infinite' as rmw reports it)."""
-    from rosbags.interfaces import (
-        Qos,
-        QosDurability,
-        QosHistory,
-        QosLiveliness,
-        QosReliability,
-        QosTime,
-    )
-    infinite = QosTime(INFINITE_SEC, INFINITE_NSEC)
-    return Qos(history=QosHistory(spec.history), depth=int(spec.depth),
-               reliability=QosReliability(spec.reliability),
-               durability=QosDurability(spec.durability),
-               deadline=_qostime(deadline_ns) if deadline_ns else infinite,
-               lifespan=_qostime(lifespan_ns) if lifespan_ns else infinite,
-               liveliness=QosLiveliness(spec.liveliness),
-               liveliness_lease_duration=_qostime(lease_ns) if lease_ns else infinite,
-               avoid_ros_namespace_conventions=False)
+    from rosbags import interfaces as ri
+    infinite = ri.QosTime(INFINITE_SEC, INFINITE_NSEC)
+    return ri.Qos(history=ri.QosHistory(spec.history), depth=int(spec.depth),
+                  reliability=ri.QosReliability(spec.reliability),
+                  durability=ri.QosDurability(spec.durability),
+                  deadline=_qostime(deadline_ns) if deadline_ns else infinite,
+                  lifespan=_qostime(lifespan_ns) if lifespan_ns else infinite,
+                  liveliness=ri.QosLiveliness(spec.liveliness),
+                  liveliness_lease_duration=_qostime(lease_ns) if lease_ns else infinite,
+                  avoid_ros_namespace_conventions=False)
 
 
 def from_rosbags_qos(qos) -> QosSpec:
@@ -167,6 +161,17 @@ def time_ordered(messages: dict, topics) -> list:
 
 def _one_line(exc) -> str:
     return ' '.join(str(exc).split()) or type(exc).__name__
+
+
+def refused(prog: str, exc: Exception, path) -> int:
+    """The bag tools' refusal: one line ``prog: error: ...`` on stderr, a BagError as it
+    is, an OSError with its file (else ``path``) and reason; returns the exit code 2."""
+    if isinstance(exc, OSError):
+        text = f'{exc.filename or path}: {exc.strerror or exc}'
+    else:
+        text = str(exc)
+    print(f'{prog}: error: {text}', file=sys.stderr)
+    return 2
 
 
 def bag_dir(path) -> Path:

@@ -1,11 +1,12 @@
 """The paper's snap with gravity on the cycle engine, to its landing, analysed as the live
 graph analyses it (no rclpy): the main flight beside the paper's first liftoff.
 
-``main_flight(desc, model, case)`` runs ``cycle_runner.run_paper_snap`` (held at the snap
-start angle, released, F1 slack, gravity on) and reads its samples with ``snap_jump`` (the
-jump of jumper_sim_node.cycle.flights: the snap's flight with the highest centre-of-mass apex)
-and ``jump_metrics`` (the paper's: the first vanishing of the foot reaction). The report's
-twin rows carry both; where they differ, a precursor hop came first.
+``main_flight(desc, model, case)`` runs ``jumper_sim_node.cycle.runner.run_paper_snap``
+(held at the snap start angle, released, F1 slack, gravity on) and reads its samples with
+``snap_jump`` (the jump of jumper_sim_node.cycle.flights: the snap's flight with the
+highest centre-of-mass apex) and ``jump_metrics`` (the paper's: the first vanishing of the
+foot reaction). The report's twin rows carry both; where they differ, a precursor hop came
+first.
 """
 from __future__ import annotations
 

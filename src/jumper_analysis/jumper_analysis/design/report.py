@@ -13,7 +13,8 @@ Rows (each for the cases 'without' and 'with' reset actuation):
   row also carries ``event_located`` (the integrator's own liftoff) and the sampled-vs-event
   relative errors, and ``main_flight``: the jump (jumper_sim_node.cycle.flights, the snap's
   flight with the highest apex) of the paper-mode snap on the cycle engine to its landing
-  (``cycle_runner.run_paper_snap``, analysed by ``snap_jump`` as the live node does).
+  (``jumper_sim_node.cycle.runner.run_paper_snap``, analysed by ``snap_jump`` as the live
+  node does).
 * the beam model's rows (``jumper_analysis.design.beam_report``, hook below).
 
 Every Table 1 row keeps the paper's liftoff (the first vanishing of the foot reaction after
@@ -41,6 +42,10 @@ Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_mome
 fig5a_contact_force.png, fig8_reset.png, full_cycle.png (unless ``--no-cycle`` is given;
 the full cycle takes seconds), plus the beam figures.
 Bad input or an impossible design (no S2, no liftoff): one line on stderr, exit 2.
+
+Its parts: :mod:`jumper_analysis.design.report_figures` (the PNGs) and
+:mod:`jumper_analysis.design.report_text` (the text table); this module holds the paper's
+Table 1, computes the rows and runs the command line.
 """
 from __future__ import annotations
 
@@ -48,7 +53,6 @@ import argparse
 import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -59,6 +63,7 @@ from jumper_description.design.description import Description, DescriptionError,
 
 DEFAULT_OUT = 'reports/latest'
 DEFAULT_SAMPLE_RATE_HZ = 20000.0
+
 CASES = ('without', 'with')
 KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
 
@@ -76,15 +81,12 @@ PAPER_ALIAS = {'analytic model + gravity (the twin)': 'analytic model',
                'beam + gravity (the twin), paper mode': 'simplified FEA'}
 
 
-class ReportError(ValueError):
-    """An impossible design or request (one line)."""
-
-
 #: prefix of the rows of one loss calibrated on the physical row (compared with it)
 CALIBRATED = 'with losses (calibrated'
 
 
-def _paper(row_name: str, case: str):
+def _paper(row_name: str, case: str) -> dict | None:
+    """The paper's figures for a row of the report and a case (None: no Table 1 row)."""
     name = 'physical model' if row_name.startswith(CALIBRATED) else row_name
     ref = PAPER_TABLE1.get(PAPER_ALIAS.get(name, name))
     if ref is None:
@@ -105,6 +107,10 @@ def _finish(row: dict) -> dict:
             k: (vals[k] / paper[k] - 1.0 if vals.get(k) is not None and paper[k] else None)
             for k in KEYS}
     return row
+
+
+class ReportError(ValueError):
+    """An impossible design or request (one line)."""
 
 
 def _clean(x):
@@ -145,8 +151,8 @@ def upper_bound_row(desc: Description) -> dict:
         cases[case] = {'vertical_ke_j': b.energy, 'jump_height_eq17_m': b.height,
                        'u_eps_j': b.u_eps, 'u_act_j': b.u_act}
     return _finish({'row': 'perfect transfer',
-                    'source': "Eq. 3, U_act counted from the snap start to S2 (counting "
-                              "'snap'), 2 F2 springs", 'cases': cases})
+                   'source': "Eq. 3, U_act counted from the snap start to S2 (counting "
+                             "'snap'), 2 F2 springs", 'cases': cases})
 
 
 def analytic_row(desc: Description, snaps: dict | None = None) -> dict:
@@ -158,8 +164,8 @@ def analytic_row(desc: Description, snaps: dict | None = None) -> dict:
         cases[case] = {'vertical_ke_j': lo.ke_vertical, 'jump_height_eq17_m': lo.eq17_height(g),
                        'jump_height_com_m': lo.com_height(g), 'transition_time_s': lo.t}
     return _finish({'row': 'analytic model',
-                    'source': 'prb_snap.simulate_snap, Eq. 4 (gravity 0), RK4, liftoff '
-                              'located in the step', 'cases': cases})
+                   'source': 'prb_snap.simulate_snap, Eq. 4 (gravity 0), RK4, liftoff '
+                             'located in the step', 'cases': cases})
 
 
 def _main_flight(desc, model, case, sample_rate_hz) -> dict:
@@ -193,8 +199,8 @@ def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) 
                 'main_flight': _main_flight(desc, 'prb', case, sample_rate_hz)}
         cases[case] = vals
     return _finish({'row': 'analytic model + gravity (the twin)',
-                    'source': f'prb_snap.simulate_snap with g = {g:g} m/s^2, sampled at '
-                              f'{sample_rate_hz:g} Hz, jump_metrics', 'cases': cases})
+                   'source': f'prb_snap.simulate_snap with g = {g:g} m/s^2, sampled at '
+                             f'{sample_rate_hz:g} Hz, jump_metrics', 'cases': cases})
 
 
 def _group_beam_rows(flat) -> list:
@@ -233,40 +239,6 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, twin: bool = Tr
     return rows, figs
 
 
-def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list,
-            full_cycle: bool = True) -> list:
-    from jumper_analysis.design import equilibria as eqm
-    from jumper_analysis.metrics.jump import contact_force_eq15
-    from jumper_analysis.plots import figures as plots
-    out = Path(out_dir)
-    law = desc.tape_law
-    theta = np.unique(np.concatenate([np.linspace(-0.5 * eq.s1.theta, desc.straight_leaf_angle,
-                                                  3000), np.asarray(law.rotation)]))
-    theta = theta[theta <= desc.straight_leaf_angle]
-    m_t = np.asarray(law.moment_at(theta))
-    unstable = np.asarray(law.stiffness_at(theta)) < 0.0
-    paths = [plots.fig1a(out / 'fig1a_moment_rotation.png', theta, m_t,
-                         eqm.leaf_moment(desc, theta), ~unstable,
-                         [('S1', eq.s1.theta, eq.s1.moment), ('U', eq.u.theta, eq.u.moment),
-                          ('S2', eq.s2.theta, eq.s2.moment)],
-                         (law.lock_rotation, law.lock_moment))]
-    series = []
-    for case in CASES:
-        tr = snaps[case].trajectory
-        series.append((f'{case} reset actuation', tr.t - tr.release_time,
-                       contact_force_eq15(tr)))
-    paths.append(plots.fig5a(out / 'fig5a_contact_force.png', series))
-    paths.append(plots.fig8(out / 'fig8_reset.png',
-                            [(r.reading, r.theta, r.required, r.available) for r in reset_list]))
-    if not full_cycle:
-        notes.append('full-cycle plot skipped (--no-cycle)')
-        return paths
-    from jumper_sim_node.cycle.runner import run_full_cycle
-    res = run_full_cycle(desc)
-    paths.append(plots.full_cycle(out / 'full_cycle.png', res.trajectory()))
-    return paths
-
-
 def calibrated_rows(desc: Description, workers: int | None = 1,
                     scheduler: str | None = None) -> tuple:
     """(rows, calibrations): each loss alone fitted on the physical row's 'without'
@@ -291,35 +263,11 @@ def calibrated_rows(desc: Description, workers: int | None = 1,
                                     'fitted': False,
                                     'predicted_error_m': c.predicted_error_m}}
         rows.append(_finish({'row': f'{CALIBRATED}: {name})',
-                             'source': f'{snap} with g and {c.key} = '
-                                       f'{c.value:.4g} {c.unit}'.rstrip()
-                                       + f' fitted on {c.fitted_case!r}; {c.plausibility}',
-                             'cases': cases}))
+                            'source': f'{snap} with g and {c.key} = '
+                                      f'{c.value:.4g} {c.unit}'.rstrip()
+                                      + f' fitted on {c.fitted_case!r}; {c.plausibility}',
+                            'cases': cases}))
     return rows, [c.as_dict() for c in cals]
-
-
-def calibration_figures(desc: Description, out_dir, calibrations: list) -> list:
-    """The heights against each fittable loss alone (both cases, the physical row as
-    lines) and the snap ledgers at the fitted values (issue 12)."""
-    from jumper_analysis.design import calibration as cal
-    from jumper_analysis.plots import figures as plots
-    out = Path(out_dir)
-    calibrations = [c for c in calibrations if c['model'] == 'prb']   # the PRB's curves
-    fitted = [c for c in calibrations if c['value'] is not None]
-    panels, ledgers = [], []
-    for c in calibrations:
-        spec = cal.LOSSES[c['loss']]
-        top = 2.0 * c['value'] if c['value'] is not None else spec.upper
-        values = np.linspace(0.0, min(top, spec.upper), 17)
-        panels.append((c['key'].split('.')[-1], spec.unit or 'coefficient (-)',
-                       values, cal.height_curves(desc, c['loss'], values), c['value']))
-    for c in fitted:
-        d = cal.with_loss(desc, c['loss'], c['value'])
-        for case in CASES:
-            ledgers.append((f'{c["loss"]} ({case})', cal.snap_ledger(d, case)))
-    return [plots.calibration_heights(out / 'calibration_heights.png', panels,
-                                      cal.PHYSICAL_HEIGHT_M),
-            plots.snap_ledger_bars(out / 'calibration_ledger.png', ledgers)]
 
 
 def check_sample_rate(sample_rate_hz: float) -> None:
@@ -350,8 +298,11 @@ def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RA
     cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
     rows += cal_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
-    figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
-            + calibration_figures(desc, out_dir, calibrations) if plots else [])
+    figs = []
+    if plots:
+        from jumper_analysis.design.report_figures import calibration_figures, figures
+        figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
+                + calibration_figures(desc, out_dir, calibrations, CASES))
     paper_design = is_paper_design(desc)
     if not paper_design:
         for row in rows:
@@ -377,84 +328,10 @@ def overrides_of(desc: Description) -> list:
     return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
 
 
-def _fmt(v, scale=1.0, digits=4):
-    return '-' if v is None else f'{v * scale:.{digits}g}'
-
-
-def _pct(v):
-    return '' if v is None else f'({100 * v:+.1f}%)'
-
-
-def _main_flight_line(v: dict) -> str | None:
-    """The main flight beside a Table 1 row, when it is not the paper's first liftoff."""
-    mf = v.get('main_flight')
-    if not mf or not mf['differs']:
-        return None
-    return (f'{"":<41} {"":<8}   main flight (the jump): KE {_fmt(mf["vertical_ke_j"])} J, '
-            f's Eq.17 {_fmt(mf["jump_height_eq17_m"])} m, COM rise '
-            f'{_fmt(mf["com_rise_m"])} m, t {_fmt(mf["transition_time_s"], 1e3)} ms, after '
-            f'{mf["precursor_flights"]} precursor flight(s)')
-
-
-def format_report(rep: dict) -> str:
-    if rep['paper_design']:
-        lines = ['design: the paper\'s (santer2010.yaml)', '',
-                 'Table 1 (model vs paper, relative difference):', '']
-    else:
-        lines = [f'design: {rep["description"]}',
-                 f'  differs from the paper\'s in: {", ".join(rep["overrides"]) or "-"}', '',
-                 'Table 1 rows for this design (the paper\'s figures are for its own '
-                 'design: no comparison):', '']
-    head = f'{"row":<41} {"case":<8} {"KE (J)":>18} {"s Eq.17 (m)":>18} {"s com (m)":>10} ' \
-           f'{"t (ms)":>16}'
-    lines += [head, '-' * len(head)]
-    for row in rep['rows']:
-        for case in CASES:
-            v = row['cases'].get(case)
-            if v is None:
-                continue
-            rd = v.get('rel_diff') or {}
-            cells = [_fmt(v[k], 1e3 if k == 'transition_time_s' else 1.0) + ' '
-                     + _pct(rd.get(k)) for k in KEYS]
-            lines.append(f'{row["row"]:<41} {case:<8} {cells[0]:>18} {cells[1]:>18} '
-                         f'{_fmt(v["jump_height_com_m"]):>10} {cells[3]:>16}')
-            extra = _main_flight_line(v)
-            if extra:
-                lines.append(extra)
-    lines.append('')
-    for reading, r in rep['reset'].items():
-        lines.append(f'reset ({reading}: {r["f2_springs_per_half"]:g} F2 per half, F1 share '
-                     f'{r["f1_share_per_half"]:g}): min margin {r["min_margin_n"]:.3f} N at '
-                     f'{r["theta_min_margin_deg"]:.3f} deg, max required '
-                     f'{r["max_required_n"]:.3f} N -> '
-                     f'{"possible" if r["possible"] else "NOT possible"}')
-    eq = rep['equilibria']
-    lines.append(f'equilibria: S1 {eq["S1"]["theta_deg"]:.3f} deg, U {eq["U"]["theta_deg"]:.3f} '
-                 f'deg, S2 {eq["S2"]["theta_deg"]:.3f} deg')
-    ob = rep['one_tape_bent']
-    lines.append(f'one tape bent (Sec. 2.2): leaf moment on the straight tape '
-                 f'{ob["moment_on_straight_nmm"]:.1f} N mm vs M_lock {ob["lock_moment_nmm"]:.0f}'
-                 f' N mm -> {"no stable one-bent state" if ob["passes"] else "FAILS"}')
-    for c in rep['upper_bound_countings']:
-        lines.append(f'upper bound "with", counting {c["counting"]:<10}: {c["s_en_m"]:.3f} m '
-                     f'({100 * c["rel_diff"]:+.1f}% vs 0.319 m)')
-    for c in rep['calibration']:
-        if c['value'] is None:
-            lines.append(f'calibration ({c["model"]} model), {c["loss"]} alone: '
-                         f'{c["plausibility"]}')
-            continue
-        lines.append(f'calibration ({c["model"]} model), {c["loss"]} alone: '
-                     f'{c["key"]} = {c["value"]:.4g} '
-                     f'{c["unit"]} fits {c["fitted_case"]} {c["fitted_height_m"]:.3f} m; '
-                     f'predicts {c["predicted_case"]} {c["predicted_height_m"]:.3f} m '
-                     f'({1e3 * c["predicted_error_m"]:+.1f} mm, '
-                     f'{100 * c["predicted_rel_error"]:+.1f}% vs 0.145 m); '
-                     f'{c["plausibility"]}')
-    for f in rep['figures']:
-        lines.append(f'figure: {f}')
-    for n in rep['notes']:
-        lines.append(f'note: {n}')
-    return '\n'.join(lines)
+def _refused(why) -> int:
+    """Bad input or an impossible design: one line on stderr, exit code 2."""
+    print(f'report: error: {why}', file=sys.stderr)
+    return 2
 
 
 def main(argv=None) -> int:
@@ -488,8 +365,7 @@ def main(argv=None) -> int:
         if args.workers < 1:
             raise ReportError(f'--workers must be >= 1, got {args.workers}')
     except (DescriptionError, ReportError) as exc:
-        print(f'report: error: {exc}', file=sys.stderr)
-        return 2
+        return _refused(exc)
     from jumper_analysis.design.equilibria import (
         EquilibriumError,  # the numeric stack, for a valid request
     )
@@ -499,16 +375,14 @@ def main(argv=None) -> int:
                            plots=not args.no_plots, full_cycle=not args.no_cycle,
                            workers=args.workers, scheduler=args.scheduler)
     except (ReportError, EquilibriumError, ParallelError) as exc:
-        print(f'report: error: {exc}', file=sys.stderr)
-        return 2
+        return _refused(exc)
     except OSError as exc:
-        print(f'report: error: cannot write figures to {args.out}: {exc.strerror or exc}',
-              file=sys.stderr)
-        return 2
+        return _refused(f'cannot write figures to {args.out}: {exc.strerror or exc}')
     if args.json:
         print(json.dumps(rep, indent=1))
     else:
-        print(format_report(rep))
+        from jumper_analysis.design.report_text import format_report
+        print(format_report(rep, CASES, KEYS))
     return 0
 
 

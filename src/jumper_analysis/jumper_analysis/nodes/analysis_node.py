@@ -39,7 +39,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray, String
 
-from jumper_actuation.protocol.info import InfoError, SimInfo
+from jumper_actuation.protocol.info import SimInfo, info_of
 from jumper_analysis.metrics.jump import (
     JumpDetector,
     contact_force_eq15,
@@ -137,10 +137,8 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         return self.info.publish_rate_hz
 
     def _on_info(self, msg):
-        try:
-            info = SimInfo.from_json(msg.data)
-        except InfoError as exc:
-            self.refuse('bad /jumper/sim/info', str(exc))
+        info = info_of(msg, self.refuse)
+        if info is None:
             return
         self.info = info
         for key, theirs, mine in (('total_mass_kg', info.total_mass_kg, self.total_mass),

@@ -48,7 +48,7 @@ from std_srvs.srv import Trigger
 
 from jumper_actuation.laws.heater import TimeConstants
 from jumper_actuation.protocol.phases import S1
-from jumper_actuation.protocol.sync import DRIVERS, Ack, ProtocolError, SyncGate, key_values
+from jumper_actuation.protocol.sync import DRIVERS, Ack, SyncGate, parsed
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
     Param,
@@ -407,13 +407,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             self._on_tick()
 
     def _on_ack(self, msg):
-        try:
-            ack = Ack.parse(key_values(msg))
-        except ProtocolError as exc:
-            self.refuse('bad ack', str(exc))
-            return
-        self.gate.on_ack(ack)
-        self._on_tick()
+        ack = parsed(Ack, msg, self.refuse, 'bad ack')
+        if ack is not None:
+            self.gate.on_ack(ack)
+            self._on_tick()
 
     def _on_reset(self, _req, res):
         self._flush()
