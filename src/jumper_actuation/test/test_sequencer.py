@@ -34,6 +34,16 @@ def ready(mode='s1', phase='S1') -> Sequencer:
     return seq
 
 
+def snapped() -> Sequencer:
+    """READY_S2 after a snap: snapped to S2 and F1 cooled, the reset's starting point."""
+    seq = ready()
+    seq.request_snap()
+    seq.set_phase('S2')
+    seq.fraction('f1', 0.0)
+    assert seq.state == READY_S2
+    return seq
+
+
 def snapshot(seq: Sequencer):
     return copy.deepcopy(seq.__dict__)
 
@@ -147,10 +157,7 @@ def test_fault_is_absorbing_until_clear_fault():
 
 
 def test_missing_driver_faults_on_wall_time_not_sim_time():
-    seq = ready()
-    seq.request_snap()
-    seq.set_phase('S2')
-    seq.fraction('f1', 0.0)
+    seq = snapped()
     seq.request_reset()
     # sim clock paused: wall time goes on, heartbeats keep coming -> no fault
     for k in range(1, 20):
@@ -238,10 +245,7 @@ def test_late_failure_of_a_clear_fault_switch_off_is_tolerated():
 
 
 def test_failure_of_a_command_issued_before_clear_fault_is_stale():
-    seq = ready()
-    seq.request_snap()
-    seq.set_phase('S2')
-    seq.fraction('f1', 0.0)
+    seq = snapped()
     heat = seq.request_reset().commands[0]
     epoch = seq.epoch
     seq.tick(0.0, 10.0)                     # the drivers vanish: silent at two ticks

@@ -134,3 +134,13 @@ def test_release_refusals(start, phase, onset, stopped, words):
     cyc = SimpleNamespace(phase=phase, snap_onset_time=onset)
     refusal = release_refusal(start, cyc, stopped)
     assert (words in refusal) if words else refusal == ''
+
+
+# ------------------------------------------------------------------ /jumper/contact
+def test_a_contact_event_carries_its_node_time_phase_and_known_keys():
+    from jumper_sim_node.node.outputs import contact_msg
+    st = contact_msg({'name': 'touchdown', 'phase': 'AIRBORNE', 't': 0.25, 'z_dot': -1.5,
+                      'landing': True, 'other': 3.0}, 6.0)
+    assert (st.name, st.message, st.hardware_id) == ('touchdown', 'AIRBORNE', 'sim')
+    assert [(kv.key, kv.value) for kv in st.values] == [
+        ('t_s', '6.25'), ('phase', 'AIRBORNE'), ('z_dot', '-1.5'), ('landing', 'true')]

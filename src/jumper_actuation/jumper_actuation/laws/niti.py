@@ -107,6 +107,7 @@ def energy(spring: NitiSpring, x, xi):
 
 
 # -- on one float with plain math (the simulators' hot loops): the same law expressions ----
+#    by law: Eq. 1 (force, energy), Eq. 2 (force, energy), the mixed spring (force, energy)
 def _clip01(xi: float) -> float:
     return 0.0 if xi < 0.0 else (1.0 if xi > 1.0 else xi)
 
@@ -116,24 +117,24 @@ def hot_force_scalar(spring: NitiSpring, x: float) -> float:
     return _hot_force_law(spring, x) if x > 0.0 else 0.0
 
 
-def cold_force_scalar(spring: NitiSpring, x: float) -> float:
-    """Eq. 2 at one extension x (float), N: :func:`cold_force` without numpy."""
-    return _cold_force_law(spring, x, math.expm1) if x > 0.0 else 0.0
-
-
-def force_scalar(spring: NitiSpring, x: float, xi: float) -> float:
-    """:func:`force` at one extension and fraction (floats), N."""
-    return _mix(cold_force_scalar(spring, x), hot_force_scalar(spring, x), _clip01(xi))
-
-
 def hot_energy_scalar(spring: NitiSpring, x: float) -> float:
     """:func:`hot_energy` at one extension (float), J."""
     return _hot_energy_law(spring, x) if x > 0.0 else 0.0
 
 
+def cold_force_scalar(spring: NitiSpring, x: float) -> float:
+    """Eq. 2 at one extension x (float), N: :func:`cold_force` without numpy."""
+    return _cold_force_law(spring, x, math.expm1) if x > 0.0 else 0.0
+
+
 def cold_energy_scalar(spring: NitiSpring, x: float) -> float:
     """:func:`cold_energy` at one extension (float), J."""
     return _cold_energy_law(spring, x, math.expm1) if x > 0.0 else 0.0
+
+
+def force_scalar(spring: NitiSpring, x: float, xi: float) -> float:
+    """:func:`force` at one extension and fraction (floats), N."""
+    return _mix(cold_force_scalar(spring, x), hot_force_scalar(spring, x), _clip01(xi))
 
 
 def energy_scalar(spring: NitiSpring, x: float, xi: float) -> float:

@@ -42,6 +42,7 @@ from jumper_actuation.protocol.info import info_of
 from jumper_actuation.protocol.sync import DRIVERS, HeaterCommand, parsed
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
+    DESCRIPTION_FILE,
     Param,
     ParameterError,
     declare_params,
@@ -60,8 +61,7 @@ REST_PERIOD_S = 1.0          # sim s between /fraction messages at rest (the tim
 REST_DXI = 1e-6              # fraction change per REST_PERIOD_S below which it is at rest
 
 PARAMS = (
-    Param('description_file', '', 'partial or full description YAML (\'\' = default)',
-          read_only=True),
+    DESCRIPTION_FILE,
     Param('publish_rate_hz', 10.0, 'sim-time rate of /jumper/<name>/fraction (plots only: '
           'the coupling uses the stamped state)', low=0.1, high=10000.0),
     Param('heartbeat_rate_hz', 2.0, 'steady-clock rate of the liveness heartbeat',

@@ -51,25 +51,24 @@ def parsed(kind, msg, refuse, cause: str):
         return None
 
 
-def _float(values: dict, key: str) -> float:
+def _value(values: dict, key: str, kind, what: str):
     try:
-        v = float(values[key])
+        return kind(values[key])
     except KeyError:
         raise ProtocolError(f'missing key {key!r}') from None
     except (TypeError, ValueError):
-        raise ProtocolError(f'{key} is not a number: {str(values[key])[:40]!r}') from None
+        raise ProtocolError(f'{key} is not {what}: {str(values[key])[:40]!r}') from None
+
+
+def _float(values: dict, key: str) -> float:
+    v = _value(values, key, float, 'a number')
     if not math.isfinite(v):
         raise ProtocolError(f'{key} is not finite: {v!r}')
     return v
 
 
 def _int(values: dict, key: str) -> int:
-    try:
-        v = int(values[key])
-    except KeyError:
-        raise ProtocolError(f'missing key {key!r}') from None
-    except (TypeError, ValueError):
-        raise ProtocolError(f'{key} is not an integer: {str(values[key])[:40]!r}') from None
+    v = _value(values, key, int, 'an integer')
     if v < 0:
         raise ProtocolError(f'{key} must be >= 0, got {v}')
     return v

@@ -48,6 +48,7 @@ from jumper_analysis.metrics.jump import (
 from jumper_analysis.nodes.row_ring import RowRing
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
+    DESCRIPTION_FILE,
     Param,
     declare_params,
     default_use_sim_time,
@@ -66,8 +67,7 @@ JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_heigh
              'jump_height_com_m', 'peak_contact_force_n', 'model')
 
 PARAMS = (
-    Param('description_file', '', "partial or full description YAML ('' = default)",
-          read_only=True),
+    DESCRIPTION_FILE,
     Param('force_rate_hz', 2000.0, 'sim-time rate of the contact force topics (every '
           'sample when the stream is slower)', low=1.0, high=1.0e6),
     Param('buffer_samples', 400000, 'rows kept to analyse a snap whose release time '

@@ -147,13 +147,9 @@ class Actuation:
 
 @dataclass(frozen=True)
 class Snap:
+    """Where the paper's snap starts (start 'paper': held there until released)."""
+
     start_angle: float         # rad, absolute corner rotation at release
-
-
-@dataclass(frozen=True)
-class BeamModel:
-    hht_alpha: float
-    leaf_elements: int
 
 
 @dataclass(frozen=True)
@@ -162,9 +158,19 @@ class Environment:
 
 
 @dataclass(frozen=True)
+class BeamModel:
+    """The nonlinear beam model's discretisation and its numerical damping."""
+
+    hht_alpha: float           # HHT-alpha (0: none, up to 1/3)
+    leaf_elements: int         # beam elements per leaf
+
+
+@dataclass(frozen=True)
 class FullCycle:
+    """Assumptions of the full cycle beyond the paper (it gives neither)."""
+
     structural_damping_ratio: float
-    touchdown_restitution: float
+    touchdown_restitution: float   # vertical coefficient of restitution of the feet
 
 
 @dataclass(frozen=True)

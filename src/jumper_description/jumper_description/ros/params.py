@@ -290,6 +290,11 @@ def default_use_sim_time(node, default: bool = True) -> bool:
     return bool(node.declare_parameter('use_sim_time', default).value)
 
 
+#: the parameter of every node that reads the design (the same file for all of them)
+DESCRIPTION_FILE = Param('description_file', '', "partial or full description YAML ('' = "
+                         "default)", read_only=True)
+
+
 def load_node_description(path: str):
     """The description from a ``description_file`` parameter ('' = default), with a
     :class:`ParameterError` (one line) instead of a DescriptionError."""

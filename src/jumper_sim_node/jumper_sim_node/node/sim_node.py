@@ -51,6 +51,7 @@ from jumper_actuation.protocol.phases import S1
 from jumper_actuation.protocol.sync import DRIVERS, Ack, SyncGate, parsed
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
+    DESCRIPTION_FILE,
     Param,
     ParameterError,
     declare_params,
@@ -80,8 +81,7 @@ KEEPALIVE_S = 0.2              # wall period of /clock while paused, held or sto
 ACK_TOPIC = '/jumper/sequencer/ack'
 
 PARAMS = (
-    Param('description_file', '', "partial or full description YAML ('' = default)",
-          read_only=True),
+    DESCRIPTION_FILE,
     Param('model', 'prb', "structure model: 'prb' (pseudo-rigid) or 'beam' (nonlinear beam), "
           'either start', choices=('prb', 'beam'), read_only=True),
     Param('start', 's1', "'s1': rest in S1, snap by heating F1; 'paper': held at the "
