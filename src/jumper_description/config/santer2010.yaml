@@ -60,9 +60,10 @@ tape_law:
 # Sec. 3.2, Eqs. 1-2, Fig. 3: NiTi tension spring actuators (x = extension from L0, mm).
 #   F_hot  = hot_stiffness * x                                        (Eq. 1)
 #   F_cold = cold_plateau * (1 - exp(-cold_decay * x)) + cold_stiffness * x   (Eq. 2)
-# Three springs in all: F1 between the tape midpoints, one F2 per leaf spring. In the half
-# model (shared/physics-notes.md) that is ONE F2 spring and half of F1; the paper's Eqs. 4,
-# 13, 18 print 2*F2 (set f2_springs_per_half: 2 for that literal reading).
+# Three springs in all: F1 between the tape midpoints, one F2 per leaf spring. The half
+# model (one leaf, half of each tape, F1 on the symmetry axis) therefore holds ONE F2 spring
+# and half of F1; the paper's Eqs. 4, 13, 18 print 2*F2 (set f2_springs_per_half: 2 for that
+# literal reading; its jump falls far below the paper's own rows, docs/models.md).
 # The thermal time constants are NOT in the paper: assumptions for the full cycle.
 actuators:
   unstretched_length_mm: 28.0

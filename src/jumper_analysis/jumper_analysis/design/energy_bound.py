@@ -10,8 +10,9 @@
   the transition; 0 for the "without reset actuation" case (F_cold = 0; their mass stays in
   M). F1 is not counted (Sec. 3.3: it is pushed aside during the snap).
 
-How the paper counted U_act is not recoverable (shared/physics-notes.md). The options,
-all with an explicit number of F2 springs in the whole structure:
+The paper does not say how it counted U_act (which F2 springs, over which part of the
+transition), and its figures do not tell. The options, all with an explicit number of F2
+springs in the whole structure:
 
 =============  ==========================================================================
 ``'snap'``     DEFAULT. F2 extension from the snap start (description ``snap.start_angle``)
