@@ -45,17 +45,24 @@ PKG_COLOUR = {'jumper_description': '#e8eef7', 'jumper_actuation': '#eef6e8',
               'jumper_sim_node': '#f7efe4', 'jumper_analysis': '#f3e8f4'}
 
 
+def part(name: str) -> tuple:
+    """(package, subpackage) of a module ('' for a top-level module), as the test ranks it."""
+    pkg, _, rest = name.partition('.')
+    sub = rest.split('.')[0]
+    return pkg, sub if sub in layering.RANKS[pkg] else ''
+
+
 def subpackage_graph():
     """(subpackages present per package, Counter of (from, to) subpackage imports)."""
     known = layering.modules()
     edges = Counter()
     present = {pkg: set() for pkg in layering.PACKAGES}
     for name, path in known.items():
-        a = layering._part(name)              # noqa: SLF001 - the test's own reading
+        a = part(name)
         if a[1]:
             present[a[0]].add(a[1])
         for dep in layering.imports(name, path, known):
-            b = layering._part(dep)           # noqa: SLF001
+            b = part(dep)
             if a != b and a[1] and b[1]:
                 edges[a, b] += 1
     return present, edges
