@@ -22,36 +22,53 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from jumper_actuation.sequencing.sequencer import DRIVERS
+from jumper_actuation.protocol.phases import PHASES
 
+#: the SMA drivers (node names under /jumper): F1 and the two F2 springs
+DRIVERS = ('f1', 'f2_left', 'f2_right')
 REASONS = ('start', 'phase', 'hold', 'reset', 'stopped')
-PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 SEQUENCER = '/jumper/sequencer'
+
+
+def key_values(msg) -> dict:
+    """The KeyValues of a DiagnosticStatus (any message with ``values`` of ``key``/``value``)
+    as {key: text}: what the ``parse`` methods below read."""
+    return {kv.key: kv.value for kv in msg.values}
 
 
 class ProtocolError(ValueError):
     """A message that does not follow the protocol (the reason in one line)."""
 
 
-def _float(values: dict, key: str) -> float:
+def parsed(kind, msg, refuse, cause: str):
+    """``kind.parse`` (:class:`Sync`, :class:`Ack`, :class:`HeaterCommand`) of a
+    DiagnosticStatus's KeyValues, or None after ``refuse(cause, reason)``: how every node
+    reads a message of this protocol."""
     try:
-        v = float(values[key])
+        return kind.parse(key_values(msg))
+    except ProtocolError as exc:
+        refuse(cause, str(exc))
+        return None
+
+
+def _value(values: dict, key: str, kind, what: str):
+    try:
+        return kind(values[key])
     except KeyError:
         raise ProtocolError(f'missing key {key!r}') from None
     except (TypeError, ValueError):
-        raise ProtocolError(f'{key} is not a number: {str(values[key])[:40]!r}') from None
+        raise ProtocolError(f'{key} is not {what}: {str(values[key])[:40]!r}') from None
+
+
+def _float(values: dict, key: str) -> float:
+    v = _value(values, key, float, 'a number')
     if not math.isfinite(v):
         raise ProtocolError(f'{key} is not finite: {v!r}')
     return v
 
 
 def _int(values: dict, key: str) -> int:
-    try:
-        v = int(values[key])
-    except KeyError:
-        raise ProtocolError(f'missing key {key!r}') from None
-    except (TypeError, ValueError):
-        raise ProtocolError(f'{key} is not an integer: {str(values[key])[:40]!r}') from None
+    v = _value(values, key, int, 'an integer')
     if v < 0:
         raise ProtocolError(f'{key} must be >= 0, got {v}')
     return v

@@ -25,19 +25,23 @@ from pathlib import Path
 
 import numpy as np
 
+from jumper_actuation.protocol.info import SimInfo
+from jumper_actuation.protocol.sync import DRIVERS
 from jumper_analysis.bags import read as bag_io
+from jumper_analysis.bags import series
 from jumper_analysis.bags.read import BagError
+from jumper_analysis.bags.series import MARKERS_TOPIC, PHASE_TOPIC, sample_series
 
 JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m',
              'jump_height_com_m', 'peak_contact_force_n')
 
 
-def description_of(info: dict):
-    """The Description a run used, from its /jumper/sim/info JSON: ``description`` is the
+def description_of(info: SimInfo):
+    """The Description a run used, from its /jumper/sim/info: ``description`` is the
     source string of ``load_description`` ('<default> + <file> + overrides: k=v, ...').
     A file that does not exist here falls back to the default design (noted)."""
     from jumper_description.design.description import load_description
-    src = str(info.get('description') or '')
+    src = info.description
     parts = [p.strip() for p in src.split(' + ') if p.strip()]
     files = [p for p in parts if not p.startswith('overrides:')]
     overrides = [kv.strip() for p in parts if p.startswith('overrides:')
@@ -50,38 +54,37 @@ def description_of(info: dict):
     return load_description(path, overrides or None), notes
 
 
-def run_info(infos: list, live: dict | None) -> dict:
-    """The /jumper/sim/info message of the analysed snap: the one whose release time is the
-    live /jumper/jump's, else the last one with a release time, else the last one."""
-    released = [i for i in infos if i.get('release_time_s') is not None]
+def run_info(infos: list, live: dict | None) -> SimInfo:
+    """The /jumper/sim/info of the analysed snap: the one whose release time is the live
+    /jumper/jump's, else the last one with a release time, else the last one (a bag without
+    one: the defaults, version 0)."""
+    released = [i for i in infos if i.release_time_s is not None]
     if live and isinstance(live.get('release_time_s'), float):
         for i in reversed(released):
-            if float(i['release_time_s']) == live['release_time_s']:
+            if i.release_time_s == live['release_time_s']:
                 return i
     if released:
         return released[-1]
-    return infos[-1] if infos else {}
+    return infos[-1] if infos else SimInfo(version=0)
 
 
-def trajectory_of(rows, info: dict, desc):
+def _or(announced: float | None, own: float) -> float:
+    return own if announced is None else announced
+
+
+def trajectory_of(rows, info: SimInfo, desc):
     """The run's Trajectory; masses, gravity and the Eq. 15 factor as the simulator
     announced them in /jumper/sim/info (the description's where it did not)."""
-    from jumper_analysis.metrics.jump import buckled_time_of
     from jumper_sim_node.models.trajectory import Trajectory
-    release = info.get('release_time_s')
     return Trajectory.from_stream_rows(
-        rows, model=str(info.get('model', 'prb')), case=str(info.get('case', 'with')),
-        total_mass=float(info.get('total_mass_kg', desc.masses.total)),
-        corner_mass=float(info.get('corner_mass_kg', desc.masses.lumped)),
-        gravity=float(info.get('gravity_m_s2', desc.environment.gravity)),
-        eq15_factor=float(info.get('eq15_factor', desc.eq15_factor)),
-        release_time=0.0 if release is None else float(release),
-        buckled_time=buckled_time_of(info))
+        rows, model=info.model, case=info.case,
+        total_mass=_or(info.total_mass_kg, desc.masses.total),
+        corner_mass=_or(info.corner_mass_kg, desc.masses.lumped),
+        gravity=_or(info.gravity_m_s2, desc.environment.gravity),
+        eq15_factor=_or(info.eq15_factor, desc.eq15_factor),
+        release_time=_or(info.release_time_s, 0.0), buckled_time=info.buckled_time)
 
 
-DRIVERS = ('f1', 'f2_left', 'f2_right')
-PHASE_TOPIC = '/jumper/phase'
-MARKERS_TOPIC = '/jumper/markers'    # the beam's own outlines for the animation
 JOINTS_TOPIC = '/jumper/joint_states'
 SAMPLES_TOPIC = bag_io.SAMPLES_TOPIC
 #: What one pass keeps: the analysis' inputs and what the plots and the animation draw.
@@ -102,12 +105,14 @@ def analyze(path, progress=None, keep_markers: bool = False) -> dict:
     if bag.counts.get(bag_io.KINEMATICS_TOPIC, 0) == 0:
         raise BagError(f'{bag.path}: no {bag_io.KINEMATICS_TOPIC} messages to analyse')
     live = bag_io.diagnostic_values_of(bag)
-    info = run_info(bag_io.sim_infos_of(bag), live)
+    infos, refused = bag_io.sim_infos_of(bag)
+    info = run_info(infos, live)
     try:
         desc, notes = description_of(info)
     except Exception as exc:  # noqa: BLE001 (DescriptionError, ...)
         raise BagError(f'{bag.path}: the run description does not load: '
                        f'{" ".join(str(exc).split())}') from None
+    notes = refused + notes
     rows = bag_io.rows_of_messages(bag.messages[bag_io.KINEMATICS_TOPIC], STREAM_FIELDS,
                                    bag.file)
     traj = trajectory_of(rows, info, desc)
@@ -128,7 +133,8 @@ def analyze(path, progress=None, keep_markers: bool = False) -> dict:
         diff = max(d) if d else None
     if result is not None and result['warning']:
         notes.append(result['warning'])
-    return {'bag': str(bag.path), 'counts': bag.counts, 'info': info, 'samples': len(traj),
+    return {'bag': str(bag.path), 'counts': bag.counts, 'info': info.to_dict(),
+            'samples': len(traj),
             'result': result, 'paper_liftoff': paper, 'live': live, 'max_abs_diff': diff,
             'notes': notes,
             '_traj': traj, '_bag': bag, '_desc': desc}
@@ -155,8 +161,8 @@ def plot_window(traj) -> tuple:
 def _feet_figure(bag, plt):
     """The feet's horizontal motion from /jumper/samples (y_foot_m and its rate): they
     slide as the corners rotate, and the feet's friction acts on that motion."""
-    pos = bag_io.sample_series(bag, ('y_foot_m',))
-    rate = bag_io.sample_series(bag, ('y_foot_m',), field='velocity')
+    pos = sample_series(bag, ('y_foot_m',))
+    rate = sample_series(bag, ('y_foot_m',), field='velocity')
     fig, axs = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     if pos:
         t, y = pos['y_foot_m']
@@ -277,9 +283,9 @@ def _spring_series(bag, name) -> list | None:
     /jumper/<name>/extension (thinned to extension_rate_hz) or the driver's state (one
     message per heater switch); None without any."""
     keys = SPRING_SAMPLES[name]
-    series = bag_io.sample_series(bag, keys)
-    if len(series) == 2:
-        return [series[k] for k in keys]
+    got = sample_series(bag, keys)
+    if len(got) == 2:
+        return [got[k] for k in keys]
     st = bag.decoded(f'/jumper/{name}/extension') or bag.decoded(f'/jumper/{name}/state')
     if not st:
         return None
@@ -307,7 +313,7 @@ def _actuators_figure(bag, plt):
             any_act = True
             axs[2].plot(_t(fr), [m.data for _, m in fr], label=name)
     # the fractions the simulator used, on its sim-time grid
-    sim_xi = bag_io.sample_series(bag, ('xi_f1', 'xi_f2'))
+    sim_xi = sample_series(bag, ('xi_f1', 'xi_f2'))
     for key, label in (('xi_f1', 'f1 (simulator)'), ('xi_f2', 'f2 (simulator)')):
         if key in sim_xi:
             axs[2].plot(*sim_xi[key], '--', lw=0.9, label=label)
@@ -418,17 +424,13 @@ def main(argv=None) -> int:
             if shown is None:
                 raise BagError(f'{bag.path}: no liftoff in this run: no snap to animate')
             from jumper_analysis.plots.animation import write_animation
-            out['animation'] = write_animation(args.animate, traj, desc,
-                                               shown['liftoff_time_s'], bag)
-    except BagError as exc:
+            out['animation'] = write_animation(
+                args.animate, traj, desc, shown['liftoff_time_s'], series.phases_of(bag),
+                series.fractions_of(bag),
+                series.outlines_of(bag) if traj.model == 'beam' else None)
+    except (BagError, OSError) as exc:
         progress.done()
-        print(f'analyze_bag: error: {exc}', file=sys.stderr)
-        return 2
-    except OSError as exc:
-        progress.done()
-        print(f'analyze_bag: error: {exc.filename or args.bag}: {exc.strerror or exc}',
-              file=sys.stderr)
-        return 2
+        return bag_io.refused('analyze_bag', exc, args.bag)
     if args.json:
         print(json.dumps(out, indent=2, sort_keys=True, default=str))
     else:

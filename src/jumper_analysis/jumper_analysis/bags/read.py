@@ -20,13 +20,15 @@ not by trusting the summary).
 """
 from __future__ import annotations
 
-import json
 import struct
+import sys
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from jumper_actuation.protocol.info import InfoError, SimInfo
 
 #: Topic of the simulator's kinematic stream and of its run description.
 KINEMATICS_TOPIC = '/jumper/kinematics'
@@ -85,23 +87,16 @@ def _qostime(ns):
 
 def to_rosbags_qos(spec: QosSpec, *, deadline_ns=0, lifespan_ns=0, lease_ns=0):
     """rosbags ``Qos`` of a :class:`QosSpec` (0 durations = 'infinite' as rmw reports it)."""
-    from rosbags.interfaces import (
-        Qos,
-        QosDurability,
-        QosHistory,
-        QosLiveliness,
-        QosReliability,
-        QosTime,
-    )
-    infinite = QosTime(INFINITE_SEC, INFINITE_NSEC)
-    return Qos(history=QosHistory(spec.history), depth=int(spec.depth),
-               reliability=QosReliability(spec.reliability),
-               durability=QosDurability(spec.durability),
-               deadline=_qostime(deadline_ns) if deadline_ns else infinite,
-               lifespan=_qostime(lifespan_ns) if lifespan_ns else infinite,
-               liveliness=QosLiveliness(spec.liveliness),
-               liveliness_lease_duration=_qostime(lease_ns) if lease_ns else infinite,
-               avoid_ros_namespace_conventions=False)
+    from rosbags import interfaces as ri
+    infinite = ri.QosTime(INFINITE_SEC, INFINITE_NSEC)
+    return ri.Qos(history=ri.QosHistory(spec.history), depth=int(spec.depth),
+                  reliability=ri.QosReliability(spec.reliability),
+                  durability=ri.QosDurability(spec.durability),
+                  deadline=_qostime(deadline_ns) if deadline_ns else infinite,
+                  lifespan=_qostime(lifespan_ns) if lifespan_ns else infinite,
+                  liveliness=ri.QosLiveliness(spec.liveliness),
+                  liveliness_lease_duration=_qostime(lease_ns) if lease_ns else infinite,
+                  avoid_ros_namespace_conventions=False)
 
 
 def from_rosbags_qos(qos) -> QosSpec:
@@ -166,6 +161,17 @@ def time_ordered(messages: dict, topics) -> list:
 
 def _one_line(exc) -> str:
     return ' '.join(str(exc).split()) or type(exc).__name__
+
+
+def refused(prog: str, exc: Exception, path) -> int:
+    """The bag tools' refusal: one line ``prog: error: ...`` on stderr, a BagError as it
+    is, an OSError with its file (else ``path``) and reason; returns the exit code 2."""
+    if isinstance(exc, OSError):
+        text = f'{exc.filename or path}: {exc.strerror or exc}'
+    else:
+        text = str(exc)
+    print(f'{prog}: error: {text}', file=sys.stderr)
+    return 2
 
 
 def bag_dir(path) -> Path:
@@ -379,31 +385,16 @@ def kinematics_rows(path, fields) -> np.ndarray:
     return rows_of_messages(bag.messages.get(KINEMATICS_TOPIC, []), fields, bag.file)
 
 
-def sample_series(bag: Bag, names, field: str = 'position') -> dict:
-    """name -> (times s, values) of quantities of /jumper/samples (the simulator's named
-    scalars at their sample stamps; ``field`` 'velocity': their rates), for the ``names``
-    the bag has; {} without the topic."""
-    msgs = bag.decoded(SAMPLES_TOPIC)
-    if not msgs:
-        return {}
-    have = list(msgs[0][1].name)
-    t = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for _, m in msgs])
-    return {n: (t, np.array([getattr(m, field)[have.index(n)] for _, m in msgs],
-                            dtype=float))
-            for n in names if n in have}
-
-
-def sim_infos_of(bag: Bag) -> list:
-    """The JSON objects of every kept /jumper/sim/info message, in bag order."""
-    out = []
-    for _t, msg in bag.decoded(SIM_INFO_TOPIC):
+def sim_infos_of(bag: Bag) -> tuple[list, list]:
+    """(the :class:`SimInfo` of every kept /jumper/sim/info message, in bag order; one line
+    for each message refused as the live nodes refuse it: ``SimInfo.from_json``)."""
+    infos, refused = [], []
+    for t_ns, msg in bag.decoded(SIM_INFO_TOPIC):
         try:
-            info = json.loads(msg.data)
-        except ValueError as exc:
-            raise BagError(f'{bag.file}: {SIM_INFO_TOPIC} is not JSON: {exc}') from None
-        if isinstance(info, dict):
-            out.append(info)
-    return out
+            infos.append(SimInfo.from_json(msg.data))
+        except InfoError as exc:
+            refused.append(f'{SIM_INFO_TOPIC} at {t_ns * 1e-9:.6f} s refused: {exc}')
+    return infos, refused
 
 
 def diagnostic_values_of(bag: Bag, topic=JUMP_TOPIC):
