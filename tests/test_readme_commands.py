@@ -226,6 +226,9 @@ def test_readme_block_runs_as_written(block, graph, probe, tmp_path):
         out = re.search(r'--out (\S+)', shell_line)
         if exe == 'sweep' and out:
             assert (cwd / out.group(1) / 'sweep.csv').is_file(), shell_line
+        if exe == 'optimize' and out:
+            assert (cwd / out.group(1) / 'front.csv').is_file(), shell_line
+            assert (cwd / out.group(1) / 'designs' / '00.yaml').is_file(), shell_line
         if exe == 'analyze_bag' and '--plots out/' in shell_line:
             assert sorted(p.name for p in (cwd / 'out').glob('*.png')), \
                 list((cwd / 'out').iterdir())
