@@ -15,7 +15,8 @@ from jumper_sim_node.models.beam.hht import impulse
 from jumper_sim_node.models.beam.model import BeamModel
 from jumper_sim_node.models.beam.structure import vertical_state
 from jumper_sim_node.models.prb.equilibria import equilibrium_angle
-from jumper_sim_node.models.prb.model import V_STICK, PrbModel
+from jumper_sim_node.laws.contact import V_STICK
+from jumper_sim_node.models.prb.model import PrbModel
 from jumper_sim_node.models.structure import SAMPLE_VALUES, Mode
 
 D = load_description()

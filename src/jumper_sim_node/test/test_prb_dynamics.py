@@ -97,8 +97,8 @@ def test_scalar_prb_equals_the_vectorised_functions(case, gravity, f2, damping):
     zd = rng.uniform(-2.0, 2.0, th.size)
     z = rng.uniform(0.0, 0.05, th.size)
     k = kinematics(p.geometry, th)
-    assert _close([s.tape_moment(a) for a in th], D.tape_law.moment_at(th))
-    assert _close([s.tape_energy(a) for a in th], D.tape_law.energy_at(th))
+    assert _close([s.tape.moment(a) for a in th], D.tape_law.moment_at(th))
+    assert _close([s.tape.energy(a) for a in th], D.tape_law.energy_at(th))
     sk = [s.kinematics(a) for a in th]
     for name in ScalarKinematics._fields:
         assert _close([getattr(v, name) for v in sk], getattr(k, name)), name
@@ -128,9 +128,9 @@ def test_scalar_prb_equals_the_vectorised_functions(case, gravity, f2, damping):
             assert _close([pt[4] for pt in pts], actuator_force(p, k.x2, xi[1]))
             v = potential_energy(p, th, z, *xi, f1_active=f1)
             assert _close([s.potential_energy(a, c, *xi, f1) for a, c in zip(th, z)], v)
-            f = [s.actuator_force(x, xi[1]) for x in k.x2]
+            f = [s.actuator.force_scalar(x, xi[1]) for x in k.x2]
             assert _close(f, actuator_force(p, k.x2, xi[1]))
-            e = [s.actuator_energy(x, xi[0]) for x in k.x1]
+            e = [s.actuator.energy_scalar(x, xi[0]) for x in k.x1]
             assert _close(e, actuator_energy(p, k.x1, xi[0]))
 
 

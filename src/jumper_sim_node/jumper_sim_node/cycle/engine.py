@@ -42,7 +42,13 @@ from jumper_sim_node.cycle.flights import FlightLog
 from jumper_sim_node.cycle.phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, CyclePhases
 from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, new_sample
 from jumper_sim_node.integrators.explicit import IntegrationError
-from jumper_sim_node.models.structure import ENERGY_PARTS, LOSS_PARTS, Mode, StructureModel
+from jumper_sim_node.models.structure import (
+    ENERGY_PARTS,
+    KINK_MARGIN,
+    LOSS_PARTS,
+    Mode,
+    StructureModel,
+)
 
 PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 MODELS = ('prb', 'beam')
@@ -50,7 +56,6 @@ MODELS = ('prb', 'beam')
 RTOL = 1e-10                       # default relative tolerance of the model's integrator
 QS_MAX_SHIFT = 1e-2                # rad: a projection follows a moving fraction chunk by chunk
 #                                    (the reset moves theta ~3e-3 rad per 5 ms chunk)
-KINK_MARGIN = math.radians(0.05)   # no projection this close to a tape breakpoint
 GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a time to it
 MAX_EVENTS_PER_CALL = 10000
 

@@ -34,7 +34,13 @@ Energies are of the WHOLE structure (J). The event names a model reports:
 """
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple, Protocol
+
+#: rad: no quasistatic projection this close to a tape breakpoint (the engine refuses one
+#: whose theta lands there; a model, one whose corners cross or near one: the dynamics take
+#: the breakpoint)
+KINK_MARGIN = math.radians(0.05)
 
 #: Sample values a model returns from :meth:`StructureModel.sample_values`, in this order.
 #: Heights above the ground (m), velocities (m/s), accelerations (m/s^2); lam = ground force

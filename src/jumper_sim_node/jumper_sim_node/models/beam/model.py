@@ -6,13 +6,14 @@ elements, rigid tape halves, corner pieces and feet on its end nodes; the tape m
 held on the symmetry axis), with gravity ``desc.environment.gravity``, and instead of the
 paper's constant M*:
 
-* the tape law on each tape end: a RotarySpring of ``desc.tape_law`` (moment_at,
-  stiffness_at, energy_at) on the end node's rotation, theta_b = theta0 - r_b at the bottom,
-  theta_t = theta0 + r_t at the top (theta0 = pi/2 - alpha, straight leaves);
+* the tape law on each tape end: a RotarySpring of jumper_sim_node.laws.tape (moment,
+  tangent, energy of ``desc.tape_law``'s points) on the end node's rotation,
+  theta_b = theta0 - r_b at the bottom, theta_t = theta0 + r_t at the top
+  (theta0 = pi/2 - alpha, straight leaves);
 * F1 (share ``f1_share_per_half``) between the tape midpoints and F2
   (``f2_springs_per_half``) between the attachment points, with the mode's fractions:
-  niti's mixed law (1 - xi) F_cold + xi F_hot ('with'), xi F_hot ('without': no cold force,
-  as the PRB model's unilateral case); F1 exerts no force while ``mode.f1_slack``.
+  jumper_sim_node.laws.actuator: niti's mixed law (1 - xi) F_cold + xi F_hot ('with'),
+  xi F_hot ('without': no cold force); F1 exerts no force while ``mode.f1_slack``.
 
 theta (the engine's coordinate) is the trailing corner rotation min(theta_b, theta_t): the
 snap (SNAPPING) starts when both tapes have unlocked and F1 goes slack when both have
@@ -34,10 +35,10 @@ at the step start by :func:`beam_hht.consistent_state` (accelerations and multip
 consistent with the new law at the same u, v).
 
 Impact (touchdown): an impulse on the constraints (beam_hht.impulse) that sets the feet's
-vertical velocity to -e times the one before (e = restitution; plastic below V_STICK, the
-PRB model's threshold) and keeps the bilateral constraints' velocities zero; the kinetic
-energy lost is returned. The feet are first put on the ground by a rigid vertical shift of
-the located state (a few nm).
+vertical velocity to -e times the one before (e = restitution; plastic below V_STICK:
+jumper_sim_node.laws.contact, the PRB model's rule) and keeps the bilateral constraints'
+velocities zero; the kinetic energy lost is returned. The feet are first put on the
+ground by a rigid vertical shift of the located state (a few nm).
 
 Damping (only while F1 is taut, as the PRB model): viscous moments -c_r r_dot on both end
 rotations, c_r = zeta omega (phi^T M phi) / ((phi_rb^2 + phi_rt^2) / 2) / 2 ... chosen so
@@ -71,15 +72,14 @@ import numpy as np
 
 from jumper_description.design.description import Description
 from jumper_sim_node.integrators.explicit import IntegrationError
+from jumper_sim_node.laws.actuator import ActuatorLaw, Fractions, spring_laws
+from jumper_sim_node.laws.contact import restitution as impact_restitution
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.beam.hht import HhtState, consistent_state, hht_step, impulse
-from jumper_sim_node.models.beam.laws import Fractions, actuator_laws, tape_laws
 from jumper_sim_node.models.beam.outputs import BeamOutputs
 from jumper_sim_node.models.beam.parts import BeamError, RotarySpring, Spring
 from jumper_sim_node.models.beam.statics import BeamStatics
 from jumper_sim_node.models.beam.structure import DEFAULT_TOL, build_structure, set_friction_normals
-from jumper_sim_node.models.prb.dynamics import PrbParameters, ScalarPrb
-from jumper_sim_node.models.prb.equilibria import tape_buckled_rotation, tape_kinks
-from jumper_sim_node.models.prb.model import V_STICK
 from jumper_sim_node.models.structure import Mode
 
 __all__ = ['BeamModel', 'BeamState', 'BeamError']
@@ -153,29 +153,27 @@ class BeamModel(BeamOutputs, BeamStatics):
                                        leaf_mass=self.leaf_mass,
                                        corner_inertia=self.corner_inertia)
         sys = self.sys = st.system
-        law = desc.tape_law
-        self._params = params = PrbParameters.from_description(desc, case=case)
-        self._laws = prb = ScalarPrb(params)
+        self.tape = tape = tape_spring(desc.tape_law)
+        self.actuator = act = ActuatorLaw(desc.actuation.niti, unilateral=(case == 'without'))
         self._rb, self._rt = 3 * st.bottom + 2, 3 * st.top + 2
-        sys.rotary = [RotarySpring(self._rb, -1.0, st.theta0, *tape_laws(prb, law),
-                                   'tape bottom'),
-                      RotarySpring(self._rt, 1.0, st.theta0, *tape_laws(prb, law), 'tape top')]
+        laws = (tape.moment, tape.tangent, tape.energy)
+        sys.rotary = [RotarySpring(self._rb, -1.0, st.theta0, *laws, 'tape bottom'),
+                      RotarySpring(self._rt, 1.0, st.theta0, *laws, 'tape top')]
         self._fr = Fractions()
-        l0, p = desc.actuation.niti.unstretched_length, st.points
-        self._f1 = Spring(p['mid_bottom'], p['mid_top'], l0,
-                          *actuator_laws(prb, params, self._fr, 1),
-                          count=float(params.f1_share), label='F1')
+        l0, p, a = desc.actuation.niti.unstretched_length, st.points, desc.actuation
+        self._f1 = Spring(p['mid_bottom'], p['mid_top'], l0, *spring_laws(act, self._fr, 1),
+                          count=float(a.f1_share_per_half), label='F1')
         self._f2 = Spring(p['attach_bottom'], p['attach_top'], l0,
-                          *actuator_laws(prb, params, self._fr, 2),
-                          count=float(params.f2_count), label='F2')
+                          *spring_laws(act, self._fr, 2),
+                          count=float(a.f2_springs_per_half), label='F2')
         sys.springs = [self._f1] + ([self._f2] if self._f2.count > 0 else [])
         self._foot = st.foot_constraints[0]
         self._scale = sys.constraint_scale()
         self._g = desc.environment.gravity
-        self.kinks = tape_kinks(law)
-        self.lock_rotation = law.lock_rotation
-        self.buckled_rotation = tape_buckled_rotation(law)
-        self.reference_moment = law.lock_moment
+        self.kinks = tape.kinks
+        self.lock_rotation = tape.lock_rotation
+        self.buckled_rotation = tape.buckled_rotation
+        self.reference_moment = tape.lock_moment
         self.restitution = desc.full_cycle.touchdown_restitution
         self._m_half = float(np.sum(sys.node_mass)) + sum(am.m for am in sys.attached)
         self._mz_nodes = st.masses_z[1::3]
@@ -466,7 +464,7 @@ class BeamModel(BeamOutputs, BeamStatics):
         u[1::3] -= float(sys.point_state(u, foot)[0][1])      # feet onto the ground
         v = y.hs.v
         v_foot = float(sys.point_kinematics(u, v, y.hs.a, foot)[1][1])
-        e = restitution if abs(v_foot) >= V_STICK else 0.0
+        e = impact_restitution(restitution, v_foot)
         j = self._foot_index()
         target = np.zeros(sys._build_pattern()['nc'])
         target[j] = -e * v_foot

@@ -61,7 +61,7 @@ class BeamOutputs:
     def f1_energy(self, y, xi1: float) -> float:
         y = self._exact(y)
         x = self._extension(y.hs.u, self._f1)
-        return self.st.copies * self._f1.count * self._laws.actuator_energy(x, xi1)
+        return self.st.copies * self._f1.count * self.actuator.energy_scalar(x, xi1)
 
     def _extension(self, u, sp: Spring) -> float:
         return self.sys.spring_geometry(u, sp)[0] - sp.l0
@@ -127,7 +127,7 @@ class BeamOutputs:
         vals = (th, thd, thdd, float(fp[1]), float(fv[1]), float(fa[1]),
                 g['z_bottom'], g['v_bottom'], g['a_bottom'], g['z_top'], g['v_top'],
                 g['a_top'], g['z_com'], g['v_com'], g['a_com'], g['ke_vertical'], lam,
-                x1, x1d, f1, x2, x2d, f2, self._laws.tape_moment(th), m_leaf,
+                x1, x1d, f1, x2, x2d, f2, self.tape.moment(th), m_leaf,
                 float(fp[0]), float(fv[0]))
         # inertial generalised force (the calm test): the inertia forces on the lowest
         # mode shape of the nearer cold equilibrium (S1 or S2), normalised to a unit mean

@@ -12,11 +12,10 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
-from jumper_sim_node.cycle.engine import KINK_MARGIN
 from jumper_sim_node.models.beam.assembly import band_to_dense
 from jumper_sim_node.models.beam.parts import BeamError, LinearConstraint
 from jumper_sim_node.models.beam.structure import place_structure
-from jumper_sim_node.models.structure import Mode
+from jumper_sim_node.models.structure import KINK_MARGIN, Mode
 
 if TYPE_CHECKING:
     from jumper_sim_node.models.beam.model import BeamState

@@ -43,8 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_actuation.laws import niti
 from jumper_description.design.description import Description
+from jumper_sim_node.laws.actuator import cold_spring_laws
 from jumper_sim_node.models.beam.parts import (
     AttachedMass,
     BeamError,
@@ -148,7 +148,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
         if case == 'with' and desc.actuation.f2_springs_per_half > 0:
             springs.append(Spring(points['attach_bottom' + tag], points['attach_top' + tag],
                                   desc.actuation.niti.unstretched_length,
-                                  *_cold_spring_laws(desc.actuation.niti),
+                                  *cold_spring_laws(desc.actuation.niti),
                                   count=float(desc.actuation.f2_springs_per_half),
                                   label='F2' + tag))
         node_inertia[[nb, nt]] += corner_inertia
@@ -171,21 +171,6 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                          foot_constraints=foot_cs, copies=copies,
                          total_mass=total, corner_mass=desc.masses.total / 4.0,
                          masses_z=masses_z, leaf_nodes=leaf_nodes, fold_damping=fold)
-
-
-def _cold_spring_laws(spring):
-    """(force, stiffness, energy) of a cold NiTi spring: niti's scalar Eq. 2 for the force
-    (the Newton loop calls it with one float), the vectorised laws for stiffness and energy
-    (the energy on whole series of states)."""
-    def force(x):
-        return niti.cold_force_scalar(spring, float(x))
-
-    def stiffness(x):
-        return niti.cold_stiffness(spring, x)
-
-    def energy(x):
-        return niti.cold_energy(spring, x)
-    return force, stiffness, energy
 
 
 def _side_points(desc, nb, nt, sx, tag) -> dict:

@@ -26,26 +26,29 @@ sigma the slip direction (:func:`slip_direction`). With lam itself depending on 
 contact equation is solved for both at once (:func:`contact_terms`). Flight is free.
 
 n2 = F2 springs per half (default 1; the paper prints 2), s1 = share of F1 per half (0.5).
-Actuator forces come from jumper_actuation.laws.niti (the one implementation of Eqs. 1-2).
+The laws of the parts are those both models share (jumper_sim_node.laws): the tape law
+(laws.tape), the leaf's Eq. 12 (laws.leaf, in prb_kinematics) and the actuators
+(laws.actuator, on jumper_actuation.laws.niti, the one implementation of Eqs. 1-2).
 
 :func:`q_terms`, :func:`contact_terms` and :func:`flight_terms` are these equations, written
 once on plain arithmetic (with prb_kinematics.kinematic_terms and mass_terms): the
 vectorised functions below evaluate them on numpy arrays (designs, time series),
 :class:`ScalarPrb` on one state in plain floats (``math``, no numpy: the fast path of every
-hot loop). Only the constitutive laws have two evaluations, each from the same data: the
-tape law's points (TapeLaw.moment_at / ScalarPrb.tape_moment) and jumper_actuation.laws.niti's
-array and scalar forms of Eqs. 1-2; the tests hold them equal.
+hot loop). The laws evaluate floats and arrays from one source each (laws.tape's one table,
+jumper_actuation.laws.niti's array and scalar forms of Eqs. 1-2); the tests hold them equal.
 """
 from __future__ import annotations
 
-import bisect
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 
-from jumper_actuation.laws import niti
 from jumper_description.design.description import Description, NitiSpring, TapeLaw
+from jumper_sim_node.laws.actuator import ActuatorLaw
+from jumper_sim_node.laws.leaf import leaf_energy as leaf_law_energy
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb.kinematics import (
     FLOAT_OPS,
     Geometry,
@@ -91,19 +94,20 @@ class PrbParameters:
                    damping=damping + 2.0 * d.losses.fold_damping,
                    friction=d.losses.foot_friction)
 
+    @cached_property
+    def actuator(self) -> ActuatorLaw:
+        """The law of one NiTi spring as these parameters apply it (``unilateral``)."""
+        return ActuatorLaw(self.niti, bool(self.unilateral))
+
 
 def actuator_force(p: PrbParameters, x, xi):
     """Force of one NiTi spring at extension x and fraction xi, honouring ``unilateral``."""
-    if p.unilateral:
-        return np.clip(xi, 0.0, 1.0) * niti.hot_force(p.niti, x)
-    return niti.force(p.niti, x, xi)
+    return p.actuator.force(x, xi)
 
 
 def actuator_energy(p: PrbParameters, x, xi):
     """Elastic energy of one NiTi spring at fixed fraction, J."""
-    if p.unilateral:
-        return np.clip(xi, 0.0, 1.0) * niti.hot_energy(p.niti, x)
-    return niti.energy(p.niti, x, xi)
+    return p.actuator.energy(x, xi)
 
 
 # ------------------------------------------------------------------------------------------
@@ -175,7 +179,7 @@ def generalized_force(p: PrbParameters, k: Kinematics, theta_dot, xi1, xi2,
     mass_matrix at k if already computed."""
     f1 = actuator_force(p, k.x1, xi1) if f1_active else 0.0
     d_mass = (mass_matrix(p.geometry, k) if mass is None else mass)[2]
-    return q_terms(p.tape_law.moment_at(k.theta), k.m_leaf, f1, k.x1_d,
+    return q_terms(tape_spring(p.tape_law).moment(k.theta), k.m_leaf, f1, k.x1_d,
                    actuator_force(p, k.x2, xi2), k.x2_d, p.gravity * d_mass, theta_dot,
                    p.f2_count, p.f1_share, p.damping)
 
@@ -256,7 +260,7 @@ def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active
     gravity, J. Its theta-derivative is -Q without damping."""
     g = p.geometry
     k = kinematics(g, theta) if k is None else k
-    v = leaf_energy(g, k.theta) + 2.0 * p.tape_law.energy_at(k.theta)
+    v = leaf_energy(g, k.theta) + 2.0 * tape_spring(p.tape_law).energy(k.theta)
     v = v + p.f2_count * actuator_energy(p, k.x2, xi2)
     if f1_active:
         v = v + p.f1_share * actuator_energy(p, k.x1, xi1)
@@ -297,9 +301,8 @@ class ScalarPrb:
 
     The same equations (kinematic_terms, mass_terms, q_terms, contact_terms, flight_terms,
     kinetic_terms) for a PrbParameters with scalar fields: the full piecewise tape law
-    (TapeLaw.moment_at / energy_at: linear continuation below the first point, constant
-    beyond the last), F1 and F2 with their fractions and the unilateral switch
-    (jumper_actuation.laws.niti's scalar laws), gravity and damping.
+    (``tape``, laws.tape), F1 and F2 with their fractions and the unilateral switch
+    (``actuator``, laws.actuator's scalar form), gravity and damping.
     """
 
     def __init__(self, p: PrbParameters):
@@ -310,59 +313,16 @@ class ScalarPrb:
         self.ei, self.m = float(g.ei), float(g.m)
         self.gravity, self.damping = float(p.gravity), float(p.damping)
         self.f2_count, self.f1_share = float(p.f2_count), float(p.f1_share)
-        self.unilateral = bool(p.unilateral)
-        self.spring = p.niti
-        r = [float(v) for v in p.tape_law.rotation]
-        mo = [float(v) for v in p.tape_law.moment]
-        self._r, self._mo = r, mo
-        self._k = [(mo[i + 1] - mo[i]) / (r[i + 1] - r[i]) for i in range(len(r) - 1)]
-        cum = [0.0]
-        for i in range(len(r) - 1):
-            cum.append(cum[-1] + 0.5 * (mo[i + 1] + mo[i]) * (r[i + 1] - r[i]))
-        self._cum = cum
+        self.tape = tape_spring(p.tape_law)
+        self.actuator = p.actuator
+        self._moment = self.tape.moment                 # bound once: the hot loop
+        self._force = self.actuator.force_scalar
         self._geo = (self.a, self.b, self.alpha, self.l1, self.l2, self.l0, self.ei, *FLOAT_OPS)
         ex = g.extra_masses
         self._extra = None if ex is None else tuple(float(v) for v in ex)
         self.half_mass = float(g.half_mass)
         self.friction, self.slip_rate = float(p.friction), float(p.slip_rate)
         self._lever = self.friction * float(g.foot_lever)      # fr = _lever * y' * sigma
-
-    # -- laws ----------------------------------------------------------------------------
-    def tape_moment(self, th: float) -> float:
-        """TapeLaw.moment_at(th), N m."""
-        r = self._r
-        if th >= r[-1]:
-            return self._mo[-1]
-        if th < r[0]:
-            return self._mo[0] + self._k[0] * (th - r[0])
-        i = bisect.bisect_right(r, th) - 1
-        return self._mo[i] + self._k[i] * (th - r[i])
-
-    def tape_energy(self, th: float) -> float:
-        """TapeLaw.energy_at(th), J (one tape end)."""
-        r = self._r
-        if th < r[0]:
-            d = th - r[0]
-            return self._mo[0] * d + 0.5 * self._k[0] * d * d
-        i = bisect.bisect_right(r, th) - 1
-        d = th - r[i]
-        if i >= len(self._k):
-            return self._cum[i] + self._mo[i] * d
-        return self._cum[i] + self._mo[i] * d + 0.5 * self._k[i] * d * d
-
-    def actuator_force(self, x: float, xi: float) -> float:
-        """prb_dynamics.actuator_force for floats, N."""
-        if self.unilateral:
-            return 0.0 if xi <= 0.0 else niti._clip01(xi) * niti.hot_force_scalar(self.spring, x)
-        if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
-            return niti.cold_force_scalar(self.spring, x)
-        return niti.force_scalar(self.spring, x, xi)
-
-    def actuator_energy(self, x: float, xi: float) -> float:
-        """prb_dynamics.actuator_energy for floats, J."""
-        if self.unilateral:
-            return niti._clip01(xi) * niti.hot_energy_scalar(self.spring, x)
-        return niti.energy_scalar(self.spring, x, xi)
 
     # -- kinematics ----------------------------------------------------------------------
     def kinematics(self, th: float) -> ScalarKinematics:
@@ -392,9 +352,9 @@ class ScalarPrb:
         :meth:`flight_from`."""
         k = self.kinematics(th)
         mass = self.mass(k)
-        f2 = self.actuator_force(k.x2, xi2)
-        f1 = self.actuator_force(k.x1, xi1) if f1_active else 0.0
-        q = q_terms(self.tape_moment(th), k.m_leaf, f1, k.x1_d, f2, k.x2_d,
+        f2 = self._force(k.x2, xi2)
+        f1 = self._force(k.x1, xi1) if f1_active else 0.0
+        q = q_terms(self._moment(th), k.m_leaf, f1, k.x1_d, f2, k.x2_d,
                     self.gravity * mass[2], thd, self.f2_count, self.f1_share, self.damping)
         return k, mass, q, f1, f2
 
@@ -415,8 +375,8 @@ class ScalarPrb:
         (_, _, _, _, _, _, xb_d, xb_dd, _, xt_d, xt_dd, _, y_d, y_dd, x1, x1_d, x2, x2_d,
          m_leaf) = kinematic_terms(th, *self._geo)
         A, B, D, E, M, _ = mass_terms(self.m, self._extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd)
-        f1 = self.actuator_force(x1, xi1) if f1_active else 0.0
-        q = q_terms(self.tape_moment(th), m_leaf, f1, x1_d, self.actuator_force(x2, xi2),
+        f1 = self._force(x1, xi1) if f1_active else 0.0
+        q = q_terms(self._moment(th), m_leaf, f1, x1_d, self._force(x2, xi2),
                     x2_d, self.gravity * D, thd, self.f2_count, self.f1_share, self.damping)
         return A, B, q, D, E, M, y_d
 
@@ -459,13 +419,14 @@ class ScalarPrb:
     def strain_energy(self, th: float) -> float:
         """Leaf + two tape ends of the half model, J."""
         phi = self.kinematics(th).phi
-        return self.ei * phi * phi / (2.0 * self.a) + 2.0 * self.tape_energy(th)
+        return leaf_law_energy(self.ei, self.a, phi) + 2.0 * self.tape.energy(th)
 
     def potential_energy(self, th: float, z: float = 0.0, xi1: float = 0.0, xi2: float = 0.0,
                          f1_active: bool = True) -> float:
         """V of the half model (prb_dynamics.potential_energy), J."""
         k = self.kinematics(th)
-        v = self.strain_energy(th) + self.f2_count * self.actuator_energy(k.x2, xi2)
+        e = self.actuator.energy_scalar
+        v = self.strain_energy(th) + self.f2_count * e(k.x2, xi2)
         if f1_active:
-            v += self.f1_share * self.actuator_energy(k.x1, xi1)
+            v += self.f1_share * e(k.x1, xi1)
         return v + self.gravity * (self.half_mass * z + self.mass_height(k))

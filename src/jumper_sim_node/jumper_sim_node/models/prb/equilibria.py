@@ -1,4 +1,4 @@
-"""Static equilibria of the pseudo-rigid-body model and the tape law's landmarks (no rclpy).
+"""Static equilibria of the pseudo-rigid-body model (no rclpy).
 
 The one equilibrium solver of the PRB model: the roots of the generalised force Q(theta) at
 rest in contact (prb_dynamics.generalized_force, fixed actuator fractions), bracketed on a
@@ -9,32 +9,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from jumper_description.design.description import TapeLaw
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb.dynamics import PrbParameters, generalized_force
 from jumper_sim_node.models.prb.kinematics import kinematics
 
 GRID_POINTS = 400
-
-
-def tape_kinks(tape_law: TapeLaw) -> tuple:
-    """Rotations (rad) where the slope of the tape law changes: the integration events."""
-    r = np.asarray(tape_law.rotation, dtype=float)
-    m = np.asarray(tape_law.moment, dtype=float)
-    k = np.diff(m) / np.diff(r)
-    k_ext = np.concatenate([[k[0]], k, [0.0]])   # linear below, constant beyond
-    return tuple(float(r[i]) for i in range(len(r))
-                 if abs(k_ext[i + 1] - k_ext[i]) > 1e-12 * max(1.0, abs(k_ext[i])))
-
-
-def tape_buckled_rotation(tape_law: TapeLaw) -> float:
-    """The foot of the tape's drop: first breakpoint after the peak where the moment stops
-    falling (rad)."""
-    r = np.asarray(tape_law.rotation, dtype=float)
-    m = np.asarray(tape_law.moment, dtype=float)
-    i = int(np.argmax(m))
-    while i + 1 < len(r) and m[i + 1] < m[i]:
-        i += 1
-    return float(r[i])
 
 
 def generalized_force_at_rest(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_active=True):
@@ -112,7 +91,7 @@ def equilibrium_angle(p: PrbParameters, branch: str, xi1: float = 0.0, xi2: floa
     if branch == 's1':
         roots = stable_roots(p, lock - 0.35, lock, xi1, xi2, f1_active)[::-1]
     elif branch == 's2':
-        roots = stable_roots(p, tape_buckled_rotation(p.tape_law),
+        roots = stable_roots(p, tape_spring(p.tape_law).buckled_rotation,
                              min(float(p.tape_law.rotation[-1]), 1.4), xi1, xi2, f1_active)
     else:
         raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")

@@ -17,7 +17,7 @@ bottom corner:
     c(theta)   = 2a/phi sin(phi/2)                 (Eq. 8, the leaf chord)
     x1(theta)  = c - b sin(theta) - L0             (Eq. 6, F1 between the tape midpoints)
     x2(theta)  = c + 2 L1 sin(theta) - L0          (Eq. 7, F2 between the attachment points)
-    M_ls       = EI phi / a                        (Eq. 12)
+    M_ls       = EI phi / a                        (Eq. 12, jumper_sim_node.laws.leaf)
 """
 from __future__ import annotations
 
@@ -29,6 +29,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from jumper_description.design.description import Description, eq15_factor, leaf_turning_angle
+from jumper_sim_node.laws import leaf
 
 
 @dataclass(frozen=True)
@@ -154,7 +155,7 @@ def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
     hb = 0.5 * b
     return (th, phi, c, c_d, c_dd, xb, xb_d, xb_dd, xb + c, xb_d + c_d, xb_dd + c_dd,
             -hb * cs, hb * sn, hb * cs, c - b * sn - l0, c_d - b * cs,
-            c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, ei * phi / a)
+            c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, leaf.leaf_moment(ei, a, phi))
 
 
 def mass_terms(m, extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:
@@ -263,4 +264,4 @@ def leaf_energy(g: Geometry, theta):
     """Strain energy of the one leaf of the half model, EI phi^2 / (2a), J; its theta
     derivative is -2 M_ls (two corners)."""
     phi = leaf_turning_angle(g.alpha, np.asarray(theta, dtype=float))
-    return g.ei * phi * phi / (2.0 * g.a)
+    return leaf.leaf_energy(g.ei, g.a, phi)

@@ -27,7 +27,8 @@ Impact law (touchdown): an impulse Lambda at the feet (vertical, no friction imp
 the mass matrix [[A, D], [D, M]] of (theta, z) (prb_kinematics.mass_terms; the paper's
 corner lumps: D = m (x_b' + x_t'), M = 2m), the impulse acts on z only:
 z_dot+ = -e z_dot-, theta_dot+ = theta_dot- - (D / A)(z_dot+ - z_dot-); below V_STICK the
-impact is plastic whatever e. The kinetic energy lost T- - T+ >= 0 is returned.
+impact is plastic whatever e (laws.contact). The kinetic energy lost T- - T+ >= 0 is
+returned.
 
 Energies are of the whole structure (2 x the half model).
 """
@@ -38,25 +39,20 @@ from dataclasses import replace
 
 from jumper_description.design.description import Description
 from jumper_sim_node.integrators.explicit import Dop853Step
+from jumper_sim_node.laws.contact import restitution as impact_restitution
 from jumper_sim_node.models.prb.dynamics import (
     PrbParameters,
     ScalarPrb,
     kinetic_terms,
     vertical_kinetic_terms,
 )
-from jumper_sim_node.models.prb.equilibria import (
-    equilibrium_angle,
-    root_along_force,
-    tape_buckled_rotation,
-    tape_kinks,
-)
+from jumper_sim_node.models.prb.equilibria import equilibrium_angle, root_along_force
 from jumper_sim_node.models.prb.kinematics import centre_of_mass
 from jumper_sim_node.models.structure import Mode
 
 ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
 ATOL_FRICTION = 1e-13                      # W_fric (integrated in contact only)
 RTOL_REF = 1e-10
-V_STICK = 1e-4                             # m/s, touchdown slower than this is plastic
 SLIP_RATE = 1e-3                           # rad/s, friction's regularised sign (cycle only)
 SEARCH_FIRST_STEP = 1.0 / 1024             # of max_shift: equilibrium_near's first step
 
@@ -70,12 +66,13 @@ class PrbModel:
         p0 = replace(PrbParameters.from_description(desc, case=case), slip_rate=SLIP_RATE)
         self.case = case
         self.params = p0
-        self.kinks = tape_kinks(p0.tape_law)
-        self.lock_rotation = p0.tape_law.lock_rotation
-        self.buckled_rotation = tape_buckled_rotation(p0.tape_law)
-        self.reference_moment = p0.tape_law.lock_moment
-        self.restitution = desc.full_cycle.touchdown_restitution
         self._free = ScalarPrb(p0)
+        tape = self._free.tape
+        self.kinks = tape.kinks
+        self.lock_rotation = tape.lock_rotation
+        self.buckled_rotation = tape.buckled_rotation
+        self.reference_moment = tape.lock_moment
+        self.restitution = desc.full_cycle.touchdown_restitution
         zeta = desc.full_cycle.structural_damping_ratio
         theta_s1, theta_s2 = equilibrium_angle(p0, 's1'), equilibrium_angle(p0, 's2')
         self.damping = 0.0 if theta_s2 is None else damping_coefficient(p0, theta_s2, zeta)
@@ -182,7 +179,7 @@ class PrbModel:
         s = self._free
         th, thd, zd = y[0], y[1], y[3]
         a_mass, _, d, _, _, _ = s.mass(s.kinematics(th))
-        e = restitution if abs(zd) >= V_STICK else 0.0
+        e = impact_restitution(restitution, zd)
         zd_new = -e * zd
         thd_new = thd - (d / a_mass) * (zd_new - zd)
         loss = 2.0 * (s.kinetic_energy(th, thd, zd) - s.kinetic_energy(th, thd_new, zd_new))
@@ -192,9 +189,10 @@ class PrbModel:
     # -- energies ------------------------------------------------------------------------
     def _actuator_energy(self, k, xi1, xi2, f1_slack) -> float:
         s = self._free
-        e = s.f2_count * s.actuator_energy(k.x2, xi2)
+        law = s.actuator.energy_scalar
+        e = s.f2_count * law(k.x2, xi2)
         if not f1_slack:
-            e += s.f1_share * s.actuator_energy(k.x1, xi1)
+            e += s.f1_share * law(k.x1, xi1)
         return e
 
     def energies(self, y, mode: Mode) -> dict:
@@ -215,7 +213,7 @@ class PrbModel:
 
     def f1_energy(self, y, xi1: float) -> float:
         s = self._free
-        return 2.0 * s.f1_share * s.actuator_energy(s.kinematics(y[0]).x1, xi1)
+        return 2.0 * s.f1_share * s.actuator.energy_scalar(s.kinematics(y[0]).x1, xi1)
 
     def shape(self, y) -> None:
         """None: the PRB outline is that of theta (markers.structure_lines)."""
@@ -245,7 +243,7 @@ class PrbModel:
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
                 *centre_of_mass(s.mass_height(k), d, e, mh, z, zd, zdd, thd, thdd),
                 2.0 * vertical_kinetic_terms(a_mass, a_h, d, mh, thd, zd), lam,
-                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf,
+                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape.moment(th), k.m_leaf,
                 self._foot_arm * math.cos(th), -self._foot_arm * math.sin(th) * thd)
         return vals, a_mass * thdd + b_mass * w2, ke_total
 

@@ -1,0 +1,116 @@
+"""The NiTi actuator law as the structure models apply it per spring (no rclpy), on top of
+jumper_actuation.laws.niti (the one home of Eqs. 1-2): the mixed law (1 - xi) F_cold +
+xi F_hot with reset actuation, xi F_hot without it (``unilateral``: no cold force), on
+arrays (designs, series) and on floats (niti's scalar laws: the hot loops); and the
+(force, stiffness, energy) of one beam spring at the mode's held fraction (F1 exerting
+nothing while slack), or cold (the beam's paper-mode snap)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from jumper_actuation.laws import niti
+from jumper_description.design.description import NitiSpring
+
+#: m: the central difference of a spring's force that gives its Newton tangent
+TANGENT_STEP = 1e-9
+
+
+def _clip01(xi: float) -> float:
+    return 0.0 if xi < 0.0 else (1.0 if xi > 1.0 else xi)
+
+
+@dataclass(frozen=True)
+class ActuatorLaw:
+    """One NiTi spring of ``spring`` at extension x (m) and austenite fraction xi."""
+
+    spring: NitiSpring
+    unilateral: bool = False     # True: no cold force ("without reset actuation")
+
+    def force(self, x, xi):
+        """Force, N (arrays)."""
+        if self.unilateral:
+            return np.clip(xi, 0.0, 1.0) * niti.hot_force(self.spring, x)
+        return niti.force(self.spring, x, xi)
+
+    def energy(self, x, xi):
+        """Elastic energy at fixed fraction, J (arrays)."""
+        if self.unilateral:
+            return np.clip(xi, 0.0, 1.0) * niti.hot_energy(self.spring, x)
+        return niti.energy(self.spring, x, xi)
+
+    def force_scalar(self, x: float, xi: float) -> float:
+        """:meth:`force` on floats, N."""
+        if self.unilateral:
+            return 0.0 if xi <= 0.0 else _clip01(xi) * niti.hot_force_scalar(self.spring, x)
+        if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
+            return niti.cold_force_scalar(self.spring, x)
+        return niti.force_scalar(self.spring, x, xi)
+
+    def energy_scalar(self, x: float, xi: float) -> float:
+        """:meth:`energy` on floats, J."""
+        if self.unilateral:
+            return _clip01(xi) * niti.hot_energy_scalar(self.spring, x)
+        return niti.energy_scalar(self.spring, x, xi)
+
+
+class Fractions:
+    """The mode's actuator state, read by the spring laws at every evaluation."""
+
+    def __init__(self):
+        self.xi1 = self.xi2 = 0.0
+        self.f1_taut = True
+
+
+def either(scalar, vector):
+    """One value (the Newton loop) -> the scalar law, arrays (energy series) -> vectorised."""
+    def law(x):
+        if np.size(x) == 1:
+            return scalar(float(np.asarray(x).reshape(-1)[0]))
+        return vector(x)
+    return law
+
+
+def spring_laws(law: ActuatorLaw, fr: Fractions, which: int):
+    """(force, stiffness, energy) of one spring of F1 (``which`` 1) or F2 (2) per member at
+    the held fraction of ``fr``; F1 exerts nothing while slack. The stiffness is a central
+    difference of the force."""
+    def xi():
+        return (fr.xi1 if fr.f1_taut else None) if which == 1 else fr.xi2
+
+    def force(x):
+        k = xi()
+        return 0.0 if k is None else law.force_scalar(x, k)
+
+    def stiffness(x):
+        k = xi()
+        if k is None:
+            return 0.0
+        return (law.force_scalar(x + TANGENT_STEP, k)
+                - law.force_scalar(x - TANGENT_STEP, k)) / (2 * TANGENT_STEP)
+
+    def energy_scalar(x):
+        k = xi()
+        return 0.0 if k is None else law.energy_scalar(x, k)
+
+    def energy_vector(x):
+        k = xi()
+        x = np.asarray(x, dtype=float)
+        return 0.0 * x if k is None else law.energy(x, k)
+    return force, stiffness, either(energy_scalar, energy_vector)
+
+
+def cold_spring_laws(spring: NitiSpring):
+    """(force, stiffness, energy) of a cold NiTi spring (the paper-mode snap's F2): niti's
+    scalar Eq. 2 for the force (the Newton loop calls it with one float), the vectorised
+    laws for stiffness and energy (the energy on whole series of states)."""
+    def force(x):
+        return niti.cold_force_scalar(spring, float(x))
+
+    def stiffness(x):
+        return niti.cold_stiffness(spring, x)
+
+    def energy(x):
+        return niti.cold_energy(spring, x)
+    return force, stiffness, energy

@@ -1,0 +1,96 @@
+"""The tape spring law of both structure models (no rclpy): the corner moment of one tape
+end as a function of its rotation theta, from the description's TapeLaw points (Fig. 1a).
+
+Piecewise linear through the points, continued linearly below the first and constant
+beyond the last; its energy is the integral of the moment from the first point. Written
+once, on one table (points, slopes, cumulative energies) for floats (``bisect``: the hot
+loops of both models) and arrays (``searchsorted``: designs, series): the same arithmetic,
+so both forms agree to the bit (and with TapeLaw.moment_at / energy_at, which compute the
+same expressions with numpy). The landmarks the models and the cycle use: the kinks (where
+the slope changes: integration events), the peak (lock) rotation and the foot of the drop
+(the buckled rotation)."""
+from __future__ import annotations
+
+import bisect
+from functools import lru_cache
+
+import numpy as np
+
+from jumper_description.design.description import TapeLaw
+
+#: rad: the central difference of the moment that gives the Newton tangent (exact off kinks)
+TANGENT_STEP = 1e-9
+
+
+class TapeSpringLaw:
+    """M_tape(theta) of one tape end from ``law``'s points (see the module doc)."""
+
+    def __init__(self, law: TapeLaw):
+        r = [float(v) for v in law.rotation]
+        mo = [float(v) for v in law.moment]
+        k = [(mo[i + 1] - mo[i]) / (r[i + 1] - r[i]) for i in range(len(r) - 1)]
+        cum = [0.0]
+        for i in range(len(r) - 1):
+            cum.append(cum[-1] + 0.5 * (mo[i + 1] + mo[i]) * (r[i + 1] - r[i]))
+        k_ext = k + [0.0]                  # beyond the last point: constant
+        self.law = law
+        self._last = len(r) - 1
+        self._floats = (r, mo, k_ext, cum)
+        self._arrays = tuple(np.array(v) for v in self._floats)
+        self.lock_rotation = law.lock_rotation
+        self.lock_moment = law.lock_moment
+        self.kinks = _kinks(law)
+        self.buckled_rotation = _buckled_rotation(law)
+
+    def _segment(self, th):
+        """(index of the segment holding th, the table in th's kind: lists or arrays)."""
+        if isinstance(th, np.ndarray):
+            r = self._arrays[0]
+            return np.clip(np.searchsorted(r, th, side='right') - 1, 0, self._last), \
+                self._arrays
+        return min(max(bisect.bisect_right(self._floats[0], th) - 1, 0), self._last), \
+            self._floats
+
+    def moment(self, th):
+        """M_tape(th), N m (float or array)."""
+        i, (r, mo, k, _) = self._segment(th)
+        return mo[i] + k[i] * (th - r[i])
+
+    def energy(self, th):
+        """Strain energy of one tape end, the integral of M_tape from the first point, J."""
+        i, (r, mo, k, cum) = self._segment(th)
+        d = th - r[i]
+        return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
+
+    def tangent(self, th: float) -> float:
+        """dM_tape/dtheta by a central difference of :meth:`moment` (the Newton tangent of
+        the beam's tape ends; the slope of the segment off the kinks), N m/rad."""
+        return (self.moment(th + TANGENT_STEP) - self.moment(th - TANGENT_STEP)) / (
+            2 * TANGENT_STEP)
+
+
+@lru_cache(maxsize=32)
+def tape_spring(law: TapeLaw) -> TapeSpringLaw:
+    """The TapeSpringLaw of ``law`` (one per law: the vectorised equations ask per call)."""
+    return TapeSpringLaw(law)
+
+
+def _kinks(law: TapeLaw) -> tuple:
+    """Rotations (rad) where the slope of the tape law changes: the integration events."""
+    r = np.asarray(law.rotation, dtype=float)
+    m = np.asarray(law.moment, dtype=float)
+    k = np.diff(m) / np.diff(r)
+    k_ext = np.concatenate([[k[0]], k, [0.0]])   # linear below, constant beyond
+    return tuple(float(r[i]) for i in range(len(r))
+                 if abs(k_ext[i + 1] - k_ext[i]) > 1e-12 * max(1.0, abs(k_ext[i])))
+
+
+def _buckled_rotation(law: TapeLaw) -> float:
+    """The foot of the tape's drop: first breakpoint after the peak where the moment stops
+    falling (rad)."""
+    r = np.asarray(law.rotation, dtype=float)
+    m = np.asarray(law.moment, dtype=float)
+    i = int(np.argmax(m))
+    while i + 1 < len(r) and m[i + 1] < m[i]:
+        i += 1
+    return float(r[i])
