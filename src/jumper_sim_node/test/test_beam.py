@@ -201,7 +201,7 @@ def test_assembled_tangent_is_the_derivative_of_the_residual():
     u = u + rng.normal(size=st.system.ndof) * 1e-4
     for soft in (1.0, 1e-6):
         s = dataclasses.replace(st.system, EA=st.system.EA * soft, EI=st.system.EI * soft)
-        P = s._build_pattern()
+        P = s.pattern()
         lam = rng.normal(size=P['nc'])
         sc = s.constraint_scale()
         n, h = s.ndof, 1e-7

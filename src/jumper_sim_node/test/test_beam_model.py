@@ -124,7 +124,7 @@ def _flight_state(model, vz, rates=(-3.0, 5.0)):
     v = np.zeros(model.sys.ndof)
     v[1::3] = vz
     v[model._rb], v[model._rt] = rates
-    nc = model.sys._build_pattern()['nc']
+    nc = model.sys.pattern()['nc']
     y.hs.v = impulse(model.sys, y.hs.u, v, np.zeros(nc))[0]
     return y
 

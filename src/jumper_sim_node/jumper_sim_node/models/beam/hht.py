@@ -117,7 +117,7 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     cv = gamma / (beta * h)
     gh = gamma * h
     ndof = sys.ndof
-    w = sys._du_w
+    w = sys.du_weights
     u0, v0, a0 = st.u, st.v, st.a
     base = u0 + h * v0 + h * h * (0.5 - beta) * a0
     vbase = v0 + h * (1.0 - gamma) * a0
@@ -128,7 +128,7 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     k1 = 1.0 - alpha
     aFs = alpha * st.Fs
     prev = math.inf
-    P = sys._build_pattern()
+    P = sys.pattern()
     for it in range(1, max_iter + 1):
         a = (u - base) * cm
         v = vbase + gh * a
@@ -173,7 +173,7 @@ def _mass_kkt(sys: System, u):
 
 def constraint_gamma(sys: System, u, v):
     """Velocity part of the active constraints' second time derivative, (nc,)."""
-    P = sys._build_pattern()
+    P = sys.pattern()
     gam = np.zeros(P['nc'])
     ul, vl = u.tolist(), v.tolist()
     for j, (pc, _, terms, _) in enumerate(P['pc_plan']):
@@ -187,7 +187,7 @@ def constraint_gamma(sys: System, u, v):
         gam[j] = acc
     if sys.rigid_arcs:
         npl = P['npl']
-        vmax = float(np.max(np.abs(v) * sys._du_w)) if len(v) else 0.0
+        vmax = float(np.max(np.abs(v) * sys.du_weights)) if len(v) else 0.0
         if vmax > 0.0:
             eps = 1e-4 / vmax
             g = [sys.assemble(u + k * eps * v, None, want_k=False)[2][npl:]

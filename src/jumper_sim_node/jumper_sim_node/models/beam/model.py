@@ -229,7 +229,7 @@ class BeamModel(BeamOutputs, BeamStatics):
 
     def _foot_index(self):
         self._foot.active = True
-        return self.sys._build_pattern()['pcs'].index(self._foot)
+        return self.sys.pattern()['pcs'].index(self._foot)
 
     def _to_layout(self, lam, contact_from, contact_to):
         if contact_from == contact_to:
@@ -452,7 +452,7 @@ class BeamModel(BeamOutputs, BeamStatics):
         # ~5e-5 m/s either way: projected onto the contact constraints (G v = 0; a
         # foot leaving at -5e-5 m/s crossed LIFT_GAP again within 2e-8 s)
         self._foot.active = True
-        v, _ = impulse(self.sys, u, y.hs.v, np.zeros(self.sys._build_pattern()['nc']))
+        v, _ = impulse(self.sys, u, y.hs.v, np.zeros(self.sys.pattern()['nc']))
         u[1::3] += LIFT_GAP - float(self.sys.point_state(u, self.st.points['foot'])[0][1])
         hs = HhtState(y.t, u, v, y.hs.a, lam, None)
         return BeamState(y.t, hs, False, None, y.w_damp, y.w_num, w_fric=y.w_fric)
@@ -466,7 +466,7 @@ class BeamModel(BeamOutputs, BeamStatics):
         v_foot = float(sys.point_kinematics(u, v, y.hs.a, foot)[1][1])
         e = impact_restitution(restitution, v_foot)
         j = self._foot_index()
-        target = np.zeros(sys._build_pattern()['nc'])
+        target = np.zeros(sys.pattern()['nc'])
         target[j] = -e * v_foot
         v_new, _ = impulse(sys, u, v, target)
         c = self.st.copies

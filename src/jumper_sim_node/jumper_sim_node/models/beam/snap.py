@@ -108,7 +108,7 @@ def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='
         c.active = False
     scale = sys.constraint_scale()
     state = consistent_acceleration(sys, u, scale, where=' at release')
-    P = sys._build_pattern()
+    P = sys.pattern()
     foot_idx = [P['pcs'].index(c) for c in st.foot_constraints]
     m_half = float(np.sum(st.masses_z)) + sum(am.m for am in sys.attached)
     sig0 = _signals(st, state, scale, foot_idx, m_half)

@@ -50,7 +50,7 @@ class BeamStatics:
         u, _ = place_structure(self.st, theta)
         for c in self.st.rotation_constraints:
             c.active = False
-        nc = self.sys._build_pattern()['nc']
+        nc = self.sys.pattern()['nc']
         return self._rest(0.0, u, np.zeros(nc), True, None)
 
     def _mean_rotation_constraint(self):
@@ -68,7 +68,7 @@ class BeamStatics:
         c.value = th - self.st.theta0
         u, lam, _ = self.sys.solve_static(u0, lam0, where=f' (mean rotation held at '
                                                           f'{math.degrees(th):.3f} deg)')
-        P = self.sys._build_pattern()
+        P = self.sys.pattern()
         j = len(P['pcs']) + P['lcs'].index(c)
         return u, lam, float(lam[j]) * self._scale
 
@@ -113,7 +113,7 @@ class BeamStatics:
                 th, u, lam, q = th_n, u_n, lam_n, q_n
             else:
                 return None
-            P = self.sys._build_pattern()
+            P = self.sys.pattern()
             lam = np.delete(lam, len(P['pcs']) + P['lcs'].index(mean))
         except BeamError:
             return None

@@ -356,7 +356,7 @@ def vertical_state(st: BeamStructure, U, V, A) -> dict:
     ke_att = np.zeros(len(U))
     for am in sys.attached:
         i = am.point.node
-        pos, w = sys._points(U, am.point)
+        pos, w = sys.points(U, am.point)
         om, al = V[:, 3 * i + 2], A[:, 3 * i + 2]
         pvz = V[:, 3 * i + 1] + om * w[0]
         paz = A[:, 3 * i + 1] + al * w[0] - om * om * w[1]

@@ -1,0 +1,227 @@
+"""The few scalar pieces of the beam's Newton system (see
+:mod:`jumper_sim_node.models.beam.system`), assembled by
+:class:`jumper_sim_node.models.beam.assembly.Assembly` into a small dense block over the
+special dofs: two-point springs, attached masses (gravity and inertia), friction points,
+rotary springs with the viscous damping, and the constraints (values, gradients, forces
+and the point constraints' Hessians). Plain Python floats: a few pieces, no Python loop
+over elements or dofs. ``P`` is the pattern (Assembly.pattern) with its plans of each
+piece."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from jumper_sim_node.models.beam.parts import Friction
+
+
+def special_block(sys, pcs, sidx, ns):
+    """The entries of the special nodes' block that some piece touches (a spring: its
+    two nodes' dofs; an attached mass or a friction point: its node's; a point
+    constraint's Hessian: the rotation dof), so that pieces on different nodes do not
+    couple them in the band."""
+    blk = np.zeros((ns, ns), dtype=bool)
+    for sp in sys.springs:
+        si = [sidx[3 * i + k] for i in (sp.a.node, sp.b.node) for k in range(3)]
+        blk[np.ix_(si, si)] = True
+    for node in [am.point.node for am in sys.attached] + [fr.point.node
+                                                            for fr in sys.friction]:
+        si = [sidx[3 * node + k] for k in range(3)]
+        blk[np.ix_(si, si)] = True
+    for pc in pcs:
+        for t in pc.terms:
+            k = sidx[3 * t[0].node + 2]
+            blk[k, k] = True
+    return blk
+
+def piece_plans(sys, sidx):
+    """What assemble needs of each spring, attached mass and friction point: its dofs
+    and their places in the special block (a spring's: flat indices into it)."""
+    ns = len(sidx)
+    spring_plan = []
+    for sp in sys.springs:
+        ia, ib = sp.a.node, sp.b.node
+        dofs = np.array([3 * ia, 3 * ia + 1, 3 * ia + 2, 3 * ib, 3 * ib + 1, 3 * ib + 2])
+        si = np.array([sidx[int(x)] for x in dofs])
+        flat = (si[:, None] * ns + si[None, :]).ravel()     # the 6 x 6 block in Kx
+        spring_plan.append((sp, dofs.tolist(), flat, int(si[2] * (ns + 1)),
+                            int(si[5] * (ns + 1))))
+    att_plan = []
+    for am in sys.attached:
+        i = am.point.node
+        si = [sidx[3 * i + k] for k in range(3)]
+        att_plan.append((am, i, float(am.point.d[0]), float(am.point.d[1]),
+                         np.ix_(si, si), si))
+    fric_plan = [(fr, fr.point.node, [sidx[3 * fr.point.node + k] for k in range(3)])
+                 for fr in sys.friction]
+    return spring_plan, att_plan, fric_plan
+
+
+
+def add_springs(sys, P, u, F, Kx, kstat):
+    """Two-point springs (scalar): forces into F, kstat x tangent into Kx (or None)."""
+    Kf = None if Kx is None else Kx.reshape(-1)          # a view of the block
+    outer = np.multiply.outer
+    for sp, dofs, flat, sa, sb in P['spring_plan']:
+        ln, nx, nz, wax, waz, wbx, wbz = sys.spring_geometry(u, sp)
+        x = ln - sp.l0
+        fo = sp.count * float(sp.force(x))
+        # w_perp = (-wz, wx); columns of d dvec / d dofs: -e_x, -e_z, -wpa, e_x, e_z, wpb
+        nwpa, nwpb = -nx * waz + nz * wax, -nx * wbz + nz * wbx
+        dl = (-nx, -nz, -nwpa, nx, nz, nwpb)
+        for k in range(6):
+            F[dofs[k]] += fo * dl[k]
+        if Kf is not None:
+            kk = sp.count * float(sp.stiffness(x))
+            mwpa, mwpb = nz * waz + nx * wax, nz * wbz + nx * wbx   # m = (-nz, nx)
+            dla = np.array(dl)
+            jm = np.array((nz, -nx, -mwpa, -nz, nx, mwpb))
+            kl = (kstat * kk) * outer(dla, dla)
+            kl += (kstat * fo / ln) * outer(jm, jm)
+            Kf[flat] += kl.ravel()
+            Kf[sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
+            Kf[sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
+
+
+def add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):
+    """Attached masses (scalar): gravity into F and, with ``vel``, inertia into Fi;
+    tangents (kstat x static + inertia) into Kx (or None)."""
+    dynamic = vel is not None
+    vl = vel.tolist() if dynamic else None
+    al_ = acc.tolist() if dynamic else None
+    grav = sys.gravity
+    for am, i, d0, d1, _, si in P['att_plan']:
+        c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
+        wx, wz = c * d0 - s * d1, s * d0 + c * d1
+        wpx, wpz = -wz, wx
+        m = am.m
+        if grav:
+            mg = m * grav
+            F[3 * i + 1] += mg
+            F[3 * i + 2] += mg * wpz
+            if Kx is not None:
+                Kx[si[2], si[2]] += kstat * mg * (-wz)
+        if dynamic:
+            om, al = vl[3 * i + 2], al_[3 * i + 2]
+            atx, atz = al_[3 * i], al_[3 * i + 1]
+            om2 = om * om
+            Fi[3 * i] += m * (atx + al * wpx - om2 * wx)
+            Fi[3 * i + 1] += m * (atz + al * wpz - om2 * wz)
+            ww = wx * wx + wz * wz
+            Fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * ww + am.J) * al
+            if Kx is not None:
+                # d f/d u (via w) + cv d f/d v + cm d f/d a
+                kq0 = m * (-al * wx - om2 * wpx) + cv * (-2.0 * m * om * wx) \
+                    + cm * m * wpx
+                kq1 = m * (-al * wz - om2 * wpz) + cv * (-2.0 * m * om * wz) \
+                    + cm * m * wpz
+                sx_, sz_, sr_ = si
+                cmm = cm * m
+                Kx[sx_, sx_] += cmm
+                Kx[sz_, sz_] += cmm
+                Kx[sx_, sr_] += kq0
+                Kx[sz_, sr_] += kq1
+                Kx[sr_, sx_] += cmm * wpx
+                Kx[sr_, sz_] += cmm * wpz
+                Kx[sr_, sr_] += m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)
+
+
+def friction_force(fr: Friction, ul, vl):
+    """(force along x, lever wpx, v_x, slope of the regularisation or 0) of one point."""
+    i = fr.point.node
+    d0, d1 = fr.point.d
+    c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
+    wpx = -(s * d0 + c * d1)                       # d x_point / d rotation
+    v = vl[3 * i] + vl[3 * i + 2] * wpx
+    r = v / fr.v_slip
+    f = fr.mu * fr.normal * max(-1.0, min(1.0, r))
+    return f, wpx, v, (fr.mu * fr.normal / fr.v_slip if abs(r) < 1.0 else 0.0)
+
+
+def add_friction(P, ul, vel, F, Kx, kstat, cv):
+    """Friction forces (resisting: + f, as the viscous C v) into F; their velocity
+    tangent kstat cv df/dv into Kx (the rotation's lever is taken as fixed in u: the
+    Newton matrix is then approximate there, the residual exact)."""
+    vl = vel.tolist()
+    for fr, i, si in P['fric_plan']:
+        f, wpx, _v, slope = friction_force(fr, ul, vl)
+        F[3 * i] += f
+        F[3 * i + 2] += f * wpx
+        if Kx is not None and slope:
+            k = kstat * cv * slope
+            sx_, sr_ = si[0], si[2]
+            Kx[sx_, sx_] += k
+            Kx[sx_, sr_] += k * wpx
+            Kx[sr_, sx_] += k * wpx
+            Kx[sr_, sr_] += k * wpx * wpx
+
+
+def friction_power(sys, u, v) -> float:
+    """Power the friction points dissipate at (u, v) with their current normals (W)."""
+    ul, vl = u.tolist(), v.tolist()
+    return sum(f * vx for f, _w, vx, _s in
+               (friction_force(fr, ul, vl) for fr in sys.friction))
+
+
+def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):
+    """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their
+    forces G^T lam scale into F and the point constraints' Hessians into Kx."""
+    ndof, ne, npl = sys.ndof, len(sys.n1), P['npl']
+    npc = len(P['pcs'])
+    X0l = sys.x0_list
+    nc = P['nc']
+    gval = np.empty(nc)
+    grads = []
+    lamrep = []
+    laml = lam[:npc].tolist() if lam is not None else None
+    for j, (pc, dofs, terms, sis) in enumerate(P['pc_plan']):
+        grad = [0.0] * len(dofs)
+        gv = -pc.value
+        lj = laml[j] * scale if lam is not None else 0.0
+        for (node, d0, d1, comp, sign, k0) in terms:
+            r = ul[3 * node + 2]
+            c, s = math.cos(r), math.sin(r)
+            wc = (c * d0 - s * d1) if comp == 0 else (s * d0 + c * d1)
+            wpc = -(s * d0 + c * d1) if comp == 0 else (c * d0 - s * d1)
+            gv += sign * (X0l[node][comp] + ul[3 * node + comp] + wc)
+            grad[k0 + comp] += sign
+            grad[k0 + 2] += sign * wpc
+            if Kx is not None and lj != 0.0:
+                Kx[sis[k0 + 2], sis[k0 + 2]] += kstat * lj * sign * (-wc)
+        gval[j] = gv
+        grads += grad
+        lamrep += [lj] * len(dofs)
+    gradcat = np.array(grads)
+    if lam is not None and npc:
+        F += np.bincount(P['pc_dofs'], weights=np.array(lamrep) * gradcat, minlength=ndof)
+    lcs = P['lcs']
+    if lcs:
+        lc_row, lc_dof, lc_coef = P['lc_row'], P['lc_dof'], P['lc_coef']
+        gval[npc:npl] = np.bincount(lc_row, weights=lc_coef * u[lc_dof],
+                                    minlength=len(lcs)) - [c.value for c in lcs]
+        if lam is not None:
+            F += np.bincount(lc_dof, weights=(scale * lc_coef) * lam[npc:npl][lc_row],
+                             minlength=ndof)
+    if sys.rigid_arcs:
+        S, eps, dS4, de4 = extra
+        gval[npl:npl + ne] = S
+        gval[npl + ne:npl + 2 * ne] = eps
+    return gval, gradcat
+
+
+def add_rotary_and_damping(sys, F, u, vel, want_k):
+    """Adds the rotary springs' moments and, in dynamic assembly, the viscous forces
+    C v to F; returns their diagonal tangent (ndof,) without the damping (None when
+    there is neither or ``want_k`` is False)."""
+    damp = sys.damp_diag is not None and vel is not None
+    if not (sys.rotary or damp):
+        return None
+    if damp:
+        F += sys.damp_diag * vel
+    k = np.zeros(sys.ndof) if want_k else None
+    for rs in sys.rotary:
+        th = rs.theta0 + rs.sign * float(u[rs.dof])
+        F[rs.dof] += rs.sign * rs.moment(th)
+        if want_k:
+            k[rs.dof] += rs.stiffness(th)
+    return k
