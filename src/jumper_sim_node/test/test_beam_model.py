@@ -45,8 +45,8 @@ def test_energies_are_the_potential_of_the_assembled_forces(beam):
     y = beam.equilibrium('s2')
     rng = np.random.default_rng(7)
     u = y.hs.u + rng.normal(size=y.hs.u.size) * 1e-5
-    yy = beam._rest(0.0, u, y.hs.lam, True, None)
-    beam._set_mode(mode)
+    yy = beam.rig.rest(0.0, u, y.hs.lam, True, None)
+    beam.rig.set_mode(mode)
     F = beam.sys.assemble(u, None, want_k=False)[0]
     n = len(beam.sys.n1)
     dofs = [0, 1, 2, 3 * (n // 2), 3 * (n // 2) + 1, 3 * (n // 2) + 2, 3 * n, 3 * n + 1, 3 * n + 2]
@@ -55,15 +55,15 @@ def test_energies_are_the_potential_of_the_assembled_forces(beam):
         up, um = u.copy(), u.copy()
         up[k] += h
         um[k] -= h
-        fd = (_potential(beam, beam._rest(0.0, up, y.hs.lam, True, None), mode)
-              - _potential(beam, beam._rest(0.0, um, y.hs.lam, True, None), mode)) / (2 * h)
+        fd = (_potential(beam, beam.rig.rest(0.0, up, y.hs.lam, True, None), mode)
+              - _potential(beam, beam.rig.rest(0.0, um, y.hs.lam, True, None), mode)) / (2 * h)
         # central difference error h^2 V''' ~ 1e-14 * EA: a few 1e-7 of the largest force
         assert fd == pytest.approx(2.0 * F[k], rel=1e-5, abs=1e-6 * np.max(np.abs(F)))
     assert beam.energies(yy, mode)['kinetic'] == 0.0
     # the samples' corner and centre-of-mass sums equal beam.vertical_state's
     v, a = rng.normal(size=u.size), rng.normal(size=u.size) * 100.0
     ref = vertical_state(beam.st, u[None], v[None], a[None])
-    for key, val in beam._vertical(u, v, a).items():
+    for key, val in beam.outputs.vertical(u, v, a).items():
         assert val == pytest.approx(float(ref[key][0]), rel=1e-12, abs=1e-15)
 
 
@@ -78,7 +78,7 @@ def test_circular_leaf_equilibria_energies_and_damping_equal_the_prb_model(circu
         y = circular.equilibrium(branch, xi1, xi2)
         th = equilibrium_angle(prb.params, branch, xi1, xi2)
         assert circular.theta(y) == pytest.approx(th, abs=1e-9)
-        th_b, th_t = circular.corners(y.hs.u)
+        th_b, th_t = circular.rig.corners(y.hs.u)
         assert th_b == pytest.approx(th_t, abs=1e-9)
         mode = Mode(True, False, xi1, xi2)
         eb, ep = circular.energies(y, mode), prb.energies(prb.rest_state(th), mode)
@@ -97,15 +97,15 @@ def test_free_beam_equilibria_are_static_and_near_the_prb_ones(beam):
     prb = PrbModel(D, 'with')
     for branch in ('s1', 's2'):
         y = beam.equilibrium(branch)
-        beam._set_mode(Mode(True, False, 0.0, 0.0))
-        F, _, g, _, _ = beam.sys.assemble(y.hs.u, y.hs.lam, scale=beam._scale, want_k=False)
+        beam.rig.set_mode(Mode(True, False, 0.0, 0.0))
+        F, _, g, _, _ = beam.sys.assemble(y.hs.u, y.hs.lam, scale=beam.rig.scale, want_k=False)
         F0 = beam.sys.assemble(y.hs.u, None, want_k=False)[0]
         # Newton stops on |du| < 1e-11 of the leaf length; with the leaf's axial stiffness
         # that leaves nN of residual: 1e-7 of the largest applied force (the weight)
         assert np.max(np.abs(F)) <= 1e-7 * np.max(np.abs(F0))
         assert np.max(np.abs(g)) <= 1e-12
         th = equilibrium_angle(prb.params, branch)
-        assert 0.5 * sum(beam.corners(y.hs.u)) == pytest.approx(th, abs=math.radians(0.05))
+        assert 0.5 * sum(beam.rig.corners(y.hs.u)) == pytest.approx(th, abs=math.radians(0.05))
     # continuation: a small change of fraction moves the equilibrium a little
     y = beam.equilibrium('s2')
     mode = Mode(True, False, 0.01, 0.0)
@@ -120,10 +120,10 @@ def _flight_state(model, vz, rates=(-3.0, 5.0)):
     """The cold S2 equilibrium lifted off with velocity v: rigid vertical vz plus end
     rotation rates, projected on the bilateral constraints."""
     y = model.lift_off(model.equilibrium('s2'))
-    model._set_mode(Mode(False, False, 0.0, 0.0))
+    model.rig.set_mode(Mode(False, False, 0.0, 0.0))
     v = np.zeros(model.sys.ndof)
     v[1::3] = vz
-    v[model._rb], v[model._rt] = rates
+    v[model.rig.rb], v[model.rig.rt] = rates
     nc = model.sys.pattern()['nc']
     y.hs.v = impulse(model.sys, y.hs.u, v, np.zeros(nc))[0]
     return y
@@ -186,7 +186,7 @@ def test_free_flight_centre_of_mass_is_the_ballistic_parabola(beam):
             zc = vals[SAMPLE_VALUES.index('z_com')]
             worst = max(worst, abs(zc - (z0 + v0 * tt - 0.5 * g * tt * tt)))
         t, y, h = step.t, step.y, step.h_next
-    share = beam.leaf_mass / beam._m_half
+    share = beam.leaf_mass / beam.rig.m_half
     assert worst <= 1e-9 + share * v0 ** 2 / (2.0 * g)
     assert beam.dissipation(y)['damping'] > 0.0          # the inner vibration is damped
 

@@ -41,7 +41,7 @@ def _prb_omega(desc) -> float:
 def test_added_masses_shift_the_mode_as_the_prb_one(losses):
     desc = load_description(overrides=losses)
     beam = BeamModel(desc, 'with', circular=True)
-    omega = beam._lowest_mode(beam.equilibrium('s2'))[0]
+    omega = beam.statics.lowest_mode(beam.equilibrium('s2'))[0]
     assert omega == pytest.approx(_prb_omega(desc), rel=1e-4)
     if losses:                                      # and the mass matters (not a no-op)
         assert abs(omega / _prb_omega(BASE) - 1.0) > 1e-3
@@ -56,7 +56,7 @@ def test_fold_damping_gives_the_prb_damping_ratio():
     PRB's 2 c / (2 sqrt(K A)) (prb_dynamics: 2 folds per half on theta)."""
     desc = load_description(overrides={'losses.fold_damping_Nmm_s_per_rad': 2.0})
     beam = BeamModel(desc, 'with', circular=True)
-    omega, phi, M = beam._lowest_mode(beam.equilibrium('s2'))
+    omega, phi, M = beam.statics.lowest_mode(beam.equilibrium('s2'))
     c = beam.st.fold_damping
     zeta = float(phi @ (c * phi)) / (2.0 * omega * float(phi @ M @ phi))
     p = PrbParameters.from_description(desc)

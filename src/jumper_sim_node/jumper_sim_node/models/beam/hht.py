@@ -2,7 +2,8 @@
 solves of a moving state.
 
 * :func:`hht_step`: one HHT-alpha step (SAMCEF convention) with Newton on the consistent
-  tangent; :func:`consistent_acceleration`: the start at rest.
+  tangent; :class:`StepControl`: its automated step size (the paper-mode snap's and the
+  cycle's); :func:`consistent_acceleration`: the start at rest.
 * :func:`consistent_state`: accelerations and multipliers consistent with a new force law
   or constraint set at the same (u, v); :func:`impulse`: the velocity jump of an impulsive
   constraint change (touchdown).
@@ -77,20 +78,9 @@ def consistent_acceleration(sys: System, u, scale, where=''):
     rotations) carry no force at a placed equilibrium; a tiny regularising mass there makes
     the system solvable, and the result is checked against the unregularised equations."""
     ndof = sys.ndof
-    zero = np.zeros(ndof)
-    F, _, g, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
-                                  scale=1.0, kcol=1.0)
-    m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
-    lref = sys.length_scale()
-    reg = np.zeros(ndof)
-    reg[0::3] = reg[1::3] = 1e-9 * m_ref
-    reg[2::3] = 1e-9 * m_ref * lref * lref
-    reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
-    ab2 = ab.copy(order='F')
-    ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
+    F, ab2, A, P = _mass_kkt(sys, u)
     rhs = np.concatenate([-F, np.zeros(P['nc'])])
     x = sys.solve(ab2, P, rhs)
-    A = band_to_dense(ab, P)
     resid = float(np.max(np.abs(A @ x - rhs)))
     fscale = max(float(np.max(np.abs(F))), 1e-30)
     if resid > 1e-5 * fscale:
@@ -152,12 +142,47 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     return None, max_iter
 
 
+class StepControl:
+    """HHT's automated step size, one rule for the paper-mode snap and the cycle: Newmark's
+    local error estimate of a step h, |beta - 1/6| h^2 da / lref (da: the largest change of
+    acceleration over the step on the dofs with inertia, lref: the leaf length), at most
+    ``tol``; a rejected step shrinks by 0.9 (tol / err)^(1/3) (at least 0.2 x), a Newton
+    failure by 4 x, neither below a floor; an accepted one proposes the next size
+    0.9 (tol / err)^(1/3) x (0.5 x to ``growth`` x), at most ``h_max``."""
+
+    def __init__(self, alpha: float, tol: float, lref: float, h_max: float, growth: float):
+        self.err_c = abs(0.25 * (1.0 + alpha) ** 2 - 1.0 / 6.0)
+        self.tol, self.lref, self.h_max, self.growth = tol, lref, h_max, growth
+
+    def error(self, h: float, da: float) -> float:
+        """The local error estimate of a step h with acceleration change da."""
+        return self.err_c * h * h * da / self.lref
+
+    def rejects(self, h: float, err: float, h_min: float) -> bool:
+        """Whether the step h of error err is rejected (steps of h_min or less never are)."""
+        return err > self.tol and h > h_min
+
+    def after_rejection(self, h: float, err: float, floor: float = 0.0) -> float:
+        """The size to retry a rejected step h of error err with."""
+        return max(h * max(0.2, 0.9 * (self.tol / err) ** (1.0 / 3.0)), floor)
+
+    def after_failure(self, h: float, floor: float = 0.0) -> float:
+        """The size to retry a step h whose Newton iteration failed with."""
+        return max(0.25 * h, floor)
+
+    def next_size(self, h: float, err: float) -> float:
+        """The size to try after an accepted step h of error err."""
+        fac = 0.9 * (self.tol / max(err, 1e-300)) ** (1.0 / 3.0)
+        return min(h * min(self.growth, max(0.5, fac)), self.h_max)
+
+
 def _mass_kkt(sys: System, u):
-    """Band and dense forms of [[M + reg, G^T], [G, 0]] at u (regularised on massless
-    dofs as consistent_acceleration does)."""
+    """(F(u) at rest, band and dense forms of [[M + reg, G^T], [G, 0]] at u, pattern): the
+    mass matrix regularised on massless dofs by 1e-9 of the corner mass (of its
+    length-squared on rotations), so that the saddle-point system is solvable."""
     ndof = sys.ndof
     zero = np.zeros(ndof)
-    _, _, _, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
+    F, _, _, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
                                   scale=1.0, kcol=1.0)
     A = band_to_dense(ab, P)
     m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
@@ -168,7 +193,7 @@ def _mass_kkt(sys: System, u):
     reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
     ab2 = ab.copy(order='F')
     ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
-    return ab2, A, P
+    return F, ab2, A, P
 
 
 def constraint_gamma(sys: System, u, v):
@@ -203,7 +228,7 @@ def consistent_state(sys: System, t: float, u, v, scale: float, where: str = '',
     ``unchecked`` (massless dofs whose small static imbalance the regularising mass may
     take; their accelerations are the caller's to discard) are left out of the check."""
     ndof = sys.ndof
-    ab2, A, P = _mass_kkt(sys, u)
+    _, ab2, A, P = _mass_kkt(sys, u)
     F, Fi, _, _, _ = sys.assemble(u, None, vel=v, acc=np.zeros(ndof), scale=1.0,
                                   want_k=False)
     rhs = np.concatenate([-(F + Fi), -constraint_gamma(sys, u, v)])
@@ -224,7 +249,7 @@ def impulse(sys: System, u, v, target):
     """Velocity after an impulsive constraint change: (v + dv, Lam) with the active
     constraints' velocities G (v + dv) = target (nc,) and no impulse elsewhere."""
     ndof = sys.ndof
-    ab2, A, P = _mass_kkt(sys, u)
+    _, ab2, A, P = _mass_kkt(sys, u)
     G = A[ndof:, :ndof]
     rhs = np.concatenate([np.zeros(ndof), np.asarray(target, dtype=float) - G @ v])
     x = sys.solve(ab2, P, rhs)

@@ -10,7 +10,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from jumper_description.design.description import Description
-from jumper_sim_node.models.beam.hht import HhtState, consistent_acceleration, hht_step
+from jumper_sim_node.models.beam.hht import (
+    HhtState,
+    StepControl,
+    consistent_acceleration,
+    hht_step,
+)
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.structure import (
     DEFAULT_TOL,
@@ -144,21 +149,25 @@ def _check_snap_arguments(alpha, tol, sample_rate_hz, fixed_step):
         raise ValueError(f'fixed_step must be > 0, got {fixed_step}')
 
 
+#: Largest step growth of the snap (the cycle, which runs far longer, allows 1.25 x:
+#: jumper_sim_node.models.beam.stepper.GROWTH)
+GROWTH = 2.0
+
+
 class _SnapRun:
-    """The HHT steps of the paper-mode snap from release to just after liftoff: step
-    control on the massive dofs' acceleration change (the local error of HHT's Newmark
-    update, beta - 1/6), the liftoff located on the momentum force and on the reaction
-    (linear between the steps around each zero). Keeps every accepted state and its
-    signals."""
+    """The HHT steps of the paper-mode snap from release to just after liftoff: HHT's step
+    control (hht.StepControl, on the massive dofs' acceleration change), the liftoff
+    located on the momentum force and on the reaction (linear between the steps around
+    each zero). Keeps every accepted state and its signals."""
 
     def __init__(self, st, scale, foot_idx, m_half, alpha, tol, lref, h_init, h_max, t_max,
                  max_steps, fixed_step, sample_rate_hz):
         self.st, self.scale, self.foot_idx, self.m_half = st, scale, foot_idx, m_half
-        self.alpha, self.tol, self.lref = alpha, tol, lref
+        self.alpha = alpha
+        self.control = StepControl(alpha, tol, lref, h_max, GROWTH)
         self.h = h_init if fixed_step is None else float(fixed_step)
-        self.h_min, self.h_max, self.t_max = 1e-9 * h_init, h_max, t_max
+        self.h_min, self.t_max = 1e-9 * h_init, t_max
         self.max_steps, self.fixed_step, self.rate = max_steps, fixed_step, sample_rate_hz
-        self.err_c = abs(0.25 * (1.0 + alpha) ** 2 - 1.0 / 6.0)
         sys = st.system
         massive = np.zeros(sys.ndof, dtype=bool)
         massive[0::3] = sys.mass_diag[0::3] > 0
@@ -207,22 +216,21 @@ class _SnapRun:
             if self.fixed_step is not None:
                 raise BeamError(f'Newton failed at t = {state.t:.6e} s (step {self.n_acc + 1}'
                                 f', fixed h = {h:.3e} s, {its} iterations)')
-            self.h = h * 0.25
+            self.h = self.control.after_failure(h)
             if self.h < self.h_min:
                 raise BeamError(f'Newton failed and the step collapsed at t = {state.t:.6e} '
                                 f's (step {self.n_acc + 1}, h = {self.h:.3e} s, {its} '
                                 'iterations without convergence)')
             return None
-        m = self.massive
-        err = self.err_c * h * h * float(np.abs(new.a[m] - state.a[m]).max()) / self.lref
-        if self.fixed_step is None and err > self.tol and h > self.h_min * 10:
+        m, ctrl = self.massive, self.control
+        err = ctrl.error(h, float(np.abs(new.a[m] - state.a[m]).max()))
+        if self.fixed_step is None and ctrl.rejects(h, err, self.h_min * 10):
             self.n_rej += 1
-            self.h = h * max(0.2, 0.9 * (self.tol / err) ** (1.0 / 3.0))
+            self.h = ctrl.after_rejection(h, err)
             return None
         self.n_acc += 1
         if self.fixed_step is None:
-            fac = 0.9 * (self.tol / max(err, 1e-300)) ** (1.0 / 3.0)
-            self.h = min(h * min(2.0, max(0.5, fac)), self.h_max)
+            self.h = ctrl.next_size(h, err)
         return new
 
 

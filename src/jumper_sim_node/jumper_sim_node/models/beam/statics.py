@@ -1,76 +1,82 @@
-"""Statics of the beam model (a mixin of :class:`jumper_sim_node.models.beam.model.BeamModel`):
-the rest state placed by rotation control, the stable equilibria of S1 and S2 found by a
-held mean corner rotation and its holding moment, the equilibrium near a state under
-given fractions (the quasistatic phases' projection), and the lowest vibration mode of a
-linearised equilibrium, which calibrates the corner damping."""
+"""Statics of the beam cycle model (jumper_sim_node.models.beam.model; no rclpy): the rest
+state placed by rotation control, the stable equilibria of S1 and S2 found by a held mean
+corner rotation and its holding moment (the model's one equilibrium residual), the
+equilibrium near a state under given fractions (the quasistatic phases' projection), and
+the lowest vibration mode of a linearised equilibrium, which calibrates the corner
+damping."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
-
 import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq
 
 from jumper_sim_node.models.beam.assembly import band_to_dense
 from jumper_sim_node.models.beam.parts import BeamError, LinearConstraint
+from jumper_sim_node.models.beam.rig import BeamRig, BeamState
+from jumper_sim_node.models.beam.stepper import BeamStepper
 from jumper_sim_node.models.beam.structure import place_structure
 from jumper_sim_node.models.structure import KINK_MARGIN, Mode
-
-if TYPE_CHECKING:
-    from jumper_sim_node.models.beam.model import BeamState
 
 SCAN_STEP = math.radians(0.5)       # rad, holding-moment scan of the equilibrium search
 
 
 class BeamStatics:
-    """Equilibria, rest states and the lowest mode of a BeamModel (its structure, modes
-    and caches)."""
+    """Equilibria, rest states and the lowest mode of ``rig``'s structure (a dense-output
+    state refined by ``stepper``); ``tape_law`` the description's."""
 
-    def _calibrate_damping(self, zeta: float):
+    def __init__(self, rig: BeamRig, stepper: BeamStepper, tape_law):
+        self.rig, self.stepper, self.tape_law = rig, stepper, tape_law
+        self._cache: dict = {}
+
+    def calibrate_damping(self, zeta: float):
         """The corner coefficient of each side from the lowest mode of its cold equilibrium
         (S1's, S2's; S2's for both where there is no S1), and those modes' shapes for the
-        calm test, normalised to a unit mean corner rotation (each mode computed once)."""
+        calm test, normalised to a unit mean corner rotation (each mode computed once):
+        ((c_s1, c_s2), [(theta, shape), ...]), or None without an S2."""
         s2 = self.equilibrium('s2')
         if s2 is None:
-            return
-        modes = [(eq, self._lowest_mode(eq)) for eq in (self.equilibrium('s1'), s2)
+            return None
+        modes = [(eq, self.lowest_mode(eq)) for eq in (self.equilibrium('s1'), s2)
                  if eq is not None]
         c1, c2 = (self._corner_damping(mode, zeta) for _eq, mode in (modes[0], modes[-1]))
-        self._damp_c = (c1, c2)
-        self.damping, self.damping_s1 = 2.0 * c2, 2.0 * c1
+        rig, shapes = self.rig, []
         for eq, (_omega, phi, _m) in modes:
-            phi = phi / (0.5 * (phi[self._rt] - phi[self._rb]))
-            self._calm_shapes.append((self.theta(eq), phi))
+            phi = phi / (0.5 * (phi[rig.rt] - phi[rig.rb]))
+            shapes.append((rig.theta(eq.hs.u), phi))
+        return (c1, c2), shapes
 
     def rest_state(self, theta: float) -> BeamState:
         """Placed by rotation control at corner rotation theta (cold F2, F1 slack: the
         paper's snap start) and let go: at rest, not in equilibrium."""
-        self._set_mode(Mode(True, True, 0.0, 0.0))
-        u, _ = place_structure(self.st, theta)
-        for c in self.st.rotation_constraints:
+        rig = self.rig
+        rig.set_mode(Mode(True, True, 0.0, 0.0))
+        u, _ = place_structure(rig.st, theta)
+        for c in rig.st.rotation_constraints:
             c.active = False
-        nc = self.sys.pattern()['nc']
-        return self._rest(0.0, u, np.zeros(nc), True, None)
+        nc = rig.sys.pattern()['nc']
+        return rig.rest(0.0, u, np.zeros(nc), True, None)
 
     def _mean_rotation_constraint(self):
-        if 'mean' not in self._eq_cache:
-            c = LinearConstraint((self._rb, self._rt), (-0.5, 0.5), 0.0, 'mean rotation',
+        if 'mean' not in self._cache:
+            rig = self.rig
+            c = LinearConstraint((rig.rb, rig.rt), (-0.5, 0.5), 0.0, 'mean rotation',
                                  active=False)
-            self.sys.lconstraints.append(c)
-            self._eq_cache['mean'] = c
-        return self._eq_cache['mean']
+            rig.sys.lconstraints.append(c)
+            self._cache['mean'] = c
+        return self._cache['mean']
 
     def _held_at(self, th, u0, lam0):
         """Static equilibrium with the mean corner rotation held at th: (u, lam, Q) with Q
         = -dV/dtheta the holding moment (its multiplier)."""
         c = self._mean_rotation_constraint()
-        c.value = th - self.st.theta0
-        u, lam, _ = self.sys.solve_static(u0, lam0, where=f' (mean rotation held at '
-                                                          f'{math.degrees(th):.3f} deg)')
-        P = self.sys.pattern()
+        sys = self.rig.sys
+        c.value = th - self.rig.st.theta0
+        u, lam, _ = sys.solve_static(u0, lam0, where=f' (mean rotation held at '
+                                                     f'{math.degrees(th):.3f} deg)')
+        P = sys.pattern()
         j = len(P['pcs']) + P['lcs'].index(c)
-        return u, lam, float(lam[j]) * self._scale
+        return u, lam, float(lam[j]) * self.rig.scale
 
     def equilibrium(self, branch: str, xi1: float = 0.0, xi2: float = 0.0):
         """Stable equilibrium in contact on 's1' (tape rising branch, the root nearest the
@@ -81,20 +87,21 @@ class BeamStatics:
         if branch not in ('s1', 's2'):
             raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")
         key = (branch, float(xi1), float(xi2))
-        if key not in self._eq_cache:
-            self._eq_cache[key] = self._find_equilibrium(branch, Mode(True, False, xi1, xi2))
-        return self._eq_cache[key]
+        if key not in self._cache:
+            self._cache[key] = self._find_equilibrium(branch, Mode(True, False, xi1, xi2))
+        return self._cache[key]
 
     def _find_equilibrium(self, branch, mode):
-        self._set_mode(mode)
-        law = self.desc.tape_law
+        rig = self.rig
+        rig.set_mode(mode)
+        law = self.tape_law
         if branch == 's1':
             th, stop, d = law.lock_rotation - 0.5 * SCAN_STEP, law.lock_rotation - 0.35, -1.0
         else:
-            th, stop, d = (self.buckled_rotation + 0.5 * SCAN_STEP,
+            th, stop, d = (rig.tape.buckled_rotation + 0.5 * SCAN_STEP,
                            min(law.rotation[-1], 1.4), 1.0)
-        u, _ = place_structure(self.st, th)
-        for c in self.st.rotation_constraints:
+        u, _ = place_structure(rig.st, th)
+        for c in rig.st.rotation_constraints:
             c.active = False
         mean = self._mean_rotation_constraint()
         mean.active = True
@@ -113,41 +120,46 @@ class BeamStatics:
                 th, u, lam, q = th_n, u_n, lam_n, q_n
             else:
                 return None
-            P = self.sys.pattern()
+            P = rig.sys.pattern()
             lam = np.delete(lam, len(P['pcs']) + P['lcs'].index(mean))
         except BeamError:
             return None
         finally:
             mean.active = False
-        u, lam, _ = self.sys.solve_static(u, lam, where=f' ({branch} equilibrium)')
-        return self._rest(0.0, u, lam, True, mode)
+        u, lam, _ = rig.sys.solve_static(u, lam, where=f' ({branch} equilibrium)')
+        return rig.rest(0.0, u, lam, True, mode)
 
     def equilibrium_near(self, y, mode: Mode, max_shift: float):
-        y = self._exact(y)
+        """The static equilibrium under ``mode``'s fractions reached from y by Newton, or
+        None where it fails, either corner moves by more than max_shift or comes within
+        KINK_MARGIN of a tape breakpoint (the dynamics take those)."""
+        rig = self.rig
+        y = self.stepper.exact(y)
         m = Mode(True, mode.f1_slack, mode.xi1, mode.xi2)
-        lam0 = self._to_layout(y.hs.lam, y.contact, True)
-        self._set_mode(m)
+        lam0 = rig.to_layout(y.hs.lam, y.contact, True)
+        rig.set_mode(m)
         try:
-            u, lam, _ = self.sys.solve_static(y.hs.u, lam0, where=f' at t = {y.t:.6f} s')
+            u, lam, _ = rig.sys.solve_static(y.hs.u, lam0, where=f' at t = {y.t:.6f} s')
         except BeamError:
             return None
-        new = self._rest(y.t, u, lam, True, m, y.w_damp, y.w_num, y.w_fric)
-        for a, b in zip(self.corners(y.hs.u), self.corners(u)):
+        new = rig.rest(y.t, u, lam, True, m, y.w_damp, y.w_num, y.w_fric)
+        kinks = rig.tape.kinks
+        for a, b in zip(rig.corners(y.hs.u), rig.corners(u)):
             if abs(b - a) > max_shift:
                 return None
-            if any(min(a, b) - KINK_MARGIN < r < max(a, b) + KINK_MARGIN for r in self.kinks):
+            if any(min(a, b) - KINK_MARGIN < r < max(a, b) + KINK_MARGIN for r in kinks):
                 return None                 # a tape near or past a breakpoint: dynamics
-        new.hs.Fs = self.sys.assemble(u, lam, scale=self._scale, want_k=False)[0]
+        new.hs.Fs = rig.sys.assemble(u, lam, scale=rig.scale, want_k=False)[0]
         return new
 
-    def _lowest_mode(self, eq: BeamState):
+    def lowest_mode(self, eq: BeamState):
         """(omega, phi, M) of the lowest vibration mode of the linearised constrained
         structure at the equilibrium eq (generalised eigenproblem of the KKT tangent
         against the mass matrix; massless directions have infinite eigenvalues)."""
-        sys, n = self.sys, self.sys.ndof
-        self._set_mode(eq.key)
+        sys, n = self.rig.sys, self.rig.sys.ndof
+        self.rig.set_mode(eq.key)
         sys.damp_diag = None
-        _, _, _, ab, P = sys.assemble(eq.hs.u, eq.hs.lam, scale=self._scale)
+        _, _, _, ab, P = sys.assemble(eq.hs.u, eq.hs.lam, scale=self.rig.scale)
         K = band_to_dense(ab, P)
         z = np.zeros(n)
         Mfull = band_to_dense(sys.assemble(eq.hs.u, None, kstat=0.0, vel=z, acc=z, cm=1.0,
@@ -170,4 +182,4 @@ class BeamStatics:
         module doc)."""
         omega, phi, M = mode
         mm = float(phi @ M @ phi)
-        return 2.0 * zeta * omega * mm / (phi[self._rb] ** 2 + phi[self._rt] ** 2)
+        return 2.0 * zeta * omega * mm / (phi[self.rig.rb] ** 2 + phi[self.rig.rt] ** 2)
