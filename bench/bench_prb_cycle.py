@@ -1,12 +1,13 @@
-"""Benchmark of the PRB full actuation cycle (jumper_sim_node.cycle.prb_cycle); prints figures.
+"""Benchmark of the PRB full actuation cycle (jumper_sim_node.cycle, model prb); prints figures.
 
 1. run_full_cycle per case (best of 3): wall time, simulated time, samples, phases, jump,
    ledger closure, and the speed-up over the figures before the scalar fast path.
-2. Stepping throughput of PrbCycle.advance in 1 ms chunks (the simulator node's use), in
-   simulated seconds per wall second, at the default rates (20 kHz / 200 Hz):
-   quasistatic (S1 at rest, F2 cooling), dynamic (paper-mode snap, flight, landing) and the
-   node's whole cycle driven by the thermal law (1 ms chunks all the way); the goal is
-   >= 1 simulated s per wall s in the dynamic phases (the node's realtime_factor 1).
+2. Stepping throughput of the PRB CycleEngine.advance (make_cycle) in 1 ms chunks (the
+   simulator node's use), in simulated seconds per wall second, at the default rates
+   (20 kHz / 200 Hz): quasistatic (S1 at rest, F2 cooling), dynamic (paper-mode snap,
+   flight, landing) and the node's whole cycle driven by the thermal law (1 ms chunks all
+   the way); the goal is >= 1 simulated s per wall s in the dynamic phases (the node's
+   realtime_factor 1).
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node'):
 
 from jumper_actuation.laws import niti
 from jumper_description import load_description
-from jumper_sim_node.cycle.prb_cycle import PrbCycle
+from jumper_sim_node.cycle.engine import make_cycle
 from jumper_sim_node.cycle.runner import run_full_cycle
 
 D = load_description()
@@ -85,20 +86,20 @@ def stepping(label, cyc, t_end, fractions, chunk=1e-3):
 
 
 def throughput():
-    print('\n2. PrbCycle.advance in 1 ms chunks (node use), default rates')
-    c = PrbCycle(D, case='with')
+    print('\n2. CycleEngine.advance (prb) in 1 ms chunks (node use), default rates')
+    c = make_cycle(D, case='with')
     sp = D.actuation.niti
     stepping('quasistatic: S1 at rest', c, 1.0, lambda t: (0.0, 0.0))
     stepping('quasistatic: S1, F1 warming to 0.3 (no snap)', c, 2.0,
              lambda t: (0.3 * (1.0 - math.exp(-(t - 1.0) / sp.heating_time_constant)), 0.0))
-    c = PrbCycle(D, start='paper', case='with')
+    c = make_cycle(D, start='paper', case='with')
     c.release()
     stepping('dynamic: paper-mode snap + 30 ms', c, 0.03, lambda t: (0.0, 0.0))
     stepping('dynamic: flight', c, 0.40, lambda t: (0.0, 0.0))
     stepping('dynamic: landing, hops, settling (1 s)', c, 1.40, lambda t: (0.0, 0.0))
 
     # the node's whole cycle: thermal law per 1 ms chunk, same schedule as run_full_cycle
-    c = PrbCycle(D, case='with')
+    c = make_cycle(D, case='with')
     xi = [0.0, 0.0]
     stage = ['wait']
 

@@ -8,8 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from jumper_description import load_description
-from jumper_sim_node.cycle.engine import PHASES, CycleError
-from jumper_sim_node.cycle.prb_cycle import PrbCycle
+from jumper_sim_node.cycle.engine import PHASES, CycleError, make_cycle
 from jumper_sim_node.cycle.runner import run_full_cycle
 from jumper_sim_node.cycle.samples import CycleSample, samples_to_trajectory
 from jumper_sim_node.models.prb.dynamics import PrbParameters, contact_acceleration, kinetic_energy
@@ -122,7 +121,7 @@ def test_too_weak_heating_never_snaps_and_says_so():
 
 # -- paper mode --------------------------------------------------------------------------
 def test_paper_mode_is_held_until_release():
-    c = PrbCycle(D, start='paper', case='with')
+    c = make_cycle(D, start='paper', case='with')
     out = []
     for k in range(1, 51):
         out += c.advance(k * 1e-3, 0.0, 0.0)
@@ -135,7 +134,7 @@ def test_paper_mode_is_held_until_release():
     with pytest.raises(CycleError, match='already released'):
         c.release()
     with pytest.raises(CycleError, match="start='paper'"):
-        PrbCycle(D).release()
+        make_cycle(D).release()
 
 
 def _reference_liftoff(case):
@@ -159,7 +158,7 @@ def _reference_liftoff(case):
 
 @pytest.mark.parametrize('case', ['with', 'without'])
 def test_paper_mode_liftoff_matches_the_paper_mode_snap(case):
-    c = PrbCycle(D, start='paper', case=case)
+    c = make_cycle(D, start='paper', case=case)
     c.advance(0.01, 0.0, 0.0)
     c.release()
     for k in range(1, 31):
@@ -180,7 +179,7 @@ def test_paper_mode_liftoff_matches_the_paper_mode_snap(case):
 
 def test_chunked_advance_gives_the_same_samples():
     def run(chunks):
-        c = PrbCycle(D, start='paper', case='with')
+        c = make_cycle(D, start='paper', case='with')
         c.advance(0.002, 0.0, 0.0)
         c.release()
         out, t = [], 0.002
@@ -233,12 +232,15 @@ def test_damping_ratio_of_each_rest_state_mode(state, amplitude):
     """A small free vibration about the cold S1 or S2 decays with the description's ratio
     (each side has its own coefficient, prb_model's module doc). About S1 (120 Hz) an
     amplitude of 2e-3 rad lifts the feet: 2e-4 stays in contact."""
-    c = PrbCycle(D, start='paper')
+    ref = make_cycle(D)
+    th0 = ref.theta_s2 if state == 'S2' else ref.theta_s1
+    # held at rest at th0 + amplitude (paper mode) and let go with F1 taut
+    c = make_cycle(load_description(overrides={
+        'snap.start_angle_deg': math.degrees(th0 + amplitude)}), start='paper')
+    assert c.theta == pytest.approx(th0 + amplitude, abs=1e-15)
     c.release()
-    c._set_slack(False)                   # F1 taut: damping acts
-    c._phase = 'S2'                       # no snap onset, no reset: a free vibration
-    th0 = c.theta_s2 if state == 'S2' else c.theta_s1
-    c._y = [th0 + amplitude, 0.0, 0.0, 0.0, 0.0, 0.0]
+    c.set_f1_slack(False)                 # F1 taut: damping acts
+    c.machine.set_phase('S2')             # no snap onset, no reset: a free vibration
     out = c.advance(0.3, 0.0, 0.0)
     assert not any(e['name'] == 'hop' for e in c.events)
     th = np.array([s.theta for s in out]) - th0
@@ -267,16 +269,16 @@ def test_equilibria_are_roots_on_their_branches():
 
 
 def test_stepping_api_refuses_bad_input():
-    c = PrbCycle(D)
+    c = make_cycle(D)
     c.advance(0.01, 0.0, 0.0)
     with pytest.raises(ValueError, match='xi_f1'):
         c.advance(0.02, 1.5, 0.0)
     with pytest.raises(ValueError, match='before the current time'):
         c.advance(0.005, 0.0, 0.0)
     with pytest.raises(ValueError, match='integer multiple'):
-        PrbCycle(D, sample_rate_hz=1000.0, quasistatic_rate_hz=300.0)
+        make_cycle(D, sample_rate_hz=1000.0, quasistatic_rate_hz=300.0)
     with pytest.raises(ValueError, match='start'):
-        PrbCycle(D, start='s3')
+        make_cycle(D, start='s3')
     assert c.advance(0.01, 0.0, 0.0) == []
     c.reset()
     assert c.t == 0.0 and c.phase == 'S1'
@@ -284,7 +286,7 @@ def test_stepping_api_refuses_bad_input():
 
 
 def test_samples_to_trajectory():
-    c = PrbCycle(D, start='paper', case='without')
+    c = make_cycle(D, start='paper', case='without')
     c.release()
     out = []
     for k in range(1, 21):
@@ -306,7 +308,7 @@ def test_node_style_stepping_snaps_from_the_quasistatic_approach():
     """1 ms chunks with the thermal law (the simulator node's use): the approach to the
     peak is projected quasistatically, then integrated; the tape unlocks going up."""
     from jumper_actuation.laws import niti
-    c = PrbCycle(D, case='with')
+    c = make_cycle(D, case='with')
     xi1, sp = 0.0, D.actuation.niti
     seen_qs_heating = False
     for i in range(1, 501):
@@ -326,7 +328,7 @@ def test_node_style_stepping_snaps_from_the_quasistatic_approach():
 
 def test_samples_are_cycle_samples():
     import dataclasses
-    c = PrbCycle(D, start='paper', case='with')
+    c = make_cycle(D, start='paper', case='with')
     c.release()
     s = c.advance(2e-3, 0.0, 0.0)[-1]
     assert s == CycleSample(*dataclasses.astuple(s))

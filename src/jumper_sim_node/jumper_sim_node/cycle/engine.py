@@ -6,7 +6,8 @@ separately): one continuous simulation, gravity on, with the actuator fractions 
 xi2 (F2) as inputs held constant over each :meth:`CycleEngine.advance` call.
 
 Cycle and phases (``CycleEngine.phase``): S1 -> SNAPPING -> AIRBORNE -> LANDED -> S2 ->
-RESETTING -> S1, the phase machine and its settle test in :mod:`jumper_sim_node.cycle.phases`.
+RESETTING -> S1, the phase machine and its settle test in :mod:`jumper_sim_node.cycle.phases`
+(a :class:`~jumper_sim_node.cycle.phases.PhaseMachine` object of the engine).
 
 Quasistatic: while settled in S1, S2 or RESETTING, the structure is projected onto the
 equilibrium of the current fractions at each ``advance`` (the model's equilibrium_near):
@@ -22,33 +23,21 @@ actuators' slack points, liftoff, touchdown, F1 slack/taut), located by bisectio
 step's dense output. A contact event (liftoff, touchdown) also adds its own sample, off the
 grid, so that the samples carry the exact liftoff and touchdown states.
 
-Energy ledger (whole structure), closed up to integration error: strain + actuator elastic
-+ kinetic + gravity = initial + actuator_work + f1_slack_exchange - dissipated -
-quasistatic_relaxation - impact_loss, where dissipated sums the model's losses
-(StructureModel.dissipation: damping, friction and any model-specific key), each also
-booked as its own line ``<loss>_dissipated``. actuator_work is the non-conservative work of
-changing fractions: at each change of (xi1, xi2) at fixed configuration, V(new) - V(old) (exact for
-fractions that are piecewise constant in time, as this API holds them). f1_slack_exchange
-books the F1 elastic energy that leaves with the actuator when it goes slack and comes back
-when it is taut.
+Energy ledger (whole structure), closed up to integration error: an
+:class:`~jumper_sim_node.cycle.ledger.EnergyLedger` object (its lines: cycle.ledger).
 """
 from __future__ import annotations
 
 import math
+from operator import attrgetter
 
 from jumper_description.design.description import Description
 from jumper_sim_node.cycle.events import first_event
-from jumper_sim_node.cycle.flights import FlightLog
-from jumper_sim_node.cycle.phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, CyclePhases
+from jumper_sim_node.cycle.ledger import EnergyLedger, mechanical_energy
+from jumper_sim_node.cycle.phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, PhaseMachine
 from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, new_sample
 from jumper_sim_node.integrators.explicit import IntegrationError
-from jumper_sim_node.models.structure import (
-    ENERGY_PARTS,
-    KINK_MARGIN,
-    LOSS_PARTS,
-    Mode,
-    StructureModel,
-)
+from jumper_sim_node.models.structure import KINK_MARGIN, Mode, StructureModel
 
 PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 MODELS = ('prb', 'beam')
@@ -91,7 +80,57 @@ def _positive(name, val):
     return float(val)
 
 
-class CycleEngine(CyclePhases):
+def _rates(sample_rate_hz, quasistatic_rate_hz, rtol) -> tuple:
+    """(sample rate, quasistatic rate, their integer ratio, rtol), checked."""
+    rate = _positive('sample_rate_hz', sample_rate_hz)
+    qs_rate = _positive('quasistatic_rate_hz', quasistatic_rate_hz)
+    ratio = rate / qs_rate
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ValueError('sample_rate_hz must be an integer multiple of quasistatic_rate_hz'
+                         f' (got {sample_rate_hz} and {quasistatic_rate_hz})')
+    if not (isinstance(rtol, (int, float)) and 1e-13 <= rtol <= 1e-4):
+        raise ValueError(f'rtol must lie in [1e-13, 1e-4], got {rtol!r}')
+    return rate, qs_rate, int(round(ratio)), float(rtol)
+
+
+def _rest_states(model: StructureModel) -> tuple:
+    """The model's cold S1 and S2 equilibria (CycleError where the design is not bistable)."""
+    s1, s2 = model.equilibrium('s1'), model.equilibrium('s2')
+    if s1 is None:
+        raise CycleError('no cold S1 equilibrium on the tape rising branch: the design is '
+                         'not bistable')
+    if s2 is None:
+        raise CycleError('no cold S2 equilibrium on the post-buckled branch: the design is '
+                         'not bistable')
+    return s1, s2
+
+
+def _advance_arguments(t_target, xi_f1, xi_f2, t_now: float) -> tuple:
+    """(t_target, xi1, xi2) of an advance call as floats, checked."""
+    try:
+        t_target = float(t_target)
+        xi1, xi2 = float(xi_f1), float(xi_f2)
+    except (TypeError, ValueError):
+        raise ValueError('advance(t_target, xi_f1, xi_f2) takes numbers') from None
+    if not math.isfinite(t_target):
+        raise ValueError(f't_target must be finite, got {t_target}')
+    if t_target < t_now - TIME_EPS:
+        raise ValueError(f't_target = {t_target} s lies before the current time '
+                         f'{t_now} s')
+    for name, xi in (('xi_f1', xi1), ('xi_f2', xi2)):
+        if not (math.isfinite(xi) and 0.0 <= xi <= 1.0):
+            raise ValueError(f'{name} must lie in [0, 1], got {xi}')
+    return t_target, xi1, xi2
+
+
+def grid_indices(ta: float, tb: float, rate: float) -> range:
+    """Integer grid indices j with ta < j / rate <= tb."""
+    lo = math.floor(ta * rate + GRID_EPS) + 1
+    hi = math.floor(tb * rate + GRID_EPS)
+    return range(lo, max(hi + 1, lo))
+
+
+class CycleEngine:
     """Event-driven simulation of the whole actuation cycle of ``model``, advanced in chunks.
 
     ``advance(t_target, xi_f1, xi_f2)`` integrates from ``.t`` to ``t_target`` with the
@@ -103,28 +142,14 @@ class CycleEngine(CyclePhases):
                  rtol: float = RTOL):
         if start not in ('s1', 'paper'):
             raise ValueError(f"start must be 's1' or 'paper', got {start!r}")
-        self.sample_rate_hz = _positive('sample_rate_hz', sample_rate_hz)
-        self.quasistatic_rate_hz = _positive('quasistatic_rate_hz', quasistatic_rate_hz)
-        ratio = self.sample_rate_hz / self.quasistatic_rate_hz
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-            raise ValueError('sample_rate_hz must be an integer multiple of quasistatic_rate_hz'
-                             f' (got {sample_rate_hz} and {quasistatic_rate_hz})')
-        if not (isinstance(rtol, (int, float)) and 1e-13 <= rtol <= 1e-4):
-            raise ValueError(f'rtol must lie in [1e-13, 1e-4], got {rtol!r}')
-        self.quasistatic_ratio = int(round(ratio))
-        self.rtol = float(rtol)
+        (self.sample_rate_hz, self.quasistatic_rate_hz, self.quasistatic_ratio,
+         self.rtol) = _rates(sample_rate_hz, quasistatic_rate_hz, rtol)
         self.shape_ratio = 0        # > 0: the model's outline on every shape_ratio-th sample
         self.model = model
         self.desc = desc
         self.case = model.case
         self.start = start
-        s1, s2 = model.equilibrium('s1'), model.equilibrium('s2')
-        if s1 is None:
-            raise CycleError('no cold S1 equilibrium on the tape rising branch: the design is '
-                             'not bistable')
-        if s2 is None:
-            raise CycleError('no cold S2 equilibrium on the post-buckled branch: the design is '
-                             'not bistable')
+        s1, s2 = _rest_states(model)
         self._s1_state = s1
         self.theta_s1, self.theta_s2 = model.theta(s1), model.theta(s2)
         self.damping, self.damping_s1 = model.damping, model.damping_s1
@@ -136,7 +161,7 @@ class CycleEngine(CyclePhases):
         if not self.gravity > 0.0:
             raise CycleError(f'the cycle needs gravity > 0 (got {self.gravity:g} m/s^2): '
                              'without it a jump never comes down')
-        self._m_ref = model.reference_moment
+        self.reference_moment = model.reference_moment     # M_lock: the calm test's scale
         self._strain_ref = model.energies(s1, Mode(True, False, 0.0, 0.0))['strain']
         self.reset()
 
@@ -155,30 +180,36 @@ class CycleEngine(CyclePhases):
         self._held = self.start == 'paper'
         self._released = False
         self._qs = self.start == 's1'          # at rest on the equilibrium
-        self._phase = 'S1'
         self._xi = (0.0, 0.0)
         self._h = 1e-5
-        self._calm_since = 0.0 if self.start == 's1' else None
-        self._buckled = False
-        self._w = {'actuator_work': 0.0, 'f1_slack_exchange': 0.0,
-                   'quasistatic_relaxation': 0.0, 'impact_loss': 0.0}
-        self.events: list = []
-        self._rows: list = []                      # samples at contact events (off the grid)
-        self.phase_log: list = [('S1', 0.0)]
-        self.liftoff: CycleSample | None = None     # the jump's liftoff (flights.FlightLog)
-        self.touchdown: CycleSample | None = None   # the landing (after the impulse)
-        self.flights: FlightLog | None = None       # the snap's flights, from its onset
-        self.snap_onset_time = float('nan')
-        self.buckled_time = float('nan')            # the tapes buckled (paper mode: release)
-        self._e0 = self._mechanical(self._y)
+        self.machine = PhaseMachine(self)
+        self.books = EnergyLedger(self.model,                  # the energy ledger (J)
+                                  mechanical_energy(self.model, self._y, self.mode),
+                                  self._strain_ref)
 
     @property
     def t(self) -> float:
         return self._t
 
     @property
-    def phase(self) -> str:
-        return self._phase
+    def theta(self) -> float:
+        """The model's theta of the current state (rad)."""
+        return float(self.model.theta(self._y))
+
+    @property
+    def f1_slack(self) -> bool:
+        return self._f1_slack
+
+    # -- the phase machine's records (cycle.phases.PhaseMachine) -----------------------
+    phase = property(attrgetter('machine.phase'), doc='The current phase (PHASES).')
+    phase_log = property(attrgetter('machine.phase_log'), doc='[(phase, t_enter)].')
+    events = property(attrgetter('machine.events'), doc='The events so far (dicts).')
+    liftoff = property(attrgetter('machine.liftoff'), doc="The jump's liftoff sample.")
+    touchdown = property(attrgetter('machine.touchdown'), doc="The landing's sample.")
+    flights = property(attrgetter('machine.flights'), doc="The snap's flights.FlightLog.")
+    snap_onset_time = property(attrgetter('machine.snap_onset_time'), doc='s, or NaN.')
+    buckled_time = property(attrgetter('machine.buckled_time'),
+                            doc='The tapes buckled (paper mode: the release), s, or NaN.')
 
     @property
     def quasistatic(self) -> bool:
@@ -194,7 +225,7 @@ class CycleEngine(CyclePhases):
         x = self._t * self.sample_rate_hz
         j = round(x)                       # an outline only on the grid (not at events)
         shape = self._shape_at(j, self._y) if abs(x - j) < GRID_EPS else None
-        return self._sample_of(self._point(self._y), self._t, self._phase, shape)
+        return self._sample_of(self._point(self._y), self._t, self.machine.phase, shape)
 
     def release(self) -> None:
         """Paper mode: let go of the structure held at desc.snap.start_angle."""
@@ -205,51 +236,41 @@ class CycleEngine(CyclePhases):
             raise CycleError(f'already released at t = {self.snap_onset_time:.6f} s')
         self._held = False
         self._released = True
-        self._set_slack(True)
-        self._set_phase('SNAPPING')
-        self.snap_onset_time = self.buckled_time = self._t
-        self.flights = FlightLog(self._t, self.gravity)
-        self._buckled = True
-        self._calm_since = None
-        self._event('release')
-
-    # -- energies ------------------------------------------------------------------------
-    def _mechanical(self, y, mode: Mode | None = None) -> float:
-        e = self.model.energies(y, self.mode if mode is None else mode)
-        return sum(e[k] for k in ENERGY_PARTS)
+        self.set_f1_slack(True)
+        self.machine.release()
 
     @property
     def ledger(self) -> dict:
-        """Energies of the whole structure (J) and the closure residual."""
-        out = dict(self.model.energies(self._y, self.mode))
-        out['mechanical'] = sum(out[k] for k in ENERGY_PARTS)
-        lost = dict(self.model.dissipation(self._y))
-        for key in LOSS_PARTS:
-            lost.setdefault(key, 0.0)
-        for key, work in lost.items():        # one line per loss, the model's keys included
-            out[f'{key}_dissipated'] = float(work)
-        out['dissipated'] = float(sum(lost.values()))
-        out['initial_mechanical'] = self._e0
-        out.update(self._w)
-        w = self._w
-        res = (out['mechanical'] - self._e0 - w['actuator_work'] - w['f1_slack_exchange']
-               + out['dissipated'] + w['quasistatic_relaxation'] + w['impact_loss'])
-        out['residual'] = res
-        out['scale'] = self._strain_ref
-        out['relative_residual'] = abs(res) / self._strain_ref
-        return out
+        """Energies of the whole structure (J) and the closure residual (cycle.ledger)."""
+        return self.books.report(self._y, self.mode)
 
-    # -- bookkeeping ---------------------------------------------------------------------
-    def _event(self, name, **info):
-        self.events.append({'name': name, 't': float(self._t), 'phase': self._phase,
-                            'theta': float(self.model.theta(self._y)), **info})
+    # -- the changes the phase machine asks for ----------------------------------------
+    def set_f1_slack(self, slack: bool) -> None:
+        """F1 slack (exerting nothing) or taut; its elastic energy leaves or comes back."""
+        if slack == self._f1_slack:
+            return
+        e = float(self.model.f1_energy(self._y, self._xi[0]))
+        self.books.book('f1_slack_exchange', -e if slack else e)
+        self._f1_slack = slack
+        self.machine.event('f1_slack' if slack else 'f1_taut', f1_energy=e)
 
-    def _set_phase(self, phase, t=None):
-        if phase != self._phase:
-            if phase == 'S1':              # back in S1: the next snap buckles and jumps anew
-                self._buckled = False
-            self._phase = phase
-            self.phase_log.append((phase, float(self._t if t is None else t)))
+    def lift_off(self) -> None:
+        """The feet leave the ground (the ground force is zero): the flight state."""
+        self._contact = False
+        self._y = self.model.lift_off(self._y)
+
+    def touch_down(self) -> tuple:
+        """The touchdown's impact on the current flight state: (kinetic energy lost J,
+        rebounds); the feet are down unless they rebound."""
+        y, loss, rebounds = self.model.impact(self._y, self.restitution)
+        self._y = y
+        self.books.book('impact_loss', loss)
+        self._contact = not rebounds
+        return loss, rebounds
+
+    def ground_force(self) -> float:
+        """Ground force per foot of the current state (N)."""
+        return self.model.ground_force(self._y, self.mode)
 
     def _set_fractions(self, xi1, xi2):
         if (xi1, xi2) == self._xi:
@@ -257,7 +278,7 @@ class CycleEngine(CyclePhases):
         before = self.model.energies(self._y, self.mode)['actuator_elastic']
         self._xi = (xi1, xi2)
         after = self.model.energies(self._y, self.mode)['actuator_elastic']
-        self._w['actuator_work'] += after - before
+        self.books.book('actuator_work', after - before)
 
     # -- evaluation ----------------------------------------------------------------------
     def _point(self, y):
@@ -279,29 +300,10 @@ class CycleEngine(CyclePhases):
         """The model's outline of y (StructureModel.shape) on grid index j, or None."""
         return self.model.shape(y) if self._on_shape_grid(j) else None
 
-    def _grid(self, ta, tb):
-        """Integer grid indices j with ta < j / rate <= tb (a range)."""
-        r = self.sample_rate_hz
-        lo = math.floor(ta * r + GRID_EPS) + 1
-        hi = math.floor(tb * r + GRID_EPS)
-        return range(lo, max(hi + 1, lo))
-
     # -- the stepping API ----------------------------------------------------------------
     def advance(self, t_target: float, xi_f1: float, xi_f2: float) -> list:
         """Integrate to ``t_target`` with the fractions held; the new grid samples."""
-        try:
-            t_target = float(t_target)
-            xi1, xi2 = float(xi_f1), float(xi_f2)
-        except (TypeError, ValueError):
-            raise ValueError('advance(t_target, xi_f1, xi_f2) takes numbers') from None
-        if not math.isfinite(t_target):
-            raise ValueError(f't_target must be finite, got {t_target}')
-        if t_target < self._t - TIME_EPS:
-            raise ValueError(f't_target = {t_target} s lies before the current time '
-                             f'{self._t} s')
-        for name, xi in (('xi_f1', xi1), ('xi_f2', xi2)):
-            if not (math.isfinite(xi) and 0.0 <= xi <= 1.0):
-                raise ValueError(f'{name} must lie in [0, 1], got {xi}')
+        t_target, xi1, xi2 = _advance_arguments(t_target, xi_f1, xi_f2, self._t)
         out: list = []
         self._set_fractions(xi1, xi2)
         if t_target <= self._t:
@@ -314,7 +316,7 @@ class CycleEngine(CyclePhases):
                 self._static(self._t, t_target, out)
                 return out
             self._qs = False
-            self._calm_since = None
+            self.machine.interrupt_calm()
         try:
             self._integrate(t_target, out)
         except IntegrationError as exc:
@@ -324,7 +326,7 @@ class CycleEngine(CyclePhases):
     # -- quasistatic projection ----------------------------------------------------------
     def _project(self, y=None) -> bool:
         """Project (y or the current state) on the equilibrium; book the released energy."""
-        if not self._contact or self._phase not in ('S1', 'S2', 'RESETTING'):
+        if not self._contact or self.machine.phase not in ('S1', 'S2', 'RESETTING'):
             return False
         y = self._y if y is None else y
         new = self.model.equilibrium_near(y, self.mode, QS_MAX_SHIFT)
@@ -334,28 +336,31 @@ class CycleEngine(CyclePhases):
         if min(abs(th - r) for r in self.kinks) < KINK_MARGIN:
             return False
         if new is not y:
-            self._w['quasistatic_relaxation'] += self._mechanical(y) - self._mechanical(new)
+            mode = self.mode
+            self.books.book('quasistatic_relaxation', mechanical_energy(self.model, y, mode)
+                            - mechanical_energy(self.model, new, mode))
         self._y = new
         return True
 
     def _static(self, ta, tb, out):
         """Samples of the unchanging (held or projected) state on (ta, tb]: calm all along,
         so the classification is solved in closed form instead of point by point."""
-        js = self._grid(ta, tb)
+        js = grid_indices(ta, tb, self.sample_rate_hz)
+        machine = self.machine
         if len(js):
             r = self.sample_rate_hz
             th = float(self.model.theta(self._y))
-            self._classify(js[0] / r, th, True, 0.0, 0.0)      # starts the calm window
+            machine.classify(js[0] / r, th, True, 0.0, 0.0)      # starts the calm window
             t_s1 = None
-            if self._phase == 'RESETTING' and th < self.lock_rotation:
-                j_s1 = math.ceil((self._calm_since + SETTLE_WINDOW_S) * r - GRID_EPS)
+            if machine.phase == 'RESETTING' and th < self.lock_rotation:
+                j_s1 = math.ceil((machine.calm_since + SETTLE_WINDOW_S) * r - GRID_EPS)
                 if j_s1 <= js[-1]:
                     t_s1 = max(j_s1, js[0]) / r
             ratio = self.quasistatic_ratio
             emit = range(-(-js[0] // ratio) * ratio, js[-1] + 1, ratio)
             if len(emit):
                 point = self._point(self._y)
-                phase = self._phase
+                phase = machine.phase
                 outline = None                  # the same for every sample: computed once
                 for j in emit:
                     t = j / r
@@ -366,12 +371,12 @@ class CycleEngine(CyclePhases):
                         point, t, 'S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase,
                         shape))
             if t_s1 is not None:
-                self._set_phase('S1', t_s1)
+                machine.set_phase('S1', t_s1)
         self._t = float(tb)
 
     # -- integration ---------------------------------------------------------------------
     def _event_values(self, y) -> dict:
-        turnaround = self._phase == 'SNAPPING' and self._f1_slack
+        turnaround = self.machine.phase == 'SNAPPING' and self._f1_slack
         return self.model.event_values(y, self.mode, turnaround)
 
     def _integrate(self, t_target, out):
@@ -401,8 +406,8 @@ class CycleEngine(CyclePhases):
                     if n_events > MAX_EVENTS_PER_CALL:
                         raise CycleError(f'more than {MAX_EVENTS_PER_CALL} events in one '
                                          f'advance near t = {self._t:.6f} s (chattering)')
-                    self._apply(hit[0], hit[2])
-                    rows, self._rows = self._rows, []
+                    self.machine.apply(hit[0], hit[2])
+                    rows = self.machine.take_rows()
                     out.extend(r for r in rows if not out or r.t > out[-1].t)
                     break
                 g_prev = g_new
@@ -417,14 +422,15 @@ class CycleEngine(CyclePhases):
         entry (the state is then projected) or None."""
         r = self.sample_rate_hz
         contact = self._contact
-        for j in self._grid(ta, tb):
+        for j in grid_indices(ta, tb, r):
             t = j / r
             y = step(t)
             point = self._point(y)
             vals = point[0]
-            settled = self._classify(t, vals[0], contact, point[1], vals[1])
-            out.append(self._sample_of(point, t, self._phase, self._shape_at(j, y)))
-            if settled and self._phase in ('S1', 'S2', 'RESETTING') and self._project(y):
+            settled = self.machine.classify(t, vals[0], contact, point[1], vals[1])
+            phase = self.machine.phase
+            out.append(self._sample_of(point, t, phase, self._shape_at(j, y)))
+            if settled and phase in ('S1', 'S2', 'RESETTING') and self._project(y):
                 self._qs = True
                 self._t = t
                 return t

@@ -1,5 +1,7 @@
-"""The cycle's phase machine (a mixin of :class:`jumper_sim_node.cycle.engine.CycleEngine`):
-the events' effects on phase, mode and ledger, the impact, and the settle test.
+"""The cycle's phase machine (no rclpy): the phase, its log and the events, the events'
+effects on phase and mode (through the engine's public API), the impact, the snap's
+flights, and the settle test. :class:`PhaseMachine` is one object of a
+:class:`jumper_sim_node.cycle.engine.CycleEngine`.
 
 Cycle and phases (``CycleEngine.phase``)::
 
@@ -7,7 +9,7 @@ Cycle and phases (``CycleEngine.phase``)::
     S2 --theta moves back--> RESETTING --settled near S1--> S1
 
 * ``S1``: start at rest on the cold S1 equilibrium (``start='s1'``), or, with
-  ``start='paper'``, held at ``desc.snap.start_angle`` until :meth:`CycleEngine.release`.
+  ``start='paper'``, held at ``desc.snap.start_angle`` until ``CycleEngine.release``.
 * ``S1 -> SNAPPING``: the first tape unlocks: theta crosses the tape's peak (lock)
   rotation upwards (the tape buckles, equilibrium is lost), or, for a model whose corners
   can differ, the leading corner does first (its ``first_unlock`` event; theta is the
@@ -27,7 +29,7 @@ Cycle and phases (``CycleEngine.phase``)::
   ends a flight which did not turn over (the feet back on the ground while the structure
   still rises: the ground pushes again) returns to SNAPPING; the next liftoff is AIRBORNE
   again. The jump is the snap's flight with the highest apex (flights.FlightLog.jump, the
-  one definition the analysis shares); its liftoff sample is :attr:`CycleEngine.liftoff`.
+  one definition the analysis shares); its liftoff sample is ``CycleEngine.liftoff``.
   Later liftoffs and touchdowns (the vibrating structure's bouts) keep LANDED.
 * ``LANDED -> S2``: settled (below). Without a jump SNAPPING goes straight to S2.
 * ``S2 -> RESETTING``: theta falls RESET_DEPARTURE below the cold S2 equilibrium (only F2
@@ -55,79 +57,124 @@ BREAKPOINTS = ('x1_zero', 'x2_zero')    # actuator slack points: segment ends, n
 SNAP_PHASES = ('SNAPPING', 'AIRBORNE', 'LANDED')   # the phases whose flights the snap logs
 
 
-class CyclePhases:
-    """Phase transitions, F1 slack/taut, tape events and the impact of a CycleEngine (its
-    model, state, phase and ledger)."""
+class PhaseMachine:
+    """The phases of the cycle ``cycle`` (a CycleEngine: its time, state, mode and public
+    actions ``set_f1_slack``, ``lift_off``, ``touch_down``, ``ground_force``): the phase,
+    its log [(phase, t)], the events, the snap's flights (flights.FlightLog), the jump's
+    liftoff and landing samples, the snap's onset and the tapes' buckling times."""
 
-    def _set_slack(self, slack: bool):
-        if slack == self._f1_slack:
-            return
-        e = float(self.model.f1_energy(self._y, self._xi[0]))
-        self._w['f1_slack_exchange'] += -e if slack else e
-        self._f1_slack = slack
-        self._event('f1_slack' if slack else 'f1_taut', f1_energy=e)
+    def __init__(self, cycle):
+        self.cycle = cycle
+        self.phase = 'S1'
+        self.phase_log: list = [('S1', 0.0)]
+        self.events: list = []
+        self.calm_since = 0.0 if cycle.start == 's1' else None
+        self.buckled = False
+        self.liftoff = None         # the jump's liftoff (flights.FlightLog)
+        self.touchdown = None       # the landing (after the impulse)
+        self.flights: flights.FlightLog | None = None      # the snap's, from its onset
+        self.snap_onset_time = float('nan')
+        self.buckled_time = float('nan')            # the tapes buckled (paper mode: release)
+        self._rows: list = []                       # samples at contact events (off the grid)
 
-    def _classify(self, t, th, contact, inertia, thd):
+    # -- bookkeeping ---------------------------------------------------------------------
+    def event(self, name, **info):
+        """Log the event ``name`` at the cycle's time, phase and theta."""
+        cyc = self.cycle
+        self.events.append({'name': name, 't': float(cyc.t), 'phase': self.phase,
+                            'theta': float(cyc.theta), **info})
+
+    def set_phase(self, phase, t=None):
+        """Enter ``phase`` at t (default: the cycle's time)."""
+        if phase != self.phase:
+            if phase == 'S1':              # back in S1: the next snap buckles and jumps anew
+                self.buckled = False
+            self.phase = phase
+            self.phase_log.append((phase, float(self.cycle.t if t is None else t)))
+
+    def interrupt_calm(self):
+        """The structure moves: the settle window starts anew."""
+        self.calm_since = None
+
+    def take_rows(self) -> list:
+        """The samples at contact events since the last call (off the grid)."""
+        rows, self._rows = self._rows, []
+        return rows
+
+    def release(self):
+        """Paper mode: the structure is let go at the cycle's time (F1 already slack)."""
+        t = self.cycle.t
+        self.set_phase('SNAPPING')
+        self.snap_onset_time = self.buckled_time = t
+        self.flights = flights.FlightLog(t, self.cycle.gravity)
+        self.buckled = True
+        self.calm_since = None
+        self.event('release')
+
+    def classify(self, t, th, contact, inertia, thd):
         """Settle / reset transitions at grid time t (no change of physics)."""
-        calm = (contact and abs(inertia) < CALM_INERTIA * self._m_ref
+        cyc = self.cycle
+        calm = (contact and abs(inertia) < CALM_INERTIA * cyc.reference_moment
                 and abs(thd) < CALM_RATE)
         if not calm:
-            self._calm_since = None
-        elif self._calm_since is None:
-            self._calm_since = t
-        settled = calm and t - self._calm_since >= SETTLE_WINDOW_S - TIME_EPS
-        ph = self._phase
-        if ph == 'LANDED' and settled and not self._f1_slack:
-            self._set_phase('S2', t)
-        elif ph == 'SNAPPING' and settled and not self._f1_slack and self._buckled:
-            self._set_phase('S2', t)
-        elif ph == 'S2' and th < self.theta_s2 - RESET_DEPARTURE:
-            self._set_phase('RESETTING', t)
-        elif ph == 'RESETTING' and settled and th < self.lock_rotation:
-            self._set_phase('S1', t)
+            self.calm_since = None
+        elif self.calm_since is None:
+            self.calm_since = t
+        settled = calm and t - self.calm_since >= SETTLE_WINDOW_S - TIME_EPS
+        ph = self.phase
+        if ph == 'LANDED' and settled and not cyc.f1_slack:
+            self.set_phase('S2', t)
+        elif ph == 'SNAPPING' and settled and not cyc.f1_slack and self.buckled:
+            self.set_phase('S2', t)
+        elif ph == 'S2' and th < cyc.theta_s2 - RESET_DEPARTURE:
+            self.set_phase('RESETTING', t)
+        elif ph == 'RESETTING' and settled and th < cyc.lock_rotation:
+            self.set_phase('S1', t)
         return settled
 
-    def _apply(self, name, rising=True):
-        """The event at self._t (state self._y): change mode, phase, ledger. ``rising``:
-        the event function was negative before the crossing."""
+    def apply(self, name, rising=True):
+        """The event ``name`` at the cycle's time and state: change mode, phase, ledger.
+        ``rising``: the event function was negative before the crossing."""
         if isinstance(name, tuple):
-            self._tape_event(self.kinks[name[1]], rising)
+            self._tape_event(self.cycle.kinks[name[1]], rising)
         elif name == 'first_unlock':
-            if self._phase == 'S1':
+            if self.phase == 'S1':
                 self._start_snap()
         elif name == 'liftoff':
             self._lift()
         elif name in BREAKPOINTS:               # the step restarts on the breakpoint
             return
         elif name == 'turnaround':
-            self._set_slack(False)
-            self._event('snap_turnaround')
+            self.cycle.set_f1_slack(False)
+            self.event('snap_turnaround')
         elif name == 'touchdown':
             self._impact()
         else:
             raise AssertionError(name)
 
     def _tape_event(self, r, up):
+        cyc = self.cycle
         kind = 'tape_breakpoint'
-        if r == self.lock_rotation:
+        if r == cyc.lock_rotation:
             kind = 'tape_unlock' if up else 'tape_lock'
-        self._event(kind, rotation=r, up=bool(up))
-        if kind == 'tape_unlock' and self._phase == 'S1':
+        self.event(kind, rotation=r, up=bool(up))
+        if kind == 'tape_unlock' and self.phase == 'S1':
             self._start_snap()
-        if (up and r == self.buckled_rotation and self._phase == 'SNAPPING'
-                and not self._buckled):
-            self._buckled = True
-            self.buckled_time = self._t
-            self._set_slack(True)
-        self._calm_since = None
+        if (up and r == cyc.buckled_rotation and self.phase == 'SNAPPING'
+                and not self.buckled):
+            self.buckled = True
+            self.buckled_time = cyc.t
+            cyc.set_f1_slack(True)
+        self.calm_since = None
 
     def _start_snap(self):
         """The snap's onset: the first tape unlocks (theta's own unlock when the corners
         move together; the leading corner's, 'first_unlock', when they can differ)."""
-        self._set_phase('SNAPPING')
-        self.snap_onset_time = self._t
-        self.flights = flights.FlightLog(self._t, self.gravity)
-        self._event('snap_onset')
+        t = self.cycle.t
+        self.set_phase('SNAPPING')
+        self.snap_onset_time = t
+        self.flights = flights.FlightLog(t, self.cycle.gravity)
+        self.event('snap_onset')
 
     def _event_row(self, sample):
         """A sample at a contact event, off the grid: the stream carries the exact liftoff
@@ -138,49 +185,47 @@ class CyclePhases:
             rows.append(sample)
 
     def _lift(self, rebound: bool = False):
-        """The feet leave the ground at self._t (``rebound``: the impact already sent them
-        up): a flight of the snap's FlightLog (a jump candidate once the tapes are buckled:
-        AIRBORNE) or a hop outside the snap."""
+        """The feet leave the ground at the cycle's time (``rebound``: the impact already
+        sent them up): a flight of the snap's FlightLog (a jump candidate once the tapes
+        are buckled: AIRBORNE) or a hop outside the snap."""
+        cyc = self.cycle
         if not rebound:
-            self._contact = False
-            self._y = self.model.lift_off(self._y)
-        self._calm_since = None
-        log = self.flights if self._phase in SNAP_PHASES else None
-        s = self.state
+            cyc.lift_off()
+        self.calm_since = None
+        log = self.flights if self.phase in SNAP_PHASES else None
+        s = cyc.state
         if not rebound:                        # the last instant of contact: force zero
             self._event_row(replace(s, contact=True))
         if log is None:                        # not in a snap: a hop in S1, S2, RESETTING
-            self._event('hop')
+            self.event('hop')
             return
-        log.liftoff(self._t, s.z_com, s.v_com, s.ke_vertical, buckled=self._buckled,
+        log.liftoff(cyc.t, s.z_com, s.v_com, s.ke_vertical, buckled=self.buckled,
                     payload=s)
-        if self._phase in ('SNAPPING', 'AIRBORNE') and self._buckled:
-            self._set_phase('AIRBORNE')
+        if self.phase in ('SNAPPING', 'AIRBORNE') and self.buckled:
+            self.set_phase('AIRBORNE')
             self.liftoff = log.jump.payload
-            self._event('liftoff', ke_vertical=s.ke_vertical, v_com=s.v_com)
+            self.event('liftoff', ke_vertical=s.ke_vertical, v_com=s.v_com)
         else:
-            self._event('hop')
+            self.event('hop')
 
     def _impact(self):
-        z_dot = float(self.state.z_dot)
-        y, loss, rebounds = self.model.impact(self._y, self.restitution)
-        self._y = y
-        self._w['impact_loss'] += loss
+        cyc = self.cycle
+        z_dot = float(cyc.state.z_dot)
+        loss, rebounds = cyc.touch_down()
         log = self.flights
-        kind = log.touchdown(self._t) if log is not None and log.airborne else None
+        kind = log.touchdown(cyc.t) if log is not None and log.airborne else None
         landing = kind == flights.LANDING
-        self._contact = not rebounds
-        lifts = not self._contact or self.model.ground_force(self._y, self.mode) < 0.0
+        lifts = rebounds or cyc.ground_force() < 0.0
         if landing:
-            self._set_phase('LANDED')
+            self.set_phase('LANDED')
             self.liftoff = log.jump.payload
-            self.touchdown = self.state
-        elif self._phase == 'AIRBORNE' and not lifts:
-            self._set_phase('SNAPPING')        # the ground pushes again: the snap goes on
-        self._event('touchdown', z_dot=z_dot, impact_loss=loss, landing=landing)
-        self._event_row(self.state)
+            self.touchdown = cyc.state
+        elif self.phase == 'AIRBORNE' and not lifts:
+            self.set_phase('SNAPPING')        # the ground pushes again: the snap goes on
+        self.event('touchdown', z_dot=z_dot, impact_loss=loss, landing=landing)
+        self._event_row(cyc.state)
         if landing:
-            self._set_slack(False)
+            cyc.set_f1_slack(False)
         if lifts:                              # back in the air at once (a bounce)
-            self._lift(rebound=not self._contact)
-        self._calm_since = None
+            self._lift(rebound=rebounds)
+        self.calm_since = None

@@ -113,7 +113,7 @@ def samples_to_trajectory(samples, desc: Description, model: str = 'prb', case: 
                           event_liftoff_time: float | None = None) -> Trajectory:
     """A Trajectory from CycleSamples. ``release_time`` defaults to the first SNAPPING
     sample, ``event_liftoff_time`` to the first AIRBORNE sample (pass the event times of
-    PrbCycle for the exact values)."""
+    the cycle engine for the exact values)."""
     samples = list(samples)
     if not samples:
         raise ValueError('samples_to_trajectory needs at least one sample')
