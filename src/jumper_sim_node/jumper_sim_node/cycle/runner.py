@@ -52,7 +52,7 @@ from jumper_actuation.sequencing.sequencer import (
 from jumper_description.design.description import Description
 from jumper_sim_node.cycle.engine import make_cycle
 from jumper_sim_node.cycle.samples import history_trajectory, sample_arrays
-from jumper_sim_node.models.trajectory import Trajectory
+from jumper_sim_node.models.trajectory import Trajectory, com_ballistic_height, eq17_height
 
 DYNAMIC_CHUNK_S = 5e-3
 MAX_QUASISTATIC_CHUNK_S = 0.25
@@ -449,8 +449,8 @@ def jump_metrics_of(cyc, h: dict, desc: Description) -> dict:
     lo = cyc.liftoff
     out.update({
         'liftoff_time': lo.t, 'transition_time': lo.t - cyc.snap_onset_time,
-        'ke_vertical': lo.ke_vertical, 'eq17_height': lo.ke_vertical / (m4 * g),
-        'v_com': lo.v_com, 'com_ballistic_height': lo.v_com ** 2 / (2.0 * g),
+        'ke_vertical': lo.ke_vertical, 'eq17_height': eq17_height(lo.ke_vertical, m4, g),
+        'v_com': lo.v_com, 'com_ballistic_height': com_ballistic_height(lo.v_com, g),
         'theta_liftoff': lo.theta,
     })
     td = cyc.touchdown

@@ -3,12 +3,13 @@
 Coefficients of E. Hairer's dop853.f (Hairer, Norsett and Wanner, *Solving Ordinary
 Differential Equations I*, 2nd ed., Springer 1993, Sec. II.10), the same numbers as
 scipy.integrate.DOP853 uses, written out as exact float literals: ``C`` the nodes, one
-function per stage row of A (``_stage{s}(y, K, h) = y + h sum_j A[s, j] K[j]``), the 8th-order
-update B, the 5th- and 3rd-order error estimators E5, E3 and the four dense-output rows D
-(stages 13-15 are the extra stages of the dense output). Only the nonzero coefficients
-appear; each function is one comprehension over the state's components, the inner loop of
-:class:`jumper_sim_node.integrators.explicit.Dop853Step`. test_integrators checks the steps and the
-dense output against scipy.integrate.DOP853 (public API) to rounding.
+function per stage row of A (``STAGES[s](y, K, h) = y + h sum_j A[s, j] K[j]``), the
+8th-order update B (``step_b``: A's row 12), the 5th- and 3rd-order error estimators E5, E3
+(``err5``, ``err3``) and the four dense-output rows D (``dense``; stages 13-15 are the extra
+stages of the dense output). Only the nonzero coefficients appear; each function is one
+comprehension over the state's components, the inner loop of
+:class:`jumper_sim_node.integrators.explicit.Dop853Step`. test_integrators checks the steps
+and the dense output against scipy.integrate.DOP853 (public API) to rounding.
 """
 # ruff: noqa: E501
 
@@ -136,16 +137,7 @@ def _stage15(y, K, h):
             for y_, k0, k5, k6, k7, k8, k12, k13, k14 in zip(y, K[0], K[5], K[6], K[7], K[8], K[12], K[13], K[14])]
 
 
-def _step_b(y, K, h):
-    """y + h sum_j B[j] K[j]: the 8th-order solution"""
-    return [y_ + h * (0.054293734116568765 * k0 + 4.450312892752409 * k5
-                + 1.8915178993145003 * k6 + -5.801203960010585 * k7
-                + 0.3111643669578199 * k8 + -0.1521609496625161 * k9
-                + 0.20136540080403034 * k10 + 0.04471061572777259 * k11)
-            for y_, k0, k5, k6, k7, k8, k9, k10, k11 in zip(y, K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11])]
-
-
-def _err5(K):
+def err5(K):
     """sum_j E5[j] K[j]: 5th-order error estimate"""
     return [0.01312004499419488 * k0 + -1.2251564463762044 * k5
                 + -0.4957589496572502 * k6 + 1.6643771824549864 * k7
@@ -154,7 +146,7 @@ def _err5(K):
             for k0, k5, k6, k7, k8, k9, k10, k11 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11])]
 
 
-def _err3(K):
+def err3(K):
     """sum_j E3[j] K[j]: 3rd-order error estimate"""
     return [-0.18980075407240762 * k0 + 4.450312892752409 * k5
                 + 1.8915178993145003 * k6 + -5.801203960010585 * k7
@@ -163,50 +155,26 @@ def _err3(K):
             for k0, k5, k6, k7, k8, k9, k10, k11 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11])]
 
 
-def _dense0(K):
-    """sum_j D[0, j] K[j]: dense-output row 0"""
-    return [-8.428938276109013 * k0 + 0.5667149535193777 * k5
-                + -3.0689499459498917 * k6 + 2.38466765651207 * k7
-                + 2.117034582445028 * k8 + -0.871391583777973 * k9
-                + 2.2404374302607883 * k10 + 0.6315787787694688 * k11
-                + -0.08899033645133331 * k12 + 18.148505520854727 * k13
-                + -9.194632392478356 * k14 + -4.436036387594894 * k15
-            for k0, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15])]
+#: The dense-output rows D: their nonzero coefficients on the stages 0, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15
+DENSE_D = (
+    (-8.428938276109013, 0.5667149535193777, -3.0689499459498917, 2.38466765651207, 2.117034582445028, -0.871391583777973, 2.2404374302607883, 0.6315787787694688, -0.08899033645133331, 18.148505520854727, -9.194632392478356, -4.436036387594894),
+    (10.427508642579134, 242.28349177525817, 165.20045171727028, -374.5467547226902, -22.113666853125306, 7.733432668472264, -30.674084731089398, -9.332130526430229, 15.697238121770845, -31.139403219565178, -9.35292435884448, 35.81684148639408),
+    (19.985053242002433, -387.0373087493518, -189.17813819516758, 527.8081592054236, -11.57390253995963, 6.8812326946963, -1.0006050966910838, 0.7777137798053443, -2.778205752353508, -60.19669523126412, 84.32040550667716, 11.99229113618279),
+    (-25.69393346270375, -154.18974869023643, -231.5293791760455, 357.6391179106141, 93.40532418362432, -37.45832313645163, 104.0996495089623, 29.8402934266605, -43.53345659001114, 96.32455395918828, -39.17726167561544, -149.72683625798564),
+)
 
 
-def _dense1(K):
-    """sum_j D[1, j] K[j]: dense-output row 1"""
-    return [10.427508642579134 * k0 + 242.28349177525817 * k5
-                + 165.20045171727028 * k6 + -374.5467547226902 * k7
-                + -22.113666853125306 * k8 + 7.733432668472264 * k9
-                + -30.674084731089398 * k10 + -9.332130526430229 * k11
-                + 15.697238121770845 * k12 + -31.139403219565178 * k13
-                + -9.35292435884448 * k14 + 35.81684148639408 * k15
-            for k0, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15])]
-
-
-def _dense2(K):
-    """sum_j D[2, j] K[j]: dense-output row 2"""
-    return [19.985053242002433 * k0 + -387.0373087493518 * k5
-                + -189.17813819516758 * k6 + 527.8081592054236 * k7
-                + -11.57390253995963 * k8 + 6.8812326946963 * k9
-                + -1.0006050966910838 * k10 + 0.7777137798053443 * k11
-                + -2.778205752353508 * k12 + -60.19669523126412 * k13
-                + 84.32040550667716 * k14 + 11.99229113618279 * k15
-            for k0, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15])]
-
-
-def _dense3(K):
-    """sum_j D[3, j] K[j]: dense-output row 3"""
-    return [-25.69393346270375 * k0 + -154.18974869023643 * k5
-                + -231.5293791760455 * k6 + 357.6391179106141 * k7
-                + 93.40532418362432 * k8 + -37.45832313645163 * k9
-                + 104.0996495089623 * k10 + 29.8402934266605 * k11
-                + -43.53345659001114 * k12 + 96.32455395918828 * k13
-                + -39.17726167561544 * k14 + -149.72683625798564 * k15
-            for k0, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15])]
+def dense(K):
+    """[sum_j D[r, j] K[j] for the rows r = 0..3], each a list over the components"""
+    out = []
+    for c0, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14, c15 in DENSE_D:
+        out.append([c0 * k0 + c5 * k5 + c6 * k6 + c7 * k7 + c8 * k8 + c9 * k9 + c10 * k10 + c11 * k11 + c12 * k12 + c13 * k13 + c14 * k14 + c15 * k15
+                    for k0, k5, k6, k7, k8, k9, k10, k11, k12, k13, k14, k15 in zip(K[0], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15])])
+    return out
 
 
 #: STAGES[s] for s = 1..15 (stage 0 is f(t, y) itself).
 STAGES = (None, _stage1, _stage2, _stage3, _stage4, _stage5, _stage6, _stage7, _stage8, _stage9, _stage10, _stage11, _stage12, _stage13, _stage14, _stage15)
-DENSE = (_dense0, _dense1, _dense2, _dense3)
+#: y + h sum_j B[j] K[j], the 8th-order solution: B is A's row 12 (DOP853's last stage is
+#: taken at the new state)
+step_b = _stage12

@@ -15,14 +15,14 @@ from __future__ import annotations
 import math
 
 from jumper_sim_node.integrators.dop853_tableau import (
-    DENSE,
     N_STAGES,
     N_STAGES_EXTENDED,
     STAGES,
     C,
-    _err3,
-    _err5,
-    _step_b,
+    dense,
+    err3,
+    err5,
+    step_b,
 )
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0      # scipy's RungeKutta step control
@@ -75,10 +75,10 @@ class Dop853Step:
             K = [f]
             for s in range(1, N_STAGES):
                 K.append(fun(t + C[s] * h, STAGES[s](y, K, h)))
-            y_new = _step_b(y, K, h)
+            y_new = step_b(y, K, h)
             f_new = fun(t + h, y_new)
             K.append(f_new)
-            err = _error_norm(_err5(K), _err3(K), y, y_new, h_abs, rtol, atol, n, n_norm)
+            err = _error_norm(err5(K), err3(K), y, y_new, h_abs, rtol, atol, n, n_norm)
             if err < 1.0:
                 factor = (MAX_FACTOR if err == 0.0
                           else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT))
@@ -102,7 +102,7 @@ class Dop853Step:
             f0 = K[0]
             rows = [dy, [h * a - d for a, d in zip(f0, dy)],
                     [2.0 * d - h * (a + b) for d, a, b in zip(dy, f0, self.f)]]
-            rows += [[h * v for v in comb(K)] for comb in DENSE]
+            rows += [[h * v for v in row] for row in dense(K)]
             F = self._F = list(zip(*rows[::-1]))      # per component, highest power first
         x = (t - self.t_old) / self.h
         x1 = 1.0 - x
