@@ -8,7 +8,13 @@ import pytest
 from scipy.integrate import DOP853
 
 from jumper_description import load_description
-from jumper_sim_node.integrators.explicit import Dop853Step, IntegrationError, rk4_step
+from jumper_sim_node.integrators.explicit import (
+    Dop853Step,
+    IntegrationError,
+    rk4_march,
+    rk4_second_order_step,
+    rk4_step,
+)
 from jumper_sim_node.models.prb.model import ATOL, RTOL_REF, PrbModel
 from jumper_sim_node.models.structure import Mode
 
@@ -76,9 +82,15 @@ def test_rk4_is_fourth_order_on_a_pendulum(vector):
 
     def solve(n):
         y = (np.array([1.0, 0.5]), np.zeros(2)) if vector else (1.0, 0.0)
-        for _ in range(n):
-            y = rk4_step(f, y, 2.0 / n)
-        return np.asarray(y[0], dtype=float)
+        return np.asarray(rk4_march(f, y, 2.0 / n, n)[0], dtype=float)
     ref = solve(4096)
     e1, e2 = np.abs(solve(32) - ref), np.abs(solve(64) - ref)
     assert np.all((e1 / e2 > 14.0) & (e1 / e2 < 18.0))
+    # the second-order form (acceleration at the start known) is the same step
+    y0 = (np.array([1.0, 0.5]), np.array([0.2, -0.1])) if vector else (1.0, 0.2)
+
+    def acc(x, v):
+        return (-np.sin(x) if vector else -math.sin(x)), None
+    got = rk4_second_order_step(acc, y0[0], y0[1], acc(*y0)[0], 0.01)
+    for a, b in zip(got, rk4_step(f, y0, 0.01)):
+        assert np.array_equal(a, b)

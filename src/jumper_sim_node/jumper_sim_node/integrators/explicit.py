@@ -1,8 +1,10 @@
 """The explicit integrators of the pseudo-rigid-body model, written once (no rclpy).
 
 * :func:`rk4_step`: the classical fourth-order Runge-Kutta step on a tuple state whose
-  components are floats or numpy arrays (one design or a batch); the paper-mode snap and the
-  vectorised design sweep both step with it.
+  components are floats or numpy arrays (one design or a batch), the one RK4 of the
+  project: :func:`rk4_second_order_step` takes it on x'' = acc(x, x') with the acceleration
+  at the start known (the paper-mode snap and the vectorised design sweep),
+  :func:`rk4_march` repeats it (a flight, the tests' reference solutions).
 * :class:`Dop853Step`: one accepted step of Dormand and Prince's DOP853 with scipy's error
   norm, step-size control and dense output (scipy.integrate.DOP853's algorithm, tableau in
   :mod:`jumper_sim_node.integrators.dop853_tableau`) on lists of plain floats: the full
@@ -44,6 +46,19 @@ def rk4_step(f, y: tuple, h, k1: tuple | None = None) -> tuple:
     h6 = h / 6.0
     return tuple(a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
                  for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4))
+
+
+def rk4_second_order_step(acc, x, v, a, h) -> tuple:
+    """One :func:`rk4_step` of x'' = acc(x, x')[0] from (x, v) with a = acc(x, v)[0] known:
+    (x, v) after h. Floats or per-design arrays (then h may be per design too)."""
+    return rk4_step(lambda y: (y[1], acc(y[0], y[1])[0]), (x, v), h, (v, a))
+
+
+def rk4_march(f, y: tuple, h, n: int) -> tuple:
+    """n :func:`rk4_step` of y' = f(y) with the step h from the tuple y: the state after."""
+    for _ in range(n):
+        y = rk4_step(f, y, h)
+    return y
 
 
 class Dop853Step:

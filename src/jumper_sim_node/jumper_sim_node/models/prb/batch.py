@@ -1,9 +1,10 @@
 """The paper-mode snap of many designs at once (vectorised over designs, no rclpy).
 
 :func:`batch_snap` integrates N designs (Geometry fields as arrays) with the same RK4 step as
-:func:`jumper_sim_node.models.prb.snap.simulate_snap` (``prb_snap.theta_rk4_step`` on
-prb_dynamics' vectorised equations) and locates each liftoff inside its step; the design
-sweep runs on it.
+:func:`jumper_sim_node.models.prb.snap.simulate_snap`
+(``integrators.explicit.rk4_second_order_step`` on prb_dynamics' vectorised equations) and
+locates each liftoff inside its step; the design sweep runs on it. Its march keeps a
+working set of the designs still in contact (compacted as they lift off).
 """
 from __future__ import annotations
 
@@ -13,9 +14,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from jumper_description.design.description import Description, NitiSpring, TapeLaw
+from jumper_sim_node.integrators.explicit import rk4_second_order_step
 from jumper_sim_node.models.prb import dynamics as dyn
 from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, mass_matrix
-from jumper_sim_node.models.prb.snap import SnapError, theta_rk4_step
+from jumper_sim_node.models.prb.snap import SnapError
 from jumper_sim_node.models.trajectory import com_ballistic_height, eq17_height
 
 #: Default step of batch_snap, s (t_lift and KE within ~1e-5 of converged; bench).
@@ -102,7 +104,7 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
         return thdd, lam
 
     def rk4(th, w, a1, h, pp=p):
-        return theta_rk4_step(lambda t_, w_: acc(t_, w_, pp), th, w, a1, h)
+        return rk4_second_order_step(lambda t_, w_: acc(t_, w_, pp), th, w, a1, h)
 
     with np.errstate(all='ignore'):
         status, th, w, a, t0, steps = _march(p, th0, acc, rk4, dt,

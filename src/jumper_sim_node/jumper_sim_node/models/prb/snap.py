@@ -23,7 +23,8 @@ One formulation: the equations of motion are those of prb_dynamics. The hot loop
 scalar RK4 uses :func:`scalar_model`, prb_dynamics.ScalarPrb (the plain-``math`` fast path,
 held equal to the vectorised functions to 1e-12) bound to the snap (F1 inactive, xi = 0);
 every output series is recomputed from the integrated states with prb_dynamics itself.
-:func:`jumper_sim_node.models.prb.batch.batch_snap` steps arrays of designs with the same RK4.
+:func:`jumper_sim_node.models.prb.batch.batch_snap` steps arrays of designs with the same RK4
+(integrators.explicit.rk4_second_order_step).
 """
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from jumper_description.design.description import Description
-from jumper_sim_node.integrators.explicit import rk4_step
+from jumper_sim_node.integrators.explicit import rk4_march, rk4_second_order_step
 from jumper_sim_node.models.prb import dynamics as dyn
 from jumper_sim_node.models.prb.kinematics import (
     centre_of_mass,
@@ -157,26 +158,14 @@ class SnapResult:
 # ------------------------------------------------------------------------------------------
 # simulate_snap
 # ------------------------------------------------------------------------------------------
-def theta_rk4_step(acc, th, w, a1, h):
-    """One RK4 step (integrators.rk4_step) of theta'' = acc(theta, theta')[0] from
-    (th, w); a1 = acc at the start. Works on floats and on per-design arrays."""
-    return rk4_step(lambda y: (y[1], acc(y[0], y[1])[0]), (th, w), h, (w, a1))
-
-
-def _rk4_flight(flight, y, h):
-    """One RK4 step of the flight state (theta, theta_dot, z, z_dot)."""
+def _fly(flight, y, duration, dt):
+    """The flight state (theta, theta_dot, z, z_dot) after ``duration`` by RK4 steps of at
+    most dt."""
     def f(s):
         thdd, zdd = flight(s[0], s[1])
         return (s[1], thdd, s[3], zdd)
-    return rk4_step(f, tuple(y), h)
-
-
-def _fly(flight, y, duration, dt):
     n = max(1, math.ceil(duration / dt - 1e-9))
-    h = duration / n
-    for _ in range(n):
-        y = _rk4_flight(flight, y, h)
-    return y
+    return rk4_march(f, tuple(y), duration / n, n)
 
 
 class _Checker:
@@ -259,6 +248,11 @@ def simulate_snap(desc: Description, case: str = 'without', *, integrator: str =
 
 
 def _run_rk4(contact, flight, th0, a0, lam0, dt, t_end, rate, check):
+    """RK4 steps of dt from release, the liftoff located inside its step (the root in s of
+    lam after a step of length s, by Brent's method: the located state is itself an RK4
+    state). Samples: every step (``rate`` None: grid point k at k dt, ending at the
+    liftoff) or the grid k / rate (each interval in steps of at most dt, ending at the first
+    grid point after the liftoff, reached in flight)."""
     ts, ths, ws, zs, zds, cs = [0.0], [th0], [0.0], [0.0], [0.0], [True]
     th, w, a = th0, 0.0, a0
     steps = 0
@@ -266,53 +260,50 @@ def _run_rk4(contact, flight, th0, a0, lam0, dt, t_end, rate, check):
     def locate(h):
         """Root in s of lam after an RK4 step of length s from (th, w): (s, th, w)."""
         def f(s):
-            ths_, ws_ = theta_rk4_step(contact, th, w, a, s)
+            ths_, ws_ = rk4_second_order_step(contact, th, w, a, s)
             return contact(ths_, ws_)[1]
         if f(h) == 0.0:
             s = h
         else:
             s = brentq(f, 0.0, h, xtol=1e-16, rtol=4 * np.finfo(float).eps, maxiter=200)
-        th_l, w_l = theta_rk4_step(contact, th, w, a, s)
+        th_l, w_l = rk4_second_order_step(contact, th, w, a, s)
         return s, th_l, w_l
 
     if rate is None:
-        n = 0
-        while True:
-            t0 = n * dt
-            if t0 >= t_end:
-                check.timeout()
-            th1, w1 = theta_rk4_step(contact, th, w, a, dt)
-            a1, lam1 = contact(th1, w1)
-            steps += 1
-            if lam1 <= 0.0:
-                s, th_l, w_l = locate(dt)
-                check.state(t0 + s, th_l, w_l)
-                tl = t0 + s
-                ts.append(tl), ths.append(th_l), ws.append(w_l)
-                zs.append(0.0), zds.append(0.0), cs.append(True)
-                return ts, ths, ws, zs, zds, cs, (tl, th_l, w_l), steps
-            check.state(t0 + dt, th1, w1)
-            th, w, a = th1, w1, a1
-            n += 1
-            ts.append(n * dt), ths.append(th), ws.append(w)
-            zs.append(0.0), zds.append(0.0), cs.append(True)
-    period = 1.0 / rate
-    nsub = max(1, math.ceil(period / dt - 1e-9))
+        nsub = 1
+
+        def grid_time(k):
+            return k * dt
+
+        def step_of(k):
+            return dt
+    else:
+        nsub = max(1, math.ceil(1.0 / rate / dt - 1e-9))
+
+        def grid_time(k):
+            return k / rate
+
+        def step_of(k):
+            return ((k + 1) / rate - k / rate) / nsub
     k = 0
     while True:
-        tk = k / rate
+        tk = grid_time(k)
         if tk >= t_end:
             check.timeout()
-        h = ((k + 1) / rate - tk) / nsub
+        h = step_of(k)
         for j in range(nsub):
             t0 = tk + j * h
-            th1, w1 = theta_rk4_step(contact, th, w, a, h)
+            th1, w1 = rk4_second_order_step(contact, th, w, a, h)
             a1, lam1 = contact(th1, w1)
             steps += 1
             if lam1 <= 0.0:
                 s, th_l, w_l = locate(h)
                 tl = t0 + s
                 check.state(tl, th_l, w_l)
+                if rate is None:                   # the located liftoff is the last sample
+                    ts.append(tl), ths.append(th_l), ws.append(w_l)
+                    zs.append(0.0), zds.append(0.0), cs.append(True)
+                    return ts, ths, ws, zs, zds, cs, (tl, th_l, w_l), steps
                 # first grid point strictly after the liftoff, reached in flight
                 kn = k + 1
                 while kn / rate <= tl:
@@ -324,7 +315,7 @@ def _run_rk4(contact, flight, th0, a0, lam0, dt, t_end, rate, check):
             check.state(t0 + h, th1, w1)
             th, w, a = th1, w1, a1
         k += 1
-        ts.append(k / rate), ths.append(th), ws.append(w)
+        ts.append(grid_time(k)), ths.append(th), ws.append(w)
         zs.append(0.0), zds.append(0.0), cs.append(True)
 
 
