@@ -7,23 +7,23 @@ Per corner, as a function of the absolute corner rotation theta (rad, 0 = tapes 
 * leaf:  M_ls(theta) = EI phi / a, phi = pi - 2 alpha - 2 theta (Eq. 12).
 
 Equilibria are the roots of the per-corner residual r(theta) = M_tape - M_ls (Fig. 1a's
-intersections). With ``actuators=True`` the cold NiTi springs join (F1 share and F2 count per
-half from the description): r = -Q/2 with Q = ``prb_dynamics.generalized_force`` at rest,
-gravity 0, both springs cold (xi = 0). An equilibrium is stable when the stiffness
-dr/dtheta > 0 (= d2V/dtheta2 / 2 of the half model); without actuators that is
-k_tape + 2 EI / a.
+intersections), the PRB model's (``prb.equilibria.corner_residual`` = -Q/2 at rest, gravity
+0; without actuators no spring acts). With ``actuators=True`` the cold NiTi springs join
+(F1 share and F2 count per half from the description, both cold: xi = 0). An equilibrium
+is stable when the stiffness dr/dtheta > 0 (= d2V/dtheta2 / 2 of the half model); without
+actuators that is k_tape + 2 EI / a.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq
 
 from jumper_description.design.description import Description
 from jumper_sim_node.models.prb import dynamics as prb_dynamics
-from jumper_sim_node.models.prb.equilibria import roots_on_grid
+from jumper_sim_node.models.prb.equilibria import corner_residual, roots_on_grid
 from jumper_sim_node.models.prb.kinematics import kinematics
 
 
@@ -59,11 +59,12 @@ def actuator_moment(desc: Description, theta, *, f2_springs_per_half=None):
 
 
 def residual(desc: Description, theta, *, actuators=False, f2_springs_per_half=None):
-    """r(theta) = M_tape - M_ls (+ actuator moment), N m; equilibria are its roots."""
-    r = np.asarray(tape_moment(desc, theta)) - np.asarray(leaf_moment(desc, theta))
-    if actuators:
-        r = r + actuator_moment(desc, theta, f2_springs_per_half=f2_springs_per_half)
-    return r
+    """r(theta) = M_tape - M_ls (+ actuator moment), N m; equilibria are its roots (the PRB
+    model's corner_residual)."""
+    p = _params(desc, f2_springs_per_half)
+    if not actuators:
+        p = replace(p, f2_count=0)
+    return corner_residual(p, theta, f1_active=actuators)
 
 
 def stiffness(desc: Description, theta, *, actuators=False, f2_springs_per_half=None,

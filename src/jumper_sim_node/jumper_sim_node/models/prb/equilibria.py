@@ -3,6 +3,9 @@
 The one equilibrium solver of the PRB model: the roots of the generalised force Q(theta) at
 rest in contact (prb_dynamics.generalized_force, fixed actuator fractions), bracketed on a
 grid and refined by Brent's method. Stable roots are those where Q falls through zero.
+The residual per corner, r = -Q/2 (:func:`corner_residual`: Fig. 1a's tape moment minus
+leaf moment, with the actuators and the weight), is the model's one equilibrium residual;
+the design tools (jumper_analysis.design.equilibria) take theirs from it.
 """
 from __future__ import annotations
 
@@ -19,6 +22,13 @@ GRID_POINTS = 400
 def generalized_force_at_rest(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_active=True):
     """Q(theta) at rest in contact (N m per half), scalar or array theta."""
     return generalized_force(p, kinematics(p.geometry, theta), 0.0, xi1, xi2, f1_active)
+
+
+def corner_residual(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_active=True):
+    """r(theta) = -Q/2 at rest in contact, N m per corner: M_tape - M_ls plus the moments
+    of the actuators (and of the weight, with p's gravity) resisting theta; its roots are
+    the equilibria, stable where it rises. Scalar or array theta."""
+    return -0.5 * generalized_force_at_rest(p, theta, xi1, xi2, f1_active)
 
 
 def roots_on_grid(fun, grid, direction: int = 0, xtol: float = 1e-15) -> list:
