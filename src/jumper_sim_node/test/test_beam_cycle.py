@@ -5,7 +5,7 @@ A design with fast actuators and the settling damping of the node-graph tests (F
 snap at 0.23 s, S2 at 1.4 s) keeps the run lean. With the leaf held circular the beam is the
 PRB model (test_beam_model holds their equations, equilibria, energies and damping equal),
 so the two must agree (tolerances in the test). The ledger of the beam run closes to 1e-6 of
-the S1 strain energy: HHT's numerical dissipation is booked with the damping (beam_model)
+the S1 strain energy: HHT's numerical dissipation is booked with the damping (beam.model)
 and bounded in test_beam_model. The whole cycle, reset included, is bench/bench_beam.py's.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The beam model as a StructureModel (beam_model): energies against forces, equilibria
+"""The beam model as a StructureModel (beam.model): energies against forces, equilibria
 against the pseudo-rigid model with a circular leaf, the impact law against the
 impulse-momentum identity, free flight against the ballistic parabola, HHT's numerical
 dissipation over the snap, and the snap through the cycle engine against the PRB model's."""
@@ -60,7 +60,7 @@ def test_energies_are_the_potential_of_the_assembled_forces(beam):
         # central difference error h^2 V''' ~ 1e-14 * EA: a few 1e-7 of the largest force
         assert fd == pytest.approx(2.0 * F[k], rel=1e-5, abs=1e-6 * np.max(np.abs(F)))
     assert beam.energies(yy, mode)['kinetic'] == 0.0
-    # the samples' corner and centre-of-mass sums equal beam.vertical_state's
+    # the samples' corner and centre-of-mass sums equal beam.structure.vertical_state's
     v, a = rng.normal(size=u.size), rng.normal(size=u.size) * 100.0
     ref = vertical_state(beam.st, u[None], v[None], a[None])
     for key, val in beam.outputs.vertical(u, v, a).items():
@@ -169,7 +169,7 @@ def test_free_flight_centre_of_mass_is_the_ballistic_parabola(beam):
     rotations, not on translation): z_com(t) = z0 + v0 t - g t^2 / 2 while the structure
     vibrates inside; HHT integrates a constant acceleration exactly, so the agreement is
     the Newton tolerance's (1e-9 m, over a 0.12 m rise) plus the leaf's regularising mass
-    (beam_model.LEAF_MASS_RATIO, 2.7e-5 of the half), which follows the corners
+    (beam.model.LEAF_MASS_RATIO, 2.7e-5 of the half), which follows the corners
     quasi-statically without momentum of its own: at most that share of the rise
     (measured 8.6e-7 m against a bound of 3.2e-6 m)."""
     y = _flight_state(beam, 1.5)

@@ -1,6 +1,6 @@
 """The beam's own outline in the markers (issue 11: the shapes come from the model itself):
 the engine attaches BeamModel.shape to the samples on its outline grid, and
-markers.beam_lines draws it in the pseudo-rigid lines' frame and parts. A leaf held circular
+outline.beam_lines draws it in the pseudo-rigid lines' frame and parts. A leaf held circular
 is the PRB model, so its outline must be the PRB's lines of theta."""
 from __future__ import annotations
 

@@ -3,12 +3,12 @@ numbers of the README's full-cycle table, each with the source of its value and 
 
 Source of the pinned values: ``run_full_cycle(load_description(), case=...)`` at the
 default DOP853 tolerance (rtol 1e-10), measured 2026-12-21 after two changes of the physics:
-(1) the quasistatic phases follow a moving fraction (cycle_engine.QS_MAX_SHIFT 1e-2 rad with
-the search along the force, prb_equilibria.root_along_force: F1's heating in S1 and F2's in
+(1) the quasistatic phases follow a moving fraction (cycle.engine.QS_MAX_SHIFT 1e-2 rad with
+the search along the force, prb.equilibria.root_along_force: F1's heating in S1 and F2's in
 the reset are projected chunk by chunk up to the tape's breakpoints, instead of integrating
 the small oscillation each 5 ms step of the held fraction excited), (2) the structural
 damping has a coefficient per side (S1's below the tape's peak rotation, so that S1's mode
-rings down with the description's ratio too, prb_model). Against the values before both
+rings down with the description's ratio too, prb.model). Against the values before both
 ('with' / 'without'): onset +3.0 / +0.6 ms, transition time +1.6 % / -1.6 %, KE +9e-5 /
 +3e-6 relative.
 Source of the tolerances: the same run with rtol tightened 100x (1e-12, the cycle engine's

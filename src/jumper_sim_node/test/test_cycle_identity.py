@@ -4,9 +4,12 @@ default design and an altered one (alpha 57 deg, fast actuators); the PRB's whol
 the beam's to its landing (its bouts after it are ill-conditioned: docs/models.md).
 
 The stored digest of every history array held bit for bit across the move (measured on the
-development machine). The kept test compares the figures (sample count, phase times, the
-jump, the ledger residual, sums of the main series) to 1e-9 relative, not the digest: another
-CPU may vectorise a reduction differently in the last bit. A behaviour change of the models
+development machine): ``sha256`` is hashlib.sha256 over the history's arrays in sorted key
+order, each array's raw bytes (``np.asarray(h[k]).tobytes()``), the object array 'phase'
+left out (the phase sequence is compared as ``phases``). The kept test compares the figures
+(sample count, phase times, the jump, the ledger residual, sums of the main series) to 1e-9
+relative, not the digest: another CPU may vectorise a reduction differently in the last
+bit. A behaviour change of the models
 shows here; a deliberate one regenerates the file (and says so in its commit)."""
 from __future__ import annotations
 

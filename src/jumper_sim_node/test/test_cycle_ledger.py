@@ -6,14 +6,14 @@ would only test the integrated segments. Here each entry is recomputed from the 
 results (events, history samples) with other code:
 
 * impact loss: the closed-form plastic impact from the event's pre-impact foot velocity and
-  the mass matrix of prb_kinematics (vectorised, not the engine's ScalarPrb);
+  the mass matrix of prb.kinematics (vectorised, not the engine's ScalarPrb);
 * F1 slack exchange: the F1 elastic energy at the event's configuration, by quadrature of
   the NiTi force law (scipy.integrate.quad of niti.force), not niti's closed-form energy;
 * actuator work: at every chunk's change of the held fractions, the change of the
   actuators' energy at the sampled state where it happens (history extensions x1, x2;
   quadrature energies), chunk by chunk against ledger_history;
 * quasistatic relaxation: between consecutive projected samples, the actuator work put in
-  minus the potential-energy change (prb_dynamics.potential_energy, vectorised);
+  minus the potential-energy change (prb.dynamics.potential_energy, vectorised);
 * damping: the integral of c theta_dot^2 over the 20 kHz samples while F1 is taut, with
   its a-posteriori error estimate |T(h) - T(2h)| as the tolerance;
 * initial and final mechanical energy: potential (+ kinetic) energy at the first and last

@@ -1,4 +1,4 @@
-"""cycle_runner: deterministic chunks, fractions by the exact law, and run_full_cycle
+"""cycle.runner: deterministic chunks, fractions by the exact law, and run_full_cycle
 operated by the real Sequencer (docs/coupling.md)."""
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
 """desc.losses in the beam model: the parasitic masses and the springs' end masses as point
 masses (beam._loss_masses), the fold damping as viscous moments on the corner rotations,
-the feet's Coulomb friction (beam_parts.Friction: regularised, its normal force the ground
+the feet's Coulomb friction (beam.parts.Friction: regularised, its normal force the ground
 force at the start of each step).
 Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with
 the same added masses the lowest mode of the linearised cold S2 equilibrium must have the
 PRB's frequency sqrt(K / A), A the generalised mass with the added masses
-(prb_kinematics.Geometry.from_description)."""
+(prb.kinematics.Geometry.from_description)."""
 from __future__ import annotations
 
 import math
@@ -53,7 +53,7 @@ def test_added_masses_shift_the_mode_as_the_prb_one(losses):
 def test_fold_damping_gives_the_prb_damping_ratio():
     """Closed form through the PRB: a viscous moment c at each of the two folds of a half
     damps the circular leaf's S2 mode with zeta = phi^T C phi / (2 omega phi^T M phi), the
-    PRB's 2 c / (2 sqrt(K A)) (prb_dynamics: 2 folds per half on theta)."""
+    PRB's 2 c / (2 sqrt(K A)) (prb.dynamics: 2 folds per half on theta)."""
     desc = load_description(overrides={'losses.fold_damping_Nmm_s_per_rad': 2.0})
     beam = BeamModel(desc, 'with', circular=True)
     omega, phi, M = beam.statics.lowest_mode(beam.equilibrium('s2'))

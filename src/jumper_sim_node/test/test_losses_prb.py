@@ -5,7 +5,7 @@
   closed form), the break-away threshold at release, and the friction work of a snap as
   mu lam |dx_foot| with the foot's position built from the corner geometry;
 * point masses: the mass matrix against the kinetic energy of every point, positions built
-  from the description's chord (not prb_kinematics) and differentiated numerically; an
+  from the description's chord (not prb.kinematics) and differentiated numerically; an
   added rigid mass changes the period of the linearised S2 mode as sqrt(A'/A);
 * damping: the decay of the damped free vibration about S2, exp(-C t / (2A));
 * the cycle engine's ledger with friction and damping on closes, and its friction line is

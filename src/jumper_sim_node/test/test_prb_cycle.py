@@ -230,7 +230,7 @@ def test_touchdown_impulse(e):
 @pytest.mark.parametrize('state, amplitude', [('S1', 2e-4), ('S2', 2e-3)])
 def test_damping_ratio_of_each_rest_state_mode(state, amplitude):
     """A small free vibration about the cold S1 or S2 decays with the description's ratio
-    (each side has its own coefficient, prb_model's module doc). About S1 (120 Hz) an
+    (each side has its own coefficient, prb.model's module doc). About S1 (120 Hz) an
     amplitude of 2e-3 rad lifts the feet: 2e-4 stays in contact."""
     ref = make_cycle(D)
     th0 = ref.theta_s2 if state == 'S2' else ref.theta_s1
@@ -335,7 +335,7 @@ def test_samples_are_cycle_samples():
     assert dataclasses.replace(s, t=1.0).t == 1.0 and s.t == pytest.approx(2e-3)
     with pytest.raises(dataclasses.FrozenInstanceError):
         s.t = 3.0
-    # the sample's accelerations and forces are prb_dynamics' (vectorised) at its state
+    # the sample's accelerations and forces are prb.dynamics' (vectorised) at its state
     p = PrbParameters.from_description(D, case='with')
     thdd, lam, k = contact_acceleration(p, s.theta, s.theta_dot, 0.0, 0.0, f1_active=False)
     assert s.contact and s.f1_slack and s.f1_force == 0.0

@@ -1,5 +1,5 @@
 """The model-neutral cycle engine: phases, events, quasistatic projection, energy ledger and
-sampling of the whole actuation cycle, for any StructureModel (structure_model).
+sampling of the whole actuation cycle, for any StructureModel (models.structure).
 
 Beyond the paper (Santer 2010 analyses the snap S1 -> S2 and the quasistatic reset
 separately): one continuous simulation, gravity on, with the actuator fractions xi1 (F1) and

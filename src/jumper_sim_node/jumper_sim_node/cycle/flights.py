@@ -1,6 +1,6 @@
 """The jump of a snap, defined once: flights, the landing and the jump flight (no rclpy).
 
-The simulator's phase machine (cycle_phases), the live analysis node and the offline bag
+The simulator's phase machine (cycle.phases), the live analysis node and the offline bag
 analysis (jumper_analysis.metrics.jump) all feed one :class:`FlightLog` and read the jump
 from it, so the three cannot disagree on which flight is the jump.
 

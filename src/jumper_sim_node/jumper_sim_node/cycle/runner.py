@@ -1,6 +1,6 @@
 """The deterministic coupling of the structure model and the SMA heaters (pure: no rclpy).
 
-One :class:`CycleRunner` advances a cycle model (``cycle_engine.make_cycle``: the PRB or
+One :class:`CycleRunner` advances a cycle model (``cycle.engine.make_cycle``: the PRB or
 the beam structure on the model-neutral engine) in **chunks** whose ends are a pure
 function of the model's state and the heaters' thermal states, never of wall time, message
 latency or CPU load:

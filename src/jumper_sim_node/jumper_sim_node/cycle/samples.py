@@ -1,7 +1,7 @@
 """The samples every cycle produces (model-neutral, no rclpy) and their Trajectory.
 
 A :class:`CycleSample` is one instant of the cycle on the sample grid: phase, contact, the
-structure model's sample values (structure_model.SAMPLE_VALUES), the fractions and flags.
+structure model's sample values (models.structure.SAMPLE_VALUES), the fractions and flags.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Line strips of the structure for /jumper/markers and the bag animation (pure: no rclpy).
 
-The shapes are the structure model's own: the pseudo-rigid model's (``prb_kinematics``:
+The shapes are the structure model's own: the pseudo-rigid model's (``prb.kinematics``:
 :func:`structure_lines` of theta, circular leaves) or, for the beam, its half model's
 deformed leaf and rigid points (:func:`beam_lines` of ``BeamModel.shape``, mirrored on the
 axis). Parts: tapes, feet, the two leaves, F1 on the axis and the two F2 springs beside the

@@ -140,10 +140,10 @@ class StructureModel(Protocol):
 
     def shape(self, y: Any) -> tuple | None:
         """The model's own outline of y for pictures, or None where the pseudo-rigid
-        outline of theta is the model's (markers.structure_lines). The beam's: the half
+        outline of theta is the model's (outline.structure_lines). The beam's: the half
         model's points ((leaf node (x, z)...), corner_b, corner_t, mid_b, mid_t, att_b,
         att_t, foot), each (x, z) in m, x from the symmetry axis, z above the ground
-        (markers.beam_lines draws it)."""
+        (outline.beam_lines draws it)."""
 
     def sample_values(self, y: Any, mode: Mode, at_rest: bool) -> tuple:
         """(values in SAMPLE_VALUES order, inertial generalised force |A thdd + B thd^2|

@@ -1,4 +1,4 @@
-"""HHT-alpha time integration on the beam core (beam_core.System), and the saddle-point
+"""HHT-alpha time integration on the beam core (beam.system.System), and the saddle-point
 solves of a moving state.
 
 * :func:`hht_step`: one HHT-alpha step (SAMCEF convention) with Newton on the consistent

@@ -7,11 +7,11 @@ cycle, not only the paper's snap. Composed of its structure with laws and modes
 (:class:`~jumper_sim_node.models.beam.outputs.BeamOutputs`); :class:`BeamModel` holds the
 events, the liftoff and the impact.
 
-Structure: the half model of :func:`beam.build_structure` (one leaf of corotational
+Structure: the half model of beam.structure.build_structure (one leaf of corotational
 elements, rigid tape halves, corner pieces and feet on its end nodes; the tape midpoints
 held on the symmetry axis), with gravity ``desc.environment.gravity``, the tape law on
 each tape end instead of the paper's constant M*, and F1 and F2 at the mode's fractions
-(models.beam.rig).
+(beam.rig).
 
 theta (the engine's coordinate) is the trailing corner rotation min(theta_b, theta_t): the
 snap (SNAPPING) starts when both tapes have unlocked and F1 goes slack when both have
@@ -23,16 +23,16 @@ either corner comes within KINK_MARGIN of a breakpoint or moves by more than
 max_shift (the other tape's breakpoints are not events, so the dynamics take them).
 
 State (:class:`BeamState`): nodal (u, v, a), the constraint multipliers (scaled, see
-beam_core), the HHT static force, the mode for which they are consistent, and the works
+beam.system), the HHT static force, the mode for which they are consistent, and the works
 dissipated so far (whole structure).
 
 Contact (feet down): the foot constraint z = 0 is active (free to slide); its multiplier is
 the ground force per foot ('liftoff' event). Flight: the constraint is released; the foot
 height is the 'touchdown' event. A change of mode (fractions, F1 slack, contact) is taken
-at the step start by :func:`beam_hht.consistent_state` (accelerations and multipliers
+at the step start by :func:`beam.hht.consistent_state` (accelerations and multipliers
 consistent with the new law at the same u, v).
 
-Impact (touchdown): an impulse on the constraints (beam_hht.impulse) that sets the feet's
+Impact (touchdown): an impulse on the constraints (beam.hht.impulse) that sets the feet's
 vertical velocity to -e times the one before (e = restitution; plastic below V_STICK:
 jumper_sim_node.laws.contact, the PRB model's rule) and keeps the bilateral constraints'
 velocities zero; the kinetic energy lost is returned. The feet are first put on the
@@ -52,7 +52,7 @@ Its work is integrated by the trapezoidal rule over every step.
 
 Integration: HHT-alpha (desc.beam.hht_alpha) with its automated step size (hht.StepControl:
 Newmark's local error estimate h^2 |beta - 1/6| |a_{n+1} - a_n| / leaf length <= tol,
-``tol`` default beam.DEFAULT_TOL; the engine's ``rtol`` is not used), dense output and
+``tol`` default beam.structure.DEFAULT_TOL; the engine's ``rtol`` is not used), dense output and
 refinement: models.beam.stepper.
 
 Energy: HHT with alpha > 0 dissipates numerically. Per step, the energy defect

@@ -44,7 +44,7 @@ class BeamOutputs:
                 'gravity': c * rig.m_half * rig.gravity * z_com}
 
     def vertical(self, u, v, a) -> dict:
-        """beam.vertical_state of one state as floats; without attached masses (the
+        """beam.structure.vertical_state of one state as floats; without attached masses (the
         simplified model) the same sums written out on the two corner nodes."""
         st, sys = self.rig.st, self.rig.sys
         if sys.attached:
@@ -83,7 +83,7 @@ class BeamOutputs:
         return x, rate, (float(sp.force(x)) if active else 0.0)
 
     def shape(self, y) -> tuple:
-        """The half model's outline (structure_model.StructureModel.shape) at y's
+        """The half model's outline (models.structure.StructureModel.shape) at y's
         displacements (a dense-output state's interpolated ones: a picture, not a
         computation)."""
         sh = structure_shape(self.rig.st, y.hs.u)

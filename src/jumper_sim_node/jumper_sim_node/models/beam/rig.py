@@ -49,7 +49,7 @@ class BeamState:
 class BeamRig:
     """The structure of ``desc`` for ``case`` 'with' | 'without', its laws and modes (see
     the module doc). ``leaf_mass`` (kg on the leaf's inner nodes) and ``corner_inertia``
-    (kg m^2 on each corner node) regularise the simplified mass model (beam_model)."""
+    (kg m^2 on each corner node) regularise the simplified mass model (beam.model)."""
 
     def __init__(self, desc: Description, case: str, *, mass_model: str, n_elements,
                  circular: bool, leaf_mass: float, corner_inertia: float):

@@ -3,7 +3,7 @@ rclpy): one accepted step with its step-size control (hht.StepControl, the paper
 snap's rule; desc.beam.hht_alpha, the engine's ``rtol`` is not used), the refinement of a
 dense-output state, the state consistent with a new mode, the ground force.
 
-Steps: HHT-alpha of beam_core with Newton on the consistent tangent from a quadratic
+Steps: HHT-alpha of beam.system with Newton on the consistent tangent from a quadratic
 extrapolation of the massless dofs; a step shorter than H_TINY by Taylor expansion; the
 massless dofs' rates by a backward difference (HHT's high-frequency limit amplifies under
 changing steps). Dense output (:class:`BeamStep`): cubic Hermite in (u, v), quintic on the

@@ -2,7 +2,7 @@
 
 Each leaf spring is a chain of corotational beam elements that represent constant curvature
 exactly (:mod:`jumper_sim_node.models.beam.system`); tape halves, corner pieces and feet are
-rigid and ride on the leaf's end nodes. Geometry as the PRB model (prb_kinematics, Fig. 4): corner
+rigid and ride on the leaf's end nodes. Geometry as the PRB model (prb.kinematics, Fig. 4): corner
 rotation theta from the horizontal, the tape line through the corner carries the F2
 attachment point L1 beyond it and the foot tip L2 beyond it; tape halves of length b/2 end
 on the vertical symmetry axis, where they are hinged and loaded by the post-buckled tape
@@ -63,7 +63,7 @@ __all__ = ['BeamStructure', 'build_structure', 'place_structure', 'vertical_stat
 #: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
 #: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
 DEFAULT_TOL = 1e-6
-V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam_parts.Friction)
+V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam.parts.Friction)
 
 
 @dataclass
@@ -85,7 +85,7 @@ class BeamStructure:
     masses_z: np.ndarray              # per-dof masses for vertical bookkeeping (3n,)
     leaf_nodes: list                  # node index arrays of each leaf chain
     #: desc.losses.fold_damping on every corner rotation (ndof,), or None (always on: the
-    #: system's damp_diag starts as it; beam_model adds the structural damping)
+    #: system's damp_diag starts as it; beam.model adds the structural damping)
     fold_damping: np.ndarray | None = None
 
     def theta_bottom(self, u):
@@ -110,9 +110,9 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     constraints keep every element's turning angle equal and every element is held on the
     arc (S = 0, eps = 0 as constraints), so the leaf shape is a function of its end
     rotations only. ``leaf_mass`` (kg per leaf, 'simplified' only): lumped evenly on the
-    leaf's inner nodes and taken from its two corners, total unchanged (beam_model's
+    leaf's inner nodes and taken from its two corners, total unchanged (beam.model's
     regularisation of the massless leaf). ``corner_inertia`` (kg m^2): rotary inertia of
-    each corner node (beam_model's regularisation of the corner rotations)."""
+    each corner node (beam.model's regularisation of the corner rotations)."""
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
     _mass_model_check(mass_model)
@@ -312,7 +312,7 @@ def set_friction_normals(st: 'BeamStructure', lam, scale: float, contact: bool =
 
 def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag):
     """desc.losses' point masses on one side, as the PRB geometry has them
-    (prb_kinematics.Geometry.from_description): the parasitic masses at the corners and at
+    (prb.kinematics.Geometry.from_description): the parasitic masses at the corners and at
     the tapes' mid-spans (half of each on this side: the mid-span is on the axis), and the
     share of each NiTi spring's mass that moves with its ends (F1 ends at the mid-spans, F2
     ends at the attachment points), taken from the corners (total unchanged)."""

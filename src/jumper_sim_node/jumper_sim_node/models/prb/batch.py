@@ -2,7 +2,7 @@
 
 :func:`batch_snap` integrates N designs (Geometry fields as arrays) with the same RK4 step as
 :func:`jumper_sim_node.models.prb.snap.simulate_snap`
-(``integrators.explicit.rk4_second_order_step`` on prb_dynamics' vectorised equations) and
+(``integrators.explicit.rk4_second_order_step`` on prb.dynamics' vectorised equations) and
 locates each liftoff inside its step; the design sweep runs on it. Its march keeps a
 working set of the designs still in contact (compacted as they lift off).
 """
@@ -79,7 +79,7 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
                dt: float = DEFAULT_BATCH_DT, t_end: float = 0.03, friction: float = 0.0,
                damping: float = 0.0) -> BatchSnapResult:
     """Paper-mode snaps of N designs at once: vectorised fixed-step RK4 on
-    prb_dynamics.contact_acceleration (F1 off, xi = 0; ``friction`` mu at the feet and a
+    prb.dynamics.contact_acceleration (F1 off, xi = 0; ``friction`` mu at the feet and a
     viscous ``damping`` N m s/rad per half, both 0 by default; the Geometry's point masses).
 
     ``geometry``: a Geometry whose fields are scalars or arrays broadcasting to (N,) (see

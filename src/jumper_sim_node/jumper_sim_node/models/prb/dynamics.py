@@ -1,11 +1,11 @@
 """Equations of motion of the pseudo-rigid-body half model (Santer Eqs. 4-14), generalised.
 
 Generalised coordinates of the half model: the corner rotation ``theta`` (see
-prb_kinematics) and the height ``z`` of the foot tips above the ground (0 while the feet are
+prb.kinematics) and the height ``z`` of the foot tips above the ground (0 while the feet are
 on the ground). Two corner masses m; vertical heights ``z + x_b(theta)``, ``z + x_t(theta)``;
 both corners move horizontally by ``y(theta)``.
 
-Per half model, with A, B, D, E, M of the mass distribution (prb_kinematics.mass_terms; the
+Per half model, with A, B, D, E, M of the mass distribution (prb.kinematics.mass_terms; the
 paper's two corner lumps m: A, B of Eq. 14, D = m (x_b' + x_t'), E = m (x_b'' + x_t''),
 M = 2m):
 
@@ -27,11 +27,11 @@ contact equation is solved for both at once (:func:`contact_terms`). Flight is f
 
 n2 = F2 springs per half (default 1; the paper prints 2), s1 = share of F1 per half (0.5).
 The laws of the parts are those both models share (jumper_sim_node.laws): the tape law
-(laws.tape), the leaf's Eq. 12 (laws.leaf, in prb_kinematics) and the actuators
+(laws.tape), the leaf's Eq. 12 (laws.leaf, in prb.kinematics) and the actuators
 (laws.actuator, on jumper_actuation.laws.niti, the one implementation of Eqs. 1-2).
 
 :func:`q_terms`, :func:`contact_terms` and :func:`flight_terms` are these equations, written
-once on plain arithmetic (with prb_kinematics.kinematic_terms and mass_terms): the
+once on plain arithmetic (with prb.kinematics.kinematic_terms and mass_terms): the
 vectorised functions below evaluate them on numpy arrays (designs, time series),
 :class:`ScalarPrb` on one state in plain floats (``math``, no numpy: the fast path of every
 hot loop). The laws evaluate floats and arrays from one source each (laws.tape's one table,
@@ -272,7 +272,7 @@ def potential_energy(p: PrbParameters, theta, z=0.0, xi1=0.0, xi2=0.0, f1_active
 # The scalar fast path
 # ------------------------------------------------------------------------------------------
 class ScalarKinematics(NamedTuple):
-    """prb_kinematics.Kinematics at one theta, as plain floats (same fields)."""
+    """prb.kinematics.Kinematics at one theta, as plain floats (same fields)."""
 
     theta: float
     phi: float
@@ -297,7 +297,7 @@ class ScalarKinematics(NamedTuple):
 
 class ScalarPrb:
     """This module's equations at one state, in plain floats with ``math`` (no numpy): the
-    one fast path of the hot loops (prb_snap's RK4, the cycle's integrator and samples).
+    one fast path of the hot loops (prb.snap's RK4, the cycle's integrator and samples).
 
     The same equations (kinematic_terms, mass_terms, q_terms, contact_terms, flight_terms,
     kinetic_terms) for a PrbParameters with scalar fields: the full piecewise tape law
@@ -326,19 +326,19 @@ class ScalarPrb:
 
     # -- kinematics ----------------------------------------------------------------------
     def kinematics(self, th: float) -> ScalarKinematics:
-        """prb_kinematics.kinematics at one theta."""
+        """prb.kinematics.kinematics at one theta."""
         return ScalarKinematics(*kinematic_terms(th, *self._geo))
 
     def generalized_mass(self, k: ScalarKinematics):
-        """(A, B) of Eq. 14 (prb_kinematics.mass_terms)."""
+        """(A, B) of Eq. 14 (prb.kinematics.mass_terms)."""
         return self.mass(k)[:2]
 
     def mass(self, k: ScalarKinematics):
-        """(A, B, D, E, M, A_h) of prb_kinematics.mass_terms at k."""
+        """(A, B, D, E, M, A_h) of prb.kinematics.mass_terms at k."""
         return mass_terms(self.m, self._extra, k.xb_d, k.xb_dd, k.xt_d, k.xt_dd, k.y_d, k.y_dd)
 
     def slip(self, y_d: float, thd: float, q: float, M: float):
-        """(fr, moving) of contact_terms (prb_dynamics.friction_of for floats)."""
+        """(fr, moving) of contact_terms (prb.dynamics.friction_of for floats)."""
         if self._lever == 0.0:
             return 0.0, 1.0
         return slip_terms(self._lever, y_d, thd, q, M, self.gravity, self.slip_rate)
@@ -382,12 +382,12 @@ class ScalarPrb:
 
     def generalized_force(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                           f1_active: bool = True) -> float:
-        """Q of the theta equation (prb_dynamics.generalized_force), N m."""
+        """Q of the theta equation (prb.dynamics.generalized_force), N m."""
         return self._core(th, thd, xi1, xi2, f1_active)[2]
 
     def contact(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                 f1_active: bool = True):
-        """(theta_ddot, lam per foot): prb_dynamics.contact_acceleration."""
+        """(theta_ddot, lam per foot): prb.dynamics.contact_acceleration."""
         A, B, q, D, E, M, y_d = self._core(th, thd, xi1, xi2, f1_active)
         fr, moving = self.slip(y_d, thd, q, M)
         return contact_terms(A, B, q, thd, D, E, M, self.gravity, fr, moving)
@@ -402,18 +402,18 @@ class ScalarPrb:
 
     def flight(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,
                f1_active: bool = True):
-        """(theta_ddot, z_ddot): prb_dynamics.flight_acceleration."""
+        """(theta_ddot, z_ddot): prb.dynamics.flight_acceleration."""
         A, B, q, D, E, M, _ = self._core(th, thd, xi1, xi2, f1_active)
         return flight_terms(A, B, q, thd, D, E, M, self.gravity)
 
     # -- energies ------------------------------------------------------------------------
     def kinetic_energy(self, th: float, thd: float, zd: float = 0.0) -> float:
-        """T of the half model (prb_dynamics.kinetic_energy), J."""
+        """T of the half model (prb.dynamics.kinetic_energy), J."""
         A, _, D, _, M, _ = self.mass(self.kinematics(th))
         return kinetic_terms(A, D, M, thd, zd)
 
     def mass_height(self, k: ScalarKinematics) -> float:
-        """sum m_i u_i of the half model (prb_kinematics.mass_height), kg m."""
+        """sum m_i u_i of the half model (prb.kinematics.mass_height), kg m."""
         return mass_height(self.m, self._extra, k.xb, k.xt, k.y_d)
 
     def strain_energy(self, th: float) -> float:
@@ -423,7 +423,7 @@ class ScalarPrb:
 
     def potential_energy(self, th: float, z: float = 0.0, xi1: float = 0.0, xi2: float = 0.0,
                          f1_active: bool = True) -> float:
-        """V of the half model (prb_dynamics.potential_energy), J."""
+        """V of the half model (prb.dynamics.potential_energy), J."""
         k = self.kinematics(th)
         e = self.actuator.energy_scalar
         v = self.strain_energy(th) + self.f2_count * e(k.x2, xi2)

@@ -1,7 +1,7 @@
 """Static equilibria of the pseudo-rigid-body model (no rclpy).
 
 The one equilibrium solver of the PRB model: the roots of the generalised force Q(theta) at
-rest in contact (prb_dynamics.generalized_force, fixed actuator fractions), bracketed on a
+rest in contact (prb.dynamics.generalized_force, fixed actuator fractions), bracketed on a
 grid and refined by Brent's method. Stable roots are those where Q falls through zero.
 The residual per corner, r = -Q/2 (:func:`corner_residual`: Fig. 1a's tape moment minus
 leaf moment, with the actuators and the weight), is the model's one equilibrium residual;

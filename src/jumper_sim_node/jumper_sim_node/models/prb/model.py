@@ -1,11 +1,11 @@
-"""The pseudo-rigid-body half model as a StructureModel (structure_model) for the cycle engine.
+"""The pseudo-rigid-body half model as a StructureModel (models.structure) for the cycle engine.
 
 State: a list ``[theta, theta_dot, z, z_dot, W_damp, W_fric]`` of plain floats: corner
 rotation (rad) and rate, foot height (m) and rate (both 0 in contact), and the work that the
 viscous moments (W_damp) and the feet's friction (W_fric) have dissipated so far in the half
 model (J, integrated with the motion).
 
-Equations: prb_dynamics.ScalarPrb (contact = Eq. 14 with lam, flight by the 2x2 mass
+Equations: prb.dynamics.ScalarPrb (contact = Eq. 14 with lam, flight by the 2x2 mass
 matrix), integrated by integrators.Dop853Step; contact integrates (theta, theta_dot, W_damp,
 W_fric) only (z = z_dot = 0 exactly), flight the first five (no friction in flight).
 
@@ -21,10 +21,10 @@ desc.losses acts all the time, on top of it.
 Friction (desc.losses.foot_friction): Coulomb at the feet in contact with a regularised
 sign, sigma = clip(theta_dot / SLIP_RATE, -1, 1) (the engine has no stick mode: a stuck
 foot creeps below SLIP_RATE; the quasistatic projections are frictionless). The paper-mode
-snap (prb_snap) uses the exact law.
+snap (prb.snap) uses the exact law.
 
 Impact law (touchdown): an impulse Lambda at the feet (vertical, no friction impulse). With
-the mass matrix [[A, D], [D, M]] of (theta, z) (prb_kinematics.mass_terms; the paper's
+the mass matrix [[A, D], [D, M]] of (theta, z) (prb.kinematics.mass_terms; the paper's
 corner lumps: D = m (x_b' + x_t'), M = 2m), the impulse acts on z only:
 z_dot+ = -e z_dot-, theta_dot+ = theta_dot- - (D / A)(z_dot+ - z_dot-); below V_STICK the
 impact is plastic whatever e (laws.contact). The kinetic energy lost T- - T+ >= 0 is
@@ -109,7 +109,7 @@ class PrbModel:
     def equilibrium_near(self, y, mode: Mode, max_shift: float):
         """The stable root of Q (at rest, mode's fractions) that y's theta moves to: searched
         in the direction of Q, within max_shift, by the one solver
-        (prb_equilibria.root_along_force), or None where there is none (a fold)."""
+        (prb.equilibria.root_along_force), or None where there is none (a fold)."""
         s = self._free                   # at rest: no damping force
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
 
@@ -216,7 +216,7 @@ class PrbModel:
         return 2.0 * s.f1_share * s.actuator.energy_scalar(s.kinematics(y[0]).x1, xi1)
 
     def shape(self, y) -> None:
-        """None: the PRB outline is that of theta (markers.structure_lines)."""
+        """None: the PRB outline is that of theta (outline.structure_lines)."""
         return None
 
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:

@@ -1,11 +1,11 @@
-"""The paper's 1-DOF dynamic snap (Santer Sec. 3.4, Eqs. 13-17); many designs: prb_batch.
+"""The paper's 1-DOF dynamic snap (Santer Sec. 3.4, Eqs. 13-17); many designs: prb.batch.
 
 The structure is released at rest from ``desc.snap.start_angle`` (absolute theta), F1 exerts
 no force (the folds outrun the contracting actuator), the F2 spring(s) resist by Eq. 2
 ('with' reset actuation) or not at all ('without', F_cold = 0). The feet stay on the ground
 until liftoff: the first crossing of the ground force per foot
 
-    lam = m (xdd_b + xdd_t) + 2 m g          (prb_dynamics.contact_acceleration)
+    lam = m (xdd_b + xdd_t) + 2 m g          (prb.dynamics.contact_acceleration)
 
 from positive to zero (with g = 0 this is Eq. 15's R = -(b/(b+2 L2)) m (xdd_b + xdd_t)
 rising from negative to zero). ``gravity=0.0`` reproduces the paper's Eq. 4 exactly; the twin
@@ -19,10 +19,10 @@ Integrators
 * ``'adaptive'``: scipy's DOP853 with tight tolerances and a terminal event on lam, as a
   cross-check.
 
-One formulation: the equations of motion are those of prb_dynamics. The hot loop of the
-scalar RK4 uses :func:`scalar_model`, prb_dynamics.ScalarPrb (the plain-``math`` fast path,
+One formulation: the equations of motion are those of prb.dynamics. The hot loop of the
+scalar RK4 uses :func:`scalar_model`, prb.dynamics.ScalarPrb (the plain-``math`` fast path,
 held equal to the vectorised functions to 1e-12) bound to the snap (F1 inactive, xi = 0);
-every output series is recomputed from the integrated states with prb_dynamics itself.
+every output series is recomputed from the integrated states with prb.dynamics itself.
 :func:`jumper_sim_node.models.prb.batch.batch_snap` steps arrays of designs with the same RK4
 (integrators.explicit.rk4_second_order_step).
 """
@@ -86,11 +86,11 @@ def snap_parameters(desc: Description, case: str = 'with', *, gravity: float = 0
 
 def scalar_model(p: dyn.PrbParameters):
     """(contact, flight): plain-float accelerations of the snap (F1 off, xi = 0), bound from
-    prb_dynamics.ScalarPrb (the one scalar fast path).
+    prb.dynamics.ScalarPrb (the one scalar fast path).
 
     ``contact(theta, theta_dot) -> (theta_ddot, lam)`` and
     ``flight(theta, theta_dot) -> (theta_ddot, z_ddot)``, the same equations as
-    prb_dynamics.contact_acceleration / flight_acceleration with ``f1_active=False``.
+    prb.dynamics.contact_acceleration / flight_acceleration with ``f1_active=False``.
     """
     s = dyn.ScalarPrb(p)
     c, f = s.contact, s.flight
