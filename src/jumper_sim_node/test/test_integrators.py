@@ -24,7 +24,7 @@ D = load_description()
 def _flight_rhs():
     """The PRB flight equations (F1 taut, cold F2, S2 side): a stiff-enough nonlinear test
     problem."""
-    return PrbModel(D, 'with')._rhs(Mode(False, False, 0.0, 0.0), 0.3)
+    return PrbModel(D, 'with').rhs(Mode(False, False, 0.0, 0.0), 0.3)
 
 
 def test_a_step_and_its_dense_output_are_scipys():

@@ -1,5 +1,5 @@
 """desc.losses in the beam model: the parasitic masses and the springs' end masses as point
-masses (beam._loss_masses), the fold damping as viscous moments on the corner rotations,
+masses (beam.structure's loss masses), the fold damping as viscous moments on the corner rotations,
 the feet's Coulomb friction (beam.parts.Friction: regularised, its normal force the ground
 force at the start of each step).
 Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with

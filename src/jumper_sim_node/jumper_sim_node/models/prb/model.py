@@ -119,7 +119,9 @@ class PrbModel:
         return None if root is None else [root, 0.0, 0.0, 0.0, y[4], y[5]]
 
     # -- integration ---------------------------------------------------------------------
-    def _rhs(self, mode: Mode, theta: float):
+    def rhs(self, mode: Mode, theta: float):
+        """f(t, y) of the integrated state of mode (contact: theta, theta_dot, W_damp,
+        W_fric; flight: theta, theta_dot, z, z_dot, W_damp) with theta's side's damping."""
         s = self._scalar(mode, theta)
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
         c = s.damping
@@ -141,7 +143,7 @@ class PrbModel:
 
     def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
         scale = rtol / RTOL_REF
-        fun = self._rhs(mode, y[0])
+        fun = self.rhs(mode, y[0])
         if mode.contact:
             yr = [y[0], y[1], y[4], y[5]]
             atol = (ATOL[0] * scale, ATOL[1] * scale, ATOL[4] * scale, ATOL_FRICTION * scale)
