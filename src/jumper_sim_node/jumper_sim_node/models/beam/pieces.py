@@ -24,8 +24,8 @@ def special_block(sys, pcs, sidx, ns):
     for sp in sys.springs:
         si = [sidx[3 * i + k] for i in (sp.a.node, sp.b.node) for k in range(3)]
         blk[np.ix_(si, si)] = True
-    for node in [am.point.node for am in sys.attached] + [fr.point.node
-                                                            for fr in sys.friction]:
+    for node in ([am.point.node for am in sys.attached]
+                 + [fr.point.node for fr in sys.friction]):
         si = [sidx[3 * node + k] for k in range(3)]
         blk[np.ix_(si, si)] = True
     for pc in pcs:

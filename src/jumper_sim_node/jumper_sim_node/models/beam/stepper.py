@@ -44,6 +44,8 @@ class BeamStepper:
 
     # -- refinement of dense-output states -----------------------------------------------
     def exact(self, y: BeamState) -> BeamState:
+        """y itself, or for a dense-output state the HHT step from its step's start to its
+        time (computed once, cached in the state)."""
         if y.origin is None:
             return y
         if 'exact' not in y.cache:
@@ -102,7 +104,7 @@ class BeamStepper:
         if rig.sys.damp_diag is not None:
             c = rig.sys.damp_diag
             w_d = rig.copies * 0.5 * h * float(y0.hs.v @ (c * y0.hs.v)
-                                                   + new.v @ (c * new.v))
+                                               + new.v @ (c * new.v))
         e0 = y0.cache.get('e')
         if e0 is None:
             e0 = y0.cache['e'] = rig.energy_half(y0.hs.u, y0.hs.v)
@@ -110,7 +112,7 @@ class BeamStepper:
         w_f = 0.0
         if rig.sys.friction:          # the same lagged normals as the step's forces
             w_f = rig.copies * 0.5 * h * (rig.sys.friction_power(y0.hs.u, y0.hs.v)
-                                              + rig.sys.friction_power(new.u, new.v))
+                                          + rig.sys.friction_power(new.u, new.v))
         w_n = rig.copies * (e0 - e1) - w_d - w_f
         out = BeamState(y0.t + h, new, mode.contact, mode, y0.w_damp + w_d, y0.w_num + w_n,
                         prev=(y0.hs.u[rig.light], h) if h >= H_TINY else None,
@@ -141,7 +143,7 @@ class BeamStepper:
         u = hs.u + h * hs.v + 0.5 * h * h * hs.a
         v = hs.v + h * hs.a
         Fs = self.rig.sys.assemble(u, hs.lam, scale=self.rig.scale, vel=v, acc=hs.a,
-                               want_k=False)[0]
+                                   want_k=False)[0]
         Fs[self.rig.light] = 0.0
         return HhtState(hs.t + h, u, v, hs.a.copy(), hs.lam.copy(), Fs)
 
