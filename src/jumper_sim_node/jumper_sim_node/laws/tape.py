@@ -35,30 +35,38 @@ class TapeSpringLaw:
         k_ext = k + [0.0]                  # beyond the last point: constant
         self.law = law
         self._last = len(r) - 1
-        self._floats = (r, mo, k_ext, cum)
-        self._arrays = tuple(np.array(v) for v in self._floats)
+        self._r, self._mo, self._k, self._cum = r, mo, k_ext, cum      # floats
+        self._arrays = tuple(np.array(v) for v in (r, mo, k_ext, cum))
         self.lock_rotation = law.lock_rotation
         self.lock_moment = law.lock_moment
         self.kinks = _kinks(law)
         self.buckled_rotation = _buckled_rotation(law)
 
-    def _segment(self, th):
-        """(index of the segment holding th, the table in th's kind: lists or arrays)."""
-        if isinstance(th, np.ndarray):
-            r = self._arrays[0]
-            return np.clip(np.searchsorted(r, th, side='right') - 1, 0, self._last), \
-                self._arrays
-        return min(max(bisect.bisect_right(self._floats[0], th) - 1, 0), self._last), \
-            self._floats
+    def _index(self, th):
+        """The index of the segment holding the array th, and the table as arrays."""
+        r = self._arrays[0]
+        return np.clip(np.searchsorted(r, th, side='right') - 1, 0, self._last), self._arrays
 
     def moment(self, th):
         """M_tape(th), N m (float or array)."""
-        i, (r, mo, k, _) = self._segment(th)
+        if isinstance(th, np.ndarray):
+            i, (r, mo, k, _) = self._index(th)
+        else:                              # the hot loops: bisect on the lists
+            r, mo, k = self._r, self._mo, self._k
+            i = bisect.bisect_right(r, th) - 1
+            if i < 0:
+                i = 0
         return mo[i] + k[i] * (th - r[i])
 
     def energy(self, th):
         """Strain energy of one tape end, the integral of M_tape from the first point, J."""
-        i, (r, mo, k, cum) = self._segment(th)
+        if isinstance(th, np.ndarray):
+            i, (r, mo, k, cum) = self._index(th)
+        else:
+            r, mo, k, cum = self._r, self._mo, self._k, self._cum
+            i = bisect.bisect_right(r, th) - 1
+            if i < 0:
+                i = 0
         d = th - r[i]
         return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
 

@@ -29,7 +29,8 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from jumper_description.design.description import Description, eq15_factor, leaf_turning_angle
-from jumper_sim_node.laws import leaf
+from jumper_sim_node.laws.leaf import leaf_energy as leaf_law_energy
+from jumper_sim_node.laws.leaf import leaf_moment
 
 
 @dataclass(frozen=True)
@@ -155,7 +156,7 @@ def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
     hb = 0.5 * b
     return (th, phi, c, c_d, c_dd, xb, xb_d, xb_dd, xb + c, xb_d + c_d, xb_dd + c_dd,
             -hb * cs, hb * sn, hb * cs, c - b * sn - l0, c_d - b * cs,
-            c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, leaf.leaf_moment(ei, a, phi))
+            c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, leaf_moment(ei, a, phi))
 
 
 def mass_terms(m, extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:
@@ -264,4 +265,4 @@ def leaf_energy(g: Geometry, theta):
     """Strain energy of the one leaf of the half model, EI phi^2 / (2a), J; its theta
     derivative is -2 M_ls (two corners)."""
     phi = leaf_turning_angle(g.alpha, np.asarray(theta, dtype=float))
-    return leaf.leaf_energy(g.ei, g.a, phi)
+    return leaf_law_energy(g.ei, g.a, phi)
