@@ -1,11 +1,11 @@
 """desc.losses in the beam model: the parasitic masses and the springs' end masses as point
-masses (beam._loss_masses), the fold damping as viscous moments on the corner rotations,
-the feet's Coulomb friction (beam_parts.Friction: regularised, its normal force the ground
+masses (beam.structure's loss masses), the fold damping as viscous moments on the corner rotations,
+the feet's Coulomb friction (beam.parts.Friction: regularised, its normal force the ground
 force at the start of each step).
 Closed form through the pseudo-rigid model: a leaf held circular is the PRB model, so with
 the same added masses the lowest mode of the linearised cold S2 equilibrium must have the
 PRB's frequency sqrt(K / A), A the generalised mass with the added masses
-(prb_kinematics.Geometry.from_description)."""
+(prb.kinematics.Geometry.from_description)."""
 from __future__ import annotations
 
 import math
@@ -41,7 +41,7 @@ def _prb_omega(desc) -> float:
 def test_added_masses_shift_the_mode_as_the_prb_one(losses):
     desc = load_description(overrides=losses)
     beam = BeamModel(desc, 'with', circular=True)
-    omega = beam._lowest_mode(beam.equilibrium('s2'))[0]
+    omega = beam.statics.lowest_mode(beam.equilibrium('s2'))[0]
     assert omega == pytest.approx(_prb_omega(desc), rel=1e-4)
     if losses:                                      # and the mass matters (not a no-op)
         assert abs(omega / _prb_omega(BASE) - 1.0) > 1e-3
@@ -53,10 +53,10 @@ def test_added_masses_shift_the_mode_as_the_prb_one(losses):
 def test_fold_damping_gives_the_prb_damping_ratio():
     """Closed form through the PRB: a viscous moment c at each of the two folds of a half
     damps the circular leaf's S2 mode with zeta = phi^T C phi / (2 omega phi^T M phi), the
-    PRB's 2 c / (2 sqrt(K A)) (prb_dynamics: 2 folds per half on theta)."""
+    PRB's 2 c / (2 sqrt(K A)) (prb.dynamics: 2 folds per half on theta)."""
     desc = load_description(overrides={'losses.fold_damping_Nmm_s_per_rad': 2.0})
     beam = BeamModel(desc, 'with', circular=True)
-    omega, phi, M = beam._lowest_mode(beam.equilibrium('s2'))
+    omega, phi, M = beam.statics.lowest_mode(beam.equilibrium('s2'))
     c = beam.st.fold_damping
     zeta = float(phi @ (c * phi)) / (2.0 * omega * float(phi @ M @ phi))
     p = PrbParameters.from_description(desc)

@@ -1,8 +1,10 @@
 """The explicit integrators of the pseudo-rigid-body model, written once (no rclpy).
 
 * :func:`rk4_step`: the classical fourth-order Runge-Kutta step on a tuple state whose
-  components are floats or numpy arrays (one design or a batch); the paper-mode snap and the
-  vectorised design sweep both step with it.
+  components are floats or numpy arrays (one design or a batch), the one RK4 of the
+  project: :func:`rk4_second_order_step` takes it on x'' = acc(x, x') with the acceleration
+  at the start known (the paper-mode snap and the vectorised design sweep),
+  :func:`rk4_march` repeats it (a flight, the tests' reference solutions).
 * :class:`Dop853Step`: one accepted step of Dormand and Prince's DOP853 with scipy's error
   norm, step-size control and dense output (scipy.integrate.DOP853's algorithm, tableau in
   :mod:`jumper_sim_node.integrators.dop853_tableau`) on lists of plain floats: the full
@@ -15,14 +17,14 @@ from __future__ import annotations
 import math
 
 from jumper_sim_node.integrators.dop853_tableau import (
-    DENSE,
     N_STAGES,
     N_STAGES_EXTENDED,
     STAGES,
     C,
-    _err3,
-    _err5,
-    _step_b,
+    dense,
+    err3,
+    err5,
+    step_b,
 )
 
 SAFETY, MIN_FACTOR, MAX_FACTOR = 0.9, 0.2, 10.0      # scipy's RungeKutta step control
@@ -44,6 +46,19 @@ def rk4_step(f, y: tuple, h, k1: tuple | None = None) -> tuple:
     h6 = h / 6.0
     return tuple(a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
                  for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4))
+
+
+def rk4_second_order_step(acc, x, v, a, h) -> tuple:
+    """One :func:`rk4_step` of x'' = acc(x, x')[0] from (x, v) with a = acc(x, v)[0] known:
+    (x, v) after h. Floats or per-design arrays (then h may be per design too)."""
+    return rk4_step(lambda y: (y[1], acc(y[0], y[1])[0]), (x, v), h, (v, a))
+
+
+def rk4_march(f, y: tuple, h, n: int) -> tuple:
+    """n :func:`rk4_step` of y' = f(y) with the step h from the tuple y: the state after."""
+    for _ in range(n):
+        y = rk4_step(f, y, h)
+    return y
 
 
 class Dop853Step:
@@ -75,10 +90,10 @@ class Dop853Step:
             K = [f]
             for s in range(1, N_STAGES):
                 K.append(fun(t + C[s] * h, STAGES[s](y, K, h)))
-            y_new = _step_b(y, K, h)
+            y_new = step_b(y, K, h)
             f_new = fun(t + h, y_new)
             K.append(f_new)
-            err = _error_norm(_err5(K), _err3(K), y, y_new, h_abs, rtol, atol, n, n_norm)
+            err = _error_norm(err5(K), err3(K), y, y_new, h_abs, rtol, atol, n, n_norm)
             if err < 1.0:
                 factor = (MAX_FACTOR if err == 0.0
                           else min(MAX_FACTOR, SAFETY * err ** ERROR_EXPONENT))
@@ -102,7 +117,7 @@ class Dop853Step:
             f0 = K[0]
             rows = [dy, [h * a - d for a, d in zip(f0, dy)],
                     [2.0 * d - h * (a + b) for d, a, b in zip(dy, f0, self.f)]]
-            rows += [[h * v for v in comb(K)] for comb in DENSE]
+            rows += [[h * v for v in row] for row in dense(K)]
             F = self._F = list(zip(*rows[::-1]))      # per component, highest power first
         x = (t - self.t_old) / self.h
         x1 = 1.0 - x

@@ -34,7 +34,13 @@ Energies are of the WHOLE structure (J). The event names a model reports:
 """
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple, Protocol
+
+#: rad: no quasistatic projection this close to a tape breakpoint (the engine refuses one
+#: whose theta lands there; a model, one whose corners cross or near one: the dynamics take
+#: the breakpoint)
+KINK_MARGIN = math.radians(0.05)
 
 #: Sample values a model returns from :meth:`StructureModel.sample_values`, in this order.
 #: Heights above the ground (m), velocities (m/s), accelerations (m/s^2); lam = ground force
@@ -134,10 +140,10 @@ class StructureModel(Protocol):
 
     def shape(self, y: Any) -> tuple | None:
         """The model's own outline of y for pictures, or None where the pseudo-rigid
-        outline of theta is the model's (markers.structure_lines). The beam's: the half
+        outline of theta is the model's (outline.structure_lines). The beam's: the half
         model's points ((leaf node (x, z)...), corner_b, corner_t, mid_b, mid_t, att_b,
         att_t, foot), each (x, z) in m, x from the symmetry axis, z above the ground
-        (markers.beam_lines draws it)."""
+        (outline.beam_lines draws it)."""
 
     def sample_values(self, y: Any, mode: Mode, at_rest: bool) -> tuple:
         """(values in SAMPLE_VALUES order, inertial generalised force |A thdd + B thd^2|

@@ -2,7 +2,7 @@
 
 Each leaf spring is a chain of corotational beam elements that represent constant curvature
 exactly (:mod:`jumper_sim_node.models.beam.system`); tape halves, corner pieces and feet are
-rigid and ride on the leaf's end nodes. Geometry as the PRB model (prb_kinematics, Fig. 4): corner
+rigid and ride on the leaf's end nodes. Geometry as the PRB model (prb.kinematics, Fig. 4): corner
 rotation theta from the horizontal, the tape line through the corner carries the F2
 attachment point L1 beyond it and the foot tip L2 beyond it; tape halves of length b/2 end
 on the vertical symmetry axis, where they are hinged and loaded by the post-buckled tape
@@ -43,8 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_actuation.laws import niti
 from jumper_description.design.description import Description
+from jumper_sim_node.laws.actuator import cold_spring_laws
 from jumper_sim_node.models.beam.parts import (
     AttachedMass,
     BeamError,
@@ -63,7 +63,7 @@ __all__ = ['BeamStructure', 'build_structure', 'place_structure', 'vertical_stat
 #: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
 #: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
 DEFAULT_TOL = 1e-6
-V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam_parts.Friction)
+V_SLIP = 1e-4      # m/s, the foot friction's regularised sign (beam.parts.Friction)
 
 
 @dataclass
@@ -85,7 +85,7 @@ class BeamStructure:
     masses_z: np.ndarray              # per-dof masses for vertical bookkeeping (3n,)
     leaf_nodes: list                  # node index arrays of each leaf chain
     #: desc.losses.fold_damping on every corner rotation (ndof,), or None (always on: the
-    #: system's damp_diag starts as it; beam_model adds the structural damping)
+    #: system's damp_diag starts as it; beam.model adds the structural damping)
     fold_damping: np.ndarray | None = None
 
     def theta_bottom(self, u):
@@ -110,9 +110,9 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
     constraints keep every element's turning angle equal and every element is held on the
     arc (S = 0, eps = 0 as constraints), so the leaf shape is a function of its end
     rotations only. ``leaf_mass`` (kg per leaf, 'simplified' only): lumped evenly on the
-    leaf's inner nodes and taken from its two corners, total unchanged (beam_model's
+    leaf's inner nodes and taken from its two corners, total unchanged (beam.model's
     regularisation of the massless leaf). ``corner_inertia`` (kg m^2): rotary inertia of
-    each corner node (beam_model's regularisation of the corner rotations)."""
+    each corner node (beam.model's regularisation of the corner rotations)."""
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
     _mass_model_check(mass_model)
@@ -148,7 +148,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
         if case == 'with' and desc.actuation.f2_springs_per_half > 0:
             springs.append(Spring(points['attach_bottom' + tag], points['attach_top' + tag],
                                   desc.actuation.niti.unstretched_length,
-                                  *_cold_spring_laws(desc.actuation.niti),
+                                  *cold_spring_laws(desc.actuation.niti),
                                   count=float(desc.actuation.f2_springs_per_half),
                                   label='F2' + tag))
         node_inertia[[nb, nt]] += corner_inertia
@@ -171,21 +171,6 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
                          foot_constraints=foot_cs, copies=copies,
                          total_mass=total, corner_mass=desc.masses.total / 4.0,
                          masses_z=masses_z, leaf_nodes=leaf_nodes, fold_damping=fold)
-
-
-def _cold_spring_laws(spring):
-    """(force, stiffness, energy) of a cold NiTi spring: niti's scalar Eq. 2 for the force
-    (the Newton loop calls it with one float), the vectorised laws for stiffness and energy
-    (the energy on whole series of states)."""
-    def force(x):
-        return niti.cold_force_scalar(spring, float(x))
-
-    def stiffness(x):
-        return niti.cold_stiffness(spring, x)
-
-    def energy(x):
-        return niti.cold_energy(spring, x)
-    return force, stiffness, energy
 
 
 def _side_points(desc, nb, nt, sx, tag) -> dict:
@@ -327,7 +312,7 @@ def set_friction_normals(st: 'BeamStructure', lam, scale: float, contact: bool =
 
 def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag):
     """desc.losses' point masses on one side, as the PRB geometry has them
-    (prb_kinematics.Geometry.from_description): the parasitic masses at the corners and at
+    (prb.kinematics.Geometry.from_description): the parasitic masses at the corners and at
     the tapes' mid-spans (half of each on this side: the mid-span is on the axis), and the
     share of each NiTi spring's mass that moves with its ends (F1 ends at the mid-spans, F2
     ends at the attachment points), taken from the corners (total unchanged)."""
@@ -371,7 +356,7 @@ def vertical_state(st: BeamStructure, U, V, A) -> dict:
     ke_att = np.zeros(len(U))
     for am in sys.attached:
         i = am.point.node
-        pos, w = sys._points(U, am.point)
+        pos, w = sys.points(U, am.point)
         om, al = V[:, 3 * i + 2], A[:, 3 * i + 2]
         pvz = V[:, 3 * i + 1] + om * w[0]
         paz = A[:, 3 * i + 1] + al * w[0] - om * om * w[1]

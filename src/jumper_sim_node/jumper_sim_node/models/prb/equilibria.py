@@ -1,45 +1,34 @@
-"""Static equilibria of the pseudo-rigid-body model and the tape law's landmarks (no rclpy).
+"""Static equilibria of the pseudo-rigid-body model (no rclpy).
 
 The one equilibrium solver of the PRB model: the roots of the generalised force Q(theta) at
-rest in contact (prb_dynamics.generalized_force, fixed actuator fractions), bracketed on a
+rest in contact (prb.dynamics.generalized_force, fixed actuator fractions), bracketed on a
 grid and refined by Brent's method. Stable roots are those where Q falls through zero.
+The residual per corner, r = -Q/2 (:func:`corner_residual`: Fig. 1a's tape moment minus
+leaf moment, with the actuators and the weight), is the model's one equilibrium residual;
+the design tools (jumper_analysis.design.equilibria) take theirs from it.
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import brentq
 
-from jumper_description.design.description import TapeLaw
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb.dynamics import PrbParameters, generalized_force
 from jumper_sim_node.models.prb.kinematics import kinematics
 
 GRID_POINTS = 400
 
 
-def tape_kinks(tape_law: TapeLaw) -> tuple:
-    """Rotations (rad) where the slope of the tape law changes: the integration events."""
-    r = np.asarray(tape_law.rotation, dtype=float)
-    m = np.asarray(tape_law.moment, dtype=float)
-    k = np.diff(m) / np.diff(r)
-    k_ext = np.concatenate([[k[0]], k, [0.0]])   # linear below, constant beyond
-    return tuple(float(r[i]) for i in range(len(r))
-                 if abs(k_ext[i + 1] - k_ext[i]) > 1e-12 * max(1.0, abs(k_ext[i])))
-
-
-def tape_buckled_rotation(tape_law: TapeLaw) -> float:
-    """The foot of the tape's drop: first breakpoint after the peak where the moment stops
-    falling (rad)."""
-    r = np.asarray(tape_law.rotation, dtype=float)
-    m = np.asarray(tape_law.moment, dtype=float)
-    i = int(np.argmax(m))
-    while i + 1 < len(r) and m[i + 1] < m[i]:
-        i += 1
-    return float(r[i])
-
-
 def generalized_force_at_rest(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_active=True):
     """Q(theta) at rest in contact (N m per half), scalar or array theta."""
     return generalized_force(p, kinematics(p.geometry, theta), 0.0, xi1, xi2, f1_active)
+
+
+def corner_residual(p: PrbParameters, theta, xi1=0.0, xi2=0.0, f1_active=True):
+    """r(theta) = -Q/2 at rest in contact, N m per corner: M_tape - M_ls plus the moments
+    of the actuators (and of the weight, with p's gravity) resisting theta; its roots are
+    the equilibria, stable where it rises. Scalar or array theta."""
+    return -0.5 * generalized_force_at_rest(p, theta, xi1, xi2, f1_active)
 
 
 def roots_on_grid(fun, grid, direction: int = 0, xtol: float = 1e-15) -> list:
@@ -112,7 +101,7 @@ def equilibrium_angle(p: PrbParameters, branch: str, xi1: float = 0.0, xi2: floa
     if branch == 's1':
         roots = stable_roots(p, lock - 0.35, lock, xi1, xi2, f1_active)[::-1]
     elif branch == 's2':
-        roots = stable_roots(p, tape_buckled_rotation(p.tape_law),
+        roots = stable_roots(p, tape_spring(p.tape_law).buckled_rotation,
                              min(float(p.tape_law.rotation[-1]), 1.4), xi1, xi2, f1_active)
     else:
         raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")

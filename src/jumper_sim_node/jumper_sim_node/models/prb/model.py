@@ -1,11 +1,11 @@
-"""The pseudo-rigid-body half model as a StructureModel (structure_model) for the cycle engine.
+"""The pseudo-rigid-body half model as a StructureModel (models.structure) for the cycle engine.
 
 State: a list ``[theta, theta_dot, z, z_dot, W_damp, W_fric]`` of plain floats: corner
 rotation (rad) and rate, foot height (m) and rate (both 0 in contact), and the work that the
 viscous moments (W_damp) and the feet's friction (W_fric) have dissipated so far in the half
 model (J, integrated with the motion).
 
-Equations: prb_dynamics.ScalarPrb (contact = Eq. 14 with lam, flight by the 2x2 mass
+Equations: prb.dynamics.ScalarPrb (contact = Eq. 14 with lam, flight by the 2x2 mass
 matrix), integrated by integrators.Dop853Step; contact integrates (theta, theta_dot, W_damp,
 W_fric) only (z = z_dot = 0 exactly), flight the first five (no friction in flight).
 
@@ -21,13 +21,14 @@ desc.losses acts all the time, on top of it.
 Friction (desc.losses.foot_friction): Coulomb at the feet in contact with a regularised
 sign, sigma = clip(theta_dot / SLIP_RATE, -1, 1) (the engine has no stick mode: a stuck
 foot creeps below SLIP_RATE; the quasistatic projections are frictionless). The paper-mode
-snap (prb_snap) uses the exact law.
+snap (prb.snap) uses the exact law.
 
 Impact law (touchdown): an impulse Lambda at the feet (vertical, no friction impulse). With
-the mass matrix [[A, D], [D, M]] of (theta, z) (prb_kinematics.mass_terms; the paper's
+the mass matrix [[A, D], [D, M]] of (theta, z) (prb.kinematics.mass_terms; the paper's
 corner lumps: D = m (x_b' + x_t'), M = 2m), the impulse acts on z only:
 z_dot+ = -e z_dot-, theta_dot+ = theta_dot- - (D / A)(z_dot+ - z_dot-); below V_STICK the
-impact is plastic whatever e. The kinetic energy lost T- - T+ >= 0 is returned.
+impact is plastic whatever e (laws.contact). The kinetic energy lost T- - T+ >= 0 is
+returned.
 
 Energies are of the whole structure (2 x the half model).
 """
@@ -38,25 +39,20 @@ from dataclasses import replace
 
 from jumper_description.design.description import Description
 from jumper_sim_node.integrators.explicit import Dop853Step
+from jumper_sim_node.laws.contact import restitution as impact_restitution
 from jumper_sim_node.models.prb.dynamics import (
     PrbParameters,
     ScalarPrb,
     kinetic_terms,
     vertical_kinetic_terms,
 )
-from jumper_sim_node.models.prb.equilibria import (
-    equilibrium_angle,
-    root_along_force,
-    tape_buckled_rotation,
-    tape_kinks,
-)
+from jumper_sim_node.models.prb.equilibria import equilibrium_angle, root_along_force
 from jumper_sim_node.models.prb.kinematics import centre_of_mass
 from jumper_sim_node.models.structure import Mode
 
 ATOL = (1e-12, 1e-9, 1e-12, 1e-9, 1e-13)    # theta, theta_dot, z, z_dot, W_damp at rtol 1e-10
 ATOL_FRICTION = 1e-13                      # W_fric (integrated in contact only)
 RTOL_REF = 1e-10
-V_STICK = 1e-4                             # m/s, touchdown slower than this is plastic
 SLIP_RATE = 1e-3                           # rad/s, friction's regularised sign (cycle only)
 SEARCH_FIRST_STEP = 1.0 / 1024             # of max_shift: equilibrium_near's first step
 
@@ -70,12 +66,13 @@ class PrbModel:
         p0 = replace(PrbParameters.from_description(desc, case=case), slip_rate=SLIP_RATE)
         self.case = case
         self.params = p0
-        self.kinks = tape_kinks(p0.tape_law)
-        self.lock_rotation = p0.tape_law.lock_rotation
-        self.buckled_rotation = tape_buckled_rotation(p0.tape_law)
-        self.reference_moment = p0.tape_law.lock_moment
-        self.restitution = desc.full_cycle.touchdown_restitution
         self._free = ScalarPrb(p0)
+        tape = self._free.tape
+        self.kinks = tape.kinks
+        self.lock_rotation = tape.lock_rotation
+        self.buckled_rotation = tape.buckled_rotation
+        self.reference_moment = tape.lock_moment
+        self.restitution = desc.full_cycle.touchdown_restitution
         zeta = desc.full_cycle.structural_damping_ratio
         theta_s1, theta_s2 = equilibrium_angle(p0, 's1'), equilibrium_angle(p0, 's2')
         self.damping = 0.0 if theta_s2 is None else damping_coefficient(p0, theta_s2, zeta)
@@ -112,7 +109,7 @@ class PrbModel:
     def equilibrium_near(self, y, mode: Mode, max_shift: float):
         """The stable root of Q (at rest, mode's fractions) that y's theta moves to: searched
         in the direction of Q, within max_shift, by the one solver
-        (prb_equilibria.root_along_force), or None where there is none (a fold)."""
+        (prb.equilibria.root_along_force), or None where there is none (a fold)."""
         s = self._free                   # at rest: no damping force
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
 
@@ -122,7 +119,9 @@ class PrbModel:
         return None if root is None else [root, 0.0, 0.0, 0.0, y[4], y[5]]
 
     # -- integration ---------------------------------------------------------------------
-    def _rhs(self, mode: Mode, theta: float):
+    def rhs(self, mode: Mode, theta: float):
+        """f(t, y) of the integrated state of mode (contact: theta, theta_dot, W_damp,
+        W_fric; flight: theta, theta_dot, z, z_dot, W_damp) with theta's side's damping."""
         s = self._scalar(mode, theta)
         xi1, xi2, f1 = mode.xi1, mode.xi2, not mode.f1_slack
         c = s.damping
@@ -144,7 +143,7 @@ class PrbModel:
 
     def step(self, t: float, y, h: float, t_bound: float, mode: Mode, rtol: float):
         scale = rtol / RTOL_REF
-        fun = self._rhs(mode, y[0])
+        fun = self.rhs(mode, y[0])
         if mode.contact:
             yr = [y[0], y[1], y[4], y[5]]
             atol = (ATOL[0] * scale, ATOL[1] * scale, ATOL[4] * scale, ATOL_FRICTION * scale)
@@ -182,7 +181,7 @@ class PrbModel:
         s = self._free
         th, thd, zd = y[0], y[1], y[3]
         a_mass, _, d, _, _, _ = s.mass(s.kinematics(th))
-        e = restitution if abs(zd) >= V_STICK else 0.0
+        e = impact_restitution(restitution, zd)
         zd_new = -e * zd
         thd_new = thd - (d / a_mass) * (zd_new - zd)
         loss = 2.0 * (s.kinetic_energy(th, thd, zd) - s.kinetic_energy(th, thd_new, zd_new))
@@ -192,9 +191,10 @@ class PrbModel:
     # -- energies ------------------------------------------------------------------------
     def _actuator_energy(self, k, xi1, xi2, f1_slack) -> float:
         s = self._free
-        e = s.f2_count * s.actuator_energy(k.x2, xi2)
+        law = s.actuator.energy_scalar
+        e = s.f2_count * law(k.x2, xi2)
         if not f1_slack:
-            e += s.f1_share * s.actuator_energy(k.x1, xi1)
+            e += s.f1_share * law(k.x1, xi1)
         return e
 
     def energies(self, y, mode: Mode) -> dict:
@@ -215,10 +215,10 @@ class PrbModel:
 
     def f1_energy(self, y, xi1: float) -> float:
         s = self._free
-        return 2.0 * s.f1_share * s.actuator_energy(s.kinematics(y[0]).x1, xi1)
+        return 2.0 * s.f1_share * s.actuator.energy_scalar(s.kinematics(y[0]).x1, xi1)
 
     def shape(self, y) -> None:
-        """None: the PRB outline is that of theta (markers.structure_lines)."""
+        """None: the PRB outline is that of theta (outline.structure_lines)."""
         return None
 
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
@@ -245,7 +245,7 @@ class PrbModel:
         vals = (th, thd, thdd, z, zd, zdd, zb, vb, ab, zt, vt, at,
                 *centre_of_mass(s.mass_height(k), d, e, mh, z, zd, zdd, thd, thdd),
                 2.0 * vertical_kinetic_terms(a_mass, a_h, d, mh, thd, zd), lam,
-                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape_moment(th), k.m_leaf,
+                k.x1, k.x1_d * thd, f1, k.x2, k.x2_d * thd, f2, s.tape.moment(th), k.m_leaf,
                 self._foot_arm * math.cos(th), -self._foot_arm * math.sin(th) * thd)
         return vals, a_mass * thdd + b_mass * w2, ke_total
 
