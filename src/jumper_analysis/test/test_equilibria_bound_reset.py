@@ -9,6 +9,7 @@ from jumper_analysis.design import equilibria as eqm
 from jumper_analysis.design import reset as rs
 from jumper_description.design.description import load_description
 from jumper_sim_node.models.prb.kinematics import Geometry
+from jumper_sim_node.laws.tape import tape_spring
 
 
 @pytest.fixture(scope='module')
@@ -104,7 +105,7 @@ def test_reset_margin_positive_and_formula(desc):
     from jumper_sim_node.models.prb.kinematics import kinematics
     k = kinematics(Geometry.from_description(desc), r.theta)
     f1 = niti.cold_force(desc.actuation.niti, k.x1)
-    m_t = desc.tape_law.moment_at(r.theta)
+    m_t = tape_spring(desc.tape_law).moment(r.theta)
     req = -(0.5 * f1 * k.x1_d + 2 * (m_t - k.m_leaf)) / (1.0 * k.x2_d)
     np.testing.assert_allclose(r.required, req, rtol=1e-12, atol=1e-12)
     assert np.all(k.x2_d > 0) and np.all(k.x1_d < 0)

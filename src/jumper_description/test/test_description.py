@@ -7,7 +7,6 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 import yaml
 
@@ -77,28 +76,13 @@ def test_immutable(d):
         d.name = 'x'
 
 
-def test_tape_law_evaluation(d):
+def test_tape_law_points(d):
+    """The law's points (evaluated by jumper_sim_node.laws.tape, tested there)."""
     law = d.tape_law
     assert law.lock_moment == pytest.approx(0.650)
     assert law.post_buckled_moment == pytest.approx(0.050)
-    assert law.moment_at(law.lock_rotation) == pytest.approx(0.650)
-    assert law.moment_at(math.radians(20)) == pytest.approx(0.050)
-    assert law.moment_at(math.radians(80)) == pytest.approx(0.050)   # constant beyond table
-    k0 = 0.650 / law.lock_rotation
-    assert law.moment_at(-0.01) == pytest.approx(-k0 * 0.01)          # linear below 0
-    assert law.stiffness_at(0.01) == pytest.approx(k0)
-    # energy is the integral of the moment (trapezoid on a fine grid)
-    th = np.linspace(-0.02, math.radians(60), 200001)
-    m = law.moment_at(th)
-    num = np.concatenate([[0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(th))])
-    num -= np.interp(0.0, th, num)
-    assert np.allclose(law.energy_at(th), num, atol=1e-8)
-    assert np.allclose(np.gradient(law.energy_at(th), th)[1:-1], m[1:-1], atol=2e-3)
-
-
-def test_vectorised_and_scalar(d):
-    assert isinstance(d.tape_law.moment_at(0.01), float)
-    assert d.tape_law.moment_at(np.array([0.01, 0.02])).shape == (2,)
+    assert law.moment[list(law.rotation).index(law.lock_rotation)] == pytest.approx(0.650)
+    assert all(b > a for a, b in zip(law.rotation, law.rotation[1:], strict=False))
 
 
 def test_overrides_dict_and_strings():

@@ -1,6 +1,7 @@
 """The laws both structure models share (jumper_sim_node.laws): each law's float and array
-forms agree to the bit, the tape law equals the description's TapeLaw expressions to the
-bit and its landmarks are the table's, the restitution rule's threshold."""
+forms agree to the bit, the tape law against closed forms (the points, its slopes, the
+integral of its moment) and its landmarks are the table's, the restitution rule's
+threshold."""
 from __future__ import annotations
 
 import math
@@ -21,13 +22,34 @@ TH = np.unique(np.concatenate([np.linspace(-0.1, 1.6, 801), LAW.rotation,
                                np.array(LAW.rotation) + 1e-12, np.array(LAW.rotation) - 1e-12]))
 
 
-def test_tape_law_floats_equal_arrays_and_the_description_bit_for_bit():
+def test_tape_law_floats_equal_arrays_bit_for_bit():
     t = tape_spring(LAW)
     assert t is tape_spring(LAW)                      # one per law
-    for f, ref in ((t.moment, LAW.moment_at), (t.energy, LAW.energy_at)):
+    for f in (t.moment, t.energy, t.stiffness):
         floats = np.array([f(float(x)) for x in TH])
         assert np.array_equal(floats, f(TH))
-        assert np.array_equal(floats, ref(TH))
+
+
+def test_tape_law_evaluation():
+    """The points, constant beyond the table, linear below 0; the stiffness is the slope;
+    the energy is the integral of the moment (trapezoid on a fine grid)."""
+    t = tape_spring(LAW)
+    assert LAW.lock_moment == pytest.approx(0.650)
+    assert LAW.post_buckled_moment == pytest.approx(0.050)
+    assert t.moment(LAW.lock_rotation) == pytest.approx(0.650)
+    assert t.moment(math.radians(20)) == pytest.approx(0.050)
+    assert t.moment(math.radians(80)) == pytest.approx(0.050)
+    k0 = 0.650 / LAW.lock_rotation
+    assert t.moment(-0.01) == pytest.approx(-k0 * 0.01)
+    assert t.stiffness(0.01) == pytest.approx(k0)
+    assert t.stiffness(math.radians(80)) == 0.0
+    th = np.linspace(-0.02, math.radians(60), 200001)
+    m = t.moment(th)
+    num = np.concatenate([[0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(th))])
+    num -= np.interp(0.0, th, num)
+    assert np.allclose(t.energy(th), num, atol=1e-8)
+    assert np.allclose(np.gradient(t.energy(th), th)[1:-1], m[1:-1], atol=2e-3)
+    assert isinstance(t.moment(0.01), float) and t.moment(np.array([0.01, 0.02])).shape == (2,)
 
 
 def test_tape_law_landmarks():

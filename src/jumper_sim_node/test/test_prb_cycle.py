@@ -16,6 +16,7 @@ from jumper_sim_node.models.prb.equilibria import equilibrium_angle
 from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
 from jumper_sim_node.models.prb.model import PrbModel, mode_stiffness_and_mass
 from jumper_sim_node.models.trajectory import STREAM_FIELDS
+from jumper_sim_node.laws.tape import tape_spring
 
 D = load_description()
 G = D.environment.gravity
@@ -343,6 +344,6 @@ def test_samples_are_cycle_samples():
     assert s.ground_force_per_foot == pytest.approx(float(lam), rel=1e-12)
     assert (s.x1, s.x2, s.m_leaf) == pytest.approx((float(k.x1), float(k.x2),
                                                     float(k.m_leaf)), rel=1e-12)
-    assert s.m_tape == pytest.approx(D.tape_law.moment_at(s.theta), rel=1e-12)
+    assert s.m_tape == pytest.approx(tape_spring(D.tape_law).moment(s.theta), rel=1e-12)
     assert s.kinetic_energy == pytest.approx(2 * kinetic_energy(p, s.theta, s.theta_dot),
                                              rel=1e-12)

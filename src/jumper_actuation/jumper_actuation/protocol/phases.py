@@ -3,10 +3,13 @@
 The simulator publishes them on ``/jumper/phase`` and in ``/jumper/sim/sync``; the
 sequencer waits for them; the analysis, the recorder's tools and the plots read them.
 
-Typical cycle: ``S1`` (at rest, F1 cold) -> ``SNAPPING`` (the release: the leaves snap
-through, the feet on the ground) -> ``AIRBORNE`` (no foot on the ground) -> ``LANDED``
-(after the first touchdown, hops included, until it settles) -> ``S2`` (at rest in the
-second stable state) -> ``RESETTING`` (F2 heated: back over the hill) -> ``S1``.
+Typical cycle: ``S1`` (at rest, F1 cold) -> ``SNAPPING`` (from the first tape's unlock, or
+the release: the leaves snap through, the feet pushing on the ground) -> ``AIRBORNE`` (in
+the air after the tapes have buckled; back to SNAPPING when the feet come down before the
+centre of mass turned over) -> ``LANDED`` (from the jump's landing, its later bouts
+included, until it settles) -> ``S2`` (at rest in the second stable state) ->
+``RESETTING`` (F2 heated: back over the hill) -> ``S1``. The jump's definition is
+jumper_sim_node.cycle.flights'.
 """
 from __future__ import annotations
 

@@ -39,6 +39,7 @@ from jumper_sim_node.models.prb.equilibria import bracketed_root, equilibrium_an
 from jumper_sim_node.models.prb.kinematics import kinematics, leaf_energy, mass_height
 from jumper_sim_node.models.prb.model import mode_stiffness_and_mass
 from jumper_sim_node.models.prb.snap import SnapError, simulate_snap
+from jumper_sim_node.laws.tape import tape_spring
 
 #: Table 1, physical model: jump heights (m) per case.
 PHYSICAL_HEIGHT_M = {'without': 0.163, 'with': 0.145}
@@ -272,7 +273,7 @@ def snap_ledger(desc: Description, case: str, dt: float = 1e-5) -> dict:
     ends = (0, len(t) - 1)
     k = kinematics(geo, th[list(ends)])
     strain = 2.0 * (leaf_energy(geo, k.theta) + 2.0 * np.asarray(
-        p.tape_law.energy_at(k.theta)))
+        tape_spring(p.tape_law).energy(k.theta)))
     act = 2.0 * p.f2_count * np.asarray(dyn.actuator_energy(p, k.x2, 0.0))
     grav = 2.0 * g * mass_height(geo.m, geo.extra_masses, k.xb, k.xt, k.y_d)
     ke = 2.0 * float(dyn.kinetic_energy(p, th[-1], w[-1]))

@@ -4,7 +4,7 @@
 
 * U_eps: the strain energy released from S1 to S2 (Fig. 1a's areas) over the whole structure
   = 2 halves x [leaf energy (``prb_kinematics.leaf_energy``, one leaf per half) released
-  minus the energy taken up by the two tape ends of the half (``TapeLaw.energy_at``)].
+  minus the energy taken up by the two tape ends of the half (``jumper_sim_node.laws.tape``)].
   S1 and S2 are the equilibria of Fig. 1a (``equilibria.equilibria`` without actuators).
 * U_act: the work to extend the opposing cold F2 springs (``niti.cold_energy``, Eq. 2) over
   the transition; 0 for the "without reset actuation" case (F_cold = 0; their mass stays in
@@ -36,6 +36,7 @@ from jumper_actuation.laws import niti
 from jumper_analysis.design.equilibria import equilibria
 from jumper_description.design.description import Description
 from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, leaf_energy
+from jumper_sim_node.laws.tape import tape_spring
 
 PAPER_S_EN = {'without': 0.556, 'with': 0.319}     # m, Table 1 "Perfect transfer"
 PAPER_KE = {'without': 0.382, 'with': 0.219}       # J
@@ -78,7 +79,7 @@ def strain_energy_released(desc: Description, theta_s1: float, theta_s2: float) 
     g = Geometry.from_description(desc)
     law = desc.tape_law
     leaf = leaf_energy(g, theta_s1) - leaf_energy(g, theta_s2)
-    tape = 2.0 * (law.energy_at(theta_s2) - law.energy_at(theta_s1))
+    tape = 2.0 * (tape_spring(law).energy(theta_s2) - tape_spring(law).energy(theta_s1))
     return 2.0 * float(leaf - tape)
 
 

@@ -3,7 +3,7 @@ their stability, and the Sec. 2.2 check that no state with one tape bent is stab
 
 Per corner, as a function of the absolute corner rotation theta (rad, 0 = tapes straight):
 
-* tape:  M_tape(theta), the description's piecewise-linear law (``TapeLaw.moment_at``);
+* tape:  M_tape(theta), the description's piecewise-linear law (``jumper_sim_node.laws.tape``);
 * leaf:  M_ls(theta) = EI phi / a, phi = pi - 2 alpha - 2 theta (Eq. 12).
 
 Equilibria are the roots of the per-corner residual r(theta) = M_tape - M_ls (Fig. 1a's
@@ -25,6 +25,7 @@ from jumper_description.design.description import Description
 from jumper_sim_node.models.prb import dynamics as prb_dynamics
 from jumper_sim_node.models.prb.equilibria import corner_residual, roots_on_grid
 from jumper_sim_node.models.prb.kinematics import kinematics
+from jumper_sim_node.laws.tape import tape_spring
 
 
 class EquilibriumError(ValueError):
@@ -39,7 +40,7 @@ def leaf_moment(desc: Description, theta):
 
 def tape_moment(desc: Description, theta):
     """M_tape(theta) per corner, N m."""
-    return desc.tape_law.moment_at(theta)
+    return tape_spring(desc.tape_law).moment(theta)
 
 
 def _params(desc: Description, f2_springs_per_half=None):
@@ -54,7 +55,7 @@ def actuator_moment(desc: Description, theta, *, f2_springs_per_half=None):
     k = kinematics(p.geometry, theta)
     zero = np.zeros_like(np.asarray(theta, dtype=float))
     full = prb_dynamics.generalized_force(p, k, zero, 0.0, 0.0, f1_active=True)
-    bare = 2.0 * k.m_leaf - 2.0 * p.tape_law.moment_at(k.theta)
+    bare = 2.0 * k.m_leaf - 2.0 * tape_spring(p.tape_law).moment(k.theta)
     return -(full - bare) / 2.0
 
 
@@ -71,7 +72,7 @@ def stiffness(desc: Description, theta, *, actuators=False, f2_springs_per_half=
               h=1e-7):
     """dr/dtheta, N m/rad (> 0: stable). Exact for tape and leaf; the smooth actuator part by
     a central difference."""
-    k = (np.asarray(desc.tape_law.stiffness_at(theta))
+    k = (np.asarray(tape_spring(desc.tape_law).stiffness(theta))
          + 2.0 * desc.leaf.bending_stiffness / desc.leaf.length)
     if actuators:
         th = np.asarray(theta, dtype=float)
@@ -206,7 +207,8 @@ def _bent_equilibrium(desc: Description, theta_s: float) -> float:
     q = desc.straight_leaf_angle
 
     def f(tb):
-        return float(desc.tape_law.moment_at(tb)) - 2.0 * ei_a * (2.0 * (q - tb) - (q - theta_s))
+        return (float(tape_spring(desc.tape_law).moment(tb))
+                - 2.0 * ei_a * (2.0 * (q - tb) - (q - theta_s)))
 
     lo, hi = desc.tape_law.regain_stiffness_rotation, q + 0.5 * (math.pi / 2 - q)
     if f(lo) * f(hi) > 0.0:
@@ -223,14 +225,14 @@ def one_tape_bent_check(desc: Description) -> OneTapeBentCheck:
 
     def g(ts):
         tb_ = _bent_equilibrium(desc, ts)
-        return float(law.moment_at(ts)) - 2.0 * ei_a * (2.0 * (q - ts) - (q - tb_))
+        return float(tape_spring(law).moment(ts)) - 2.0 * ei_a * (2.0 * (q - ts) - (q - tb_))
 
     ts_c, m_c = float('nan'), float('nan')
     lock = law.lock_rotation
     try:
         if g(0.0) * g(lock) < 0.0:
             ts_c = float(brentq(g, 0.0, lock, xtol=1e-14))
-            m_c = float(law.moment_at(ts_c))
+            m_c = float(tape_spring(law).moment(ts_c))
     except ValueError:
         pass
     return OneTapeBentCheck(theta_bent=tb, moment_on_straight=m_s,

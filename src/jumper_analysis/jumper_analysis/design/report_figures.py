@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from jumper_description.design.description import Description
+from jumper_sim_node.laws.tape import tape_spring
 
 
 def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list,
@@ -23,8 +24,8 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     theta = np.unique(np.concatenate([np.linspace(-0.5 * eq.s1.theta, desc.straight_leaf_angle,
                                                   3000), np.asarray(law.rotation)]))
     theta = theta[theta <= desc.straight_leaf_angle]
-    m_t = np.asarray(law.moment_at(theta))
-    unstable = np.asarray(law.stiffness_at(theta)) < 0.0
+    m_t = np.asarray(tape_spring(law).moment(theta))
+    unstable = np.asarray(tape_spring(law).stiffness(theta)) < 0.0
     paths = [plots.fig1a(out / 'fig1a_moment_rotation.png', theta, m_t,
                          eqm.leaf_moment(desc, theta), ~unstable,
                          [('S1', eq.s1.theta, eq.s1.moment), ('U', eq.u.theta, eq.u.moment),

@@ -144,12 +144,13 @@ def equilibria_batch(geo: Geometry, tape_law):
     """(theta_s1, theta_s2, reason) per design, vectorised (Fig. 1a, no actuators). S1 on the
     rising branch [rotation[0], lock rotation], S2 on the post-buckled branch [regain,
     straight leaf]; the residual M_tape - EI phi/a increases on both."""
+    from jumper_sim_node.laws.tape import tape_spring
     from jumper_sim_node.models.prb.equilibria import bisect_increasing
     from jumper_sim_node.models.prb.kinematics import kinematics
     straight = geo.straight_leaf_angle
 
     def r(th):
-        return np.asarray(tape_law.moment_at(th)) - kinematics(geo, th).m_leaf
+        return np.asarray(tape_spring(tape_law).moment(th)) - kinematics(geo, th).m_leaf
 
     n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
     lo1 = np.full(n, float(tape_law.rotation[0]))
@@ -179,13 +180,14 @@ def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason,
     the grid implies one between neighbours of the grid, so only designs without one at
     the branch's ends, then on every 21st point, are evaluated on the whole grid.
     ``label`` is added to the reason (the case, where it is not the sweep's)."""
+    from jumper_sim_node.laws.tape import tape_spring
     from jumper_sim_node.models.prb import equilibria as prb_equilibria
     from jumper_sim_node.models.prb.dynamics import PrbParameters
     from jumper_sim_node.models.prb.kinematics import Geometry
     law = desc.tape_law
     branches = (('S1', "the tape's rising branch", law.lock_rotation - 0.35,
                  law.lock_rotation),
-                ('S2', 'the post-buckled branch', prb_equilibria.tape_buckled_rotation(law),
+                ('S2', 'the post-buckled branch', tape_spring(law).buckled_rotation,
                  min(float(law.rotation[-1]), 1.4)))
     todo = np.flatnonzero(reason == '')
     for name, where, lo, hi in branches:

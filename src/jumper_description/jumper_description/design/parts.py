@@ -72,7 +72,9 @@ class Masses:
 
 @dataclass(frozen=True)
 class TapeLaw:
-    """Tape spring moment (N m) as a piecewise-linear function of corner rotation (rad)."""
+    """The tape spring law's points: moment (N m) against corner rotation (rad), piecewise
+    linear between them. The law itself (moment, stiffness, energy) is evaluated once, by
+    jumper_sim_node.laws.tape, for both models and the design tools."""
 
     rotation: tuple            # rad, strictly increasing
     moment: tuple              # N m
@@ -84,42 +86,6 @@ class TapeLaw:
     def lock_rotation(self) -> float:
         """Rotation of the peak moment (onset of buckling), rad."""
         return float(self.rotation[int(np.argmax(self.moment))])
-
-    def _slopes(self):
-        r = np.asarray(self.rotation)
-        m = np.asarray(self.moment)
-        return r, m, np.diff(m) / np.diff(r)
-
-    def moment_at(self, theta):
-        """M_tape(theta), N m; vectorised. Linear continuation below the first point,
-        constant beyond the last."""
-        r, m, k = self._slopes()
-        th = np.asarray(theta, dtype=float)
-        out = np.interp(th, r, m)
-        below = th < r[0]
-        if np.any(below):
-            out = np.where(below, m[0] + k[0] * (th - r[0]), out)
-        return out if out.ndim else float(out)
-
-    def stiffness_at(self, theta):
-        """dM_tape/dtheta, N m/rad (the slope of the segment holding theta)."""
-        r, _, k = self._slopes()
-        th = np.asarray(theta, dtype=float)
-        idx = np.clip(np.searchsorted(r, th, side='right') - 1, 0, len(k) - 1)
-        out = np.where(th >= r[-1], 0.0, k[idx])
-        return out if out.ndim else float(out)
-
-    def energy_at(self, theta):
-        """Strain energy of one tape end, integral of M_tape from rotation[0] to theta, J."""
-        r, m, k = self._slopes()
-        th = np.asarray(theta, dtype=float)
-        cum = np.concatenate([[0.0], np.cumsum(0.5 * (m[1:] + m[:-1]) * np.diff(r))])
-        idx = np.clip(np.searchsorted(r, th, side='right') - 1, 0, len(r) - 1)
-        seg_k = np.where(idx < len(k), k[np.minimum(idx, len(k) - 1)], 0.0)
-        seg_k = np.where(th < r[0], k[0], seg_k)
-        dth = th - r[idx]
-        out = cum[idx] + m[idx] * dth + 0.5 * seg_k * dth * dth
-        return out if out.ndim else float(out)
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from operator import attrgetter
 
+from jumper_actuation.protocol.phases import PHASES
 from jumper_description.design.description import Description
 from jumper_sim_node.cycle.events import first_event
 from jumper_sim_node.cycle.ledger import EnergyLedger, mechanical_energy
@@ -39,7 +40,6 @@ from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, new_sample
 from jumper_sim_node.integrators.explicit import IntegrationError
 from jumper_sim_node.models.structure import KINK_MARGIN, Mode, StructureModel
 
-PHASES = ('S1', 'SNAPPING', 'AIRBORNE', 'LANDED', 'S2', 'RESETTING')
 MODELS = ('prb', 'beam')
 
 RTOL = 1e-10                       # default relative tolerance of the model's integrator

@@ -46,6 +46,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from jumper_actuation.protocol.phases import SNAP_PHASES  # the snap logs their flights
 from jumper_sim_node.cycle import flights
 
 TIME_EPS = 1e-12                   # s, the cycle's time comparisons
@@ -54,7 +55,6 @@ CALM_RATE = 0.02                   # rad/s
 SETTLE_WINDOW_S = 0.1              # s of uninterrupted calm = settled
 RESET_DEPARTURE = math.radians(0.5)   # theta below cold S2 by this: RESETTING
 BREAKPOINTS = ('x1_zero', 'x2_zero')    # actuator slack points: segment ends, no event logged
-SNAP_PHASES = ('SNAPPING', 'AIRBORNE', 'LANDED')   # the phases whose flights the snap logs
 
 
 class PhaseMachine:

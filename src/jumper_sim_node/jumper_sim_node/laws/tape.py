@@ -5,8 +5,8 @@ Piecewise linear through the points, continued linearly below the first and cons
 beyond the last; its energy is the integral of the moment from the first point. Written
 once, on one table (points, slopes, cumulative energies) for floats (``bisect``: the hot
 loops of both models) and arrays (``searchsorted``: designs, series): the same arithmetic,
-so both forms agree to the bit (and with TapeLaw.moment_at / energy_at, which compute the
-same expressions with numpy). The landmarks the models and the cycle use: the kinks (where
+so both forms agree to the bit; the design tools (jumper_analysis.design) evaluate the law
+here too. The landmarks the models and the cycle use: the kinks (where
 the slope changes: integration events), the peak (lock) rotation and the foot of the drop
 (the buckled rotation)."""
 from __future__ import annotations
@@ -69,6 +69,15 @@ class TapeSpringLaw:
                 i = 0
         d = th - r[i]
         return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
+
+    def stiffness(self, th):
+        """dM_tape/dtheta, N m/rad: the slope of the segment holding th (the first one's
+        below the first point, 0 beyond the last; float or array)."""
+        if isinstance(th, np.ndarray):
+            i, (_, _, k, _) = self._index(th)
+            return k[i]
+        i = bisect.bisect_right(self._r, th) - 1
+        return self._k[max(i, 0)]
 
     def tangent(self, th: float) -> float:
         """dM_tape/dtheta by a central difference of :meth:`moment` (the Newton tangent of
