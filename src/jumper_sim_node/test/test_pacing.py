@@ -14,6 +14,7 @@ from jumper_sim_node.node.pacing import (
     RESTING_PACE,
     TICK_S,
     Pacing,
+    Rest,
 )
 
 
@@ -23,31 +24,53 @@ def never():
 
 def test_r1_follows_wall_time_from_the_published_time():
     p = Pacing(1.0)
-    assert p.target(100.0, 3.0, never) == 3.0               # anchored where it stands
-    assert p.target(100.25, 3.1, never) == pytest.approx(3.25)
+    assert p.target(100.0, 3.0, 9.0, never) == 3.0          # anchored where it stands
+    assert p.target(100.25, 3.1, 9.0, never) == pytest.approx(3.25)
     p.restart(2.0)                                         # a new factor: a new anchor
-    assert p.target(200.0, 3.2, never) == 3.2
-    assert p.target(200.5, 3.3, never) == pytest.approx(4.2)
+    assert p.target(200.0, 3.2, 9.0, never) == 3.2
+    assert p.target(200.5, 3.3, 9.0, never) == pytest.approx(4.2)
 
 
-def test_r0_runs_free_unless_resting_and_then_at_the_resting_pace():
+def test_r0_runs_free_while_moving_and_at_the_resting_pace_with_a_heater_on():
     p = Pacing(0.0)
-    assert p.target(10.0, 5.0, lambda: False) == math.inf
+    assert p.target(10.0, 5.0, 5.5, lambda: Rest.MOVING) == math.inf
     assert p.anchor is None
-    assert p.target(10.0, 5.0, lambda: True) == 5.0
-    assert p.target(10.1, 5.0, lambda: True) == pytest.approx(5.0 + 0.1 * RESTING_PACE)
-    assert p.target(10.2, 6.0, lambda: False) == math.inf and p.anchor is None
+    assert p.target(10.0, 5.0, 5.5, lambda: Rest.HEATED) == 5.0
+    assert p.target(10.1, 5.0, 5.5, lambda: Rest.HEATED) == \
+        pytest.approx(5.0 + 0.1 * RESTING_PACE)
+    assert p.target(10.2, 6.0, 6.5, lambda: Rest.MOVING) == math.inf and p.anchor is None
+
+
+def test_r0_idle_reveals_what_is_computed_and_then_waits_whatever_the_wall_time():
+    """An idle graph at r = 0 (at rest, every heater off): sim time stands at the end of
+    what is computed, however much wall time passes (it ran at RESTING_PACE before: a
+    graph left idle for 8.6 s stood at 86 s of sim time before its first snap)."""
+    p = Pacing(0.0)
+    for wall in (10.0, 11.0, 1e6):
+        assert p.target(wall, 5.0, 5.25, lambda: Rest.IDLE) == 5.25
+        assert p.anchor is None
+    assert p.target(1e6, 5.25, 5.25, lambda: Rest.HEATED) == 5.25   # a heater on: paced
+    assert p.target(1e6 + 0.1, 5.25, 5.25, lambda: Rest.HEATED) == \
+        pytest.approx(5.25 + 0.1 * RESTING_PACE)
+    assert p.target(1e6 + 0.2, 5.3, 5.5, lambda: Rest.IDLE) == 5.5 and p.anchor is None
+
+
+def test_r1_never_asks_what_rests():
+    p = Pacing(1.0)
+    assert p.target(0.0, 0.0, 0.0, never) == 0.0
+    assert p.rate(never) == 1.0
 
 
 def test_a_lag_below_max_lag_is_caught_up_and_a_larger_one_dropped():
     p = Pacing(1.0)
-    p.target(0.0, 0.0, never)
+    p.target(0.0, 0.0, 9.0, never)
     p.keep_up(0.5 * MAX_LAG_S, 0.0)                        # behind, within the bound
-    assert p.target(0.5 * MAX_LAG_S, 0.0, never) == pytest.approx(0.5 * MAX_LAG_S)
+    assert p.target(0.5 * MAX_LAG_S, 0.0, 9.0, never) == pytest.approx(0.5 * MAX_LAG_S)
     p.keep_up(MAX_LAG_S + 3.0, 1.0)                        # 4 s behind: 2 s of it dropped
-    assert p.target(MAX_LAG_S + 3.0, 1.0, never) == pytest.approx(1.0 + MAX_LAG_S)
+    assert p.target(MAX_LAG_S + 3.0, 1.0, 9.0, never) == pytest.approx(1.0 + MAX_LAG_S)
     p.keep_up(MAX_LAG_S + 3.0, 1.0 + MAX_LAG_S)            # caught up: nothing more dropped
-    assert p.target(MAX_LAG_S + 4.0, 1.0 + MAX_LAG_S, never) == pytest.approx(2.0 + MAX_LAG_S)
+    assert p.target(MAX_LAG_S + 4.0, 1.0 + MAX_LAG_S, 9.0, never) == \
+        pytest.approx(2.0 + MAX_LAG_S)
 
 
 def test_keep_up_without_an_anchor_does_nothing():

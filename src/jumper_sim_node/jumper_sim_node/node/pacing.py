@@ -4,12 +4,18 @@ dropped, and how long the stepping timer sleeps (docs/coupling.md).
 Pacing never changes a result: chunk ends are pure functions of the model's state and the
 heaters' thermal states (cycle_runner), and pacing only decides when a computed chunk's
 samples and /clock are revealed. With ``realtime_factor`` r > 0 sim time follows wall time
-x r; r = 0 runs as fast as possible, except at rest (nothing moves, no threshold ahead),
-where it runs at ``RESTING_PACE`` so that a waiting graph does not spin sim time away.
+x r; r = 0 runs as fast as possible while something moves. At rest (nothing moves, no
+threshold ahead) r = 0 waits: with every heater off (an idle graph: READY_S1, READY_S2)
+sim time stands still until a request (the hold of a snap or a reset) or a heater switch
+moves it on, so a graph left idle does not race sim time ahead (it ran at 10x, 86 s of
+rest before a first snap) and a recording of one cycle holds the cycle; with a heater on
+(a fraction held at its saturation, a snap that does not come) it runs at ``RESTING_PACE``,
+so the sequencer's sim-time timeouts still run.
 """
 from __future__ import annotations
 
 import math
+from enum import Enum
 from typing import Callable, NamedTuple
 
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
@@ -22,7 +28,7 @@ IDLE_TICK_S = 0.2              # ... held, paused or stopped (the /clock keepali
 QS_TICK_S = 0.02               # ... quasistatic under moving fractions (r > 0: its 5 ms
                                # chunks are cheap, but at the idle period they fell behind
                                # real time)
-RESTING_PACE = 10.0            # sim s per wall s at r = 0 while nothing moves
+RESTING_PACE = 10.0            # sim s per wall s at r = 0 at rest with a heater on
 MAX_LAG_S = 2.0                # wall s the sim may stay behind after a tick's work before
                                # it drops real time; less is caught up (holds, the rest
                                # tick, and the 20 kHz dynamics, which the simulator computes
@@ -30,6 +36,15 @@ MAX_LAG_S = 2.0                # wall s the sim may stay behind after a tick's w
                                # 0.7-1.4 s behind after a FAST_CYCLE jump, caught up in
                                # the quasistatic phases; at 0.5 s real time was dropped
                                # and r = 1 ran at 0.58-0.63 of wall time)
+
+
+class Rest(Enum):
+    """What the structure and the heaters do (asked at r = 0 only: it costs a chunk-end
+    computation)."""
+
+    MOVING = 'moving'          # the structure moves or a fraction does: as fast as possible
+    HEATED = 'heated'          # at rest with a heater on: RESTING_PACE
+    IDLE = 'idle'              # at rest, every heater off: sim time waits
 
 
 class Anchor(NamedTuple):
@@ -53,20 +68,25 @@ class Pacing:
             self.rtf = float(realtime_factor)
         self.anchor = None
 
-    def rate(self, resting: Callable[[], bool]) -> float:
-        """Sim s per wall s now (0: as fast as possible); ``resting()`` is asked at r = 0
-        only (it costs a chunk-end computation)."""
+    def rate(self, rest: Callable[[], Rest]) -> float:
+        """Sim s per wall s now (0: as fast as possible, or waiting when idle)."""
         if self.rtf > 0.0:
             return self.rtf
-        return RESTING_PACE if resting() else 0.0
+        return RESTING_PACE if rest() is Rest.HEATED else 0.0
 
-    def target(self, wall: float, t_pub: float, resting: Callable[[], bool]) -> float:
+    def target(self, wall: float, t_pub: float, t_model: float,
+               rest: Callable[[], Rest]) -> float:
         """The sim time wall time allows (inf: as fast as possible); ``t_pub``: the sim
-        time published so far, where a new anchor starts."""
-        rate = self.rate(resting)
-        if rate == 0.0:
-            self.anchor = None
-            return math.inf
+        time published so far, where a new anchor starts; ``t_model``: the end of what is
+        computed, which an idle graph at r = 0 reveals and then waits at."""
+        if self.rtf > 0.0:
+            rate = self.rtf
+        else:
+            kind = rest()
+            if kind is not Rest.HEATED:
+                self.anchor = None
+                return t_model if kind is Rest.IDLE else math.inf
+            rate = RESTING_PACE
         if self.anchor is None or self.anchor.rate != rate:
             self.anchor = Anchor(wall, t_pub, rate)
         return self.anchor.sim + (wall - self.anchor.wall) * rate
@@ -89,12 +109,13 @@ class Pacing:
         REST_TICK_S at rest (r > 0; r = 0 rests at IDLE_TICK_S). ``sync_ahead``: a hold or a
         phase sync waits at the computed chunk's end ``t_model``: the tick comes when that
         end may be revealed (a rest tick would serve it late: r = 1 lost pace at every hold,
-        a snap request waited up to a rest tick)."""
+        a snap request waited up to a rest tick); at r = 0 the resting pace reveals it (an
+        idle graph has revealed it already: t_model = t_pub)."""
         if held:
             return IDLE_TICK_S
         if resting:
             if sync_ahead:
-                rate = self.rate(lambda: True)
+                rate = self.rtf if self.rtf > 0.0 else RESTING_PACE
                 return min(REST_TICK_S, max(TICK_S, (t_model - t_pub) / rate))
             return REST_TICK_S if self.rtf > 0.0 else IDLE_TICK_S
         if self.rtf == 0.0 or not quasistatic:

@@ -7,9 +7,10 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
 
 * Chunks are computed in sim time; their ends never depend on wall time. With
   ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
-  time reaches them; r = 0 runs as fast as possible (at rest, every heater off and every
-  fraction past the thresholds the sequencer waits for, at ``pacing.RESTING_PACE`` times
-  real time: nothing moves, nothing needs computing; the pacing is ``pacing.Pacing``).
+  time reaches them; r = 0 runs as fast as possible while something moves, and waits at
+  rest with every heater off (sim time stands still until a request or a heater switch;
+  at rest with a heater on it runs at ``pacing.RESTING_PACE`` times real time, so the
+  sequencer's timeouts run); the pacing is ``pacing.Pacing``.
 * At the end of a chunk in which the structure entered a new phase, after a reset, and when
   the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
@@ -23,9 +24,10 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
   constants of this node's description, a stamp not in the future of the simulation);
   what is refused is logged once per cause and never used.
 * ``/clock`` is published after the data of each revealed step (every 0.5 s wall at rest),
-  and at 5 Hz of wall time while paused, held or stopped. ``/jumper/sim/heartbeat`` (steady
-  clock) carries liveness, paused and a stop reason (a model that fails to step stops the
-  simulation: published, and the sequencer FAULTs with the reason).
+  and at 5 Hz of wall time while paused, held, stopped or waiting (r = 0, idle).
+  ``/jumper/sim/heartbeat`` (steady clock) carries liveness, paused and a stop reason (a
+  model that fails to step stops the simulation: published, and the sequencer FAULTs with
+  the reason).
 """
 from __future__ import annotations
 
@@ -63,7 +65,7 @@ from jumper_sim_node.cycle.runner import CycleRunner
 from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.models.trajectory import STREAM_FIELDS
 from jumper_sim_node.node.outputs import SimOutputs, stamp_of
-from jumper_sim_node.node.pacing import IDLE_TICK_S, TICK_S, Pacing
+from jumper_sim_node.node.pacing import IDLE_TICK_S, TICK_S, Pacing, Rest
 
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 HISTORY_DEPTH = 50             # phases kept for late joiners of /jumper/phase/history
@@ -282,6 +284,12 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         return (r.cycle.quasistatic and r.next_chunk_end() - r.j_abs >= r.n_max
                 and not r.crossing_ahead())
 
+    def _rest(self) -> Rest:
+        """At r = 0: idle (at rest, every heater off) waits, a heater on at rest paces."""
+        if not self._resting():
+            return Rest.MOVING
+        return Rest.HEATED if any(self.runner.heating().values()) else Rest.IDLE
+
     def _on_tick(self):
         wall = time.monotonic()
         held = self.gate.held
@@ -301,7 +309,8 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             moved = True
         self.pacing.keep_up(time.monotonic(), self.t_pub)
         self._flush()
-        if moved or self.t_pub > self._clock_sent:
+        if moved or self.t_pub > self._clock_sent or \
+                time.monotonic() - self.clock_wall >= KEEPALIVE_S:   # waiting: keepalive
             self._publish_clock()
             self._clock_sent = self.t_pub
         self._set_tick(self._tick_period())
@@ -326,7 +335,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     def _advance(self, wall: float) -> bool:
         """One step of revealing or computing; False when it must wait (wall, a hold)."""
         r = self.runner
-        target = self.pacing.target(wall, self.t_pub, self._resting)
+        target = self.pacing.target(wall, self.t_pub, r.t, self._rest)
         if self.queue:
             self._reveal(target)
             if self.queue:
