@@ -37,6 +37,7 @@ setup(
         'console_scripts': [
             'sma_driver = jumper_actuation.nodes.sma_driver_node:main',
             'sequencer = jumper_actuation.nodes.sequencer_node:main',
+            'jumper = jumper_actuation.commander.cli:main',
         ],
     },
 )
