@@ -1,9 +1,14 @@
 #!/usr/bin/env python3
 """`make demo`: the main job. Starts the node graph (sim, three SMA drivers, sequencer,
-analysis) from the installed executables, runs one full cycle through the services
-(snap: heat F1 -> jump -> S2; reset: heat both F2 -> S1), prints the jump result beside the
-report's twin row, writes PNG plots of the run into ``out/demo-<time>/`` and stops every
-process it started (process groups, also on error or Ctrl-C).
+analysis) from the installed executables, runs one full cycle through the Commander API
+(jumper_actuation.commander: what the `jumper` CLI and the graph tests use; snap: heat F1
+-> jump -> S2; reset: heat both F2 -> S1), prints the jump result beside the report's twin
+row, writes PNG plots of the run into ``out/demo-<time>/`` and stops every process it
+started (process groups, also on error or Ctrl-C).
+
+The domain: an exported ROS_DOMAIN_ID is used (watch the demo from another shell with
+``jumper state --watch`` there); without one the demo picks a free id in 10-59 and says
+which. Either way it refuses to start where a graph runs already.
 
 Hook for more processes (e.g. a bag recorder): append a function ``f(graph, run_dir)`` to
 ``EXTRA_PROCESSES``; it runs after the graph is up and before the cycle starts, and whatever
@@ -25,6 +30,8 @@ sys.path.insert(0, str(REPO / 'tests'))
 
 import graph as G  # noqa: E402  (the launch-free harness shared with the tests)
 
+from jumper_actuation.commander import launch  # noqa: E402
+from jumper_actuation.commander.errors import CommanderError  # noqa: E402
 from jumper_analysis.bags.recorder import demo_recording  # noqa: E402
 
 #: Folder the demo's recording goes to (``--bags``; default the repository's bags/).
@@ -142,19 +149,10 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
     return out
 
 
-def wait_state(probe, seen, state, timeout, graph):
-    """G.wait_state, but a FAULT ends the wait at once (with the sequencer's reason)
-    instead of after the timeout: the sequencer leaves FAULT only by clear_fault."""
-    def fault():
-        if graph.dead():
-            raise AssertionError(f'node(s) died: {graph.dead()}')
-        if seen['state'] and seen['state'][-1] == 'FAULT':
-            raise AssertionError(f'sequencer FAULT while waiting for {state}: '
-                                 f'{seen["status"][-1:]}; states {seen["state"]}, '
-                                 f'phases {seen["phase"]}')
-        return seen['state'] and seen['state'][-1] == state
-    probe.wait_for(fault, timeout, f'sequencer state {state}')
-    return G.wait_state(probe, seen, state, 1.0, graph)
+def check_graph(graph):
+    """The Commander's watchdog: a dead node ends every wait with its output."""
+    if graph.dead():
+        raise RuntimeError(f'node(s) died: {", ".join(graph.dead())}')
 
 
 def print_table(jump: dict, ref: dict) -> None:
@@ -181,10 +179,19 @@ def main(argv=None) -> int:
     if args.bags is not None:
         global BAGS_DIR
         BAGS_DIR = Path(args.bags)
+    try:
+        domain, exported = launch.choose_domain()
+    except ValueError as exc:
+        print(f'demo: error: {exc}', file=sys.stderr)
+        return 2
+    except launch.LaunchError as exc:
+        print(f'demo: refused: {exc}', file=sys.stderr)
+        return 1
     run_dir = Path(args.out) / time.strftime('demo-%Y%m%d-%H%M%S')
     run_dir.mkdir(parents=True, exist_ok=True)
-    env = G.setup_environment(log_dir=str(run_dir / 'ros_log'))
-    print(f'run folder {run_dir} (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]})', flush=True)
+    env = G.setup_environment(domain, log_dir=str(run_dir / 'ros_log'))
+    how = 'exported' if exported else 'picked: export ROS_DOMAIN_ID to choose'
+    print(f'run folder {run_dir} (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, {how})', flush=True)
     desc_file = G.write_description(run_dir / 'design.yaml')
     graph = G.Graph(run_dir / 'nodes')
     probe = None
@@ -192,28 +199,30 @@ def main(argv=None) -> int:
         probe = G.Probe('demo')
         seen = G.watch(probe)
         rows, fractions, sim_now = collect_run(probe)
+        jumper = probe.commander()
+        jumper.watchdog = lambda: check_graph(graph)
         G.start_jumper(graph, desc_file, start='s1', case='with')
         print('started: ' + ', '.join(f'{k} (pid {p.pid})' for k, p in graph.procs.items()),
               flush=True)
-        G.wait_state(probe, seen, 'READY_S1', 60.0, graph)
+        jumper.connect(60.0)
+        jumper.wait_for('READY_S1', 60.0)
         start_extra_processes(graph, run_dir)
         timeline = []
 
-        def step(service, until):
-            ans = probe.trigger(service)
-            print(f'{service}: {ans.message}', flush=True)
-            if not ans.success:
-                raise RuntimeError(f'{service} refused: {ans.message}')
-            timeline.append((service.rsplit('/', 1)[-1], sim_now()))
+        def step(what, until):
+            mark, snaps = jumper.mark(), jumper.snap_count()
+            ans = jumper.snap(wait=False) if what == 'snap' else jumper.reset(wait=False)
+            print(f'/jumper/{what}: {ans}', flush=True)
+            timeline.append((what, sim_now()))
             for state in until:
-                wait_state(probe, seen, state, args.timeout, graph)
+                jumper.wait_for(state, args.timeout, since=mark)
                 timeline.append((state, sim_now()))
                 print(f'  sequencer {state:<11} sim t = {sim_now():8.4f} s', flush=True)
+            return mark, snaps
 
-        step('/jumper/snap', ('COOLING_F1', 'READY_S2'))
-        probe.wait_for(lambda: seen['jump'], 10.0, '/jumper/jump')
-        step('/jumper/reset', ('COOLING_F2', 'READY_S1'))
-        jump = seen['jump'][-1]
+        mark, snaps = step('snap', ('COOLING_F1', 'READY_S2'))
+        jump = jumper.wait_jump(snaps, 10.0, since=mark)
+        step('reset', ('COOLING_F2', 'READY_S1'))
         ref = G.reference_jump(desc_file, 'with')
         print_table(jump, ref)
         print(f'phases: {" -> ".join(seen["phase"])}')
@@ -222,7 +231,7 @@ def main(argv=None) -> int:
         for path in plot_run(run_dir, list(rows), list(fractions), timeline, jump, desc_file):
             print(f'wrote {path}')
         return 0
-    except (AssertionError, RuntimeError) as exc:
+    except (AssertionError, RuntimeError, CommanderError) as exc:
         print(f'demo: error: {exc}', file=sys.stderr)
         for key, tail in graph.dead().items():
             print(f'--- {key} output ---\n{tail}', file=sys.stderr)

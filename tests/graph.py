@@ -1,14 +1,18 @@
 """Launch-free node-graph harness for the integration tests, the demo and the bench.
 
-Each node runs as its own process from the colcon-installed executable
-(``install/<pkg>/lib/<pkg>/<exe>``: what ``ros2 run`` runs), in its own process group,
-with a DDS environment isolated per session (unique ROS_DOMAIN_ID, localhost discovery,
-ROS_LOG_DIR in a temp dir, the fast-discovery Fast DDS profile next to this file). It is
-stopped by SIGINT to its process group, then SIGTERM, then SIGKILL after timeouts.
+The processes are started and stopped by the commander's graph starter
+(:mod:`jumper_actuation.commander.launch`, what ``jumper graph`` runs): each node from the
+colcon-installed executable of this checkout (``install/<pkg>/lib/<pkg>/<exe>``: what
+``ros2 run`` runs), in its own process group, stopped by SIGINT, then SIGTERM, then SIGKILL
+after timeouts. This module adds a DDS environment isolated per session (a domain id of
+the lock-file allocator, localhost discovery, ROS_LOG_DIR in a temp dir, the fast-discovery
+Fast DDS profile next to this file).
 
-:class:`Probe` is a test-side rclpy node spun in a background thread: it calls services
-(``call_async`` + wait with a timeout), collects topics and waits on conditions with
-timeouts (a condition variable notified by every callback: no sleeps as synchronisation).
+:class:`Probe` is a test-side rclpy node spun in a background thread (the commander's
+:class:`~jumper_actuation.commander.session.Session`): it calls services, collects topics
+and waits on conditions with timeouts (no sleeps as synchronisation); snap, reset and their
+waits go through the :class:`~jumper_actuation.commander.Commander` on the same node
+(:meth:`Probe.commander`, :func:`full_cycle`): one code path with ``jumper`` and the demo.
 """
 from __future__ import annotations
 
@@ -19,63 +23,25 @@ import subprocess
 import sys
 import tempfile
 import threading
-import time
 from pathlib import Path
 
-from jumper_analysis.bags.read import key_values
+from jumper_actuation.commander import launch
+from jumper_actuation.commander.api import Commander
+from jumper_actuation.commander.errors import CommanderError, CommandTimeout
+from jumper_actuation.commander.launch import (  # noqa: F401  (the harness's API)
+    DOMAIN_LOCK_DIR,
+    HELD_LOCKS,
+    NODES,
+    Proc,
+    session_domain_id,
+)
+from jumper_actuation.commander.session import Session
+from jumper_actuation.commander.view import key_values
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 INSTALL = REPO / 'install'
 PROFILE = HERE / 'fastdds_profile.xml'
-
-#: Node executables of the graph: key -> (package, executable, extra ros args).
-NODES = {
-    'sim': ('jumper_sim_node', 'sim_node', ()),
-    'f1': ('jumper_actuation', 'sma_driver', ('-r', '__node:=f1')),
-    'f2_left': ('jumper_actuation', 'sma_driver', ('-r', '__node:=f2_left')),
-    'f2_right': ('jumper_actuation', 'sma_driver', ('-r', '__node:=f2_right')),
-    'sequencer': ('jumper_actuation', 'sequencer', ()),
-    'analysis': ('jumper_analysis', 'analysis_node', ()),
-}
-
-
-#: Lock files of the domain-id allocator, one per id, shared by every process on the host.
-DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / 'jumper-ros-domain-ids'
-_held_domain_locks: list = []          # open lock files: an id stays ours until we exit
-
-
-def session_domain_id(low: int = 10, high: int = 59) -> int:
-    """A ROS_DOMAIN_ID in [low, high] that no other live process on this host holds.
-
-    Each id has a lock file in :data:`DOMAIN_LOCK_DIR`; the first id whose file this process
-    can lock exclusively (``fcntl.flock``, non-blocking) is ours, and the open file is kept
-    for the life of the process, so concurrent test runs, demos and benches never share a
-    domain. The kernel drops the lock when the process exits (also on SIGKILL), so a crashed
-    run frees its id. Node processes started by :class:`Proc` inherit the locks, so an id
-    stays held while a node of its graph lives, also one orphaned by a killed harness.
-    Starting from a pid-derived id spreads concurrent sessions over the range. Each call
-    takes a fresh id (one session may need more than one); AssertionError when all are held.
-    """
-    import fcntl
-    DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    try:
-        DOMAIN_LOCK_DIR.chmod(0o1777)      # other users' sessions share the directory
-    except OSError:
-        pass
-    n = high - low + 1
-    for k in range(n):
-        domain_id = low + (os.getpid() + k) % n
-        f = open(DOMAIN_LOCK_DIR / f'{domain_id}.lock', 'a')
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _held_domain_locks.append(f)
-        return domain_id
-    raise AssertionError(f'every ROS_DOMAIN_ID in {low}-{high} is held by another process '
-                         f'(lock files in {DOMAIN_LOCK_DIR})')
 
 
 def dds_environment(domain_id: int, log_dir: str) -> dict:
@@ -111,55 +77,7 @@ def _interrupt(signum, _frame):
 
 
 def executable(package: str, name: str) -> Path:
-    return INSTALL / package / 'lib' / package / name
-
-
-class Proc:
-    """One node process in its own process group; output goes to a log file."""
-
-    def __init__(self, key: str, argv: list, log_path: Path, env: dict | None = None):
-        self.key = key
-        self.argv = argv
-        self.log_path = log_path
-        self._log = open(log_path, 'wb')
-        # the node inherits the domain-id locks: a node orphaned by a killed harness (its
-        # own session survives the harness) keeps its domain id held, so no later run
-        # joins its graph (a demo once met an orphaned simulator's latched phase)
-        self.popen = subprocess.Popen(argv, stdout=self._log, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True,
-                                      pass_fds=tuple(f.fileno() for f in _held_domain_locks),
-                                      env=None if env is None else {**os.environ, **env})
-
-    @property
-    def pid(self) -> int:
-        return self.popen.pid
-
-    def alive(self) -> bool:
-        return self.popen.poll() is None
-
-    def output(self) -> str:
-        self._log.flush()
-        try:
-            return self.log_path.read_text(errors='replace')
-        except OSError:
-            return ''
-
-    def stop(self, timeout: float = 5.0) -> int | None:
-        """SIGINT to the process group, then SIGTERM, then SIGKILL. Returns the exit code."""
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if self.popen.poll() is not None:
-                break
-            try:
-                os.killpg(self.popen.pid, sig)
-            except ProcessLookupError:
-                break
-            try:
-                self.popen.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                continue
-        rc = self.popen.poll()
-        self._log.close()
-        return rc
+    return launch.executable(package, name, INSTALL)
 
 
 @contextlib.contextmanager
@@ -177,120 +95,41 @@ def cpu_hogs(n: int = 4):
             proc.wait(5.0)
 
 
-class Graph:
-    """Starts node processes and stops every one of them (also on error)."""
+class Graph(launch.Graph):
+    """The commander's graph starter on this checkout's install/ (what the tests test)."""
 
     def __init__(self, log_dir: Path | str | None = None):
-        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='jumper-graph-'))
-        self.log_dir.mkdir(parents=True, exist_ok=True)
-        self.procs: dict[str, Proc] = {}
-
-    def start(self, key: str, params: dict | None = None, params_file: str | None = None,
-              package: str | None = None, exe: str | None = None, extra=(),
-              env: dict | None = None) -> Proc:
-        """Start one node process (``env``: extra environment variables)."""
-        pkg, name, base = NODES.get(key, (package, exe, ()))
-        if package:
-            pkg = package
-        if exe:
-            name = exe
-        argv = [str(executable(pkg, name)), '--ros-args', *base]
-        for k, v in (params or {}).items():
-            argv += ['-p', f'{k}:={_param_text(v)}']
-        if params_file:
-            argv += ['--params-file', str(params_file)]
-        argv += list(extra)
-        proc = Proc(key, argv, self.log_dir / f'{key}.log', env)
-        self.procs[key] = proc
-        return proc
-
-    def start_graph(self, sim_params=None, driver_params=None, sequencer_params=None,
-                    analysis_params=None, keys=tuple(NODES)) -> None:
-        per_key = {'sim': sim_params, 'sequencer': sequencer_params,
-                   'analysis': analysis_params}
-        for key in keys:
-            params = per_key.get(key, driver_params) if key in per_key else driver_params
-            self.start(key, params)
-
-    def stop(self, key: str, timeout: float = 5.0):
-        proc = self.procs.pop(key, None)
-        return None if proc is None else proc.stop(timeout)
-
-    def stop_all(self, timeout: float = 5.0) -> dict:
-        """Stop every process, the last started first: the sequencer and the analysis
-        before the drivers and the simulator they watch (stopped the other way round, the
-        sequencer saw the simulator go silent and logged a FAULT at every shutdown)."""
-        codes = {}
-        for key in reversed(list(self.procs)):
-            codes[key] = self.stop(key, timeout)
-        return codes
-
-    def dead(self) -> dict:
-        """{key: output tail} of processes that have exited."""
-        return {k: p.output()[-2000:] for k, p in self.procs.items() if not p.alive()}
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.stop_all()
-
-
-def _param_text(v) -> str:
-    if isinstance(v, bool):
-        return 'true' if v else 'false'
-    if isinstance(v, str):
-        return v if v else "''"
-    return repr(v)
+        super().__init__(log_dir, install=INSTALL)
 
 
 class Probe:
-    """Test-side rclpy node in a background thread."""
+    """Test-side rclpy node in a background thread (a commander Session)."""
 
     def __init__(self, name: str = 'probe'):
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        self._rclpy = rclpy
-        self.context = Context()
-        rclpy.init(context=self.context)
-        self.node = Node(name, namespace='jumper_test', context=self.context)
-        # one thread: every callback runs in _spin, so once it has returned none is left
-        # to fail on the destroyed node (a thread pool's leftover handlers printed 'The
-        # following exception was never retrieved: cannot use Destroyable' at exit)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.cond = threading.Condition()
+        self.session = Session(name, namespace='jumper_test')
+        self.node = self.session.node
+        self.context = self.session.context
+        self.cond = self.session.cond
         self.topics: dict[str, list] = {}
-        self._clients = {}
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self):
-        try:
-            self.executor.spin()
-        except Exception:  # noqa: BLE001 - shutting down
-            pass
+        self._commander = None
 
     def notify(self):
-        with self.cond:
-            self.cond.notify_all()
+        self.session.notify()
+
+    def commander(self) -> Commander:
+        """The Commander on this probe's node (snap, reset and their waits)."""
+        if self._commander is None:
+            self._commander = Commander(session=self.session)
+        return self._commander
 
     # ------------------------------------------------------------------ waiting
     def wait_for(self, predicate, timeout: float, what: str = 'condition'):
         """Block until ``predicate()`` is truthy (re-checked on every callback and at
         least every 50 ms); AssertionError naming ``what`` after ``timeout`` s."""
-        deadline = time.monotonic() + timeout
-        with self.cond:
-            while True:
-                value = predicate()
-                if value:
-                    return value
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    raise AssertionError(f'timed out after {timeout:g} s waiting for {what}')
-                self.cond.wait(min(left, 0.05))
+        try:
+            return self.session.wait_for(predicate, timeout, what)
+        except CommandTimeout as exc:
+            raise AssertionError(str(exc)) from None
 
     # ------------------------------------------------------------------ topics
     def collect(self, topic: str, msg_type, qos=10, transform=None) -> list:
@@ -298,12 +137,8 @@ class Probe:
         (one subscription a call: two views of one topic do not share a list)."""
         store: list = []
         self.topics.setdefault(topic, store)
-
-        def cb(msg):
-            store.append(msg if transform is None else transform(msg))
-            self.notify()
-
-        self.node.create_subscription(msg_type, topic, cb, qos)
+        self.session.subscribe(msg_type, topic, lambda msg: store.append(
+            msg if transform is None else transform(msg)), qos)
         return store
 
     def latest(self, topic: str):
@@ -313,35 +148,12 @@ class Probe:
     # ------------------------------------------------------------------ services
     def call(self, srv_type, name: str, request=None, timeout: float = 5.0,
              resend_after: float | None = None):
-        """Call a service and return its response (AssertionError on timeout).
-
-        ``resend_after`` (s), for idempotent services only: send the request again when no
-        response has come by then. A loaded machine can match the service's response
-        writer to this client's reader after the request arrived; the server then drops
-        the response ("failed to send response (timeout): client will not receive
-        response", rmw_fastrtps) and the call would wait forever."""
-        client = self._clients.get(name)
-        if client is None:
-            client = self.node.create_client(srv_type, name)
-            self._clients[name] = client
-        if not client.wait_for_service(timeout_sec=timeout):
-            raise AssertionError(f'service {name} not available after {timeout:g} s')
-        req = request if request is not None else srv_type.Request()
-        deadline = time.monotonic() + timeout
-        futures = []
-        while True:
-            futures.append(client.call_async(req))
-            futures[-1].add_done_callback(lambda _f: self.notify())
-            left = deadline - time.monotonic()
-            wait = left if resend_after is None else min(left, resend_after)
-            try:
-                done = self.wait_for(lambda: next((f for f in futures if f.done()), None),
-                                     max(wait, 0.0), f'response of {name}')
-                return done.result()
-            except AssertionError:
-                if time.monotonic() >= deadline:
-                    raise AssertionError(f'timed out after {timeout:g} s waiting for the '
-                                         f'response of {name} ({len(futures)} sent)') from None
+        """Call a service and return its response (AssertionError on timeout);
+        ``resend_after``: for idempotent services only (Session.call)."""
+        try:
+            return self.session.call(srv_type, name, request, timeout, resend_after)
+        except CommandTimeout as exc:
+            raise AssertionError(str(exc)) from None
 
     def trigger(self, name: str, timeout: float = 5.0, resend_after: float | None = None):
         from std_srvs.srv import Trigger
@@ -356,19 +168,7 @@ class Probe:
         return self.call(SetParameters, f'{node_name}/set_parameters', req, timeout).results
 
     def close(self):
-        """Stop spinning first, then destroy: a node destroyed under a spinning executor
-        leaves tasks that fail with 'destruction was requested' (printed at exit as
-        'exception was never retrieved')."""
-        try:
-            self.executor.shutdown(timeout_sec=2.0)
-        except Exception:  # noqa: BLE001
-            pass
-        self._thread.join(timeout=5.0)
-        try:
-            self.node.destroy_node()
-        except Exception:  # noqa: BLE001
-            pass
-        self._rclpy.try_shutdown(context=self.context)
+        self.session.close()
 
     def __enter__(self):
         return self
@@ -402,17 +202,23 @@ def in_order(seq, wanted) -> bool:
 
 
 def full_cycle(probe, seen: dict, graph, timeout: float) -> dict:
-    """From READY_S1: /jumper/snap, a new /jumper/jump, READY_S2, /jumper/reset, READY_S1
-    (each wait up to ``timeout`` s); asserts the sequencer's states and the simulator's
-    phases of one whole cycle, in order. Returns the new jump."""
-    n_state, n_phase, n_jump = len(seen['state']), len(seen['phase']), len(seen['jump'])
-    ans = probe.trigger('/jumper/snap', timeout=30.0)
-    assert ans.success, ans.message
-    probe.wait_for(lambda: len(seen['jump']) > n_jump, timeout, '/jumper/jump')
-    wait_state(probe, seen, 'READY_S2', timeout, graph)
-    ans = probe.trigger('/jumper/reset', timeout=30.0)
-    assert ans.success, ans.message
-    wait_state(probe, seen, 'READY_S1', timeout, graph)
+    """From READY_S1: the Commander's snap (waits for this snap's /jumper/jump and
+    READY_S2) and reset (waits for READY_S1), each wait up to ``timeout`` s; asserts the
+    sequencer's states and the simulator's phases of one whole cycle, in order. Returns the
+    new jump."""
+    n_state, n_phase = len(seen['state']), len(seen['phase'])
+    jumper = probe.commander()
+    jumper.watchdog = lambda: _alive(graph)
+    try:
+        jump = jumper.snap(wait=True, timeout=timeout)
+        jumper.reset(wait=True, timeout=timeout)
+    except CommanderError as exc:
+        raise AssertionError(f'{type(exc).__name__}: {exc}; states {seen["state"]}, '
+                             f'phases {seen["phase"]}') from None
+    finally:
+        jumper.watchdog = None
+    # the probe's own view of the history may trail the commander's by a callback
+    wait_state(probe, seen, 'READY_S1', 10.0, graph)
     assert seen['state'][n_state - 1:] == CYCLE_STATES, seen['state'][n_state - 1:]
     # the simulator's phases come from another writer than the sequencer's states: the last
     # one may reach the probe after READY_S1
@@ -421,7 +227,12 @@ def full_cycle(probe, seen: dict, graph, timeout: float) -> dict:
                        10.0, 'the phases of one cycle in order')
     except AssertionError as exc:
         raise AssertionError(f'{exc}: {seen["phase"]}') from None
-    return seen['jump'][-1]
+    return jump
+
+
+def _alive(graph) -> None:
+    if graph is not None and graph.dead():
+        raise AssertionError(f'node(s) died: {graph.dead()}')
 
 
 def write_description(path, tree: dict = FAST_CYCLE) -> Path:
@@ -435,20 +246,14 @@ def write_description(path, tree: dict = FAST_CYCLE) -> Path:
 def start_jumper(graph: Graph, description_file='', *, start='s1', case='with', model='prb',
                  realtime_factor=0.0, sim_extra=None, sequencer_extra=None,
                  analysis_extra=None, keys=tuple(NODES), sim_env=None) -> None:
-    """Start the six nodes (sim, three drivers, sequencer, analysis); ``sim_env``: extra
-    environment of the simulator process."""
-    desc = {'description_file': str(description_file)}
-    sim = dict(desc, model=model, start=start, case=case, realtime_factor=realtime_factor,
-               marker_rate_hz=10.0, **(sim_extra or {}))
-    for key in keys:
-        if key == 'sim':
-            graph.start('sim', sim, env=sim_env)
-        elif key == 'sequencer':
-            graph.start('sequencer', dict(sequencer_extra or {}))
-        elif key == 'analysis':
-            graph.start(key, dict(desc, **(analysis_extra or {})))
-        else:
-            graph.start(key, dict(desc))
+    """Start the six nodes (sim, three drivers, sequencer, analysis) with the parameters
+    ``jumper graph`` gives them (launch.jumper_params; markers at 10 Hz of sim time);
+    ``sim_env``: extra environment of the simulator process."""
+    params = launch.jumper_params(description_file, start=start, case=case, model=model,
+                                  realtime_factor=realtime_factor, marker_rate_hz=10.0,
+                                  sim_extra=sim_extra, sequencer_extra=sequencer_extra,
+                                  analysis_extra=analysis_extra)
+    graph.start_jumper({k: v for k, v in params.items() if k in keys}, sim_env)
 
 
 def watch(probe: Probe) -> dict:
@@ -474,14 +279,14 @@ def watch(probe: Probe) -> dict:
 
 def jump_values(msg) -> dict:
     """KeyValues of a /jumper/jump DiagnosticStatus: floats where they parse."""
-    return key_values(msg)
+    return key_values((kv.key, kv.value) for kv in msg.values)
 
 
 def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Graph = None):
-    """Wait until the sequencer's latest state is ``state``."""
+    """Wait until the sequencer's latest transition (in the probe's own view of the
+    history) is ``state``."""
     def ok():
-        if graph is not None and graph.dead():
-            raise AssertionError(f'node(s) died: {graph.dead()}')
+        _alive(graph)
         return seen['state'] and seen['state'][-1] == state
     try:
         return probe.wait_for(ok, timeout, f'sequencer state {state}')

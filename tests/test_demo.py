@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import json
+import os
 import re
 import subprocess
 import sys
@@ -42,18 +43,21 @@ def assert_figure(path, min_size=(400, 300)):
 
 @pytest.fixture(scope='module')
 def demo(ros_env, tmp_path_factory):
-    """Run the demo once; (stdout, run folder, bags folder). The test session holds its
-    own domain id (ros_env), so the demo must pick another one (the lock-file allocator of
-    tests/graph.py: no two live processes share an id)."""
+    """Run the demo once, as `make demo` without an exported ROS_DOMAIN_ID; (stdout, run
+    folder, bags folder). The test session holds its own domain id (ros_env), so the demo
+    must pick another one (the lock-file allocator: no two live processes share an id)
+    and say so."""
     base = tmp_path_factory.mktemp('demo')
     out, bags = base / 'out', base / 'bags'
+    env = {k: v for k, v in os.environ.items() if k != 'ROS_DOMAIN_ID'}
     proc = subprocess.run([sys.executable, str(REPO / 'scripts' / 'demo.py'), '--out',
                            str(out), '--bags', str(bags)], capture_output=True, text=True,
-                          timeout=DEMO_LIMIT_S, stdin=subprocess.DEVNULL)
+                          timeout=DEMO_LIMIT_S, stdin=subprocess.DEVNULL, env=env)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     runs = sorted(out.glob('demo-*'))
     assert len(runs) == 1, runs
-    m = re.search(r'^run folder (\S+) \(ROS_DOMAIN_ID (\d+)\)$', proc.stdout, re.M)
+    m = re.search(r'^run folder (\S+) \(ROS_DOMAIN_ID (\d+), picked: export ROS_DOMAIN_ID '
+                  r'to choose\)$', proc.stdout, re.M)
     assert m and m.group(1) == str(runs[0]), proc.stdout[:500]
     assert m.group(2) != ros_env['ROS_DOMAIN_ID'], (m.group(2), ros_env['ROS_DOMAIN_ID'])
     return proc.stdout, runs[0], bags
@@ -135,3 +139,34 @@ def test_recording_and_clean_shutdown(demo):
     for log in sorted((run / 'nodes').glob('*.log')):
         errors = [ln for ln in log.read_text().splitlines() if '[ERROR]' in ln]
         assert not errors, (log.name, errors[:3])
+
+
+def test_an_exported_domain_is_the_demos_and_a_running_graph_there_refuses_it(ros_env,
+                                                                             tmp_path):
+    """`make demo` with ROS_DOMAIN_ID exported uses it: here the id of a graph that runs
+    (a stand-in holding its graph lock), so the demo refuses at once (exit 1, nothing
+    started) and says where; a malformed id is a usage error (exit 2)."""
+    holder = subprocess.Popen(
+        [sys.executable, '-c', 'import sys, time\n'
+         'from jumper_actuation.commander import launch\n'
+         'launch.claim_graph_domain(int(sys.argv[1])); print("claimed", flush=True)\n'
+         'time.sleep(60)', ros_env['ROS_DOMAIN_ID']],
+        stdout=subprocess.PIPE, text=True,
+        env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})
+    try:
+        assert holder.stdout.readline().strip() == 'claimed'
+        for domain, rc, needle in (
+                (ros_env['ROS_DOMAIN_ID'], 1, 'a jumper graph already runs on ROS_DOMAIN_ID '
+                                              f'{ros_env["ROS_DOMAIN_ID"]} (pid {holder.pid})'),
+                ('x1', 2, "ROS_DOMAIN_ID 'x1' is not an integer")):
+            proc = subprocess.run(
+                [sys.executable, str(REPO / 'scripts' / 'demo.py'), '--out',
+                 str(tmp_path / 'out'), '--bags', str(tmp_path / 'bags')],
+                capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL,
+                env={**os.environ, 'ROS_DOMAIN_ID': domain})
+            assert proc.returncode == rc, proc.stdout + proc.stderr
+            assert needle in proc.stderr and 'Traceback' not in proc.stderr, proc.stderr
+        assert not (tmp_path / 'out').exists()
+    finally:
+        holder.kill()
+        holder.wait(10.0)

@@ -160,11 +160,10 @@ def test_runtime_marker_and_extension_rates_take_effect(graph, probe, tmp_path):
     assert all(r.successful for r in results), [r.reason for r in results]
     assert probe.trigger('/jumper/sim/release', timeout=20.0).success
 
-    def release():
+    def release():         # (t,): an idle graph at r = 0 releases at sim time 0.0
         times = [i.get('release_time_s') for i in seen['info']]
-        return next((t for t in reversed(times) if t is not None), None)
-    probe.wait_for(release, 60.0, 'release_time_s in /jumper/sim/info')
-    t0 = release()
+        return next(((t,) for t in reversed(times) if t is not None), None)
+    (t0,) = probe.wait_for(release, 60.0, 'release_time_s in /jumper/sim/info')
 
     def in_snap(times):
         return sum(t0 - 1e-9 <= t < t0 + 5e-3 for t in times)

@@ -29,9 +29,9 @@ def _lock_free(domain: int) -> bool:
 
 def test_a_node_process_keeps_its_domain_id_held(tmp_path):
     domain = G.session_domain_id(90, 99)
-    mine = G._held_domain_locks[-1]
+    mine = G.HELD_LOCKS[-1]
     proc = G.Proc('sleeper', SLEEPER, tmp_path / 'sleeper.log')
-    G._held_domain_locks.remove(mine)
+    G.HELD_LOCKS.remove(mine)
     mine.close()                                  # the harness is gone, its node is not
     try:
         assert not _lock_free(domain)
