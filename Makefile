@@ -1,13 +1,15 @@
 # Two commands do everything on a fresh Debian 12 / Python 3.11 machine:
 #   make demo   - the main job
 #   make test   - ruff, every unit test, the integration tests and the install-layout check
-# Both share `make build`: .venv (pinned requirements) + colcon build into install/.
+# Both share `make build`: .venv (pinned requirements) + colcon build into install/, and
+# .venv/bin/jumper (the commander CLI on PATH after `source .venv/bin/activate`).
 SHELL := /bin/bash
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 PACKAGES := $(wildcard src/*/package.xml)
+JUMPER := $(VENV)/bin/jumper
 SOURCES := $(shell find src -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -name '*.cfg' | grep -v '/test/')
 
 .PHONY: build demo test lint bench clean
@@ -24,7 +26,18 @@ install/.built: $(STAMP) $(SOURCES)
 	    2>&1 | tail -n 3
 	@touch $@
 
+# .venv/bin/jumper: this workspace's environment (install/setup.sh), then the console script
+# colcon installed (what `ros2 run jumper_actuation jumper` runs); rewritten when it names
+# another workspace (a venv shared by several checkouts)
 build: install/.built
+	@printf '%s\n' '#!/bin/sh' \
+	    '# jumper: the commander CLI of the workspace $(CURDIR) (written by make build)' \
+	    'COLCON_CURRENT_PREFIX="$(CURDIR)/install"' \
+	    '. "$(CURDIR)/install/setup.sh"' \
+	    'exec "$(CURDIR)/install/jumper_actuation/lib/jumper_actuation/jumper" "$$@"' \
+	    > $(JUMPER).tmp && chmod +x $(JUMPER).tmp
+	@if cmp -s $(JUMPER).tmp $(JUMPER); then rm $(JUMPER).tmp; \
+	    else mv $(JUMPER).tmp $(JUMPER) && echo "installed $(JUMPER)"; fi
 
 demo: build
 	source $(VENV)/bin/activate && source install/setup.bash && \
