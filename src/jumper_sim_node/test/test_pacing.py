@@ -31,12 +31,12 @@ def test_r1_follows_wall_time_from_the_published_time():
     assert p.target(200.5, 3.3, 9.0, never) == pytest.approx(4.2)
 
 
-def test_r0_runs_free_while_moving_and_at_the_resting_pace_with_a_heater_on():
+def test_r0_runs_free_while_moving_and_at_the_resting_pace_at_rest_but_not_idle():
     p = Pacing(0.0)
     assert p.target(10.0, 5.0, 5.5, lambda: Rest.MOVING) == math.inf
     assert p.anchor is None
-    assert p.target(10.0, 5.0, 5.5, lambda: Rest.HEATED) == 5.0
-    assert p.target(10.1, 5.0, 5.5, lambda: Rest.HEATED) == \
+    assert p.target(10.0, 5.0, 5.5, lambda: Rest.PACED) == 5.0
+    assert p.target(10.1, 5.0, 5.5, lambda: Rest.PACED) == \
         pytest.approx(5.0 + 0.1 * RESTING_PACE)
     assert p.target(10.2, 6.0, 6.5, lambda: Rest.MOVING) == math.inf and p.anchor is None
 
@@ -49,8 +49,8 @@ def test_r0_idle_reveals_what_is_computed_and_then_waits_whatever_the_wall_time(
     for wall in (10.0, 11.0, 1e6):
         assert p.target(wall, 5.0, 5.25, lambda: Rest.IDLE) == 5.25
         assert p.anchor is None
-    assert p.target(1e6, 5.25, 5.25, lambda: Rest.HEATED) == 5.25   # a heater on: paced
-    assert p.target(1e6 + 0.1, 5.25, 5.25, lambda: Rest.HEATED) == \
+    assert p.target(1e6, 5.25, 5.25, lambda: Rest.PACED) == 5.25   # a heater on: paced
+    assert p.target(1e6 + 0.1, 5.25, 5.25, lambda: Rest.PACED) == \
         pytest.approx(5.25 + 0.1 * RESTING_PACE)
     assert p.target(1e6 + 0.2, 5.3, 5.5, lambda: Rest.IDLE) == 5.5 and p.anchor is None
 

@@ -4,13 +4,15 @@ dropped, and how long the stepping timer sleeps (docs/coupling.md).
 Pacing never changes a result: chunk ends are pure functions of the model's state and the
 heaters' thermal states (cycle_runner), and pacing only decides when a computed chunk's
 samples and /clock are revealed. With ``realtime_factor`` r > 0 sim time follows wall time
-x r; r = 0 runs as fast as possible while something moves. At rest (nothing moves, no
-threshold ahead) r = 0 waits: with every heater off (an idle graph: READY_S1, READY_S2)
-sim time stands still until a request (the hold of a snap or a reset) or a heater switch
-moves it on, so a graph left idle does not race sim time ahead (it ran at 10x, 86 s of
-rest before a first snap) and a recording of one cycle holds the cycle; with a heater on
-(a fraction held at its saturation, a snap that does not come) it runs at ``RESTING_PACE``,
-so the sequencer's sim-time timeouts still run.
+x r; r = 0 runs as fast as possible while something moves (a spring's last cooling tail
+included) and waits when the graph is idle: at rest with every heater off and cold (each
+fraction below ``IDLE_FRACTION``: READY_S1, READY_S2 once the springs have cooled) sim
+time stands still until a request (the hold of a snap or a reset) or a heater switch moves
+it on, so a graph left idle does not race sim time ahead (it ran at 10x, 86 s of rest
+before a first snap), a recording of one cycle holds the cycle, and where it waits is a
+function of the state alone. At rest with a heater on (a spring at its saturation, a snap
+that does not come) it runs at ``RESTING_PACE``: the sequencer's sim-time timeouts run,
+and a heater left on by hand does not spin sim time away at full speed.
 """
 from __future__ import annotations
 
@@ -29,6 +31,10 @@ QS_TICK_S = 0.02               # ... quasistatic under moving fractions (r > 0: 
                                # chunks are cheap, but at the idle period they fell behind
                                # real time)
 RESTING_PACE = 10.0            # sim s per wall s at r = 0 at rest with a heater on
+IDLE_FRACTION = 1e-9           # every fraction below this (and every heater off): idle.
+                               # At rest a cooling fraction moves < 4e-9 /s (the chunking's
+                               # 1e-9 per 0.25 s), the default design's from 1.2e-8: its
+                               # tail to 1e-9 is 7.5 s of sim (30 chunks, computed at once)
 MAX_LAG_S = 2.0                # wall s the sim may stay behind after a tick's work before
                                # it drops real time; less is caught up (holds, the rest
                                # tick, and the 20 kHz dynamics, which the simulator computes
@@ -42,9 +48,9 @@ class Rest(Enum):
     """What the structure and the heaters do (asked at r = 0 only: it costs a chunk-end
     computation)."""
 
-    MOVING = 'moving'          # the structure moves or a fraction does: as fast as possible
-    HEATED = 'heated'          # at rest with a heater on: RESTING_PACE
-    IDLE = 'idle'              # at rest, every heater off: sim time waits
+    MOVING = 'moving'          # the structure or a fraction moves: as fast as possible
+    PACED = 'paced'            # at rest with a heater on: RESTING_PACE
+    IDLE = 'idle'              # at rest, every heater off and cold: sim time waits
 
 
 class Anchor(NamedTuple):
@@ -72,7 +78,7 @@ class Pacing:
         """Sim s per wall s now (0: as fast as possible, or waiting when idle)."""
         if self.rtf > 0.0:
             return self.rtf
-        return RESTING_PACE if rest() is Rest.HEATED else 0.0
+        return RESTING_PACE if rest() is Rest.PACED else 0.0
 
     def target(self, wall: float, t_pub: float, t_model: float,
                rest: Callable[[], Rest]) -> float:
@@ -83,7 +89,7 @@ class Pacing:
             rate = self.rtf
         else:
             kind = rest()
-            if kind is not Rest.HEATED:
+            if kind is not Rest.PACED:
                 self.anchor = None
                 return t_model if kind is Rest.IDLE else math.inf
             rate = RESTING_PACE

@@ -8,9 +8,9 @@ law from the drivers' stamped states), and the sync protocol ``jumper_actuation.
 * Chunks are computed in sim time; their ends never depend on wall time. With
   ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
   time reaches them; r = 0 runs as fast as possible while something moves, and waits at
-  rest with every heater off (sim time stands still until a request or a heater switch;
-  at rest with a heater on it runs at ``pacing.RESTING_PACE`` times real time, so the
-  sequencer's timeouts run); the pacing is ``pacing.Pacing``.
+  rest with every heater off and cold (sim time stands still until a request or a heater
+  switch; at rest with a heater on it runs at ``pacing.RESTING_PACE`` times real time, so
+  the sequencer's timeouts run); the pacing is ``pacing.Pacing``.
 * At the end of a chunk in which the structure entered a new phase, after a reset, and when
   the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
@@ -65,7 +65,7 @@ from jumper_sim_node.cycle.runner import CycleRunner
 from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.models.trajectory import STREAM_FIELDS
 from jumper_sim_node.node.outputs import SimOutputs, stamp_of
-from jumper_sim_node.node.pacing import IDLE_TICK_S, TICK_S, Pacing, Rest
+from jumper_sim_node.node.pacing import IDLE_FRACTION, IDLE_TICK_S, TICK_S, Pacing, Rest
 
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
 HISTORY_DEPTH = 50             # phases kept for late joiners of /jumper/phase/history
@@ -285,10 +285,15 @@ class SimNode(QuietShutdown, LeanEvents, Node):
                 and not r.crossing_ahead())
 
     def _rest(self) -> Rest:
-        """At r = 0: idle (at rest, every heater off) waits, a heater on at rest paces."""
+        """At r = 0 (pacing.Rest): idle (at rest, every heater off and cold) waits, rest
+        with a heater on is paced, everything else (a cooling tail too) runs free."""
+        r = self.runner
         if not self._resting():
             return Rest.MOVING
-        return Rest.HEATED if any(self.runner.heating().values()) else Rest.IDLE
+        if any(s.heating for s in r.thermal.values()):
+            return Rest.PACED
+        cold = all(r.fraction(d, r.t) < IDLE_FRACTION for d in r.thermal)
+        return Rest.IDLE if cold else Rest.MOVING
 
     def _on_tick(self):
         wall = time.monotonic()
@@ -318,8 +323,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     _clock_sent = -math.inf
 
     def _tick_period(self) -> float:
+        # r = 0: a cooling tail at rest runs free (ticks at TICK_S), the rest ticks slowly
+        resting = self._resting() if self.pacing.rtf > 0.0 else self._rest() is not Rest.MOVING
         return self.pacing.tick_period(
-            held=self.gate.held is not None, resting=self._resting(),
+            held=self.gate.held is not None, resting=resting,
             sync_ahead=self.gate.hold_requested or self.pending_phases is not None,
             quasistatic=self.runner.cycle.quasistatic, t_model=self.runner.t,
             t_pub=self.t_pub)
