@@ -119,8 +119,8 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
         ax[1].axvline(t0, color='0.8', lw=0.8)
         ax[1].text(t0, 1.02, ', '.join(labels), rotation=90, fontsize=7, va='bottom')
     ax[1].legend(loc='center right')
-    if timeline:      # the cycle, not the rest before and after it (r = 0 rests at 10x)
-        ax[1].set_xlim(timeline[0][1] - 2.0, timeline[-1][1] + 2.0)
+    if timeline:      # the cycle, not the rest after it (sim time starts at the snap's 0)
+        ax[1].set_xlim(max(timeline[0][1] - 2.0, float(t[0])), timeline[-1][1] + 2.0)
     fig.tight_layout()
     path = run_dir / 'cycle.png'
     fig.savefig(path, dpi=120)

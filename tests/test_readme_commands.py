@@ -16,7 +16,10 @@ is the time stamp of the bag an earlier command of the block recorded with that 
 
 Finite commands must exit 0 within ``TIME_LIMIT_S``. Nodes (long-running until Ctrl-C)
 must come up within ``START_LIMIT_S`` (on the ROS graph and answering their parameter
-service, i.e. spinning) and then exit 0 on SIGINT. For the bag
+service, i.e. spinning) and then exit 0 on SIGINT. A command the README starts in the
+background (``jumper graph ... &``) runs while the rest of its block does (it must be up
+first: ``jumper graph`` printing READY_S1), then gets SIGINT and must exit 0 (what the
+block's ``kill -INT %1`` line, not a project command, says). For the bag
 block a paper-mode simulator runs beside the recorder and an analysis node beside the
 player (the README's "with a live analysis_node"), so there is something to record and
 replay.
@@ -29,6 +32,7 @@ import shlex
 import shutil
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -72,8 +76,16 @@ def readme_blocks() -> list[list[str]]:
     return blocks
 
 
+def background(line: str):
+    """The command of a line that starts it in the background (``cmd &  # comment``), or
+    None."""
+    m = re.match(r'^(.*?)\s*&\s*(#.*)?$', line)
+    return m.group(1) if m and not m.group(1).endswith('&') else None
+
+
 def project_command(line: str):
-    """(package, executable, shell line with the installed path) or None."""
+    """(package, executable, shell line with the installed path) or None; a background
+    line (:func:`background`) keeps its ``&`` at the end of the shell line."""
     by_name, rows = _table()
     words = shlex.split(line, comments=True)
     if len(words) >= 4 and words[:2] == ['ros2', 'run']:
@@ -176,6 +188,46 @@ def _run_node(shell_line: str, cwd: Path, probe, log: Path, until=None):
 @pytest.mark.parametrize('block', BLOCKS, ids=[' ; '.join(exe for _, exe, _ in b)
                                                 for b in BLOCKS])
 def test_readme_block_runs_as_written(block, graph, probe, tmp_path):
+    jobs = []
+    try:
+        _run_block(block, graph, probe, tmp_path, jobs)
+    finally:
+        _stop_jobs(jobs)
+
+
+def _start_job(shell_line: str, cwd: Path, log: Path):
+    """A background command (its own process group, as a shell job); up once ``jumper
+    graph`` says READY_S1."""
+    with open(log, 'wb') as out:
+        proc = subprocess.Popen(['bash', '-c', 'exec ' + shell_line], cwd=cwd, stdout=out,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True)
+    if shell_line.split()[1:2] == ['graph']:
+        deadline = time.monotonic() + START_LIMIT_S
+        while '\nREADY_S1 on ROS_DOMAIN_ID ' not in log.read_text(errors='replace'):
+            assert proc.poll() is None, f'{shell_line}: exit {proc.returncode}\n' \
+                                        f'{log.read_text()[-2000:]}'
+            assert time.monotonic() < deadline, f'{shell_line}: no READY_S1\n' \
+                                                f'{log.read_text()[-2000:]}'
+            time.sleep(0.05)               # polling its output for a condition
+    return shell_line, proc, log
+
+
+def _stop_jobs(jobs):
+    """SIGINT to each background job (what Ctrl-C or ``kill -INT %1`` sends): exit 0."""
+    for shell_line, proc, log in jobs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+        try:
+            rc = proc.wait(STOP_LIMIT_S)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(5.0)
+            rc = 'killed'
+        assert rc == 0, f'{shell_line}: exit {rc} on SIGINT\n{log.read_text()[-2000:]}'
+
+
+def _run_block(block, graph, probe, tmp_path, jobs):
     cwd = _workdir(tmp_path)
     exes = [exe for _, exe, _ in block]
     for k, (_pkg, exe, shell_line) in enumerate(block):
@@ -205,7 +257,9 @@ def test_readme_block_runs_as_written(block, graph, probe, tmp_path):
                 n0 = len(clock)
                 probe.wait_for(lambda: len(clock) >= n0 + 20, START_LIMIT_S,
                                '20 /clock messages while recording')
-        if exe in LONG_RUNNING:
+        if background(shell_line) is not None:
+            jobs.append(_start_job(background(shell_line), cwd, log))
+        elif exe in LONG_RUNNING:
             new, text = _run_node(shell_line, cwd, probe, log, until)
             assert new, shell_line
             if exe == 'recorder':

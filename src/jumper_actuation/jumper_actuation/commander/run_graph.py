@@ -22,7 +22,7 @@ from jumper_actuation.commander.errors import CommanderError
 from jumper_actuation.sequencing.sequencer import READY_S1
 
 READY_S = 120.0                # wall s for the graph to reach READY_S1
-OTHER_GRAPH_S = 1.0            # wall s to look for another graph's nodes on the domain
+OTHER_GRAPH_S = 2.0            # wall s to look for another graph's nodes on the domain
 STOP_S = 1.5                   # wall s per signal (SIGINT, SIGTERM) before the next one
 #: topics only a jumper graph publishes: someone else's graph on this domain
 GRAPH_TOPICS = ('/jumper/sequencer/status', '/jumper/sim/heartbeat', '/jumper/phase')
