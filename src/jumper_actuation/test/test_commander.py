@@ -170,10 +170,16 @@ def test_help_exits_0_and_lists_every_command(capsys):
 @pytest.mark.parametrize('argv,bad', [
     (['graph', '--design', '/nonexistent.yaml'], '--design /nonexistent.yaml: no such file'),
     (['graph', '--rate', '-1'], '--rate -1 is not in 0-1000'),
+    (['graph', '--design', '{tmp}/bad.yaml'],
+     '--design {tmp}/bad.yaml: corner.alpha_deg: must be > 0, got -400'),
+    (['graph', '--design', '{tmp}/good.yaml', '--rate', '0'], ''),
     (['graph'], ''),
 ])
-def test_graph_arguments_are_checked_before_anything_starts(argv, bad):
-    assert run_graph._check(cli.build_parser().parse_args(argv)) == bad
+def test_graph_arguments_are_checked_before_anything_starts(tmp_path, argv, bad):
+    (tmp_path / 'bad.yaml').write_text('corner:\n  alpha_deg: -400\n')
+    (tmp_path / 'good.yaml').write_text('corner:\n  alpha_deg: 50\n')
+    args = cli.build_parser().parse_args([a.format(tmp=tmp_path) for a in argv])
+    assert run_graph._check(args) == bad.format(tmp=tmp_path)
 
 
 # ------------------------------------------------------------------------------------------

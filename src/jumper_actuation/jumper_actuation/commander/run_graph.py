@@ -54,11 +54,18 @@ def add_parser(sub) -> None:
 
 
 def _check(args) -> str:
-    """One line saying what is wrong with the arguments, or ''."""
-    if args.design and not Path(args.design).is_file():
-        return f'--design {args.design}: no such file'
+    """One line saying what is wrong with the arguments, or '' (a design every node would
+    refuse is refused here, before anything starts)."""
     if not 0.0 <= args.rate <= 1000.0:
         return f'--rate {args.rate:g} is not in 0-1000'
+    if args.design:
+        if not Path(args.design).is_file():
+            return f'--design {args.design}: no such file'
+        from jumper_description.design.description import load_description
+        try:
+            load_description(args.design)
+        except (ValueError, OSError) as exc:
+            return f'--design {args.design}: {str(exc).splitlines()[0]}'
     return ''
 
 
