@@ -147,7 +147,22 @@ def test_reset_during_a_snap_is_refused_and_a_recording_holds_the_cycle(cli_grap
     bags = tmp_path / 'bags'
     ans = run('record', 'start', '--label', 'cli', '--output-dir', str(bags))
     assert ans.returncode == 0, ans.stderr
-    bag = re.match(r'^recording to (\S+) ', ans.stdout).group(1)
+    m = re.match(r'^recording to (\S+) \(recorder pid (\d+), ', ans.stdout)
+    bag, recorder = m.group(1), int(m.group(2))
+    try:
+        _reset_during_a_snap(probe, bags)
+        ans = run('record', 'stop')
+        assert ans.returncode == 0 and ans.stdout.strip() == f'bag {bag}', ans
+        assert re.search(r'message_count: [1-9]', (Path(bag) / 'metadata.yaml').read_text())
+        assert run('record', 'stop').returncode == 1    # nothing records any more
+    finally:                 # the recorder outlives its `jumper record start`: not a failure
+        try:
+            os.kill(recorder, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def _reset_during_a_snap(probe, bags):
     assert run('record', 'start', '--output-dir', str(bags)).returncode == 1   # one only
     assert run('state').stdout.startswith('READY_S1: ')
     assert probe.trigger('/jumper/sim/pause').success
@@ -165,10 +180,6 @@ def test_reset_during_a_snap_is_refused_and_a_recording_holds_the_cycle(cli_grap
     assert jump['snap'] == 2
     ans = run('reset', '--wait')
     assert ans.returncode == 0, ans.stderr
-    ans = run('record', 'stop')
-    assert ans.returncode == 0 and ans.stdout.strip() == f'bag {bag}', ans
-    assert re.search(r'message_count: [1-9]', (Path(bag) / 'metadata.yaml').read_text())
-    assert run('record', 'stop').returncode == 1        # nothing records any more
 
 
 def test_abort_and_clear_fault_answer_with_the_reason(cli_graph):

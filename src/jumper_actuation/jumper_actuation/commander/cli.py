@@ -115,8 +115,8 @@ def run_command(args, jumper: Commander) -> int:
         print_jump(jump, args.json)
     elif cmd == 'record' and args.action == 'start':
         path = jumper.start_recording(args.label, args.output_dir)
-        print(f'recording to {path} (log {jumper.recorder.log_path}); stop with '
-              '`jumper record stop`')
+        print(f'recording to {path} (recorder pid {jumper.recorder.pid}, log '
+              f'{jumper.recorder.log_path}); stop with `jumper record stop`')
     else:
         print(f'bag {jumper.stop_recording()}')
     return 0
