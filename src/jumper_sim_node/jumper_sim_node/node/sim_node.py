@@ -8,10 +8,11 @@ chunks, heaters' fractions by the exact law from the drivers' stamped states, ta
 
 * Chunks are computed in sim time; their ends never depend on wall time. With
   ``realtime_factor`` r > 0 a computed chunk's samples (and /clock) are revealed as wall
-  time reaches them; r = 0 runs as fast as possible (at rest, every heater off and every
-  fraction past the thresholds the sequencer waits for, at ``pacing.RESTING_PACE`` times
-  real time: nothing moves, nothing needs computing; the pacing is ``pacing.Pacing``, the
-  samples' way out ``stream.Revealed``).
+  time reaches them; r = 0 runs as fast as possible while something moves, and waits at
+  rest with every heater off and cold (sim time stands still until a request or a heater
+  switch; at rest with a heater on it runs at ``pacing.RESTING_PACE`` times real time, so
+  the sequencer's timeouts run); the pacing is ``pacing.Pacing``, the samples' way out
+  ``stream.Revealed``.
 * At the end of a chunk in which the structure entered a new phase, after a reset, and when
   the sequencer asks for a hold, the node publishes ``/jumper/sim/sync`` and, while a
   sequencer is there (a publisher on ``/jumper/sequencer/ack``), holds sim time until the
@@ -27,9 +28,10 @@ chunks, heaters' fractions by the exact law from the drivers' stamped states, ta
 * ``/jumper/sim/info`` (``announce.sim_info``: a ``SimInfo``, the protocol's one schema)
   at start-up and whenever a field changes: the snap's release and buckling, pause, stop.
 * ``/clock`` is published after the data of each revealed step (every 0.5 s wall at rest),
-  and at 5 Hz of wall time while paused, held or stopped. ``/jumper/sim/heartbeat`` (steady
-  clock) carries liveness, paused and a stop reason (a model that fails to step stops the
-  simulation: published, and the sequencer FAULTs with the reason).
+  and at 5 Hz of wall time while paused, held, stopped or waiting (r = 0, idle).
+  ``/jumper/sim/heartbeat`` (steady clock) carries liveness, paused and a stop reason (a
+  model that fails to step stops the simulation: published, and the sequencer FAULTs with
+  the reason).
 """
 from __future__ import annotations
 
@@ -69,7 +71,7 @@ from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.node.announce import SnapLog, sim_info
 from jumper_sim_node.node.drivers import Refused, take_driver_state
 from jumper_sim_node.node.outputs import SimOutputs, contact_msg, stamp_of
-from jumper_sim_node.node.pacing import IDLE_TICK_S, TICK_S, Pacing
+from jumper_sim_node.node.pacing import IDLE_FRACTION, IDLE_TICK_S, TICK_S, Pacing, Rest
 from jumper_sim_node.node.stream import Revealed
 
 BUDGET_S = 0.02                # wall s of stepping per tick before serving callbacks
@@ -288,6 +290,17 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         return (r.cycle.quasistatic and r.next_chunk_end() - r.j_abs >= r.n_max
                 and not r.crossing_ahead())
 
+    def _rest(self) -> Rest:
+        """At r = 0 (pacing.Rest): idle (at rest, every heater off and cold) waits, rest
+        with a heater on is paced, everything else (a cooling tail too) runs free."""
+        r = self.runner
+        if not self._resting():
+            return Rest.MOVING
+        if any(s.heating for s in r.thermal.values()):
+            return Rest.PACED
+        cold = all(r.fraction(d, r.t) < IDLE_FRACTION for d in r.thermal)
+        return Rest.IDLE if cold else Rest.MOVING
+
     def _on_tick(self):
         wall = time.monotonic()
         held = self.gate.held
@@ -307,7 +320,8 @@ class SimNode(QuietShutdown, LeanEvents, Node):
             moved = True
         self.pacing.keep_up(time.monotonic(), self.stream.t_pub)
         self._flush()
-        if moved or self.stream.t_pub > self._clock_sent:
+        if moved or self.stream.t_pub > self._clock_sent or \
+                time.monotonic() - self.clock_wall >= KEEPALIVE_S:   # waiting: keepalive
             self._publish_clock()
             self._clock_sent = self.stream.t_pub
         self._set_tick(self._tick_period())
@@ -315,8 +329,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     _clock_sent = -math.inf
 
     def _tick_period(self) -> float:
+        # r = 0: a cooling tail at rest runs free (ticks at TICK_S), the rest ticks slowly
+        resting = self._resting() if self.pacing.rtf > 0.0 else self._rest() is not Rest.MOVING
         return self.pacing.tick_period(
-            held=self.gate.held is not None, resting=self._resting(),
+            held=self.gate.held is not None, resting=resting,
             sync_ahead=self.gate.hold_requested or self.pending_phases is not None,
             quasistatic=self.runner.cycle.quasistatic, t_model=self.runner.t,
             t_pub=self.stream.t_pub)
@@ -332,7 +348,7 @@ class SimNode(QuietShutdown, LeanEvents, Node):
     def _advance(self, wall: float) -> bool:
         """One step of revealing or computing; False when it must wait (wall, a hold)."""
         r = self.runner
-        target = self.pacing.target(wall, self.stream.t_pub, self._resting)
+        target = self.pacing.target(wall, self.stream.t_pub, r.t, self._rest)
         out = self.stream
         if out.queue:
             out.reveal(target, self.offset)
