@@ -11,7 +11,7 @@ import textwrap
 import time
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from jumper_actuation.commander import cli, launch, run_graph
@@ -186,6 +186,9 @@ def test_graph_arguments_are_checked_before_anything_starts(tmp_path, argv, bad)
 # Domain ids and parameters
 # ------------------------------------------------------------------------------------------
 @given(st.text(max_size=6))
+@example('²')       # found by hypothesis in CI: str.isdigit() takes superscripts, int() does not
+@example('٣')       # int() takes Arabic-Indic digits, rcl does not
+@example(' 7 ')
 def test_ros_domain_id_is_an_integer_in_range_or_one_clear_error(text):
     try:
         got = launch.ros_domain_id({'ROS_DOMAIN_ID': text})
@@ -194,6 +197,7 @@ def test_ros_domain_id_is_an_integer_in_range_or_one_clear_error(text):
         return
     assert 0 <= got <= launch.DOMAIN_ID_MAX
     assert got == (int(text) if text.strip() else 0)
+    assert text.strip().isascii()
 
 
 def test_jumper_params_give_every_node_the_design():

@@ -53,7 +53,8 @@ def ros_domain_id(env=None) -> int:
     text = (os.environ if env is None else env).get('ROS_DOMAIN_ID', '').strip()
     if not text:
         return 0
-    if not text.isdigit() or int(text) > DOMAIN_ID_MAX:
+    # ASCII digits only, as rcl's strtoul reads them: '²'.isdigit() is True and int('٣') is 3
+    if not (text.isascii() and text.isdigit()) or int(text) > DOMAIN_ID_MAX:
         raise ValueError(f'ROS_DOMAIN_ID {text!r} is not an integer in 0-{DOMAIN_ID_MAX}')
     return int(text)
 
