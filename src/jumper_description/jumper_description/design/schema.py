@@ -31,71 +31,87 @@ NMM = 1e-3          # N mm -> N m
 NMM2 = 1e-6         # N mm^2 -> N m^2
 PER_MM = 1e3        # N/mm -> N/m, 1/mm -> 1/m
 
-_POS = dict(low=0.0)
-_NONNEG = dict(low=0.0, low_open=False)
+
+def within(low: float, high: float, factor: float = 1.0, **kw) -> Field:
+    """A float in the closed range [low, high] (YAML units): every magnitude is bounded on
+    both sides, so that no model is fed 1e-300 or 1e300 (docs/description.md gives each
+    range's reason)."""
+    return Field('float', factor, low=low, high=high, low_open=False, high_open=False, **kw)
+
+
+def up_to(high: float, factor: float = 1.0) -> Field:
+    """A float in [0, high]: a quantity that may be off (0)."""
+    return within(0.0, high, factor)
+
+
+#: an open angle range (0, high) in degrees: the ends are degenerate geometry
+def _angle(high: float) -> Field:
+    return Field('float', DEG, low=0.0, high=high)
+
 
 SCHEMA: dict[str, Any] = {
     'schema_version': Field('int', low=SCHEMA_VERSION, high=SCHEMA_VERSION,
                              low_open=False, high_open=False),
     'name': Field('str'),
     'material': {
-        'youngs_modulus_GPa': Field('float', 1e9, **_POS),
+        'youngs_modulus_GPa': within(1e-3, 1e3, 1e9),
         'poisson_ratio': Field('float', low=-1.0, high=0.5),
-        'density_kg_m3': Field('float', **_POS),
+        'density_kg_m3': within(10.0, 3e4),
     },
     'leaf_spring': {
-        'length_mm': Field('float', MM, **_POS),
-        'thickness_mm': Field('float', MM, **_POS),
-        'depth_mm': Field('float', MM, **_POS),
-        'bending_stiffness_Nmm2': Field('float', NMM2, **_POS),
+        'length_mm': within(1.0, 1e4, MM),
+        'thickness_mm': within(1e-3, 1e3, MM),
+        'depth_mm': within(1e-2, 1e4, MM),
+        'bending_stiffness_Nmm2': within(1.0, 1e9, NMM2),
         'bending_stiffness_source': Field('str', choices=('printed', 'derived')),
     },
     'tape_spring': {
-        'length_mm': Field('float', MM, **_POS),
-        'arc_length_mm': Field('float', MM, **_POS),
-        'radius_mm': Field('float', MM, **_POS),
+        'length_mm': within(1.0, 1e4, MM),
+        'arc_length_mm': within(1e-2, 1e4, MM),
+        'radius_mm': within(1e-2, 1e4, MM),
         'subtended_angle_deg': Field('float', DEG, low=0.0, high=360.0),
     },
     'corner': {
-        'alpha_deg': Field('float', DEG, low=0.0, high=90.0),
-        'actuator_offset_L1_mm': Field('float', MM, **_POS),
-        'foot_length_L2_mm': Field('float', MM, **_POS),
+        'alpha_deg': _angle(90.0),
+        'actuator_offset_L1_mm': within(1e-2, 1e4, MM),
+        'foot_length_L2_mm': within(1e-2, 1e4, MM),
     },
     'mass': {
-        'total_g': Field('float', G, **_POS),
-        'corner_piece_g': Field('float', G, **_POS),
+        'total_g': within(0.1, 1e6, G),
+        'corner_piece_g': within(1e-3, 1e6, G),
     },
     'tape_law': {
-        'lock_moment_Nmm': Field('float', NMM, **_POS),
-        'post_buckled_moment_Nmm': Field('float', NMM, **_POS),
-        'regain_stiffness_deg': Field('float', DEG, low=0.0, high=90.0),
+        'lock_moment_Nmm': within(1e-2, 1e7, NMM),
+        'post_buckled_moment_Nmm': within(1e-3, 1e7, NMM),
+        'regain_stiffness_deg': _angle(90.0),
         'rotation_deg': Field('floats', DEG, low=-90.0, high=90.0, low_open=False,
                                high_open=False),
-        'moment_Nmm': Field('floats', NMM),
+        'moment_Nmm': Field('floats', NMM, low=-1e7, high=1e7, low_open=False,
+                             high_open=False),
     },
     'actuators': {
-        'unstretched_length_mm': Field('float', MM, **_POS),
-        'free_stroke_mm': Field('float', MM, **_POS),
-        'blocked_force_N': Field('float', **_POS),
-        'hot_stiffness_N_per_mm': Field('float', PER_MM, **_POS),
-        'cold_plateau_N': Field('float', **_NONNEG),
-        'cold_decay_per_mm': Field('float', PER_MM, **_POS),
-        'cold_stiffness_N_per_mm': Field('float', PER_MM, **_NONNEG),
-        'f2_springs_per_half': Field('int', low=0, high=2, low_open=False, high_open=False),
-        'f1_share_per_half': Field('float', low=0.0, high=1.0, high_open=False),
-        'heating_time_constant_s': Field('float', **_POS),
-        'cooling_time_constant_s': Field('float', **_POS),
+        'unstretched_length_mm': within(0.1, 1e4, MM),
+        'free_stroke_mm': within(0.1, 1e5, MM),
+        'blocked_force_N': within(1e-3, 1e6),
+        'hot_stiffness_N_per_mm': within(1e-6, 1e3, PER_MM),
+        'cold_plateau_N': up_to(1e6),
+        'cold_decay_per_mm': within(1e-6, 1e3, PER_MM),
+        'cold_stiffness_N_per_mm': up_to(1e3, PER_MM),
+        'f2_springs_per_half': Field('int', low=1, high=2, low_open=False, high_open=False),
+        'f1_share_per_half': within(1e-2, 1.0),
+        'heating_time_constant_s': within(1e-3, 1e4),
+        'cooling_time_constant_s': within(1e-3, 1e4),
     },
     'snap': {
-        'start_angle_deg': Field('float', DEG, low=0.0, high=90.0),
+        'start_angle_deg': _angle(90.0),
     },
     'beam_model': {
         'hht_alpha': Field('float', low=0.0, high=1.0 / 3.0, low_open=False,
                             high_open=False),
-        'leaf_elements': Field('int', low=2, high=2000, low_open=False, high_open=False),
+        'leaf_elements': Field('int', low=2, high=400, low_open=False, high_open=False),
     },
     'environment': {
-        'gravity_m_s2': Field('float', **_NONNEG),
+        'gravity_m_s2': within(1e-2, 1e2),
     },
     'full_cycle': {
         'structural_damping_ratio': Field('float', low=0.0, high=1.0, low_open=False),
@@ -103,15 +119,13 @@ SCHEMA: dict[str, Any] = {
                                         high_open=False),
     },
     'losses': {
-        'foot_friction_coefficient': Field('float', low=0.0, high=5.0, low_open=False,
-                                            high_open=False),
-        'fold_damping_Nmm_s_per_rad': Field('float', NMM, **_NONNEG),
-        'parasitic_mass_top_corners_g': Field('float', G, **_NONNEG),
-        'parasitic_mass_bottom_corners_g': Field('float', G, **_NONNEG),
-        'parasitic_mass_top_tape_midspan_g': Field('float', G, **_NONNEG),
-        'parasitic_mass_bottom_tape_midspan_g': Field('float', G, **_NONNEG),
-        'actuator_spring_mass_g': Field('float', G, **_NONNEG),
-        'actuator_spring_end_fraction': Field('float', low=0.0, high=0.5, low_open=False,
-                                               high_open=False),
+        'foot_friction_coefficient': up_to(5.0),
+        'fold_damping_Nmm_s_per_rad': up_to(1e4, NMM),
+        'parasitic_mass_top_corners_g': up_to(1e6, G),
+        'parasitic_mass_bottom_corners_g': up_to(1e6, G),
+        'parasitic_mass_top_tape_midspan_g': up_to(1e6, G),
+        'parasitic_mass_bottom_tape_midspan_g': up_to(1e6, G),
+        'actuator_spring_mass_g': up_to(1e6, G),
+        'actuator_spring_end_fraction': up_to(0.5),
     },
 }

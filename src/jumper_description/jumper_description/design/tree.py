@@ -10,6 +10,8 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
+import numpy as np
+
 from jumper_description.design import yaml_safe
 from jumper_description.design.schema import SCHEMA, Field
 from jumper_description.design.yaml_safe import shown, shown_key, shown_path
@@ -111,21 +113,37 @@ def flatten(tree: Mapping, prefix: str = '') -> Iterable[tuple[str, Any]]:
             yield f'{prefix}{key}', value
 
 
+def bound_text(spec: Field) -> tuple:
+    """('must be > 0', 'must be < 90') of a numeric field's ends (None where it has none)."""
+    low = None if spec.low is None else f'must be {">" if spec.low_open else ">="} {spec.low:g}'
+    high = (None if spec.high is None
+            else f'must be {"<" if spec.high_open else "<="} {spec.high:g}')
+    return low, high
+
+
+def out_of_domain(spec: Field, value) -> tuple:
+    """(below, above) of a number or an array of numbers against the field's range: bool
+    masks (NaN and inf are neither: :func:`check_value` refuses them as not finite)."""
+    x = np.asarray(value, dtype=float)
+    with np.errstate(invalid='ignore'):
+        below = (np.zeros(x.shape, bool) if spec.low is None
+                 else (x <= spec.low) if spec.low_open else (x < spec.low))
+        above = (np.zeros(x.shape, bool) if spec.high is None
+                 else (x >= spec.high) if spec.high_open else (x > spec.high))
+    return below, above
+
+
 def _check_number(path: str, value, spec: Field):
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise DescriptionError(path, f'must be a number, got {type(value).__name__} {shown(value)}')
     if not math.isfinite(value):
         raise DescriptionError(path, f'must be finite, got {shown(value)}')
-    if spec.low is not None:
-        bad = value <= spec.low if spec.low_open else value < spec.low
-        if bad:
-            op = '>' if spec.low_open else '>='
-            raise DescriptionError(path, f'must be {op} {spec.low:g}, got {value!r}')
-    if spec.high is not None:
-        bad = value >= spec.high if spec.high_open else value > spec.high
-        if bad:
-            op = '<' if spec.high_open else '<='
-            raise DescriptionError(path, f'must be {op} {spec.high:g}, got {value!r}')
+    below, above = out_of_domain(spec, value)
+    low, high = bound_text(spec)
+    if below:
+        raise DescriptionError(path, f'{low}, got {value!r}')
+    if above:
+        raise DescriptionError(path, f'{high}, got {value!r}')
     return float(value)
 
 
@@ -152,6 +170,24 @@ def _check_field(path: str, value, spec: Field):
             raise DescriptionError(path, 'must be a list of at least two numbers')
         return tuple(_check_number(f'{path}[{i}]', v, spec) for i, v in enumerate(value))
     raise AssertionError(spec.kind)
+
+
+def field_of(path: str) -> Field:
+    """The schema's field of a key path ``section.key``; a DescriptionError if unknown."""
+    node = SCHEMA
+    for part in path.split('.'):
+        if not isinstance(node, Mapping) or part not in node:
+            raise DescriptionError(path, 'unknown key')
+        node = node[part]
+    if not isinstance(node, Field):
+        raise DescriptionError(path, 'is a section, not a key')
+    return node
+
+
+def check_value(path: str, value):
+    """``value`` checked against the domain of the key ``path`` (as a description file's
+    value is): the value as the description holds it, or a DescriptionError naming the key."""
+    return _check_field(path, value, field_of(path))
 
 
 def validated_tree(tree: Mapping, schema: Mapping, prefix: str = '') -> dict:

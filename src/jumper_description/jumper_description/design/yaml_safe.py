@@ -8,7 +8,9 @@ can cause or refuse ambiguity:
 * deep nesting overflows the recursive composer (a RecursionError traceback): the depth is
   limited, as are the number of nodes and the size of the input;
 * a duplicate key silently lets the last one win: it is refused, naming the key and lines;
-* binary files, UTF-16/32 and bytes that are not UTF-8 get one line naming the problem.
+* binary files, UTF-16/32 and bytes that are not UTF-8 get one line naming the problem;
+* YAML 1.1 reads ``1e7`` (an exponent without a dot, or an exponent without its sign) as
+  a string, where every user (and YAML 1.2) reads a number: such scalars are floats here.
 
 Every refusal raises :class:`YamlError` (a reason and, where known, the 1-based line);
 ``jumper_description.design.description`` turns it into a ``DescriptionError`` naming the file.
@@ -17,6 +19,7 @@ The values themselves are never echoed in full (``shown`` bounds any repr).
 from __future__ import annotations
 
 import codecs
+import re
 import reprlib
 from pathlib import Path
 
@@ -86,8 +89,18 @@ class _Refused(yaml.MarkedYAMLError):
         super().__init__(problem=problem, problem_mark=mark)
 
 
+#: a float with an exponent that YAML 1.1's resolver leaves a string: 1e7, 2.e2, .5e3, -1E-3
+_EXPONENT_FLOAT = re.compile(r'^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$')
+_FLOAT_TAG = 'tag:yaml.org,2002:float'
+
+
 class BoundedLoader(yaml.SafeLoader):
-    """SafeLoader that refuses aliases, merge keys, duplicate keys and runaway input."""
+    """SafeLoader that refuses aliases, merge keys, duplicate keys and runaway input, and
+    reads ``1e7`` as the number it is."""
+
+    # the class's own copy: adding a resolver must not change yaml.SafeLoader for others
+    yaml_implicit_resolvers = {k: list(v)
+                               for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 
     def __init__(self, stream):
         super().__init__(stream)
@@ -137,6 +150,10 @@ class BoundedLoader(yaml.SafeLoader):
                 raise _Refused(f'duplicate key {shown_key(key)} (first on line {seen[key]})',
                                key_node.start_mark)
             seen[key] = line
+
+
+# after the int resolver (resolvers are tried in order): '7' stays an int
+BoundedLoader.add_implicit_resolver(_FLOAT_TAG, _EXPONENT_FLOAT, list('-+0123456789.'))
 
 
 def _check_size(n_bytes: int) -> None:
