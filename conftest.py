@@ -20,3 +20,13 @@ def rclpy_context(tmp_path_factory):
     finally:
         rclpy.try_shutdown(context=ctx)
         mp.undo()
+
+
+@pytest.fixture(scope='session', autouse=True)
+def user_cache(tmp_path_factory):
+    """The tests' own user cache directory (XDG_CACHE_HOME, also for the CLIs they start):
+    a report cached by a user's run is never what a test reads."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv('XDG_CACHE_HOME', str(tmp_path_factory.mktemp('xdg_cache')))
+    yield
+    mp.undo()

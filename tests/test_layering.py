@@ -15,7 +15,7 @@ PACKAGES = ('jumper_description', 'jumper_actuation', 'jumper_sim_node', 'jumper
 #: the rank of each subpackage (or top-level module) inside its package: a module imports
 #: only modules of its own package with a rank <= its own (and any lower package)
 RANKS = {
-    'jumper_description': {'design': 0, 'ros': 1, 'cli': 1, '': 2},
+    'jumper_description': {'design': 0, 'console': 0, 'ros': 1, 'cli': 1, '': 2},
     'jumper_actuation': {'laws': 0, 'protocol': 1, 'sequencing': 2, 'commander': 3,
                          'nodes': 4, '': 4},
     'jumper_sim_node': {'laws': 0, 'integrators': 0, 'models': 1, 'cycle': 2, 'node': 3,

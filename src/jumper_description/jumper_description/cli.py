@@ -1,6 +1,7 @@
 """``describe [FILE] [--set key=value ...]``: print the design with derived quantities.
 
-Bad input prints one line on stderr naming the key and exits 2.
+Bad input prints one line on stderr naming the key and exits 2; a closed pipe
+(``describe | head -3``) ends quietly with exit 0.
 """
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import json
 import math
 import sys
 
+from jumper_description.console import quiet_pipe
 from jumper_description.design.description import Description, DescriptionError, load_description
 
 
@@ -71,6 +73,7 @@ def format_table(rows) -> str:
     return '\n'.join(f'{q:<{w0}}  {v:<{w1}}  {u}'.rstrip() for q, v, u in rows)
 
 
+@quiet_pipe
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog='describe',
