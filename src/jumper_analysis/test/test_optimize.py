@@ -58,7 +58,9 @@ def test_variables_by_short_name_or_description_key():
     b = spec.parse_variable('corner.alpha_deg=40:70')
     assert a == b == spec.Variable('alpha_deg', 40.0, 70.0)
     assert a.key == 'corner.alpha_deg' and not a.integer
-    assert spec.parse_variable('f2_per_half=0:2').integer
+    assert spec.parse_variable('f2_per_half=1:2').integer
+    with pytest.raises(spec.OptimizeError, match='LO 0 is outside'):
+        spec.parse_variable('f2_per_half=0:2')      # no F2 spring: no reset (issue 24)
 
 
 @given(lo=st.floats(0.01, 89.0), width=st.floats(0.001, 80.0))

@@ -64,7 +64,8 @@ def test_default_design_point_is_the_beam_row():
 
 def test_a_bad_design_is_a_reason_not_a_crash():
     r = beam_point(None, ('corner.alpha_deg=95.0',), 'with', 0.0)
-    assert r['reason'].startswith('DescriptionError') and math.isnan(r['vertical_ke_j'])
+    assert r['reason'].startswith('corner.alpha_deg: must be < 90')
+    assert math.isnan(r['vertical_ke_j'])
 
 
 @pytest.fixture(scope='module')

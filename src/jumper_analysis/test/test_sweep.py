@@ -66,7 +66,10 @@ def test_impossible_designs_get_nan_and_a_reason(desc):
     assert np.isnan(out['jump_height_eq17_m'][0]) and 'no S2' in out['reason'][0]
     assert np.isfinite(out['jump_height_eq17_m'][1]) and out['reason'][1] == ''
     out = sweep.run_sweep(desc, [sweep.parse_vary('start_deg=5.075,40')])
-    assert np.isnan(out['transition_time_s'][1]) and 'start angle' in out['reason'][1]
+    # the description's own rule and words (jumper_description.design.rules)
+    assert np.isnan(out['transition_time_s'][1])
+    assert out['reason'][1] == ('snap.start_angle_deg: must be below the straight-leaf angle '
+                                '90 - alpha')
 
 
 def test_cli_writes_csv_and_png(tmp_path, capsys):
@@ -77,7 +80,24 @@ def test_cli_writes_csv_and_png(tmp_path, capsys):
     assert len(rows) == 6 and 'reason' in rows[0] and 'reset_min_margin_n' in rows[0]
     assert_figure(tmp_path / 'sweep_height.png')
     cap = capsys.readouterr()
-    assert '6 designs' in cap.out and '6/6' in cap.err
+    assert '6 designs' in cap.out and cap.err == ''      # no progress bar into a capture
+
+
+def test_progress_bar_is_drawn_on_a_terminal():
+    import io
+
+    from jumper_analysis.design.parallel import progress_bar
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+    tty, pipe = Terminal(), io.StringIO()
+    for stream in (tty, pipe):
+        bar = progress_bar('sweep', 'designs', stream=stream)
+        bar(3, 6)
+        bar(6, 6)
+    assert tty.getvalue().endswith('] 6/6 designs\n') and '3/6' in tty.getvalue()
+    assert pipe.getvalue() == ''
 
 
 @pytest.mark.parametrize('argv, needle', [

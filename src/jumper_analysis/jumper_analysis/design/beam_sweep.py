@@ -8,6 +8,9 @@ with the sweep axes' description keys set to the point's values (the short names
 the design the user named (:func:`design_overrides`, which optimize uses too). The metrics
 are jump_metrics' on the beam model's Trajectory (the report's beam rows). A design that
 cannot be built or does not lift off gets NaN and a ``reason``; it never stops the sweep.
+The checks of the PRB batch come first, on the whole grid (jumper_analysis.design.feasibility):
+a design either model refuses, both refuse, with the same reason. Heights (Eq. 17, the centre
+of mass) use the description's gravity, as the PRB's.
 The static columns of the PRB sweep (S1, S2, reset margin, the actuator strokes) are left
 NaN here: they are the PRB model's and ``sweep --model prb`` gives them.
 """
@@ -25,17 +28,28 @@ METRICS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vert
 
 def beam_point(description_file, overrides: tuple, case: str, gravity: float,
                mass_model: str = 'simplified') -> dict:
-    """The beam snap of one design: the METRICS (NaN on failure) and a ``reason``."""
+    """The beam snap of one design: the METRICS (NaN on failure) and a ``reason``: the
+    description's refusal, the checks every design of a batch gets first
+    (jumper_analysis.design.feasibility: a design the PRB batch refuses is refused here with
+    the same reason), or the beam model's. Heights with the description's gravity."""
+    from jumper_analysis.design.feasibility import reason_of
     from jumper_analysis.metrics.jump import jump_metrics
     from jumper_sim_node.models.beam.parts import BeamError
     from jumper_sim_node.models.beam.snap import simulate_beam_snap
     nan = {k: math.nan for k in METRICS}
     try:
         desc = load_description(description_file, list(overrides) or None)
+    except DescriptionError as exc:                 # the design, not our code, failed
+        return {**nan, 'reason': str(exc)}
+    why = reason_of(desc, case)
+    if why:
+        return {**nan, 'reason': why}
+    try:
         res = simulate_beam_snap(desc, case, mass_model=mass_model, gravity=gravity)
-    except (DescriptionError, BeamError) as exc:    # the design, not our code, failed
+    except BeamError as exc:
         return {**nan, 'reason': f'{type(exc).__name__}: {exc}'.splitlines()[0]}
-    j = jump_metrics(res.trajectory, model=f'beam-{mass_model}', case=case)
+    j = jump_metrics(res.trajectory, g=desc.environment.gravity, model=f'beam-{mass_model}',
+                     case=case)
     if j is None:
         return {**nan, 'reason': 'no liftoff'}
     return {k: float(getattr(j, k)) for k in METRICS} | {'reason': ''}
@@ -67,17 +81,25 @@ def design_points(axes, keys: dict) -> tuple:
 
 def run_beam_sweep(description_file, base_overrides, axes, keys: dict, columns, *,
                    case: str = 'with', gravity: float = 0.0, workers=None, scheduler=None,
-                   progress=None) -> dict:
-    """The grid on the executor; the same dict layout as sweep.run_sweep."""
+                   progress=None, desc=None) -> dict:
+    """The grid on the executor; the same dict layout as sweep.run_sweep. The designs the
+    batch's checks refuse (jumper_analysis.design.feasibility, as ``sweep --model prb``)
+    get its reason and no task. ``desc``: the base description, if already loaded."""
+    from jumper_analysis.design.feasibility import reasons
     flat, points = design_points(axes, keys)
     base = tuple(base_overrides or ())
-    calls = [(description_file, base + p, case, gravity) for p in points]
+    if desc is None:
+        desc = load_description(description_file, list(base) or None)
+    reason = reasons(desc, flat, keys, case).reason
+    run = np.flatnonzero(reason == '')
+    calls = [(description_file, base + points[i], case, gravity) for i in run]
     with parallel.executor(workers, scheduler) as ex:
         results = parallel.run_points(ex, beam_point, calls, progress)
     out = {k: np.full(len(points), np.nan) for k in columns if k != 'reason'}
     for k in METRICS:
-        out[k] = np.array([r[k] for r in results], dtype=float)
-    out['reason'] = np.array([r['reason'] for r in results], dtype=object)
+        out[k][run] = np.array([r[k] for r in results], dtype=float)
+    reason[run] = [r['reason'] for r in results]
+    out['reason'] = reason
     out.update(flat)
     out['shape'] = tuple(len(a[1]) for a in axes)
     return out

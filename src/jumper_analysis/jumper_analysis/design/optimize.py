@@ -39,6 +39,7 @@ import sys
 from jumper_analysis.design import optimize_spec as spec
 from jumper_analysis.design.optimize_spec import OptimizeError
 from jumper_analysis.design.sweep import KEYS, NUMERIC
+from jumper_description.console import out_dir_problem, quiet_pipe
 from jumper_description.design.description import DescriptionError, load_description
 
 DEFAULT_OUT = 'reports/optimize'
@@ -112,9 +113,32 @@ def request(args):
     if args.evaluations < population:
         raise OptimizeError(f'--evaluations {args.evaluations} is below one population '
                             f'({population})')
+    check_memory(args.evaluations, population)
+    problem = out_dir_problem(args.out)
+    if problem:
+        raise OptimizeError(f'--out {args.out}: cannot write: {problem}')
     return variables, objectives, constraints, population
 
 
+#: bytes an evaluated design costs in the archive (every design is kept: its variables,
+#: sweep's columns, the violation, the generation and its reason), with a margin
+ARCHIVE_BYTES = 400
+
+
+def check_memory(evaluations: int, population: int) -> None:
+    """OptimizeError, with the figures, for a run whose archive and batches would not fit
+    in memory (sweep's estimate for one population's batch)."""
+    from jumper_analysis.design.sweep import estimate_bytes, memory_budget
+    need = evaluations * ARCHIVE_BYTES + estimate_bytes(population)
+    have = memory_budget()
+    if need > have:
+        raise OptimizeError(f'--evaluations {evaluations:,}: the designs kept and the batches '
+                            f'need about {need / 1e9:.1f} GB, more than the {have / 1e9:.1f} '
+                            'GB a run may take here (half of the free memory); evaluate '
+                            'fewer designs')
+
+
+@quiet_pipe
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -128,7 +152,7 @@ def main(argv=None) -> int:
     try:
         return run(args, base, variables, objectives, constraints, population)
     except OSError as exc:
-        print(f'optimize: error: cannot write to {args.out}: {exc.strerror or exc}',
+        print(f'optimize: error: --out {args.out}: cannot write: {exc.strerror or exc}',
               file=sys.stderr)
         return 2
 

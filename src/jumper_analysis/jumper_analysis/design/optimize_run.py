@@ -124,7 +124,7 @@ def confirm_rows(args, rows, overrides, objectives) -> dict:
     res = confirm(args.description, args.overrides, overrides, beam_rows=beam_rows,
                   twin_rows=twin_rows, case=args.case, gravity=args.gravity,
                   workers=args.workers, scheduler=args.scheduler,
-                  progress=None if args.quiet else bar('confirm', 'designs', tty_only=True))
+                  progress=None if args.quiet else bar('confirm', 'designs'))
     for i, t in res['twin'].items():
         rows[i] |= {f'twin_{key}': t[key] for key in TWIN_KEYS} | {'twin_reason': t['reason']}
     column, sense = beam_rank_column(objectives)

@@ -174,9 +174,11 @@ def progress_bar(objective, stream=None, enabled=True):
     Drawn only when ``enabled`` and the stream is a terminal."""
     import sys
 
+    from jumper_description.console import on_terminal
+
     def show(gen, total, state):
         out = sys.stderr if stream is None else stream
-        if not enabled or not out.isatty():
+        if not enabled or not on_terminal(out):
             return
         width = 24
         k = int(width * gen / total) if total else width

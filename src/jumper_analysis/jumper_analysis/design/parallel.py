@@ -22,6 +22,8 @@ import multiprocessing
 import os
 import sys
 
+from jumper_description.console import on_terminal
+
 
 class ParallelError(RuntimeError):
     """The executor cannot be had (one line: e.g. the scheduler cannot be reached)."""
@@ -75,13 +77,12 @@ def executor(workers: int | None = None, scheduler: str | None = None):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def progress_bar(prog: str, unit: str, stream=None, tty_only: bool = False):
-    """A ``progress(done, total)`` that draws ``prog [###...] done/total unit`` on stderr
-    (``tty_only``: only where stderr is a terminal, so that a captured stderr holds only
-    the errors)."""
+def progress_bar(prog: str, unit: str, stream=None):
+    """A ``progress(done, total)`` that draws ``prog [###...] done/total unit`` on stderr,
+    only where it is a terminal: a captured or redirected stderr holds the errors only."""
     def show(done, total):
         out = sys.stderr if stream is None else stream
-        if tty_only and not out.isatty():
+        if not on_terminal(out):
             return
         width = 30
         k = int(width * done / total) if total else width

@@ -47,7 +47,10 @@ extension (Eq. 6's x1) at the snap's release angle; compare them with the spring
 stroke (110 mm). Designs that cannot be run skip the batch. :func:`evaluate` runs any
 set of designs (``optimize`` calls it with its populations; it takes the same keys, in
 :data:`KEYS`). Output: ``DIR/sweep.csv`` and ``DIR/sweep_height.png``
-(default DIR ``reports/sweep``); a progress bar on stderr.
+(default DIR ``reports/sweep``); a progress bar on stderr when it is a terminal.
+Every part of the request is checked before any work (:func:`request`): the values of
+each ``--vary`` axis against the domain of its description key, the grid's memory
+(:func:`check_size`: refused with the figure when it would not fit), ``--out``.
 """
 from __future__ import annotations
 
@@ -56,14 +59,12 @@ import csv
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from jumper_description.console import out_dir_problem, quiet_pipe
 from jumper_description.design.description import Description, DescriptionError, load_description
-
-if TYPE_CHECKING:   # imported in run_sweep: main refuses a bad command line before the simulator
-    from jumper_sim_node.models.prb.kinematics import Geometry
+from jumper_description.design.tree import check_value, field_of, out_of_domain
 
 DEFAULT_OUT = 'reports/sweep'
 CHUNK = 5000
@@ -112,8 +113,59 @@ def short_name(key: str) -> str:
     return short
 
 
-def parse_vary(text: str):
-    """'alpha_deg=45:65:21' or 'alpha_deg=50,55' -> (short name, values array)."""
+#: memory of a sweep: a working set (one chunk of the march, the cold-bistability slices)
+#: plus bytes per design (its columns, values and reason, the Geometry and equilibria
+#: arrays). Measured with tracemalloc on random grids of mixed validity: peaks of 82, 132
+#: and 162 MB for 10,000, 40,000 and 160,000 designs (about 250 B a design beyond the
+#: working set); the estimate bounds them with a margin (test_memory_estimate_bounds_...)
+DESIGN_BYTES = {'prb': 1000, 'beam': 6000}
+CHUNK_BYTES = {'prb': 200e6, 'beam': 50e6}
+
+
+def estimate_bytes(n_designs: int, model: str = 'prb') -> float:
+    """The memory a sweep of ``n_designs`` needs at its peak, bytes (an upper estimate)."""
+    return n_designs * DESIGN_BYTES[model] + CHUNK_BYTES[model]
+
+
+def memory_budget() -> float:
+    """Bytes a sweep may take: half of the memory available now (MemAvailable)."""
+    try:
+        with open('/proc/meminfo') as fh:
+            for line in fh:
+                if line.startswith('MemAvailable:'):
+                    return 0.5 * float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    import os
+    return 0.5 * os.sysconf('SC_AVPHYS_PAGES') * os.sysconf('SC_PAGE_SIZE')
+
+
+def check_size(n_designs: int, model: str = 'prb', what: str = '--vary') -> None:
+    """SweepError, with the figures, for a sweep that would not fit in memory: refused
+    before any array of that size exists."""
+    need, have = estimate_bytes(n_designs, model), memory_budget()
+    if need > have:
+        raise SweepError(f'{what}: {n_designs:,} designs need about {need / 1e9:.1f} GB, '
+                         f'more than the {have / 1e9:.1f} GB a sweep may take here (half of '
+                         'the free memory); use fewer points')
+
+
+def _count(spec: str) -> int | None:
+    """N of 'LO:HI:N' (None for a list of values); ValueError if malformed."""
+    if ':' not in spec:
+        return None
+    parts = spec.split(':')
+    if len(parts) != 3:
+        raise ValueError
+    n = int(parts[2])
+    if n < 1:
+        raise ValueError
+    return n
+
+
+def parse_vary(text: str, model: str = 'prb'):
+    """'alpha_deg=45:65:21' or 'alpha_deg=50,55' -> (short name, values array), every value
+    in its description key's domain, the axis small enough for memory."""
     if '=' not in text:
         raise SweepError(f'--vary {text!r}: expected KEY=LO:HI:N or KEY=V1,V2,...')
     key, _, spec = text.partition('=')
@@ -122,91 +174,36 @@ def parse_vary(text: str):
     except UnknownKey as exc:
         raise SweepError(f'--vary {exc}') from None
     try:
-        if ':' in spec:
-            parts = spec.split(':')
-            if len(parts) != 3:
-                raise ValueError
-            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
-            if n < 1:
-                raise ValueError
-            values = np.linspace(lo, hi, n)
-        else:
-            values = np.array([float(v) for v in spec.split(',')])
+        n = _count(spec)
+        ends = None if n is None else [float(v) for v in spec.split(':')[:2]]
+        values = None if n is not None else np.array([float(v) for v in spec.split(',')])
     except ValueError:
         raise SweepError(f'--vary {text!r}: expected KEY=LO:HI:N (N >= 1 integer) or '
                          'KEY=V1,V2,...') from None
+    if values is None:
+        check_size(n, model, f'--vary {short}')        # before the array exists
+        values = np.linspace(ends[0], ends[1], n)
     if not np.all(np.isfinite(values)) or values.size == 0:
         raise SweepError(f'--vary {text!r}: values must be finite numbers')
+    check_domain(short, values)
     return short, values
 
 
-def equilibria_batch(geo: Geometry, tape_law):
-    """(theta_s1, theta_s2, reason) per design, vectorised (Fig. 1a, no actuators). S1 on the
-    rising branch [rotation[0], lock rotation], S2 on the post-buckled branch [regain,
-    straight leaf]; the residual M_tape - EI phi/a increases on both."""
-    from jumper_sim_node.models.prb.equilibria import bisect_increasing
-    from jumper_sim_node.models.prb.kinematics import kinematics
-    straight = geo.straight_leaf_angle
-
-    def r(th):
-        return np.asarray(tape_law.moment_at(th)) - kinematics(geo, th).m_leaf
-
-    n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
-    lo1 = np.full(n, float(tape_law.rotation[0]))
-    hi1 = np.minimum(np.full(n, tape_law.lock_rotation), straight)
-    lo2 = np.full(n, tape_law.regain_stiffness_rotation)
-    hi2 = straight
-    reason = np.full(n, '', dtype=object)
-    with np.errstate(all='ignore'):
-        ok1 = (r(lo1) < 0.0) & (r(hi1) > 0.0)
-        ok2 = (r(lo2) < 0.0) & (hi2 > lo2)
-        s1 = np.where(ok1, bisect_increasing(r, lo1, hi1), np.nan)
-        s2 = np.where(ok2, bisect_increasing(r, lo2, np.maximum(hi2, lo2)), np.nan)
-    reason[~ok2] = 'no S2 (leaf moment below M* where the tape regains stiffness)'
-    reason[~ok1] = 'no S1 (tape and leaf curves do not cross before the lock)'
-    return s1, s2, reason
-
-
-def cold_bistable_batch(desc: Description, geo: Geometry, f2, case: str, reason,
-                        label: str = '') -> None:
-    """Mark (in place in ``reason``) the designs that are not bistable with their cold
-    actuators attached: the cycle engine's test, which the twin and the live graph start
-    from (``prb_equilibria.equilibrium_angle``: a stable root of the generalised force at
-    rest, Q falling through zero between neighbours of its grid of GRID_POINTS angles, on
-    the tape's rising branch for S1 and past the foot of its drop for S2; the case's cold
-    actuators and the description's gravity). The same predicate on the same grid, in
-    stages that cannot change its answer: a fall-through between two points of a subset of
-    the grid implies one between neighbours of the grid, so only designs without one at
-    the branch's ends, then on every 21st point, are evaluated on the whole grid.
-    ``label`` is added to the reason (the case, where it is not the sweep's)."""
-    from jumper_sim_node.models.prb import equilibria as prb_equilibria
-    from jumper_sim_node.models.prb.dynamics import PrbParameters
-    from jumper_sim_node.models.prb.kinematics import Geometry
-    law = desc.tape_law
-    branches = (('S1', "the tape's rising branch", law.lock_rotation - 0.35,
-                 law.lock_rotation),
-                ('S2', 'the post-buckled branch', prb_equilibria.tape_buckled_rotation(law),
-                 min(float(law.rotation[-1]), 1.4)))
-    todo = np.flatnonzero(reason == '')
-    for name, where, lo, hi in branches:
-        grid = np.linspace(lo, hi, prb_equilibria.GRID_POINTS)
-        found = np.zeros(todo.size, dtype=bool)
-        for sub in (grid[[0, -1]], grid[::21], grid):
-            rest = todo[~found]
-            if not rest.size:
-                break
-            col = Geometry(**{f: getattr(geo, f)[rest, None] for f in geo.__dataclass_fields__})
-            p = PrbParameters(geometry=col, tape_law=law, niti=desc.actuation.niti,
-                              f2_count=f2[rest, None],
-                              f1_share=desc.actuation.f1_share_per_half,
-                              gravity=desc.environment.gravity, unilateral=(case == 'without'))
-            with np.errstate(all='ignore'):
-                q = prb_equilibria.generalized_force_at_rest(
-                    p, np.broadcast_to(sub, (rest.size, sub.size)))
-            found[~found] = np.any((q[:, :-1] > 0.0) & (q[:, 1:] <= 0.0), axis=1)
-        reason[todo[~found]] = (f'not bistable with the cold actuators{label}: no cold '
-                                f'{name} equilibrium on {where}')
-        todo = todo[found]
+def check_domain(short: str, values) -> None:
+    """SweepError naming the flag and the key for the first value outside the key's domain
+    (the description's own check, as a description file's value would get it)."""
+    path = KEYS[short][0]
+    spec = field_of(path)
+    below, above = out_of_domain(spec, values)
+    bad = below | above
+    if spec.kind == 'int':
+        bad |= values != np.round(values)
+    if np.any(bad):
+        value = float(values[int(np.argmax(bad))])
+        try:
+            check_value(path, value)
+        except DescriptionError as exc:
+            raise SweepError(f'--vary {short}: {exc}') from None
 
 
 def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0.0,
@@ -223,44 +220,17 @@ def run_sweep(desc: Description, axes, *, case: str = 'with', gravity: float = 0
     return out
 
 
-def _design_arrays(desc: Description, values: dict, n: int):
-    """(Geometry with (n,) fields, start angles, F2 counts) of the base description with
-    the sweep keys in ``values`` ({short name: (n,) array in YAML units}) replaced."""
-    from jumper_sim_node.models.prb.kinematics import Geometry
-    base = Geometry.from_description(desc)
-    fields = {f: np.full(n, float(getattr(base, f))) for f in base.__dataclass_fields__}
-    start = np.full(n, float(desc.snap.start_angle))
-    f2 = np.full(n, float(desc.actuation.f2_springs_per_half))
-    for name, vals in values.items():
-        target, factor = KEYS[name][1], KEYS[name][2]
-        if target == 'start':
-            start = vals * factor
-        elif target == 'f2':
-            f2 = vals * factor
-        else:
-            fields[target] = vals * factor
-    return Geometry(**fields), start, f2
-
-
-def _invalid(geo, start, f2, reason):
-    """Mark the designs the batch cannot run (in place in ``reason``)."""
-    bad_geo = ~((geo.a > 0) & (geo.b > 0) & (geo.l1 > 0) & (geo.l2 > 0) & (geo.ei > 0)
-                & (geo.m > 0) & (geo.l0 > 0) & (geo.alpha > 0) & (geo.alpha < 0.5 * math.pi)
-                & (geo.l1 < 0.5 * geo.b) & (f2 >= 0))
-    reason[bad_geo] = 'invalid design (non-positive size, alpha outside (0, 90) deg or L1 >= b/2)'
-    bad_start = ~bad_geo & ~(start < 0.5 * math.pi - geo.alpha)
-    reason[bad_start] = 'snap start angle not below the straight-leaf angle 90 - alpha'
-
-
 def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: float = 0.0,
              chunk: int = CHUNK, progress=None, reset_points: int = 101,
              bistable_in=()) -> dict:
     """Evaluate any set of designs: ``values`` = {short name: (N,) array in YAML units}
     (the same N for every key; keys not named keep the description's value). Returns a
     dict of (N,) arrays: the values and COLUMNS (NaN and a ``reason`` where a design
-    cannot be run). The sweep's grid and the optimiser's populations both come here.
-    ``bistable_in``: other cases in which a design must be bistable with its cold actuators
-    too (optimize asks for both, so that every tool runs its designs in either case)."""
+    cannot be run: jumper_analysis.design.feasibility, the beam sweep's checks too). The
+    sweep's grid and the optimiser's populations both come here. ``bistable_in``: other
+    cases in which a design must be bistable with its cold actuators too (optimize asks for
+    both, so that every tool runs its designs in either case)."""
+    from jumper_analysis.design import feasibility
     from jumper_analysis.design.reset import reset_margin_batch
     from jumper_sim_node.models.prb import batch as prb_batch
     from jumper_sim_node.models.prb.kinematics import Geometry, kinematics
@@ -271,13 +241,9 @@ def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: fl
     if len(sizes) > 1:
         raise SweepError(f'every key needs the same number of designs, got {sorted(sizes)}')
     n = sizes.pop() if sizes else 1
-    geo, start, f2 = _design_arrays(desc, values, n)
-    s1, s2, reason = equilibria_batch(geo, desc.tape_law)
-    _invalid(geo, start, f2, reason)
-    cold_bistable_batch(desc, geo, f2, case, reason)
-    for other in bistable_in:
-        if other != case:
-            cold_bistable_batch(desc, geo, f2, other, reason, f" (the '{other}' case)")
+    d = feasibility.reasons(desc, values, KEYS, case, bistable_in)
+    geo, start, f2, s1, s2, reason = d.geometry, d.start, d.f2, d.theta_s1, d.theta_s2, \
+        d.reason
     out = {k: np.full(n, np.nan) for k in NUMERIC}
     g = desc.environment.gravity
     run = np.flatnonzero(reason == '')     # the others cannot be run: NaN, their reason
@@ -296,15 +262,18 @@ def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: fl
             # leaf straightens). F1's at the snap's release angle.
             out['f2_stroke_mm'][sl] = 1e3 * kinematics(gsl, s2[sl]).x2
             out['f1_stroke_mm'][sl] = 1e3 * kinematics(gsl, start[sl]).x1
-        out['transition_time_s'][sl] = res.t_liftoff
-        out['vertical_ke_j'][sl] = res.ke_vertical
-        out['jump_height_eq17_m'][sl] = res.eq17_height(g)
-        out['jump_height_com_m'][sl] = res.com_height(g)
+            out['transition_time_s'][sl] = res.t_liftoff
+            out['vertical_ke_j'][sl] = res.ke_vertical
+            out['jump_height_eq17_m'][sl] = res.eq17_height(g)
+            out['jump_height_com_m'][sl] = res.com_height(g)
         out['reset_min_margin_n'][sl] = mm
         out['reset_max_required_n'][sl] = mr
         fail = ~res.success
         reason[sl[fail]] = [f'no liftoff: {prb_batch.BATCH_STATUS.get(int(c), c)}'
                             for c in res.status[fail]]
+        # a liftoff whose figures are not finite is no jump either (a NaN without reason)
+        odd = ~fail & ~np.isfinite(out['jump_height_eq17_m'][sl])
+        reason[sl[odd]] = 'no liftoff: the figures at liftoff are not finite'
         if progress is not None and j0 + chunk < run.size:
             progress(int(sl[-1]) + 1, n)
     if progress is not None:
@@ -333,6 +302,31 @@ def write_csv(path, axes, out) -> str:
     return str(path)
 
 
+def request(args) -> tuple:
+    """(axes, base description) of a sweep command line, every part checked before any
+    work: the flags, each --vary axis (its values in the key's domain), the grid's memory,
+    the description and ``--out``."""
+    if not args.vary:
+        raise SweepError('give at least one --vary KEY=LO:HI:N')
+    if not (math.isfinite(args.gravity) and args.gravity >= 0):
+        raise SweepError(f'--gravity must be >= 0, got {args.gravity}')
+    if args.model == 'prb':
+        for flag, value in (('--workers', args.workers), ('--scheduler', args.scheduler)):
+            if value is not None:
+                raise SweepError(f'{flag}: only with --model beam (the PRB sweep is '
+                                 'vectorised in this process)')
+    if args.workers is not None and args.workers < 1:
+        raise SweepError(f'--workers must be >= 1, got {args.workers}')
+    axes = [parse_vary(v, args.model) for v in args.vary]
+    check_size(math.prod(len(a[1]) for a in axes), args.model)
+    desc = load_description(args.description, args.overrides or None)
+    problem = out_dir_problem(args.out)
+    if problem:
+        raise SweepError(f'--out {args.out}: cannot write: {problem}')
+    return axes, desc
+
+
+@quiet_pipe
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog='sweep', description='Jump height, transition time and reset margin over a grid '
@@ -360,15 +354,9 @@ def main(argv=None) -> int:
                              'tcp://host:8786, instead of local processes')
     args = parser.parse_args(argv)
     try:
-        if not args.vary:
-            raise SweepError('give at least one --vary KEY=LO:HI:N')
-        if not (math.isfinite(args.gravity) and args.gravity >= 0):
-            raise SweepError(f'--gravity must be >= 0, got {args.gravity}')
-        if args.workers is not None and args.workers < 1:
-            raise SweepError(f'--workers must be >= 1, got {args.workers}')
-        axes = [parse_vary(v) for v in args.vary]
-        desc = load_description(args.description, args.overrides or None)
+        axes, desc = request(args)
         from jumper_analysis.design.parallel import progress_bar
+        bar = progress_bar('sweep', 'designs')
         if args.model == 'beam':
             from jumper_analysis.design.beam_sweep import run_beam_sweep
             from jumper_analysis.design.parallel import ParallelError
@@ -376,12 +364,11 @@ def main(argv=None) -> int:
                 out = run_beam_sweep(args.description, args.overrides, axes, KEYS, COLUMNS,
                                      case=args.case, gravity=args.gravity,
                                      workers=args.workers, scheduler=args.scheduler,
-                                     progress=progress_bar('sweep', 'designs'))
+                                     progress=bar, desc=desc)
             except ParallelError as exc:
                 raise SweepError(str(exc)) from None
         else:
-            out = run_sweep(desc, axes, case=args.case, gravity=args.gravity,
-                            progress=progress_bar('sweep', 'designs'))
+            out = run_sweep(desc, axes, case=args.case, gravity=args.gravity, progress=bar)
         csv_path = write_csv(Path(args.out) / 'sweep.csv', axes, out)
         png = None
         if not args.no_plot and len(axes) in (1, 2):
@@ -394,7 +381,7 @@ def main(argv=None) -> int:
         print(f'sweep: error: {exc}', file=sys.stderr)
         return 2
     except OSError as exc:
-        print(f'sweep: error: cannot write to {args.out}: {exc.strerror or exc}',
+        print(f'sweep: error: --out {args.out}: cannot write: {exc.strerror or exc}',
               file=sys.stderr)
         return 2
     h = out['jump_height_eq17_m']
