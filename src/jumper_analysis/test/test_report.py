@@ -1,4 +1,7 @@
-"""report CLI: Table 1 rows, JSON keys, figures, one-line errors with exit 2."""
+"""report CLI: Table 1 rows, JSON keys, figures, one-line errors with exit 2; the default
+report and its opt-in parts (--losses here; --cycle's rows in test_report_cycle.py)."""
+import contextlib
+import io
 import json
 
 import pytest
@@ -9,16 +12,26 @@ from jumper_analysis.design import report
 KEYS = ('vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s')
 
 
-@pytest.fixture(scope='module')
-def rep_json(tmp_path_factory):
-    out = tmp_path_factory.mktemp('report')
-    import contextlib
-    import io
+def _report_json(out, *flags):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
-        rc = report.main(['--json', '--no-cycle', '--out', str(out)])
+        rc = report.main(['--json', '--no-cache', '--out', str(out), *flags])
     assert rc == 0
-    return json.loads(buf.getvalue()), out
+    return json.loads(buf.getvalue())
+
+
+@pytest.fixture(scope='module')
+def rep_json(tmp_path_factory):
+    """The default report: Table 1's rows, figures; no calibrations, no cycle."""
+    out = tmp_path_factory.mktemp('report')
+    return _report_json(out), out
+
+
+@pytest.fixture(scope='module')
+def rep_losses(tmp_path_factory):
+    """report --losses (the calibrations and their figures, about 10 s)."""
+    out = tmp_path_factory.mktemp('report_losses')
+    return _report_json(out, '--losses'), out
 
 
 def test_json_rows_and_keys(rep_json):
@@ -150,12 +163,12 @@ def test_beam_rows_in_the_report(rep_json):
         sf['without']['transition_time_s'] / 0.0064 - 1.0)
 
 
-def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
+def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_losses):
     """Issue 12: each loss alone fitted on the physical 'without' (0.163 m); its row has the
     fit at 0.163 m and the 'with' prediction with its error against 0.145 m; the calibration
     list names every loss, also those that cannot reach 0.163 m alone. The lossless rows
     are the ones checked above (losses off by default)."""
-    rep, _ = rep_json
+    rep, _ = rep_losses
     rows = {r['row']: r for r in rep['rows']}
     cals = {(c['loss'], c['model']): c for c in rep['calibration']}
     assert set(cals) == {(loss, model) for model in ('prb', 'beam')
@@ -181,30 +194,63 @@ def test_calibrated_rows_fit_one_case_and_predict_the_other(rep_json):
             assert c['plausibility'].startswith(('cannot reach', 'no continuous fit'))
 
 
+FIGURES = {'fig1a_moment_rotation.png', 'fig5a_contact_force.png', 'fig8_reset.png',
+           'beam_fig5b_contact_force.png', 'beam_fig6_liftoff_shapes.png'}
+
+
 def test_figures_written(rep_json):
     rep, _out = rep_json
-    names = {p.split('/')[-1] for p in rep['figures']}
-    assert {'fig1a_moment_rotation.png', 'fig5a_contact_force.png', 'fig8_reset.png',
-            'beam_fig5b_contact_force.png', 'beam_fig6_liftoff_shapes.png',
-            'calibration_heights.png', 'calibration_ledger.png'} <= names
+    assert {p.split('/')[-1] for p in rep['figures']} == FIGURES
     for p in rep['figures']:
         assert_figure(p)
 
 
+def test_losses_add_their_figures(rep_losses):
+    rep, _out = rep_losses
+    names = {p.split('/')[-1] for p in rep['figures']}
+    assert names == FIGURES | {'calibration_heights.png', 'calibration_ledger.png'}
+    for p in rep['figures']:
+        assert_figure(p)
+    assert not [n for n in rep['notes'] if '--losses' in n]
+    assert [n for n in rep['notes'] if n.startswith('skipped:') and '--cycle' in n]
+
+
 def test_text_table(capsys, tmp_path):
-    assert report.main(['--no-plots', '--no-cycle', '--out', str(tmp_path)]) == 0
+    assert report.main(['--no-plots', '--out', str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert text.startswith("design: the paper's")
     assert 'perfect transfer' in text and 'reset (consistent' in text
+    assert 'calibration (' not in text
+    assert 'note: skipped: the single-loss calibrations' in text and '--losses' in text
+    assert "note: skipped: the cycle engine's paper-mode snaps" in text and '--cycle' in text
+
+
+def test_text_table_of_the_calibrations(rep_losses):
+    from jumper_analysis.design.report_text import format_report
+    text = format_report(rep_losses[0], report.CASES, report.KEYS)
     assert 'calibration (prb model), friction alone' in text
     assert 'calibration (beam model), fold_damping alone' in text
 
 
-def test_twin_rows_main_flight_is_the_paper_liftoff_for_the_paper_design(rep_json):
+@pytest.fixture(scope='module')
+def twin_with_main_flight():
+    """The twin row with its main flights (what --cycle adds to it)."""
+    from jumper_description.design.description import load_description
+    return report.twin_row(load_description(), main_flight=True)
+
+
+def test_default_twin_rows_have_no_main_flight(rep_json):
+    rep, _ = rep_json
+    tw = {r['row']: r for r in rep['rows']}['analytic model + gravity (the twin)']['cases']
+    assert all('main_flight' not in tw[case] for case in ('without', 'with'))
+
+
+def test_twin_rows_main_flight_is_the_paper_liftoff_for_the_paper_design(
+        rep_json, twin_with_main_flight):
     """The paper-mode snap with gravity has one flight for the PRB: the jump's liftoff is
     the paper's (the cycle engine's event-located one, against the RK4 snap's)."""
     rep, _ = rep_json
-    tw = {r['row']: r for r in rep['rows']}['analytic model + gravity (the twin)']['cases']
+    tw = twin_with_main_flight['cases']
     for case in ('without', 'with'):
         mf = tw[case]['main_flight']
         assert not mf['differs'] and mf['precursor_flights'] == 0 and mf['warning'] == ''
@@ -214,7 +260,7 @@ def test_twin_rows_main_flight_is_the_paper_liftoff_for_the_paper_design(rep_jso
 
 
 def test_a_changed_design_is_named_and_not_compared_with_the_paper(capsys, tmp_path):
-    argv = ['--no-plots', '--no-cycle', '--out', str(tmp_path), '--set',
+    argv = ['--no-plots', '--out', str(tmp_path), '--set',
             'corner.alpha_deg=57']
     assert report.main(argv + ['--json']) == 0
     rep = json.loads(capsys.readouterr().out)
@@ -232,8 +278,11 @@ def test_a_changed_design_is_named_and_not_compared_with_the_paper(capsys, tmp_p
     (['--description', '/nonexistent/x.yaml'], 'cannot read'),
     (['--set', 'leaf_spring.bending_stiffness_Nmm2=3000'], 'no S2'),
     (['--sample-rate', '-5'], 'sample-rate'),
-    (['--workers', '0'], '--workers must be >= 1'),
-    (['--scheduler', 'tcp://127.0.0.1:1'], 'cannot reach the Dask scheduler'),
+    (['--losses', '--workers', '0'], '--workers must be >= 1'),
+    (['--losses', '--scheduler', 'tcp://127.0.0.1:1'], 'cannot reach the Dask scheduler'),
+    (['--scheduler', 'tcp://127.0.0.1:1'], '--scheduler: only with --losses'),
+    (['--workers', '2'], '--workers: only with --losses'),
+    (['--cycle', '--no-cycle'], '--cycle and --no-cycle'),
     # NiTi cold force so strong that the snap never starts: no liftoff
     (['--set', 'actuators.cold_plateau_N=400'], 'with reset actuation'),
 ])

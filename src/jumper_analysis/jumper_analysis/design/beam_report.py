@@ -51,7 +51,8 @@ def rows(desc: Description, sample_rate_hz=None) -> list[dict]:
         for case in CASES:
             res = _run(desc, case, mass_model, sample_rate_hz)
             tr = res.trajectory
-            j = jump_metrics(tr, model=f'beam-{mass_model}', case=case)
+            j = jump_metrics(tr, model=f'beam-{mass_model}', case=case,
+                             g=desc.environment.gravity)
             if j is None:
                 raise RuntimeError(f'beam model {mass_model} {case}: no liftoff')
             ex = tr.extras
@@ -98,21 +99,19 @@ def twin_row(desc: Description, sample_rate_hz=None) -> dict:
                       'snap_jump'}
 
 
-def figures(desc: Description, out_dir) -> list[Path]:
+def figures(desc: Description, out_dir, sample_rate_hz=None) -> list[Path]:
     """Fig. 5b (R vs t, both cases, Eq. 15 and momentum balance) and the deformed shapes at
-    liftoff (Fig. 6-like); PNG paths."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
+    liftoff (Fig. 6-like); PNG paths. ``sample_rate_hz``: that of the rows' runs (the same
+    runs are drawn, none is repeated)."""
+    from jumper_analysis.plots.figures import subplots
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = subplots(figsize=(7, 4.5))
     colors = {'without': 'tab:blue', 'with': 'tab:red'}
     for case in CASES:
         for mass_model, ls in (('simplified', '-'), ('distributed', ':')):
-            tr = _run(desc, case, mass_model).trajectory
+            tr = _run(desc, case, mass_model, sample_rate_hz).trajectory
             t_ms = np.asarray(tr.t) * 1e3
             ax.plot(t_ms, contact_force_eq15(tr), ls, color=colors[case],
                     label=f'{case}, {mass_model}: Eq. 15 R')
@@ -124,18 +123,20 @@ def figures(desc: Description, out_dir) -> list[Path]:
     ax.set_ylabel('contact force R (N)')
     ax.set_title('Beam model: contact force to liftoff (cf. Santer Fig. 5b)')
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    # fixed margins: tight_layout draws the figure once more to measure it (a third of the
+    # report's figure time)
+    fig.subplots_adjust(left=0.10, right=0.97, bottom=0.12, top=0.92)
     p = out_dir / 'beam_fig5b_contact_force.png'
     fig.savefig(p, dpi=120)
-    plt.close(fig)
     paths.append(p)
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4.5), sharey=True)
+    fig, axes = subplots(1, 2, figsize=(9, 4.5), sharey=True)
     for ax, case in zip(axes, CASES):
         for mass_model, color in (('simplified', 'tab:blue'), ('distributed', 'tab:green')):
-            res = _run(desc, case, mass_model)
+            res = _run(desc, case, mass_model, sample_rate_hz)
             _draw(ax, res.liftoff_shape, color, f'{mass_model} at liftoff')
-        _draw(ax, _run(desc, case, 'simplified').release_shape, '0.6', 'release', ls='--')
+        _draw(ax, _run(desc, case, 'simplified', sample_rate_hz).release_shape, '0.6',
+              'release', ls='--')
         ax.set_aspect('equal')
         ax.set_title(f'{case} reset actuation')
         ax.set_xlabel('x (m)')
@@ -143,10 +144,9 @@ def figures(desc: Description, out_dir) -> list[Path]:
     axes[0].set_ylabel('z (m)')
     axes[0].legend(fontsize=7)
     fig.suptitle('Beam model: deformed shape at liftoff (cf. Santer Fig. 6)')
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.12, top=0.88, wspace=0.08)
     p = out_dir / 'beam_fig6_liftoff_shapes.png'
     fig.savefig(p, dpi=120)
-    plt.close(fig)
     paths.append(p)
     return paths
 

@@ -56,6 +56,7 @@ import sys
 
 import numpy as np
 
+from jumper_description.console import out_dir_problem, quiet_pipe
 from jumper_description.design.description import Description, DescriptionError, load_description
 
 # The analysis modules (scipy, the simulator's PRB model) are imported where they are used:
@@ -176,7 +177,10 @@ def _main_flight(desc, model, case, sample_rate_hz) -> dict:
         raise ReportError(str(exc)) from None
 
 
-def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) -> dict:
+def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
+             main_flight: bool = True) -> dict:
+    """The twin row; ``main_flight``: with the paper-mode snap on the cycle engine to its
+    landing (``--cycle``; a second or so)."""
     from jumper_analysis.metrics.jump import jump_metrics
     g = desc.environment.gravity
     cases = {}
@@ -195,8 +199,9 @@ def twin_row(desc: Description, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ) 
                 'peak_contact_force_n': r.peak_contact_force_n, 'event_located': ev,
                 'sampled_vs_event': {k: (vals_k / ev[k] - 1.0) for k, vals_k in (
                     ('vertical_ke_j', r.vertical_ke_j),
-                    ('transition_time_s', r.transition_time_s))},
-                'main_flight': _main_flight(desc, 'prb', case, sample_rate_hz)}
+                    ('transition_time_s', r.transition_time_s))}}
+        if main_flight:
+            vals['main_flight'] = _main_flight(desc, 'prb', case, sample_rate_hz)
         cases[case] = vals
     return _finish({'row': 'analytic model + gravity (the twin)',
                    'source': f'prb_snap.simulate_snap with g = {g:g} m/s^2, sampled at '
@@ -235,7 +240,8 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, twin: bool = Tr
             rows.append(_finish(beam_report.twin_row(desc, sample_rate_hz)))
         except PaperSnapError as exc:
             raise ReportError(str(exc)) from None
-    figs = [] if out_dir is None else [str(p) for p in beam_report.figures(desc, out_dir)]
+    figs = [] if out_dir is None else [str(p) for p in beam_report.figures(desc, out_dir,
+                                                                          sample_rate_hz)]
     return rows, figs
 
 
@@ -249,7 +255,7 @@ def calibrated_rows(desc: Description, workers: int | None = 1,
     from jumper_analysis.design import calibration as cal
     from jumper_analysis.design.parallel import progress_bar
     cals = cal.calibrate_all(desc, workers=workers, scheduler=scheduler,
-                             progress=progress_bar('report', 'calibrations', tty_only=True))
+                             progress=progress_bar('report', 'calibrations'))
     rows = []
     for c in cals:
         if c.value is None:
@@ -276,33 +282,57 @@ def check_sample_rate(sample_rate_hz: float) -> None:
         raise ReportError(f'--sample-rate must be a positive number, got {sample_rate_hz!r}')
 
 
+#: what the default report leaves out, and the flag that adds it
+SKIPPED = {
+    'cycle': "the cycle engine's paper-mode snaps to their landing (the twin rows' main "
+             "flights, the beam's twin row) and the full-cycle figure: --cycle (about 30 s)",
+    'losses': 'the single-loss calibrations on the physical row and their figures: --losses '
+              '(about 10 s)',
+}
+
+
+def feasibility_check(desc: Description) -> None:
+    """ReportError with the reason the design batch gives (sweep, optimize, both models)
+    when the design cannot be run in either case (the report computes both)."""
+    from jumper_analysis.design.feasibility import reason_of
+    why = reason_of(desc, CASES[0], bistable_in=CASES)
+    if why:
+        raise ReportError(f'the design cannot be run: {why}')
+
+
 def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
-                 out_dir=DEFAULT_OUT, plots: bool = True, full_cycle: bool = True,
-                 workers: int | None = 1, scheduler: str | None = None) -> dict:
-    """Everything the CLI prints, as a JSON-safe dict. Raises ReportError / EquilibriumError
-    for an impossible design."""
+                 out_dir=DEFAULT_OUT, plots: bool = True, cycle: bool = False,
+                 losses: bool = False, workers: int | None = 1,
+                 scheduler: str | None = None) -> dict:
+    """Everything the CLI prints, as a JSON-safe dict. ``cycle``, ``losses``: the opt-in
+    parts (:data:`SKIPPED`). Raises ReportError / EquilibriumError for an impossible
+    design."""
     from jumper_analysis.design import energy_bound as eb
     from jumper_analysis.design import equilibria as eqm
     from jumper_analysis.design import reset as rs
     check_sample_rate(sample_rate_hz)
+    feasibility_check(desc)
     notes: list = []
     eq = eqm.equilibria(desc)
     snaps = {case: _simulate(desc, case, gravity=0.0) for case in CASES}
-    rows = [upper_bound_row(desc), analytic_row(desc, snaps), twin_row(desc, sample_rate_hz)]
+    rows = [upper_bound_row(desc), analytic_row(desc, snaps),
+            twin_row(desc, sample_rate_hz, main_flight=cycle)]
     beam_rows, beam_figs = beam_hook(desc, sample_rate_hz, out_dir if plots else None,
-                                     twin=full_cycle)
-    if not full_cycle:
-        notes.append("the beam's paper-mode snap with gravity to its landing skipped "
-                     '(--no-cycle)')
+                                     twin=cycle)
     rows += beam_rows
-    cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
-    rows += cal_rows
+    calibrations: list = []
+    if losses:
+        cal_rows, calibrations = calibrated_rows(desc, workers, scheduler)
+        rows += cal_rows
     resets = [rs.reset_analysis(desc, reading=r) for r in rs.READINGS]
     figs = []
     if plots:
         from jumper_analysis.design.report_figures import calibration_figures, figures
-        figs = (figures(desc, out_dir, snaps, resets, eq, notes, full_cycle) + beam_figs
-                + calibration_figures(desc, out_dir, calibrations, CASES))
+        figs = figures(desc, out_dir, snaps, resets, eq, cycle) + beam_figs
+        if losses:
+            figs += calibration_figures(desc, out_dir, calibrations, CASES)
+    notes += [f'skipped: {text}' for part, text in SKIPPED.items()
+              if not {'cycle': cycle, 'losses': losses}[part]]
     paper_design = is_paper_design(desc)
     if not paper_design:
         for row in rows:
@@ -334,10 +364,11 @@ def _refused(why) -> int:
     return 2
 
 
-def main(argv=None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog='report', description='Table 1 of Santer (2010) beside the models, the reset '
-                                   'margin and the figures (PNG).')
+                                   'margin and the figures (PNG), in a few seconds; the '
+                                   'slow parts are opt-in (--cycle, --losses).')
     parser.add_argument('--description', metavar='FILE',
                         help='partial or full description YAML on top of santer2010.yaml')
     parser.add_argument('--set', dest='overrides', action='append', default=[],
@@ -346,38 +377,90 @@ def main(argv=None) -> int:
     parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                         help=f'directory for the PNG figures (default {DEFAULT_OUT})')
     parser.add_argument('--no-plots', action='store_true', help='write no figures')
+    parser.add_argument('--cycle', action='store_true',
+                        help="add the cycle engine's paper-mode snaps to their landing (the "
+                             "twin rows' main flights, the beam's twin row) and the "
+                             'full-cycle figure (about 30 s)')
     parser.add_argument('--no-cycle', action='store_true',
-                        help="skip the full-cycle simulation and its plot, and the beam's "
-                             'paper-mode snap with gravity to its landing (tens of s)')
+                        help='the default (without --cycle); accepted for old command lines')
+    parser.add_argument('--losses', action='store_true',
+                        help='add the single-loss calibrations on the physical row and their '
+                             'figures (about 10 s)')
+    parser.add_argument('--no-cache', action='store_true',
+                        help='compute afresh and keep nothing (default: a report of the same '
+                             'description, options and code is read from ~/.cache/jumper)')
     parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
                         metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
                                            'the simulator node\'s snap publish rate)')
-    parser.add_argument('--workers', type=int, default=1, metavar='N',
-                        help='local processes for the loss calibrations, one calibration a '
-                             'process (default 1: in this process)')
+    parser.add_argument('--workers', type=int, default=None, metavar='N',
+                        help='--losses: local processes, one calibration a process '
+                             '(default 1: in this process)')
     parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                        help='a Dask distributed scheduler for the calibrations, e.g. '
-                             'tcp://host:8786 (instead of --workers)')
-    args = parser.parse_args(argv)
-    try:        # the request first: description (YAML + numpy only) and options
-        desc = load_description(args.description, args.overrides or None)
-        check_sample_rate(args.sample_rate)
-        if args.workers < 1:
-            raise ReportError(f'--workers must be >= 1, got {args.workers}')
-    except (DescriptionError, ReportError) as exc:
-        return _refused(exc)
-    from jumper_analysis.design.equilibria import (
-        EquilibriumError,  # the numeric stack, for a valid request
-    )
+                        help='--losses: a Dask distributed scheduler for the calibrations, '
+                             'e.g. tcp://host:8786 (instead of --workers)')
+    return parser
+
+
+def request(args) -> Description:
+    """The description of a report command line, every flag checked first (no numeric
+    stack is loaded for a refusal)."""
+    desc = load_description(args.description, args.overrides or None)
+    check_sample_rate(args.sample_rate)
+    if args.cycle and args.no_cycle:
+        raise ReportError('--cycle and --no-cycle: give one')
+    for flag, value in (('--workers', args.workers), ('--scheduler', args.scheduler)):
+        if value is not None and not args.losses:
+            raise ReportError(f'{flag}: only with --losses (the calibrations are the '
+                              "report's only parallel part)")
+    if args.workers is not None and args.workers < 1:
+        raise ReportError(f'--workers must be >= 1, got {args.workers}')
+    if not args.no_plots:
+        problem = out_dir_problem(args.out)
+        if problem:
+            raise ReportError(f'--out {args.out}: cannot write: {problem}')
+    return desc
+
+
+def cached_report(desc: Description, args) -> dict:
+    """build_report of the command line, read from the user's cache when the same
+    description, options and code made it before (jumper_analysis.design.report_cache),
+    else computed and kept there (unless --no-cache)."""
+    from jumper_analysis.design import report_cache
     from jumper_analysis.design.parallel import ParallelError
+    options = {'sample_rate_hz': args.sample_rate, 'plots': not args.no_plots,
+               'cycle': args.cycle, 'losses': args.losses}
+    key = report_cache.key_of(desc, options)
+    rep = None if args.no_cache else report_cache.load(key, args.out)
+    if rep is not None:
+        return rep
+    from jumper_analysis.design.equilibria import EquilibriumError
     try:
         rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
-                           plots=not args.no_plots, full_cycle=not args.no_cycle,
-                           workers=args.workers, scheduler=args.scheduler)
-    except (ReportError, EquilibriumError, ParallelError) as exc:
+                           plots=not args.no_plots, cycle=args.cycle, losses=args.losses,
+                           workers=args.workers or 1, scheduler=args.scheduler)
+    except (EquilibriumError, ParallelError) as exc:
+        raise ReportError(str(exc)) from None
+    rep['notes'].append(f'reports are kept in {report_cache.cache_root()} by a hash of the '
+                        'description, the options and the code (--no-cache: computed '
+                        'afresh, nothing kept)')
+    if not args.no_cache:
+        report_cache.store(key, rep, args.out)
+    return rep
+
+
+@quiet_pipe
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:        # the request first: description (YAML + numpy only) and options
+        desc = request(args)
+    except (DescriptionError, ReportError) as exc:
         return _refused(exc)
+    try:
+        rep = cached_report(desc, args)
     except OSError as exc:
-        return _refused(f'cannot write figures to {args.out}: {exc.strerror or exc}')
+        return _refused(f'--out {args.out}: cannot write figures: {exc.strerror or exc}')
+    except ReportError as exc:
+        return _refused(exc)
     if args.json:
         print(json.dumps(rep, indent=1))
     else:

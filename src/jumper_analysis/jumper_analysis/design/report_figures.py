@@ -10,11 +10,11 @@ import numpy as np
 from jumper_description.design.description import Description
 
 
-def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list,
-            full_cycle: bool = True) -> list:
+def figures(desc: Description, out_dir, snaps: dict, reset_list, eq,
+            full_cycle: bool = False) -> list:
     """Fig. 1a (the tape law, the leaf's moment, the equilibria), Fig. 5a (the contact
     force of the ``snaps``, one per case), Fig. 8 (the reset margins of ``reset_list``) and,
-    with ``full_cycle``, the full cycle (else a note); the paths written."""
+    with ``full_cycle`` (report --cycle), the full cycle; the paths written."""
     from jumper_analysis.design import equilibria as eqm
     from jumper_analysis.metrics.jump import contact_force_eq15
     from jumper_analysis.plots import figures as plots
@@ -39,7 +39,6 @@ def figures(desc: Description, out_dir, snaps: dict, reset_list, eq, notes: list
     paths.append(plots.fig8(out / 'fig8_reset.png',
                             [(r.reading, r.theta, r.required, r.available) for r in reset_list]))
     if not full_cycle:
-        notes.append('full-cycle plot skipped (--no-cycle)')
         return paths
     from jumper_sim_node.cycle.runner import run_full_cycle
     res = run_full_cycle(desc)

@@ -10,18 +10,22 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize, **kw):
+    """(figure, axes) as ``pyplot.subplots`` gives them, without pyplot: a bare Figure that
+    savefig renders with Agg (no figure manager, no backend to choose; pyplot's import and
+    its bookkeeping are a good part of a report's few seconds)."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(nrows, ncols, **kw)
 
 
 def _save(fig, path) -> str:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return str(path)
 
 
@@ -29,7 +33,7 @@ def fig1a(path, theta, m_tape, m_leaf, stable_tape, equilibria, lock_point) -> s
     """Moment vs rotation: tape thin, leaf thick, unstable tape branch dotted, equilibria as
     black dots, the onset of buckling as a white dot. Angles in rad, moments in N m."""
     deg, nmm = np.degrees(theta), np.asarray(m_tape) * 1e3
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = subplots(figsize=(6.4, 4.4))
     stable_tape = np.asarray(stable_tape, bool)
     ax.plot(deg, np.where(stable_tape, nmm, np.nan), 'k-', lw=1.0, label='tape spring')
     ax.plot(deg, np.where(~stable_tape, nmm, np.nan), 'k:', lw=1.0, label='tape (unstable)')
@@ -51,7 +55,7 @@ def fig1a(path, theta, m_tape, m_leaf, stable_tape, equilibria, lock_point) -> s
 
 def fig5a(path, series) -> str:
     """Eq. 15 contact force R vs time; ``series`` = [(label, t s, R N), ...]."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = subplots(figsize=(6.4, 4.4))
     for label, t, r in series:
         ax.plot(np.asarray(t) * 1e3, r, label=label)
     ax.axhline(0.0, color='k', lw=0.5)
@@ -66,7 +70,7 @@ def fig5a(path, series) -> str:
 def fig8(path, readings) -> str:
     """Required vs available F2 over the reset; ``readings`` = [(label, theta rad, required
     N, available N), ...]; the x axis runs from S2 to S1 like the reset."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    fig, ax = subplots(figsize=(6.4, 4.4))
     avail_done = False
     for label, theta, req, avail in readings:
         ax.plot(np.degrees(theta), req, label=f'required F2 ({label})')
@@ -85,7 +89,7 @@ def fig8(path, readings) -> str:
 
 def full_cycle(path, traj) -> str:
     """Heights of the bottom corner, top corner and centre of mass, and the contact flag."""
-    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True,
+    fig, (ax, ax2) = subplots(2, 1, figsize=(7.0, 5.0), sharex=True,
                                   gridspec_kw={'height_ratios': [3, 1]})
     t = np.asarray(traj.t)
     for name in ('z_bottom', 'z_top', 'z_com'):
@@ -104,7 +108,7 @@ def sweep_map(path, axes, values, label, title) -> str:
     """1-D: line plot; 2-D: heat map. ``axes`` = [(name, grid values), ...]; ``values`` has
     the grid's shape (NaN shown blank)."""
     values = np.asarray(values, float)
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    fig, ax = subplots(figsize=(6.4, 4.8))
     if len(axes) == 1:
         ax.plot(axes[0][1], values, 'o-')
         ax.set_xlabel(axes[0][0])
@@ -133,7 +137,7 @@ def calibration_heights(path, panels, physical: dict) -> str:
     """Jump height against each loss parameter alone, both cases; ``panels`` =
     [(title, x label, values, {case: heights m}, fitted value or None), ...]; the physical
     row's heights (``physical``: case -> m) as horizontal lines."""
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.9), sharey=True)
+    fig, axes = subplots(1, len(panels), figsize=(4.2 * len(panels), 3.9), sharey=True)
     colours = {'without': 'tab:blue', 'with': 'tab:orange'}
     for ax, (title, xlabel, values, heights, fitted) in zip(np.atleast_1d(axes), panels):
         for case, h in heights.items():
@@ -155,7 +159,7 @@ def calibration_heights(path, panels, physical: dict) -> str:
 def snap_ledger_bars(path, ledgers) -> str:
     """Stacked bars of where the strain energy released in the snap went; ``ledgers`` =
     [(label, calibration.snap_ledger dict), ...]; a tick marks the strain released."""
-    fig, ax = plt.subplots(figsize=(1.5 * len(ledgers) + 4.0, 5.0))
+    fig, ax = subplots(figsize=(1.5 * len(ledgers) + 4.0, 5.0))
     x = np.arange(len(ledgers))
     bottom = np.zeros(len(ledgers))
     for key, label in LEDGER_BARS:
