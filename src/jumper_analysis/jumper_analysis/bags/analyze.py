@@ -31,6 +31,7 @@ from jumper_analysis.bags import read as bag_io
 from jumper_analysis.bags import series
 from jumper_analysis.bags.read import BagError
 from jumper_analysis.bags.series import MARKERS_TOPIC, PHASE_TOPIC, sample_series
+from jumper_description.console import quiet_pipe
 
 JUMP_KEYS = ('liftoff_time_s', 'transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m',
              'jump_height_com_m', 'peak_contact_force_n')
@@ -398,6 +399,7 @@ def _fmt(result: dict, live: dict | None, paper: dict | None) -> str:
     return '\n'.join(lines)
 
 
+@quiet_pipe
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog='analyze_bag',

@@ -28,6 +28,7 @@ from jumper_analysis.bags import mcap_scan
 from jumper_analysis.bags import read as bag_io
 from jumper_analysis.bags import write as bag_write
 from jumper_analysis.bags.read import BagError
+from jumper_description.console import quiet_pipe
 
 DAMAGED_SUFFIX = '.damaged'
 
@@ -133,6 +134,7 @@ def recover(path) -> dict:
 
 # --------------------------------------------------------------------------------- CLI
 
+@quiet_pipe
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         prog='bag_info', description='Summary of a rosbag2 MCAP bag (topics, types, counts, '
