@@ -107,6 +107,7 @@ class Sequencer:
     history: list = field(default_factory=list)        # (state, reason) transitions
     epoch: int = 0                                     # clear_fault count
     silent: frozenset = frozenset()                    # past the timeout at the last tick
+    f1_heated: bool = False                            # the snap under way heated F1
 
     # ------------------------------------------------------------------ helpers
     def _go(self, state: str, reason: str) -> None:
@@ -189,6 +190,7 @@ class Sequencer:
         self.phase = phase
         if self.state == READY_S1 and phase == phases.SNAPPING and self.config.mode == 'paper':
             self._go(SNAPPING, 'released directly (sim release service)')
+            self.f1_heated = False
             return ()
         if self.state in _ALLOWED_PHASES and phase not in _ALLOWED_PHASES[self.state]:
             return self._fault(f'unexpected phase {phase} in state {self.state}')
@@ -241,7 +243,9 @@ class Sequencer:
         if self.state != READY_S1:
             return Answer(False, self._refusal('snap', READY_S1))
         self._go(SNAPPING, 'snap requested')
-        if self.config.mode == 'paper':
+        # the snap's own way, whatever the mode says later (/jumper/sim/info may change it)
+        self.f1_heated = self.config.mode != 'paper'
+        if not self.f1_heated:
             return Answer(True, 'snap accepted: releasing the held structure',
                           (Command('release'),))
         return Answer(True, 'snap accepted: heating F1', (Command('set_heating', 'f1', True),))
@@ -289,8 +293,11 @@ class Sequencer:
             return ()
         if s == SNAPPING and self.phase == phases.S2:
             self._go(COOLING_F1, 'snapped to S2; cooling F1')
-            if self.config.mode == 'paper':
+            if not self.f1_heated:      # a paper-mode release: F1 was never heated
                 return ()
+            # off whatever the mode is now: a snap that heated F1 switches it off (with the
+            # mode changed to 'paper' under way, F1 stayed on into the reset's F2 heating)
+            self.f1_heated = False
             return (Command('set_heating', 'f1', False),)
         if s == COOLING_F1 and self._cold(('f1',)):
             self._go(READY_S2, 'structure in S2, F1 cold')
