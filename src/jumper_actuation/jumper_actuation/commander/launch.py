@@ -219,6 +219,10 @@ class Proc:
         except OSError:
             return ''
 
+    def close_log(self) -> None:
+        """Close the log file (the process has ended: stop_together)."""
+        self._log.close()
+
     def signal(self, sig) -> None:
         if self.popen.poll() is None:
             try:
@@ -248,7 +252,7 @@ def stop_together(procs, timeout: float = 5.0) -> dict:
             except subprocess.TimeoutExpired:
                 continue
     for p in procs:
-        p._log.close()
+        p.close_log()
     return {p.key: p.popen.poll() for p in procs}
 
 
