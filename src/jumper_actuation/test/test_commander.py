@@ -3,6 +3,7 @@ never an earlier visit; a snap's jump, never an older one), the CLI's usage hand
 domain id rules and the graph starter's processes (no ROS: plain Python processes)."""
 from __future__ import annotations
 
+import fcntl
 import os
 import signal
 import subprocess
@@ -231,8 +232,23 @@ HOLDER = textwrap.dedent('''
 ''')
 
 
+def _free_pair() -> int:
+    """An id d where d and d + 1 are free now: no session and no graph holds either (a
+    fixed 230 failed while another checkout's tests ran this test beside it)."""
+    def free(d):
+        if launch.graph_running(d):
+            return False
+        with open(launch.DOMAIN_LOCK_DIR / f'{d}.lock', 'a+') as f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                return False
+        return True
+    return next(d for d in range(200, 232, 2) if free(d) and free(d + 1))
+
+
 def test_a_graph_domain_is_refused_while_its_holder_lives_and_skipped_by_the_allocator():
-    domain = 230
+    domain = _free_pair()
     holder = subprocess.Popen([sys.executable, '-c', HOLDER, str(domain)], text=True,
                               stdout=subprocess.PIPE, env={**os.environ, 'PYTHONPATH':
                                                            os.pathsep.join(sys.path)})
