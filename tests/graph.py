@@ -36,7 +36,7 @@ from jumper_actuation.commander.launch import (  # noqa: F401  (the harness's AP
     session_domain_id,
 )
 from jumper_actuation.commander.session import Session
-from jumper_actuation.commander.view import key_values
+from jumper_actuation.protocol.sync import key_numbers
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -279,7 +279,7 @@ def watch(probe: Probe) -> dict:
 
 def jump_values(msg) -> dict:
     """KeyValues of a /jumper/jump DiagnosticStatus: floats where they parse."""
-    return key_values((kv.key, kv.value) for kv in msg.values)
+    return key_numbers(msg)
 
 
 def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Graph = None):

@@ -10,13 +10,15 @@ import subprocess
 import sys
 import textwrap
 import time
+from types import SimpleNamespace
 
 import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from jumper_actuation.commander import cli, launch, run_graph
-from jumper_actuation.commander.view import GraphView, key_values
+from jumper_actuation.commander.view import GraphView
+from jumper_actuation.protocol.sync import key_numbers
 from jumper_actuation.sequencing.sequencer import STATES
 
 # ------------------------------------------------------------------------------------------
@@ -119,7 +121,9 @@ def test_snap_count_from_info_or_jump_and_garbage_info_kept_out():
 
 
 def test_key_values_floats_where_they_parse():
-    assert key_values([('a', '0.5'), ('b', 'prb'), ('c', 'nan'), ('d', '')]) == \
+    msg = SimpleNamespace(values=[SimpleNamespace(key=k, value=v) for k, v in
+                                  [('a', '0.5'), ('b', 'prb'), ('c', 'nan'), ('d', '')]])
+    assert key_numbers(msg) == \
         pytest.approx({'a': 0.5, 'b': 'prb', 'c': float('nan'), 'd': ''}, nan_ok=True)
 
 

@@ -27,7 +27,8 @@ from jumper_actuation.commander.errors import (
     Refused,
 )
 from jumper_actuation.commander.session import Session
-from jumper_actuation.commander.view import GraphView, Mark, key_values
+from jumper_actuation.commander.view import GraphView, Mark
+from jumper_actuation.protocol.sync import key_numbers
 from jumper_actuation.sequencing.sequencer import (
     FAULT,
     READY_S1,
@@ -68,9 +69,9 @@ class Commander:
                     lambda m: v.on_status(m.name, m.message), qos_latched())
         # the live transitions only (view.py: a replay arrives in pieces)
         self._history = s.subscribe(DiagnosticStatus, '/jumper/sequencer/history',
-                                    lambda m: v.on_transition(m.name, m.message, _values(m)),
+                                    lambda m: v.on_transition(m.name, m.message, key_numbers(m)),
                                     qos_live(HISTORY_DEPTH))
-        s.subscribe(DiagnosticStatus, '/jumper/jump', lambda m: v.on_jump(_values(m)),
+        s.subscribe(DiagnosticStatus, '/jumper/jump', lambda m: v.on_jump(key_numbers(m)),
                     qos_latched())
         s.subscribe(String, '/jumper/sim/info', lambda m: v.on_info(m.data), qos_latched())
 
@@ -263,10 +264,6 @@ def qos_live(depth: int):
     return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-
-
-def _values(msg) -> dict:
-    return key_values((kv.key, kv.value) for kv in msg.values)
 
 
 def recorder_ready(rec: launch.Proc, session: Session, timeout: float) -> Path:

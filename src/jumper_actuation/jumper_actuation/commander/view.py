@@ -22,17 +22,6 @@ from dataclasses import dataclass, field
 from jumper_actuation.sequencing.sequencer import FAULT
 
 
-def key_values(pairs) -> dict:
-    """(key, value) text pairs of a DiagnosticStatus as a dict, floats where they parse."""
-    out = {}
-    for key, value in pairs:
-        try:
-            out[key] = float(value)
-        except ValueError:
-            out[key] = value
-    return out
-
-
 @dataclass(frozen=True)
 class Transition:
     """One entry of the sequencer's history: ``index`` in arrival order (0, 1, ...)."""

@@ -36,6 +36,18 @@ def key_values(msg) -> dict:
     return {kv.key: kv.value for kv in msg.values}
 
 
+def key_numbers(msg) -> dict:
+    """:func:`key_values` with floats where they parse: the one reader of /jumper/jump's
+    figures, live (the commander, the test probe) or from a bag (rosbags messages)."""
+    out = {}
+    for key, value in key_values(msg).items():
+        try:
+            out[key] = float(value)
+        except ValueError:
+            out[key] = value
+    return out
+
+
 class ProtocolError(ValueError):
     """A message that does not follow the protocol (the reason in one line)."""
 

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from jumper_actuation.protocol.info import InfoError, SimInfo
+from jumper_actuation.protocol.sync import key_numbers
 
 #: Topic of the simulator's kinematic stream and of its run description.
 KINEMATICS_TOPIC = '/jumper/kinematics'
@@ -401,24 +402,12 @@ def diagnostic_values_of(bag: Bag, topic=JUMP_TOPIC):
     """Key/values of the last kept DiagnosticStatus on ``topic`` (floats where they
     parse), or None."""
     msgs = bag.decoded(topic)
-    return key_values(msgs[-1][1]) if msgs else None
+    return key_numbers(msgs[-1][1]) if msgs else None
 
 
 def diagnostic_values(path, topic=JUMP_TOPIC):
     """Key/values of the last DiagnosticStatus on ``topic`` of a bag."""
     return diagnostic_values_of(open_bag(path, keep=[topic]), topic)
-
-
-def key_values(msg) -> dict:
-    """KeyValues of a DiagnosticStatus (rclpy or rosbags message) as a dict, floats where
-    they parse: the one reader of /jumper/jump, live or from a bag."""
-    out = {}
-    for kv in msg.values:
-        try:
-            out[kv.key] = float(kv.value)
-        except ValueError:
-            out[kv.key] = kv.value
-    return out
 
 
 def series(path, topic):
