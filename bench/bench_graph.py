@@ -5,7 +5,8 @@ docs/coupling.md). Prints figures; asserts nothing. Run inside the sourced insta
 
 1. One full cycle of the default design at realtime_factor 0: wall time from the snap
    request to READY_S1 after the reset (goal <= 15 s for ~27.6 s of sim), snap request ->
-   /jumper/jump (goal <= 0.5 s), the snap samples received (goal 100 %).
+   /jumper/jump (published at the jump's landing, 0.45 s of sim after the onset), the snap
+   samples received (goal 100 %).
 2. The FAST_CYCLE design at realtime_factor 1: sim time against wall time over the cycle
    (goal within 1 %).
 3. Repeated r = 0 snaps of the FAST_CYCLE design: the spread of the jump (goal 0).
@@ -103,7 +104,8 @@ def run(n_hogs: int) -> int:
     print('\n1. default design, realtime_factor 0, one full cycle')
     print(f'  snap request -> READY_S1 after reset: {r["cycle_wall_s"]:.1f} s wall for '
           f'{r["sim_s"]:.1f} s of sim (goal <= 15 s; {r["rate"]:.2f} sim s per wall s)')
-    print(f'  snap request -> /jumper/jump       : {r["snap_to_jump_s"]:.3f} s (goal <= 0.5 s)')
+    print(f'  snap request -> /jumper/jump       : {r["snap_to_jump_s"]:.3f} s '
+          '(at the landing: the flight computed at r = 0)')
     print(f'  snap samples received              : {int(j["snap_samples_received"])}/'
           f'{int(j["snap_samples_expected"])}')
     print(f'  jump: transition {1e3 * j["transition_time_s"]:.4f} ms, KE '
