@@ -53,7 +53,8 @@ def ros_domain_id(env=None) -> int:
     text = (os.environ if env is None else env).get('ROS_DOMAIN_ID', '').strip()
     if not text:
         return 0
-    if not text.isdigit() or int(text) > DOMAIN_ID_MAX:
+    # ASCII digits only, as rcl's strtoul reads them: '²'.isdigit() is True and int('٣') is 3
+    if not (text.isascii() and text.isdigit()) or int(text) > DOMAIN_ID_MAX:
         raise ValueError(f'ROS_DOMAIN_ID {text!r} is not an integer in 0-{DOMAIN_ID_MAX}')
     return int(text)
 
@@ -218,6 +219,10 @@ class Proc:
         except OSError:
             return ''
 
+    def close_log(self) -> None:
+        """Close the log file (the process has ended: stop_together)."""
+        self._log.close()
+
     def signal(self, sig) -> None:
         if self.popen.poll() is None:
             try:
@@ -247,7 +252,7 @@ def stop_together(procs, timeout: float = 5.0) -> dict:
             except subprocess.TimeoutExpired:
                 continue
     for p in procs:
-        p._log.close()
+        p.close_log()
     return {p.key: p.popen.poll() for p in procs}
 
 
