@@ -31,7 +31,7 @@ from jumper_description.design.tree import bound_text, field_of, out_of_domain
 from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb import equilibria as prb_equilibria
 from jumper_sim_node.models.prb.dynamics import PrbParameters
-from jumper_sim_node.models.prb.kinematics import Geometry, kinematics
+from jumper_sim_node.models.prb.kinematics import Geometry, leaf_moment_at
 
 #: designs per slice of the cold-bistability test (its arrays are designs x GRID_POINTS)
 BISTABLE_SLICE = 1000
@@ -97,7 +97,7 @@ def equilibria_batch(geo: Geometry, tape_law):
     straight = geo.straight_leaf_angle
 
     def r(th):
-        return np.asarray(tape_spring(tape_law).moment(th)) - kinematics(geo, th).m_leaf
+        return np.asarray(tape_spring(tape_law).moment(th)) - leaf_moment_at(geo, th)
 
     n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
     lo1 = np.full(n, float(tape_law.rotation[0]))

@@ -2,8 +2,9 @@
 
 * :func:`rk4_step`: the classical fourth-order Runge-Kutta step on a tuple state whose
   components are floats or numpy arrays (one design or a batch), the one RK4 of the
-  project: :func:`rk4_second_order_step` takes it on x'' = acc(x, x') with the acceleration
-  at the start known (the paper-mode snap and the vectorised design sweep),
+  project: :func:`rk4_second_order_step` is the same step on x'' = acc(x, x') with the
+  acceleration at the start known, written out operation for operation so that numba can
+  compile it (the paper-mode snap and, compiled, the design batch prb.batch_kernel),
   :func:`rk4_march` repeats it (a flight, the tests' reference solutions).
 * :class:`Dop853Step`: one accepted step of Dormand and Prince's DOP853 with scipy's error
   norm, step-size control and dense output (scipy.integrate.DOP853's algorithm, tableau in
@@ -48,10 +49,23 @@ def rk4_step(f, y: tuple, h, k1: tuple | None = None) -> tuple:
                  for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4))
 
 
-def rk4_second_order_step(acc, x, v, a, h) -> tuple:
-    """One :func:`rk4_step` of x'' = acc(x, x')[0] from (x, v) with a = acc(x, v)[0] known:
-    (x, v) after h. Floats or per-design arrays (then h may be per design too)."""
-    return rk4_step(lambda y: (y[1], acc(y[0], y[1])[0]), (x, v), h, (v, a))
+def rk4_second_order_step(acc, x, v, a, h, *args) -> tuple:
+    """One :func:`rk4_step` of x'' = acc(x, x', *args)[0] from (x, v) with
+    a = acc(x, v, *args)[0] known: (x, v) after h. Floats or per-design arrays (then h may
+    be per design too). The same step as rk4_step on the state (x, v) with the derivative
+    (v, acc), operation for operation (test_integrators holds them equal to the bit),
+    written out on plain arithmetic so that the compiled batch (prb.batch_kernel, through
+    integrators.jit) runs this very function."""
+    hh = 0.5 * h
+    x2, v2 = x + hh * v, v + hh * a
+    a2 = acc(x2, v2, *args)[0]
+    x3, v3 = x + hh * v2, v + hh * a2
+    a3 = acc(x3, v3, *args)[0]
+    x4, v4 = x + h * v3, v + h * a3
+    a4 = acc(x4, v4, *args)[0]
+    h6 = h / 6.0
+    return (x + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+            v + h6 * (a + 2.0 * a2 + 2.0 * a3 + a4))
 
 
 def rk4_march(f, y: tuple, h, n: int) -> tuple:

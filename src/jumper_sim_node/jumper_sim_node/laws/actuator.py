@@ -21,6 +21,17 @@ def _clip01(xi: float) -> float:
     return 0.0 if xi < 0.0 else (1.0 if xi > 1.0 else xi)
 
 
+def force_scalar(spring, unilateral: bool, x: float, xi: float) -> float:
+    """:meth:`ActuatorLaw.force` on floats, N: a plain function of the spring's
+    coefficients (a NitiSpring, or any object with its fields: compiled code passes a
+    named tuple, prb.batch_kernel)."""
+    if unilateral:
+        return 0.0 if xi <= 0.0 else _clip01(xi) * niti.hot_force_scalar(spring, x)
+    if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
+        return niti.cold_force_scalar(spring, x)
+    return niti.force_scalar(spring, x, xi)
+
+
 @dataclass(frozen=True)
 class ActuatorLaw:
     """One NiTi spring of ``spring`` at extension x (m) and austenite fraction xi."""
@@ -42,11 +53,7 @@ class ActuatorLaw:
 
     def force_scalar(self, x: float, xi: float) -> float:
         """:meth:`force` on floats, N."""
-        if self.unilateral:
-            return 0.0 if xi <= 0.0 else _clip01(xi) * niti.hot_force_scalar(self.spring, x)
-        if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
-            return niti.cold_force_scalar(self.spring, x)
-        return niti.force_scalar(self.spring, x, xi)
+        return force_scalar(self.spring, self.unilateral, x, xi)
 
     def energy_scalar(self, x: float, xi: float) -> float:
         """:meth:`energy` on floats, J."""

@@ -36,7 +36,9 @@ class TapeSpringLaw:
         self.law = law
         self._last = len(r) - 1
         self._r, self._mo, self._k, self._cum = r, mo, k_ext, cum      # floats
-        self._arrays = tuple(np.array(v) for v in (r, mo, k_ext, cum))
+        #: the table as arrays (rotations, moments, slopes, cumulative energies): the
+        #: vectorised form and compiled code (prb.batch_kernel) look segments up in it
+        self.table = tuple(np.array(v) for v in (r, mo, k_ext, cum))
         self.lock_rotation = law.lock_rotation
         self.lock_moment = law.lock_moment
         self.kinks = _kinks(law)
@@ -44,8 +46,8 @@ class TapeSpringLaw:
 
     def _index(self, th):
         """The index of the segment holding the array th, and the table as arrays."""
-        r = self._arrays[0]
-        return np.clip(np.searchsorted(r, th, side='right') - 1, 0, self._last), self._arrays
+        r = self.table[0]
+        return np.clip(np.searchsorted(r, th, side='right') - 1, 0, self._last), self.table
 
     def moment(self, th):
         """M_tape(th), N m (float or array)."""
@@ -56,7 +58,7 @@ class TapeSpringLaw:
             i = bisect.bisect_right(r, th) - 1
             if i < 0:
                 i = 0
-        return mo[i] + k[i] * (th - r[i])
+        return segment_moment(r, mo, k, i, th)
 
     def energy(self, th):
         """Strain energy of one tape end, the integral of M_tape from the first point, J."""
@@ -84,6 +86,12 @@ class TapeSpringLaw:
         the beam's tape ends; the slope of the segment off the kinks), N m/rad."""
         return (self.moment(th + TANGENT_STEP) - self.moment(th - TANGENT_STEP)) / (
             2 * TANGENT_STEP)
+
+
+def segment_moment(r, mo, k, i, th):
+    """M_tape at th on segment i of the table (r, mo, k): mo[i] + k[i] (th - r[i]), the
+    law's one expression (floats, arrays of indices and rotations, or compiled code)."""
+    return mo[i] + k[i] * (th - r[i])
 
 
 @lru_cache(maxsize=32)

@@ -1,10 +1,14 @@
-"""The paper-mode snap of many designs at once (vectorised over designs, no rclpy).
+"""The paper-mode snap of many designs at once (no rclpy).
 
 :func:`batch_snap` integrates N designs (Geometry fields as arrays) with the same RK4 step as
 :func:`jumper_sim_node.models.prb.snap.simulate_snap`
-(``integrators.explicit.rk4_second_order_step`` on prb.dynamics' vectorised equations) and
-locates each liftoff inside its step; the design sweep runs on it. Its march keeps a
-working set of the designs still in contact (compacted as they lift off).
+(``integrators.explicit.rk4_second_order_step`` on prb.dynamics' equations) and locates
+each liftoff inside its step; the design sweep and optimize run on it. The march is
+compiled (:mod:`jumper_sim_node.models.prb.batch_kernel`, numba, on the same equation
+functions as the scalar path): each design is stepped until its own liftoff, so a batch
+costs the sum of its designs' steps, not its slowest design's steps times a fixed numpy
+overhead. The figures at liftoff are evaluated here, vectorised, by prb.kinematics and
+prb.dynamics.
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from jumper_description.design.description import Description, NitiSpring, TapeLaw
-from jumper_sim_node.integrators.explicit import rk4_second_order_step
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb import dynamics as dyn
 from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, mass_matrix
 from jumper_sim_node.models.prb.snap import SnapError
@@ -69,27 +73,23 @@ def stack_geometries(geometries) -> Geometry:
                        for f in fields(Geometry)})
 
 
-def _take(p: dyn.PrbParameters, idx) -> dyn.PrbParameters:
-    g = Geometry(**{f.name: getattr(p.geometry, f.name)[idx] for f in fields(Geometry)})
-    return replace(p, geometry=g, f2_count=np.asarray(p.f2_count)[idx])
-
-
 def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
                case: str = 'with', f2_count=1, gravity: float = 0.0, start_angle=None,
                dt: float = DEFAULT_BATCH_DT, t_end: float = 0.03, friction: float = 0.0,
                damping: float = 0.0) -> BatchSnapResult:
-    """Paper-mode snaps of N designs at once: vectorised fixed-step RK4 on
-    prb.dynamics.contact_acceleration (F1 off, xi = 0; ``friction`` mu at the feet and a
-    viscous ``damping`` N m s/rad per half, both 0 by default; the Geometry's point masses).
+    """Paper-mode snaps of N designs at once: fixed-step RK4 on prb.dynamics' contact
+    equations (F1 off, xi = 0; ``friction`` mu at the feet and a viscous ``damping``
+    N m s/rad per half, both 0 by default; the Geometry's point masses), compiled
+    (:mod:`jumper_sim_node.models.prb.batch_kernel`: each design stops at its own liftoff).
 
     ``geometry``: a Geometry whose fields are scalars or arrays broadcasting to (N,) (see
     :func:`stack_geometries`, or ``Geometry.from_description(d)`` with fields replaced by
     arrays); ``tape_law`` and ``niti`` are shared by all designs; ``f2_count`` (F2 springs
     per half) and ``start_angle`` (rad; default the tape law's regain-stiffness angle, the
     paper's 5.075 deg) may be arrays too. ``case`` 'with' | 'without' as in simulate_snap.
-    Liftoff is located inside its step for every design (vectorised Illinois root of lam on
-    the re-integrated sub-step). Designs without liftoff get ``success=False``, a status
-    code (BATCH_STATUS) and NaN results; nothing raises for a bad design.
+    Liftoff is located inside its step for every design (Illinois root of lam on the
+    re-integrated sub-step). Designs without liftoff get ``success=False``, a status code
+    (BATCH_STATUS) and NaN results; nothing raises for a bad design.
     """
     if case not in ('with', 'without'):
         raise SnapError(f"case must be 'with' or 'without', got {case!r}")
@@ -98,25 +98,9 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
     p, th0 = _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity,
                                tape_law.regain_stiffness_rotation if start_angle is None
                                else start_angle, damping, friction)
-
-    def acc(th, w, pp=p):
-        thdd, lam, _ = dyn.contact_acceleration(pp, th, w, 0.0, 0.0, f1_active=False)
-        return thdd, lam
-
-    def rk4(th, w, a1, h, pp=p):
-        return rk4_second_order_step(lambda t_, w_: acc(t_, w_, pp), th, w, a1, h)
-
+    status, out_th, out_w, out_t, steps = _run_kernel(p, th0, float(dt),
+                                                      math.ceil(t_end / dt - 1e-9))
     with np.errstate(all='ignore'):
-        status, th, w, a, t0, steps = _march(p, th0, acc, rk4, dt,
-                                             math.ceil(t_end / dt - 1e-9), friction)
-        ok = np.flatnonzero(status == 0)
-        out_th = np.where(status == 0, np.nan, th)
-        out_w = np.where(status == 0, np.nan, w)
-        out_t = np.full(th0.size, np.nan)
-        if ok.size:
-            s = _locate_batch(acc, rk4, _take(p, ok), th[ok], w[ok], a[ok], float(dt))
-            out_t[ok] = t0[ok] + s
-            out_th[ok], out_w[ok] = rk4(th[ok], w[ok], a[ok], s, _take(p, ok))
         geo = p.geometry
         k = kinematics(geo, out_th)
         vb, vt = k.xb_d * out_w, k.xt_d * out_w
@@ -127,7 +111,27 @@ def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
     return BatchSnapResult(
         t_liftoff=out_t, theta=out_th, theta_dot=out_w, v_bottom=vb * nan, v_top=vt * nan,
         ke_vertical=ke * nan, v_com=dm * out_w / mh * nan, total_mass=2.0 * geo.half_mass,
-        success=success, status=status, steps=steps, dt=float(dt))
+        success=success, status=status, steps=int(steps), dt=float(dt))
+
+
+def _run_kernel(p: dyn.PrbParameters, th0, dt: float, n_max: int):
+    """(status, theta, theta_dot, t_liftoff, steps) of batch_kernel.snap_designs for the
+    parameters' (N,) arrays (imported here: numba loads only when a batch runs)."""
+    from jumper_sim_node.models.prb import batch_kernel as kern
+    g = p.geometry
+    law = tape_spring(p.tape_law)
+    extra = g.extra_masses
+    extras = None if extra is None else np.ascontiguousarray(
+        np.stack(np.broadcast_arrays(*extra)), dtype=float)
+    with np.errstate(all='ignore'):
+        mu_lever = np.ascontiguousarray(p.friction * g.foot_lever, dtype=float)
+    return kern.snap_designs(
+        th0, tuple(np.ascontiguousarray(getattr(g, f), dtype=float)
+                   for f in ('a', 'b', 'alpha', 'l1', 'l2', 'l0', 'ei')),
+        np.ascontiguousarray(g.m, dtype=float), extras, law.table[:3],
+        kern.spring_fields(p.niti), bool(p.unilateral),
+        np.ascontiguousarray(p.f2_count, dtype=float), float(p.f1_share), float(p.gravity),
+        float(p.damping), float(p.friction), mu_lever, float(p.slip_rate), dt, int(n_max))
 
 
 def _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity, start_angle,
@@ -148,86 +152,6 @@ def _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity, start_a
                           unilateral=(case == 'without'), damping=float(damping),
                           friction=float(friction))
     return p, np.broadcast_to(np.asarray(start_angle, float), (n_des,)).copy()
-
-
-def _march(p, th0, acc, rk4, dt, n_max, friction):
-    """RK4 steps of every design until its ground force crosses zero (status 0, the state
-    at the start of the crossing step kept for the location), it fails (1: no positive
-    acceleration at the start, 2: no positive ground force, 4: a bad state) or n_max steps
-    pass (3). Returns (status, theta, theta_dot, theta_ddot, t0, steps)."""
-    n_des = th0.size
-    th, w = th0.copy(), np.zeros(n_des)
-    a, lam = acc(th, w)
-    status = np.full(n_des, -1, dtype=int)        # -1: still running
-    status[~(a > 0.0)] = 1
-    status[(status == -1) & ~(lam > 0.0)] = 2
-    t0 = np.zeros(n_des)                          # start time of the crossing step
-    steps = 0
-    # working set: the designs still in contact; compacted as designs lift off so the
-    # cost per step follows the number of running designs (no per-design Python loop)
-    idx = np.flatnonzero(status == -1)
-    q, ths, ws, as_, th0s = _take(p, idx), th[idx], w[idx], a[idx], th0[idx]
-    run = np.ones(idx.size, dtype=bool)
-    while idx.size and steps < n_max:
-        th1, w1 = rk4(ths, ws, as_, dt, q)
-        a1, lam1 = acc(th1, w1, q)
-        crossed = run & (lam1 <= 0.0)
-        bad = run & ~crossed & ~((th1 >= th0s - 1e-12) & (th1 < 0.5 * math.pi)
-                                 & np.isfinite(th1) & np.isfinite(w1)
-                                 & ((w1 >= 0.0) | (friction == 0.0)))   # stuck feet
-        if np.any(crossed):          # keep the step-start state: located below
-            gi = idx[crossed]
-            status[gi], t0[gi] = 0, steps * dt
-            th[gi], w[gi], a[gi] = ths[crossed], ws[crossed], as_[crossed]
-        if np.any(bad):
-            gi = idx[bad]
-            status[gi], th[gi], w[gi] = 4, th1[bad], w1[bad]
-        run &= ~(crossed | bad)
-        ths = np.where(run, th1, ths)
-        ws = np.where(run, w1, ws)
-        as_ = np.where(run, a1, as_)
-        steps += 1
-        if run.sum() < 0.75 * run.size:
-            keep = np.flatnonzero(run)
-            idx, ths, ws, as_, th0s = idx[keep], ths[keep], ws[keep], as_[keep], th0s[keep]
-            q = _take(q, keep)
-            run = np.ones(idx.size, dtype=bool)
-    gi = idx[run]
-    status[gi], th[gi], w[gi] = 3, ths[run], ws[run]
-    return status, th, w, a, t0, steps
-
-
-def _locate_batch(acc, rk4, q, ths, ws, as_, dt, max_iter=50):
-    """Vectorised Illinois (modified regula falsi) root in s in [0, dt] of
-    lam(RK4 step of length s) for designs with lam(0) > 0 >= lam(dt); each design stops
-    iterating when its bracket is below 1e-12 dt or its estimate has settled."""
-    n = ths.size
-    lo, hi = np.zeros(n), np.full(n, dt)
-    flo = acc(ths, ws, q)[1]
-    fhi = acc(*rk4(ths, ws, as_, dt, q), q)[1]
-    s = np.where(fhi == 0.0, dt, 0.5 * dt)
-    side = np.zeros(n, dtype=int)
-    todo = np.flatnonzero(fhi != 0.0)
-    tol = 1e-12 * dt
-    for _ in range(max_iter):
-        if not todo.size:
-            break
-        qq = _take(q, todo)
-        l, h, fl, fh, sd = lo[todo], hi[todo], flo[todo], fhi[todo], side[todo]
-        den = fl - fh
-        sn = np.where(den > 0.0, (l * (-fh) + h * fl) / np.where(den > 0.0, den, 1.0),
-                      0.5 * (l + h))
-        sn = np.clip(sn, l, h)
-        fs = acc(*rk4(ths[todo], ws[todo], as_[todo], sn, qq), qq)[1]
-        right = fs <= 0.0                      # root in [l, sn]
-        fl = np.where(~right, fs, np.where(sd == 1, 0.5 * fl, fl))
-        fh = np.where(right, fs, np.where(sd == -1, 0.5 * fh, fh))
-        l, h = np.where(right, l, sn), np.where(right, sn, h)
-        settled = (np.abs(sn - s[todo]) <= tol) | (h - l <= tol) | (fs == 0.0)
-        lo[todo], hi[todo], flo[todo], fhi[todo] = l, h, fl, fh
-        side[todo], s[todo] = np.where(right, 1, -1), sn
-        todo = todo[~settled]
-    return s
 
 
 def batch_snap_description(desc: Description, *, case: str = 'with', gravity: float = 0.0,

@@ -160,6 +160,11 @@ def slip_direction(thd, drive, hold, slip_rate=0.0):
         sigma = np.where(rest, np.sign(drive), np.sign(thd))
         moving = np.where(rest & (np.abs(drive) <= hold), 0.0, 1.0)
         return sigma, moving
+    return slip_direction_scalar(thd, drive, hold, slip_rate)
+
+
+def slip_direction_scalar(thd: float, drive: float, hold: float, slip_rate: float = 0.0):
+    """:func:`slip_direction` on floats (plain arithmetic: compiled code calls it too)."""
     if slip_rate > 0.0:
         return max(-1.0, min(1.0, thd / slip_rate)), 1.0
     if thd != 0.0:
@@ -191,12 +196,13 @@ def _terms(p: PrbParameters, theta, theta_dot, xi1, xi2, f1_active, k=None):
     return k, mass, q
 
 
-def slip_terms(mu_lever, y_d, theta_dot, q, M, gravity, slip_rate):
+def slip_terms(mu_lever, y_d, theta_dot, q, M, gravity, slip_rate, direction=slip_direction):
     """(fr, moving) of :func:`contact_terms`: fr = mu l sigma with the lever
     l = (b/2 + L2) sin(theta) = foot_lever y' (``mu_lever`` = mu foot_lever) and the slip
-    direction of the drive q against the largest friction moment mu l M g."""
+    direction of the drive q against the largest friction moment mu l M g. ``direction``:
+    :func:`slip_direction`, or :func:`slip_direction_scalar` for floats (compiled code)."""
     lever = mu_lever * y_d
-    sigma, moving = slip_direction(theta_dot, q, lever * M * gravity, slip_rate)
+    sigma, moving = direction(theta_dot, q, lever * M * gravity, slip_rate)
     return lever * sigma, moving
 
 
@@ -341,7 +347,8 @@ class ScalarPrb:
         """(fr, moving) of contact_terms (prb.dynamics.friction_of for floats)."""
         if self._lever == 0.0:
             return 0.0, 1.0
-        return slip_terms(self._lever, y_d, thd, q, M, self.gravity, self.slip_rate)
+        return slip_terms(self._lever, y_d, thd, q, M, self.gravity, self.slip_rate,
+                          slip_direction_scalar)
 
     # -- the equations of motion ---------------------------------------------------------
     def point(self, th: float, thd: float, xi1: float = 0.0, xi2: float = 0.0,

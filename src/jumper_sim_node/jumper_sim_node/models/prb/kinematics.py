@@ -261,6 +261,12 @@ def mass_matrix(g: Geometry, k: Kinematics):
     return mass_terms(g.m, g.extra_masses, k.xb_d, k.xb_dd, k.xt_d, k.xt_dd, k.y_d, k.y_dd)
 
 
+def leaf_moment_at(g: Geometry, theta):
+    """M_ls at theta (Eq. 12, the ``m_leaf`` of :func:`kinematics`, the same operations)
+    without the rest of the kinematics: the equilibria's bisection asks for nothing else."""
+    return leaf_moment(g.ei, g.a, leaf_turning_angle(g.alpha, np.asarray(theta, dtype=float)))
+
+
 def leaf_energy(g: Geometry, theta):
     """Strain energy of the one leaf of the half model, EI phi^2 / (2a), J; its theta
     derivative is -2 M_ls (two corners)."""
