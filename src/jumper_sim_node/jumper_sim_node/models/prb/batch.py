@@ -13,6 +13,7 @@ prb.dynamics.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -175,5 +176,19 @@ def batch_snap_description(desc: Description, *, case: str = 'with', gravity: fl
                       damping=2.0 * desc.losses.fold_damping)
 
 
+def warm_cache() -> str:
+    """Compile the kernel's two forms (without and with extra masses) into the JIT cache
+    (``make build``: no test or user run pays the cold compile). Returns the cache's root."""
+    from jumper_description.design.description import load_description
+    from jumper_sim_node.integrators import jit
+    d = load_description()
+    batch_snap_description(d, case='with', t_end=1e-3)
+    batch_snap_description(d, case='with', t_end=1e-3, m_top=np.array([1e-4]))
+    return str(jit.ROOT)
+
+
 __all__ = ['BATCH_STATUS', 'DEFAULT_BATCH_DT', 'BatchSnapResult', 'batch_snap',
-           'batch_snap_description', 'stack_geometries']
+           'batch_snap_description', 'stack_geometries', 'warm_cache']
+
+if __name__ == '__main__':
+    print(f'prb.batch: the compiled kernel is cached in {warm_cache()}', file=sys.stderr)

@@ -13,13 +13,12 @@ A design's march stops at its own liftoff (no step is spent on designs that are 
 per-step work on the others) and its liftoff is located inside the crossing step by the
 Illinois iteration of prb.batch, design by design, with the same arithmetic.
 
-``python -m jumper_sim_node.models.prb.batch_kernel`` compiles the kernel into the cache
-(``make build`` runs it).
+``python -m jumper_sim_node.models.prb.batch`` compiles the kernel into the cache
+(``make build`` runs it; prb.batch.warm_cache).
 """
 from __future__ import annotations
 
 import math
-import sys
 from collections import namedtuple
 from dataclasses import fields
 
@@ -168,17 +167,3 @@ def snap_designs(th0, geo, m, extras, table, spring, unilateral, f2, s1, gravity
 
 def spring_fields(niti: NitiSpring) -> SpringFields:
     return SpringFields(*(float(getattr(niti, f)) for f in SpringFields._fields))
-
-
-def warm() -> None:
-    """Compile both forms of the kernel (with and without extra masses) into the cache."""
-    from jumper_description.design.description import load_description
-    from jumper_sim_node.models.prb.batch import batch_snap_description
-    d = load_description()
-    batch_snap_description(d, case='with', t_end=1e-3)
-    batch_snap_description(d, case='with', t_end=1e-3, m_top=np.array([1e-4]))
-
-
-if __name__ == '__main__':
-    warm()
-    print(f'batch_kernel: compiled into {jit.ROOT}', file=sys.stderr)
