@@ -129,7 +129,8 @@ def _run_kernel(p: dyn.PrbParameters, th0, dt: float, n_max: int):
     return kern.snap_designs(
         th0, tuple(np.ascontiguousarray(getattr(g, f), dtype=float)
                    for f in ('a', 'b', 'alpha', 'l1', 'l2', 'l0', 'ei')),
-        np.ascontiguousarray(g.m, dtype=float), extras, law.table[:3],
+        np.ascontiguousarray(g.m, dtype=float), extras,
+        tuple(np.ascontiguousarray(t, dtype=float) for t in law.table[:3]),   # one signature
         kern.spring_fields(p.niti), bool(p.unilateral),
         np.ascontiguousarray(p.f2_count, dtype=float), float(p.f1_share), float(p.gravity),
         float(p.damping), float(p.friction), mu_lever, float(p.slip_rate), dt, int(n_max))

@@ -166,4 +166,6 @@ def snap_designs(th0, geo, m, extras, table, spring, unilateral, f2, s1, gravity
 
 
 def spring_fields(niti: NitiSpring) -> SpringFields:
+    """The NitiSpring's coefficients as floats in a named tuple (numba takes it as a value:
+    the laws read ``spring.cold_plateau`` etc. on either)."""
     return SpringFields(*(float(getattr(niti, f)) for f in SpringFields._fields))
