@@ -62,6 +62,7 @@ def test_the_best_design_through_the_live_graph(graph, probe, tmp_path):
     probe.wait_for(lambda: seen['jump'], 60.0, '/jumper/jump')      # at the landing
     jump = seen['jump'][-1]
     assert jump['model'] == 'prb' and jump['case'] == 'with'
+    probe.wait_for(lambda: seen['info'], 30.0, '/jumper/sim/info')  # latched: may come last
     assert str(yaml) in seen['info'][-1]['description']
     for key in TWIN_KEYS:
         assert jump[key] == pytest.approx(best[f'twin_{key}'], rel=TWIN_REL), key
