@@ -15,8 +15,8 @@ import scipy.linalg
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from jumper_sim_node.models.beam import pieces
-from jumper_sim_node.models.beam.elements import I36, J36, MAP6, SG6
+from jumper_sim_node.models.beam import kernels, pieces
+from jumper_sim_node.models.beam.corotational import I36, J36, MAP6, SG6
 from jumper_sim_node.models.beam.parts import BeamError
 
 _gbsv = scipy.linalg.lapack.dgbsv
@@ -130,8 +130,9 @@ class Assembly:
         if sys.rigid_arcs:
             mu = (np.zeros((2, ne)) if lam is None
                   else scale * np.asarray(lam[npl:npl + 2 * ne]).reshape(2, ne))
-        f4, K10, extra = sys.elements.kernel(u, want_k, mu)
-        F = sys.elements.forces(f4)
+        F = np.zeros(sys.ndof)
+        vals = np.empty(P['nvals'] if want_k else 0)
+        extra = sys.elements.add_forces(u, mu, want_k, kstat, F, vals)
         F -= sys.f_ext
         dynamic = vel is not None
         Fi = sys.mass_diag * acc if dynamic else None
@@ -147,20 +148,17 @@ class Assembly:
         gval, gradcat = pieces.add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra)
         if not want_k:
             return F, Fi, gval, None, P
-        ab = self._band(P, K10, Kx, gradcat, extra, rot_k, kstat=kstat, cm=cm, cv=cv,
+        ab = self._band(P, vals, Kx, gradcat, extra, rot_k, kstat=kstat, cm=cm, cv=cv,
                         scale=scale, kcol=kcol, dynamic=dynamic)
         return F, Fi, gval, ab, P
 
-    def _band(self, P, K10, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,
+    def _band(self, P, vals, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,
               dynamic):
-        """The Newton matrix in LAPACK band layout: every value in the pattern's order,
-        one bincount."""
+        """The Newton matrix in LAPACK band layout: every value in the pattern's order
+        (the elements' block already in ``vals``), packed by one compiled loop."""
         npc, lcs = len(P['pcs']), P['lcs']
         off = P['off']
-        vals = np.empty(P['nvals'])
         sys = self.sys
-        o0, o1 = off['el']
-        sys.elements.tangent_values(K10, kstat, vals[o0:o1])
         o0, o1 = off['diag']
         if dynamic:
             np.multiply(sys.mass_diag, cm, out=vals[o0:o1])
@@ -184,7 +182,7 @@ class Assembly:
                 d6 = (dg[MAP6] * SG6[:, None]).ravel()
                 vals[slice(*off[name + '_row'])] = scale * d6
                 vals[slice(*off[name + '_col'])] = (kc * scale) * d6
-        ab = np.bincount(P['flat'], weights=vals, minlength=P['nrow'] * P['ntot'])
+        ab = kernels.band_pack(P['flat'], vals, P['nrow'] * P['ntot'])
         return ab.reshape(P['ntot'], P['nrow']).T
 
 
@@ -234,7 +232,7 @@ def _band_layout(rows, cols, ntot):
     nrow = 2 * lower + upper + 1       # LAPACK gbsv layout: lower extra rows for fill-in
     # A[i, j] at ab[lower + upper + i - j, j]; ab Fortran-ordered (column j contiguous)
     flat = pc_ * nrow + (lower + upper + pr_ - pc_)
-    return perm, inv, lower, upper, nrow, flat
+    return perm, inv, lower, upper, nrow, flat.astype(np.int64)
 
 def band_to_dense(ab, P):
     """Dense matrix (original ordering) of a band matrix built by :meth:`System.assemble`."""
