@@ -104,7 +104,8 @@ class Assembly:
                              spec_ij=(spec_i, spec_j),
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
-                             fric_plan=fric_plan, shape=(nrow, ntot))
+                             fric_plan=fric_plan, shape=(nrow, ntot),
+                             **pieces.spring_arrays(spring_plan))
         self._patterns[key] = self._pattern
         return self._pattern
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from jumper_sim_node.models.beam import kernels
 from jumper_sim_node.models.beam.assembly import band_to_dense
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.system import System
@@ -78,10 +79,10 @@ def consistent_acceleration(sys: System, u, scale, where=''):
     rotations) carry no force at a placed equilibrium; a tiny regularising mass there makes
     the system solvable, and the result is checked against the unregularised equations."""
     ndof = sys.ndof
-    F, ab2, A, P = _mass_kkt(sys, u)
+    F, ab2, ab, P = _mass_kkt(sys, u)
     rhs = np.concatenate([-F, np.zeros(P['nc'])])
     x = sys.solve(ab2, P, rhs)
-    resid = float(np.max(np.abs(A @ x - rhs)))
+    resid = float(np.max(np.abs(_matvec(ab, P, x) - rhs)))
     fscale = max(float(np.max(np.abs(F))), 1e-30)
     if resid > 1e-5 * fscale:
         raise BeamError(f'inconsistent initial accelerations{where}: residual {resid:.3e} N '
@@ -176,15 +177,20 @@ class StepControl:
         return min(h * min(self.growth, max(0.5, fac)), self.h_max)
 
 
+def _matvec(ab, P, x):
+    """A x for the band matrix ab (nrow, ntot) of the pattern P (original ordering)."""
+    return kernels.band_matvec(ab.T.ravel(), P['lower'], P['upper'], P['perm'], x)
+
+
 def _mass_kkt(sys: System, u):
-    """(F(u) at rest, band and dense forms of [[M + reg, G^T], [G, 0]] at u, pattern): the
+    """(F(u) at rest, [[M + reg, G^T], [G, 0]] at u and the same without reg, both in band
+    form, pattern): the
     mass matrix regularised on massless dofs by 1e-9 of the corner mass (of its
     length-squared on rotations), so that the saddle-point system is solvable."""
     ndof = sys.ndof
     zero = np.zeros(ndof)
     F, _, _, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
                                   scale=1.0, kcol=1.0)
-    A = band_to_dense(ab, P)
     m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
     lref = sys.length_scale()
     reg = np.zeros(ndof)
@@ -193,7 +199,7 @@ def _mass_kkt(sys: System, u):
     reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
     ab2 = ab.copy(order='F')
     ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
-    return F, ab2, A, P
+    return F, ab2, ab, P
 
 
 def constraint_gamma(sys: System, u, v):
@@ -228,12 +234,12 @@ def consistent_state(sys: System, t: float, u, v, scale: float, where: str = '',
     ``unchecked`` (massless dofs whose small static imbalance the regularising mass may
     take; their accelerations are the caller's to discard) are left out of the check."""
     ndof = sys.ndof
-    _, ab2, A, P = _mass_kkt(sys, u)
+    _, ab2, ab, P = _mass_kkt(sys, u)
     F, Fi, _, _, _ = sys.assemble(u, None, vel=v, acc=np.zeros(ndof), scale=1.0,
                                   want_k=False)
     rhs = np.concatenate([-(F + Fi), -constraint_gamma(sys, u, v)])
     x = sys.solve(ab2, P, rhs)
-    res = np.abs(A @ x - rhs)
+    res = np.abs(_matvec(ab, P, x) - rhs)
     res[np.asarray(unchecked, dtype=int)] = 0.0
     resid = float(np.max(res))
     fscale = max(float(np.max(np.abs(F + Fi))), 1e-30)
@@ -249,8 +255,8 @@ def impulse(sys: System, u, v, target):
     """Velocity after an impulsive constraint change: (v + dv, Lam) with the active
     constraints' velocities G (v + dv) = target (nc,) and no impulse elsewhere."""
     ndof = sys.ndof
-    _, ab2, A, P = _mass_kkt(sys, u)
-    G = A[ndof:, :ndof]
+    _, ab2, ab, P = _mass_kkt(sys, u)
+    G = band_to_dense(ab, P)[ndof:, :ndof]
     rhs = np.concatenate([np.zeros(ndof), np.asarray(target, dtype=float) - G @ v])
     x = sys.solve(ab2, P, rhs)
     return v + x[:ndof], x[ndof:]

@@ -68,3 +68,87 @@ def band_pack(flat, vals, size):
     for k in range(flat.size):
         ab[flat[k]] += vals[k]
     return ab
+
+
+@_compiled
+def spring_terms(geo, fo, kk, kstat, dofs, flat, diag, want_k, F, Kf):
+    """Two-point springs (one row each): forces into F and, with ``want_k``, kstat x their
+    tangents into the special block Kf (flat). geo (ns, 7): length l, direction (nx, nz)
+    and the arms w = R(r) d of the ends (wax, waz, wbx, wbz) (System.spring_geometry); fo,
+    kk (ns,): force and stiffness (all members); dofs (ns, 6) the ends' dofs, flat (ns, 36)
+    their block in Kf, diag (ns, 2) the end rotations' diagonal there.
+
+    With w_perp = (-wz, wx), the columns of d dvec / d dofs are -e_x, -e_z, -wpa, e_x, e_z,
+    wpb: dl = n . those; the tangent kk dl dl^T + (fo / l) jm jm^T (jm the same with the
+    normal m = (-nz, nx)) and fo n . d2 dvec / dr2 on the rotations (+wa, -wb)."""
+    dl, jm = np.empty(6), np.empty(6)
+    for s in range(geo.shape[0]):
+        ln, nx, nz, wax, waz, wbx, wbz = (geo[s, 0], geo[s, 1], geo[s, 2], geo[s, 3],
+                                          geo[s, 4], geo[s, 5], geo[s, 6])
+        f = fo[s]
+        dl[0], dl[1], dl[3], dl[4] = -nx, -nz, nx, nz
+        dl[2] = -(-nx * waz + nz * wax)
+        dl[5] = -nx * wbz + nz * wbx
+        for k in range(6):
+            F[dofs[s, k]] += f * dl[k]
+        if want_k:
+            jm[0], jm[1], jm[3], jm[4] = nz, -nx, -nz, nx
+            jm[2] = -(nz * waz + nx * wax)
+            jm[5] = nz * wbz + nx * wbx
+            c1, c2 = kstat * kk[s], kstat * f / ln
+            for a in range(6):
+                for b in range(6):
+                    Kf[flat[s, 6 * a + b]] += c1 * (dl[a] * dl[b]) + c2 * (jm[a] * jm[b])
+            Kf[diag[s, 0]] += kstat * f * (nx * wax + nz * waz)
+            Kf[diag[s, 1]] -= kstat * f * (nx * wbx + nz * wbz)
+
+
+@_compiled
+def band_matvec(ab, lower, upper, perm, x):
+    """A x (original ordering) for the band ab (flat, column-major: ab[j nrow + row]) of
+    the permuted matrix A[perm][:, perm] before its factorisation (LAPACK gbsv layout: its
+    entry (i, j) at row lower + upper + i - j of column j)."""
+    n = x.size
+    nrow = ab.size // n
+    d = lower + upper
+    y = np.zeros(n)
+    for j in range(n):
+        xj = x[perm[j]]
+        for i in range(max(0, j - upper), min(n, j + lower + 1)):
+            y[perm[i]] += ab[j * nrow + d + i - j] * xj
+    return y
+
+
+@_compiled
+def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):
+    """(u, v) at the fraction s of an HHT step of size h between (u0, v0, a0) and
+    (u1, v1, a1) (stepper.BeamStep): cubic Hermite in (u, v) on every dof; quintic Hermite
+    in (u, v, a) where ``inert`` (the dofs with inertia; none: an empty mask), whose cubic
+    ignores a0 (a foot accelerating up after a liftoff dipped below the ground within a
+    step). The expressions of each dof are those of the numpy form, in its order."""
+    n = u0.size
+    u, v = np.empty(n), np.empty(n)
+    s2, s3 = s * s, s * s * s
+    c0, c1, c2, c3 = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, 3 * s2 - 2 * s3, (s3 - s2) * h
+    d0, d1, d2 = (6 * s2 - 6 * s) / h, 3 * s2 - 4 * s + 1, 3 * s2 - 2 * s
+    s4, s5 = s2 * s2, s2 * s3
+    q1 = h * (s - 6 * s3 + 8 * s4 - 3 * s5)
+    q2 = h * h * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5)
+    q3 = 10 * s3 - 15 * s4 + 6 * s5
+    q4 = h * (-4 * s3 + 7 * s4 - 3 * s5)
+    q5 = h * h * (0.5 * s3 - s4 + 0.5 * s5)
+    p0 = (30 * s2 - 60 * s3 + 30 * s4) / h
+    p1 = 1 - 18 * s2 + 32 * s3 - 15 * s4
+    p2 = h * (s - 4.5 * s2 + 6 * s3 - 2.5 * s4)
+    p3 = -12 * s2 + 28 * s3 - 15 * s4
+    p4 = h * (1.5 * s2 - 4 * s3 + 2.5 * s4)
+    quintic = inert.size == n
+    for i in range(n):
+        if quintic and inert[i]:
+            du = u1[i] - u0[i]
+            u[i] = (u0[i] + q1 * v0[i] + q2 * a0[i] + q3 * du + q4 * v1[i] + q5 * a1[i])
+            v[i] = p0 * du + p1 * v0[i] + p2 * a0[i] + p3 * v1[i] + p4 * a1[i]
+        else:
+            u[i] = c0 * u0[i] + c1 * v0[i] + c2 * u1[i] + c3 * v1[i]
+            v[i] = d0 * (u0[i] - u1[i]) + d1 * v0[i] + d2 * v1[i]
+    return u, v

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from jumper_sim_node.models.beam import kernels
 from jumper_sim_node.models.beam.parts import Friction
 
 
@@ -57,30 +58,37 @@ def piece_plans(sys, sidx):
     return spring_plan, att_plan, fric_plan
 
 
+def spring_arrays(spring_plan) -> dict:
+    """The springs' plan as the arrays of kernels.spring_terms, with its work rows."""
+    n = len(spring_plan)
+    return dict(spring_dofs=np.array([p[1] for p in spring_plan], dtype=np.int64).reshape(n, 6),
+                spring_flat=np.array([p[2] for p in spring_plan],
+                                     dtype=np.int64).reshape(n, 36),
+                spring_diag=np.array([p[3:5] for p in spring_plan],
+                                     dtype=np.int64).reshape(n, 2),
+                spring_geo=np.zeros((n, 7)), spring_fo=np.zeros(n), spring_kk=np.zeros(n),
+                spring_kdummy=np.zeros(0))
+
+
 
 def add_springs(sys, P, u, F, Kx, kstat):
-    """Two-point springs (scalar): forces into F, kstat x tangent into Kx (or None)."""
-    Kf = None if Kx is None else Kx.reshape(-1)          # a view of the block
-    outer = np.multiply.outer
-    for sp, dofs, flat, sa, sb in P['spring_plan']:
-        ln, nx, nz, wax, waz, wbx, wbz = sys.spring_geometry(u, sp)
-        x = ln - sp.l0
-        fo = sp.count * float(sp.force(x))
-        # w_perp = (-wz, wx); columns of d dvec / d dofs: -e_x, -e_z, -wpa, e_x, e_z, wpb
-        nwpa, nwpb = -nx * waz + nz * wax, -nx * wbz + nz * wbx
-        dl = (-nx, -nz, -nwpa, nx, nz, nwpb)
-        for k in range(6):
-            F[dofs[k]] += fo * dl[k]
-        if Kf is not None:
-            kk = sp.count * float(sp.stiffness(x))
-            mwpa, mwpb = nz * waz + nx * wax, nz * wbz + nx * wbx   # m = (-nz, nx)
-            dla = np.array(dl)
-            jm = np.array((nz, -nx, -mwpa, -nz, nx, mwpb))
-            kl = (kstat * kk) * outer(dla, dla)
-            kl += (kstat * fo / ln) * outer(jm, jm)
-            Kf[flat] += kl.ravel()
-            Kf[sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
-            Kf[sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
+    """Two-point springs: their geometry and laws here (System.spring_geometry, the laws'
+    own calls), forces into F and kstat x tangent into Kx (or None) by one compiled pass
+    (kernels.spring_terms)."""
+    plan = P['spring_plan']
+    if not plan:
+        return
+    geo = P['spring_geo']
+    fo, kk = P['spring_fo'], P['spring_kk']
+    for s, (sp, _, _, _, _) in enumerate(plan):
+        g = sys.spring_geometry(u, sp)
+        geo[s] = g
+        x = g[0] - sp.l0
+        fo[s] = sp.count * float(sp.force(x))
+        kk[s] = sp.count * float(sp.stiffness(x)) if Kx is not None else 0.0
+    kernels.spring_terms(geo, fo, kk, float(kstat), P['spring_dofs'], P['spring_flat'],
+                         P['spring_diag'], Kx is not None, F,
+                         P['spring_kdummy'] if Kx is None else Kx.reshape(-1))
 
 
 def add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):

@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from jumper_sim_node.integrators.explicit import IntegrationError
+from jumper_sim_node.models.beam import kernels
 from jumper_sim_node.models.beam.hht import HhtState, StepControl, consistent_state, hht_step
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.rig import BeamRig, BeamState
@@ -219,12 +220,28 @@ class BeamStepper:
         return n
 
 
+_NO_MASK = np.zeros(0, dtype=np.bool_)
+_MASKS: dict = {}
+
+
+def _inert_mask(n: int, light) -> np.ndarray:
+    """The mask of the n dofs but ``light`` (kept per light set: one per structure)."""
+    key = (n, light.tobytes())
+    m = _MASKS.get(key)
+    if m is None:
+        m = _MASKS[key] = np.ones(n, dtype=np.bool_)
+        m[light] = False
+    return m
+
+
 class BeamStep:
     """An accepted HHT step from y0 (consistent with ``mode``) to y1, with dense output."""
 
     def __init__(self, y0: BeamState, y1: BeamState, mode: Mode, h_next: float, light=None):
         self.y0, self.y, self.mode = y0, y1, mode
         self.light = light
+        #: the dofs with inertia (a mask), or an empty one without ``light`` (all cubic)
+        self.inert = _NO_MASK if light is None else _inert_mask(y1.hs.u.size, light)
         self.t_old, self.t, self.h_next = y0.t, y1.t, h_next
 
     def __call__(self, t: float) -> BeamState:
@@ -235,32 +252,12 @@ class BeamStep:
         h = self.t - self.t_old
         s = (t - self.t_old) / h
         a0, a1 = self.y0.hs, self.y.hs
-        s2, s3 = s * s, s * s * s
-        u = ((2 * s3 - 3 * s2 + 1) * a0.u + (s3 - 2 * s2 + s) * h * a0.v
-             + (3 * s2 - 2 * s3) * a1.u + (s3 - s2) * h * a1.v)
-        v = ((6 * s2 - 6 * s) / h * (a0.u - a1.u) + (3 * s2 - 4 * s + 1) * a0.v
-             + (3 * s2 - 2 * s) * a1.v)
-        if self.light is not None:
-            # quintic Hermite in (u, v, a) on the dofs with inertia: the cubic's curvature
-            # at the step start, (6 du - h (4 v0 + 2 v1)) / h^2, ignores a0; after a liftoff
-            # (foot at rest LIFT_GAP up, accelerating upwards) it dipped below the ground
-            # within 0.3 us of a 90 us step and located touchdowns there. The massless
-            # dofs (a = 0 by construction) keep the cubic.
-            s4, s5 = s2 * s2, s2 * s3
-            du = a1.u - a0.u
-            uq = (a0.u + h * (s - 6 * s3 + 8 * s4 - 3 * s5) * a0.v
-                  + h * h * (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * a0.a
-                  + (10 * s3 - 15 * s4 + 6 * s5) * du
-                  + h * (-4 * s3 + 7 * s4 - 3 * s5) * a1.v
-                  + h * h * (0.5 * s3 - s4 + 0.5 * s5) * a1.a)
-            vq = ((30 * s2 - 60 * s3 + 30 * s4) / h * du
-                  + (1 - 18 * s2 + 32 * s3 - 15 * s4) * a0.v
-                  + h * (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * a0.a
-                  + (-12 * s2 + 28 * s3 - 15 * s4) * a1.v
-                  + h * (1.5 * s2 - 4 * s3 + 2.5 * s4) * a1.a)
-            f = self.light
-            uq[f], vq[f] = u[f], v[f]
-            u, v = uq, vq
+        # cubic Hermite in (u, v); quintic in (u, v, a) on the dofs with inertia: the
+        # cubic's curvature at the step start, (6 du - h (4 v0 + 2 v1)) / h^2, ignores a0;
+        # after a liftoff (foot at rest LIFT_GAP up, accelerating upwards) it dipped below
+        # the ground within 0.3 us of a 90 us step and located touchdowns there. The
+        # massless dofs (a = 0 by construction) keep the cubic (kernels.dense_state).
+        u, v = kernels.dense_state(s, h, a0.u, a0.v, a0.a, a1.u, a1.v, a1.a, self.inert)
         hs = HhtState(t, u, v, (1 - s) * a0.a + s * a1.a, (1 - s) * a0.lam + s * a1.lam, None)
         w = self.y0
         out = BeamState(t, hs, self.mode.contact, None,

@@ -230,6 +230,9 @@ class System:
     def kinetic_energy(self, u, vel):
         """Kinetic energy, J (u, vel: (ndof,) -> float, or (m, ndof) -> (m,))."""
         u = np.asarray(u, dtype=float)
+        if u.ndim == 1 and not self.attached:      # one state of the lumped masses: the
+            v = np.asarray(vel, dtype=float)         # cycle's ledger and samples, per step
+            return float(0.5 * np.sum(self.mass_diag * v * v))
         U, V = np.atleast_2d(u), np.atleast_2d(np.asarray(vel, dtype=float))
         t = 0.5 * np.sum(self.mass_diag * V * V, axis=-1)
         for am in self.attached:
