@@ -24,6 +24,13 @@ install/.built: $(STAMP) $(SOURCES)
 	source $(VENV)/bin/activate && colcon --log-base build/log build --base-paths src \
 	    --build-base build --install-base install --event-handlers console_direct- \
 	    2>&1 | tail -n 3
+	# the beam core's compiled kernels (numba) into the JIT cache outside the trees
+	# (~/.cache/jumper/numba or $$NUMBA_CACHE_DIR), for the installed tree and for the source
+	# tree the unit tests import (numba keys its cache by the source's path)
+	source $(VENV)/bin/activate && source install/setup.bash && \
+	    $(PY) -m jumper_sim_node.models.beam.warm && \
+	    PYTHONPATH=src/jumper_description:src/jumper_actuation:src/jumper_sim_node:$$PYTHONPATH \
+	    $(PY) -m jumper_sim_node.models.beam.warm
 	@touch $@
 
 # .venv/bin/jumper: this workspace's environment (install/setup.sh), then the console script

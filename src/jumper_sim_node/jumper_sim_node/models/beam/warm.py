@@ -1,0 +1,33 @@
+"""The beam core's compiled kernels (models.beam.kernels) into the JIT cache: ``make build``
+runs ``python -m jumper_sim_node.models.beam.warm`` for the installed and for the source
+tree (numba keys its cache by the source's path), so that neither a user's beam run nor a
+test pays the cold compile (~5 s). It runs what calls every kernel: a paper-mode snap
+(elements, springs, band, the saddle-point checks) and two steps of the cycle model with
+their dense output and a sample."""
+from __future__ import annotations
+
+import sys
+
+from jumper_description import load_description
+from jumper_sim_node.integrators import jit
+from jumper_sim_node.models.beam.model import BeamModel
+from jumper_sim_node.models.beam.snap import simulate_beam_snap
+from jumper_sim_node.models.structure import Mode
+
+
+def warm_cache() -> str:
+    """Run every kernel once on the default design. Returns the cache's root."""
+    d = load_description()
+    simulate_beam_snap(d, 'with')
+    model = BeamModel(d, 'with')
+    mode = Mode(contact=True, f1_slack=False, xi1=0.5, xi2=0.0)
+    y = model.equilibrium('s1')
+    step = model.step(0.0, y, 1e-5, 1e-3, mode, 1e-6)
+    step = model.step(step.t, step.y, step.h_next, 1e-3, mode, 1e-6)
+    model.sample_values(step(0.5 * (step.t_old + step.t)), mode, False)
+    model.energies(step.y, mode)
+    return str(jit.ROOT)
+
+
+if __name__ == '__main__':
+    print(f'models.beam: the compiled kernels are cached in {warm_cache()}', file=sys.stderr)
