@@ -11,8 +11,9 @@
 4. The beam's full cycle (jumper_sim_node.models.beam.model on the cycle engine, run by
    cycle_runner.run_full_cycle with the real Sequencer; default design, gravity on):
    phase times, touchdowns, jump, energy ledger and its residual, wall time (goal <= 60 s
-   for 'with') and real-time factor; beside the PRB cycle and the beam with a circular
-   leaf (which should agree with the PRB to 0.5 %).
+   for 'with') and real-time factor; beside the PRB cycle (wall and CPU of both, their
+   ratio: goal beam <= 10 s, ratio <= 4) and the beam with a circular leaf (which should
+   agree with the PRB to 0.5 %).
 
 ``python bench/bench_beam.py cycle [with] [without]`` runs section 4 only (default 'with').
 """
@@ -84,14 +85,21 @@ def beam_cycle(d, cases=('with',)):
     print('4. full cycle, default design, gravity on')
     for case in cases:
         print(f'   case {case!r}')
-        t0 = time.perf_counter()
-        try:
-            beam = run_full_cycle(d, case=case, model='beam')
-        except CycleError as exc:
-            print(f'   beam: failed after {time.perf_counter() - t0:.1f} s wall: {exc}')
-        else:
-            _cycle_row('beam', beam)
-        _cycle_row('prb', run_full_cycle(d, case=case, model='prb'))
+        cost = {}
+        for model in ('beam', 'prb'):
+            t0, c0 = time.perf_counter(), time.process_time()
+            try:
+                res = run_full_cycle(d, case=case, model=model)
+            except CycleError as exc:
+                print(f'   {model}: failed after {time.perf_counter() - t0:.1f} s wall: {exc}')
+                break
+            cost[model] = (time.perf_counter() - t0, time.process_time() - c0)
+            _cycle_row(model, res)
+        if len(cost) == 2:
+            (bw, bc), (pw, pc) = cost['beam'], cost['prb']
+            print(f'   beam cycle {bw:.1f} s wall ({bc:.1f} s CPU), PRB cycle {pw:.1f} s wall '
+                  f'({pc:.1f} s CPU): ratio beam/PRB {bw / pw:.1f} wall, {bc / pc:.1f} CPU '
+                  '(goal: beam <= 10 s, ratio <= 4)')
     print('   circular leaf (beam) against the PRB, case with, one driver for both')
     rows = {}
     for label, model in (('prb', PrbModel(d, 'with')),

@@ -105,7 +105,7 @@ class Assembly:
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
                              fric_plan=fric_plan, shape=(nrow, ntot),
-                             **pieces.spring_arrays(spring_plan))
+                             **pieces.spring_arrays(sys, spring_plan))
         self._patterns[key] = self._pattern
         return self._pattern
 

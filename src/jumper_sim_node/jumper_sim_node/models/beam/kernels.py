@@ -12,9 +12,11 @@ import numpy as np
 from jumper_sim_node.integrators.jit import compile_source, kernel
 from jumper_sim_node.models.beam.corotational import (K36, MAP6, S36, SG6, element_energy,
                                                       element_terms)
+from jumper_sim_node.models.beam.parts import two_point_geometry
 
 #: the sources the kernels are compiled from (their cache folder's digest)
-FILES = tuple(sorted(set(compile_source(element_terms, element_energy)) | {__file__}))
+FILES = tuple(sorted(set(compile_source(element_terms, element_energy, two_point_geometry))
+                     | {__file__}))
 _compiled = kernel(FILES)
 
 
@@ -68,6 +70,19 @@ def band_pack(flat, vals, size):
     for k in range(flat.size):
         ab[flat[k]] += vals[k]
     return ab
+
+
+@_compiled
+def spring_geometries(u, ends, X0, d, geo):
+    """parts.two_point_geometry of every spring into geo (ns, 7): ends (ns, 2) its nodes,
+    X0 (ns, 4) their reference positions (Xa, Za, Xb, Zb), d (ns, 4) the arms (da, db)."""
+    for s in range(ends.shape[0]):
+        i, j = 3 * ends[s, 0], 3 * ends[s, 1]
+        g = two_point_geometry(u[i], u[i + 1], u[i + 2], u[j], u[j + 1], u[j + 2],
+                               X0[s, 0], X0[s, 1], X0[s, 2], X0[s, 3],
+                               d[s, 0], d[s, 1], d[s, 2], d[s, 3])
+        for k in range(7):
+            geo[s, k] = g[k]
 
 
 @_compiled

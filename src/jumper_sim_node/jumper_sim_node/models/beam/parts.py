@@ -99,6 +99,21 @@ class RotarySpring:
         return self.theta0 + self.sign * u[..., self.dof]
 
 
+def two_point_geometry(xa, za, ra, xb, zb, rb, Xa, Za, Xb, Zb, dax, daz, dbx, dbz):
+    """The segment between the points (node a, d_a) and (node b, d_b) at the node
+    displacements (x, z, r) and reference positions (X, Z): its length l, direction
+    (nx, nz) and the arms w = R(r) d of its ends, (l, nx, nz, wax, waz, wbx, wbz). On
+    plain floats (System.spring_geometry; compiled in beam.kernels' spring pass)."""
+    ca, sa = math.cos(ra), math.sin(ra)
+    cb, sb = math.cos(rb), math.sin(rb)
+    wax, waz = ca * dax - sa * daz, sa * dax + ca * daz
+    wbx, wbz = cb * dbx - sb * dbz, sb * dbx + cb * dbz
+    dxv = Xb + xb + wbx - Xa - xa - wax
+    dzv = Zb + zb + wbz - Za - za - waz
+    ln = math.hypot(dxv, dzv)
+    return ln, dxv / ln, dzv / ln, wax, waz, wbx, wbz
+
+
 def rot(r):
     c, s = math.cos(r), math.sin(r)
     return c, s

@@ -58,10 +58,18 @@ def piece_plans(sys, sidx):
     return spring_plan, att_plan, fric_plan
 
 
-def spring_arrays(spring_plan) -> dict:
-    """The springs' plan as the arrays of kernels.spring_terms, with its work rows."""
+def spring_arrays(sys, spring_plan) -> dict:
+    """The springs' plan as the arrays of kernels.spring_geometries and spring_terms, with
+    their work rows."""
     n = len(spring_plan)
-    return dict(spring_dofs=np.array([p[1] for p in spring_plan], dtype=np.int64).reshape(n, 6),
+    sps = [p[0] for p in spring_plan]
+    return dict(spring_ends=np.array([(sp.a.node, sp.b.node) for sp in sps],
+                                     dtype=np.int64).reshape(n, 2),
+                spring_x0=np.array([tuple(sys.x0_list[sp.a.node]) + tuple(sys.x0_list[sp.b.node])
+                                    for sp in sps], dtype=float).reshape(n, 4),
+                spring_d=np.array([tuple(sp.a.d) + tuple(sp.b.d) for sp in sps],
+                                  dtype=float).reshape(n, 4),
+                spring_dofs=np.array([p[1] for p in spring_plan], dtype=np.int64).reshape(n, 6),
                 spring_flat=np.array([p[2] for p in spring_plan],
                                      dtype=np.int64).reshape(n, 36),
                 spring_diag=np.array([p[3:5] for p in spring_plan],
@@ -72,18 +80,17 @@ def spring_arrays(spring_plan) -> dict:
 
 
 def add_springs(sys, P, u, F, Kx, kstat):
-    """Two-point springs: their geometry and laws here (System.spring_geometry, the laws'
-    own calls), forces into F and kstat x tangent into Kx (or None) by one compiled pass
-    (kernels.spring_terms)."""
+    """Two-point springs: their geometry (kernels.spring_geometries), their laws here (the
+    laws' own calls), forces into F and kstat x tangent into Kx (or None) by one compiled
+    pass (kernels.spring_terms)."""
     plan = P['spring_plan']
     if not plan:
         return
     geo = P['spring_geo']
     fo, kk = P['spring_fo'], P['spring_kk']
+    kernels.spring_geometries(u, P['spring_ends'], P['spring_x0'], P['spring_d'], geo)
     for s, (sp, _, _, _, _) in enumerate(plan):
-        g = sys.spring_geometry(u, sp)
-        geo[s] = g
-        x = g[0] - sp.l0
+        x = float(geo[s, 0]) - sp.l0
         fo[s] = sp.count * float(sp.force(x))
         kk[s] = sp.count * float(sp.stiffness(x)) if Kx is not None else 0.0
     kernels.spring_terms(geo, fo, kk, float(kstat), P['spring_dofs'], P['spring_flat'],

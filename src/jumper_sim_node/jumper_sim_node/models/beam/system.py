@@ -46,7 +46,6 @@ The cost is numpy call overhead on short arrays, so the kernel is written for fe
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -54,7 +53,7 @@ import numpy as np
 from jumper_sim_node.models.beam import pieces
 from jumper_sim_node.models.beam.assembly import Assembly
 from jumper_sim_node.models.beam.elements import Elements
-from jumper_sim_node.models.beam.parts import Point, rot
+from jumper_sim_node.models.beam.parts import Point, rot, two_point_geometry
 
 
 @dataclass
@@ -165,16 +164,7 @@ class System:
         xa, za, ra = u[3 * ia:3 * ia + 3].tolist()
         xb, zb, rb = u[3 * ib:3 * ib + 3].tolist()
         (Xa, Za), (Xb, Zb) = self.x0_list[ia], self.x0_list[ib]
-        ca, sa = math.cos(ra), math.sin(ra)
-        cb, sb = math.cos(rb), math.sin(rb)
-        dax, daz = sp.a.d
-        dbx, dbz = sp.b.d
-        wax, waz = ca * dax - sa * daz, sa * dax + ca * daz
-        wbx, wbz = cb * dbx - sb * dbz, sb * dbx + cb * dbz
-        dxv = Xb + xb + wbx - Xa - xa - wax
-        dzv = Zb + zb + wbz - Za - za - waz
-        ln = math.hypot(dxv, dzv)
-        return ln, dxv / ln, dzv / ln, wax, waz, wbx, wbz
+        return two_point_geometry(xa, za, ra, xb, zb, rb, Xa, Za, Xb, Zb, *sp.a.d, *sp.b.d)
 
     def friction_power(self, u, v) -> float:
         """Power the friction points dissipate at (u, v) with their current normals (W)."""
