@@ -36,13 +36,17 @@ class Assembly:
         constraints (cached on their identity), with the flat index of every value that
         :meth:`assemble` writes, in the order it writes them."""
         sys = self.sys
-        pcs, lcs = sys.active_constraints()
-        key = (tuple(id(c) for c in pcs), tuple(id(c) for c in lcs), len(sys.friction))
+        # the key: which of the structure's constraints are active (their lists, as they
+        # are, and the flags; asked at every assembly, so without building the lists)
+        key = (id(sys.pconstraints), len(sys.pconstraints), id(sys.lconstraints),
+               len(sys.lconstraints), tuple([c.active for c in sys.pconstraints]),
+               tuple([c.active for c in sys.lconstraints]), len(sys.friction))
         if self._pattern is not None and self._pattern['key'] == key:
             return self._pattern
         if key in self._patterns:
             self._pattern = self._patterns[key]
             return self._pattern
+        pcs, lcs = sys.active_constraints()
         ndof = sys.ndof
         ne = len(sys.n1)
         npl = len(pcs) + len(lcs)
