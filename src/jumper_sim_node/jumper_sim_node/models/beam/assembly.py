@@ -79,7 +79,7 @@ class Assembly:
             pc_plan.append((pc, dofs, terms, [sidx[d] for d in dofs]))
             pr += [ndof + j] * len(dofs)
             pcc += dofs
-        pc_dofs = np.array(pcc, dtype=int)
+        pc_dofs = np.array(pcc, dtype=np.int64)
         put('pc_row', pr, pcc)
         put('pc_col', pcc, pr)
         # linear constraints (constant gradients)
@@ -109,7 +109,8 @@ class Assembly:
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
                              fric_plan=fric_plan, shape=(nrow, ntot),
-                             **pieces.spring_arrays(sys, spring_plan))
+                             **pieces.spring_arrays(sys, spring_plan),
+                             **pieces.point_constraint_arrays(pc_plan))
         self._patterns[key] = self._pattern
         return self._pattern
 

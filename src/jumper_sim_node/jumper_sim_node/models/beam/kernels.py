@@ -7,6 +7,8 @@ values into its LAPACK band. Every loop adds in the order the numpy form it repl
 With ``NUMBA_DISABLE_JIT=1`` these are the same loops in Python (one code path, slow)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from jumper_sim_node.integrators.jit import compile_source, kernel
@@ -167,3 +169,48 @@ def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):
             u[i] = c0 * u0[i] + c1 * v0[i] + c2 * u1[i] + c3 * v1[i]
             v[i] = d0 * (u0[i] - u1[i]) + d1 * v0[i] + d2 * v1[i]
     return u, v
+
+
+@_compiled
+def point_constraints(u, X0, terms_i, terms_d, pc_start, pc_len, pc_dofs, values, lam,
+                      have_lam, scale, kstat, want_k, ns, gval, grad, Kf, F):
+    """Point constraints sum_k sign_k (coordinate comp_k of point_k) - value = 0: their
+    values into gval[:npc], their gradients into grad (each constraint's dofs from
+    pc_start[j], pc_len[j] of them: the pattern's ``pc_dofs``) and, with ``have_lam``, their
+    forces G^T lam scale into F and (``want_k``) kstat x their Hessians on the rotations into
+    the special block Kf (ns x ns, flat). A term t (rows of terms_i: node, comp, constraint,
+    local offset k0 of its node's dofs, the rotation's place in the block; terms_d: the
+    point's offset d) adds sign (X0 + u + w)_comp with w = R(r) d."""
+    for k in range(grad.size):
+        grad[k] = 0.0
+    t = 0
+    for j in range(values.size):
+        gv = -values[j]
+        lj = lam[j] * scale if have_lam else 0.0
+        o = pc_start[j]
+        while t < terms_i.shape[0] and terms_i[t, 2] == j:
+            node, comp, k0, si = terms_i[t, 0], terms_i[t, 1], terms_i[t, 3], terms_i[t, 4]
+            d0, d1, sign = terms_d[t, 0], terms_d[t, 1], terms_d[t, 2]
+            r = u[3 * node + 2]
+            c, s = math.cos(r), math.sin(r)
+            if comp == 0:
+                wc, wpc = c * d0 - s * d1, -(s * d0 + c * d1)
+            else:
+                wc, wpc = s * d0 + c * d1, c * d0 - s * d1
+            gv += sign * (X0[node, comp] + u[3 * node + comp] + wc)
+            grad[o + k0 + comp] += sign
+            grad[o + k0 + 2] += sign * wpc
+            if want_k and lj != 0.0:
+                Kf[si * ns + si] += kstat * lj * sign * (-wc)
+            t += 1
+        gval[j] = gv
+    if have_lam and values.size > 0:
+        tmp = np.zeros(F.size)             # np.bincount's sum, then added (its order)
+        q = 0
+        for j in range(values.size):
+            lj = lam[j] * scale
+            for _ in range(pc_len[j]):
+                tmp[pc_dofs[q]] += lj * grad[q]
+                q += 1
+        for i in range(F.size):
+            F[i] += tmp[i]

@@ -178,37 +178,40 @@ def friction_power(sys, u, v) -> float:
                (friction_force(fr, ul, vl) for fr in sys.friction))
 
 
+def point_constraint_arrays(pc_plan) -> dict:
+    """The point constraints' plan as the arrays of kernels.point_constraints."""
+    ti, td, start, length = [], [], [], []
+    o = 0
+    for j, (_pc, dofs, terms, sis) in enumerate(pc_plan):
+        for (node, d0, d1, comp, sign, k0) in terms:
+            ti.append((node, comp, j, k0, sis[k0 + 2]))
+            td.append((d0, d1, sign))
+        start.append(o)
+        length.append(len(dofs))
+        o += len(dofs)
+    return dict(pc_terms_i=np.array(ti, dtype=np.int64).reshape(-1, 5),
+                pc_terms_d=np.array(td, dtype=float).reshape(-1, 3),
+                pc_start=np.array(start, dtype=np.int64),
+                pc_len=np.array(length, dtype=np.int64), pc_grad=np.zeros(o))
+
+
+_NONE = np.zeros(0)
+
+
 def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):
     """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their
-    forces G^T lam scale into F and the point constraints' Hessians into Kx."""
-    ndof, ne, npl = sys.ndof, len(sys.n1), P['npl']
+    forces G^T lam scale into F and the point constraints' Hessians into Kx (the point
+    constraints: one compiled pass, kernels.point_constraints)."""
+    ne, npl, ndof = len(sys.n1), P['npl'], sys.ndof
     npc = len(P['pcs'])
-    X0l = sys.x0_list
-    nc = P['nc']
-    gval = np.empty(nc)
-    grads = []
-    lamrep = []
-    laml = lam[:npc].tolist() if lam is not None else None
-    for j, (pc, dofs, terms, sis) in enumerate(P['pc_plan']):
-        grad = [0.0] * len(dofs)
-        gv = -pc.value
-        lj = laml[j] * scale if lam is not None else 0.0
-        for (node, d0, d1, comp, sign, k0) in terms:
-            r = ul[3 * node + 2]
-            c, s = math.cos(r), math.sin(r)
-            wc = (c * d0 - s * d1) if comp == 0 else (s * d0 + c * d1)
-            wpc = -(s * d0 + c * d1) if comp == 0 else (c * d0 - s * d1)
-            gv += sign * (X0l[node][comp] + ul[3 * node + comp] + wc)
-            grad[k0 + comp] += sign
-            grad[k0 + 2] += sign * wpc
-            if Kx is not None and lj != 0.0:
-                Kx[sis[k0 + 2], sis[k0 + 2]] += kstat * lj * sign * (-wc)
-        gval[j] = gv
-        grads += grad
-        lamrep += [lj] * len(dofs)
-    gradcat = np.array(grads)
-    if lam is not None and npc:
-        F += np.bincount(P['pc_dofs'], weights=np.array(lamrep) * gradcat, minlength=ndof)
+    gval = np.empty(P['nc'])
+    gradcat = P['pc_grad']
+    kernels.point_constraints(u, sys.X0, P['pc_terms_i'], P['pc_terms_d'], P['pc_start'],
+                              P['pc_len'], P['pc_dofs'],
+                              np.array([pc.value for pc in P['pcs']], dtype=float),
+                              _NONE if lam is None else lam, lam is not None, float(scale),
+                              float(kstat), Kx is not None, P['ns'], gval, gradcat,
+                              _NONE if Kx is None else Kx.reshape(-1), F)
     lcs = P['lcs']
     if lcs:
         lc_row, lc_dof, lc_coef = P['lc_row'], P['lc_dof'], P['lc_coef']
