@@ -15,8 +15,8 @@ import scipy.linalg
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from jumper_sim_node.models.beam import pieces
-from jumper_sim_node.models.beam.elements import I36, J36, MAP6, SG6
+from jumper_sim_node.models.beam import kernels, pieces
+from jumper_sim_node.models.beam.corotational import I36, J36, MAP6, SG6
 from jumper_sim_node.models.beam.parts import BeamError
 
 _gbsv = scipy.linalg.lapack.dgbsv
@@ -36,13 +36,17 @@ class Assembly:
         constraints (cached on their identity), with the flat index of every value that
         :meth:`assemble` writes, in the order it writes them."""
         sys = self.sys
-        pcs, lcs = sys.active_constraints()
-        key = (tuple(id(c) for c in pcs), tuple(id(c) for c in lcs), len(sys.friction))
+        # the key: which of the structure's constraints are active (their lists, as they
+        # are, and the flags; asked at every assembly, so without building the lists)
+        key = (id(sys.pconstraints), len(sys.pconstraints), id(sys.lconstraints),
+               len(sys.lconstraints), tuple([c.active for c in sys.pconstraints]),
+               tuple([c.active for c in sys.lconstraints]), len(sys.friction))
         if self._pattern is not None and self._pattern['key'] == key:
             return self._pattern
         if key in self._patterns:
             self._pattern = self._patterns[key]
             return self._pattern
+        pcs, lcs = sys.active_constraints()
         ndof = sys.ndof
         ne = len(sys.n1)
         npl = len(pcs) + len(lcs)
@@ -75,7 +79,7 @@ class Assembly:
             pc_plan.append((pc, dofs, terms, [sidx[d] for d in dofs]))
             pr += [ndof + j] * len(dofs)
             pcc += dofs
-        pc_dofs = np.array(pcc, dtype=int)
+        pc_dofs = np.array(pcc, dtype=np.int64)
         put('pc_row', pr, pcc)
         put('pc_col', pcc, pr)
         # linear constraints (constant gradients)
@@ -104,7 +108,9 @@ class Assembly:
                              spec_ij=(spec_i, spec_j),
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
-                             fric_plan=fric_plan, shape=(nrow, ntot))
+                             fric_plan=fric_plan, shape=(nrow, ntot),
+                             **pieces.spring_arrays(sys, spring_plan),
+                             **pieces.point_constraint_arrays(pc_plan))
         self._patterns[key] = self._pattern
         return self._pattern
 
@@ -130,8 +136,9 @@ class Assembly:
         if sys.rigid_arcs:
             mu = (np.zeros((2, ne)) if lam is None
                   else scale * np.asarray(lam[npl:npl + 2 * ne]).reshape(2, ne))
-        f4, K10, extra = sys.elements.kernel(u, want_k, mu)
-        F = sys.elements.forces(f4)
+        F = np.zeros(sys.ndof)
+        vals = np.empty(P['nvals'] if want_k else 0)
+        extra = sys.elements.add_forces(u, mu, want_k, kstat, F, vals)
         F -= sys.f_ext
         dynamic = vel is not None
         Fi = sys.mass_diag * acc if dynamic else None
@@ -147,20 +154,17 @@ class Assembly:
         gval, gradcat = pieces.add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra)
         if not want_k:
             return F, Fi, gval, None, P
-        ab = self._band(P, K10, Kx, gradcat, extra, rot_k, kstat=kstat, cm=cm, cv=cv,
+        ab = self._band(P, vals, Kx, gradcat, extra, rot_k, kstat=kstat, cm=cm, cv=cv,
                         scale=scale, kcol=kcol, dynamic=dynamic)
         return F, Fi, gval, ab, P
 
-    def _band(self, P, K10, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,
+    def _band(self, P, vals, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,
               dynamic):
-        """The Newton matrix in LAPACK band layout: every value in the pattern's order,
-        one bincount."""
+        """The Newton matrix in LAPACK band layout: every value in the pattern's order
+        (the elements' block already in ``vals``), packed by one compiled loop."""
         npc, lcs = len(P['pcs']), P['lcs']
         off = P['off']
-        vals = np.empty(P['nvals'])
         sys = self.sys
-        o0, o1 = off['el']
-        sys.elements.tangent_values(K10, kstat, vals[o0:o1])
         o0, o1 = off['diag']
         if dynamic:
             np.multiply(sys.mass_diag, cm, out=vals[o0:o1])
@@ -184,7 +188,7 @@ class Assembly:
                 d6 = (dg[MAP6] * SG6[:, None]).ravel()
                 vals[slice(*off[name + '_row'])] = scale * d6
                 vals[slice(*off[name + '_col'])] = (kc * scale) * d6
-        ab = np.bincount(P['flat'], weights=vals, minlength=P['nrow'] * P['ntot'])
+        ab = kernels.band_pack(P['flat'], vals, P['nrow'] * P['ntot'])
         return ab.reshape(P['ntot'], P['nrow']).T
 
 
@@ -234,7 +238,7 @@ def _band_layout(rows, cols, ntot):
     nrow = 2 * lower + upper + 1       # LAPACK gbsv layout: lower extra rows for fill-in
     # A[i, j] at ab[lower + upper + i - j, j]; ab Fortran-ordered (column j contiguous)
     flat = pc_ * nrow + (lower + upper + pr_ - pc_)
-    return perm, inv, lower, upper, nrow, flat
+    return perm, inv, lower, upper, nrow, flat.astype(np.int64)
 
 def band_to_dense(ab, P):
     """Dense matrix (original ordering) of a band matrix built by :meth:`System.assemble`."""

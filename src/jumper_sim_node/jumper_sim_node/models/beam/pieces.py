@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from jumper_sim_node.models.beam import kernels
 from jumper_sim_node.models.beam.parts import Friction
 
 
@@ -57,30 +58,44 @@ def piece_plans(sys, sidx):
     return spring_plan, att_plan, fric_plan
 
 
+def spring_arrays(sys, spring_plan) -> dict:
+    """The springs' plan as the arrays of kernels.spring_geometries and spring_terms, with
+    their work rows."""
+    n = len(spring_plan)
+    sps = [p[0] for p in spring_plan]
+    return dict(spring_ends=np.array([(sp.a.node, sp.b.node) for sp in sps],
+                                     dtype=np.int64).reshape(n, 2),
+                spring_x0=np.array([tuple(sys.x0_list[sp.a.node]) + tuple(sys.x0_list[sp.b.node])
+                                    for sp in sps], dtype=float).reshape(n, 4),
+                spring_d=np.array([tuple(sp.a.d) + tuple(sp.b.d) for sp in sps],
+                                  dtype=float).reshape(n, 4),
+                spring_dofs=np.array([p[1] for p in spring_plan], dtype=np.int64).reshape(n, 6),
+                spring_flat=np.array([p[2] for p in spring_plan],
+                                     dtype=np.int64).reshape(n, 36),
+                spring_diag=np.array([p[3:5] for p in spring_plan],
+                                     dtype=np.int64).reshape(n, 2),
+                spring_geo=np.zeros((n, 7)), spring_fo=np.zeros(n), spring_kk=np.zeros(n),
+                spring_kdummy=np.zeros(0))
+
+
 
 def add_springs(sys, P, u, F, Kx, kstat):
-    """Two-point springs (scalar): forces into F, kstat x tangent into Kx (or None)."""
-    Kf = None if Kx is None else Kx.reshape(-1)          # a view of the block
-    outer = np.multiply.outer
-    for sp, dofs, flat, sa, sb in P['spring_plan']:
-        ln, nx, nz, wax, waz, wbx, wbz = sys.spring_geometry(u, sp)
-        x = ln - sp.l0
-        fo = sp.count * float(sp.force(x))
-        # w_perp = (-wz, wx); columns of d dvec / d dofs: -e_x, -e_z, -wpa, e_x, e_z, wpb
-        nwpa, nwpb = -nx * waz + nz * wax, -nx * wbz + nz * wbx
-        dl = (-nx, -nz, -nwpa, nx, nz, nwpb)
-        for k in range(6):
-            F[dofs[k]] += fo * dl[k]
-        if Kf is not None:
-            kk = sp.count * float(sp.stiffness(x))
-            mwpa, mwpb = nz * waz + nx * wax, nz * wbz + nx * wbx   # m = (-nz, nx)
-            dla = np.array(dl)
-            jm = np.array((nz, -nx, -mwpa, -nz, nx, mwpb))
-            kl = (kstat * kk) * outer(dla, dla)
-            kl += (kstat * fo / ln) * outer(jm, jm)
-            Kf[flat] += kl.ravel()
-            Kf[sa] += kstat * fo * (nx * wax + nz * waz)     # d2 dvec/dra2 = +wa
-            Kf[sb] -= kstat * fo * (nx * wbx + nz * wbz)     # d2 dvec/drb2 = -wb
+    """Two-point springs: their geometry (kernels.spring_geometries), their laws here (the
+    laws' own calls), forces into F and kstat x tangent into Kx (or None) by one compiled
+    pass (kernels.spring_terms)."""
+    plan = P['spring_plan']
+    if not plan:
+        return
+    geo = P['spring_geo']
+    fo, kk = P['spring_fo'], P['spring_kk']
+    kernels.spring_geometries(u, P['spring_ends'], P['spring_x0'], P['spring_d'], geo)
+    for s, (sp, _, _, _, _) in enumerate(plan):
+        x = float(geo[s, 0]) - sp.l0
+        fo[s] = sp.count * float(sp.force(x))
+        kk[s] = sp.count * float(sp.stiffness(x)) if Kx is not None else 0.0
+    kernels.spring_terms(geo, fo, kk, float(kstat), P['spring_dofs'], P['spring_flat'],
+                         P['spring_diag'], Kx is not None, F,
+                         P['spring_kdummy'] if Kx is None else Kx.reshape(-1))
 
 
 def add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):
@@ -163,37 +178,40 @@ def friction_power(sys, u, v) -> float:
                (friction_force(fr, ul, vl) for fr in sys.friction))
 
 
+def point_constraint_arrays(pc_plan) -> dict:
+    """The point constraints' plan as the arrays of kernels.point_constraints."""
+    ti, td, start, length = [], [], [], []
+    o = 0
+    for j, (_pc, dofs, terms, sis) in enumerate(pc_plan):
+        for (node, d0, d1, comp, sign, k0) in terms:
+            ti.append((node, comp, j, k0, sis[k0 + 2]))
+            td.append((d0, d1, sign))
+        start.append(o)
+        length.append(len(dofs))
+        o += len(dofs)
+    return dict(pc_terms_i=np.array(ti, dtype=np.int64).reshape(-1, 5),
+                pc_terms_d=np.array(td, dtype=float).reshape(-1, 3),
+                pc_start=np.array(start, dtype=np.int64),
+                pc_len=np.array(length, dtype=np.int64), pc_grad=np.zeros(o))
+
+
+_NONE = np.zeros(0)
+
+
 def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):
     """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their
-    forces G^T lam scale into F and the point constraints' Hessians into Kx."""
-    ndof, ne, npl = sys.ndof, len(sys.n1), P['npl']
+    forces G^T lam scale into F and the point constraints' Hessians into Kx (the point
+    constraints: one compiled pass, kernels.point_constraints)."""
+    ne, npl, ndof = len(sys.n1), P['npl'], sys.ndof
     npc = len(P['pcs'])
-    X0l = sys.x0_list
-    nc = P['nc']
-    gval = np.empty(nc)
-    grads = []
-    lamrep = []
-    laml = lam[:npc].tolist() if lam is not None else None
-    for j, (pc, dofs, terms, sis) in enumerate(P['pc_plan']):
-        grad = [0.0] * len(dofs)
-        gv = -pc.value
-        lj = laml[j] * scale if lam is not None else 0.0
-        for (node, d0, d1, comp, sign, k0) in terms:
-            r = ul[3 * node + 2]
-            c, s = math.cos(r), math.sin(r)
-            wc = (c * d0 - s * d1) if comp == 0 else (s * d0 + c * d1)
-            wpc = -(s * d0 + c * d1) if comp == 0 else (c * d0 - s * d1)
-            gv += sign * (X0l[node][comp] + ul[3 * node + comp] + wc)
-            grad[k0 + comp] += sign
-            grad[k0 + 2] += sign * wpc
-            if Kx is not None and lj != 0.0:
-                Kx[sis[k0 + 2], sis[k0 + 2]] += kstat * lj * sign * (-wc)
-        gval[j] = gv
-        grads += grad
-        lamrep += [lj] * len(dofs)
-    gradcat = np.array(grads)
-    if lam is not None and npc:
-        F += np.bincount(P['pc_dofs'], weights=np.array(lamrep) * gradcat, minlength=ndof)
+    gval = np.empty(P['nc'])
+    gradcat = P['pc_grad']
+    kernels.point_constraints(u, sys.X0, P['pc_terms_i'], P['pc_terms_d'], P['pc_start'],
+                              P['pc_len'], P['pc_dofs'],
+                              np.array([pc.value for pc in P['pcs']], dtype=float),
+                              _NONE if lam is None else lam, lam is not None, float(scale),
+                              float(kstat), Kx is not None, P['ns'], gval, gradcat,
+                              _NONE if Kx is None else Kx.reshape(-1), F)
     lcs = P['lcs']
     if lcs:
         lc_row, lc_dof, lc_coef = P['lc_row'], P['lc_dof'], P['lc_coef']
