@@ -26,7 +26,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'tests'))
 
-import graph as G  # noqa: E402
+import graph as G
 
 
 def clock_probe(probe):
@@ -136,9 +136,7 @@ def run(n_hogs: int) -> int:
 
     print('\n4. SIGKILL -> FAULT (READY_S1, default liveness thresholds)')
     for victim in ('f1', 'sim'):
-        lat = []
-        for i in range(3):
-            lat.append(kill_to_fault(fast, work / f'kill_{victim}{i}', victim))
+        lat = [kill_to_fault(fast, work / f'kill_{victim}{i}', victim) for i in range(3)]
         print(f'  {victim:<4}: ' + ', '.join(f'{x:.2f} s' for x in lat) + ' (goal <= 2 s)')
     return 0
 

@@ -20,7 +20,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'tests'))
 
-import graph as G  # noqa: E402
+import graph as G
 
 WINDOW_S = 20.0
 TICK = os.sysconf('SC_CLK_TCK')

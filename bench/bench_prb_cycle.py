@@ -64,7 +64,7 @@ def full_cycles():
 
 
 def stepping(label, cyc, t_end, fractions, chunk=1e-3):
-    n = int(round((t_end - cyc.t) / chunk))
+    n = round((t_end - cyc.t) / chunk)
     t0 = cyc.t
     k0 = round(t0 / chunk)
     samples = 0

@@ -20,7 +20,7 @@ sys.path[:0] = [str(REPO / 'tests'), str(REPO / 'src' / 'jumper_analysis'),
                 str(REPO / 'src' / 'jumper_sim_node'), str(REPO / 'src' / 'jumper_description'),
                 str(REPO / 'src' / 'jumper_actuation')]
 
-from graph import Graph, Probe, session_domain_id, setup_environment  # noqa: E402
+from graph import Graph, Probe, session_domain_id, setup_environment
 
 
 def publishers(node):

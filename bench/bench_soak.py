@@ -16,9 +16,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'tests'))
 
-import graph as G  # noqa: E402
+import graph as G
 
-from jumper_actuation.laws.heater import thermal_of  # noqa: E402
+from jumper_actuation.laws.heater import thermal_of
 
 
 def rss_mb(pid: int) -> float:

@@ -107,13 +107,12 @@ def plot_run(run_dir: Path, rows, fractions, timeline, jump, desc_file) -> list:
     ax[1].set_ylabel('transformation fraction')
     marks = {}                         # labels at one sim time (READY_S2 and reset) as one
     xi = np.array(sorted(fractions)) if fractions else np.zeros((0, 3))
-    for label, t0 in timeline:
+    for label, t_request in timeline:
         # a request takes effect at the sim time of its hold, after the latest row the
         # probe had when the answer came: mark where its heater switched on
         col = {'snap': 1, 'reset': 2}.get(label)
-        on = np.flatnonzero((xi[:, 0] >= t0) & (xi[:, col] > 0.0)) if col else []
-        if len(on):
-            t0 = xi[on[0] - 1 if on[0] else 0, 0]
+        on = np.flatnonzero((xi[:, 0] >= t_request) & (xi[:, col] > 0.0)) if col else []
+        t0 = xi[on[0] - 1 if on[0] else 0, 0] if len(on) else t_request
         marks.setdefault(round(t0, 3), []).append(label)
     for t0, labels in marks.items():
         ax[1].axvline(t0, color='0.8', lw=0.8)

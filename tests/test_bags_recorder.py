@@ -7,6 +7,7 @@ player then replays the bag onto a fresh subscriber.
 """
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import signal
@@ -130,7 +131,7 @@ def test_recorder_counts_both_readers(installed, dds, tmp_path, stop_with):
     for topic, _type, t, _raw in bag_io.read_messages(path):
         times.setdefault(topic, []).append(t)
     for topic, ts in times.items():
-        assert all(b >= a for a, b in zip(ts, ts[1:])), topic
+        assert all(b >= a for a, b in itertools.pairwise(ts)), topic
     js = [t for t, _m in bag_io.series(path, '/jumper/joint_states')]
     assert js == [(i + 1) * 100_000 + 7 for i in range(0, N_KIN, 2)]
     assert max(times['/jumper/kinematics']) == max(times['/clock'])
@@ -197,7 +198,7 @@ def test_player_replays_counts_and_clock(installed, dds, tmp_path):
     assert len(got['/jumper/joint_states']) == N_JS
     assert got['/jumper/phase'][-1].data == 'snap'
     clock = got['/clock']
-    assert all(b >= a for a, b in zip(clock, clock[1:]))
+    assert all(b >= a for a, b in itertools.pairwise(clock))
     assert clock[-1] == bag_io.open_bag(path).end_ns
     assert [m.header.stamp.nanosec for m in got['/jumper/joint_states']] == \
         [(i + 1) * 100_000 + 7 for i in range(0, N_KIN, 2)]
@@ -246,7 +247,7 @@ def test_demo_recording_hook(installed, dds, tmp_path, capsys):
     from jumper_analysis.bags import read as bag_io
     from jumper_analysis.bags.recorder import demo_recording
     with Graph(tmp_path / 'logs') as g, Probe('pub_demo') as probe:
-        pubs, run = _publish_run(probe)
+        _pubs, run = _publish_run(probe)
         path = demo_recording(g, tmp_path, output_dir=str(tmp_path / 'bags'))
         assert f'recording the run to bag {path}' in capsys.readouterr().out
         run()

@@ -11,6 +11,7 @@ none behind. The test session's own domain carries the graph (its lock-file id: 
 session's graph is there)."""
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -85,10 +86,8 @@ def cli_graph(ros_env, tmp_path_factory):
             except subprocess.TimeoutExpired:
                 os.killpg(proc.pid, signal.SIGKILL)
         for pid in pids if 'pids' in locals() else ():
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
 
 
 def _core_jump(desc_file) -> dict:
@@ -112,7 +111,7 @@ def test_the_graph_says_its_domain_and_a_second_one_is_refused(cli_graph, ros_en
 
 
 def test_a_whole_cycle_through_the_cli(cli_graph, tmp_path):
-    proc, out, desc, _pids, _domain = cli_graph
+    _proc, out, desc, _pids, _domain = cli_graph
     ans = run('state')
     assert ans.returncode == 0 and ans.stdout.startswith('READY_S1: '), ans
     ans = run('reset')                                  # refused in S1: exit 1, the reason
@@ -156,10 +155,8 @@ def test_reset_during_a_snap_is_refused_and_a_recording_holds_the_cycle(cli_grap
         assert re.search(r'message_count: [1-9]', (Path(bag) / 'metadata.yaml').read_text())
         assert run('record', 'stop').returncode == 1    # nothing records any more
     finally:                 # the recorder outlives its `jumper record start`: not a failure
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.kill(recorder, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
 
 
 def _reset_during_a_snap(probe, bags):

@@ -3,6 +3,7 @@ node process of its graph lives, also after the harness has let go of it (an orp
 graph), and SIGTERM to a harness stops its graph instead of orphaning it."""
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import signal
@@ -74,10 +75,8 @@ def test_sigterm_to_a_harness_stops_its_graph(tmp_path):
     finally:
         if harness.poll() is None:
             harness.kill()
-        try:
+        with contextlib.suppress(ProcessLookupError, UnboundLocalError):
             os.killpg(child, signal.SIGKILL)
-        except (ProcessLookupError, UnboundLocalError):
-            pass
 
 
 @pytest.fixture(autouse=True)

@@ -78,8 +78,8 @@ def _part(name: str) -> tuple:
 def test_every_module_has_a_place(graph):
     for name in graph:
         pkg, sub = _part(name)
-        assert sub or name == pkg or name.count('.') == 1 and name.split('.')[1] in (
-            'cli', '__main__'), f'{name}: not in a subpackage of {sorted(RANKS[pkg])}'
+        assert sub or name == pkg or (name.count('.') == 1 and name.split('.')[1] in (
+            'cli', '__main__')), f'{name}: not in a subpackage of {sorted(RANKS[pkg])}'
 
 
 def test_no_import_cycles(graph):

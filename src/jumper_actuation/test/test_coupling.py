@@ -49,7 +49,7 @@ def test_time_to_reach_inverts_the_law():
     assert heat.time_to_reach(1.0, TC) == math.inf
 
 
-@pytest.mark.parametrize('kw', [dict(t0=math.nan), dict(xi0=1.5), dict(xi0=math.nan)])
+@pytest.mark.parametrize('kw', [{'t0': math.nan}, {'xi0': 1.5}, {'xi0': math.nan}])
 def test_bad_thermal_state_refused(kw):
     with pytest.raises(ValueError):
         ThermalState(**kw)

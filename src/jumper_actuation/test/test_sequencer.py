@@ -28,7 +28,7 @@ def alive(seq: Sequencer, wall: float, fractions=None):
 
 def ready(mode='s1', phase='S1') -> Sequencer:
     seq = Sequencer(SequencerConfig(mode=mode))
-    alive(seq, 0.0, {d: 0.0 for d in DRIVERS})
+    alive(seq, 0.0, dict.fromkeys(DRIVERS, 0.0))
     seq.set_phase(phase)
     seq.tick(0.0, 0.0)
     return seq
@@ -142,15 +142,15 @@ def test_fault_is_absorbing_until_clear_fault():
     assert set(cmds) == {Command('set_heating', d, False) for d in DRIVERS}
     for event in (lambda: seq.set_phase('S2'), lambda: seq.set_phase('S1'),
                   lambda: seq.fraction('f1', 0.0), lambda: seq.tick(100.0, 100.0),
-                  lambda: seq.request_snap(), lambda: seq.request_reset(),
-                  lambda: alive(seq, 100.0, {d: 0.0 for d in DRIVERS})):
+                  seq.request_snap, seq.request_reset,
+                  lambda: alive(seq, 100.0, dict.fromkeys(DRIVERS, 0.0))):
         event()
         assert seq.state == FAULT
     answer = seq.clear_fault()
     assert answer.accepted
     assert set(answer.commands) == {Command('set_heating', d, False) for d in DRIVERS}
     assert seq.state == WAITING
-    alive(seq, 100.1, {d: 0.0 for d in DRIVERS})
+    alive(seq, 100.1, dict.fromkeys(DRIVERS, 0.0))
     seq.set_phase('S1')
     seq.tick(100.0, 100.1)
     assert seq.state == READY_S1
@@ -230,7 +230,7 @@ def test_late_failure_of_a_clear_fault_switch_off_is_tolerated():
     seq = ready()
     seq.call_result(Command('set_heating', 'f1', True), False, 'timeout')
     answer = seq.clear_fault()
-    alive(seq, 0.1, {d: 0.0 for d in DRIVERS})
+    alive(seq, 0.1, dict.fromkeys(DRIVERS, 0.0))
     seq.tick(0.0, 0.1)
     assert seq.state == READY_S1
     seq.request_snap()
@@ -252,7 +252,7 @@ def test_failure_of_a_command_issued_before_clear_fault_is_stale():
     seq.tick(0.0, 10.2)
     assert seq.state == FAULT
     seq.clear_fault()
-    alive(seq, 10.1, {d: 0.0 for d in DRIVERS})
+    alive(seq, 10.1, dict.fromkeys(DRIVERS, 0.0))
     seq.tick(0.0, 10.1)
     assert seq.state == READY_S2
     assert seq.call_result(heat, False, 'timed out', issued_in=RESETTING, epoch=epoch) == ()

@@ -38,7 +38,7 @@ def test_a_current_info_round_trips_and_names_its_version():
     info = SimInfo(**{**REFERENCE, 'stream_fields': tuple(REFERENCE['stream_fields'])})
     text = info.to_json()
     assert json.loads(text)['version'] == INFO_VERSION == 1
-    assert list(json.loads(text))[0] == 'version'
+    assert next(iter(json.loads(text))) == 'version'
     assert SimInfo.from_json(text) == info
     assert [f.name for f in fields(SimInfo)][1:] == list(REFERENCE)   # every key of today
 

@@ -1,6 +1,7 @@
 """The snap animation and the key-instant shapes from a bag (analyze_bag --animate)."""
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 
@@ -119,7 +120,7 @@ def test_animate_reference_bag(reference, tmp_path):
     for k in range(LEAD := 4, LEAD + 6):
         gif.seek(k)
         frames.append(np.asarray(gif.convert('L'), dtype=float))
-    assert all(np.abs(a - b).sum() > 0 for a, b in zip(frames, frames[1:]))
+    assert all(np.abs(a - b).sum() > 0 for a, b in itertools.pairwise(frames))
 
 
 def test_animate_without_liftoff_is_one_line_exit_2(tmp_path, capsys):

@@ -169,7 +169,7 @@ def test_garbled_bag_is_refused(bag, where):
 def test_missing_metadata_is_refused(bag):
     path, _, _ = bag
     (path / 'metadata.yaml').unlink()
-    with pytest.raises(BagError, match='metadata.yaml'):
+    with pytest.raises(BagError, match=r'metadata\.yaml'):
         bag_io.open_bag(path)
 
 
@@ -179,7 +179,7 @@ def test_count_mismatch_with_metadata_is_refused(bag):
     text = meta.read_text()
     assert 'message_count: 40' in text
     meta.write_text(text.replace('message_count: 40', 'message_count: 41', 1))
-    with pytest.raises(BagError, match='disagree with metadata.yaml'):
+    with pytest.raises(BagError, match=r'disagree with metadata\.yaml'):
         analyze_bag.analyze(path)
     rc, out, err = _cli(path)
     assert rc == 2 and out == '' and 'disagree' in err

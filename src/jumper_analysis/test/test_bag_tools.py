@@ -13,9 +13,8 @@ import pytest
 from test_bag_io import INFO, synthetic_traj
 
 from jumper_analysis.bags import analyze as analyze_bag
-from jumper_analysis.bags import chunked
+from jumper_analysis.bags import chunked, mcap_scan, recorder
 from jumper_analysis.bags import info as bag_info
-from jumper_analysis.bags import mcap_scan, recorder
 from jumper_analysis.bags import read as bag_io
 from jumper_analysis.bags import write as bag_write
 from jumper_analysis.bags.read import BagError

@@ -26,7 +26,7 @@ def test_rows_cover_both_models_and_cases(rows):
         ('simplified FEA', 'without'), ('simplified FEA', 'with'),
         ('distributed mass', 'without'), ('distributed mass', 'with')]
     for r in rows:
-        assert KEYS <= set(r)
+        assert set(r) >= KEYS
         assert r['vertical_ke_j'] / (D.masses.total * 9.81) == pytest.approx(
             r['jump_height_eq17_m'], rel=1e-12)
         assert r['jump_height_com_m'] < r['jump_height_eq17_m']

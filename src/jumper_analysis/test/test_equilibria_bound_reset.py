@@ -8,8 +8,8 @@ from jumper_analysis.design import energy_bound as eb
 from jumper_analysis.design import equilibria as eqm
 from jumper_analysis.design import reset as rs
 from jumper_description.design.description import load_description
-from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.laws.tape import tape_spring
+from jumper_sim_node.models.prb.kinematics import Geometry
 
 
 @pytest.fixture(scope='module')
@@ -48,7 +48,7 @@ def test_actuators_shift_the_equilibria_slightly(desc):
 def test_no_s2_is_a_clear_error(desc):
     # M* above the leaf moment everywhere past the peak: no low-energy state
     weak = desc.with_overrides({'leaf_spring.bending_stiffness_Nmm2': 3000.0})
-    with pytest.raises(eqm.EquilibriumError, match='no S2|no stable'):
+    with pytest.raises(eqm.EquilibriumError, match=r'no S2|no stable'):
         eqm.equilibria(weak)
 
 

@@ -48,9 +48,9 @@ def test_workers_must_be_positive():
 
 
 def test_unreachable_scheduler_is_one_line():
-    with pytest.raises(parallel.ParallelError, match='cannot reach the Dask scheduler'):
-        with parallel.executor(scheduler='tcp://127.0.0.1:1'):
-            pass
+    with pytest.raises(parallel.ParallelError, match='cannot reach the Dask scheduler'), \
+            parallel.executor(scheduler='tcp://127.0.0.1:1'):
+        pass
 
 
 def test_default_design_point_is_the_beam_row():

@@ -59,7 +59,8 @@ def test_cli_writes_csv_and_png(tmp_path, capsys):
     rc = sweep.main(['--vary', 'alpha_deg=50:60:3', '--vary', 'l2_mm=20:30:2', '--out',
                      str(tmp_path)])
     assert rc == 0
-    rows = list(csv.DictReader(open(tmp_path / 'sweep.csv')))
+    with open(tmp_path / 'sweep.csv') as f:
+        rows = list(csv.DictReader(f))
     assert len(rows) == 6 and 'reason' in rows[0] and 'reset_min_margin_n' in rows[0]
     assert_figure(tmp_path / 'sweep_height.png')
     cap = capsys.readouterr()

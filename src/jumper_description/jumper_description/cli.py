@@ -18,7 +18,7 @@ def summary_rows(d: Description) -> list[tuple[str, str, str]]:
     """(quantity, value, unit) rows of the description and its derived quantities."""
     deg = math.degrees
     theta1 = 0.0
-    rows = [
+    return [
         ('name', d.name, ''),
         ('E (steel)', f'{d.material.youngs_modulus / 1e9:.1f}', 'GPa'),
         ('density', f'{d.material.density:.0f}', 'kg/m^3'),
@@ -64,7 +64,6 @@ def summary_rows(d: Description) -> list[tuple[str, str, str]]:
         ('structural damping ratio (assumed)', f'{d.full_cycle.structural_damping_ratio:g}', ''),
         ('touchdown restitution (assumed)', f'{d.full_cycle.touchdown_restitution:g}', ''),
     ]
-    return rows
 
 
 def format_table(rows) -> str:

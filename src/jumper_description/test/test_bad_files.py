@@ -182,7 +182,7 @@ CLI_ROWS = ['alias-bomb', 'deep-flow-seq-5000', 'binary', 'utf16-le-bom', 'dupli
 
 @pytest.mark.parametrize('ident', CLI_ROWS)
 def test_describe_bad_file_exits_2_with_one_line(tmp_path, ident):
-    content, reason = {r[0]: r[1:] for r in BAD_FILES}[ident]
+    content, _reason = {r[0]: r[1:] for r in BAD_FILES}[ident]
     path = _write(tmp_path, ident, content)
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)}
     proc = subprocess.run([sys.executable, '-m', 'jumper_description.cli', path],

@@ -14,16 +14,16 @@ import pytest
 #: top-level packages a refusal must not load, and jumper_analysis modules beyond the CLI's own
 HEAVY = ('scipy', 'matplotlib', 'rclpy', 'jumper_sim_node', 'jumper_actuation')
 
-PROBE = r'''
+PROBE = rf'''
 import importlib, json, sys
 module, call, args = sys.argv[1], sys.argv[2] == 'main', sys.argv[3:]
 mod = importlib.import_module(module)
 rc = mod.main(args) if call else None
-heavy = sorted({m.split('.')[0] for m in sys.modules if m.split('.')[0] in %r}
-               | {m for m in sys.modules if m.startswith('jumper_analysis.') and m != module
-                  and not module.startswith(m + '.')})     # the CLI's own subpackage
-print(json.dumps({'rc': rc, 'heavy': heavy}))
-''' % (HEAVY,)
+heavy = sorted({{m.split('.')[0] for m in sys.modules if m.split('.')[0] in {HEAVY!r}}}
+               | {{m for m in sys.modules if m.startswith('jumper_analysis.') and m != module
+                  and not module.startswith(m + '.')}})     # the CLI's own subpackage
+print(json.dumps({{'rc': rc, 'heavy': heavy}}))
+'''
 
 BOMB = ('corner:\n  foot_length_L2_mm: &a0 [1, 1]\n'
         + ''.join(f'  x{i}: &a{i} [*a{i - 1}, *a{i - 1}]\n' for i in range(1, 30))

@@ -44,9 +44,9 @@ def test_circular_beam_outline_is_the_prb_lines_of_theta(snap_samples):
         beam = beam_lines(s.shape)
         prb = structure_lines(G, s.theta, s.z)
         assert [p for p, *_ in beam] == [p for p, *_ in prb]
-        for (part, pb, *_), (_, pp, *_) in zip(beam, prb):
+        for (part, beam_pts, *_), (_, prb_pts, *_) in zip(beam, prb):
             if part == 'leaf':
-                pb, pp = np.array(pb), np.array(pp)
+                pb, pp = np.array(beam_pts), np.array(prb_pts)
                 assert np.allclose(pb[[0, -1]], pp[[0, -1]], atol=1e-7)
                 mid = pp[len(pp) // 2]
                 chord = pp[-1] - pp[0]

@@ -24,6 +24,8 @@ conservation, which must equal the booked damping to the ledger-residual bound.
 """
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -113,7 +115,7 @@ def test_each_impact_loss_is_the_closed_form_plastic_impact(cycle):
     assert cycle.ledger['impact_loss'] == pytest.approx(total, abs=ROUNDING_J)
     _keep(cycle, 'impact_loss', total)
     # the first landing: pre-impact velocity downwards, a loss of a sizeable part of the KE
-    first = [ev for ev in touchdowns if ev['t'] > cycle.jump['liftoff_time']][0]
+    first = next(ev for ev in touchdowns if ev['t'] > cycle.jump['liftoff_time'])
     assert first['t'] == cycle.jump['touchdown_time']
     assert first['z_dot'] < 0.0 and first['impact_loss'] > 0.01
 
@@ -249,7 +251,7 @@ def _segment_integral(t, f, cuts, stride=1):
     linear extrapolation of that segment's samples. O(h^2) on every segment."""
     edges = [t[0], *sorted(cuts), t[-1]]
     total = 0.0
-    for k, (a, b) in enumerate(zip(edges[:-1], edges[1:])):
+    for k, (a, b) in enumerate(itertools.pairwise(edges)):
         lo = 0 if k == 0 else int(np.searchsorted(t, a, 'right'))
         hi = int(np.searchsorted(t, b, 'left'))
         ts, fs = t[lo:hi:stride], f[lo:hi:stride]
@@ -316,7 +318,7 @@ def test_every_loss_has_its_own_line_and_the_closure_sums_them(cycle):
     from jumper_sim_node.models.structure import LOSS_PARTS
     led = cycle.ledger
     lines = [k for k in led if k.endswith('_dissipated')]
-    assert set(f'{k}_dissipated' for k in LOSS_PARTS) <= set(lines)
+    assert {f'{k}_dissipated' for k in LOSS_PARTS} <= set(lines)
     assert led['dissipated'] == pytest.approx(sum(led[k] for k in lines), abs=ROUNDING_J)
     assert led['friction_dissipated'] == 0.0
     assert led['damping_dissipated'] > 0.0

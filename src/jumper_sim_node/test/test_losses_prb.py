@@ -270,7 +270,7 @@ def lossy_cycle():
 
 
 def test_cycle_ledger_books_each_loss_and_closes(lossy_cycle):
-    d, res = lossy_cycle
+    _d, res = lossy_cycle
     led = res.ledger
     assert 'S2' in res.phase_sequence and 'AIRBORNE' in res.phase_sequence
     assert led['friction_dissipated'] > 1e-3

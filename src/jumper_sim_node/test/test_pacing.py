@@ -80,24 +80,24 @@ def test_keep_up_without_an_anchor_does_nothing():
 
 
 @pytest.mark.parametrize('rtf,state,period', [
-    (1.0, dict(held=True), IDLE_TICK_S),
-    (0.0, dict(held=True), IDLE_TICK_S),
-    (1.0, dict(resting=True), REST_TICK_S),
-    (0.0, dict(resting=True), IDLE_TICK_S),
-    (1.0, dict(quasistatic=True), QS_TICK_S),
-    (0.0, dict(quasistatic=True), TICK_S),
-    (1.0, dict(), TICK_S),                                  # the structure moves
-    (0.0, dict(), TICK_S),
+    (1.0, {'held': True}, IDLE_TICK_S),
+    (0.0, {'held': True}, IDLE_TICK_S),
+    (1.0, {'resting': True}, REST_TICK_S),
+    (0.0, {'resting': True}, IDLE_TICK_S),
+    (1.0, {'quasistatic': True}, QS_TICK_S),
+    (0.0, {'quasistatic': True}, TICK_S),
+    (1.0, {}, TICK_S),                                  # the structure moves
+    (0.0, {}, TICK_S),
 ])
 def test_tick_period_in_each_state(rtf, state, period):
-    kw = dict(held=False, resting=False, sync_ahead=False, quasistatic=False, t_model=1.0,
-              t_pub=1.0)
+    kw = {'held': False, 'resting': False, 'sync_ahead': False, 'quasistatic': False,
+          't_model': 1.0, 't_pub': 1.0}
     kw.update(state)
     assert Pacing(rtf).tick_period(**kw) == period
 
 
 def test_a_sync_ahead_at_rest_ticks_when_its_chunk_end_may_be_revealed():
-    kw = dict(held=False, resting=True, sync_ahead=True, quasistatic=True)
+    kw = {'held': False, 'resting': True, 'sync_ahead': True, 'quasistatic': True}
     assert Pacing(1.0).tick_period(t_model=1.1, t_pub=1.0, **kw) == pytest.approx(0.1)
     assert Pacing(0.5).tick_period(t_model=1.1, t_pub=1.0, **kw) == pytest.approx(0.2)
     assert Pacing(0.0).tick_period(t_model=1.1, t_pub=1.0, **kw) == \

@@ -11,12 +11,12 @@ from jumper_description import load_description
 from jumper_sim_node.cycle.engine import PHASES, CycleError, make_cycle
 from jumper_sim_node.cycle.runner import run_full_cycle
 from jumper_sim_node.cycle.samples import CycleSample, samples_to_trajectory
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb.dynamics import PrbParameters, contact_acceleration, kinetic_energy
 from jumper_sim_node.models.prb.equilibria import equilibrium_angle
 from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
 from jumper_sim_node.models.prb.model import PrbModel, mode_stiffness_and_mass
 from jumper_sim_node.models.trajectory import STREAM_FIELDS
-from jumper_sim_node.laws.tape import tape_spring
 
 D = load_description()
 G = D.environment.gravity

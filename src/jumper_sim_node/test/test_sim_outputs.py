@@ -1,6 +1,7 @@
 """sim_outputs: the sim-time visualisation grid and the messages built on it (no rclpy)."""
 from __future__ import annotations
 
+import itertools
 import math
 from types import SimpleNamespace
 
@@ -21,8 +22,8 @@ DENSE, REST = 0.25e-3, 0.1
 
 
 def fake(t, phase, theta=0.3, **kw):
-    base = dict(t=t, phase=phase, theta=theta, z=0.0, x1=0.01, x2=0.02, f1_force=1.0,
-                f2_force=2.0, shape=None)
+    base = {'t': t, 'phase': phase, 'theta': theta, 'z': 0.0, 'x1': 0.01, 'x2': 0.02,
+            'f1_force': 1.0, 'f2_force': 2.0, 'shape': None}
     base.update(kw)
     return SimpleNamespace(**base)
 
@@ -35,7 +36,7 @@ def test_dynamic_phase_every_dense_period_and_every_phase_start():
     times = [samples[i].t for i in picked]
     assert picked[0] == 0 and 100 in picked               # the first sample of each phase
     snap = [t for t, i in zip(times, picked) if i < 100]
-    assert all(b - a == pytest.approx(DENSE, abs=1e-12) for a, b in zip(snap, snap[1:]))
+    assert all(b - a == pytest.approx(DENSE, abs=1e-12) for a, b in itertools.pairwise(snap))
     assert len(snap) == 20 and len(picked) == 20 + 21
     assert mark.t == times[-1] and mark.phase == 'AIRBORNE'
 
@@ -101,7 +102,7 @@ def test_flight_and_landing_on_their_own_period():
     for lo, hi, period in ((0, 100, DENSE), (100, 300, 2e-3), (300, 500, 2e-3)):
         times = [samples[i].t for i in picked if lo <= i < hi]
         assert picked.count(lo) == 1
-        assert all(b - a == pytest.approx(period, abs=1e-12) for a, b in zip(times, times[1:]))
+        assert all(b - a == pytest.approx(period, abs=1e-12) for a, b in itertools.pairwise(times))
         assert len(times) == round((hi - lo) / rate / period)
 
 
@@ -114,7 +115,7 @@ def test_viz_grid_marks_a_thinner_subset_and_carries_its_marks(snap_samples):
     assert all(e for _i, _m, e in whole)          # no extension cap: all of the grid
     marked = [snap_samples[i] for i, m, _e in whole if m]
     dyn = [s.t for s in marked if s.phase == 'SNAPPING']
-    assert len(dyn) >= 5 and min(b - a for a, b in zip(dyn, dyn[1:])) >= 1e-3 - 1e-12
+    assert len(dyn) >= 5 and min(b - a for a, b in itertools.pairwise(dyn)) >= 1e-3 - 1e-12
     grid, pieces = so.VizGrid(DENSE, REST, 2e-3, 1000.0), []
     for a in range(0, len(snap_samples), 37):
         pieces += [(i + a, m, e) for i, m, e in grid.select(snap_samples[a:a + 37], 0.0)]
@@ -135,7 +136,7 @@ def test_extensions_are_thinned_to_their_rate_and_keep_every_phase_start(snap_sa
         times = [s.t for s in ext if s.phase == phase]
         first = next(s.t for s in snap_samples if s.phase == phase)
         assert times[0] == first
-        assert min(b - a for a, b in zip(times, times[1:])) >= 1.0 / rate - 1e-12
+        assert min(b - a for a, b in itertools.pairwise(times)) >= 1.0 / rate - 1e-12
     grid, pieces = so.VizGrid(DENSE, REST, 2e-3, 0.0, extension_rate_hz=rate), []
     for a in range(0, len(snap_samples), 29):
         pieces += [(i + a, m, e) for i, m, e in grid.select(snap_samples[a:a + 29], 0.0)]
@@ -222,7 +223,7 @@ def test_markers_of_a_sample(snap_samples):
     lines = structure_lines(g, s.theta, s.z, 1.0, 0.0)
     for part in ('tape', 'leaf', 'feet', 'f1', 'f2'):
         want = [q for p, pts, _c, _w in lines if p == part
-                for a, b in zip(pts, pts[1:]) for q in (a, b)]
+                for a, b in itertools.pairwise(pts) for q in (a, b)]
         got = [(p.y, p.z) for p in by_ns[part][0].points]
         assert len(got) == len(want) > 0, part
         np.testing.assert_allclose(np.array(got), np.array(want), atol=1e-15, err_msg=part)

@@ -129,7 +129,7 @@ def watch_state(jumper: Commander, watch: bool) -> None:
         return
     seen = jumper.mark().history
     while True:
-        jumper.session.wait_for(lambda: len(jumper.view.history) > seen, 3600.0,
+        jumper.session.wait_for(lambda seen=seen: len(jumper.view.history) > seen, 3600.0,
                                 'a transition')
         for t in jumper.view.history[seen:]:
             print(f'{t.state}: {t.reason}', flush=True)

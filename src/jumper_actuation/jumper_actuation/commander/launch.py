@@ -15,6 +15,7 @@ while a node of its graph lives, also one orphaned by a killed starter.
 """
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import signal
@@ -61,16 +62,14 @@ def ros_domain_id(env=None) -> int:
 
 def _lock_dir() -> Path:
     DOMAIN_LOCK_DIR.mkdir(parents=True, exist_ok=True)
-    try:
+    with contextlib.suppress(OSError):
         DOMAIN_LOCK_DIR.chmod(0o1777)      # other users' sessions share the directory
-    except OSError:
-        pass
     return DOMAIN_LOCK_DIR
 
 
 def _try_lock(path: Path):
     """The open file, locked exclusively, or None when another process holds it."""
-    f = open(path, 'a+')
+    f = open(path, 'a+')  # noqa: SIM115  (held open: the lock lives as long as the file)
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
@@ -195,7 +194,7 @@ class Proc:
         self.key = key
         self.argv = [str(a) for a in argv]
         self.log_path = Path(log_path)
-        self._log = open(self.log_path, 'wb')
+        self._log = open(self.log_path, 'wb')  # noqa: SIM115  (the process's life: close_log)
         # the process inherits the domain-id locks: one orphaned by a killed starter (its
         # own session survives it) keeps its domain id held, so no later run joins its
         # graph (a demo once met an orphaned simulator's latched phase)
@@ -225,10 +224,8 @@ class Proc:
 
     def signal(self, sig) -> None:
         if self.popen.poll() is None:
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.killpg(self.popen.pid, sig)
-            except ProcessLookupError:
-                pass
 
     def stop(self, timeout: float = 5.0) -> int | None:
         """SIGINT to the process group, then SIGTERM, then SIGKILL. Returns the exit code."""

@@ -148,7 +148,8 @@ def _run(args, graph: launch.Graph, jumper: Commander, domain: int) -> int:
           f'rate {args.rate:g}): drive it with `jumper snap --wait`, `jumper reset --wait`; '
           'Ctrl-C stops the graph', flush=True)
     while True:                           # until Ctrl-C, SIGTERM or a dead node
-        jumper.session.wait_for(lambda: _dead_node(graph) or len(jumper.view.history) > mark,
+        jumper.session.wait_for(lambda mark=mark: _dead_node(graph)
+                                or len(jumper.view.history) > mark,
                                 3600.0, 'a transition')
         for t in jumper.view.history[mark:]:
             print(f'  {t.state}: {t.reason}', flush=True)

@@ -9,6 +9,7 @@ reads them.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 import time
@@ -44,10 +45,8 @@ class Session:
         self._thread.start()
 
     def _spin(self):
-        try:
+        with contextlib.suppress(Exception):      # the context is shutting down
             self.executor.spin()
-        except Exception:  # noqa: BLE001 - the context is shutting down
-            pass
 
     def notify(self):
         with self.cond:
@@ -133,15 +132,11 @@ class Session:
     def close(self):
         """Stop spinning first, then destroy: a node destroyed under a spinning executor
         leaves tasks that fail with 'destruction was requested'."""
-        try:
+        with contextlib.suppress(Exception):      # shutting down anyway
             self.executor.shutdown(timeout_sec=2.0)
-        except Exception:  # noqa: BLE001 - shutting down anyway
-            pass
         self._thread.join(timeout=5.0)
-        try:
+        with contextlib.suppress(Exception):      # shutting down anyway
             self.node.destroy_node()
-        except Exception:  # noqa: BLE001
-            pass
         self._rclpy.try_shutdown(context=self.context)
 
     def __enter__(self):

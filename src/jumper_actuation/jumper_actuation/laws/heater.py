@@ -30,7 +30,7 @@ class TimeConstants:
                 raise ValueError(f'{name} must be a positive finite number, got {v!r}')
 
     @classmethod
-    def of(cls, spring) -> 'TimeConstants':
+    def of(cls, spring) -> TimeConstants:
         return cls(float(spring.heating_time_constant), float(spring.cooling_time_constant))
 
 
@@ -59,7 +59,7 @@ class ThermalState:
         """d xi / dt at sim time t, 1/s."""
         return niti.fraction_rate(self.at(t, tc), self.heating, tc)
 
-    def switched(self, t: float, heating: bool, tc: TimeConstants) -> 'ThermalState':
+    def switched(self, t: float, heating: bool, tc: TimeConstants) -> ThermalState:
         """The state after switching the heater to ``heating`` at sim time t."""
         return ThermalState(float(t), self.at(t, tc), bool(heating))
 

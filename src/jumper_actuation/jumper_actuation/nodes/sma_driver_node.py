@@ -125,8 +125,7 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
         return self.state.at(max(t, self.state.t0), self.tc)
 
     def _switch(self, t: float, heating: bool) -> None:
-        if t < self.state.t0:
-            t = self.state.t0
+        t = max(t, self.state.t0)
         self.state = self.state.switched(t, heating, self.tc)
         self.announced = True
         self._publish_state()
@@ -142,7 +141,7 @@ class SmaDriver(QuietShutdown, LeanEvents, Node):
     def _publish_state(self):
         s = self.state
         js = JointState()
-        ns = int(round(s.t0 * 1e9))
+        ns = round(s.t0 * 1e9)
         js.header.stamp.sec, js.header.stamp.nanosec = divmod(ns, 1_000_000_000)
         js.header.frame_id = self.label
         n = self.label

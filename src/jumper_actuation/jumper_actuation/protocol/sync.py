@@ -91,7 +91,7 @@ class Sync:
                 ('phase', self.phase), ('hold', self.hold), ('detail', self.detail)]
 
     @classmethod
-    def parse(cls, values: dict) -> 'Sync':
+    def parse(cls, values: dict) -> Sync:
         reason = str(values.get('reason', ''))
         if reason not in REASONS:
             raise ProtocolError(f'unknown sync reason {reason[:40]!r}')
@@ -120,7 +120,7 @@ class Ack:
                 ('expect', exp)]
 
     @classmethod
-    def parse(cls, values: dict) -> 'Ack':
+    def parse(cls, values: dict) -> Ack:
         expect = {}
         for item in str(values.get('expect', '')).split(','):
             if not item:
@@ -144,7 +144,7 @@ class HeaterCommand:
                 ('commander', self.commander)]
 
     @classmethod
-    def parse(cls, values: dict) -> 'HeaterCommand':
+    def parse(cls, values: dict) -> HeaterCommand:
         h = values.get('heating')
         if h not in ('on', 'off'):
             raise ProtocolError(f'heating must be on or off, got {str(h)[:40]!r}')

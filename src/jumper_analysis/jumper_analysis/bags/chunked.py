@@ -27,6 +27,7 @@ import os
 from collections import defaultdict
 from dataclasses import dataclass
 from io import BytesIO
+from typing import ClassVar
 
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter, PendingChunk
@@ -93,7 +94,7 @@ class ChunkedWriter(Writer):
     """A rosbag2 version 9 MCAP writer (rosbags' :class:`Writer`, its public API) on
     :class:`ChunkedMcapStorage`."""
 
-    STORAGE_PLUGINS = {StoragePlugin.MCAP: ChunkedMcapStorage}
+    STORAGE_PLUGINS: ClassVar[dict] = {StoragePlugin.MCAP: ChunkedMcapStorage}
 
     def __init__(self, path):
         super().__init__(path, version=9, storage_plugin=StoragePlugin.MCAP)

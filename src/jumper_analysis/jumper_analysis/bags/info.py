@@ -61,9 +61,8 @@ def format_summary(info: dict) -> str:
              'topics:']
     width = max((len(t['topic']) for t in info['topics']), default=5)
     twidth = max((len(t['type']) for t in info['topics']), default=4)
-    for t in info['topics']:
-        lines.append(f'  {t["topic"]:{width}s}  {t["type"]:{twidth}s}  {t["count"]:9d}  '
-                     f'{t["qos"] or "-"}')
+    lines.extend(f'  {t["topic"]:{width}s}  {t["type"]:{twidth}s}  {t["count"]:9d}  '
+                 f'{t["qos"] or "-"}' for t in info['topics'])
     return '\n'.join(lines)
 
 

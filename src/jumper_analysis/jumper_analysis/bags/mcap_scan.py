@@ -228,7 +228,7 @@ def scan(path, keep=(), *, strict=True, progress=None) -> Scan:
     return s
 
 
-def _walk(w, buf, size, strict):
+def _walk(w, buf, size, strict):  # noqa: PLR0912  (one branch per MCAP record opcode)
     s = w.s
     if bytes(buf[:8]) != MAGIC:
         raise ScanError('no MCAP magic at the start')

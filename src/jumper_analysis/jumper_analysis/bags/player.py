@@ -211,7 +211,8 @@ def _play(args, ros_args, bag, topics, messages, start_ns) -> int:
                 print(f'player: error: no subscriber after {args.wait_for_subscribers:g} s '
                       f'on {", ".join(missing)}', file=sys.stderr, flush=True)
                 return 1
-        sent = _replay(args, bag, messages, node.pubs, node.clock_pub, clock, stop, wake)
+        sent = _replay(args, bag, messages, pubs=node.pubs, clock_pub=node.clock_pub,
+                       clock=clock, stop=stop, wake=wake)
         for p in node.pubs.values():
             p.wait_for_all_acked(Duration(seconds=5))
         node.clock_pub.wait_for_all_acked(Duration(seconds=5))
@@ -236,7 +237,7 @@ def _wait_for_subscribers(pubs, timeout_s, stop, wake) -> list:
         wake.wait(min(left, 0.02))
 
 
-def _replay(args, bag, messages, pubs, clock_pub, clock, stop, wake) -> int:
+def _replay(args, bag, messages, *, pubs, clock_pub, clock, stop, wake) -> int:
     """Publish the messages at their bag times (see :class:`PlaybackClock`), /clock at
     the cadence and before every message ahead of it; returns how many were sent."""
     msg = Clock()

@@ -20,6 +20,7 @@ not by trusting the summary).
 """
 from __future__ import annotations
 
+import functools
 import struct
 import sys
 from collections import Counter
@@ -46,16 +47,13 @@ class BagError(Exception):
     """A bag that cannot be used; str() is one line naming the file."""
 
 
-_TYPESTORE = None
 
 
+@functools.cache
 def typestore():
     """The rosbags Jazzy typestore (built once)."""
-    global _TYPESTORE
-    if _TYPESTORE is None:
-        from rosbags.typesys import Stores, get_typestore
-        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-    return _TYPESTORE
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 # ---------------------------------------------------------------------------------- QoS

@@ -36,7 +36,7 @@ def beam_point(description_file, overrides: tuple, case: str, gravity: float,
     from jumper_analysis.metrics.jump import jump_metrics
     from jumper_sim_node.models.beam.parts import BeamError
     from jumper_sim_node.models.beam.snap import simulate_beam_snap
-    nan = {k: math.nan for k in METRICS}
+    nan = dict.fromkeys(METRICS, math.nan)
     try:
         desc = load_description(description_file, list(overrides) or None)
     except DescriptionError as exc:                 # the design, not our code, failed
@@ -63,7 +63,7 @@ def design_overrides(values: dict, i: int, keys: dict) -> tuple:
     EI in use, so it also makes the printed EI the one the models use (with
     ``bending_stiffness_source: derived`` the printed value would be ignored)."""
     out = tuple(f'{keys[name][0]}='
-                + (str(int(round(float(vals[i])))) if keys[name][1] == 'f2'
+                + (str(round(float(vals[i]))) if keys[name][1] == 'f2'
                    else repr(float(vals[i])))
                 for name, vals in values.items())
     if any(keys[name][1] == 'ei' for name in values):
@@ -79,7 +79,7 @@ def design_points(axes, keys: dict) -> tuple:
     return flat, [design_overrides(flat, i, keys) for i in range(n)]
 
 
-def run_beam_sweep(description_file, base_overrides, axes, keys: dict, columns, *,
+def run_beam_sweep(description_file, base_overrides, axes, keys: dict, columns, *,  # noqa: PLR0913  (sweep's options, by keyword)
                    case: str = 'with', gravity: float = 0.0, workers=None, scheduler=None,
                    progress=None, desc=None) -> dict:
     """The grid on the executor; the same dict layout as sweep.run_sweep. The designs the

@@ -34,12 +34,12 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from jumper_description.design.description import Description, DescriptionError
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb import dynamics as dyn
 from jumper_sim_node.models.prb.equilibria import bracketed_root, equilibrium_angle
 from jumper_sim_node.models.prb.kinematics import kinematics, leaf_energy, mass_height
 from jumper_sim_node.models.prb.model import mode_stiffness_and_mass
 from jumper_sim_node.models.prb.snap import SnapError, simulate_snap
-from jumper_sim_node.laws.tape import tape_spring
 
 #: Table 1, physical model: jump heights (m) per case.
 PHYSICAL_HEIGHT_M = {'without': 0.163, 'with': 0.145}
@@ -180,9 +180,9 @@ def calibrate(desc: Description, loss: str, metric: str = 'eq17',
     while h_hi > target and hi < spec.upper:
         hi = min(2.0 * hi, spec.upper)
         h_hi = height(hi)
-    common = dict(loss=loss, model=model, key=spec.key, unit=spec.unit, metric=metric,
-                  fitted_case=FIT_CASE, predicted_case=PREDICT_CASE,
-                  lossless_heights_m=lossless)
+    common = {'loss': loss, 'model': model, 'key': spec.key, 'unit': spec.unit, 'metric': metric,
+                  'fitted_case': FIT_CASE, 'predicted_case': PREDICT_CASE,
+                  'lossless_heights_m': lossless}
     if not (h0 > target > h_hi):            # no root in [0, upper]: cannot explain it
         h_end = h_hi if math.isfinite(h_hi) else h0
         return Calibration(value=None, fitted_height_m=None, predicted_height_m=None,

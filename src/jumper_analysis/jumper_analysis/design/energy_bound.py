@@ -35,8 +35,8 @@ from dataclasses import asdict, dataclass
 from jumper_actuation.laws import niti
 from jumper_analysis.design.equilibria import equilibria
 from jumper_description.design.description import Description
-from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, leaf_energy
 from jumper_sim_node.laws.tape import tape_spring
+from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, leaf_energy
 
 PAPER_S_EN = {'without': 0.556, 'with': 0.319}     # m, Table 1 "Perfect transfer"
 PAPER_KE = {'without': 0.382, 'with': 0.219}       # J

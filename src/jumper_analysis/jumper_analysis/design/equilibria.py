@@ -22,10 +22,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 from jumper_description.design.description import Description
+from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb import dynamics as prb_dynamics
 from jumper_sim_node.models.prb.equilibria import corner_residual, roots_on_grid
 from jumper_sim_node.models.prb.kinematics import kinematics
-from jumper_sim_node.laws.tape import tape_spring
 
 
 class EquilibriumError(ValueError):

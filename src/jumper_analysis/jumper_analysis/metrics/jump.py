@@ -123,7 +123,7 @@ def contact_force_eq15(traj: Trajectory) -> np.ndarray:
     return eq15_contact_force(traj.eq15_factor, traj.corner_mass, traj.a_bottom, traj.a_top)
 
 
-def _fraction(fm, tm, f0, t0, f1, t1, release_time, contact1=False) -> float:
+def _fraction(fm, tm, f0, t0, f1, t1, release_time, *, contact1=False) -> float:
     """Where in [t0, t1] the force reaches zero, as a fraction s of the interval.
 
     The later sample still in contact (f1 < 0): the zero of the line through the two
@@ -140,12 +140,12 @@ def _fraction(fm, tm, f0, t0, f1, t1, release_time, contact1=False) -> float:
     return f0 / (f0 - f1)
 
 
-def _make_result(*, total_mass, fm, tm, f0, f1, t0, t1, ke0, ke1, v0, v1, peak,
+def _make_result(*, total_mass, fm, tm, f0, f1, t0, t1, ke0, ke1, v0, v1, peak,  # noqa: PLR0913
                  release_time, g, model, case, s=None, contact1=False) -> JumpResult:
     """The one place where a JumpResult is built from the samples around liftoff (``s``:
     the liftoff's fraction of [t0, t1], default :func:`_fraction`'s)."""
     if s is None:
-        s = _fraction(fm, tm, f0, t0, f1, t1, release_time, contact1)
+        s = _fraction(fm, tm, f0, t0, f1, t1, release_time, contact1=contact1)
     t_lo = t0 + s * (t1 - t0)
     ke = ke0 + s * (ke1 - ke0)
     v = v0 + s * (v1 - v0)

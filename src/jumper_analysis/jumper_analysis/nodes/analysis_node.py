@@ -187,10 +187,10 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
         received = int(np.count_nonzero(on_grid & (k > self.first_grid - 1e-6)
                                         & (k < last - 1e-6)))
         expected = last - self.first_grid
-        extra = dict(case=self.case, release_time_s=float(det.release_time),
-                     snap=self.snap_key[0], stamp_s=stamp,
-                     snap_samples_received=received,
-                     snap_samples_expected=expected)
+        extra = {'case': self.case, 'release_time_s': float(det.release_time),
+                     'snap': self.snap_key[0], 'stamp_s': stamp,
+                     'snap_samples_received': received,
+                     'snap_samples_expected': expected}
         kv = KeyValue
         st = DiagnosticStatus(
             level=DiagnosticStatus.WARN if result.warning else DiagnosticStatus.OK,
@@ -234,7 +234,7 @@ class AnalysisNode(QuietShutdown, LeanEvents, Node):
                 continue                          # unchanged (a structure at rest)
             self.force_key, self.force_t = key, rows[i, 0]
             self.next_force_t = rows[i, 0] + self.force_period * (1.0 - 1e-9)
-            ns = int(round(rows[i, 0] * 1e9))
+            ns = round(rows[i, 0] * 1e9)
             for pub, f, frame in ((self.pub_force, fm[i], 'momentum_balance'),
                                   (self.pub_eq15, fe[i], 'eq15')):
                 m = WrenchStamped()

@@ -24,10 +24,12 @@ to print ``--help``) does not need ROS.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 
 class ParameterError(ValueError):
@@ -59,7 +61,7 @@ class Param:
             parts.append('read-only after start-up')
         return '; '.join(parts)
 
-    def check(self, value) -> str | None:
+    def check(self, value) -> str | None:  # noqa: PLR0911  (one return per rule, in order)
         """None when ``value`` is admissible, else the reason."""
         d = self.default
         if isinstance(d, bool):
@@ -95,8 +97,8 @@ def _descriptor(spec: Param):
         ParameterType,
     )
     d = spec.default
-    kw = dict(name=spec.name, description=spec.description,
-              additional_constraints=spec.constraint_text(), read_only=spec.read_only)
+    kw = {'name': spec.name, 'description': spec.description,
+              'additional_constraints': spec.constraint_text(), 'read_only': spec.read_only}
     if isinstance(d, bool):
         kw['type'] = ParameterType.PARAMETER_BOOL
     elif isinstance(d, int):
@@ -161,8 +163,9 @@ def declare_params(node, specs: Sequence[Param],
             spec = by_name.get(p.name)
             if spec is not None and p.type_ == Parameter.Type.INTEGER \
                     and isinstance(spec.default, float):
-                p = Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
-            out.append(p)
+                out.append(Parameter(p.name, Parameter.Type.DOUBLE, float(p.value)))
+            else:
+                out.append(p)
         return out
 
     def _on_set(params):
@@ -213,9 +216,8 @@ def startup_value(node, name: str, default):
 def usage_text(prog: str, summary: str, specs: Sequence[Param], extra: str = '') -> str:
     lines = [f'usage: {prog} [--help] [--ros-args -p NAME:=VALUE ... '
              f'[--params-file FILE] [-r __node:=NAME]]', '', summary, '', 'parameters:']
-    for s in specs:
-        lines.append(f'  {s.name} (default {s.default!r}): {s.description}'
-                     + (f' [{s.constraint_text()}]' if s.constraint_text() else ''))
+    lines.extend(f'  {s.name} (default {s.default!r}): {s.description}'
+                 + (f' [{s.constraint_text()}]' if s.constraint_text() else '') for s in specs)
     if extra:
         lines += ['', extra]
     return '\n'.join(lines)
@@ -267,17 +269,13 @@ def run_node(prog: str, summary: str, specs: Sequence[Param], make_node: Callabl
         executor = MultiThreadedExecutor(num_threads=3) if multithreaded \
             else SingleThreadedExecutor()
         executor.add_node(node)
-        try:
+        with contextlib.suppress(KeyboardInterrupt, ExternalShutdownException):
             executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
         return 0
     finally:
         if node is not None:
-            try:
+            with contextlib.suppress(Exception):  # shutting down anyway
                 node.destroy_node()
-            except Exception:  # noqa: BLE001 - shutting down anyway
-                pass
         rclpy.try_shutdown()
 
 

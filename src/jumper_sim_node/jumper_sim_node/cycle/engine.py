@@ -48,8 +48,15 @@ QS_MAX_SHIFT = 1e-2                # rad: a projection follows a moving fraction
 GRID_EPS = 1e-6                    # fraction of a grid spacing that snaps a time to it
 MAX_EVENTS_PER_CALL = 10000
 
-__all__ = ['CycleEngine', 'CycleError', 'CycleSample', 'SAMPLE_FIELDS', 'PHASES', 'MODELS',
-           'make_cycle']
+__all__ = [
+    'MODELS',
+    'PHASES',
+    'SAMPLE_FIELDS',
+    'CycleEngine',
+    'CycleError',
+    'CycleSample',
+    'make_cycle',
+]
 
 
 class CycleError(RuntimeError):
@@ -58,7 +65,7 @@ class CycleError(RuntimeError):
 
 def make_cycle(desc: Description, *, model: str = 'prb', start: str = 's1',
                case: str = 'with', sample_rate_hz: float = 20000.0,
-               quasistatic_rate_hz: float = 200.0, rtol: float = RTOL) -> 'CycleEngine':
+               quasistatic_rate_hz: float = 200.0, rtol: float = RTOL) -> CycleEngine:
     """The cycle of ``desc`` with the structure model ``model`` ('prb' | 'beam')."""
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
@@ -90,7 +97,7 @@ def _rates(sample_rate_hz, quasistatic_rate_hz, rtol) -> tuple:
                          f' (got {sample_rate_hz} and {quasistatic_rate_hz})')
     if not (isinstance(rtol, (int, float)) and 1e-13 <= rtol <= 1e-4):
         raise ValueError(f'rtol must lie in [1e-13, 1e-4], got {rtol!r}')
-    return rate, qs_rate, int(round(ratio)), float(rtol)
+    return rate, qs_rate, round(ratio), float(rtol)
 
 
 def _rest_states(model: StructureModel) -> tuple:

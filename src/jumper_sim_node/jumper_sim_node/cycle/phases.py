@@ -122,9 +122,7 @@ class PhaseMachine:
             self.calm_since = t
         settled = calm and t - self.calm_since >= SETTLE_WINDOW_S - TIME_EPS
         ph = self.phase
-        if ph == 'LANDED' and settled and not cyc.f1_slack:
-            self.set_phase('S2', t)
-        elif ph == 'SNAPPING' and settled and not cyc.f1_slack and self.buckled:
+        if settled and not cyc.f1_slack and (ph == 'LANDED' or (ph == 'SNAPPING' and self.buckled)):
             self.set_phase('S2', t)
         elif ph == 'S2' and th < cyc.theta_s2 - RESET_DEPARTURE:
             self.set_phase('RESETTING', t)

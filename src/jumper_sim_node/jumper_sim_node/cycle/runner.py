@@ -72,9 +72,9 @@ class CycleRunner:
         self.cycle = cycle
         self.tc = time_constants
         self.rate = float(cycle.sample_rate_hz)
-        self.n_qs = int(round(self.rate / cycle.quasistatic_rate_hz))
-        self.n_dyn = max(1, int(round(dynamic_chunk_s * self.rate)))
-        self.n_max = max(self.n_qs, int(round(max_quasistatic_chunk_s * self.rate))
+        self.n_qs = round(self.rate / cycle.quasistatic_rate_hz)
+        self.n_dyn = max(1, round(dynamic_chunk_s * self.rate))
+        self.n_max = max(self.n_qs, round(max_quasistatic_chunk_s * self.rate)
                          // self.n_qs * self.n_qs)
         self.max_step = float(max_fraction_step)
         self.watch = tuple(float(x) for x in watch_fractions)
@@ -313,7 +313,7 @@ class _Schedule:
             self.schedule['end'] = t
 
 
-def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float = 0.1,
+def run_full_cycle(desc: Description, *, case: str = 'with', heat_f1_at: float = 0.1,  # noqa: PLR0913  (the protocol's options, by keyword with defaults)
                    f2_heat_below: float = 0.05, f2_cool_to: float = 0.01,
                    max_time: float = 80.0, stage_timeout_tau: float = 20.0,
                    sample_rate_hz: float = 20000.0, quasistatic_rate_hz: float = 200.0,

@@ -87,7 +87,7 @@ class Trajectory:
     def from_stream_rows(cls, rows, *, model: str, case: str, total_mass: float,
                          corner_mass: float, gravity: float, eq15_factor: float,
                          release_time: float = 0.0,
-                         buckled_time: float = float('nan')) -> 'Trajectory':
+                         buckled_time: float = float('nan')) -> Trajectory:
         """Rebuild from streamed rows (live topic or bag)."""
         rows = np.asarray(rows, dtype=float).reshape(-1, len(STREAM_FIELDS))
         cols = {f: rows[:, i] for i, f in enumerate(STREAM_FIELDS)}

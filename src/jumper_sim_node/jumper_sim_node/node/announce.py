@@ -3,8 +3,8 @@ design, rates) and where its snap stands, as one
 :class:`jumper_actuation.protocol.info.SimInfo`."""
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from jumper_actuation.protocol.info import SimInfo
 from jumper_actuation.protocol.phases import S1, SNAPPING

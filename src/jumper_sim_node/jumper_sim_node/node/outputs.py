@@ -32,6 +32,7 @@ without a node); :class:`SimOutputs` only owns the publishers.
 from __future__ import annotations
 
 import array
+import itertools
 import math
 import operator
 from dataclasses import dataclass
@@ -99,10 +100,11 @@ def state_key(s) -> tuple:
 
 
 def _same(a: tuple, b: tuple) -> bool:
-    return all(x == y or (x != x and y != y) for x, y in zip(a, b))   # NaN equals NaN
+    # NaN equals NaN (x != x: NaN of any number type, and no error on a non-number)
+    return all(x == y or (x != x and y != y) for x, y in zip(a, b))  # noqa: PLR0124
 
 
-def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
+def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,  # noqa: PLR0917  (the grid's periods)
                 rest_period: float, repeat_s: float = REPEAT_S,
                 flight_period: float | None = None, shaped: bool = False) -> tuple:
     """(indices of ``samples`` on the visualisation grid, the new mark); times are
@@ -135,7 +137,7 @@ def grid_select(samples, offset: float, mark: Mark | None, dense_period: float,
 
 def stamp_of(t: float):
     from builtin_interfaces.msg import Time
-    sec, nsec = divmod(int(round(t * 1e9)), 1_000_000_000)
+    sec, nsec = divmod(round(t * 1e9), 1_000_000_000)
     return Time(sec=sec, nanosec=nsec)
 
 
@@ -255,7 +257,7 @@ class MarkerFrames:
         """{part: (segment end points [(y, z), ...], rgb, width)} of structure lines."""
         out = {}
         for part, pts, rgb, width in lines:
-            seg = [p for a, b in zip(pts, pts[1:]) for p in (a, b)]
+            seg = [p for a, b in itertools.pairwise(pts) for p in (a, b)]
             if part in out:
                 out[part][0].extend(seg)
             else:
@@ -359,7 +361,7 @@ def grid_messages(s, t: float, desc, fractions: tuple, frames: MarkerFrames,
 class SimOutputs:
     """The publishers of the simulator's sample outputs on their grids (:class:`VizGrid`)."""
 
-    def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,
+    def __init__(self, node, desc, geometry, dense_period: float, rest_period: float,  # noqa: PLR0917
                  marker_rate_hz: float, flight_period: float, shaped: bool = False,
                  extension_rate_hz: float = math.inf):
         self.desc, self.geometry = desc, geometry

@@ -17,8 +17,9 @@ and a heater left on by hand does not spin sim time away at full speed.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from enum import Enum
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 TICK_S = 0.001                 # wall period of the stepping timer while there is work
 REST_TICK_S = 0.5              # ... at rest at r > 0: /clock and the stream at 2 Hz
