@@ -63,7 +63,7 @@ def test_circular_beam_outline_is_the_prb_lines_of_theta(snap_samples):
                 dist = np.hypot(pb[:, 0] - ux, pb[:, 1] - uy)
                 assert np.allclose(dist, rad, rtol=1e-6), part
             else:
-                assert np.allclose(pb, pp, atol=1e-7), part
+                assert np.allclose(beam_pts, prb_pts, atol=1e-7), part
 
 
 def test_free_leaf_outline_bends_and_keeps_its_ends():
