@@ -90,9 +90,9 @@ def main() -> int:
     rows = args.analysis_buffer or 400000
     print(f"  (the analysis node's row buffer grows to {rows} rows x 96 B = "
           f"{rows * 96 / 2**20:.1f} MiB, then stays)")
-    for k in rss0:
-        print(f'  {k:<10} RSS {rss0[k]:7.1f} -> {rss1[k]:7.1f} MB '
-              f'({1e3 * (rss1[k] - rss0[k]) / n:+.1f} kB per cycle)')
+    for k, before in rss0.items():
+        print(f'  {k:<10} RSS {before:7.1f} -> {rss1[k]:7.1f} MB '
+              f'({1e3 * (rss1[k] - before) / n:+.1f} kB per cycle)')
     return 0
 
 

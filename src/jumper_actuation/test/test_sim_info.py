@@ -117,20 +117,20 @@ def test_what_the_simulator_publishes_reads_back_equal(rate, mass, g, release, s
 
 
 def test_nodes_read_an_info_or_refuse_it_with_the_reason():
-    from types import SimpleNamespace as NS
+    from types import SimpleNamespace as Ns
 
     from jumper_actuation.protocol.info import info_of
     said = []
 
     def refuse(cause, detail):
         said.append((cause, detail))
-    assert info_of(NS(data=SimInfo(case='without').to_json()), refuse).case == 'without'
-    assert info_of(NS(data='null'), refuse) is None
+    assert info_of(Ns(data=SimInfo(case='without').to_json()), refuse).case == 'without'
+    assert info_of(Ns(data='null'), refuse) is None
     assert said == [('bad /jumper/sim/info', "not a JSON object, got 'None'")]
 
 
 def test_nodes_read_a_protocol_message_or_refuse_it_with_the_reason():
-    from types import SimpleNamespace as NS
+    from types import SimpleNamespace as Ns
 
     from jumper_actuation.protocol.sync import HeaterCommand, parsed
     said = []
@@ -139,7 +139,7 @@ def test_nodes_read_a_protocol_message_or_refuse_it_with_the_reason():
         said.append((cause, detail))
 
     def msg(values):
-        return NS(values=[NS(key=k, value=v) for k, v in values])
+        return Ns(values=[Ns(key=k, value=v) for k, v in values])
     cmd = HeaterCommand(True, 1.5, '/jumper/sequencer')
     assert parsed(HeaterCommand, msg(cmd.values()), refuse, 'bad command') == cmd
     assert parsed(HeaterCommand, msg([('heating', 'maybe')]), refuse, 'bad command') is None

@@ -138,15 +138,15 @@ def test_animate_without_liftoff_is_one_line_exit_2(tmp_path, capsys):
 def test_fractions_prefer_the_simulators_samples():
     """The springs' colours come from /jumper/samples (xi_f1, xi_f2 at the sample stamps)
     where the bag has it, else from the drivers' /jumper/<driver>/fraction."""
-    from types import SimpleNamespace as NS
+    from types import SimpleNamespace as Ns
 
     def stamp(t):
-        return NS(header=NS(stamp=NS(sec=int(t), nanosec=round((t % 1) * 1e9))))
+        return Ns(header=Ns(stamp=Ns(sec=int(t), nanosec=round((t % 1) * 1e9))))
 
-    samples = [(0, NS(**vars(stamp(t)), name=['z_top_m', 'xi_f1', 'xi_f2'],
+    samples = [(0, Ns(**vars(stamp(t)), name=['z_top_m', 'xi_f1', 'xi_f2'],
                       position=[0.1, x1, x2]))
                for t, x1, x2 in ((1.25, 0.2, 0.0), (1.5, 0.6, 0.1))]
-    fraction = [(int(2e9), NS(data=0.9))]
+    fraction = [(int(2e9), Ns(data=0.9))]
 
     class Bag:
         def __init__(self, topics):

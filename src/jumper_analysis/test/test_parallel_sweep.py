@@ -100,7 +100,7 @@ def test_dask_local_cluster_equals_serial(serial):
 def test_cli_refusals(tmp_path, args, reason):
     p = subprocess.run([sys.executable, '-m', 'jumper_analysis.design.sweep', '--model', 'beam',
                         '--vary', 'alpha_deg=55', '--out', str(tmp_path), *args],
-                       capture_output=True, text=True, timeout=120,
+                       check=False, capture_output=True, text=True, timeout=120,
                        env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})
     assert p.returncode == 2, p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith('sweep:')]

@@ -186,7 +186,7 @@ def test_describe_bad_file_exits_2_with_one_line(tmp_path, ident):
     path = _write(tmp_path, ident, content)
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)}
     proc = subprocess.run([sys.executable, '-m', 'jumper_description.cli', path],
-                          capture_output=True, text=True, env=env, timeout=60)
+                          check=False, capture_output=True, text=True, env=env, timeout=60)
     assert proc.returncode == 2
     assert proc.stdout == ''
     assert proc.stderr.count('\n') == 1 and proc.stderr.startswith('describe: error: ')

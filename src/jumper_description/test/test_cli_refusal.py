@@ -33,7 +33,8 @@ BOMB = ('corner:\n  foot_length_L2_mm: &a0 [1, 1]\n'
 def _probe(module: str, args, call: bool = True):
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path), 'MPLBACKEND': 'Agg'}
     proc = subprocess.run([sys.executable, '-c', PROBE, module, 'main' if call else '-',
-                           *args], capture_output=True, text=True, env=env, timeout=300)
+                           *args], check=False, capture_output=True, text=True, env=env,
+                          timeout=300)
     assert 'Traceback' not in proc.stderr, proc.stderr
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     return result['rc'], result['heavy'], proc.stderr

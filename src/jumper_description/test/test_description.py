@@ -280,7 +280,7 @@ def test_describe_cli_subprocess_no_traceback(tmp_path):
     f.write_text('mass:\n  total_g: -1\n')
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)}
     proc = subprocess.run([sys.executable, '-m', 'jumper_description.cli', str(f)],
-                          capture_output=True, text=True, env=env)
+                          check=False, capture_output=True, text=True, env=env)
     assert proc.returncode == 2
     assert 'mass.total_g' in proc.stderr and 'Traceback' not in proc.stderr
 

@@ -365,7 +365,7 @@ class CycleEngine:
                     t_s1 = max(j_s1, js[0]) / r
             ratio = self.quasistatic_ratio
             emit = range(-(-js[0] // ratio) * ratio, js[-1] + 1, ratio)
-            if len(emit):
+            if emit:
                 point = self._point(self._y)
                 phase = machine.phase
                 outline = None                  # the same for every sample: computed once
