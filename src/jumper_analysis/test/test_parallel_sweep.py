@@ -48,9 +48,9 @@ def test_workers_must_be_positive():
 
 
 def test_unreachable_scheduler_is_one_line():
-    with pytest.raises(parallel.ParallelError, match='cannot reach the Dask scheduler'):
-        with parallel.executor(scheduler='tcp://127.0.0.1:1'):
-            pass
+    with pytest.raises(parallel.ParallelError, match='cannot reach the Dask scheduler'), \
+            parallel.executor(scheduler='tcp://127.0.0.1:1'):
+        pass
 
 
 def test_default_design_point_is_the_beam_row():
@@ -100,7 +100,7 @@ def test_dask_local_cluster_equals_serial(serial):
 def test_cli_refusals(tmp_path, args, reason):
     p = subprocess.run([sys.executable, '-m', 'jumper_analysis.design.sweep', '--model', 'beam',
                         '--vary', 'alpha_deg=55', '--out', str(tmp_path), *args],
-                       capture_output=True, text=True, timeout=120,
+                       check=False, capture_output=True, text=True, timeout=120,
                        env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})
     assert p.returncode == 2, p.stderr
     lines = [ln for ln in p.stderr.splitlines() if ln.startswith('sweep:')]
