@@ -154,7 +154,7 @@ def main():
         print(f'CLI with --confirm 5 (beam on {os.cpu_count()} local workers): {wall5:.2f} s '
               f'wall, {wall5 - wall:+.2f} s for the confirmation')
         table = [line for line in out.splitlines()
-                 if line.startswith('NN') or line[:2].isdigit() and not line.endswith('-')]
+                 if line.startswith('NN') or (line[:2].isdigit() and not line.endswith('-'))]
         print('the confirmed designs (PRB, twin and beam Eq. 17 heights, the beam\'s rank):')
         print('\n'.join(table))
 

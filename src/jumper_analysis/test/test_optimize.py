@@ -48,7 +48,8 @@ def small(tmp_path_factory):
     out = tmp_path_factory.mktemp('optimize') / 'run'
     rc = optimize.main(SMALL + ['--out', str(out)])
     assert rc == 0
-    rows = list(csv.DictReader(open(out / 'front.csv')))
+    with open(out / 'front.csv') as f:
+        rows = list(csv.DictReader(f))
     return out, rows, json.loads((out / 'front.json').read_text())
 
 
@@ -290,7 +291,8 @@ def test_front_png_is_a_figure(small, tmp_path):
                           '--evaluations', '200', '--population', '50', '--quiet',
                           '--out', str(one)]) == 0
     assert_figure(one / 'front.png')
-    assert len(list(csv.DictReader(open(one / 'front.csv')))) == 1
+    with open(one / 'front.csv') as f:
+        assert len(list(csv.DictReader(f))) == 1
 
 
 # ---------------------------------------------------------------------------- refusals
@@ -349,7 +351,7 @@ def test_a_design_the_batch_cannot_run_keeps_its_reason(desc):
     """The built-in constraint: a design without S2 is infeasible with the sweep's reason."""
     variables = [spec.parse_variable('ei_nmm2=3000:47000')]
     ev = Evaluator(desc, variables, [spec.Objective('jump_height_eq17_m', 1)], [])
-    f, g, rows = ev(np.array([[3000.0], [47000.0]]))
+    _f, g, rows = ev(np.array([[3000.0], [47000.0]]))
     assert g[0, 0] == BUILT_IN_VIOLATION and 'no S2' in rows['reason'][0]
     assert g[1, 0] == 0.0 and rows['reason'][1] == ''
 

@@ -55,7 +55,7 @@ print(json.dumps({'rc': rc, 'numba': 'numba' in sys.modules}))
 
 def _probe(*args):
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path), 'MPLBACKEND': 'Agg'}
-    proc = subprocess.run([sys.executable, '-c', PROBE, *args], capture_output=True,
+    proc = subprocess.run([sys.executable, '-c', PROBE, *args], check=False, capture_output=True,
                           text=True, env=env, timeout=300)
     return json.loads(proc.stdout.strip().splitlines()[-1]), proc.stderr
 

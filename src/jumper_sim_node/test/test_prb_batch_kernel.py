@@ -36,10 +36,10 @@ LOSSES = ['losses.foot_friction_coefficient=0.3', 'losses.fold_damping_Nmm_s_per
 #: name: (overrides, batch_snap_description keywords): both cases, gravity, friction,
 #: damping, extra masses, and designs that run out of time (status 3)
 CASES = {
-    'with': (None, dict(case='with')),
-    'without_gravity': (None, dict(case='without', gravity=9.81)),
-    'losses_mtop': (LOSSES, dict(case='with', gravity=9.81, m_top=np.linspace(0.0, 2e-3, 12))),
-    'short': (None, dict(case='with', t_end=2.5e-3)),
+    'with': (None, {'case': 'with'}),
+    'without_gravity': (None, {'case': 'without', 'gravity': 9.81}),
+    'losses_mtop': (LOSSES, {'case': 'with', 'gravity': 9.81, 'm_top': np.linspace(0.0, 2e-3, 12)}),
+    'short': (None, {'case': 'with', 't_end': 2.5e-3}),
 }
 FIELDS = ('t_liftoff', 'theta', 'theta_dot', 'ke_vertical', 'v_com')
 
@@ -107,7 +107,7 @@ def test_interpreted_and_compiled_kernels_agree_to_the_bit():
     env = {**os.environ, 'NUMBA_DISABLE_JIT': '1'}
     proc = subprocess.run([sys.executable, '-c', PROBE,
                            json.dumps([str(Path(__file__).parent), *sys.path])],
-                          capture_output=True, text=True, env=env, timeout=300)
+                          check=False, capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     interpreted = json.loads(proc.stdout.strip().splitlines()[-1])
     assert interpreted == {n: figures(n) for n in CASES}     # JSON floats: repr, exact

@@ -37,7 +37,7 @@ def twin_point(description_file, overrides: tuple, case: str) -> dict:
     from jumper_sim_node.cycle.engine import CycleError
     from jumper_sim_node.cycle.runner import run_paper_snap
     from jumper_sim_node.integrators.explicit import IntegrationError
-    nan = {k: math.nan for k in TWIN_KEYS}
+    nan = dict.fromkeys(TWIN_KEYS, math.nan)
     try:
         desc = load_description(description_file, list(overrides) or None)
         res = run_paper_snap(desc, model='prb', case=case, sample_rate_hz=TWIN_RATE_HZ)
@@ -61,7 +61,7 @@ def beam_rank_column(objectives) -> tuple:
     return 'jump_height_eq17_m', 1
 
 
-def confirm(description_file, base_overrides, design_overrides: list, *, beam_rows,
+def confirm(description_file, base_overrides, design_overrides: list, *, beam_rows,  # noqa: PLR0913
             twin_rows, case: str, gravity: float, workers=None, scheduler=None,
             progress=None) -> dict:
     """Run the beam on ``beam_rows`` and the twin on ``twin_rows`` (indices into

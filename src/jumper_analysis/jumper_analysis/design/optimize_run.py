@@ -61,10 +61,11 @@ def run(args, base, variables, objectives, constraints, population: int) -> int:
         doc['binding'] = fr.binding(archive.take(full), variables, constraints)
         doc['confirm'] = confirm_rows(args, rows, overrides, objectives)
     wall = time.perf_counter() - t0
-    doc['run'] = run_record(args, variables, objectives, constraints, population, archive,
-                            search_s, wall, ev.seconds)
-    files = write_outputs(args, base, rows, overrides, doc, archive, full, objectives,
-                          variables, constraints)
+    problem = (variables, objectives, constraints)
+    doc['run'] = run_record(args, problem, archive, population=population, search_s=search_s,
+                            wall=wall, batch_s=ev.seconds)
+    files = write_outputs(args, problem, base, rows, overrides, doc=doc, archive=archive,
+                          full=full)
     print_summary(doc, rows, variables, objectives, constraints, files, args)
     return 0 if feasible.size else 1
 
@@ -137,8 +138,10 @@ def confirm_rows(args, rows, overrides, objectives) -> dict:
             'beam_rank_by': column, 'wall_time_s': res['wall_time_s']}
 
 
-def run_record(args, variables, objectives, constraints, population, archive, search_s,
-               wall, batch_s) -> dict:
+def run_record(args, problem, archive, *, population, search_s, wall, batch_s) -> dict:
+    """front.json's record of the run (``problem``: its variables, objectives and
+    constraints)."""
+    variables, objectives, constraints = problem
     return {
         'variables': [{'name': v.name, 'key': v.key, 'lo': v.lo, 'hi': v.hi,
                        'integer': v.integer} for v in variables],
@@ -157,8 +160,8 @@ def run_record(args, variables, objectives, constraints, population, archive, se
     }
 
 
-def write_outputs(args, base, rows, overrides, doc, archive, full, objectives,
-                  variables, constraints) -> dict:
+def write_outputs(args, problem, base, rows, overrides, *, doc, archive, full) -> dict:
+    variables, objectives, constraints = problem
     from jumper_analysis.design.optimize_output import (
         design_tree,
         write_csv,

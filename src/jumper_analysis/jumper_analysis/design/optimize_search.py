@@ -147,7 +147,7 @@ def run_search(evaluator: Evaluator, *, evaluations: int, population: int, seed:
             super().__init__(n_var=xl.size, n_obj=n_obj, n_ieq_constr=1, xl=xl, xu=xu)
 
         def _evaluate(self, x, out, *args, **kwargs):
-            f, g, rows = evaluator(x)
+            f, g, _rows = evaluator(x)
             out['F'], out['G'] = f, g
             if progress is not None:
                 _progress_state(state, f, g[:, 0])
@@ -193,5 +193,15 @@ def progress_bar(objective, stream=None, enabled=True):
     return show
 
 
-__all__ = ['Archive', 'BISTABLE_IN', 'BUILT_IN_VIOLATION', 'DEFAULT_GENERATIONS', 'Evaluator',
-           'POPULATION_RANGE', 'default_population', 'progress_bar', 'run_search', 'violations']
+__all__ = [
+    'BISTABLE_IN',
+    'BUILT_IN_VIOLATION',
+    'DEFAULT_GENERATIONS',
+    'POPULATION_RANGE',
+    'Archive',
+    'Evaluator',
+    'default_population',
+    'progress_bar',
+    'run_search',
+    'violations',
+]

@@ -82,9 +82,9 @@ class Dop853Step:
     Attributes: ``t_old``, ``t``, ``y_old``, ``y``, ``f`` = fun(t, y), ``h`` (the step
     taken) and ``h_next`` (the size scipy would try next)."""
 
-    __slots__ = ('fun', 't_old', 't', 'y_old', 'y', 'f', 'K', 'h', 'h_next', '_F')
+    __slots__ = ('K', '_F', 'f', 'fun', 'h', 'h_next', 't', 't_old', 'y', 'y_old')
 
-    def __init__(self, fun, t, y, f, h_abs, t_bound, rtol, atol, n_norm=None):
+    def __init__(self, fun, t, y, f, h_abs, t_bound, rtol, atol, n_norm=None):  # noqa: PLR0917  (plain floats: compiled by numba, where a record costs a call)
         """From (t, y, f = fun(t, y)) trying the step h_abs, clipped at t_bound; rejected
         tries shrink it as scipy's RungeKutta does. ``atol``: per component. ``n_norm``:
         the dimension of the RMS error norm (default len(y); components a caller does not
@@ -139,7 +139,7 @@ class Dop853Step:
                 for y0, (c6, c5, c4, c3, c2, c1, c0) in zip(self.y_old, F)]
 
 
-def _error_norm(e5, e3, y, y_new, h_abs, rtol, atol, n, n_norm) -> float:
+def _error_norm(e5, e3, y, y_new, h_abs, rtol, atol, n, n_norm) -> float:  # noqa: PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """scipy's DOP853 error norm: h |e5| / sqrt(|e5|^2 + 0.01 |e3|^2) in the RMS norm."""
     n5 = n3 = 0.0
     for i in range(n):

@@ -56,8 +56,7 @@ class TapeSpringLaw:
         else:                              # the hot loops: bisect on the lists
             r, mo, k = self._r, self._mo, self._k
             i = bisect.bisect_right(r, th) - 1
-            if i < 0:
-                i = 0
+            i = max(i, 0)
         return segment_moment(r, mo, k, i, th)
 
     def energy(self, th):
@@ -67,8 +66,7 @@ class TapeSpringLaw:
         else:
             r, mo, k, cum = self._r, self._mo, self._k, self._cum
             i = bisect.bisect_right(r, th) - 1
-            if i < 0:
-                i = 0
+            i = max(i, 0)
         d = th - r[i]
         return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
 

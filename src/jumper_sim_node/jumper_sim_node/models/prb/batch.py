@@ -74,7 +74,7 @@ def stack_geometries(geometries) -> Geometry:
                        for f in fields(Geometry)})
 
 
-def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,
+def batch_snap(geometry: Geometry, tape_law: TapeLaw, niti: NitiSpring, *,  # noqa: PLR0913  (the batch's options, by keyword)
                case: str = 'with', f2_count=1, gravity: float = 0.0, start_angle=None,
                dt: float = DEFAULT_BATCH_DT, t_end: float = 0.03, friction: float = 0.0,
                damping: float = 0.0) -> BatchSnapResult:
@@ -136,7 +136,7 @@ def _run_kernel(p: dyn.PrbParameters, th0, dt: float, n_max: int):
         float(p.damping), float(p.friction), mu_lever, float(p.slip_rate), dt, int(n_max))
 
 
-def _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity, start_angle,
+def _batch_parameters(geometry, tape_law, niti, case, f2_count, gravity, start_angle,  # noqa: PLR0917  (the batch's parameters, in the order of the call above)
                       damping, friction):
     """(PrbParameters with (N,) arrays, start angles (N,)) of the designs broadcast."""
     names = [f.name for f in fields(Geometry)]

@@ -45,7 +45,7 @@ LOCATE_MAX_ITER = 50
 LOCATE_TOL = 1e-12
 
 
-def contact(th, thd, geo, m, extra, table, spring, unilateral, n2, s1, gravity, damping,
+def contact(th, thd, geo, m, extra, table, spring, unilateral, n2, s1, gravity, damping,  # noqa: PLR0913, PLR0917  (plain floats: compiled by numba, where a record costs a call)
             friction, mu_lever, slip_rate):
     """(theta_ddot, lam per foot) of one design in contact, F1 off, F2 at xi = 0 (cold, or
     no force ``unilateral``): ScalarPrb.contact(th, thd, 0, 0, f1_active=False) on plain
@@ -57,8 +57,7 @@ def contact(th, thd, geo, m, extra, table, spring, unilateral, n2, s1, gravity, 
     A, B, D, E, M, _ = mass_terms(m, extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd)
     r, mo, k = table
     i = np.searchsorted(r, th, side='right') - 1       # laws.tape's segment lookup
-    if i < 0:
-        i = 0
+    i = max(i, 0)
     q = q_terms(segment_moment(r, mo, k, i, th), m_leaf, 0.0, x1_d,
                 force_scalar(spring, unilateral, x2, 0.0), x2_d, gravity * D, thd, n2, s1,
                 damping)
@@ -109,10 +108,9 @@ def locate(th, w, a, dt, args):
     for _ in range(LOCATE_MAX_ITER):
         den = flo - fhi
         sn = (lo * (-fhi) + hi * flo) / den if den > 0.0 else 0.5 * (lo + hi)
-        if sn < lo:             # np.clip(sn, lo, hi), NaN kept
+        if sn < lo:  # noqa: PLR1730  (np.clip(sn, lo, hi) with NaN kept, as compiled)
             sn = lo
-        if sn > hi:
-            sn = hi
+        sn = min(sn, hi)
         x, v = rk4_second_order_step(contact, th, w, a, sn, *args)
         fs = contact(x, v, *args)[1]
         right = fs <= 0.0                      # root in [lo, sn]
@@ -135,7 +133,7 @@ FILES = jit.compile_source(contact, march, locate, rk4_second_order_step) + (__f
 
 
 @jit.kernel(FILES)
-def snap_designs(th0, geo, m, extras, table, spring, unilateral, f2, s1, gravity, damping,
+def snap_designs(th0, geo, m, extras, table, spring, unilateral, f2, s1, gravity, damping,  # noqa: PLR0913, PLR0917  (plain floats: compiled by numba, where a record costs a call)
                  friction, mu_lever, slip_rate, dt, n_max):
     """The march and the located liftoff of every design (arrays of shape (N,); ``geo``:
     the 7 arrays of the kinematics, ``extras``: None or a (7, N) array of the extra

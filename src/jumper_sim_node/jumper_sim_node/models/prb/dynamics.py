@@ -78,7 +78,7 @@ class PrbParameters:
     @classmethod
     def from_description(cls, d: Description, *, case: str = 'with', gravity: float | None = None,
                          f2_springs_per_half: float | None = None, damping: float = 0.0
-                         ) -> 'PrbParameters':
+                         ) -> PrbParameters:
         """``case``: 'with' (NiTi cold force as Eq. 2) or 'without' (F_cold = 0). The
         description's losses are in: its mass distribution (Geometry), the fold damping
         (added to ``damping``, two folds per half) and the foot friction."""
@@ -113,13 +113,13 @@ def actuator_energy(p: PrbParameters, x, xi):
 # ------------------------------------------------------------------------------------------
 # The equations, once (floats or arrays)
 # ------------------------------------------------------------------------------------------
-def q_terms(m_tape, m_leaf, f1, x1_d, f2, x2_d, gd, thd, n2, s1, c_damp):
+def q_terms(m_tape, m_leaf, f1, x1_d, f2, x2_d, gd, thd, n2, s1, c_damp):  # noqa: PLR0913, PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """Q = 2 M_ls - 2 M_tape - n2 F2 x2' - s1 F1 x1' - g D - c thd, with the forces of one
     F1 / F2 spring (F1 = 0 when it exerts none) and gd = g D (the weight's moment)."""
     return 2.0 * m_leaf - 2.0 * m_tape - n2 * f2 * x2_d - s1 * f1 * x1_d - gd - c_damp * thd
 
 
-def contact_terms(A, B, q, thd, D, E, M, gravity, fr=0.0, moving=1.0):
+def contact_terms(A, B, q, thd, D, E, M, gravity, fr=0.0, moving=1.0):  # noqa: PLR0913, PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """Feet on the ground: (theta_ddot, lam per foot), lam = D thdd + E thd^2 + M g.
 
     Friction: ``fr`` = mu l sigma (signed lever, :func:`slip_direction`): the theta
@@ -131,7 +131,7 @@ def contact_terms(A, B, q, thd, D, E, M, gravity, fr=0.0, moving=1.0):
     return thdd, D * thdd + E * w2 + M * gravity
 
 
-def flight_terms(A, B, q, thd, D, E, M, gravity):
+def flight_terms(A, B, q, thd, D, E, M, gravity):  # noqa: PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """Airborne (lam = 0): (theta_ddot, z_ddot) from the 2x2 mass matrix [[A, D], [D, M]]
     with the z equation's E thd^2."""
     w2 = thd * thd
@@ -196,7 +196,7 @@ def _terms(p: PrbParameters, theta, theta_dot, xi1, xi2, f1_active, k=None):
     return k, mass, q
 
 
-def slip_terms(mu_lever, y_d, theta_dot, q, M, gravity, slip_rate, direction=slip_direction):
+def slip_terms(mu_lever, y_d, theta_dot, q, M, gravity, slip_rate, direction=slip_direction):  # noqa: PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """(fr, moving) of :func:`contact_terms`: fr = mu l sigma with the lever
     l = (b/2 + L2) sin(theta) = foot_lever y' (``mu_lever`` = mu foot_lever) and the slip
     direction of the drive q against the largest friction moment mu l M g. ``direction``:

@@ -22,9 +22,10 @@ bottom corner:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 
@@ -54,7 +55,7 @@ class Geometry:
     m_f2_bottom: float = 0.0    # at the bottom F2 attachment point
 
     @classmethod
-    def from_description(cls, d: Description) -> 'Geometry':
+    def from_description(cls, d: Description) -> Geometry:
         """The description's geometry and mass distribution: the corner lumps of the 1-DOF
         model, the parasitic masses and the share of each NiTi spring's mass moved to its
         ends (desc.losses; F1 ends at the tape mid-spans, F2 ends at the attachment points)."""
@@ -144,7 +145,7 @@ FLOAT_OPS = Ops(math.sin, math.cos, _sinc_and_derivatives_float)
 ARRAY_OPS = Ops(np.sin, np.cos, _sinc_and_derivatives)
 
 
-def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
+def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:  # noqa: PLR0913, PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """Eqs. 6-12 with exact derivatives at theta: the fields of :class:`Kinematics`, in
     order, as a tuple (the one place these equations are written). ``sin, cos, sinc3``:
     the fields of FLOAT_OPS or ARRAY_OPS (passed one by one: this is the hot loop)."""
@@ -159,7 +160,7 @@ def kinematic_terms(th, a, b, alpha, l1, l2, l0, ei, sin, cos, sinc3) -> tuple:
             c + 2.0 * l1 * sn - l0, c_d + 2.0 * l1 * cs, leaf_moment(ei, a, phi))
 
 
-def mass_terms(m, extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:
+def mass_terms(m, extra, xb_d, xb_dd, xt_d, xt_dd, y_d, y_dd) -> tuple:  # noqa: PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """(A, B, D, E, M, A_h) of the half model's mass distribution: point masses m_i at heights
     z + u_i(theta) and horizontal distances w_i(theta) from the axis,
 
@@ -211,7 +212,7 @@ def mass_height(m, extra, xb, xt, y_d):
             + m2t * (xt + r * y_d) + m2b * (xb - r * y_d))
 
 
-def centre_of_mass(height, D, E, M, z, z_dot, z_ddot, theta_dot, theta_ddot) -> tuple:
+def centre_of_mass(height, D, E, M, z, z_dot, z_ddot, theta_dot, theta_ddot) -> tuple:  # noqa: PLR0917  (plain floats: compiled by numba, where a record costs a call)
     """(z, v, a) of the half model's centre of mass from its point masses' sums
     (:func:`mass_height`, :func:`mass_terms`): z + height / M, z' + D thd / M,
     z'' + (D thdd + E thd^2) / M. Floats or arrays."""

@@ -219,7 +219,7 @@ class PrbModel:
 
     def shape(self, y) -> None:
         """None: the PRB outline is that of theta (outline.structure_lines)."""
-        return None
+        return
 
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         s = self._scalar(mode, y[0])
@@ -254,7 +254,7 @@ class _PrbStep:
     """A Dop853Step of the reduced contact state (or the flight state, whose friction work
     ``w_fric`` does not change) seen as full 6-component states."""
 
-    __slots__ = ('step', 't_old', 't', 'y', 'h_next', '_contact', '_w_fric')
+    __slots__ = ('_contact', '_w_fric', 'h_next', 'step', 't', 't_old', 'y')
 
     def __init__(self, step: Dop853Step, contact: bool, w_fric: float):
         self.step, self._contact, self._w_fric = step, contact, w_fric

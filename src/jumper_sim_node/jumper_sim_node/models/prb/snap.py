@@ -216,7 +216,7 @@ def simulate_snap(desc: Description, case: str = 'without', *, integrator: str =
         raise SnapError(f"integrator must be 'rk4' or 'adaptive', got {integrator!r}")
     if dt is None:
         dt = DEFAULT_DT
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and 0.0 < dt):
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
         raise SnapError(f'dt must be a positive number, got {dt!r}')
     if not (isinstance(t_end, (int, float)) and t_end > 0.0 and math.isfinite(t_end)):
         raise SnapError(f't_end must be a positive number, got {t_end!r}')
@@ -247,7 +247,7 @@ def simulate_snap(desc: Description, case: str = 'without', *, integrator: str =
     return _result(desc, p, case, integrator, used_dt, steps, t, th, w, z, zd, cont, lift)
 
 
-def _run_rk4(contact, flight, th0, a0, lam0, dt, t_end, rate, check):
+def _run_rk4(contact, flight, th0, a0, lam0, dt, t_end, rate, check):  # noqa: PLR0917  (the RK4 march's state and step)
     """RK4 steps of dt from release, the liftoff located inside its step (the root in s of
     lam after a step of length s, by Brent's method: the located state is itself an RK4
     state). Samples: every step (``rate`` None: grid point k at k dt, ending at the
@@ -373,7 +373,7 @@ def _run_adaptive(contact, flight, th0, dt, t_end, rate, check):
             [0.0] * n + [float(y[3])], [True] * n + [False], (tl, yl[0], yl[1]), steps)
 
 
-def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift
+def _result(desc, p, case, integrator, dt, steps, t, th, w, z, zd, cont, lift  # noqa: PLR0913, PLR0917  (the fields of a SnapResult)
             ) -> SnapResult:
     t, th, w = np.asarray(t, float), np.asarray(th, float), np.asarray(w, float)
     z, zd, cont = np.asarray(z, float), np.asarray(zd, float), np.asarray(cont, bool)
