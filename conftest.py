@@ -30,3 +30,61 @@ def user_cache(tmp_path_factory):
     mp.setenv('XDG_CACHE_HOME', str(tmp_path_factory.mktemp('xdg_cache')))
     yield
     mp.undo()
+
+
+@pytest.fixture(scope='session')
+def overlays():
+    """``overlays(keys=None, near=0.7)``: a hypothesis strategy of partial description
+    overlays, lists of ``key=value`` texts as ``--set`` takes them (one to four keys of
+    ``keys``, default every key of the schema). A value is near the default (a factor in
+    [0.5, 1.5], with probability about ``near``), at or just beyond an end of the key's
+    domain, or beyond it in every way a user may type: 0, negative, 1e-300, 1e300, NaN,
+    inf, a number written as 1e7, a string, a list, nothing. The property tests of every
+    entry point that takes a design draw from it."""
+    from hypothesis import strategies as st
+
+    from jumper_description.design.description import load_description
+    from jumper_description.design.schema import SCHEMA
+    from jumper_description.design.tree import flatten
+
+    default = dict(load_description().raw)
+    schema = dict(flatten(SCHEMA))
+    junk = st.sampled_from(['.nan', '.inf', '-.inf', '1e300', '-1e300', '1e-300', '0', '-1',
+                            '1e7', '1E-3', 'abc', "'12'", '[1, 2]', '{a: 1}', 'null', 'true',
+                            ''])
+
+    def number_text(x: float) -> str:
+        return repr(float(x))
+
+    def near_value(key):
+        d = default[key]
+        spec = schema[key]
+        if spec.kind == 'str':
+            return st.sampled_from(list(spec.choices) or [str(d), 'x'])
+        if spec.kind == 'int':
+            return st.sampled_from([d, d - 1, d + 1]).map(str)
+        if spec.kind == 'floats':
+            return st.floats(0.9, 1.1).map(lambda f: '[' + ', '.join(
+                number_text(v * f) for v in d) + ']')
+        return st.floats(0.5, 1.5).map(lambda f: number_text(d * f))
+
+    def edge_value(key):
+        spec = schema[key]
+        ends = [e for e in (spec.low, spec.high) if e is not None]
+        if not ends or spec.kind in ('str', 'floats'):
+            return junk
+        step = st.sampled_from([0.0, 1e-9, -1e-9, 1e-3, -1e-3])
+        return st.tuples(st.sampled_from(ends), step).map(
+            lambda es: number_text(es[0] * (1.0 + es[1]) + es[1]))
+
+    def build(keys=None, near: float = 0.7):
+        keys = sorted(schema) if keys is None else list(keys)
+        pick = st.lists(st.sampled_from(keys), min_size=1, max_size=min(4, len(keys)),
+                        unique=True)
+        weighted = st.floats(0.0, 1.0)
+        return pick.flatmap(lambda ks: st.tuples(*[
+            weighted.flatmap(lambda w, k=k: (near_value(k) if w < near else
+                                             st.one_of(edge_value(k), junk)))
+            .map(lambda v, k=k: f'{k}={v}') for k in ks])).map(list)
+
+    return build

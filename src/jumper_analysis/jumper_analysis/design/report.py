@@ -297,7 +297,7 @@ def feasibility_check(desc: Description) -> None:
     from jumper_analysis.design.feasibility import reason_of
     why = reason_of(desc, CASES[0], bistable_in=CASES)
     if why:
-        raise ReportError(f'the design cannot be run: {why}')
+        raise ReportError(f'cannot be run: {why}')
 
 
 def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
@@ -356,6 +356,16 @@ def overrides_of(desc: Description) -> list:
     """The key = value pairs where ``desc`` differs from the default description."""
     base = dict(load_description().raw)
     return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
+
+
+def design_named(desc: Description, most: int = 4) -> str:
+    """The design a refusal is about, by the keys where it differs from the paper's: the
+    paper's design runs, so a key changed is a key at fault (a refusal names it)."""
+    changed = overrides_of(desc)
+    if not changed:
+        return "the paper's design"
+    more = f' and {len(changed) - most} more keys' if len(changed) > most else ''
+    return 'the design with ' + ', '.join(changed[:most]) + more
 
 
 def _refused(why) -> int:
@@ -438,8 +448,10 @@ def cached_report(desc: Description, args) -> dict:
         rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
                            plots=not args.no_plots, cycle=args.cycle, losses=args.losses,
                            workers=args.workers or 1, scheduler=args.scheduler)
-    except (EquilibriumError, ParallelError) as exc:
+    except ParallelError as exc:
         raise ReportError(str(exc)) from None
+    except (EquilibriumError, ReportError) as exc:      # the design's: name its keys
+        raise ReportError(f'{design_named(desc)}: {exc}') from None
     rep['notes'].append(f'reports are kept in {report_cache.cache_root()} by a hash of the '
                         'description, the options and the code (--no-cache: computed '
                         'afresh, nothing kept)')

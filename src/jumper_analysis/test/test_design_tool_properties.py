@@ -1,0 +1,188 @@
+"""Property-based tests of the design tools over random partial overlays (conftest's
+``overlays``: values near the default, at and beyond each key's domain, everything a user
+may type), each tool called in process as its command line is: ``report`` (the fast
+default), the ``sweep`` batch and ``optimize`` (a small budget).
+
+Each either exits 0 with finite figures (the report: every figure the paper's design
+has; the sweep: every numeric column finite where the reason is empty, NaN where it is
+not) or exits 2 with one line on stderr naming a key at fault (a key of the overlay, or
+the key of a rule reading one); never another exception or exit status, never a numpy
+warning (warnings are errors here). The deadline (30 s an example) catches hangs only.
+Failing examples hypothesis found are kept as @example. ``JUMPER_PROPERTY_SCALE=20``
+searches 20 times longer.
+"""
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import tempfile
+import warnings
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+from jumper_analysis.design import optimize, report, sweep
+from jumper_description.design.rules import RULES
+
+SCALE = int(os.environ.get('JUMPER_PROPERTY_SCALE', '1'))
+
+
+def bounded(n: int):
+    """Settings of a property test: ``n`` examples (times the scale), 30 s an example."""
+    return settings(max_examples=n * SCALE, deadline=30000,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+
+def keys_at_fault(overlay) -> set:
+    """The keys a refusal of ``overlay`` may name: its own, and the key of every rule that
+    reads one of them (a rule between keys names one of its keys)."""
+    own = {text.partition('=')[0] for text in overlay}
+    return own | {r.key for r in RULES if own & set(r.reads)}
+
+
+def call(main, argv) -> tuple:
+    """(exit status, stdout, stderr) of a command line's main, every warning an error."""
+    out, err = io.StringIO(), io.StringIO()
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            rc = main(argv)
+    return rc, out.getvalue(), err.getvalue()
+
+
+def assert_refusal(prog: str, err: str, overlay, flags=()) -> None:
+    """One line, the tool's prefix, a key at fault (or one of ``flags``) named."""
+    assert err.count('\n') == 1 and err.startswith(f'{prog}: error: '), err
+    assert any(k in err for k in keys_at_fault(overlay) | set(flags)), (err, overlay)
+
+
+def sets(overlay) -> list:
+    return [a for text in overlay for a in ('--set', text)]
+
+
+# -------------------------------------------------------------------------------- report
+SKIP = {'paper', 'rel_diff', 'figures', 'notes', 'overrides', 'description', 'calibration'}
+
+
+def figure_paths(obj, path=()):
+    """(path, value) of every number of a report (what the paper's design computes)."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            if k not in SKIP:
+                yield from figure_paths(v, path + (k,))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            key = v.get('row', v.get('counting', i)) if isinstance(v, dict) else i
+            yield from figure_paths(v, path + (key,))
+    else:
+        yield path, obj
+
+
+@pytest.fixture(scope='module')
+def paper_figures():
+    """The report's figures of the paper's design: every accepted design has them all."""
+    rc, out, err = call(report.main, ['--json', '--no-plots'])
+    assert rc == 0, err
+    rep = json.loads(out)
+    return {p for p, v in figure_paths(rep)
+            if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
+def check_report(overlay, paper_figures) -> None:
+    rc, out, err = call(report.main, ['--json', '--no-plots'] + sets(overlay))
+    if rc == 2:
+        assert out == ''
+        assert_refusal('report', err, overlay)
+        return
+    assert rc == 0 and err == '', (rc, err)
+    rep = json.loads(out)
+    got = dict(figure_paths(rep))
+    missing = [p for p in paper_figures if not isinstance(got.get(p), (int, float))
+               or isinstance(got.get(p), bool) or not math.isfinite(got[p])]
+    assert not missing, (overlay, missing[:5])
+    # the text table of the same (cached) report
+    rc, text, err = call(report.main, ['--no-plots'] + sets(overlay))
+    assert rc == 0 and err == '' and text, (rc, err)
+
+
+def test_report_over_overlays(overlays, paper_figures):
+    @bounded(8)
+    @example(['environment.gravity_m_s2=0'])
+    @example(['actuators.f2_springs_per_half=0'])
+    @example(['leaf_spring.bending_stiffness_Nmm2=1e6'])
+    @given(overlays())
+    def run(overlay):
+        check_report(overlay, paper_figures)
+    run()
+
+
+# --------------------------------------------------------------------------------- sweep
+#: (short name, three values near the default: the sweep's own axis)
+AXES = {'alpha_deg': '50,55,60', 'l1_mm': '12,17,22', 'l2_mm': '20,25,30',
+        'ei_nmm2': '40000,47000,54000', 'mass_g': '60,70,80', 'start_deg': '3,5,7',
+        'f2_per_half': '1,2'}
+
+
+def check_sweep(overlay, axis: str, folder: Path) -> None:
+    argv = ['--vary', f'{axis}={AXES[axis]}', '--no-plot', '--out', str(folder)]
+    rc, out, err = call(sweep.main, argv + sets(overlay))
+    if rc == 2:
+        assert_refusal('sweep', err, overlay)
+        return
+    assert rc == 0 and err == '', (rc, err)
+    with (folder / 'sweep.csv').open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(AXES[axis].split(','))
+    for row in rows:
+        values = [float(row[c]) for c in sweep.NUMERIC]
+        if row['reason']:
+            assert all(math.isnan(v) for v in values), row
+        else:
+            assert all(math.isfinite(v) for v in values), (overlay, row)
+
+
+def test_sweep_over_overlays(overlays):
+    folder = Path(tempfile.mkdtemp(prefix='sweep_overlays_'))
+
+    @bounded(25)
+    @example(['environment.gravity_m_s2=0'], 'alpha_deg')
+    @example(['actuators.f2_springs_per_half=0'], 'f2_per_half')
+    @given(overlays(), st.sampled_from(sorted(AXES)))
+    def run(overlay, axis):
+        check_sweep(overlay, axis, folder)
+    run()
+
+
+# ------------------------------------------------------------------------------ optimize
+def check_optimize(overlay, folder: Path) -> None:
+    argv = ['--vary', 'alpha_deg=50:60', '--maximize', 'jump_height_eq17_m',
+            '--evaluations', '20', '--population', '10', '--quiet', '--out', str(folder)]
+    rc, out, err = call(optimize.main, argv + sets(overlay))
+    if rc == 2:
+        assert_refusal('optimize', err, overlay)
+        return
+    assert rc in (0, 1) and err == '', (rc, err)
+    with (folder / 'front.csv').open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows
+    if rc == 0:
+        for row in rows:
+            assert math.isfinite(float(row['jump_height_eq17_m'])), (overlay, row)
+
+
+def test_optimize_over_overlays(overlays):
+    root = Path(tempfile.mkdtemp(prefix='optimize_overlays_'))
+    runs = iter(range(10 ** 6))
+
+    @bounded(5)
+    @example(['environment.gravity_m_s2=0'])
+    @given(overlays())
+    def run(overlay):
+        check_optimize(overlay, root / str(next(runs)))
+    run()
