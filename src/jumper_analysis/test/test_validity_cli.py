@@ -238,13 +238,21 @@ def test_optimize_estimates_its_memory_and_refuses_with_the_figure(tmp_path):
 
 # ------------------------------------------------------------------ the fast report
 def test_report_json_is_the_same_bytes_twice(capsys, tmp_path):
+    """Computed here, computed afresh in another process (no in-process cache of any
+    kind), stored in the user cache and read back: the same bytes each time."""
     argv = ['--json', '--no-plots', '--out', str(tmp_path)]
-    assert report.main(argv) == 0
+    assert report.main(argv + ['--no-cache']) == 0
     first = capsys.readouterr().out
-    assert report.main(argv) == 0
-    assert capsys.readouterr().out == first
+    proc = subprocess.run([sys.executable, '-m', 'jumper_analysis.design.report', *argv,
+                           '--no-cache'], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})
+    assert proc.returncode == 0 and proc.stderr == '', proc.stderr[-2000:]
+    assert proc.stdout == first
+    for _ in ('stored', 'read back'):
+        assert report.main(argv) == 0
+        assert capsys.readouterr().out == first
     rep = json.loads(first)
-    assert rep['rows']
+    assert rep['rows'] and rep['paper_design']
 
 
 def test_default_report_skips_the_slow_parts_and_says_how_to_get_them(capsys, tmp_path,
