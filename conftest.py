@@ -53,6 +53,9 @@ def overlays():
                             '1e7', '1E-3', 'abc', "'12'", '[1, 2]', '{a: 1}', 'null', 'true',
                             ''])
 
+    def setting(key_value) -> str:       # a named function: failing examples show the key
+        return '='.join(key_value)
+
     def number_text(x: float) -> str:
         return repr(float(x))
 
@@ -83,8 +86,9 @@ def overlays():
                         unique=True)
         weighted = st.floats(0.0, 1.0)
         return pick.flatmap(lambda ks: st.tuples(*[
-            weighted.flatmap(lambda w, k=k: (near_value(k) if w < near else
-                                             st.one_of(edge_value(k), junk)))
-            .map(lambda v, k=k: f'{k}={v}') for k in ks])).map(list)
+            st.tuples(st.just(k), weighted.flatmap(
+                lambda w, k=k: (near_value(k) if w < near else
+                                st.one_of(edge_value(k), junk)))).map(setting)
+            for k in ks])).map(list)
 
     return build

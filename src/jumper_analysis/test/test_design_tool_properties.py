@@ -68,6 +68,10 @@ def sets(overlay) -> list:
 
 # -------------------------------------------------------------------------------- report
 SKIP = {'paper', 'rel_diff', 'figures', 'notes', 'overrides', 'description', 'calibration'}
+#: figures null by definition where their state does not exist: the compliant tape's
+#: one-bent state on its rising branch (equilibria.OneTapeBentCheck, NaN if none)
+OPTIONAL = {('one_tape_bent', 'compliant_theta_straight_deg'),
+            ('one_tape_bent', 'compliant_moment_nmm')}
 
 
 def figure_paths(obj, path=()):
@@ -91,7 +95,7 @@ def paper_figures():
     assert rc == 0, err
     rep = json.loads(out)
     return {p for p, v in figure_paths(rep)
-            if isinstance(v, (int, float)) and not isinstance(v, bool)}
+            if isinstance(v, (int, float)) and not isinstance(v, bool)} - OPTIONAL
 
 
 def check_report(overlay, paper_figures) -> None:
@@ -116,6 +120,10 @@ def test_report_over_overlays(overlays, paper_figures):
     @example(['environment.gravity_m_s2=0'])
     @example(['actuators.f2_springs_per_half=0'])
     @example(['leaf_spring.bending_stiffness_Nmm2=1e6'])
+    # found: a RuntimeError traceback (the distributed-mass beam rows' 'no liftoff')
+    @example(['material.density_kg_m3=9998.4375'])
+    # found: the compliant one-bent state's figures null (there is none: OPTIONAL)
+    @example(['leaf_spring.bending_stiffness_Nmm2=58750.0'])
     @given(overlays())
     def run(overlay):
         check_report(overlay, paper_figures)
@@ -153,6 +161,10 @@ def test_sweep_over_overlays(overlays):
     @bounded(25)
     @example(['environment.gravity_m_s2=0'], 'alpha_deg')
     @example(['actuators.f2_springs_per_half=0'], 'f2_per_half')
+    # found: a parasitic mass met the reset margin's (designs x path) arrays as (designs,):
+    # a broadcast ValueError traceback
+    @example(['losses.parasitic_mass_top_corners_g=30.0'], 'alpha_deg')
+    @example(['losses.actuator_spring_mass_g=1e-09'], 'l1_mm')
     @given(overlays(), st.sampled_from(sorted(AXES)))
     def run(overlay, axis):
         check_sweep(overlay, axis, folder)
@@ -167,7 +179,10 @@ def check_optimize(overlay, folder: Path) -> None:
     if rc == 2:
         assert_refusal('optimize', err, overlay)
         return
-    assert rc in (0, 1) and err == '', (rc, err)
+    assert rc in (0, 1), (rc, err)
+    # exit 1: no feasible design, one line naming the binding constraint
+    assert err == '' if rc == 0 else (err.count('\n') == 1
+                                       and 'binding constraint' in err), err
     with (folder / 'front.csv').open() as fh:
         rows = list(csv.DictReader(fh))
     assert rows
@@ -182,6 +197,7 @@ def test_optimize_over_overlays(overlays):
 
     @bounded(5)
     @example(['environment.gravity_m_s2=0'])
+    @example(['losses.parasitic_mass_bottom_tape_midspan_g=30.0'])     # the same ValueError
     @given(overlays())
     def run(overlay):
         check_optimize(overlay, root / str(next(runs)))

@@ -31,11 +31,21 @@ CASES = ('without', 'with')
 _CACHE: dict = {}
 
 
+class BeamRowError(ValueError):
+    """A design the beam model's snap cannot run (no liftoff, feet off the ground): one
+    line, which the report prints as its refusal."""
+
+
 def _run(desc: Description, case: str, mass_model: str, sample_rate_hz=None):
+    from jumper_sim_node.models.beam.parts import BeamError
     key = (repr(desc.raw), case, mass_model, sample_rate_hz)
     if key not in _CACHE:
-        _CACHE[key] = simulate_beam_snap(desc, case, mass_model=mass_model,
-                                         sample_rate_hz=sample_rate_hz)
+        try:
+            _CACHE[key] = simulate_beam_snap(desc, case, mass_model=mass_model,
+                                             sample_rate_hz=sample_rate_hz)
+        except BeamError as exc:
+            raise BeamRowError(f'beam model ({mass_model} mass), {case} reset actuation: '
+                               + str(exc).splitlines()[0]) from None
     return _CACHE[key]
 
 
@@ -54,7 +64,10 @@ def rows(desc: Description, sample_rate_hz=None) -> list[dict]:
             j = jump_metrics(tr, model=f'beam-{mass_model}', case=case,
                              g=desc.environment.gravity)
             if j is None:
-                raise RuntimeError(f'beam model {mass_model} {case}: no liftoff')
+                # a design of the PRB's domain the beam cannot lift off (a heavier leaf in
+                # the distributed-mass model): the design's failure, not the model's
+                raise BeamRowError(f'beam model ({mass_model} mass), {case} reset actuation: '
+                                   'no liftoff')
             ex = tr.extras
             t = np.asarray(tr.t)
             ke_top = float(np.interp(j.liftoff_time_s, t, ex['ke_vertical_top']))
@@ -170,4 +183,4 @@ def _draw(ax, shape, color, label, ls='-'):
             ax.plot([sx * a[0], sx * b[0]], [a[1], b[1]], ':', color=color, lw=0.8)
 
 
-__all__ = ['PAPER', 'figures', 'rows']
+__all__ = ['PAPER', 'BeamRowError', 'figures', 'rows']

@@ -36,7 +36,9 @@ Beam hook (``jumper_analysis.design.beam_report``, another module): ``rows(desc,
 returns a list of row dicts in the format above (``row``, ``source``, ``cases`` with the four
 keys per case; ``paper`` and ``rel_diff`` are filled in here from the row name when it is a
 Table 1 row, e.g. 'simplified FEA', 'full FEA'); ``figures(desc, out_dir)`` returns a list of
-PNG paths it wrote. A failure inside them fails the report (it is our own model).
+PNG paths it wrote. A design the beam model cannot run (``beam_report.BeamRowError``: no
+liftoff, the feet off the ground) is refused as any impossible design is (exit 2, one line
+naming the design's keys); any other failure inside them fails the report (our own model).
 
 Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_moment_rotation.png,
 fig5a_contact_force.png, fig8_reset.png, full_cycle.png (unless ``--no-cycle`` is given;
@@ -233,7 +235,10 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, twin: bool = Tr
     paper-mode snap with gravity to the landing). A failure of the beam model is a failure
     of the report, not a note."""
     from jumper_analysis.design import beam_report
-    rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    try:
+        rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    except beam_report.BeamRowError as exc:
+        raise ReportError(str(exc)) from None
     if twin:
         from jumper_analysis.design.paper_snap import PaperSnapError
         try:

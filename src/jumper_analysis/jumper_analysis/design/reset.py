@@ -124,8 +124,10 @@ def reset_margin_batch(geometry: Geometry, tape_law: TapeLaw, spring: NitiSpring
     u = np.linspace(0.0, 1.0, n)[None, :]
     breaks = np.asarray([r + d for r in tape_law.rotation for d in (-1e-9, 0.0, 1e-9)])
     theta = np.concatenate([s1 + (s2 - s1) * u, np.clip(breaks[None, :], s1, s2)], axis=1)
+    # every field a column, the point masses of the losses too (with parasitic masses
+    # the (N,) extras met the (N, points) path: a broadcast ValueError traceback)
     col = {f: np.asarray(getattr(geometry, f), dtype=float).reshape(-1, 1)
-           for f in ('a', 'b', 'alpha', 'l1', 'l2', 'l0', 'ei', 'm')}
+           for f in geometry.__dataclass_fields__}
     geo = replace(geometry, **col)
     with np.errstate(all='ignore'):
         req, avail, _ = _required(geo, tape_law, spring, np.asarray(f2_count, float).reshape(-1, 1)
