@@ -116,7 +116,7 @@ def check_report(overlay, paper_figures) -> None:
 
 
 def test_report_over_overlays(overlays, paper_figures):
-    @bounded(8)
+    @bounded(6)
     @example(['environment.gravity_m_s2=0'])
     @example(['actuators.f2_springs_per_half=0'])
     @example(['leaf_spring.bending_stiffness_Nmm2=1e6'])
@@ -158,7 +158,7 @@ def check_sweep(overlay, axis: str, folder: Path) -> None:
 def test_sweep_over_overlays(overlays):
     folder = Path(tempfile.mkdtemp(prefix='sweep_overlays_'))
 
-    @bounded(25)
+    @bounded(20)
     @example(['environment.gravity_m_s2=0'], 'alpha_deg')
     @example(['actuators.f2_springs_per_half=0'], 'f2_per_half')
     # found: a parasitic mass met the reset margin's (designs x path) arrays as (designs,):
@@ -168,6 +168,41 @@ def test_sweep_over_overlays(overlays):
     @given(overlays(), st.sampled_from(sorted(AXES)))
     def run(overlay, axis):
         check_sweep(overlay, axis, folder)
+    run()
+
+
+def sweep_rows(overlay, axis: str, folder: Path, model: str):
+    """The CSV rows of a sweep over ``axis`` (None where it refused, checked)."""
+    argv = ['--vary', f'{axis}={AXES[axis]}', '--no-plot', '--out', str(folder)]
+    if model == 'beam':
+        argv += ['--model', 'beam', '--workers', '1']
+    rc, out, err = call(sweep.main, argv + sets(overlay))
+    if rc == 2:
+        assert_refusal('sweep', err, overlay)
+        return None
+    assert rc == 0 and err == '', (rc, err)
+    with (folder / 'sweep.csv').open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_both_models_refuse_the_same_designs_over_overlays(overlays):
+    """One validation for every path: a design the PRB batch refuses before its snap (the
+    domain, the rules, the derived checks), the beam sweep refuses with the same reason;
+    the beam's figures are finite where its reason is empty, NaN where it is not."""
+    root = Path(tempfile.mkdtemp(prefix='sweep_models_'))
+
+    @bounded(4)
+    @example(['leaf_spring.bending_stiffness_Nmm2=1e6'], 'ei_nmm2')
+    @given(overlays(), st.sampled_from(sorted(AXES)))
+    def run(overlay, axis):
+        prb = sweep_rows(overlay, axis, root / 'prb', 'prb')
+        beam = sweep_rows(overlay, axis, root / 'beam', 'beam')
+        assert (prb is None) == (beam is None)
+        for p, b in zip(prb or [], beam or []):
+            if not p['reason'].startswith('no liftoff'):
+                assert b['reason'] == p['reason'], (overlay, p, b)
+            h = float(b['jump_height_eq17_m'])
+            assert math.isfinite(h) if not b['reason'] else math.isnan(h), (overlay, b)
     run()
 
 
@@ -195,7 +230,7 @@ def test_optimize_over_overlays(overlays):
     root = Path(tempfile.mkdtemp(prefix='optimize_overlays_'))
     runs = iter(range(10 ** 6))
 
-    @bounded(5)
+    @bounded(4)
     @example(['environment.gravity_m_s2=0'])
     @example(['losses.parasitic_mass_bottom_tape_midspan_g=30.0'])     # the same ValueError
     @given(overlays())

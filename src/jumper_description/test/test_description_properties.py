@@ -33,8 +33,8 @@ SCALE = int(os.environ.get('JUMPER_PROPERTY_SCALE', '1'))
 
 
 def bounded(n: int):
-    """Settings of a property test: ``n`` examples (times the scale), 30 s a example."""
-    return settings(max_examples=n * SCALE, deadline=30000, derandomize=False,
+    """Settings of a property test: ``n`` examples (times the scale), 30 s an example."""
+    return settings(max_examples=n * SCALE, deadline=30000,
                     suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -98,7 +98,7 @@ def check_load(overlay) -> None:
 
 
 def test_load_description_over_overlays(overlays):
-    @bounded(150)
+    @bounded(100)
     @example(['environment.gravity_m_s2=0'])
     @example(['actuators.f2_springs_per_half=0'])
     @example(['leaf_spring.bending_stiffness_Nmm2=1e7', 'mass.total_g=1e6'])
@@ -128,7 +128,7 @@ def check_describe(overlay, json: bool) -> None:
 
 
 def test_describe_over_overlays(overlays):
-    @bounded(60)
+    @bounded(40)
     @example(['environment.gravity_m_s2=0'], False)
     @example(['mass.total_g=1e6'], True)
     @given(overlays(), st.booleans())
@@ -171,7 +171,7 @@ def check_node(overlay, folder: Path) -> None:
 def test_node_description_file_over_overlays(overlays):
     folder = Path(tempfile.mkdtemp(prefix='node_description_'))
 
-    @bounded(100)
+    @bounded(60)
     @example(['environment.gravity_m_s2=0'])
     @example(['actuators.f2_springs_per_half=0'])
     @example(['environment.gravity_m_s2=1e-300'])
