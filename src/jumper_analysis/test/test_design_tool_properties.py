@@ -124,6 +124,8 @@ def test_report_over_overlays(overlays, paper_figures):
     @example(['material.density_kg_m3=9998.4375'])
     # found: the compliant one-bent state's figures null (there is none: OPTIONAL)
     @example(['leaf_spring.bending_stiffness_Nmm2=58750.0'])
+    # found: numpy overflow warnings from the beam rows of an axially soft leaf
+    @example(['material.youngs_modulus_GPa=0.001', 'actuators.cold_plateau_N=4.65'])
     @given(overlays())
     def run(overlay):
         check_report(overlay, paper_figures)
@@ -187,19 +189,24 @@ def sweep_rows(overlay, axis: str, folder: Path, model: str):
 
 def test_both_models_refuse_the_same_designs_over_overlays(overlays):
     """One validation for every path: a design the PRB batch refuses before its snap (the
-    domain, the rules, the derived checks), the beam sweep refuses with the same reason;
-    the beam's figures are finite where its reason is empty, NaN where it is not."""
+    domain, the rules, the derived checks), the beam sweep refuses with the same reason
+    (where the PRB's snap runs, the beam's may fail on its own: an extensible leaf); the
+    beam's figures are finite where its reason is empty, NaN where it is not."""
     root = Path(tempfile.mkdtemp(prefix='sweep_models_'))
 
     @bounded(4)
     @example(['leaf_spring.bending_stiffness_Nmm2=1e6'], 'ei_nmm2')
+    # found: an axially soft leaf (EA = 9.9 N) overflowed the beam's snap: numpy
+    # RuntimeWarnings on the terminal, then a Newton failure
+    @example(['material.youngs_modulus_GPa=0.001', 'actuators.cold_plateau_N=4.65'],
+             'alpha_deg')
     @given(overlays(), st.sampled_from(sorted(AXES)))
     def run(overlay, axis):
         prb = sweep_rows(overlay, axis, root / 'prb', 'prb')
         beam = sweep_rows(overlay, axis, root / 'beam', 'beam')
         assert (prb is None) == (beam is None)
         for p, b in zip(prb or [], beam or []):
-            if not p['reason'].startswith('no liftoff'):
+            if p['reason'] and not p['reason'].startswith('no liftoff'):
                 assert b['reason'] == p['reason'], (overlay, p, b)
             h = float(b['jump_height_eq17_m'])
             assert math.isfinite(h) if not b['reason'] else math.isnan(h), (overlay, b)

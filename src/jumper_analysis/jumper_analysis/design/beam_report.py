@@ -32,18 +32,20 @@ _CACHE: dict = {}
 
 
 class BeamRowError(ValueError):
-    """A design the beam model's snap cannot run (no liftoff, feet off the ground): one
-    line, which the report prints as its refusal."""
+    """A design the beam model's snap cannot run (no liftoff, feet off the ground, a
+    Newton failure or an overflow): one line, which the report prints as its refusal."""
 
 
 def _run(desc: Description, case: str, mass_model: str, sample_rate_hz=None):
+    from jumper_analysis.design.beam_sweep import warnings_as_errors
     from jumper_sim_node.models.beam.parts import BeamError
     key = (repr(desc.raw), case, mass_model, sample_rate_hz)
     if key not in _CACHE:
         try:
-            _CACHE[key] = simulate_beam_snap(desc, case, mass_model=mass_model,
-                                             sample_rate_hz=sample_rate_hz)
-        except BeamError as exc:
+            with warnings_as_errors():         # an overflow is the design's failure
+                _CACHE[key] = simulate_beam_snap(desc, case, mass_model=mass_model,
+                                                 sample_rate_hz=sample_rate_hz)
+        except (BeamError, RuntimeWarning) as exc:
             raise BeamRowError(f'beam model ({mass_model} mass), {case} reset actuation: '
                                + str(exc).splitlines()[0]) from None
     return _CACHE[key]

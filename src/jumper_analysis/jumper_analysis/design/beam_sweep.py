@@ -16,7 +16,9 @@ NaN here: they are the PRB model's and ``sweep --model prb`` gives them.
 """
 from __future__ import annotations
 
+import contextlib
 import math
+import warnings
 
 import numpy as np
 
@@ -24,6 +26,16 @@ from jumper_analysis.design import parallel
 from jumper_description.design.description import DescriptionError, load_description
 
 METRICS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j')
+
+
+@contextlib.contextmanager
+def warnings_as_errors():
+    """numpy's RuntimeWarnings (overflow, invalid values) raised where they occur: a beam
+    snap that overflows (an axially soft leaf, E = 1 MPa) is a design's failure with a
+    reason, not a warning on the user's terminal before a Newton failure."""
+    with warnings.catch_warnings():
+        warnings.simplefilter('error', RuntimeWarning)
+        yield
 
 
 def beam_point(description_file, overrides: tuple, case: str, gravity: float,
@@ -45,11 +57,12 @@ def beam_point(description_file, overrides: tuple, case: str, gravity: float,
     if why:
         return {**nan, 'reason': why}
     try:
-        res = simulate_beam_snap(desc, case, mass_model=mass_model, gravity=gravity)
-    except BeamError as exc:
+        with warnings_as_errors():
+            res = simulate_beam_snap(desc, case, mass_model=mass_model, gravity=gravity)
+            j = jump_metrics(res.trajectory, g=desc.environment.gravity,
+                             model=f'beam-{mass_model}', case=case)
+    except (BeamError, RuntimeWarning) as exc:
         return {**nan, 'reason': f'{type(exc).__name__}: {exc}'.splitlines()[0]}
-    j = jump_metrics(res.trajectory, g=desc.environment.gravity, model=f'beam-{mass_model}',
-                     case=case)
     if j is None:
         return {**nan, 'reason': 'no liftoff'}
     return {k: float(getattr(j, k)) for k in METRICS} | {'reason': ''}
