@@ -53,6 +53,18 @@ def test_unreachable_scheduler_is_one_line():
             pass
 
 
+def test_a_closed_port_is_refused_at_once_and_a_listening_one_is_left_to_dask():
+    """Dask retried a refused connection for 10 s before its one line."""
+    import socket
+    with socket.socket() as server:
+        server.bind(('127.0.0.1', 0))
+        server.listen()
+        port = server.getsockname()[1]
+        assert parallel.refused_now(f'tcp://127.0.0.1:{port}') == ''
+    assert parallel.refused_now(f'tcp://127.0.0.1:{port}') == 'connection refused'
+    assert parallel.refused_now('inproc://x') == parallel.refused_now('tcp://h:x') == ''
+
+
 def test_default_design_point_is_the_beam_row():
     """The worker function rebuilds the named design: at the default alpha it gives the
     report's simplified-FEA 'with' row (7.374 ms, 0.134 J; docs/models.md) to 0.1 %."""

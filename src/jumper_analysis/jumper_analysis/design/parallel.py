@@ -20,6 +20,7 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
+import socket
 import sys
 
 from jumper_description.console import on_terminal
@@ -46,11 +47,34 @@ def default_workers() -> int:
     return max(1, len(os.sched_getaffinity(0)))
 
 
+def refused_now(address: str) -> str:
+    """'connection refused' when nothing listens at the TCP scheduler ``address`` now, ''
+    otherwise (it may accept; not TCP; not resolvable: Dask decides, with its timeout).
+    Dask retries a refused connection until its 10 s timeout; a closed port is known at
+    once."""
+    if not address.startswith('tcp://'):
+        return ''
+    host, _, port = address[len('tcp://'):].partition('/')[0].rpartition(':')
+    if not port.isascii() or not port.isdigit():
+        return ''
+    try:
+        with socket.create_connection((host.strip('[]') or 'localhost', int(port)),
+                                      timeout=2.0):
+            return ''
+    except ConnectionRefusedError:
+        return 'connection refused'
+    except (OSError, ValueError, OverflowError):
+        return ''
+
+
 @contextlib.contextmanager
 def executor(workers: int | None = None, scheduler: str | None = None):
     """The Executor for ``workers`` local processes (None: one per core) or the Dask
     cluster at ``scheduler``; shut down on exit."""
     if scheduler:
+        why = refused_now(scheduler)
+        if why:
+            raise ParallelError(f'cannot reach the Dask scheduler {scheduler!r}: {why}')
         from distributed import Client
         try:
             client = Client(scheduler, timeout='10s')
