@@ -244,3 +244,38 @@ def test_optimize_over_overlays(overlays):
     def run(overlay):
         check_optimize(overlay, root / str(next(runs)))
     run()
+
+
+# ------------------------------------------------------------------- the sim node's start
+def check_node_start(overlay) -> None:
+    from jumper_analysis.design.feasibility import reason_of
+    from jumper_description.design.description import DescriptionError, load_description
+    from jumper_description.ros.params import ParameterError
+    from jumper_sim_node.node.sim_node import PARAMS, start_model
+    try:
+        desc = load_description(overrides=overlay)
+    except DescriptionError:
+        return                       # the node's description_file: test_description_...
+    params = {p.name: p.default for p in PARAMS}
+    why = reason_of(desc, params['case'])
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        try:
+            start_model(desc, params)
+        except ParameterError as exc:
+            assert '\n' not in str(exc) and why, (overlay, str(exc), why)
+            return
+    assert why == '', (overlay, why)
+
+
+def test_the_sim_node_starts_what_the_batch_runs_over_overlays(overlays):
+    """The sim node's start (its cycle engine, in S1, the default case; no ROS) and the
+    design batch's checks agree: the node refuses, one line, exactly the designs the
+    batch cannot run before its snap."""
+    @bounded(30)
+    @example(['leaf_spring.bending_stiffness_Nmm2=1e6'])
+    @example(['leaf_spring.bending_stiffness_Nmm2=6000'])
+    @given(overlays())
+    def run(overlay):
+        check_node_start(overlay)
+    run()
