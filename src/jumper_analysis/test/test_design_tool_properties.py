@@ -264,6 +264,7 @@ def check_node_start(overlay) -> None:
             start_model(desc, params)
         except ParameterError as exc:
             assert '\n' not in str(exc) and why, (overlay, str(exc), why)
+            assert any(k in str(exc) for k in keys_at_fault(overlay)), (overlay, str(exc))
             return
     assert why == '', (overlay, why)
 
@@ -271,7 +272,8 @@ def check_node_start(overlay) -> None:
 def test_the_sim_node_starts_what_the_batch_runs_over_overlays(overlays):
     """The sim node's start (its cycle engine, in S1, the default case; no ROS) and the
     design batch's checks agree: the node refuses, one line, exactly the designs the
-    batch cannot run before its snap."""
+    batch cannot run before its snap, naming the keys where the design differs from the
+    paper's."""
     @bounded(30)
     @example(['leaf_spring.bending_stiffness_Nmm2=1e6'])
     @example(['leaf_spring.bending_stiffness_Nmm2=6000'])

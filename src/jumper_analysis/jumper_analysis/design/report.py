@@ -59,7 +59,13 @@ import sys
 import numpy as np
 
 from jumper_description.console import out_dir_problem, quiet_pipe
-from jumper_description.design.description import Description, DescriptionError, load_description
+from jumper_description.design.description import (
+    Description,
+    DescriptionError,
+    design_label,
+    differences,
+    load_description,
+)
 
 # The analysis modules (scipy, the simulator's PRB model) are imported where they are used:
 # main refuses a bad command line before the numeric stack is loaded.
@@ -359,18 +365,12 @@ def is_paper_design(desc: Description) -> bool:
 
 def overrides_of(desc: Description) -> list:
     """The key = value pairs where ``desc`` differs from the default description."""
-    base = dict(load_description().raw)
-    return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
+    return differences(desc)
 
 
-def design_named(desc: Description, most: int = 4) -> str:
-    """The design a refusal is about, by the keys where it differs from the paper's: the
-    paper's design runs, so a key changed is a key at fault (a refusal names it)."""
-    changed = overrides_of(desc)
-    if not changed:
-        return "the paper's design"
-    more = f' and {len(changed) - most} more keys' if len(changed) > most else ''
-    return 'the design with ' + ', '.join(changed[:most]) + more
+def design_named(desc: Description) -> str:
+    """The design a refusal is about, by the keys where it differs from the paper's."""
+    return design_label(desc)
 
 
 def _refused(why) -> int:

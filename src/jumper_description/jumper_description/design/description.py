@@ -156,6 +156,23 @@ def load_description(path=None, overrides=None) -> Description:
     return build_description(base, overrides, source=' + '.join(sources))
 
 
+def differences(desc: Description) -> list:
+    """``key=value`` where ``desc`` differs from the default description (YAML units)."""
+    base = dict(load_description().raw)
+    return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
+
+
+def design_label(desc: Description, most: int = 4) -> str:
+    """The design a refusal is about, by the keys where it differs from the default (the
+    paper's, which runs: a key changed is a key at fault, so a refusal of a design that
+    passed every key's check names them): 'the design with corner.alpha_deg=80.0'."""
+    changed = differences(desc)
+    if not changed:
+        return "the paper's design"
+    more = f' and {len(changed) - most} more keys' if len(changed) > most else ''
+    return 'the design with ' + ', '.join(changed[:most]) + more
+
+
 # ----------------------------------------------------------------------------------------
 # Conversion to SI and the checks between keys.
 # ----------------------------------------------------------------------------------------
@@ -253,6 +270,7 @@ def _tape_law(v: Mapping) -> TapeLaw:
 __all__ = [
     'Actuation', 'BeamModel', 'Corner', 'Description', 'DescriptionError', 'Environment',
     'FullCycle', 'LeafSpring', 'Losses', 'Masses', 'Material', 'NitiSpring', 'SCHEMA', 'Snap',
-    'TapeLaw', 'TapeSpring', 'build_description', 'default_description_path',
-    'eq15_factor', 'leaf_turning_angle', 'load_description', 'parse_overrides',
+    'TapeLaw', 'TapeSpring', 'build_description', 'default_description_path', 'design_label',
+    'differences', 'eq15_factor', 'leaf_turning_angle', 'load_description',
+    'parse_overrides',
 ]

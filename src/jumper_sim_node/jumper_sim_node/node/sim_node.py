@@ -51,6 +51,7 @@ from std_srvs.srv import Trigger
 from jumper_actuation.laws.heater import TimeConstants
 from jumper_actuation.protocol.phases import S1
 from jumper_actuation.protocol.sync import DRIVERS, Ack, SyncGate, parsed
+from jumper_description.design.description import design_label
 from jumper_description.ros.events import LeanEvents
 from jumper_description.ros.params import (
     DESCRIPTION_FILE,
@@ -134,7 +135,8 @@ def start_model(desc, p: dict) -> CycleRunner:
     except ParameterError:
         raise
     except Exception as exc:  # noqa: BLE001 - a model that cannot start: one line
-        raise ParameterError(f'cannot start model {p["model"]}: {exc}') from None
+        raise ParameterError(f'cannot start model {p["model"]} for {design_label(desc)}: '
+                             f'{exc}') from None
     if p['model'] == 'beam':         # the beam's deformed outline for the markers
         cycle.shape_ratio = max(1, round(p['viz_period_s'] * p['publish_rate_hz']))
     return CycleRunner(cycle, TimeConstants.of(desc.actuation.niti))
