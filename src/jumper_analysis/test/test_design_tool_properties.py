@@ -1,7 +1,8 @@
 """Property-based tests of the design tools over random partial overlays (conftest's
 ``overlays``: values near the default, at and beyond each key's domain, everything a user
 may type), each tool called in process as its command line is: ``report`` (the fast
-default), the ``sweep`` batch and ``optimize`` (a small budget).
+default), the ``sweep`` batch (and the PRB and beam sweeps against each other),
+``optimize`` (a small budget), and the sim node's start (its cycle engine, without ROS).
 
 Each either exits 0 with finite figures (the report: every figure the paper's design
 has; the sweep: every numeric column finite where the reason is empty, NaN where it is
