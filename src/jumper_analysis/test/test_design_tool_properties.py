@@ -20,7 +20,6 @@ import io
 import json
 import math
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -158,8 +157,8 @@ def check_sweep(overlay, axis: str, folder: Path) -> None:
             assert all(math.isfinite(v) for v in values), (overlay, row)
 
 
-def test_sweep_over_overlays(overlays):
-    folder = Path(tempfile.mkdtemp(prefix='sweep_overlays_'))
+def test_sweep_over_overlays(overlays, tmp_path):
+    folder = tmp_path
 
     @bounded(20)
     @example(['environment.gravity_m_s2=0'], 'alpha_deg')
@@ -188,12 +187,12 @@ def sweep_rows(overlay, axis: str, folder: Path, model: str):
         return list(csv.DictReader(fh))
 
 
-def test_both_models_refuse_the_same_designs_over_overlays(overlays):
+def test_both_models_refuse_the_same_designs_over_overlays(overlays, tmp_path):
     """One validation for every path: a design the PRB batch refuses before its snap (the
     domain, the rules, the derived checks), the beam sweep refuses with the same reason
     (where the PRB's snap runs, the beam's may fail on its own: an extensible leaf); the
     beam's figures are finite where its reason is empty, NaN where it is not."""
-    root = Path(tempfile.mkdtemp(prefix='sweep_models_'))
+    root = tmp_path
 
     @bounded(4)
     @example(['leaf_spring.bending_stiffness_Nmm2=1e6'], 'ei_nmm2')
@@ -234,8 +233,8 @@ def check_optimize(overlay, folder: Path) -> None:
             assert math.isfinite(float(row['jump_height_eq17_m'])), (overlay, row)
 
 
-def test_optimize_over_overlays(overlays):
-    root = Path(tempfile.mkdtemp(prefix='optimize_overlays_'))
+def test_optimize_over_overlays(overlays, tmp_path):
+    root = tmp_path
     runs = iter(range(10 ** 6))
 
     @bounded(4)

@@ -17,7 +17,6 @@ import dataclasses
 import io
 import math
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -168,8 +167,8 @@ def check_node(overlay, folder: Path) -> None:
     assert_finite(desc)
 
 
-def test_node_description_file_over_overlays(overlays):
-    folder = Path(tempfile.mkdtemp(prefix='node_description_'))
+def test_node_description_file_over_overlays(overlays, tmp_path):
+    folder = tmp_path
 
     @bounded(60)
     @example(['environment.gravity_m_s2=0'])
