@@ -36,7 +36,9 @@ Beam hook (``jumper_analysis.design.beam_report``, another module): ``rows(desc,
 returns a list of row dicts in the format above (``row``, ``source``, ``cases`` with the four
 keys per case; ``paper`` and ``rel_diff`` are filled in here from the row name when it is a
 Table 1 row, e.g. 'simplified FEA', 'full FEA'); ``figures(desc, out_dir)`` returns a list of
-PNG paths it wrote. A failure inside them fails the report (it is our own model).
+PNG paths it wrote. A design the beam model cannot run (``beam_report.BeamRowError``: no
+liftoff, the feet off the ground) is refused as any impossible design is (exit 2, one line
+naming the design's keys); any other failure inside them fails the report (our own model).
 
 Figures go to ``--out`` (default ``reports/latest``, ignored by git): fig1a_moment_rotation.png,
 fig5a_contact_force.png, fig8_reset.png, full_cycle.png (unless ``--no-cycle`` is given;
@@ -57,7 +59,13 @@ import sys
 import numpy as np
 
 from jumper_description.console import out_dir_problem, quiet_pipe
-from jumper_description.design.description import Description, DescriptionError, load_description
+from jumper_description.design.description import (
+    Description,
+    DescriptionError,
+    design_label,
+    differences,
+    load_description,
+)
 
 # The analysis modules (scipy, the simulator's PRB model) are imported where they are used:
 # main refuses a bad command line before the numeric stack is loaded.
@@ -233,7 +241,10 @@ def beam_hook(desc: Description, sample_rate_hz: float, out_dir, twin: bool = Tr
     paper-mode snap with gravity to the landing). A failure of the beam model is a failure
     of the report, not a note."""
     from jumper_analysis.design import beam_report
-    rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    try:
+        rows = [_finish(r) for r in _group_beam_rows(beam_report.rows(desc, sample_rate_hz))]
+    except beam_report.BeamRowError as exc:
+        raise ReportError(str(exc)) from None
     if twin:
         from jumper_analysis.design.paper_snap import PaperSnapError
         try:
@@ -297,7 +308,7 @@ def feasibility_check(desc: Description) -> None:
     from jumper_analysis.design.feasibility import reason_of
     why = reason_of(desc, CASES[0], bistable_in=CASES)
     if why:
-        raise ReportError(f'the design cannot be run: {why}')
+        raise ReportError(f'cannot be run: {why}')
 
 
 def build_report(desc: Description, *, sample_rate_hz: float = DEFAULT_SAMPLE_RATE_HZ,
@@ -354,8 +365,12 @@ def is_paper_design(desc: Description) -> bool:
 
 def overrides_of(desc: Description) -> list:
     """The key = value pairs where ``desc`` differs from the default description."""
-    base = dict(load_description().raw)
-    return [f'{k}={v}' for k, v in desc.raw if base.get(k, object()) != v]
+    return differences(desc)
+
+
+def design_named(desc: Description) -> str:
+    """The design a refusal is about, by the keys where it differs from the paper's."""
+    return design_label(desc)
 
 
 def _refused(why) -> int:
@@ -438,8 +453,10 @@ def cached_report(desc: Description, args) -> dict:
         rep = build_report(desc, sample_rate_hz=args.sample_rate, out_dir=args.out,
                            plots=not args.no_plots, cycle=args.cycle, losses=args.losses,
                            workers=args.workers or 1, scheduler=args.scheduler)
-    except (EquilibriumError, ParallelError) as exc:
+    except ParallelError as exc:
         raise ReportError(str(exc)) from None
+    except (EquilibriumError, ReportError) as exc:      # the design's: name its keys
+        raise ReportError(f'{design_named(desc)}: {exc}') from None
     rep['notes'].append(f'reports are kept in {report_cache.cache_root()} by a hash of the '
                         'description, the options and the code (--no-cache: computed '
                         'afresh, nothing kept)')
