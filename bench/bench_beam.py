@@ -27,14 +27,14 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ('jumper_description', 'jumper_actuation', 'jumper_sim_node', 'jumper_analysis'):
     sys.path.insert(0, str(ROOT / 'src' / pkg))
 
-from jumper_analysis.metrics.jump import jump_metrics  # noqa: E402
-from jumper_description import load_description  # noqa: E402
-from jumper_sim_node.cycle.engine import CycleEngine, CycleError  # noqa: E402
-from jumper_sim_node.cycle.runner import run_full_cycle  # noqa: E402
-from jumper_sim_node.models.beam.model import BeamModel  # noqa: E402
-from jumper_sim_node.models.beam.snap import simulate_beam_snap  # noqa: E402
-from jumper_sim_node.models.beam.structure import DEFAULT_TOL  # noqa: E402
-from jumper_sim_node.models.prb.model import PrbModel  # noqa: E402
+from jumper_analysis.metrics.jump import jump_metrics
+from jumper_description import load_description
+from jumper_sim_node.cycle.engine import CycleEngine, CycleError
+from jumper_sim_node.cycle.runner import run_full_cycle
+from jumper_sim_node.models.beam.model import BeamModel
+from jumper_sim_node.models.beam.snap import simulate_beam_snap
+from jumper_sim_node.models.beam.structure import DEFAULT_TOL
+from jumper_sim_node.models.prb.model import PrbModel
 
 
 def wall(fn, repeat=5):

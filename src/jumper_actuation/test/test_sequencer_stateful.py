@@ -71,7 +71,7 @@ class SequencerMachine(RuleBasedStateMachine):
         """A fresh sequencer, left WAITING or brought to rest in S1 or S2 (so that short
         runs of rules reach the snaps and resets)."""
         self.seq = Sequencer(SequencerConfig(mode=mode, require_sim=require_sim))
-        self.heating = {d: False for d in DRIVERS}
+        self.heating = dict.fromkeys(DRIVERS, False)
         self.now = 0.0
         self.wall = 0.0
         self.issued: list = []            # (command, state, epoch) of every 'on' command

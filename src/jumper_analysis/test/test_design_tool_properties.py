@@ -141,7 +141,7 @@ AXES = {'alpha_deg': '50,55,60', 'l1_mm': '12,17,22', 'l2_mm': '20,25,30',
 
 def check_sweep(overlay, axis: str, folder: Path) -> None:
     argv = ['--vary', f'{axis}={AXES[axis]}', '--no-plot', '--out', str(folder)]
-    rc, out, err = call(sweep.main, argv + sets(overlay))
+    rc, _out, err = call(sweep.main, argv + sets(overlay))
     if rc == 2:
         assert_refusal('sweep', err, overlay)
         return
@@ -178,7 +178,7 @@ def sweep_rows(overlay, axis: str, folder: Path, model: str):
     argv = ['--vary', f'{axis}={AXES[axis]}', '--no-plot', '--out', str(folder)]
     if model == 'beam':
         argv += ['--model', 'beam', '--workers', '1']
-    rc, out, err = call(sweep.main, argv + sets(overlay))
+    rc, _out, err = call(sweep.main, argv + sets(overlay))
     if rc == 2:
         assert_refusal('sweep', err, overlay)
         return None
@@ -217,7 +217,7 @@ def test_both_models_refuse_the_same_designs_over_overlays(overlays, tmp_path):
 def check_optimize(overlay, folder: Path) -> None:
     argv = ['--vary', 'alpha_deg=50:60', '--maximize', 'jump_height_eq17_m',
             '--evaluations', '20', '--population', '10', '--quiet', '--out', str(folder)]
-    rc, out, err = call(optimize.main, argv + sets(overlay))
+    rc, _out, err = call(optimize.main, argv + sets(overlay))
     if rc == 2:
         assert_refusal('optimize', err, overlay)
         return

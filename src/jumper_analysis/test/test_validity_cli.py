@@ -121,7 +121,8 @@ def _limited(cmd, gib: float):
         resource.setrlimit(resource.RLIMIT_AS, (n, n))
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path), 'OPENBLAS_NUM_THREADS': '1',
            'OMP_NUM_THREADS': '1', 'MPLBACKEND': 'Agg'}
-    return subprocess.run(cmd, capture_output=True, text=True, env=env, preexec_fn=limit,
+    return subprocess.run(cmd, check=False, capture_output=True, text=True, env=env,
+                          preexec_fn=limit,
                           timeout=120)
 
 
@@ -244,7 +245,8 @@ def test_report_json_is_the_same_bytes_twice(capsys, tmp_path):
     assert report.main(argv + ['--no-cache']) == 0
     first = capsys.readouterr().out
     proc = subprocess.run([sys.executable, '-m', 'jumper_analysis.design.report', *argv,
-                           '--no-cache'], capture_output=True, text=True, timeout=300,
+                           '--no-cache'], check=False, capture_output=True, text=True,
+                          timeout=300,
                           env={**os.environ, 'PYTHONPATH': os.pathsep.join(sys.path)})
     assert proc.returncode == 0 and proc.stderr == '', proc.stderr[-2000:]
     assert proc.stdout == first

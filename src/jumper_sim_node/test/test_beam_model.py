@@ -11,11 +11,11 @@ import pytest
 
 from jumper_description import load_description
 from jumper_sim_node.cycle.engine import CycleEngine
+from jumper_sim_node.laws.contact import V_STICK
 from jumper_sim_node.models.beam.hht import impulse
 from jumper_sim_node.models.beam.model import BeamModel
 from jumper_sim_node.models.beam.structure import vertical_state
 from jumper_sim_node.models.prb.equilibria import equilibrium_angle
-from jumper_sim_node.laws.contact import V_STICK
 from jumper_sim_node.models.prb.model import PrbModel
 from jumper_sim_node.models.structure import SAMPLE_VALUES, Mode
 

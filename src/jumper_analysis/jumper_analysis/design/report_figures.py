@@ -64,8 +64,7 @@ def calibration_figures(desc: Description, out_dir, calibrations: list, cases: t
                        values, cal.height_curves(desc, c['loss'], values), c['value']))
     for c in fitted:
         d = cal.with_loss(desc, c['loss'], c['value'])
-        for case in cases:
-            ledgers.append((f'{c["loss"]} ({case})', cal.snap_ledger(d, case)))
+        ledgers.extend((f'{c["loss"]} ({case})', cal.snap_ledger(d, case)) for case in cases)
     return [plots.calibration_heights(out / 'calibration_heights.png', panels,
                                       cal.PHYSICAL_HEIGHT_M),
             plots.snap_ledger_bars(out / 'calibration_ledger.png', ledgers)]

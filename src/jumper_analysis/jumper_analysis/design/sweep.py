@@ -279,8 +279,8 @@ def evaluate(desc: Description, values: dict, *, case: str = 'with', gravity: fl
     if progress is not None:
         progress(n, n)
     bad = reason != ''
-    for k in out:
-        out[k][bad] = np.nan
+    for column in out.values():
+        column[bad] = np.nan
     out['theta_s1_deg'] = np.where(bad, np.nan, np.degrees(s1))
     out['theta_s2_deg'] = np.where(bad, np.nan, np.degrees(s2))
     out['reason'] = reason

@@ -21,9 +21,9 @@ DescriptionErrors too.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 
@@ -112,7 +112,7 @@ class Description:
             node[parts[-1]] = list(value) if isinstance(value, tuple) else value
         return out
 
-    def with_overrides(self, overrides) -> 'Description':
+    def with_overrides(self, overrides) -> Description:
         """A new description: this one's YAML with ``overrides`` applied and validated."""
         return build_description(self.as_dict(), overrides, source=self.source)
 
@@ -268,9 +268,28 @@ def _tape_law(v: Mapping) -> TapeLaw:
 
 
 __all__ = [
-    'Actuation', 'BeamModel', 'Corner', 'Description', 'DescriptionError', 'Environment',
-    'FullCycle', 'LeafSpring', 'Losses', 'Masses', 'Material', 'NitiSpring', 'SCHEMA', 'Snap',
-    'TapeLaw', 'TapeSpring', 'build_description', 'default_description_path', 'design_label',
-    'differences', 'eq15_factor', 'leaf_turning_angle', 'load_description',
+    'SCHEMA',
+    'Actuation',
+    'BeamModel',
+    'Corner',
+    'Description',
+    'DescriptionError',
+    'Environment',
+    'FullCycle',
+    'LeafSpring',
+    'Losses',
+    'Masses',
+    'Material',
+    'NitiSpring',
+    'Snap',
+    'TapeLaw',
+    'TapeSpring',
+    'build_description',
+    'default_description_path',
+    'design_label',
+    'differences',
+    'eq15_factor',
+    'leaf_turning_angle',
+    'load_description',
     'parse_overrides',
 ]

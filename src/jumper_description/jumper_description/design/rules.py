@@ -15,8 +15,8 @@ tape law's interpolation assumes strictly increasing rotations).
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Callable, Mapping
 
 import numpy as np
 

@@ -22,6 +22,7 @@ import codecs
 import re
 import reprlib
 from pathlib import Path
+from typing import ClassVar
 
 import yaml
 from yaml.events import AliasEvent
@@ -99,7 +100,7 @@ class BoundedLoader(yaml.SafeLoader):
     reads ``1e7`` as the number it is."""
 
     # the class's own copy: adding a resolver must not change yaml.SafeLoader for others
-    yaml_implicit_resolvers = {k: list(v)
+    yaml_implicit_resolvers: ClassVar[dict] = {k: list(v)
                                for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
 
     def __init__(self, stream):
@@ -218,5 +219,17 @@ def read_file(path) -> object:
     return load_text(decode(data))
 
 
-__all__ = ['BoundedLoader', 'MAX_BYTES', 'MAX_DEPTH', 'MAX_NODES', 'YamlError', 'clipped',
-           'decode', 'load_text', 'read_file', 'shown', 'shown_key', 'shown_path']
+__all__ = [
+    'MAX_BYTES',
+    'MAX_DEPTH',
+    'MAX_NODES',
+    'BoundedLoader',
+    'YamlError',
+    'clipped',
+    'decode',
+    'load_text',
+    'read_file',
+    'shown',
+    'shown_key',
+    'shown_path',
+]

@@ -12,8 +12,14 @@ import math
 import numpy as np
 
 from jumper_sim_node.integrators.jit import compile_source, kernel
-from jumper_sim_node.models.beam.corotational import (K36, MAP6, S36, SG6, element_energy,
-                                                      element_terms)
+from jumper_sim_node.models.beam.corotational import (
+    K36,
+    MAP6,
+    S36,
+    SG6,
+    element_energy,
+    element_terms,
+)
 from jumper_sim_node.models.beam.parts import two_point_geometry
 
 #: the sources the kernels are compiled from (their cache folder's digest)

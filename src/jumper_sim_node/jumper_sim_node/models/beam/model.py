@@ -75,7 +75,7 @@ from jumper_sim_node.models.beam.stepper import H_MAX, BeamStepper
 from jumper_sim_node.models.beam.structure import DEFAULT_TOL
 from jumper_sim_node.models.structure import Mode
 
-__all__ = ['BeamModel', 'BeamState', 'BeamError']
+__all__ = ['BeamError', 'BeamModel', 'BeamState']
 
 LIFT_GAP = 1e-12                    # m, feet above the ground at a liftoff (lift_off)
 #: Share of the leaf's mass (desc.masses.leaf_each) lumped on its inner nodes in the

@@ -5,8 +5,8 @@ Plain data with the small laws each part carries (no assembly)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 
 class BeamError(RuntimeError):

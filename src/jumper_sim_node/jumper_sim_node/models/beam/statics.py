@@ -7,6 +7,7 @@ damping."""
 from __future__ import annotations
 
 import math
+
 import numpy as np
 import scipy.linalg
 from scipy.optimize import brentq

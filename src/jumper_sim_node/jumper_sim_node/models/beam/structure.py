@@ -57,8 +57,13 @@ from jumper_sim_node.models.beam.parts import (
 from jumper_sim_node.models.beam.system import System
 from jumper_sim_node.models.trajectory import vertical_kinetic_energy
 
-__all__ = ['BeamStructure', 'build_structure', 'place_structure', 'vertical_state',
-           'DEFAULT_TOL']
+__all__ = [
+    'DEFAULT_TOL',
+    'BeamStructure',
+    'build_structure',
+    'place_structure',
+    'vertical_state',
+]
 
 #: Default automated-step tolerance (local displacement error / leaf length); bench_beam.py
 #: measures the coarsest tolerance at which the liftoff time moves < 0.1 %.
@@ -299,7 +304,7 @@ def _place(st: BeamStructure, theta: float, load_steps: int):
     return u, lam
 
 
-def set_friction_normals(st: 'BeamStructure', lam, scale: float, contact: bool = True):
+def set_friction_normals(st: BeamStructure, lam, scale: float, contact: bool = True):
     """Each foot's friction normal force from the foot constraints' multipliers (the ground
     force, >= 0; 0 in flight): the lagged normal of the next step."""
     if not st.system.friction:

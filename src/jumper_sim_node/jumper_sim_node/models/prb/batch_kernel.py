@@ -38,7 +38,8 @@ from jumper_sim_node.models.prb.dynamics import (
 from jumper_sim_node.models.prb.kinematics import FLOAT_OPS, kinematic_terms, mass_terms
 
 #: the spring's coefficients as compiled code reads them (the NitiSpring's fields, by name)
-SpringFields = namedtuple('SpringFields', [f.name for f in fields(NitiSpring)])
+SPRING_FIELDS = tuple(f.name for f in fields(NitiSpring))
+SpringFields = namedtuple('SpringFields', SPRING_FIELDS)
 SIN, COS, SINC3 = FLOAT_OPS
 #: the Illinois iteration's cap and its tolerance on s, relative to the step (prb.batch's)
 LOCATE_MAX_ITER = 50
@@ -166,4 +167,4 @@ def snap_designs(th0, geo, m, extras, table, spring, unilateral, f2, s1, gravity
 def spring_fields(niti: NitiSpring) -> SpringFields:
     """The NitiSpring's coefficients as floats in a named tuple (numba takes it as a value:
     the laws read ``spring.cold_plateau`` etc. on either)."""
-    return SpringFields(*(float(getattr(niti, f)) for f in SpringFields._fields))
+    return SpringFields(*(float(getattr(niti, f)) for f in SPRING_FIELDS))
