@@ -31,25 +31,13 @@ from hypothesis.stateful import (
 )
 
 from jumper_actuation.protocol import phases
-from jumper_actuation.sequencing.sequencer import (
-    COOLING_F1,
-    COOLING_F2,
-    DRIVERS,
-    F2,
-    FAULT,
-    READY_S1,
-    READY_S2,
-    RESETTING,
-    SNAPPING,
-    WAITING,
-    Sequencer,
-    SequencerConfig,
-)
+from jumper_actuation.sequencing import sequencer as sq
+from jumper_actuation.sequencing.sequencer import Sequencer, SequencerConfig
 
-SNAP_STATES = (SNAPPING, COOLING_F1)
-RESET_STATES = (RESETTING, COOLING_F2)
+SNAP_STATES = (sq.SNAPPING, sq.COOLING_F1)
+RESET_STATES = (sq.RESETTING, sq.COOLING_F2)
 #: states an aborted or reset simulation may end a snap or a reset in
-ENDED_BY_OPERATOR = (WAITING, READY_S1, READY_S2)
+ENDED_BY_OPERATOR = (sq.WAITING, sq.READY_S1, sq.READY_S2)
 PHASES = tuple(phases.PHASES)
 #: a driver's fraction: cold, just below and above the cool threshold, warm, hot, unknown
 fractions = st.sampled_from([0.0, 0.04, 0.06, 0.5, 1.0, float('nan')])
@@ -58,29 +46,29 @@ PHASE_DRAWS = st.sampled_from(PHASES + (phases.S1, phases.S2) * 3)
 
 
 def _limits(cfg: SequencerConfig) -> dict:
-    return {SNAPPING: cfg.snap_timeout_s, RESETTING: cfg.reset_timeout_s,
-            COOLING_F1: cfg.cool_timeout_s, COOLING_F2: cfg.cool_timeout_s}
+    return {sq.SNAPPING: cfg.snap_timeout_s, sq.RESETTING: cfg.reset_timeout_s,
+            sq.COOLING_F1: cfg.cool_timeout_s, sq.COOLING_F2: cfg.cool_timeout_s}
 
 
 class SequencerMachine(RuleBasedStateMachine):
     """A Sequencer, the heaters its commands switch, sim and wall time."""
 
     @initialize(mode=st.sampled_from(['s1', 'paper']), require_sim=st.booleans(),
-                at=st.sampled_from([WAITING, READY_S1, READY_S2]))
-    def start(self, mode, require_sim, at=WAITING):
+                at=st.sampled_from([sq.WAITING, sq.READY_S1, sq.READY_S2]))
+    def start(self, mode, require_sim, at=sq.WAITING):
         """A fresh sequencer, left WAITING or brought to rest in S1 or S2 (so that short
         runs of rules reach the snaps and resets)."""
         self.seq = Sequencer(SequencerConfig(mode=mode, require_sim=require_sim))
-        self.heating = dict.fromkeys(DRIVERS, False)
+        self.heating = dict.fromkeys(sq.DRIVERS, False)
         self.now = 0.0
         self.wall = 0.0
         self.issued: list = []            # (command, state, epoch) of every 'on' command
         self.last = None                   # the rule that ran last
-        if at != WAITING:
-            for d in DRIVERS:
+        if at != sq.WAITING:
+            for d in sq.DRIVERS:
                 self.seq.heartbeat(d, 0.0, 0.0)
             self.seq.simulator(0.0)
-            self.seq.set_phase(phases.S1 if at == READY_S1 else phases.S2)
+            self.seq.set_phase(phases.S1 if at == sq.READY_S1 else phases.S2)
             self.seq.tick(0.0, 0.0)
             assert self.seq.state == at
         self.before = self.seq.state
@@ -132,7 +120,7 @@ class SequencerMachine(RuleBasedStateMachine):
         self._request('abort', self.seq.abort)
 
     # ------------------------------------------------------------------ events
-    @rule(driver=st.sampled_from(DRIVERS), value=fractions)
+    @rule(driver=st.sampled_from(sq.DRIVERS), value=fractions)
     def fraction(self, driver, value):
         self._event('fraction', self._step(self.seq.fraction, driver, value))
 
@@ -140,11 +128,11 @@ class SequencerMachine(RuleBasedStateMachine):
     def heartbeats(self, value):
         """Every driver beats now (with a fraction or without)."""
         self.before = self.seq.state
-        for d in DRIVERS:
+        for d in sq.DRIVERS:
             self.seq.heartbeat(d, self.wall, value)
         self._event('heartbeat', ())
 
-    @rule(driver=st.sampled_from(DRIVERS), value=st.one_of(st.none(), fractions))
+    @rule(driver=st.sampled_from(sq.DRIVERS), value=st.one_of(st.none(), fractions))
     def heartbeat(self, driver, value):
         self._event('heartbeat', self._step(self.seq.heartbeat, driver, self.wall, value))
 
@@ -186,7 +174,7 @@ class SequencerMachine(RuleBasedStateMachine):
         self.now += dt
         self.wall += 0.05
         self.before = self.seq.state
-        for d in DRIVERS:
+        for d in sq.DRIVERS:
             self.seq.heartbeat(d, self.wall)
         self.seq.simulator(self.wall)
         self._event('tick', self.seq.tick(self.now, self.wall))
@@ -198,16 +186,16 @@ class SequencerMachine(RuleBasedStateMachine):
         drivers and the rest phase. (Random rules alone seldom chain the 4-6 steps a cycle
         needs.)"""
         self.before = state = self.seq.state
-        if state == SNAPPING:
+        if state == sq.SNAPPING:
             out = self.seq.set_phase(phases.S2)
-        elif state == RESETTING:
+        elif state == sq.RESETTING:
             out = self.seq.set_phase(phases.S1)
-        elif state in (COOLING_F1, COOLING_F2):
+        elif state in (sq.COOLING_F1, sq.COOLING_F2):
             out = ()
-            for d in ('f1',) if state == COOLING_F1 else F2:
+            for d in ('f1',) if state == sq.COOLING_F1 else sq.F2:
                 out += self.seq.fraction(d, 0.0)
         else:
-            for d in DRIVERS:
+            for d in sq.DRIVERS:
                 self.seq.heartbeat(d, self.wall, 0.0)
             self.seq.simulator(self.wall)
             out = self.seq.set_phase(self.seq.phase if self.seq.phase in (phases.S1, phases.S2)
@@ -217,17 +205,17 @@ class SequencerMachine(RuleBasedStateMachine):
     # ------------------------------------------------------------------ invariants
     @invariant()
     def f1_and_f2_never_heated_at_once(self):
-        assert not (self.heating['f1'] and any(self.heating[d] for d in F2)), \
+        assert not (self.heating['f1'] and any(self.heating[d] for d in sq.F2)), \
             (self.heating, self.seq.history[-3:])
 
     @invariant()
     def fault_is_left_only_by_clear_fault(self):
-        if self.before == FAULT and self.seq.state != FAULT:
+        if self.before == sq.FAULT and self.seq.state != sq.FAULT:
             assert self.last == 'clear_fault', (self.last, self.seq.history[-3:])
 
     @invariant()
     def fault_switches_every_heater_off(self):
-        if self.seq.state == FAULT:
+        if self.seq.state == sq.FAULT:
             assert not any(self.heating.values()), self.heating
 
     @invariant()
@@ -239,8 +227,8 @@ class SequencerMachine(RuleBasedStateMachine):
 
     @invariant()
     def a_snap_ends_in_ready_s2_or_fault(self):
-        self._ends(SNAP_STATES, (READY_S2, FAULT))
-        self._ends(RESET_STATES, (READY_S1, FAULT))
+        self._ends(SNAP_STATES, (sq.READY_S2, sq.FAULT))
+        self._ends(RESET_STATES, (sq.READY_S1, sq.FAULT))
 
     def _ends(self, running, ends):
         if self.before in running and self.seq.state not in running:
@@ -275,8 +263,8 @@ def test_every_state_is_reached_by_the_rules():
     m.phase(phases.S1)
     m.fraction('f2_left', 0.0)
     m.fraction('f2_right', 0.0)
-    assert [s for s, _ in m.seq.history] == [READY_S1, SNAPPING, COOLING_F1, READY_S2,
-                                              RESETTING, COOLING_F2, READY_S1]
+    assert [s for s, _ in m.seq.history] == [sq.READY_S1, sq.SNAPPING, sq.COOLING_F1, sq.READY_S2,
+                                              sq.RESETTING, sq.COOLING_F2, sq.READY_S1]
 
 
 def test_found_a_mode_change_during_the_snap_keeps_f1_off_for_the_reset():
@@ -285,7 +273,7 @@ def test_found_a_mode_change_during_the_snap_keeps_f1_off_for_the_reset():
     the mode, not the snap, and left F1 heated; F1's last fraction (cold, from before the
     heating) let READY_S2 come at once, and the reset heated the F2 pair beside it."""
     m = SequencerMachine()
-    m.start(mode='s1', require_sim=False, at=READY_S1)
+    m.start(mode='s1', require_sim=False, at=sq.READY_S1)
     m.snap()
     m.sim_info('paper')
     m.world_responds()                  # S2: COOLING_F1

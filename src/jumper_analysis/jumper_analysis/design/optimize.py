@@ -38,6 +38,11 @@ import sys
 
 from jumper_analysis.design import optimize_spec as spec
 from jumper_analysis.design.optimize_spec import OptimizeError
+from jumper_analysis.design.options import (
+    add_batch_options,
+    add_design_options,
+    add_executor_options,
+)
 from jumper_analysis.design.sweep import KEYS, NUMERIC
 from jumper_description.console import out_dir_problem, quiet_pipe
 from jumper_description.design.description import DescriptionError, load_description
@@ -61,13 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
                    type=lambda c: (c, -1), metavar='COLUMN', help='an objective to minimise')
     p.add_argument('--constraint', action='append', default=[], metavar="'COLUMN<=V'",
                    help="a constraint COLUMN<=V or COLUMN>=V (repeatable)")
-    p.add_argument('--description', metavar='FILE', help='base description YAML')
-    p.add_argument('--set', dest='overrides', action='append', default=[],
-                   metavar='KEY=VALUE', help='override a description key for all designs')
-    p.add_argument('--case', default='with', choices=('with', 'without'),
-                   help='reset actuation case (default with)')
-    p.add_argument('--gravity', type=float, default=0.0,
-                   help="gravity in the batch's dynamics, m/s^2 (default 0: the paper's Eq. 4)")
+    add_design_options(p, description_help='base description YAML')
+    add_batch_options(p)
     p.add_argument('--evaluations', type=int, default=DEFAULT_EVALUATIONS, metavar='N',
                    help=f'designs to evaluate in all (default {DEFAULT_EVALUATIONS})')
     p.add_argument('--population', type=int, default=None, metavar='P',
@@ -79,10 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
                         f'{DEFAULT_FRONT_SIZE})')
     p.add_argument('--confirm', type=int, default=0, metavar='K',
                    help='front designs to run through the beam model (default 0)')
-    p.add_argument('--workers', type=int, default=None, metavar='N',
-                   help='--confirm: local worker processes (default one per core)')
-    p.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                   help='--confirm: a Dask scheduler, e.g. tcp://host:8786')
+    add_executor_options(p, scope='--confirm', workers_default='one per core')
     p.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                    help=f'output directory (default {DEFAULT_OUT})')
     p.add_argument('--quiet', action='store_true', help='no progress bar')

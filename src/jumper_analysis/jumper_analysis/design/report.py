@@ -58,6 +58,7 @@ import sys
 
 import numpy as np
 
+from jumper_analysis.design.options import add_design_options, add_executor_options
 from jumper_description.console import out_dir_problem, quiet_pipe
 from jumper_description.design.description import (
     Description,
@@ -384,10 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog='report', description='Table 1 of Santer (2010) beside the models, the reset '
                                    'margin and the figures (PNG), in a few seconds; the '
                                    'slow parts are opt-in (--cycle, --losses).')
-    parser.add_argument('--description', metavar='FILE',
-                        help='partial or full description YAML on top of santer2010.yaml')
-    parser.add_argument('--set', dest='overrides', action='append', default=[],
-                        metavar='KEY=VALUE', help='override one description key (repeatable)')
+    add_design_options(parser, description_help='partial or full description YAML on top of '
+                                                'santer2010.yaml',
+                       set_help='override one description key (repeatable)')
     parser.add_argument('--json', action='store_true', help='print JSON instead of a table')
     parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                         help=f'directory for the PNG figures (default {DEFAULT_OUT})')
@@ -407,12 +407,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--sample-rate', type=float, default=DEFAULT_SAMPLE_RATE_HZ,
                         metavar='HZ', help='sample rate of the twin row (default 20000 Hz, '
                                            'the simulator node\'s snap publish rate)')
-    parser.add_argument('--workers', type=int, default=None, metavar='N',
-                        help='--losses: local processes, one calibration a process '
-                             '(default 1: in this process)')
-    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                        help='--losses: a Dask distributed scheduler for the calibrations, '
-                             'e.g. tcp://host:8786 (instead of --workers)')
+    add_executor_options(parser, scope='--losses, one calibration a process',
+                         workers_default='1: in this process')
     return parser
 
 

@@ -62,6 +62,11 @@ from pathlib import Path
 
 import numpy as np
 
+from jumper_analysis.design.options import (
+    add_batch_options,
+    add_design_options,
+    add_executor_options,
+)
 from jumper_description.console import out_dir_problem, quiet_pipe
 from jumper_description.design.description import Description, DescriptionError, load_description
 from jumper_description.design.tree import check_value, field_of, out_of_domain
@@ -333,25 +338,16 @@ def main(argv=None) -> int:
                                   'of designs (vectorised PRB snap).')
     parser.add_argument('--vary', action='append', default=[], metavar='KEY=LO:HI:N',
                         help='sweep axis (repeatable): ' + ', '.join(KEYS))
-    parser.add_argument('--description', metavar='FILE', help='description YAML')
-    parser.add_argument('--set', dest='overrides', action='append', default=[],
-                        metavar='KEY=VALUE', help='override a description key for all designs')
-    parser.add_argument('--case', default='with', choices=('with', 'without'),
-                        help='reset actuation case (default with)')
-    parser.add_argument('--gravity', type=float, default=0.0,
-                        help='gravity in the dynamics, m/s^2 (default 0: the paper\'s Eq. 4)')
+    add_design_options(parser, description_help='description YAML')
+    add_batch_options(parser)
     parser.add_argument('--out', default=DEFAULT_OUT, metavar='DIR',
                         help=f'output directory (default {DEFAULT_OUT})')
     parser.add_argument('--no-plot', action='store_true', help='CSV only')
     parser.add_argument('--model', default='prb', choices=('prb', 'beam'),
                         help="'prb': vectorised 1-DOF snap (default); 'beam': the beam model, "
                              'one design per task on parallel workers')
-    parser.add_argument('--workers', type=int, default=None, metavar='N',
-                        help='--model beam: local worker processes (default: one per core; '
-                             '1 = serial in this process)')
-    parser.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                        help='--model beam: a Dask distributed scheduler, e.g. '
-                             'tcp://host:8786, instead of local processes')
+    add_executor_options(parser, scope='--model beam',
+                         workers_default='one per core; 1 = serial in this process')
     args = parser.parse_args(argv)
     try:
         axes, desc = request(args)
