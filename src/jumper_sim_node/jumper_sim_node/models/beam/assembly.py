@@ -194,11 +194,16 @@ class Assembly:
 
     def solve(self, ab, P, rhs):
         """Solve the band system (overwrites ``ab``) with LAPACK gbsv directly."""
-        _, _, x, info = _gbsv(P['lower'], P['upper'], ab, rhs[P['perm']],
+        return self.solve_band(ab, P, rhs[P['perm']])[P['inv']]
+
+    def solve_band(self, ab, P, rhs_band):
+        """:meth:`solve` in the band's order: rhs_band = rhs[perm] (overwritten), the
+        solution x[perm] (the HHT iteration's compiled residual and update work there)."""
+        _, _, x, info = _gbsv(P['lower'], P['upper'], ab, rhs_band,
                               overwrite_ab=1, overwrite_b=1)
         if info != 0:
             raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
-        return x[P['inv']]
+        return x
 
     # ---------------------------------------------------------------- statics
     def solve_static(self, u0, lam0=None, *, tol=1e-11, max_iter=30, scale=None, where=''):

@@ -107,7 +107,6 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     cm = 1.0 / (beta * h * h)
     cv = gamma / (beta * h)
     gh = gamma * h
-    ndof = sys.ndof
     w = sys.du_weights
     u0, v0, a0 = st.u, st.v, st.a
     base = u0 + h * v0 + h * h * (0.5 - beta) * a0
@@ -121,21 +120,17 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     prev = math.inf
     P = sys.pattern()
     for it in range(1, max_iter + 1):
-        a = (u - base) * cm
-        v = vbase + gh * a
+        a, v = kernels.hht_predict(u, base, cm, vbase, gh)
         Fs, Fi, g, ab, P = sys.assemble(u, lam, kstat=k1, vel=v, acc=a, cm=cm, cv=cv,
                                         scale=scale, pattern=P)
-        rhs = np.concatenate([Fi + k1 * Fs + aFs, scale * g])
-        np.negative(rhs, out=rhs)
-        dx = sys.solve(ab, P, rhs)
-        if not math.isfinite(float(dx.sum())):       # a NaN or inf anywhere
+        # the residual, the solve and the update in the band's order (compiled, one pass)
+        x = sys.solve_band(ab, P, kernels.hht_residual(Fi, Fs, aFs, k1, g, scale,
+                                                       P['perm']))
+        e = kernels.newton_update(u, lam, x, P['inv'], w)
+        if not math.isfinite(e):                     # a NaN or inf anywhere
             return None, it
-        u = u + dx[:ndof]
-        lam = lam + dx[ndof:]
-        e = float((np.abs(dx[:ndof]) * w).max())
         if _converged(e, prev, tol):
-            a = (u - base) * cm
-            v = vbase + gh * a
+            a, v = kernels.hht_predict(u, base, cm, vbase, gh)
             fi = inertia_force(sys, u, v, a)
             Fs_new = -(fi + aFs) / k1
             return HhtState(st.t + h, u, v, a, lam, Fs_new), it

@@ -214,3 +214,46 @@ def point_constraints(u, X0, terms_i, terms_d, pc_start, pc_len, pc_dofs, values
                 q += 1
         for i in range(F.size):
             F[i] += tmp[i]
+
+
+@_compiled
+def hht_predict(u, base, cm, vbase, gh):
+    """HHT's accelerations a = (u - base) cm and velocities v = vbase + gh a at the
+    iterate u (hht.hht_step), new arrays."""
+    a = np.empty(u.size)
+    v = np.empty(u.size)
+    for i in range(u.size):
+        a[i] = (u[i] - base[i]) * cm
+        v[i] = vbase[i] + gh * a[i]
+    return a, v
+
+
+@_compiled
+def hht_residual(Fi, Fs, aFs, k1, g, scale, perm):
+    """The HHT Newton right-hand side -[Fi + k1 Fs + aFs; scale g] (hht.hht_step), in the
+    band's order (rhs[perm]: what the banded solve takes)."""
+    ndof = Fi.size
+    out = np.empty(perm.size)
+    for k in range(perm.size):
+        i = perm[k]
+        out[k] = -(Fi[i] + k1 * Fs[i] + aFs[i]) if i < ndof else -(scale * g[i - ndof])
+    return out
+
+
+@_compiled
+def newton_update(u, lam, x, inv, w):
+    """The Newton correction dx = x[inv] (x the band-ordered solution) added to u (ndof,)
+    and lam in place; returns the correction's size max |dx_u| w, or nan (u and lam left
+    as they are) when any entry of dx is not finite."""
+    for k in range(x.size):
+        if not math.isfinite(x[k]):
+            return math.nan
+    ndof = u.size
+    e = 0.0
+    for i in range(ndof):
+        d = x[inv[i]]
+        u[i] += d
+        e = max(e, abs(d) * w[i])
+    for j in range(lam.size):
+        lam[j] += x[inv[ndof + j]]
+    return e

@@ -116,6 +116,10 @@ class System:
         """The band system of :meth:`assemble` (Assembly.solve)."""
         return self.assembly.solve(ab, P, rhs)
 
+    def solve_band(self, ab, P, rhs_band):
+        """The same in the band's order (Assembly.solve_band)."""
+        return self.assembly.solve_band(ab, P, rhs_band)
+
     def solve_static(self, u0, lam0=None, **kw):
         """Static equilibrium by Newton from (u0, lam0) (Assembly.solve_static)."""
         return self.assembly.solve_static(u0, lam0, **kw)
