@@ -162,26 +162,17 @@ class Assembly:
               dynamic):
         """The Newton matrix in LAPACK band layout: every value in the pattern's order
         (the elements' block already in ``vals``), packed by one compiled loop."""
-        npc, lcs = len(P['pcs']), P['lcs']
         off = P['off']
         sys = self.sys
-        o0, o1 = off['diag']
-        if dynamic:
-            np.multiply(sys.mass_diag, cm, out=vals[o0:o1])
-        else:
-            vals[o0:o1] = 0.0
-        if rot_k is not None:
-            vals[o0:o1] += kstat * (rot_k if not dynamic or sys.damp_diag is None
-                                    else rot_k + cv * sys.damp_diag)
-        o0, o1 = off['spec']
-        vals[o0:o1] = Kx[P['spec_ij']]
+        none = np.zeros(0)
+        damp = (sys.damp_diag if dynamic and rot_k is not None and sys.damp_diag is not None
+                else none)
         kc = kstat if kcol is None else kcol
-        if npc:
-            vals[slice(*off['pc_row'])] = scale * gradcat
-            vals[slice(*off['pc_col'])] = (kc * scale) * gradcat
-        if lcs:
-            vals[slice(*off['lc_row'])] = scale * P['lc_coef']
-            vals[slice(*off['lc_col'])] = (kc * scale) * P['lc_coef']
+        kernels.band_values(vals, off['diag'], sys.mass_diag, dynamic, float(cm),
+                            none if rot_k is None else rot_k, damp, float(kstat), float(cv),
+                            off['spec'], *P['spec_ij'], Kx, off['pc_row'], off['pc_col'],
+                            gradcat, off['lc_row'], off['lc_col'], P['lc_coef'],
+                            float(scale), float(kc))
         if sys.rigid_arcs:
             _, _, dS4, de4 = extra
             for name, dg in (('S', dS4), ('eps', de4)):

@@ -257,3 +257,29 @@ def newton_update(u, lam, x, inv, w):
     for j in range(lam.size):
         lam[j] += x[inv[ndof + j]]
     return e
+
+
+@_compiled
+def band_values(vals, diag, mass, dynamic, cm, rot_k, damp, kstat, cv, spec, spec_i,
+                spec_j, Kx, pc_row, pc_col, grad, lc_row, lc_col, lc_coef, scale, kc):
+    """The Newton matrix's values outside the elements' block into vals (Assembly._band):
+    the diagonal (offsets ``diag``: mass cm with ``dynamic``, plus kstat x the rotary
+    springs' rot_k and, dynamic, cv x damp; rot_k, damp of size 0 when absent), the special
+    block Kx[spec_i, spec_j] at ``spec``, the point constraints' gradients (pc_row, pc_col:
+    scale and kc scale x grad) and the linear constraints' coefficients (lc_row, lc_col),
+    each offset a (start, end) pair."""
+    o = diag[0]
+    for i in range(mass.size):
+        x = mass[i] * cm if dynamic else 0.0
+        if rot_k.size:
+            x += kstat * (rot_k[i] + cv * damp[i] if damp.size else rot_k[i])
+        vals[o + i] = x
+    for k in range(spec_i.size):
+        vals[spec[0] + k] = Kx[spec_i[k], spec_j[k]]
+    ks = kc * scale
+    for k in range(pc_row[1] - pc_row[0]):
+        vals[pc_row[0] + k] = scale * grad[k]
+        vals[pc_col[0] + k] = ks * grad[k]
+    for k in range(lc_row[1] - lc_row[0]):
+        vals[lc_row[0] + k] = scale * lc_coef[k]
+        vals[lc_col[0] + k] = ks * lc_coef[k]
