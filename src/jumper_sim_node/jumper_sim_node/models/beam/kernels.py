@@ -220,3 +220,72 @@ def point_constraints(u, X0, terms_i, terms_d, pc_start, pc_len, pc_dofs, values
                 q += 1
         for i in range(F.size):
             F[i] += tmp[i]
+
+
+@_compiled
+def hht_predict(u, base, cm, vbase, gh):
+    """HHT's accelerations a = (u - base) cm and velocities v = vbase + gh a at the
+    iterate u (hht.hht_step), new arrays."""
+    a = np.empty(u.size)
+    v = np.empty(u.size)
+    for i in range(u.size):
+        a[i] = (u[i] - base[i]) * cm
+        v[i] = vbase[i] + gh * a[i]
+    return a, v
+
+
+@_compiled
+def hht_residual(Fi, Fs, aFs, k1, g, scale, perm):
+    """The HHT Newton right-hand side -[Fi + k1 Fs + aFs; scale g] (hht.hht_step), in the
+    band's order (rhs[perm]: what the banded solve takes)."""
+    ndof = Fi.size
+    out = np.empty(perm.size)
+    for k in range(perm.size):
+        i = perm[k]
+        out[k] = -(Fi[i] + k1 * Fs[i] + aFs[i]) if i < ndof else -(scale * g[i - ndof])
+    return out
+
+
+@_compiled
+def newton_update(u, lam, x, inv, w):
+    """The Newton correction dx = x[inv] (x the band-ordered solution) added to u (ndof,)
+    and lam in place; returns the correction's size max |dx_u| w, or nan (u and lam left
+    as they are) when any entry of dx is not finite."""
+    for k in range(x.size):
+        if not math.isfinite(x[k]):
+            return math.nan
+    ndof = u.size
+    e = 0.0
+    for i in range(ndof):
+        d = x[inv[i]]
+        u[i] += d
+        e = max(e, abs(d) * w[i])
+    for j in range(lam.size):
+        lam[j] += x[inv[ndof + j]]
+    return e
+
+
+@_compiled
+def band_values(vals, diag, mass, dynamic, cm, rot_k, damp, kstat, cv, spec, spec_i,
+                spec_j, Kx, pc_row, pc_col, grad, lc_row, lc_col, lc_coef, scale, kc):
+    """The Newton matrix's values outside the elements' block into vals (Assembly._band):
+    the diagonal (offsets ``diag``: mass cm with ``dynamic``, plus kstat x the rotary
+    springs' rot_k and, dynamic, cv x damp; rot_k, damp of size 0 when absent), the special
+    block Kx[spec_i, spec_j] at ``spec``, the point constraints' gradients (pc_row, pc_col:
+    scale and kc scale x grad) and the linear constraints' coefficients (lc_row, lc_col),
+    each offset a (start, end) pair."""
+    o = diag[0]
+    for i in range(mass.size):
+        x = mass[i] * cm if dynamic else 0.0
+        if rot_k.size:
+            x += kstat * (rot_k[i] + cv * damp[i] if damp.size else rot_k[i])
+        vals[o + i] = x
+    for k in range(spec_i.size):
+        vals[spec[0] + k] = Kx[spec_i[k], spec_j[k]]
+    ks = kc * scale
+    for k in range(pc_row[1] - pc_row[0]):
+        vals[pc_row[0] + k] = scale * grad[k]
+        vals[pc_col[0] + k] = ks * grad[k]
+    for k in range(lc_row[1] - lc_row[0]):
+        vals[lc_row[0] + k] = scale * lc_coef[k]
+        vals[lc_col[0] + k] = ks * lc_coef[k]
