@@ -206,7 +206,7 @@ def test_assembled_tangent_is_the_derivative_of_the_residual():
         sc = s.constraint_scale()
         n, h = s.ndof, 1e-7
 
-        def static(x):
+        def static(x, s=s, n=n, sc=sc):
             F, _, g, _, _ = s.assemble(x[:n], x[n:], scale=sc, want_k=False)
             return np.concatenate([F, sc * g])
 
@@ -218,7 +218,7 @@ def test_assembled_tangent_is_the_derivative_of_the_residual():
         v0, a0 = rng.normal(size=n), rng.normal(size=n) * 100.0
         cm, cv = 3e8, 2e4
 
-        def inertia(du):
+        def inertia(du, *, s=s, lam=lam, v0=v0, a0=a0, cm=cm, cv=cv, sc=sc):
             return s.assemble(u + du, lam, kstat=0.0, vel=v0 + cv * du, acc=a0 + cm * du,
                               cm=cm, cv=cv, scale=sc, want_k=False)[1]
 

@@ -116,7 +116,7 @@ class Assembly:
 
 
     # ---------------------------------------------------------------- assembly
-    def assemble(self, u, lam, *, kstat=1.0, vel=None, acc=None, cm=0.0, cv=0.0,
+    def assemble(self, u, lam, *, kstat=1.0, vel=None, acc=None, cm=0.0, cv=0.0,  # noqa: PLR0913  (options by keyword, each with its default)
                  scale=1.0, want_k=True, kcol=None, pattern=None):
         """Static part  F(u, lam) = dV/du - f_ext + G^T lam * scale  (times kstat) and, with
         ``vel``/``acc``, the inertia forces (unweighted), with the tangent
@@ -158,7 +158,7 @@ class Assembly:
                         scale=scale, kcol=kcol, dynamic=dynamic)
         return F, Fi, gval, ab, P
 
-    def _band(self, P, vals, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,
+    def _band(self, P, vals, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,  # noqa: PLR0913  (the assembly's arrays, passed as the hot loop needs them)
               dynamic):
         """The Newton matrix in LAPACK band layout: every value in the pattern's order
         (the elements' block already in ``vals``), packed by one compiled loop."""

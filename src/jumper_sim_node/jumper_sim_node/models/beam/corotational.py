@@ -59,7 +59,7 @@ def element_energy(u, nodes, consts, e):
             + 0.5 * consts[6, e] * S * S)
 
 
-def element_terms(u, nodes, consts, e, mu_s, mu_e, want_k, f4, K10, ex):
+def element_terms(u, nodes, consts, e, mu_s, mu_e, want_k, f4, K10, ex):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """Gradient f4[:, e] and Hessian entries K10[:, e] of element e's energy in
     q = (dx, dz, r1, r2), with (mu_s, mu_e) the scaled multipliers of S = 0, eps = 0 (the
     rigid arcs; 0 otherwise) included, and their rows' values and gradients into ex[:, e]
@@ -94,7 +94,7 @@ def element_terms(u, nodes, consts, e, mu_s, mu_e, want_k, f4, K10, ex):
         element_hessian(c, s, il, g1, g2, giL, lgL, e2, A, kD, kS, Ne, Sc, al, iL, K10, e)
 
 
-def element_hessian(c, s, il, g1, g2, giL, lgL, e2, A, kD, kS, Ne, Sc, al, iL, K10, e):
+def element_hessian(c, s, il, g1, g2, giL, lgL, e2, A, kD, kS, Ne, Sc, al, iL, K10, e):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """The 10 Hessian entries of element e (element_terms). pp block:
     P n n^T + Q m m^T + T (n m^T + m n^T) with n = (c, s), m = (-s, c); p-r blocks:
     kS dS_p (1, 1) + (EA L e2 g/L + Ne g1/L) n (-1, 1)."""

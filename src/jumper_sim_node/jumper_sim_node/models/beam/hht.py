@@ -202,7 +202,7 @@ def constraint_gamma(sys: System, u, v):
     P = sys.pattern()
     gam = np.zeros(P['nc'])
     ul, vl = u.tolist(), v.tolist()
-    for j, (pc, _, terms, _) in enumerate(P['pc_plan']):
+    for j, (_pc, _, terms, _) in enumerate(P['pc_plan']):
         acc = 0.0
         for (node, d0, d1, comp, sign, _) in terms:
             r = ul[3 * node + 2]

@@ -43,7 +43,7 @@ def element_arrays(u, nodes, consts, mu, want_k):
 
 
 @_compiled
-def element_pass(u, nodes, consts, edofs6, mu, want_k, kstat, F, vals):
+def element_pass(u, nodes, consts, edofs6, mu, want_k, kstat, F, vals):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
     """The elements' forces added to F (ndof,) and, with ``want_k``, kstat x their 36
     matrix entries into vals[:36 ne] (the pattern's element block: entry k of element e at
     k ne + e); returns the rigid-arc rows ex (element_arrays)."""
@@ -94,7 +94,7 @@ def spring_geometries(u, ends, X0, d, geo):
 
 
 @_compiled
-def spring_terms(geo, fo, kk, kstat, dofs, flat, diag, want_k, F, Kf):
+def spring_terms(geo, fo, kk, kstat, dofs, flat, diag, want_k, F, Kf):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """Two-point springs (one row each): forces into F and, with ``want_k``, kstat x their
     tangents into the special block Kf (flat). geo (ns, 7): length l, direction (nx, nz)
     and the arms w = R(r) d of the ends (wax, waz, wbx, wbz) (System.spring_geometry); fo,
@@ -143,7 +143,7 @@ def band_matvec(ab, lower, upper, perm, x):
 
 
 @_compiled
-def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):
+def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
     """(u, v) at the fraction s of an HHT step of size h between (u0, v0, a0) and
     (u1, v1, a1) (stepper.BeamStep): cubic Hermite in (u, v) on every dof; quintic Hermite
     in (u, v, a) where ``inert`` (the dofs with inertia; none: an empty mask), whose cubic
@@ -178,7 +178,7 @@ def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):
 
 
 @_compiled
-def point_constraints(u, X0, terms_i, terms_d, pc_start, pc_len, pc_dofs, values, lam,
+def point_constraints(u, X0, terms_i, terms_d, pc_start, pc_len, pc_dofs, values, lam,  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
                       have_lam, scale, kstat, want_k, ns, gval, grad, Kf, F):
     """Point constraints sum_k sign_k (coordinate comp_k of point_k) - value = 0: their
     values into gval[:npc], their gradients into grad (each constraint's dofs from
@@ -266,7 +266,7 @@ def newton_update(u, lam, x, inv, w):
 
 
 @_compiled
-def band_values(vals, diag, mass, dynamic, cm, rot_k, damp, kstat, cv, spec, spec_i,
+def band_values(vals, diag, mass, dynamic, cm, rot_k, damp, kstat, cv, spec, spec_i,  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
                 spec_j, Kx, pc_row, pc_col, grad, lc_row, lc_col, lc_coef, scale, kc):
     """The Newton matrix's values outside the elements' block into vals (Assembly._band):
     the diagonal (offsets ``diag``: mass cm with ``dynamic``, plus kstat x the rotary

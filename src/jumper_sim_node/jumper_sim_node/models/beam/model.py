@@ -99,7 +99,7 @@ class BeamModel:
 
     name = 'beam'
 
-    def __init__(self, desc: Description, case: str = 'with', *, mass_model='simplified',
+    def __init__(self, desc: Description, case: str = 'with', *, mass_model='simplified',  # noqa: PLR0913  (options by keyword, each with its default)
                  n_elements=None, circular=False, hht_alpha=None, tol=DEFAULT_TOL,
                  h_max=H_MAX, leaf_mass_ratio=None, corner_inertia_ratio=None):
         if case not in ('with', 'without'):

@@ -54,11 +54,11 @@ class BeamOutputs:
         Z = sys.X0[:, 1] + u[1::3]
         VZ, AZ = v[1::3], a[1::3]
         m = self.rig.m_half
-        return dict(z_bottom=float(Z[b]), v_bottom=float(VZ[b]), a_bottom=float(AZ[b]),
-                    z_top=float(Z[t]), v_top=float(VZ[t]), a_top=float(AZ[t]),
-                    z_com=float(Z @ mz) / m, v_com=float(VZ @ mz) / m,
-                    a_com=float(AZ @ mz) / m,
-                    ke_vertical=st.copies * 0.5 * float(mz @ (VZ * VZ)))
+        return {'z_bottom': float(Z[b]), 'v_bottom': float(VZ[b]), 'a_bottom': float(AZ[b]),
+                    'z_top': float(Z[t]), 'v_top': float(VZ[t]), 'a_top': float(AZ[t]),
+                    'z_com': float(Z @ mz) / m, 'v_com': float(VZ @ mz) / m,
+                    'a_com': float(AZ @ mz) / m,
+                    'ke_vertical': st.copies * 0.5 * float(mz @ (VZ * VZ))}
 
     def dissipation(self, y) -> dict:
         """Structural and fold damping, the feet's friction and HHT's numerical
@@ -105,10 +105,7 @@ class BeamOutputs:
         thd, thdd = sign * float(v[dof]), sign * float(a[dof])
         fp, fv, fa = sys.point_kinematics(u, v, a, st.points['foot'])
         g = self.vertical(u, v, a)
-        if at_rest:
-            lam = 0.5 * st.total_mass * rig.gravity
-        else:
-            lam = self.stepper.ground_force(y, mode)
+        lam = 0.5 * st.total_mass * rig.gravity if at_rest else self.stepper.ground_force(y, mode)
         # the centre of mass's acceleration by the momentum balance of the half (gravity and
         # the foot's force are its only external forces): exact, where the nodal sum of
         # HHT's accelerations (alpha-shifted balance, a light leaf) scatters by ~0.5 % of g

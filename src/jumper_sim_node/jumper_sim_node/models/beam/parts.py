@@ -99,7 +99,7 @@ class RotarySpring:
         return self.theta0 + self.sign * u[..., self.dof]
 
 
-def two_point_geometry(xa, za, ra, xb, zb, rb, Xa, Za, Xb, Zb, dax, daz, dbx, dbz):
+def two_point_geometry(xa, za, ra, xb, zb, rb, Xa, Za, Xb, Zb, dax, daz, dbx, dbz):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """The segment between the points (node a, d_a) and (node b, d_b) at the node
     displacements (x, z, r) and reference positions (X, Z): its length l, direction
     (nx, nz) and the arms w = R(r) d of its ends, (l, nx, nz, wax, waz, wbx, wbz). On

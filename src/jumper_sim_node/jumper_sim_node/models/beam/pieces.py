@@ -63,19 +63,19 @@ def spring_arrays(sys, spring_plan) -> dict:
     their work rows."""
     n = len(spring_plan)
     sps = [p[0] for p in spring_plan]
-    return dict(spring_ends=np.array([(sp.a.node, sp.b.node) for sp in sps],
+    return {'spring_ends': np.array([(sp.a.node, sp.b.node) for sp in sps],
                                      dtype=np.int64).reshape(n, 2),
-                spring_x0=np.array([tuple(sys.x0_list[sp.a.node]) + tuple(sys.x0_list[sp.b.node])
+                'spring_x0': np.array([tuple(sys.x0_list[sp.a.node]) + tuple(sys.x0_list[sp.b.node])
                                     for sp in sps], dtype=float).reshape(n, 4),
-                spring_d=np.array([tuple(sp.a.d) + tuple(sp.b.d) for sp in sps],
+                'spring_d': np.array([tuple(sp.a.d) + tuple(sp.b.d) for sp in sps],
                                   dtype=float).reshape(n, 4),
-                spring_dofs=np.array([p[1] for p in spring_plan], dtype=np.int64).reshape(n, 6),
-                spring_flat=np.array([p[2] for p in spring_plan],
+                'spring_dofs': np.array([p[1] for p in spring_plan], dtype=np.int64).reshape(n, 6),
+                'spring_flat': np.array([p[2] for p in spring_plan],
                                      dtype=np.int64).reshape(n, 36),
-                spring_diag=np.array([p[3:5] for p in spring_plan],
+                'spring_diag': np.array([p[3:5] for p in spring_plan],
                                      dtype=np.int64).reshape(n, 2),
-                spring_geo=np.zeros((n, 7)), spring_fo=np.zeros(n), spring_kk=np.zeros(n),
-                spring_kdummy=np.zeros(0))
+                'spring_geo': np.zeros((n, 7)), 'spring_fo': np.zeros(n), 'spring_kk': np.zeros(n),
+                'spring_kdummy': np.zeros(0)}
 
 
 
@@ -98,7 +98,7 @@ def add_springs(sys, P, u, F, Kx, kstat):
                          P['spring_kdummy'] if Kx is None else Kx.reshape(-1))
 
 
-def add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):
+def add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):  # noqa: PLR0913, PLR0917  (the assembly's arrays, passed as the hot loop needs them)
     """Attached masses (scalar): gravity into F and, with ``vel``, inertia into Fi;
     tangents (kstat x static + inertia) into Kx (or None)."""
     dynamic = vel is not None
@@ -189,16 +189,16 @@ def point_constraint_arrays(pc_plan) -> dict:
         start.append(o)
         length.append(len(dofs))
         o += len(dofs)
-    return dict(pc_terms_i=np.array(ti, dtype=np.int64).reshape(-1, 5),
-                pc_terms_d=np.array(td, dtype=float).reshape(-1, 3),
-                pc_start=np.array(start, dtype=np.int64),
-                pc_len=np.array(length, dtype=np.int64), pc_grad=np.zeros(o))
+    return {'pc_terms_i': np.array(ti, dtype=np.int64).reshape(-1, 5),
+                'pc_terms_d': np.array(td, dtype=float).reshape(-1, 3),
+                'pc_start': np.array(start, dtype=np.int64),
+                'pc_len': np.array(length, dtype=np.int64), 'pc_grad': np.zeros(o)}
 
 
 _NONE = np.zeros(0)
 
 
-def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):
+def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):  # noqa: PLR0913, PLR0917  (the assembly's arrays, passed as the hot loop needs them)
     """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their
     forces G^T lam scale into F and the point constraints' Hessians into Kx (the point
     constraints: one compiled pass, kernels.point_constraints)."""
@@ -221,7 +221,7 @@ def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):
             F += np.bincount(lc_dof, weights=(scale * lc_coef) * lam[npc:npl][lc_row],
                              minlength=ndof)
     if sys.rigid_arcs:
-        S, eps, dS4, de4 = extra
+        S, eps, _dS4, _de4 = extra
         gval[npl:npl + ne] = S
         gval[npl + ne:npl + 2 * ne] = eps
     return gval, gradcat

@@ -169,7 +169,7 @@ class BeamRig:
         return self.sys.spring_geometry(u, sp)[0] - sp.l0
 
     # -- states and energies -------------------------------------------------------------
-    def rest(self, t, u, lam, contact, key, w_damp=0.0, w_num=0.0, w_fric=0.0) -> BeamState:
+    def rest(self, t, u, lam, contact, key, w_damp=0.0, w_num=0.0, w_fric=0.0) -> BeamState:  # noqa: PLR0917  (a state and its work terms)
         """The state at rest at displacements u with multipliers lam."""
         z = np.zeros(self.sys.ndof)
         return BeamState(t, HhtState(t, u, z, z.copy(), lam, None), contact, key, w_damp,

@@ -87,7 +87,7 @@ def _series(st: BeamStructure, states: list, signals: list) -> dict:
     return out
 
 
-def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='simplified',
+def simulate_beam_snap(desc: Description, case: str = 'without', *, mass_model='simplified',  # noqa: PLR0913  (options by keyword, each with its default)
                        n_elements=None, full=False, hht_alpha=None, tol=DEFAULT_TOL,
                        gravity=0.0, sample_rate_hz=None, circular=False, h_init=1e-6,
                        h_max=2e-4, t_max=0.05, max_steps=200000,
@@ -160,7 +160,7 @@ class _SnapRun:
     located on the momentum force and on the reaction (linear between the steps around
     each zero). Keeps every accepted state and its signals."""
 
-    def __init__(self, st, scale, foot_idx, m_half, alpha, tol, lref, h_init, h_max, t_max,
+    def __init__(self, st, scale, foot_idx, m_half, alpha, tol, lref, h_init, h_max, t_max,  # noqa: PLR0913, PLR0917  (the snap's integration settings, from simulate_beam_snap)
                  max_steps, fixed_step, sample_rate_hz):
         self.st, self.scale, self.foot_idx, self.m_half = st, scale, foot_idx, m_half
         self.alpha = alpha
@@ -242,7 +242,7 @@ _EXTRAS = ('ke_vertical_top', 'ke_vertical_bottom', 'momentum_force', 'reaction'
            'theta_bottom', 'theta_top')
 
 
-def _trajectory(st, series, t_lift, case, mass_model, gravity, desc, sample_rate_hz):
+def _trajectory(st, series, t_lift, case, mass_model, gravity, desc, sample_rate_hz):  # noqa: PLR0917  (the run's series and its settings)
     t = series['t']
     cols = {k: series[k] for k in _SERIES + _EXTRAS}
     if sample_rate_hz:

@@ -42,9 +42,8 @@ class BeamStatics:
                  if eq is not None]
         c1, c2 = (self._corner_damping(mode, zeta) for _eq, mode in (modes[0], modes[-1]))
         rig, shapes = self.rig, []
-        for eq, (_omega, phi, _m) in modes:
-            phi = phi / (0.5 * (phi[rig.rt] - phi[rig.rb]))
-            shapes.append((rig.theta(eq.hs.u), phi))
+        for eq, (_omega, mode, _m) in modes:
+            shapes.append((rig.theta(eq.hs.u), mode / (0.5 * (mode[rig.rt] - mode[rig.rb]))))
         return (c1, c2), shapes
 
     def rest_state(self, theta: float) -> BeamState:
@@ -114,8 +113,8 @@ class BeamStatics:
                 lo, hi = (th_n, th) if d < 0 else (th, th_n)
                 q_lo, q_hi = (q_n, q) if d < 0 else (q, q_n)
                 if q_lo > 0.0 >= q_hi:
-                    start = (u, lam)
-                    root = brentq(lambda x: self._held_at(x, *start)[2], lo, hi, xtol=1e-13)
+                    root = brentq(lambda x, start=(u, lam): self._held_at(x, *start)[2], lo, hi,
+                                  xtol=1e-13)
                     u, lam, _ = self._held_at(root, u, lam)
                     break
                 th, u, lam, q = th_n, u_n, lam_n, q_n

@@ -105,7 +105,7 @@ def _mass_model_check(mass_model):
         raise ValueError(f"mass_model must be 'simplified' or 'distributed', got {mass_model!r}")
 
 
-def build_structure(desc: Description, case: str = 'without', *, mass_model='simplified',
+def build_structure(desc: Description, case: str = 'without', *, mass_model='simplified',  # noqa: PLR0913  (options by keyword, each with its default)
                     n_elements=None, full=False, gravity=0.0, circular=False,
                     tape_plateau=True, leaf_mass=0.0, corner_inertia=0.0) -> BeamStructure:
     """Assemble the structure with straight leaves. ``tape_plateau=False`` leaves out the
@@ -191,7 +191,7 @@ def _side_points(desc, nb, nt, sx, tag) -> dict:
             'corner_bottom' + tag: Point(nb), 'corner_top' + tag: Point(nt)}
 
 
-def _side_constraints(points, k, sx, nb, nt, tag, circular, pcs, foot_cs, rot_cs, lcs):
+def _side_constraints(points, k, sx, nb, nt, tag, circular, pcs, foot_cs, rot_cs, lcs):  # noqa: PLR0913, PLR0917  (one half's parts, from build_structure's loop)
     """One half's supports (the foot on the ground; the right half's tape midpoints on the
     axis, the left half hinged to them), its rotation controls for the placement and, for
     a circular leaf, the constant-curvature constraints; appended to the lists."""
@@ -224,7 +224,7 @@ def _side_constraints(points, k, sx, nb, nt, tag, circular, pcs, foot_cs, rot_cs
                                         0.0, 'constant curvature'))
 
 
-def _side_masses(desc, mass_model, node_mass, attached, points, nb, nt, sx, tag, leaf_mass):
+def _side_masses(desc, mass_model, node_mass, attached, points, nb, nt, sx, tag, leaf_mass):  # noqa: PLR0913, PLR0917  (one half's parts, from build_structure's loop)
     """One half's masses: 'simplified', a quarter of the total at each corner (less the
     regularising ``leaf_mass`` spread on the leaf's inner nodes); 'distributed', the
     leaf's own mass on its nodes, the corner pieces, and each tape half as a rod attached
@@ -315,7 +315,7 @@ def set_friction_normals(st: BeamStructure, lam, scale: float, contact: bool = T
                      if contact and c.active else 0.0)
 
 
-def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag):
+def _loss_masses(desc, attached, node_mass, nb, nt, mid_b, mid_t, att_b, att_t, tag):  # noqa: PLR0913, PLR0917  (one half's parts, from build_structure's loop)
     """desc.losses' point masses on one side, as the PRB geometry has them
     (prb.kinematics.Geometry.from_description): the parasitic masses at the corners and at
     the tapes' mid-spans (half of each on this side: the mid-span is on the axis), and the
@@ -377,12 +377,12 @@ def vertical_state(st: BeamStructure, U, V, A) -> dict:
         num_z = num_z + am.m * pos[1]
         num_v = num_v + am.m * pvz
         num_a = num_a + am.m * paz
-    return dict(
-        z_bottom=Z[:, b], v_bottom=VZ[:, b], a_bottom=AZ[:, b],
-        z_top=Z[:, t], v_top=VZ[:, t], a_top=AZ[:, t],
-        z_com=num_z / m_half, v_com=num_v / m_half, a_com=num_a / m_half,
-        ke_vertical=st.copies * (ke_nodes + ke_att),
-        ke_vertical_top=2.0 * ke_top,          # both top corners (symmetric structure)
-        ke_vertical_bottom=2.0 * ke_bottom)
+    return {
+        'z_bottom': Z[:, b], 'v_bottom': VZ[:, b], 'a_bottom': AZ[:, b],
+        'z_top': Z[:, t], 'v_top': VZ[:, t], 'a_top': AZ[:, t],
+        'z_com': num_z / m_half, 'v_com': num_v / m_half, 'a_com': num_a / m_half,
+        'ke_vertical': st.copies * (ke_nodes + ke_att),
+        'ke_vertical_top': 2.0 * ke_top,          # both top corners (symmetric structure)
+        'ke_vertical_bottom': 2.0 * ke_bottom}
 
 
