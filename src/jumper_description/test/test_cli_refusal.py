@@ -13,6 +13,8 @@ import pytest
 
 #: top-level packages a refusal must not load, and jumper_analysis modules beyond the CLI's own
 HEAVY = ('scipy', 'matplotlib', 'rclpy', 'jumper_sim_node', 'jumper_actuation')
+#: jumper_analysis modules every design tool's parser needs (argparse only)
+LIGHT = ('jumper_analysis.design.options',)
 
 PROBE = rf'''
 import importlib, json, sys
@@ -21,7 +23,8 @@ mod = importlib.import_module(module)
 rc = mod.main(args) if call else None
 heavy = sorted({{m.split('.')[0] for m in sys.modules if m.split('.')[0] in {HEAVY!r}}}
                | {{m for m in sys.modules if m.startswith('jumper_analysis.') and m != module
-                  and not module.startswith(m + '.')}})     # the CLI's own subpackage
+                  and not module.startswith(m + '.')            # the CLI's own subpackage
+                  and m not in {LIGHT!r}}})
 print(json.dumps({{'rc': rc, 'heavy': heavy}}))
 '''
 
