@@ -108,14 +108,17 @@ def test_live_jump_equals_the_core_and_the_bag(ros_env, tmp_path, model, design)
         live = seen['jump'][-1]
         if (model, design) == ('beam', 'default'):
             assert seen['state'][-1] == 'SNAPPING'           # the landing's bouts go on
-            stopped = _stop_busy(graph, 'sim')
         elif model == 'beam':
             G.wait_state(probe, seen, 'READY_S2', 300.0, graph)
             assert probe.trigger('/jumper/reset', timeout=30.0).success
             probe.wait_for(lambda: 'RESETTING' in seen['phase'], 300.0, 'phase RESETTING')
-            stopped = _stop_busy(graph, 'sim')
+        # the recorder stops (and drains) while the simulator still runs: a simulator ended
+        # first takes the rows its writer still held for a starved recorder with it (a loaded
+        # full run once lost the landing's rows that way: no jump in the bag)
         assert probe.trigger('/jumper/recorder/stop', timeout=30.0).success
         assert rec.popen.wait(timeout=60) == 0, rec.output()
+        if model == 'beam':
+            stopped = _stop_busy(graph, 'sim')             # still busy with its bouts
     assert 'FAULT' not in seen['state'], seen['status']
     if model == 'beam':
         print(f'{model}-{design}: the simulator stopped {stopped:.2f} s after SIGINT')
