@@ -34,6 +34,11 @@ def _cold_force_law(spring: NitiSpring, xp, expm1):
     return spring.cold_plateau * -expm1(-spring.cold_decay * xp) + spring.cold_stiffness * xp
 
 
+def _cold_stiffness_law(spring: NitiSpring, xp, exp):
+    return spring.cold_plateau * spring.cold_decay * exp(-spring.cold_decay * xp) + \
+        spring.cold_stiffness
+
+
 def _hot_energy_law(spring: NitiSpring, xp):
     return 0.5 * spring.hot_stiffness * xp * xp
 
@@ -70,9 +75,7 @@ def hot_stiffness(spring: NitiSpring, x):
 def cold_stiffness(spring: NitiSpring, x):
     """dF_cold/dx, N/m."""
     x = np.asarray(x, dtype=float)
-    val = (spring.cold_plateau * spring.cold_decay * np.exp(-spring.cold_decay *
-                                                            np.maximum(x, 0.0))
-           + spring.cold_stiffness)
+    val = _cold_stiffness_law(spring, np.maximum(x, 0.0), np.exp)
     return _out(np.where(x > 0.0, val, 0.0))
 
 
@@ -107,7 +110,8 @@ def energy(spring: NitiSpring, x, xi):
 
 
 # -- on one float with plain math (the simulators' hot loops): the same law expressions ----
-#    by law: Eq. 1 (force, energy), Eq. 2 (force, energy), the mixed spring (force, energy)
+#    by law: Eq. 1 (force, energy), Eq. 2 (force, stiffness, energy), the mixed spring
+#    (force, energy)
 def _clip01(xi: float) -> float:
     return 0.0 if xi < 0.0 else (1.0 if xi > 1.0 else xi)
 
@@ -125,6 +129,12 @@ def hot_energy_scalar(spring: NitiSpring, x: float) -> float:
 def cold_force_scalar(spring: NitiSpring, x: float) -> float:
     """Eq. 2 at one extension x (float), N: :func:`cold_force` without numpy."""
     return _cold_force_law(spring, x, math.expm1) if x > 0.0 else 0.0
+
+
+def cold_stiffness_scalar(spring: NitiSpring, x: float) -> float:
+    """:func:`cold_stiffness` at one extension (float), N/m (the paper-mode F2's Newton
+    tangent in compiled code)."""
+    return _cold_stiffness_law(spring, x, math.exp) if x > 0.0 else 0.0
 
 
 def cold_energy_scalar(spring: NitiSpring, x: float) -> float:

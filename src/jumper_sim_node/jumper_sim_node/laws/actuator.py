@@ -6,7 +6,8 @@ arrays (designs, series) and on floats (niti's scalar laws: the hot loops); and 
 nothing while slack), or cold (the beam's paper-mode snap)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections import namedtuple
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -15,6 +16,18 @@ from jumper_description.design.description import NitiSpring
 
 #: m: the central difference of a spring's force that gives its Newton tangent
 TANGENT_STEP = 1e-9
+#: the spring's coefficients as compiled code reads them (the NitiSpring's fields, by name)
+SPRING_FIELDS = tuple(f.name for f in fields(NitiSpring))
+SpringFields = namedtuple('SpringFields', SPRING_FIELDS)
+#: a beam spring's law on plain floats (:func:`spring_law_scalar`'s ``kind``): the mixed law,
+#: the unilateral one (no cold force), a slack F1 (no force), the cold law (paper-mode F2)
+MIXED, UNILATERAL, SLACK, COLD = 0, 1, 2, 3
+
+
+def spring_fields(niti: NitiSpring) -> SpringFields:
+    """The NitiSpring's coefficients as floats in a named tuple (numba takes it as a value:
+    the laws read ``spring.cold_plateau`` etc. on either)."""
+    return SpringFields(*(float(getattr(niti, f)) for f in SPRING_FIELDS))
 
 
 def _clip01(xi: float) -> float:
@@ -30,6 +43,33 @@ def force_scalar(spring, unilateral: bool, x: float, xi: float) -> float:
     if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
         return niti.cold_force_scalar(spring, x)
     return niti.force_scalar(spring, x, xi)
+
+
+def stiffness_scalar(spring, unilateral: bool, x: float, xi: float) -> float:
+    """The Newton tangent of :func:`force_scalar`: its central difference, N/m."""
+    return (force_scalar(spring, unilateral, x + TANGENT_STEP, xi)
+            - force_scalar(spring, unilateral, x - TANGENT_STEP, xi)) / (2 * TANGENT_STEP)
+
+
+def force_tangent_scalar(spring, unilateral: bool, x: float, xi: float) -> tuple:
+    """(:func:`force_scalar`, :func:`stiffness_scalar`) at (x, xi)."""
+    return force_scalar(spring, unilateral, x, xi), stiffness_scalar(spring, unilateral, x, xi)
+
+
+def spring_law_scalar(spring, kind: int, x: float, xi: float, want_k: bool) -> tuple:
+    """(force, stiffness or 0 without ``want_k``) of one member of a beam spring whose law is
+    ``kind`` (MIXED, UNILATERAL, SLACK, COLD) at extension x and fraction xi: what the
+    closures of :func:`spring_laws` and :func:`cold_spring_laws` give, on plain floats
+    (compiled in the beam's assembly)."""
+    if kind == SLACK:
+        return 0.0, 0.0
+    if kind == COLD:
+        return (niti.cold_force_scalar(spring, x),
+                niti.cold_stiffness_scalar(spring, x) if want_k else 0.0)
+    unilateral = kind == UNILATERAL
+    if not want_k:
+        return force_scalar(spring, unilateral, x, xi), 0.0
+    return force_tangent_scalar(spring, unilateral, x, xi)
 
 
 @dataclass(frozen=True)
@@ -92,10 +132,7 @@ def spring_laws(law: ActuatorLaw, fr: Fractions, which: int):
 
     def stiffness(x):
         k = xi()
-        if k is None:
-            return 0.0
-        return (law.force_scalar(x + TANGENT_STEP, k)
-                - law.force_scalar(x - TANGENT_STEP, k)) / (2 * TANGENT_STEP)
+        return 0.0 if k is None else stiffness_scalar(law.spring, law.unilateral, x, k)
 
     def energy_scalar(x):
         k = xi()
@@ -106,6 +143,24 @@ def spring_laws(law: ActuatorLaw, fr: Fractions, which: int):
         x = np.asarray(x, dtype=float)
         return 0.0 * x if k is None else law.energy(x, k)
     return force, stiffness, either(energy_scalar, energy_vector)
+
+
+def spring_state(law: ActuatorLaw, fr: Fractions, which: int):
+    """The law of :func:`spring_laws` (same ``which``) on plain floats: () -> (kind, xi) at
+    the held fraction of ``fr`` (:func:`spring_law_scalar`; the coefficients are
+    law.spring's)."""
+    kind = UNILATERAL if law.unilateral else MIXED
+
+    def state():
+        if which == 1:
+            return (kind, fr.xi1) if fr.f1_taut else (SLACK, 0.0)
+        return kind, fr.xi2
+    return state
+
+
+def cold_state():
+    """The law of :func:`cold_spring_laws` on plain floats: () -> (COLD, 0)."""
+    return COLD, 0.0
 
 
 def cold_spring_laws(spring: NitiSpring):

@@ -3,15 +3,15 @@ end as a function of its rotation theta, from the description's TapeLaw points (
 
 Piecewise linear through the points, continued linearly below the first and constant
 beyond the last; its energy is the integral of the moment from the first point. Written
-once, on one table (points, slopes, cumulative energies) for floats (``bisect``: the hot
-loops of both models) and arrays (``searchsorted``: designs, series): the same arithmetic,
-so both forms agree to the bit; the design tools (jumper_analysis.design) evaluate the law
+once, on one table (points, slopes, cumulative energies) for floats
+(:func:`segment_index`'s bisection: the hot loops of both models, compiled or not) and
+arrays (``searchsorted``: designs, series): the same arithmetic, so both forms agree to the
+bit; the design tools (jumper_analysis.design) evaluate the law
 here too. The landmarks the models and the cycle use: the kinks (where
 the slope changes: integration events), the peak (lock) rotation and the foot of the drop
 (the buckled rotation)."""
 from __future__ import annotations
 
-import bisect
 from functools import lru_cache
 
 import numpy as np
@@ -53,11 +53,8 @@ class TapeSpringLaw:
         """M_tape(th), N m (float or array)."""
         if isinstance(th, np.ndarray):
             i, (r, mo, k, _) = self._index(th)
-        else:                              # the hot loops: bisect on the lists
-            r, mo, k = self._r, self._mo, self._k
-            i = bisect.bisect_right(r, th) - 1
-            i = max(i, 0)
-        return segment_moment(r, mo, k, i, th)
+            return segment_moment(r, mo, k, i, th)
+        return moment_scalar(self._r, self._mo, self._k, th)     # the hot loops
 
     def energy(self, th):
         """Strain energy of one tape end, the integral of M_tape from the first point, J."""
@@ -65,8 +62,7 @@ class TapeSpringLaw:
             i, (r, mo, k, cum) = self._index(th)
         else:
             r, mo, k, cum = self._r, self._mo, self._k, self._cum
-            i = bisect.bisect_right(r, th) - 1
-            i = max(i, 0)
+            i = segment_index(r, th)
         d = th - r[i]
         return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
 
@@ -76,20 +72,45 @@ class TapeSpringLaw:
         if isinstance(th, np.ndarray):
             i, (_, _, k, _) = self._index(th)
             return k[i]
-        i = bisect.bisect_right(self._r, th) - 1
-        return self._k[max(i, 0)]
+        return self._k[segment_index(self._r, th)]
 
     def tangent(self, th: float) -> float:
         """dM_tape/dtheta by a central difference of :meth:`moment` (the Newton tangent of
         the beam's tape ends; the slope of the segment off the kinks), N m/rad."""
-        return (self.moment(th + TANGENT_STEP) - self.moment(th - TANGENT_STEP)) / (
-            2 * TANGENT_STEP)
+        return tangent_scalar(self._r, self._mo, self._k, th)
 
 
 def segment_moment(r, mo, k, i, th):
     """M_tape at th on segment i of the table (r, mo, k): mo[i] + k[i] (th - r[i]), the
     law's one expression (floats, arrays of indices and rotations, or compiled code)."""
     return mo[i] + k[i] * (th - r[i])
+
+
+def segment_index(r, th) -> int:
+    """The segment of the table's rotations r holding th: bisect.bisect_right(r, th) - 1,
+    at least 0 (the first segment continues below the first point); a plain bisection
+    (lists or arrays, compiled code)."""
+    lo, hi = 0, len(r)
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if th < r[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return max(lo - 1, 0)
+
+
+def moment_scalar(r, mo, k, th: float) -> float:
+    """M_tape(th) on floats, N m: the segment's lookup and its moment (the table (r, mo,
+    k) as lists or arrays: TapeSpringLaw.moment, compiled code)."""
+    return segment_moment(r, mo, k, segment_index(r, th), th)
+
+
+def tangent_scalar(r, mo, k, th: float) -> float:
+    """dM_tape/dtheta by a central difference of :func:`moment_scalar` (the Newton tangent
+    of the beam's tape ends; the slope of the segment off the kinks), N m/rad."""
+    return (moment_scalar(r, mo, k, th + TANGENT_STEP)
+            - moment_scalar(r, mo, k, th - TANGENT_STEP)) / (2 * TANGENT_STEP)
 
 
 @lru_cache(maxsize=32)

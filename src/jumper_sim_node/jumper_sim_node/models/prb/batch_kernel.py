@@ -19,15 +19,13 @@ Illinois iteration of prb.batch, design by design, with the same arithmetic.
 from __future__ import annotations
 
 import math
-from collections import namedtuple
-from dataclasses import fields
 
 import numpy as np
 
-from jumper_description.design.description import NitiSpring
 from jumper_sim_node.integrators import jit
 from jumper_sim_node.integrators.explicit import rk4_second_order_step
 from jumper_sim_node.laws.actuator import force_scalar
+from jumper_sim_node.laws.actuator import spring_fields as actuator_spring_fields
 from jumper_sim_node.laws.tape import segment_moment
 from jumper_sim_node.models.prb.dynamics import (
     contact_terms,
@@ -37,9 +35,8 @@ from jumper_sim_node.models.prb.dynamics import (
 )
 from jumper_sim_node.models.prb.kinematics import FLOAT_OPS, kinematic_terms, mass_terms
 
-#: the spring's coefficients as compiled code reads them (the NitiSpring's fields, by name)
-SPRING_FIELDS = tuple(f.name for f in fields(NitiSpring))
-SpringFields = namedtuple('SpringFields', SPRING_FIELDS)
+#: the spring's coefficients as the kernel takes them (laws.actuator's, by prb.batch's name)
+spring_fields = actuator_spring_fields
 SIN, COS, SINC3 = FLOAT_OPS
 #: the Illinois iteration's cap and its tolerance on s, relative to the step (prb.batch's)
 LOCATE_MAX_ITER = 50
@@ -163,8 +160,3 @@ def snap_designs(th0, geo, m, extras, table, spring, unilateral, f2, s1, gravity
         th[j], w[j] = th_j, w_j
     return status, th, w, t_lift, steps
 
-
-def spring_fields(niti: NitiSpring) -> SpringFields:
-    """The NitiSpring's coefficients as floats in a named tuple (numba takes it as a value:
-    the laws read ``spring.cold_plateau`` etc. on either)."""
-    return SpringFields(*(float(getattr(niti, f)) for f in SPRING_FIELDS))
