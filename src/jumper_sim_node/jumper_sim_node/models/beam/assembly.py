@@ -102,6 +102,7 @@ class Assembly:
         cols = np.concatenate(cols)
         perm, inv, lower, upper, nrow, flat = _band_layout(rows, cols, ntot)
         spring_plan, att_plan, fric_plan = pieces.piece_plans(sys, sidx)
+        springs = pieces.spring_arrays(sys, spring_plan)
         self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
                              lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
                              nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
@@ -109,7 +110,8 @@ class Assembly:
                              pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
                              pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
                              fric_plan=fric_plan, shape=(nrow, ntot),
-                             **pieces.spring_arrays(sys, spring_plan),
+                             spring_pass=pieces.spring_pass(springs), **springs,
+                             **pieces.rotary_arrays(sys),
                              **pieces.point_constraint_arrays(pc_plan))
         self._patterns[key] = self._pattern
         return self._pattern
@@ -142,7 +144,7 @@ class Assembly:
         F -= sys.f_ext
         dynamic = vel is not None
         Fi = sys.mass_diag * acc if dynamic else None
-        rot_k = pieces.add_rotary_and_damping(sys, F, u, vel, want_k)
+        rot_k = pieces.add_laws(sys, P, F, u, vel, want_k)
         ns = P['ns']
         Kx = np.zeros((ns, ns)) if want_k else None     # kstat * static + inertia tangent
         ul = u.tolist()

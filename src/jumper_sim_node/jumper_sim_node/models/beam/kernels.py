@@ -12,6 +12,8 @@ import math
 import numpy as np
 
 from jumper_sim_node.integrators.jit import compile_source, kernel
+from jumper_sim_node.laws.actuator import spring_law_scalar
+from jumper_sim_node.laws.tape import moment_scalar, tangent_scalar
 from jumper_sim_node.models.beam.corotational import (
     K36,
     MAP6,
@@ -23,7 +25,8 @@ from jumper_sim_node.models.beam.corotational import (
 from jumper_sim_node.models.beam.parts import two_point_geometry
 
 #: the sources the kernels are compiled from (their cache folder's digest)
-FILES = tuple(sorted(set(compile_source(element_terms, element_energy, two_point_geometry))
+FILES = tuple(sorted(set(compile_source(element_terms, element_energy, two_point_geometry,
+                                        spring_law_scalar, moment_scalar, tangent_scalar))
                      | {__file__}))
 _compiled = kernel(FILES)
 
@@ -91,6 +94,32 @@ def spring_geometries(u, ends, X0, d, geo):
                                d[s, 0], d[s, 1], d[s, 2], d[s, 3])
         for k in range(7):
             geo[s, k] = g[k]
+
+
+@_compiled
+def piece_laws(u, springs, coefs, kind, xi, want_k, rotary, table, F, rot_k):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
+    """The laws of the springs and the tape ends in one pass. Springs: their geometry
+    (spring_geometries) and the force and, with ``want_k``, stiffness of all members
+    (laws.actuator.spring_law_scalar at x = l - l0; coefs (ns,) their coefficients, kind
+    and xi (ns,) their laws' states) into fo, kk. Tape ends: sign M(theta) into F and, with
+    ``want_k``, the tangent into rot_k at their dofs (laws.tape.moment_scalar,
+    tangent_scalar on ``table`` (r, mo, k), theta = theta0 + sign u[dof]). ``springs``:
+    (ends, X0, d, geo, l0, count, fo, kk) as spring_geometries and spring_terms take them;
+    ``rotary``: (dof, sign, theta0) (nr,) each."""
+    ends, X0, d, geo, l0, count, fo, kk = springs
+    spring_geometries(u, ends, X0, d, geo)
+    for s in range(kind.size):
+        f, kt = spring_law_scalar(coefs[s], kind[s], geo[s, 0] - l0[s], xi[s], want_k)
+        fo[s] = count[s] * f
+        kk[s] = count[s] * kt if want_k else 0.0
+    dof, sign, theta0 = rotary
+    r, mo, k = table
+    for j in range(dof.size):
+        q = dof[j]
+        th = theta0[j] + sign[j] * u[q]
+        F[q] += sign[j] * moment_scalar(r, mo, k, th)
+        if want_k:
+            rot_k[q] += tangent_scalar(r, mo, k, th)
 
 
 @_compiled

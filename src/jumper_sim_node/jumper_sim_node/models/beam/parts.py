@@ -69,7 +69,10 @@ class LinearConstraint:
 
 @dataclass
 class Spring:
-    """Two-point spring of ``count`` identical members, force(x) in tension, x = l - l0."""
+    """Two-point spring of ``count`` identical members, force(x) in tension, x = l - l0.
+    The assembly's compiled pass evaluates the same law on plain floats: its
+    ``coefficients`` (laws.actuator.SpringFields) and ``state`` () -> (kind, xi) of
+    laws.actuator.spring_law_scalar."""
 
     a: Point
     b: Point
@@ -77,6 +80,8 @@ class Spring:
     force: Callable
     stiffness: Callable
     energy: Callable
+    coefficients: tuple
+    state: Callable
     count: float = 1.0
     label: str = ''
 
@@ -85,7 +90,9 @@ class Spring:
 class RotarySpring:
     """A moment law on one rotation dof: the angle is theta = theta0 + sign * u[dof] and the
     energy ``energy(theta)``, so the generalized force is sign * moment(theta) and the
-    stiffness ``stiffness(theta)`` (sign^2 = 1). The tape ends of the cycle model."""
+    stiffness ``stiffness(theta)`` (sign^2 = 1). The tape ends of the cycle model; the
+    assembly's compiled pass evaluates the same law on ``table``, the tape law's (rotations,
+    moments, slopes) (laws.tape.moment_scalar, tangent_scalar)."""
 
     dof: int
     sign: float
@@ -93,6 +100,7 @@ class RotarySpring:
     moment: Callable
     stiffness: Callable
     energy: Callable
+    table: tuple
     label: str = ''
 
     def angle(self, u):

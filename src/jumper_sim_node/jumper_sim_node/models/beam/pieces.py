@@ -3,17 +3,19 @@
 :class:`jumper_sim_node.models.beam.assembly.Assembly` into a small dense block over the
 special dofs: two-point springs, attached masses (gravity and inertia), friction points,
 rotary springs with the viscous damping, and the constraints (values, gradients, forces
-and the point constraints' Hessians). Plain Python floats: a few pieces, no Python loop
-over elements or dofs. ``P`` is the pattern (Assembly.pattern) with its plans of each
-piece."""
+and the point constraints' Hessians). A few pieces, no Python loop over elements or dofs;
+the springs' and tape ends' laws are evaluated by one compiled pass on their plain-float
+forms (kernels.piece_laws: laws.actuator.spring_law_scalar, laws.tape.moment_scalar).
+``P`` is the pattern (Assembly.pattern) with its plans of each piece."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
+from jumper_sim_node.laws.actuator import SPRING_FIELDS, SpringFields
 from jumper_sim_node.models.beam import kernels
-from jumper_sim_node.models.beam.parts import Friction
+from jumper_sim_node.models.beam.parts import BeamError, Friction
 
 
 def special_block(sys, pcs, sidx, ns):
@@ -75,24 +77,30 @@ def spring_arrays(sys, spring_plan) -> dict:
                 'spring_diag': np.array([p[3:5] for p in spring_plan],
                                      dtype=np.int64).reshape(n, 2),
                 'spring_geo': np.zeros((n, 7)), 'spring_fo': np.zeros(n), 'spring_kk': np.zeros(n),
-                'spring_kdummy': np.zeros(0)}
+                'spring_kdummy': np.zeros(0), 'spring_list': sps,
+                'spring_l0': np.array([sp.l0 for sp in sps], dtype=float),
+                'spring_count': np.array([sp.count for sp in sps], dtype=float),
+                # numba takes a tuple of one type: a placeholder where there is no spring
+                'spring_coefs': (tuple(sp.coefficients for sp in sps)
+                                 or (SpringFields(*(0.0,) * len(SPRING_FIELDS)),)),
+                'spring_kind': np.zeros(n, dtype=np.int64), 'spring_xi': np.zeros(n)}
+
+
+def spring_pass(arrays: dict) -> tuple:
+    """The springs' arrays of kernels.piece_laws, in its order."""
+    return tuple(arrays['spring_' + k] for k in ('ends', 'x0', 'd', 'geo', 'l0', 'count',
+                                                 'fo', 'kk'))
 
 
 
 def add_springs(sys, P, u, F, Kx, kstat):
-    """Two-point springs: their geometry (kernels.spring_geometries), their laws here (the
-    laws' own calls), forces into F and kstat x tangent into Kx (or None) by one compiled
-    pass (kernels.spring_terms)."""
-    plan = P['spring_plan']
-    if not plan:
+    """Two-point springs: forces into F and kstat x tangent into Kx (or None) by one
+    compiled pass (kernels.spring_terms), from the geometry and laws of
+    :func:`add_laws`."""
+    if not P['spring_plan']:
         return
     geo = P['spring_geo']
     fo, kk = P['spring_fo'], P['spring_kk']
-    kernels.spring_geometries(u, P['spring_ends'], P['spring_x0'], P['spring_d'], geo)
-    for s, (sp, _, _, _, _) in enumerate(plan):
-        x = float(geo[s, 0]) - sp.l0
-        fo[s] = sp.count * float(sp.force(x))
-        kk[s] = sp.count * float(sp.stiffness(x)) if Kx is not None else 0.0
     kernels.spring_terms(geo, fo, kk, float(kstat), P['spring_dofs'], P['spring_flat'],
                          P['spring_diag'], Kx is not None, F,
                          P['spring_kdummy'] if Kx is None else Kx.reshape(-1))
@@ -227,19 +235,34 @@ def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):  # noqa: PL
     return gval, gradcat
 
 
-def add_rotary_and_damping(sys, F, u, vel, want_k):
-    """Adds the rotary springs' moments and, in dynamic assembly, the viscous forces
-    C v to F; returns their diagonal tangent (ndof,) without the damping (None when
-    there is neither or ``want_k`` is False)."""
+def rotary_arrays(sys) -> dict:
+    """The rotary springs (the tape ends) as the arrays of kernels.piece_laws: (dof, sign,
+    theta0) and their one law's table."""
+    rs = sys.rotary
+    tables = {tuple(tuple(float(v) for v in a) for a in r.table) for r in rs}
+    if len(tables) > 1:
+        raise BeamError('the rotary springs must share one tape law')
+    table = tuple(np.array(a, dtype=float) for a in (tables.pop() if tables
+                                                      else ((), (), ())))
+    return {'rotary': (np.array([r.dof for r in rs], dtype=np.int64),
+                       np.array([r.sign for r in rs], dtype=float),
+                       np.array([r.theta0 for r in rs], dtype=float)),
+            'rotary_table': table}
+
+
+def add_laws(sys, P, F, u, vel, want_k):
+    """In dynamic assembly the viscous forces C v into F; then the laws of the springs
+    (their forces and stiffnesses, for :func:`add_springs`) and of the rotary springs
+    (their moments into F) by one compiled pass (kernels.piece_laws). Returns the rotary
+    springs' diagonal tangent (ndof,) without the damping (None when there is neither or
+    ``want_k`` is False)."""
     damp = sys.damp_diag is not None and vel is not None
-    if not (sys.rotary or damp):
-        return None
     if damp:
         F += sys.damp_diag * vel
-    k = np.zeros(sys.ndof) if want_k else None
-    for rs in sys.rotary:
-        th = rs.theta0 + rs.sign * float(u[rs.dof])
-        F[rs.dof] += rs.sign * rs.moment(th)
-        if want_k:
-            k[rs.dof] += rs.stiffness(th)
+    k = np.zeros(sys.ndof) if want_k and (sys.rotary or damp) else None
+    kind, xi = P['spring_kind'], P['spring_xi']
+    for s, sp in enumerate(P['spring_list']):
+        kind[s], xi[s] = sp.state()
+    kernels.piece_laws(u, P['spring_pass'], P['spring_coefs'], kind, xi, want_k,
+                       P['rotary'], P['rotary_table'], F, _NONE if k is None else k)
     return k

@@ -20,7 +20,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from jumper_description.design.description import Description
-from jumper_sim_node.laws.actuator import ActuatorLaw, Fractions, spring_laws
+from jumper_sim_node.laws.actuator import (
+    ActuatorLaw,
+    Fractions,
+    spring_fields,
+    spring_laws,
+    spring_state,
+)
 from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.beam.hht import HhtState
 from jumper_sim_node.models.beam.parts import RotarySpring, Spring
@@ -62,15 +68,18 @@ class BeamRig:
         self.tape = tape = tape_spring(desc.tape_law)
         self.actuator = act = ActuatorLaw(desc.actuation.niti, unilateral=(case == 'without'))
         self.rb, self.rt = 3 * st.bottom + 2, 3 * st.top + 2       # the end rotations' dofs
-        laws = (tape.moment, tape.tangent, tape.energy)
+        laws = (tape.moment, tape.tangent, tape.energy, tape.table[:3])
         sys.rotary = [RotarySpring(self.rb, -1.0, st.theta0, *laws, 'tape bottom'),
                       RotarySpring(self.rt, 1.0, st.theta0, *laws, 'tape top')]
         self._fr = Fractions()
         l0, p, a = desc.actuation.niti.unstretched_length, st.points, desc.actuation
+        coefs = spring_fields(act.spring)
         self.f1 = Spring(p['mid_bottom'], p['mid_top'], l0, *spring_laws(act, self._fr, 1),
+                         coefs, spring_state(act, self._fr, 1),
                          count=float(a.f1_share_per_half), label='F1')
         self.f2 = Spring(p['attach_bottom'], p['attach_top'], l0,
-                         *spring_laws(act, self._fr, 2),
+                         *spring_laws(act, self._fr, 2), coefs,
+                         spring_state(act, self._fr, 2),
                          count=float(a.f2_springs_per_half), label='F2')
         sys.springs = [self.f1] + ([self.f2] if self.f2.count > 0 else [])
         self.foot = st.foot_constraints[0]
