@@ -24,6 +24,8 @@ from jumper_sim_node.laws.actuator import (
     Fractions,
     cold_spring_laws,
     cold_state,
+    law_coefficients,
+    law_row,
     spring_fields,
     spring_law_scalar,
     spring_laws,
@@ -41,12 +43,12 @@ D = load_description()
 S = D.actuation.niti
 TAPE = tape_spring(D.tape_law)
 R, MO, K = TAPE.table[:3]
-jit.compile_source(spring_law_scalar, moment_scalar, tangent_scalar)
+jit.compile_source(law_coefficients, spring_law_scalar, moment_scalar, tangent_scalar)
 
 
 @numba.njit
-def _spring_law_compiled(spring, kind, x, xi, want_k):
-    return spring_law_scalar(spring, kind, x, xi, want_k)
+def _spring_law_compiled(row, kind, x, xi, want_k):
+    return spring_law_scalar(law_coefficients(row), kind, x, xi, want_k)    # as the beam
 
 
 @numba.njit
@@ -100,14 +102,15 @@ def test_spring_law_scalar_is_the_closures_to_the_bit(x, xi1, xi2, taut, unilate
     law = ActuatorLaw(S, unilateral)
     fr = Fractions()
     fr.xi1, fr.xi2, fr.f1_taut = xi1, xi2, taut
-    coefs = spring_fields(S)
+    coefs, row = spring_fields(S), np.array(law_row(S))
     cases = [(spring_laws(law, fr, w)[:2], spring_state(law, fr, w)) for w in (1, 2)]
     cases.append((cold_spring_laws(S)[:2], cold_state))
     for (force, stiffness), state in cases:
         kind, xi = state()
         want = (force(x), stiffness(x) if want_k else 0.0)
         for got in (spring_law_scalar(coefs, kind, x, xi, want_k),
-                    _spring_law_compiled(coefs, kind, x, xi, want_k)):
+                    spring_law_scalar(law_coefficients(row), kind, x, xi, want_k),
+                    _spring_law_compiled(row, kind, x, xi, want_k)):
             assert _bits(got[0], want[0]) and _bits(got[1], want[1]), (kind, got, want)
     assert spring_state(law, fr, 1)()[0] == (
         SLACK if not taut else (UNILATERAL if unilateral else MIXED))

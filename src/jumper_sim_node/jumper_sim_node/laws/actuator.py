@@ -19,6 +19,10 @@ TANGENT_STEP = 1e-9
 #: the spring's coefficients as compiled code reads them (the NitiSpring's fields, by name)
 SPRING_FIELDS = tuple(f.name for f in fields(NitiSpring))
 SpringFields = namedtuple('SpringFields', SPRING_FIELDS)
+#: the coefficients niti's scalar laws read, by name: what compiled code builds from a row of
+#: floats (:func:`law_coefficients`; numba unboxes a named tuple argument slowly, an array fast)
+LAW_FIELDS = ('hot_stiffness', 'cold_plateau', 'cold_decay', 'cold_stiffness')
+LawCoefficients = namedtuple('LawCoefficients', LAW_FIELDS)
 #: a beam spring's law on plain floats (:func:`spring_law_scalar`'s ``kind``): the mixed law,
 #: the unilateral one (no cold force), a slack F1 (no force), the cold law (paper-mode F2)
 MIXED, UNILATERAL, SLACK, COLD = 0, 1, 2, 3
@@ -43,6 +47,17 @@ def force_scalar(spring, unilateral: bool, x: float, xi: float) -> float:
     if xi == 0.0:       # (1 - 0) F_cold + 0 F_hot, to the bit
         return niti.cold_force_scalar(spring, x)
     return niti.force_scalar(spring, x, xi)
+
+
+def law_row(niti: NitiSpring) -> tuple:
+    """The NitiSpring's LAW_FIELDS as floats (a row of :func:`law_coefficients`)."""
+    return tuple(float(getattr(niti, f)) for f in LAW_FIELDS)
+
+
+def law_coefficients(row) -> LawCoefficients:
+    """The coefficients of a row of LAW_FIELDS (an array's row in compiled code), as the
+    scalar laws read them."""
+    return LawCoefficients(row[0], row[1], row[2], row[3])
 
 
 def stiffness_scalar(spring, unilateral: bool, x: float, xi: float) -> float:

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from jumper_sim_node.integrators.jit import compile_source, kernel
-from jumper_sim_node.laws.actuator import spring_law_scalar
+from jumper_sim_node.laws.actuator import law_coefficients, spring_law_scalar
 from jumper_sim_node.laws.tape import moment_scalar, tangent_scalar
 from jumper_sim_node.models.beam.corotational import (
     K36,
@@ -26,7 +26,8 @@ from jumper_sim_node.models.beam.parts import two_point_geometry
 
 #: the sources the kernels are compiled from (their cache folder's digest)
 FILES = tuple(sorted(set(compile_source(element_terms, element_energy, two_point_geometry,
-                                        spring_law_scalar, moment_scalar, tangent_scalar))
+                                        law_coefficients, spring_law_scalar, moment_scalar,
+                                        tangent_scalar))
                      | {__file__}))
 _compiled = kernel(FILES)
 
@@ -100,7 +101,7 @@ def spring_geometries(u, ends, X0, d, geo):
 def piece_laws(u, springs, coefs, kind, xi, want_k, rotary, table, F, rot_k):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """The laws of the springs and the tape ends in one pass. Springs: their geometry
     (spring_geometries) and the force and, with ``want_k``, stiffness of all members
-    (laws.actuator.spring_law_scalar at x = l - l0; coefs (ns,) their coefficients, kind
+    (laws.actuator.spring_law_scalar at x = l - l0; coefs (ns, 4) their law_row, kind
     and xi (ns,) their laws' states) into fo, kk. Tape ends: sign M(theta) into F and, with
     ``want_k``, the tangent into rot_k at their dofs (laws.tape.moment_scalar,
     tangent_scalar on ``table`` (r, mo, k), theta = theta0 + sign u[dof]). ``springs``:
@@ -109,7 +110,8 @@ def piece_laws(u, springs, coefs, kind, xi, want_k, rotary, table, F, rot_k):  #
     ends, X0, d, geo, l0, count, fo, kk = springs
     spring_geometries(u, ends, X0, d, geo)
     for s in range(kind.size):
-        f, kt = spring_law_scalar(coefs[s], kind[s], geo[s, 0] - l0[s], xi[s], want_k)
+        f, kt = spring_law_scalar(law_coefficients(coefs[s]), kind[s], geo[s, 0] - l0[s],
+                                  xi[s], want_k)
         fo[s] = count[s] * f
         kk[s] = count[s] * kt if want_k else 0.0
     dof, sign, theta0 = rotary

@@ -71,7 +71,7 @@ class LinearConstraint:
 class Spring:
     """Two-point spring of ``count`` identical members, force(x) in tension, x = l - l0.
     The assembly's compiled pass evaluates the same law on plain floats: its
-    ``coefficients`` (laws.actuator.SpringFields) and ``state`` () -> (kind, xi) of
+    ``coefficients`` (laws.actuator.law_row) and ``state`` () -> (kind, xi) of
     laws.actuator.spring_law_scalar."""
 
     a: Point

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from jumper_sim_node.laws.actuator import SPRING_FIELDS, SpringFields
+from jumper_sim_node.laws.actuator import LAW_FIELDS
 from jumper_sim_node.models.beam import kernels
 from jumper_sim_node.models.beam.parts import BeamError, Friction
 
@@ -80,9 +80,8 @@ def spring_arrays(sys, spring_plan) -> dict:
                 'spring_kdummy': np.zeros(0), 'spring_list': sps,
                 'spring_l0': np.array([sp.l0 for sp in sps], dtype=float),
                 'spring_count': np.array([sp.count for sp in sps], dtype=float),
-                # numba takes a tuple of one type: a placeholder where there is no spring
-                'spring_coefs': (tuple(sp.coefficients for sp in sps)
-                                 or (SpringFields(*(0.0,) * len(SPRING_FIELDS)),)),
+                'spring_coefs': np.array([sp.coefficients for sp in sps],
+                                         dtype=float).reshape(n, len(LAW_FIELDS)),
                 'spring_kind': np.zeros(n, dtype=np.int64), 'spring_xi': np.zeros(n)}
 
 
@@ -260,6 +259,8 @@ def add_laws(sys, P, F, u, vel, want_k):
     if damp:
         F += sys.damp_diag * vel
     k = np.zeros(sys.ndof) if want_k and (sys.rotary or damp) else None
+    if not (P['spring_list'] or sys.rotary):
+        return k
     kind, xi = P['spring_kind'], P['spring_xi']
     for s, sp in enumerate(P['spring_list']):
         kind[s], xi[s] = sp.state()

@@ -23,7 +23,7 @@ from jumper_description.design.description import Description
 from jumper_sim_node.laws.actuator import (
     ActuatorLaw,
     Fractions,
-    spring_fields,
+    law_row,
     spring_laws,
     spring_state,
 )
@@ -73,7 +73,7 @@ class BeamRig:
                       RotarySpring(self.rt, 1.0, st.theta0, *laws, 'tape top')]
         self._fr = Fractions()
         l0, p, a = desc.actuation.niti.unstretched_length, st.points, desc.actuation
-        coefs = spring_fields(act.spring)
+        coefs = law_row(act.spring)
         self.f1 = Spring(p['mid_bottom'], p['mid_top'], l0, *spring_laws(act, self._fr, 1),
                          coefs, spring_state(act, self._fr, 1),
                          count=float(a.f1_share_per_half), label='F1')

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from jumper_description.design.description import Description
-from jumper_sim_node.laws.actuator import cold_spring_laws, cold_state, spring_fields
+from jumper_sim_node.laws.actuator import cold_spring_laws, cold_state, law_row
 from jumper_sim_node.models.beam.parts import (
     AttachedMass,
     BeamError,
@@ -154,7 +154,7 @@ def build_structure(desc: Description, case: str = 'without', *, mass_model='sim
             springs.append(Spring(points['attach_bottom' + tag], points['attach_top' + tag],
                                   desc.actuation.niti.unstretched_length,
                                   *cold_spring_laws(desc.actuation.niti),
-                                  spring_fields(desc.actuation.niti), cold_state,
+                                  law_row(desc.actuation.niti), cold_state,
                                   count=float(desc.actuation.f2_springs_per_half),
                                   label='F2' + tag))
         node_inertia[[nb, nt]] += corner_inertia
