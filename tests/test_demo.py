@@ -14,6 +14,10 @@ import pytest
 
 from conftest import REPO
 
+# the design tools' figure check, one for every test that looks at a PNG it made
+sys.path.insert(0, str(REPO / 'src' / 'jumper_analysis' / 'test'))
+from figure_check import assert_figure
+
 pytestmark = pytest.mark.integration
 
 KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height_com_m',
@@ -22,23 +26,6 @@ KEYS = ('transition_time_s', 'vertical_ke_j', 'jump_height_eq17_m', 'jump_height
 #: Wall-clock limit of the whole demo: one full cycle at realtime_factor 0 plus the
 #: report's twin row; ~1 min on an idle 2-core machine, generous for a busy one.
 DEMO_LIMIT_S = 480.0
-
-
-def assert_figure(path, min_size=(400, 300)):
-    """A real plot: a PNG that Pillow decodes, at least ``min_size`` pixels, with ink
-    (pixels away from the background colour) in the middle 40 % x 40 % of the image, where
-    only data is drawn (matplotlib's empty axes has none there)."""
-    import numpy as np
-    from PIL import Image
-    with Image.open(path) as im:
-        assert im.format == 'PNG', path
-        assert im.size[0] >= min_size[0] and im.size[1] >= min_size[1], (path, im.size)
-        a = np.asarray(im.convert('RGB')).astype(int)
-    h, w, _ = a.shape
-    ink = np.any(np.abs(a - a[0, 0]) > 30, axis=2)
-    assert 0.01 < ink.mean() < 0.6, (path, ink.mean())
-    middle = ink[int(0.3 * h):int(0.7 * h), int(0.3 * w):int(0.7 * w)]
-    assert middle.mean() > 0.005, (path, middle.mean())
 
 
 @pytest.fixture(scope='module')

@@ -1,4 +1,4 @@
-"""What the tests of the design tools check of a figure they write."""
+"""What the tests check of a figure the design tools or the demo write (tests/test_demo.py too)."""
 
 
 def assert_figure(path, min_size=(400, 300)):
