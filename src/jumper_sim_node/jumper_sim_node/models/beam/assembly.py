@@ -8,18 +8,15 @@ springs, damping and constraints) into it (:meth:`Assembly.assemble`, one
 :mod:`jumper_sim_node.models.beam.system` for the formulation."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
-import scipy.linalg
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from jumper_sim_node.models.beam import kernels, pieces
-from jumper_sim_node.models.beam.corotational import I36, J36, MAP6, SG6
+from jumper_sim_node.models.beam import assembly_kernel, band_solve, newton, pieces
+from jumper_sim_node.models.beam.corotational import I36, J36
 from jumper_sim_node.models.beam.parts import BeamError
 
-_gbsv = scipy.linalg.lapack.dgbsv
+_NONE = np.zeros(0)
 
 
 class Assembly:
@@ -103,7 +100,7 @@ class Assembly:
         perm, inv, lower, upper, nrow, flat = _band_layout(rows, cols, ntot)
         spring_plan, att_plan, fric_plan = pieces.piece_plans(sys, sidx)
         springs = pieces.spring_arrays(sys, spring_plan)
-        self._pattern = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
+        P = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
                              lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
                              nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
                              spec_ij=(spec_i, spec_j),
@@ -112,9 +109,13 @@ class Assembly:
                              fric_plan=fric_plan, shape=(nrow, ntot),
                              spring_pass=pieces.spring_pass(springs), **springs,
                              **pieces.rotary_arrays(sys),
-                             **pieces.point_constraint_arrays(pc_plan))
-        self._patterns[key] = self._pattern
-        return self._pattern
+                             **pieces.point_constraint_arrays(pc_plan),
+                             pc_values=np.zeros(len(pcs)), lc_values=np.zeros(len(lcs)),
+                             fric_normal=np.zeros(len(sys.friction)))
+        P['kernel_plan'] = assembly_kernel.plan(P, sys.elements, sys.X0, sys.rigid_arcs)
+        P['band'] = (perm, inv, int(lower), int(upper), int(nrow))
+        self._pattern = self._patterns[key] = P
+        return P
 
 
     # ---------------------------------------------------------------- assembly
@@ -126,64 +127,37 @@ class Assembly:
         F_inertia, g, band matrix (LAPACK gbsv layout, see pattern) or None,
         pattern).
 
-        Elements: one vectorised kernel and one bincount each for forces and band. The few
-        springs, attached masses and point constraints: scalar code on Python floats into a
-        small dense block over the special dofs. ``pattern``: the current
-        :meth:`pattern` (saves its check where the caller holds it)."""
-        sys = self.sys
+        One compiled call (assembly_kernel.assemble) on the pattern's arrays, after the
+        few values the parts hold and the caller may change between calls (the springs'
+        law states, the friction normals, the constraints' values). ``pattern``: the
+        current :meth:`pattern` (saves its check where the caller holds it)."""
         P = self.pattern() if pattern is None else pattern
-        ne = len(sys.n1)
-        npl = P['npl']
-        mu = None
-        if sys.rigid_arcs:
-            mu = (np.zeros((2, ne)) if lam is None
-                  else scale * np.asarray(lam[npl:npl + 2 * ne]).reshape(2, ne))
-        F = np.zeros(sys.ndof)
-        vals = np.empty(P['nvals'] if want_k else 0)
-        extra = sys.elements.add_forces(u, mu, want_k, kstat, F, vals)
-        F -= sys.f_ext
         dynamic = vel is not None
-        Fi = sys.mass_diag * acc if dynamic else None
-        rot_k = pieces.add_laws(sys, P, F, u, vel, want_k)
-        ns = P['ns']
-        Kx = np.zeros((ns, ns)) if want_k else None     # kstat * static + inertia tangent
-        ul = u.tolist()
-        pieces.add_springs(sys, P, u, F, Kx, kstat)
-        if P['att_plan']:
-            pieces.add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv)
-        if dynamic and P['fric_plan']:
-            pieces.add_friction(P, ul, vel, F, Kx, kstat, cv)
-        gval, gradcat = pieces.add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra)
+        F, Fi, g, ab = assembly_kernel.assemble(
+            u, _NONE if lam is None else lam, lam is not None,
+            vel if dynamic else _NONE, acc if dynamic else _NONE, dynamic, want_k,
+            float(kstat), float(cm), float(cv), float(scale),
+            float(kstat if kcol is None else kcol), *self.kernel_args(P), P['kernel_plan'])
         if not want_k:
-            return F, Fi, gval, None, P
-        ab = self._band(P, vals, Kx, gradcat, extra, rot_k, kstat=kstat, cm=cm, cv=cv,
-                        scale=scale, kcol=kcol, dynamic=dynamic)
-        return F, Fi, gval, ab, P
+            return F, Fi if dynamic else None, g, None, P
+        return F, Fi if dynamic else None, g, ab.reshape(P['ntot'], P['nrow']).T, P
 
-    def _band(self, P, vals, Kx, gradcat, extra, rot_k, *, kstat, cm, cv, scale, kcol,  # noqa: PLR0913  (the assembly's arrays, passed as the hot loop needs them)
-              dynamic):
-        """The Newton matrix in LAPACK band layout: every value in the pattern's order
-        (the elements' block already in ``vals``), packed by one compiled loop."""
-        off = P['off']
+    def kernel_args(self, P) -> tuple:
+        """(f_ext, mass diagonal, damping diagonal (size 0 without), gravity) of the
+        compiled assembly, after the values the parts hold and the caller may change
+        between calls are copied into P's arrays: the springs' law states, the friction
+        normals, the constraints' values."""
         sys = self.sys
-        none = np.zeros(0)
-        damp = (sys.damp_diag if dynamic and rot_k is not None and sys.damp_diag is not None
-                else none)
-        kc = kstat if kcol is None else kcol
-        kernels.band_values(vals, off['diag'], sys.mass_diag, dynamic, float(cm),
-                            none if rot_k is None else rot_k, damp, float(kstat), float(cv),
-                            off['spec'], *P['spec_ij'], Kx, off['pc_row'], off['pc_col'],
-                            gradcat, off['lc_row'], off['lc_col'], P['lc_coef'],
-                            float(scale), float(kc))
-        if sys.rigid_arcs:
-            _, _, dS4, de4 = extra
-            for name, dg in (('S', dS4), ('eps', de4)):
-                d6 = (dg[MAP6] * SG6[:, None]).ravel()
-                vals[slice(*off[name + '_row'])] = scale * d6
-                vals[slice(*off[name + '_col'])] = (kc * scale) * d6
-        ab = kernels.band_pack(P['flat'], vals, P['nrow'] * P['ntot'])
-        return ab.reshape(P['ntot'], P['nrow']).T
-
+        kind, xi = P['spring_kind'], P['spring_xi']
+        for s, sp in enumerate(P['spring_list']):
+            kind[s], xi[s] = sp.state()
+        for k, fr in enumerate(sys.friction):
+            P['fric_normal'][k] = fr.normal
+        for values, cs in ((P['pc_values'], P['pcs']), (P['lc_values'], P['lcs'])):
+            for j, c in enumerate(cs):
+                values[j] = c.value
+        damp = sys.damp_diag
+        return sys.f_ext, sys.mass_diag, _NONE if damp is None else damp, float(sys.gravity)
 
     def solve(self, ab, P, rhs):
         """Solve the band system (overwrites ``ab``) with LAPACK gbsv directly."""
@@ -191,35 +165,31 @@ class Assembly:
 
     def solve_band(self, ab, P, rhs_band):
         """:meth:`solve` in the band's order: rhs_band = rhs[perm] (overwritten), the
-        solution x[perm] (the HHT iteration's compiled residual and update work there)."""
-        _, _, x, info = _gbsv(P['lower'], P['upper'], ab, rhs_band,
-                              overwrite_ab=1, overwrite_b=1)
+        solution x[perm] (LAPACK dgbsv: band_solve.gbsv, as the compiled HHT iteration)."""
+        info = band_solve.gbsv(P['lower'], P['upper'], P['nrow'], ab.T.reshape(-1),
+                               rhs_band)
         if info != 0:
             raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
-        return x
+        return rhs_band
 
     # ---------------------------------------------------------------- statics
     def solve_static(self, u0, lam0=None, *, tol=1e-11, max_iter=30, scale=None, where=''):
-        """Newton on F(u, lam) = 0, g(u) = 0. Returns (u, lam, iterations)."""
+        """Newton on F(u, lam) = 0, g(u) = 0 (one compiled call: newton.static). Returns
+        (u, lam, iterations)."""
         P = self.pattern()
         nc = P['nc']
-        ndof = self.sys.ndof
         u = np.array(u0, dtype=float)
         lam = np.zeros(nc) if lam0 is None or len(lam0) != nc else np.array(lam0, dtype=float)
         s = self.sys.constraint_scale() if scale is None else scale
-        res = math.inf
-        for it in range(1, max_iter + 1):
-            F, _, g, ab, P = self.assemble(u, lam, scale=s, pattern=P)
-            rhs = np.concatenate([F, s * g])
-            np.negative(rhs, out=rhs)
-            res = float(np.abs(rhs).max())
-            dx = self.solve(ab, P, rhs)
-            u += dx[:ndof]
-            lam += dx[ndof:]
-            if float((np.abs(dx[:ndof]) * self.sys.du_weights).max()) < tol:
-                return u, lam, it
-        raise BeamError(f'static Newton did not converge{where} after {max_iter} '
-                        f'iterations (residual {res:.3e})')
+        outcome, its, info, res = newton.static(
+            u, lam, float(s), self.sys.du_weights, float(tol), int(max_iter),
+            self.kernel_args(P), P['kernel_plan'], P['band'])
+        if outcome == newton.SINGULAR:
+            raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
+        if outcome != newton.CONVERGED:
+            raise BeamError(f'static Newton did not converge{where} after {max_iter} '
+                            f'iterations (residual {res:.3e})')
+        return u, lam, its
 
 
 def _band_layout(rows, cols, ntot):

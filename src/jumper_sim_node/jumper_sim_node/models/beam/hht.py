@@ -27,21 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_sim_node.models.beam import kernels
+from jumper_sim_node.models.beam import kernels, newton
 from jumper_sim_node.models.beam.assembly import band_to_dense
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.system import System
-
-
-def _converged(e, prev, tol):
-    """Stop of the HHT Newton iterations on the size e of the last correction (relative to
-    the leaf length for displacements, rad for rotations; prev: the one before): e < tol, or,
-    converging quadratically (e < prev / 10), the next correction e^3 / prev^2 estimated
-    < tol (the iterate's error is that next correction). Saves the confirming iteration.
-    Checked on every model (simplified, distributed, full, circular, alpha = 0): the true
-    remaining error of an iterate accepted this way is <= 0.3 tol. Not used for statics,
-    whose first corrections (large rotations, stiff axial terms) converge erratically."""
-    return e < tol or (prev < math.inf and e < 0.1 * prev and e * e * e < tol * prev * prev)
 
 
 def inertia_force(sys: System, u, vel, acc):
@@ -99,7 +88,8 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
 
         M a_{n+1} + (1-alpha) F(u_{n+1}, lam_{n+1}) + alpha F(u_n, lam_n) = 0,  g(u_{n+1}) = 0
 
-    with Newton iterations on the consistent tangent, stopped by :func:`_converged`, from
+    with Newton iterations on the consistent tangent, stopped by :func:`newton.converged
+    <jumper_sim_node.models.beam.newton.converged>`, from
     a = a_n, lam = lam_n, or with ``guess`` = (dofs, u) from those displacements on the dofs
     given. Returns (new state, iterations) or (None, iterations) when Newton fails."""
     beta = 0.25 * (1.0 + alpha) ** 2
@@ -117,25 +107,21 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     lam = st.lam.copy()
     k1 = 1.0 - alpha
     aFs = alpha * st.Fs
-    prev = math.inf
     P = sys.pattern()
-    for it in range(1, max_iter + 1):
-        a, v = kernels.hht_predict(u, base, cm, vbase, gh)
-        Fs, Fi, g, ab, P = sys.assemble(u, lam, kstat=k1, vel=v, acc=a, cm=cm, cv=cv,
-                                        scale=scale, pattern=P)
-        # the residual, the solve and the update in the band's order (compiled, one pass)
-        x = sys.solve_band(ab, P, kernels.hht_residual(Fi, Fs, aFs, k1, g, scale,
-                                                       P['perm']))
-        e = kernels.newton_update(u, lam, x, P['inv'], w)
-        if not math.isfinite(e):                     # a NaN or inf anywhere
-            return None, it
-        if _converged(e, prev, tol):
-            a, v = kernels.hht_predict(u, base, cm, vbase, gh)
-            fi = inertia_force(sys, u, v, a)
-            Fs_new = -(fi + aFs) / k1
-            return HhtState(st.t + h, u, v, a, lam, Fs_new), it
-        prev = e
-    return None, max_iter
+    # the iterations: one compiled call (newton.hht; the same operations as a
+    # Python loop over the assembly, the solve and the update)
+    outcome, its, info = newton.hht(
+        u, lam, base, vbase, (cm, cv, gh, k1, float(scale)), aFs, w, float(tol),
+        int(max_iter), sys.assembly.kernel_args(P), P['kernel_plan'],
+        P['band'])
+    if outcome == newton.SINGULAR:
+        raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
+    if outcome != newton.CONVERGED:
+        return None, its
+    a, v = kernels.hht_predict(u, base, cm, vbase, gh)
+    fi = inertia_force(sys, u, v, a)
+    Fs_new = -(fi + aFs) / k1
+    return HhtState(st.t + h, u, v, a, lam, Fs_new), its
 
 
 class StepControl:

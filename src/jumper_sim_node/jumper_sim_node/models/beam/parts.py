@@ -122,6 +122,19 @@ def two_point_geometry(xa, za, ra, xb, zb, rb, Xa, Za, Xb, Zb, dax, daz, dbx, db
     return ln, dxv / ln, dzv / ln, wax, waz, wbx, wbz
 
 
+def friction_law(r, vx, om, d0, d1, mu, normal, v_slip):  # noqa: PLR0917  (plain floats: compiled by numba)
+    """The regularised Coulomb force of a friction point (Friction) at offset (d0, d1) of a
+    node turned by r, moving at vx (node) and om (rotation): (force along x, lever wpx,
+    the point's velocity v_x, slope of the regularisation or 0). On plain floats (the
+    assembly's compiled pass and the friction power)."""
+    c, s = math.cos(r), math.sin(r)
+    wpx = -(s * d0 + c * d1)                       # d x_point / d rotation
+    v = vx + om * wpx
+    q = v / v_slip
+    f = mu * normal * max(-1.0, min(1.0, q))
+    return f, wpx, v, (mu * normal / v_slip if abs(q) < 1.0 else 0.0)
+
+
 def rot(r):
     c, s = math.cos(r), math.sin(r)
     return c, s

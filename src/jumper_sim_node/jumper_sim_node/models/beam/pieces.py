@@ -1,21 +1,17 @@
-"""The few scalar pieces of the beam's Newton system (see
-:mod:`jumper_sim_node.models.beam.system`), assembled by
-:class:`jumper_sim_node.models.beam.assembly.Assembly` into a small dense block over the
-special dofs: two-point springs, attached masses (gravity and inertia), friction points,
-rotary springs with the viscous damping, and the constraints (values, gradients, forces
-and the point constraints' Hessians). A few pieces, no Python loop over elements or dofs;
-the springs' and tape ends' laws are evaluated by one compiled pass on their plain-float
-forms (kernels.piece_laws: laws.actuator.spring_law_scalar, laws.tape.moment_scalar).
-``P`` is the pattern (Assembly.pattern) with its plans of each piece."""
+"""The plans of the few scalar pieces of the beam's Newton system (see
+:mod:`jumper_sim_node.models.beam.system`) that :class:`Assembly.pattern
+<jumper_sim_node.models.beam.assembly.Assembly.pattern>` builds once per set of active
+constraints for the compiled assembly (:mod:`jumper_sim_node.models.beam.assembly_kernel`):
+the special dofs' dense block (two-point springs, attached masses, friction points, the
+point constraints' Hessians), the springs' arrays, the rotary springs (tape ends) with
+their law's table and the point constraints' terms; and the friction power of the ledger.
+``P`` is the pattern with its plans of each piece."""
 from __future__ import annotations
-
-import math
 
 import numpy as np
 
 from jumper_sim_node.laws.actuator import LAW_FIELDS
-from jumper_sim_node.models.beam import kernels
-from jumper_sim_node.models.beam.parts import BeamError, Friction
+from jumper_sim_node.models.beam.parts import BeamError, friction_law
 
 
 def special_block(sys, pcs, sidx, ns):
@@ -92,97 +88,16 @@ def spring_pass(arrays: dict) -> tuple:
 
 
 
-def add_springs(sys, P, u, F, Kx, kstat):
-    """Two-point springs: forces into F and kstat x tangent into Kx (or None) by one
-    compiled pass (kernels.spring_terms), from the geometry and laws of
-    :func:`add_laws`."""
-    if not P['spring_plan']:
-        return
-    geo = P['spring_geo']
-    fo, kk = P['spring_fo'], P['spring_kk']
-    kernels.spring_terms(geo, fo, kk, float(kstat), P['spring_dofs'], P['spring_flat'],
-                         P['spring_diag'], Kx is not None, F,
-                         P['spring_kdummy'] if Kx is None else Kx.reshape(-1))
-
-
-def add_attached(sys, P, ul, vel, acc, F, Fi, Kx, kstat, cm, cv):  # noqa: PLR0913, PLR0917  (the assembly's arrays, passed as the hot loop needs them)
-    """Attached masses (scalar): gravity into F and, with ``vel``, inertia into Fi;
-    tangents (kstat x static + inertia) into Kx (or None)."""
-    dynamic = vel is not None
-    vl = vel.tolist() if dynamic else None
-    al_ = acc.tolist() if dynamic else None
-    grav = sys.gravity
-    for am, i, d0, d1, _, si in P['att_plan']:
-        c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
-        wx, wz = c * d0 - s * d1, s * d0 + c * d1
-        wpx, wpz = -wz, wx
-        m = am.m
-        if grav:
-            mg = m * grav
-            F[3 * i + 1] += mg
-            F[3 * i + 2] += mg * wpz
-            if Kx is not None:
-                Kx[si[2], si[2]] += kstat * mg * (-wz)
-        if dynamic:
-            om, al = vl[3 * i + 2], al_[3 * i + 2]
-            atx, atz = al_[3 * i], al_[3 * i + 1]
-            om2 = om * om
-            Fi[3 * i] += m * (atx + al * wpx - om2 * wx)
-            Fi[3 * i + 1] += m * (atz + al * wpz - om2 * wz)
-            ww = wx * wx + wz * wz
-            Fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * ww + am.J) * al
-            if Kx is not None:
-                # d f/d u (via w) + cv d f/d v + cm d f/d a
-                kq0 = m * (-al * wx - om2 * wpx) + cv * (-2.0 * m * om * wx) \
-                    + cm * m * wpx
-                kq1 = m * (-al * wz - om2 * wpz) + cv * (-2.0 * m * om * wz) \
-                    + cm * m * wpz
-                sx_, sz_, sr_ = si
-                cmm = cm * m
-                Kx[sx_, sx_] += cmm
-                Kx[sz_, sz_] += cmm
-                Kx[sx_, sr_] += kq0
-                Kx[sz_, sr_] += kq1
-                Kx[sr_, sx_] += cmm * wpx
-                Kx[sr_, sz_] += cmm * wpz
-                Kx[sr_, sr_] += m * (-wx * atx - wz * atz) + cm * (m * ww + am.J)
-
-
-def friction_force(fr: Friction, ul, vl):
-    """(force along x, lever wpx, v_x, slope of the regularisation or 0) of one point."""
-    i = fr.point.node
-    d0, d1 = fr.point.d
-    c, s = math.cos(ul[3 * i + 2]), math.sin(ul[3 * i + 2])
-    wpx = -(s * d0 + c * d1)                       # d x_point / d rotation
-    v = vl[3 * i] + vl[3 * i + 2] * wpx
-    r = v / fr.v_slip
-    f = fr.mu * fr.normal * max(-1.0, min(1.0, r))
-    return f, wpx, v, (fr.mu * fr.normal / fr.v_slip if abs(r) < 1.0 else 0.0)
-
-
-def add_friction(P, ul, vel, F, Kx, kstat, cv):
-    """Friction forces (resisting: + f, as the viscous C v) into F; their velocity
-    tangent kstat cv df/dv into Kx (the rotation's lever is taken as fixed in u: the
-    Newton matrix is then approximate there, the residual exact)."""
-    vl = vel.tolist()
-    for fr, i, si in P['fric_plan']:
-        f, wpx, _v, slope = friction_force(fr, ul, vl)
-        F[3 * i] += f
-        F[3 * i + 2] += f * wpx
-        if Kx is not None and slope:
-            k = kstat * cv * slope
-            sx_, sr_ = si[0], si[2]
-            Kx[sx_, sx_] += k
-            Kx[sx_, sr_] += k * wpx
-            Kx[sr_, sx_] += k * wpx
-            Kx[sr_, sr_] += k * wpx * wpx
-
-
 def friction_power(sys, u, v) -> float:
     """Power the friction points dissipate at (u, v) with their current normals (W)."""
     ul, vl = u.tolist(), v.tolist()
-    return sum(f * vx for f, _w, vx, _s in
-               (friction_force(fr, ul, vl) for fr in sys.friction))
+    out = 0
+    for fr in sys.friction:
+        i = fr.point.node
+        f, _w, vx, _s = friction_law(ul[3 * i + 2], vl[3 * i], vl[3 * i + 2], *fr.point.d,
+                                     fr.mu, fr.normal, fr.v_slip)
+        out += f * vx
+    return out
 
 
 def point_constraint_arrays(pc_plan) -> dict:
@@ -202,38 +117,6 @@ def point_constraint_arrays(pc_plan) -> dict:
                 'pc_len': np.array(length, dtype=np.int64), 'pc_grad': np.zeros(o)}
 
 
-_NONE = np.zeros(0)
-
-
-def add_constraints(sys, P, u, ul, lam, scale, F, Kx, kstat, extra):  # noqa: PLR0913, PLR0917  (the assembly's arrays, passed as the hot loop needs them)
-    """Constraint values g (nc,) and the point constraints' gradients; with ``lam`` their
-    forces G^T lam scale into F and the point constraints' Hessians into Kx (the point
-    constraints: one compiled pass, kernels.point_constraints)."""
-    ne, npl, ndof = len(sys.n1), P['npl'], sys.ndof
-    npc = len(P['pcs'])
-    gval = np.empty(P['nc'])
-    gradcat = P['pc_grad']
-    kernels.point_constraints(u, sys.X0, P['pc_terms_i'], P['pc_terms_d'], P['pc_start'],
-                              P['pc_len'], P['pc_dofs'],
-                              np.array([pc.value for pc in P['pcs']], dtype=float),
-                              _NONE if lam is None else lam, lam is not None, float(scale),
-                              float(kstat), Kx is not None, P['ns'], gval, gradcat,
-                              _NONE if Kx is None else Kx.reshape(-1), F)
-    lcs = P['lcs']
-    if lcs:
-        lc_row, lc_dof, lc_coef = P['lc_row'], P['lc_dof'], P['lc_coef']
-        gval[npc:npl] = np.bincount(lc_row, weights=lc_coef * u[lc_dof],
-                                    minlength=len(lcs)) - [c.value for c in lcs]
-        if lam is not None:
-            F += np.bincount(lc_dof, weights=(scale * lc_coef) * lam[npc:npl][lc_row],
-                             minlength=ndof)
-    if sys.rigid_arcs:
-        S, eps, _dS4, _de4 = extra
-        gval[npl:npl + ne] = S
-        gval[npl + ne:npl + 2 * ne] = eps
-    return gval, gradcat
-
-
 def rotary_arrays(sys) -> dict:
     """The rotary springs (the tape ends) as the arrays of kernels.piece_laws: (dof, sign,
     theta0) and their one law's table."""
@@ -247,23 +130,3 @@ def rotary_arrays(sys) -> dict:
                        np.array([r.sign for r in rs], dtype=float),
                        np.array([r.theta0 for r in rs], dtype=float)),
             'rotary_table': table}
-
-
-def add_laws(sys, P, F, u, vel, want_k):
-    """In dynamic assembly the viscous forces C v into F; then the laws of the springs
-    (their forces and stiffnesses, for :func:`add_springs`) and of the rotary springs
-    (their moments into F) by one compiled pass (kernels.piece_laws). Returns the rotary
-    springs' diagonal tangent (ndof,) without the damping (None when there is neither or
-    ``want_k`` is False)."""
-    damp = sys.damp_diag is not None and vel is not None
-    if damp:
-        F += sys.damp_diag * vel
-    k = np.zeros(sys.ndof) if want_k and (sys.rotary or damp) else None
-    if not (P['spring_list'] or sys.rotary):
-        return k
-    kind, xi = P['spring_kind'], P['spring_xi']
-    for s, sp in enumerate(P['spring_list']):
-        kind[s], xi[s] = sp.state()
-    kernels.piece_laws(u, P['spring_pass'], P['spring_coefs'], kind, xi, want_k,
-                       P['rotary'], P['rotary_table'], F, _NONE if k is None else k)
-    return k

@@ -1,0 +1,102 @@
+"""The beam system's Newton iterations, each one compiled call (integrators.jit):
+
+* :func:`hht`: HHT-alpha's step (the iterate's (a, v) by kernels.hht_predict, the
+  assembly by assembly_kernel.assemble, the residual in the band's order by
+  kernels.hht_residual, LAPACK's banded solve band_solve.gbsv, the update by
+  kernels.newton_update) until :func:`converged`;
+  :func:`jumper_sim_node.models.beam.hht.hht_step` sets the step up and builds its state;
+* :func:`static`: static equilibrium F(u, lam) = 0, g(u) = 0
+  (Assembly.solve_static).
+
+The operations are those the Python loops did, in their order: the same bits."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from jumper_sim_node.integrators.jit import compile_source, kernel
+from jumper_sim_node.models.beam import assembly_kernel, band_solve
+from jumper_sim_node.models.beam.assembly_kernel import assemble
+from jumper_sim_node.models.beam.band_solve import gbsv
+from jumper_sim_node.models.beam.kernels import hht_predict, hht_residual, newton_update
+
+#: the outcomes of :func:`hht` and :func:`static`
+CONVERGED, NOT_FINITE, NO_CONVERGENCE, SINGULAR = 0, 1, 2, 3
+
+
+def converged(e, prev, tol):
+    """Stop of the HHT Newton iterations on the size e of the last correction (relative to
+    the leaf length for displacements, rad for rotations; prev: the one before): e < tol, or,
+    converging quadratically (e < prev / 10), the next correction e^3 / prev^2 estimated
+    < tol (the iterate's error is that next correction). Saves the confirming iteration.
+    Checked on every model (simplified, distributed, full, circular, alpha = 0): the true
+    remaining error of an iterate accepted this way is <= 0.3 tol. Not used for statics,
+    whose first corrections (large rotations, stiff axial terms) converge erratically."""
+    return e < tol or (prev < math.inf and e < 0.1 * prev and e * e * e < tol * prev * prev)
+
+
+FILES = tuple(sorted(set(assembly_kernel.FILES) | set(band_solve.FILES)
+                     | set(compile_source(converged)) | {__file__}))
+
+
+@kernel(FILES)
+def hht(u, lam, base, vbase, coefs, aFs, w, tol, max_iter, model, plan_, band):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
+    """Newton on M a + k1 F(u, lam) + aFs = 0, g(u) = 0 (hht.hht_step) from (u, lam),
+    both updated in place. coefs: (cm, cv, gh, k1, scale) (a = (u - base) cm,
+    v = vbase + gh a; k1 = 1 - alpha); model: (f_ext, mass, damp, gravity) as
+    Assembly.kernel_args gives them; band: (perm, inv, lower, upper, nrow). Returns
+    (outcome, iterations, LAPACK's info)."""
+    cm, cv, gh, k1, scale = coefs
+    f_ext, mass, damp, grav = model
+    perm, inv, lower, upper, nrow = band
+    prev = math.inf
+    for it in range(1, max_iter + 1):
+        a, v = hht_predict(u, base, cm, vbase, gh)
+        Fs, Fi, g, ab = assemble(u, lam, True, v, a, True, True, k1, cm, cv, scale, k1,
+                                 f_ext, mass, damp, grav, plan_)
+        x = hht_residual(Fi, Fs, aFs, k1, g, scale, perm)
+        info = gbsv(lower, upper, nrow, ab, x)
+        if info != 0:
+            return SINGULAR, it, info
+        e = newton_update(u, lam, x, inv, w)
+        if not math.isfinite(e):                     # a NaN or inf anywhere
+            return NOT_FINITE, it, 0
+        if converged(e, prev, tol):
+            return CONVERGED, it, 0
+        prev = e
+    return NO_CONVERGENCE, max_iter, 0
+
+
+@kernel(FILES)
+def static(u, lam, scale, w, tol, max_iter, model, plan_, band):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
+    """Newton on F(u, lam) = 0, scale g(u) = 0 from (u, lam), both updated in place,
+    until the displacements' correction max |du| w < tol. model, band: as :func:`hht`.
+    Returns (outcome, iterations, LAPACK's info, the last residual max |[F; scale g]|)."""
+    f_ext, mass, damp, grav = model
+    perm, inv, lower, upper, nrow = band
+    ndof = u.size
+    no = np.zeros(0)
+    res = math.inf
+    for it in range(1, max_iter + 1):
+        F, _, g, ab = assemble(u, lam, True, no, no, False, True, 1.0, 0.0, 0.0, scale, 1.0,
+                               f_ext, mass, damp, grav, plan_)
+        x = np.empty(perm.size)              # -[F; scale g] in the band's order
+        res = 0.0
+        for k in range(perm.size):
+            i = perm[k]
+            x[k] = -F[i] if i < ndof else -(scale * g[i - ndof])
+            res = max(res, abs(x[k]))
+        info = gbsv(lower, upper, nrow, ab, x)
+        if info != 0:
+            return SINGULAR, it, info, res
+        e = 0.0
+        for i in range(ndof):
+            d = x[inv[i]]
+            u[i] += d
+            e = max(e, abs(d) * w[i])
+        for j in range(lam.size):
+            lam[j] += x[inv[ndof + j]]
+        if e < tol:
+            return CONVERGED, it, 0, res
+    return NO_CONVERGENCE, max_iter, 0, res
