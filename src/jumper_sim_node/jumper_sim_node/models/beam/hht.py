@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_sim_node.models.beam import kernels, newton
+from jumper_sim_node.models.beam import kernels, newton, saddle_kernel
 from jumper_sim_node.models.beam.assembly import band_to_dense
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.system import System
@@ -165,22 +165,28 @@ def _matvec(ab, P, x):
 
 def _mass_kkt(sys: System, u):
     """(F(u) at rest, [[M + reg, G^T], [G, 0]] at u and the same without reg, both in band
-    form, pattern): the
-    mass matrix regularised on massless dofs by 1e-9 of the corner mass (of its
-    length-squared on rotations), so that the saddle-point system is solvable."""
-    ndof = sys.ndof
-    zero = np.zeros(ndof)
-    F, _, _, ab, P = sys.assemble(u, None, kstat=0.0, vel=zero, acc=zero, cm=1.0, cv=0.0,
-                                  scale=1.0, kcol=1.0)
-    m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
-    lref = sys.length_scale()
-    reg = np.zeros(ndof)
-    reg[0::3] = reg[1::3] = 1e-9 * m_ref
-    reg[2::3] = 1e-9 * m_ref * lref * lref
-    reg = np.where(sys.mass_diag > 0.0, 0.0, reg)
-    ab2 = ab.copy(order='F')
-    ab2[P['lower'] + P['upper'], P['inv'][:ndof]] += reg
-    return F, ab2, ab, P
+    form, pattern): the mass matrix regularised on massless dofs by :func:`_regularising_mass`
+    (saddle_kernel.mass_kkt), so that the saddle-point system is solvable."""
+    P = sys.pattern()
+    nrow, ntot = P['shape']
+    F, ab2, ab = saddle_kernel.mass_kkt(u, _regularising_mass(sys, P),
+                                        sys.assembly.kernel_args(P), P['kernel_plan'],
+                                        P['band'])
+    return F, ab2.reshape(ntot, nrow).T, ab.reshape(ntot, nrow).T, P
+
+
+def _regularising_mass(sys: System, P) -> np.ndarray:
+    """1e-9 of the corner mass (of its length-squared on rotations) on the dofs without
+    mass, 0 elsewhere (ndof,); kept in the pattern P (it depends on the system only)."""
+    reg = P.get('mass_reg')
+    if reg is None:
+        m_ref = max(float(np.max(sys.mass_diag[0::3])), 1e-30)
+        lref = sys.length_scale()
+        reg = np.zeros(sys.ndof)
+        reg[0::3] = reg[1::3] = 1e-9 * m_ref
+        reg[2::3] = 1e-9 * m_ref * lref * lref
+        reg = P['mass_reg'] = np.where(sys.mass_diag > 0.0, 0.0, reg)
+    return reg
 
 
 def constraint_gamma(sys: System, u, v):
@@ -211,24 +217,21 @@ def constraint_gamma(sys: System, u, v):
 def consistent_state(sys: System, t: float, u, v, scale: float, where: str = '',
                      unchecked=()):
     """The HhtState at (u, v) whose accelerations and multipliers satisfy the equations of
-    motion and the acceleration-level constraints exactly (see the module doc). Rows
-    ``unchecked`` (massless dofs whose small static imbalance the regularising mass may
-    take; their accelerations are the caller's to discard) are left out of the check."""
-    ndof = sys.ndof
-    _, ab2, ab, P = _mass_kkt(sys, u)
-    F, Fi, _, _, _ = sys.assemble(u, None, vel=v, acc=np.zeros(ndof), scale=1.0,
-                                  want_k=False)
-    rhs = np.concatenate([-(F + Fi), -constraint_gamma(sys, u, v)])
-    x = sys.solve(ab2, P, rhs)
-    res = np.abs(_matvec(ab, P, x) - rhs)
-    res[np.asarray(unchecked, dtype=int)] = 0.0
-    resid = float(np.max(res))
-    fscale = max(float(np.max(np.abs(F + Fi))), 1e-30)
+    motion and the acceleration-level constraints exactly (see the module doc; one compiled
+    call, saddle_kernel.consistent). Rows ``unchecked`` (massless dofs whose small static
+    imbalance the regularising mass may take; their accelerations are the caller's to
+    discard) are left out of the check."""
+    P = sys.pattern()
+    mask = np.zeros(sys.ndof, dtype=np.bool_)
+    mask[np.asarray(unchecked, dtype=int)] = True
+    info, resid, fscale, a, lam, Fs = saddle_kernel.consistent(
+        u, v, constraint_gamma(sys, u, v), float(scale), _regularising_mass(sys, P), mask,
+        sys.assembly.kernel_args(P), P['kernel_plan'], P['band'])
+    if info != 0:
+        raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
     if resid > 1e-5 * fscale:
         raise BeamError(f'inconsistent accelerations{where} at t = {t:.6e} s: residual '
                         f'{resid:.3e} N (a massless dof carries an unbalanced force)')
-    a, lam = x[:ndof], x[ndof:] / scale
-    Fs, _, _, _, _ = sys.assemble(u, lam, scale=scale, vel=v, acc=a, want_k=False)
     return HhtState(t, np.array(u, dtype=float), np.array(v, dtype=float), a, lam, Fs)
 
 
