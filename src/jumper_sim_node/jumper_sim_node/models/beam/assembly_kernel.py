@@ -119,6 +119,16 @@ def add_attached(u, vel, acc, dynamic, grav, att, F, Fi, Kx, want_k, kstat, cm, 
 
 
 @_compiled
+def inertia(u, vel, acc, mass, att):
+    """The generalised inertia forces (d/dt dT/dv - dT/du) (ndof,): the lumped masses'
+    and the attached masses' exact ones (add_attached's, without gravity)."""
+    Fi = mass * acc
+    add_attached(u, vel, acc, True, 0.0, att, np.zeros(u.size), Fi, np.zeros((0, 0)), False,
+                 0.0, 0.0, 0.0)
+    return Fi
+
+
+@_compiled
 def add_friction(u, vel, fric, F, Kx, want_k, kstat, cv):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
     """Friction forces (resisting: + f, as the viscous C v) into F; with ``want_k`` their
     velocity tangent kstat cv df/dv into Kx (the rotation's lever taken as fixed in u: the

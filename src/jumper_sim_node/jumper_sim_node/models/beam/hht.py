@@ -27,29 +27,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from jumper_sim_node.models.beam import kernels, newton, saddle_kernel
+from jumper_sim_node.models.beam import assembly_kernel, kernels, newton, saddle_kernel
 from jumper_sim_node.models.beam.assembly import band_to_dense
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.system import System
 
 
 def inertia_force(sys: System, u, vel, acc):
-    """Generalized inertia forces (d/dt dT/dv - dT/du), (3n,)."""
-    fi = sys.mass_diag * acc
-    for am in sys.attached:
-        i = am.point.node
-        r = float(u[3 * i + 2])
-        c, s = math.cos(r), math.sin(r)
-        d0, d1 = am.point.d
-        wx, wz = c * d0 - s * d1, s * d0 + c * d1
-        wpx, wpz = -wz, wx
-        om, al = float(vel[3 * i + 2]), float(acc[3 * i + 2])
-        atx, atz = float(acc[3 * i]), float(acc[3 * i + 1])
-        m = am.m
-        fi[3 * i] += m * (atx + al * wpx - om * om * wx)
-        fi[3 * i + 1] += m * (atz + al * wpz - om * om * wz)
-        fi[3 * i + 2] += m * (wpx * atx + wpz * atz) + (m * (wx * wx + wz * wz) + am.J) * al
-    return fi
+    """Generalized inertia forces (d/dt dT/dv - dT/du), (3n,) (assembly_kernel.inertia)."""
+    return assembly_kernel.inertia(u, vel, acc, sys.mass_diag, sys.pattern()['kernel_plan'][3])
 
 
 @dataclass
@@ -92,36 +78,23 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     <jumper_sim_node.models.beam.newton.converged>`, from
     a = a_n, lam = lam_n, or with ``guess`` = (dofs, u) from those displacements on the dofs
     given. Returns (new state, iterations) or (None, iterations) when Newton fails."""
-    beta = 0.25 * (1.0 + alpha) ** 2
-    gamma = 0.5 + alpha
-    cm = 1.0 / (beta * h * h)
-    cv = gamma / (beta * h)
-    gh = gamma * h
-    w = sys.du_weights
-    u0, v0, a0 = st.u, st.v, st.a
-    base = u0 + h * v0 + h * h * (0.5 - beta) * a0
-    vbase = v0 + h * (1.0 - gamma) * a0
-    u = u0 + h * v0 + 0.5 * h * h * a0
-    if guess is not None:
-        u[guess[0]] = guess[1]
-    lam = st.lam.copy()
-    k1 = 1.0 - alpha
-    aFs = alpha * st.Fs
     P = sys.pattern()
-    # the iterations: one compiled call (newton.hht; the same operations as a
-    # Python loop over the assembly, the solve and the update)
-    outcome, its, info = newton.hht(
-        u, lam, base, vbase, (cm, cv, gh, k1, float(scale)), aFs, w, float(tol),
-        int(max_iter), sys.assembly.kernel_args(P), P['kernel_plan'],
-        P['band'])
+    g = _NO_GUESS if guess is None else (np.asarray(guess[0], dtype=np.int64),
+                                         np.asarray(guess[1], dtype=float))
+    # one compiled call (newton.hht: the step's predictor, the Newton iterations on the
+    # assembly, the solve and the update, the state at the step's end)
+    outcome, its, info, u, v, a, lam, Fs = newton.hht(
+        (st.u, st.v, st.a, st.lam, st.Fs), float(h), float(alpha), g, sys.du_weights,
+        float(tol), int(max_iter), float(scale), sys.assembly.kernel_args(P),
+        P['kernel_plan'], P['band'])
     if outcome == newton.SINGULAR:
         raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
     if outcome != newton.CONVERGED:
         return None, its
-    a, v = kernels.hht_predict(u, base, cm, vbase, gh)
-    fi = inertia_force(sys, u, v, a)
-    Fs_new = -(fi + aFs) / k1
-    return HhtState(st.t + h, u, v, a, lam, Fs_new), its
+    return HhtState(st.t + h, u, v, a, lam, Fs), its
+
+
+_NO_GUESS = (np.zeros(0, dtype=np.int64), np.zeros(0))
 
 
 class StepControl:

@@ -174,12 +174,15 @@ def band_matvec(ab, lower, upper, perm, x):
 
 
 @_compiled
-def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
-    """(u, v) at the fraction s of an HHT step of size h between (u0, v0, a0) and
-    (u1, v1, a1) (stepper.BeamStep): cubic Hermite in (u, v) on every dof; quintic Hermite
-    in (u, v, a) where ``inert`` (the dofs with inertia; none: an empty mask), whose cubic
-    ignores a0 (a foot accelerating up after a liftoff dipped below the ground within a
-    step). The expressions of each dof are those of the numpy form, in its order."""
+def dense_state(s, h, y0, y1, inert):
+    """(u, v, a, lam) at the fraction s of an HHT step of size h between y0 and y1, each
+    (u, v, a, lam) (stepper.BeamStep): cubic Hermite in (u, v) on every dof; quintic
+    Hermite in (u, v, a) where ``inert`` (the dofs with inertia; none: an empty mask),
+    whose cubic ignores a0 (a foot accelerating up after a liftoff dipped below the ground
+    within a step); a and lam linear. The expressions of each dof are those of the numpy
+    form, in its order."""
+    u0, v0, a0, lam0 = y0
+    u1, v1, a1, lam1 = y1
     n = u0.size
     u, v = np.empty(n), np.empty(n)
     s2, s3 = s * s, s * s * s
@@ -205,7 +208,8 @@ def dense_state(s, h, u0, v0, a0, u1, v1, a1, inert):  # noqa: PLR0917  (plain f
         else:
             u[i] = c0 * u0[i] + c1 * v0[i] + c2 * u1[i] + c3 * v1[i]
             v[i] = d0 * (u0[i] - u1[i]) + d1 * v0[i] + d2 * v1[i]
-    return u, v
+    r = 1 - s
+    return u, v, r * a0 + s * a1, r * lam0 + s * lam1
 
 
 @_compiled
@@ -320,3 +324,36 @@ def band_values(vals, diag, mass, dynamic, cm, rot_k, damp, kstat, cv, spec, spe
     for k in range(lc_row[1] - lc_row[0]):
         vals[lc_row[0] + k] = scale * lc_coef[k]
         vals[lc_col[0] + k] = ks * lc_coef[k]
+
+
+@_compiled
+def light_rates(u1, v1, a1, u0, light, u_p, h_p, h):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
+    """The rates of the dofs without inertia (``light``) at the end of an HHT step of size
+    h from u0 to u1 (stepper.BeamStepper.try_step): the backward difference
+    (u1 - u0) / h, second order with the values u_p one step h_p earlier (size 0: none),
+    into v1; their accelerations a1 set to 0."""
+    second = u_p.size == light.size
+    c = h / (h + h_p) if second else 0.0
+    for k in range(light.size):
+        i = light[k]
+        d1 = (u1[i] - u0[i]) / h
+        if second:
+            d1 = d1 + c * (d1 - (u0[i] - u_p[k]) / h_p)
+        v1[i] = d1
+        a1[i] = 0.0
+
+
+@_compiled
+def acceleration_change(a1, a0, massive, massive_rot, arm):
+    """The largest change of acceleration over a step on the dofs with inertia: max
+    |a1 - a0| on ``massive``, and ``arm`` x that of the rotations ``massive_rot`` (the step
+    error's da, stepper.BeamStepper.try_step)."""
+    da = 0.0
+    for i in massive:
+        da = max(da, abs(a1[i] - a0[i]))
+    if massive_rot.size:
+        dr = 0.0
+        for i in massive_rot:
+            dr = max(dr, abs(a1[i] - a0[i]))
+        da = max(da, arm * dr)
+    return da

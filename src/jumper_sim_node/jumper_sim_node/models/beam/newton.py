@@ -17,7 +17,7 @@ import numpy as np
 
 from jumper_sim_node.integrators.jit import compile_source, kernel
 from jumper_sim_node.models.beam import assembly_kernel, band_solve
-from jumper_sim_node.models.beam.assembly_kernel import assemble
+from jumper_sim_node.models.beam.assembly_kernel import assemble, inertia
 from jumper_sim_node.models.beam.band_solve import gbsv
 from jumper_sim_node.models.beam.kernels import hht_predict, hht_residual, newton_update
 
@@ -41,16 +41,38 @@ FILES = tuple(sorted(set(assembly_kernel.FILES) | set(band_solve.FILES)
 
 
 @kernel(FILES)
-def hht(u, lam, base, vbase, coefs, aFs, w, tol, max_iter, model, plan_, band):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
-    """Newton on M a + k1 F(u, lam) + aFs = 0, g(u) = 0 (hht.hht_step) from (u, lam),
-    both updated in place. coefs: (cm, cv, gh, k1, scale) (a = (u - base) cm,
-    v = vbase + gh a; k1 = 1 - alpha); model: (f_ext, mass, damp, gravity) as
+def hht(st, h, alpha, guess, w, tol, max_iter, scale, model, plan_, band):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
+    """One HHT-alpha step (hht.hht_step) of size h from the state st = (u, v, a, lam, Fs)
+    by Newton on M a + k1 F(u, lam) + alpha Fs_n = 0, g(u) = 0 (k1 = 1 - alpha) from
+    u_n + h v_n + h^2 a_n / 2 with the displacements ``guess`` = (dofs, values) put in
+    (none: size 0), lam = lam_n. model: (f_ext, mass, damp, gravity) as
     Assembly.kernel_args gives them; band: (perm, inv, lower, upper, nrow). Returns
-    (outcome, iterations, LAPACK's info)."""
-    cm, cv, gh, k1, scale = coefs
+    (outcome, iterations, LAPACK's info, u, v, a, lam, Fs) at the step's end."""
+    u0, v0, a0, lam0, Fs0 = st
     f_ext, mass, damp, grav = model
     perm, inv, lower, upper, nrow = band
+    beta = 0.25 * (1.0 + alpha) ** 2
+    gamma = 0.5 + alpha
+    cm = 1.0 / (beta * h * h)
+    cv = gamma / (beta * h)
+    gh = gamma * h
+    # the numpy expressions of the Python step, element by element
+    cb, cvb, cu = h * h * (0.5 - beta), h * (1.0 - gamma), 0.5 * h * h
+    n = u0.size
+    base, vbase, u = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        hv = u0[i] + h * v0[i]
+        base[i] = hv + cb * a0[i]
+        vbase[i] = v0[i] + cvb * a0[i]
+        u[i] = hv + cu * a0[i]
+    dofs, values = guess
+    for k in range(dofs.size):
+        u[dofs[k]] = values[k]
+    lam = lam0.copy()
+    k1 = 1.0 - alpha
+    aFs = alpha * Fs0
     prev = math.inf
+    outcome, its = NO_CONVERGENCE, max_iter
     for it in range(1, max_iter + 1):
         a, v = hht_predict(u, base, cm, vbase, gh)
         Fs, Fi, g, ab = assemble(u, lam, True, v, a, True, True, k1, cm, cv, scale, k1,
@@ -58,14 +80,17 @@ def hht(u, lam, base, vbase, coefs, aFs, w, tol, max_iter, model, plan_, band): 
         x = hht_residual(Fi, Fs, aFs, k1, g, scale, perm)
         info = gbsv(lower, upper, nrow, ab, x)
         if info != 0:
-            return SINGULAR, it, info
+            return SINGULAR, it, info, u, v, a, lam, Fs
         e = newton_update(u, lam, x, inv, w)
         if not math.isfinite(e):                     # a NaN or inf anywhere
-            return NOT_FINITE, it, 0
+            return NOT_FINITE, it, 0, u, v, a, lam, Fs
         if converged(e, prev, tol):
-            return CONVERGED, it, 0
+            outcome, its = CONVERGED, it
+            break
         prev = e
-    return NO_CONVERGENCE, max_iter, 0
+    a, v = hht_predict(u, base, cm, vbase, gh)
+    Fs_new = -(inertia(u, v, a, mass, plan_[3]) + aFs) / k1
+    return outcome, its, 0, u, v, a, lam, Fs_new
 
 
 @kernel(FILES)

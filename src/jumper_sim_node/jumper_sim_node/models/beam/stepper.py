@@ -87,19 +87,12 @@ class BeamStepper:
             # Newton's tolerance into velocities of 1e3 m/s and more over a flight; their
             # rate is the second-order backward difference instead (no memory beyond two
             # steps; they carry no momentum)
-            f = rig.light
-            d1 = (new.u[f] - y0.hs.u[f]) / h
-            if y0.prev is not None:
-                u_p, h_p = y0.prev
-                d1 = d1 + h / (h + h_p) * (d1 - (y0.hs.u[f] - u_p) / h_p)
-            new.v[f] = d1
-            new.a[f] = 0.0
+            u_p, h_p = y0.prev if y0.prev is not None else (_NO_HISTORY, 0.0)
+            kernels.light_rates(new.u, new.v, new.a, y0.hs.u, rig.light, u_p, float(h_p),
+                                float(h))
         new.t = y0.t + h
-        m = rig.massive
-        da = float(np.abs(new.a[m] - y0.hs.a[m]).max())
-        if len(rig.massive_rot):
-            r = rig.massive_rot
-            da = max(da, self.corner_arm * float(np.abs(new.a[r] - y0.hs.a[r]).max()))
+        da = kernels.acceleration_change(new.a, y0.hs.a, rig.massive, rig.massive_rot,
+                                         float(self.corner_arm))
         err = self.control.error(h, da)
         w_d = 0.0
         if rig.sys.damp_diag is not None:
@@ -221,6 +214,7 @@ class BeamStepper:
 
 
 _NO_MASK = np.zeros(0, dtype=np.bool_)
+_NO_HISTORY = np.zeros(0)
 _MASKS: dict = {}
 
 
@@ -257,8 +251,9 @@ class BeamStep:
         # after a liftoff (foot at rest LIFT_GAP up, accelerating upwards) it dipped below
         # the ground within 0.3 us of a 90 us step and located touchdowns there. The
         # massless dofs (a = 0 by construction) keep the cubic (kernels.dense_state).
-        u, v = kernels.dense_state(s, h, a0.u, a0.v, a0.a, a1.u, a1.v, a1.a, self.inert)
-        hs = HhtState(t, u, v, (1 - s) * a0.a + s * a1.a, (1 - s) * a0.lam + s * a1.lam, None)
+        u, v, a, lam = kernels.dense_state(s, h, (a0.u, a0.v, a0.a, a0.lam),
+                                           (a1.u, a1.v, a1.a, a1.lam), self.inert)
+        hs = HhtState(t, u, v, a, lam, None)
         w = self.y0
         out = BeamState(t, hs, self.mode.contact, None,
                         (1 - s) * w.w_damp + s * self.y.w_damp,
