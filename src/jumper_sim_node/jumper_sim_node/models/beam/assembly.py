@@ -1,11 +1,12 @@
 """The beam system's Newton matrix (composed into
 :class:`jumper_sim_node.models.beam.system.System`): sparsity pattern, reverse Cuthill-McKee
-order and LAPACK band layout (:meth:`Assembly.pattern`), assembly of forces and tangent from
-the element kernel (:mod:`jumper_sim_node.models.beam.elements`) and the scalar pieces
-(:mod:`jumper_sim_node.models.beam.pieces`: springs, attached masses, friction, rotary
-springs, damping and constraints) into it (:meth:`Assembly.assemble`, one
-``np.bincount``), the banded solve and the static Newton iteration; see
-:mod:`jumper_sim_node.models.beam.system` for the formulation."""
+order and LAPACK band layout (:meth:`Assembly.pattern`, with the plans of the pieces:
+:mod:`jumper_sim_node.models.beam.pieces`), the assembly of forces and tangent as one
+compiled call on them (:meth:`Assembly.assemble`:
+:mod:`jumper_sim_node.models.beam.assembly_kernel`), the banded solve
+(:mod:`jumper_sim_node.models.beam.band_solve`) and the static Newton iteration
+(:mod:`jumper_sim_node.models.beam.newton`); see :mod:`jumper_sim_node.models.beam.system`
+for the formulation."""
 from __future__ import annotations
 
 import numpy as np

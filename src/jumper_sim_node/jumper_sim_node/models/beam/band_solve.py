@@ -10,11 +10,15 @@ assembly, the solve and the update cost as much as the solve's arithmetic saves.
 The routine is declared as an external symbol that the process's symbol table resolves
 (llvmlite's ``add_symbol``, done at this module's import), so the compiled callers are cached
 on disk like every other kernel: the address is looked up afresh in each process, never
-stored in the cache."""
+stored in the cache. With ``NUMBA_DISABLE_JIT=1`` (the kernels run as Python, for
+debugging) the same routine is called through scipy's Python wrapper, since Python cannot
+call the declared symbol."""
 from __future__ import annotations
 
 import llvmlite.binding
+import numba
 import numpy as np
+import scipy.linalg
 from numba import types
 from numba.extending import get_cython_function_address
 
@@ -45,3 +49,12 @@ def gbsv(lower, upper, nrow, ab, b):
     _dgbsv(ints[0:].ctypes, ints[1:].ctypes, ints[2:].ctypes, ints[3:].ctypes, ab.ctypes,
            ints[4:].ctypes, ipiv.ctypes, b.ctypes, ints[5:].ctypes, ints[6:].ctypes)
     return ints[6]
+
+
+if numba.config.DISABLE_JIT:
+    def gbsv(lower, upper, nrow, ab, b):
+        """:func:`gbsv` through scipy.linalg.lapack.dgbsv (the same LAPACK routine)."""
+        _, _, x, info = scipy.linalg.lapack.dgbsv(lower, upper, ab.reshape(b.size, nrow).T, b,
+                                                  overwrite_ab=1, overwrite_b=1)
+        b[:] = x
+        return info
