@@ -87,6 +87,20 @@ def spring_law_scalar(spring, kind: int, x: float, xi: float, want_k: bool) -> t
     return force_tangent_scalar(spring, unilateral, x, xi)
 
 
+def spring_energy_scalar(spring, kind: int, x: float, xi: float) -> float:
+    """The elastic energy of one member of a beam spring whose law is ``kind`` (MIXED,
+    UNILATERAL, SLACK, COLD) at extension x and fraction xi, J: the energy of
+    :func:`spring_law_scalar`'s force, on plain floats (:meth:`ActuatorLaw.energy_scalar`,
+    compiled in the beam's observed energies)."""
+    if kind == SLACK:
+        return 0.0
+    if kind == COLD:
+        return niti.cold_energy_scalar(spring, x)
+    if kind == UNILATERAL:
+        return _clip01(xi) * niti.hot_energy_scalar(spring, x)
+    return niti.energy_scalar(spring, x, xi)
+
+
 @dataclass(frozen=True)
 class ActuatorLaw:
     """One NiTi spring of ``spring`` at extension x (m) and austenite fraction xi."""
@@ -112,9 +126,8 @@ class ActuatorLaw:
 
     def energy_scalar(self, x: float, xi: float) -> float:
         """:meth:`energy` on floats, J."""
-        if self.unilateral:
-            return _clip01(xi) * niti.hot_energy_scalar(self.spring, x)
-        return niti.energy_scalar(self.spring, x, xi)
+        return spring_energy_scalar(self.spring, UNILATERAL if self.unilateral else MIXED, x,
+                                    xi)
 
 
 class Fractions:

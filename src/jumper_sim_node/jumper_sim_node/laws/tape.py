@@ -29,9 +29,7 @@ class TapeSpringLaw:
         r = [float(v) for v in law.rotation]
         mo = [float(v) for v in law.moment]
         k = [(mo[i + 1] - mo[i]) / (r[i + 1] - r[i]) for i in range(len(r) - 1)]
-        cum = [0.0]
-        for i in range(len(r) - 1):
-            cum.append(cum[-1] + 0.5 * (mo[i + 1] + mo[i]) * (r[i + 1] - r[i]))
+        cum = cumulative_energies(r, mo)
         k_ext = k + [0.0]                  # beyond the last point: constant
         self.law = law
         self._last = len(r) - 1
@@ -60,11 +58,8 @@ class TapeSpringLaw:
         """Strain energy of one tape end, the integral of M_tape from the first point, J."""
         if isinstance(th, np.ndarray):
             i, (r, mo, k, cum) = self._index(th)
-        else:
-            r, mo, k, cum = self._r, self._mo, self._k, self._cum
-            i = segment_index(r, th)
-        d = th - r[i]
-        return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
+            return segment_energy(r, mo, k, cum, i, th)
+        return energy_scalar(self._r, self._mo, self._k, self._cum, th)
 
     def stiffness(self, th):
         """dM_tape/dtheta, N m/rad: the slope of the segment holding th (the first one's
@@ -86,6 +81,22 @@ def segment_moment(r, mo, k, i, th):
     return mo[i] + k[i] * (th - r[i])
 
 
+def segment_energy(r, mo, k, cum, i, th):
+    """The energy at th on segment i of the table (r, mo, k, cum): the integral of the
+    moment from the first point (floats, arrays, or compiled code)."""
+    d = th - r[i]
+    return cum[i] + mo[i] * d + 0.5 * k[i] * d * d
+
+
+def cumulative_energies(r, mo) -> list:
+    """The energies at the table's points, the integral of the moment from the first one
+    (trapezoids of the piecewise linear law): the table's ``cum``."""
+    cum = [0.0]
+    for i in range(len(r) - 1):
+        cum.append(cum[-1] + 0.5 * (mo[i + 1] + mo[i]) * (r[i + 1] - r[i]))
+    return cum
+
+
 def segment_index(r, th) -> int:
     """The segment of the table's rotations r holding th: bisect.bisect_right(r, th) - 1,
     at least 0 (the first segment continues below the first point); a plain bisection
@@ -104,6 +115,12 @@ def moment_scalar(r, mo, k, th: float) -> float:
     """M_tape(th) on floats, N m: the segment's lookup and its moment (the table (r, mo,
     k) as lists or arrays: TapeSpringLaw.moment, compiled code)."""
     return segment_moment(r, mo, k, segment_index(r, th), th)
+
+
+def energy_scalar(r, mo, k, cum, th: float) -> float:
+    """The energy of one tape end at th on floats, J: the segment's lookup and its energy
+    (TapeSpringLaw.energy, compiled code: the beam's observed energies)."""
+    return segment_energy(r, mo, k, cum, segment_index(r, th), th)
 
 
 def tangent_scalar(r, mo, k, th: float) -> float:

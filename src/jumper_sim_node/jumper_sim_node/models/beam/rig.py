@@ -185,5 +185,6 @@ class BeamRig:
                          w_num, w_fric=w_fric)
 
     def energy_half(self, u, v) -> float:
-        """Potential and kinetic energy of the half model (J)."""
-        return self.sys.potential_energy(u) + self.sys.kinetic_energy(u, v)
+        """Potential and kinetic energy of the half model (J; System.mechanical_energy: one
+        compiled call)."""
+        return self.sys.mechanical_energy(u, v)

@@ -50,10 +50,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from jumper_sim_node.models.beam import pieces
+from jumper_sim_node.models.beam import observe, pieces
 from jumper_sim_node.models.beam.assembly import Assembly
 from jumper_sim_node.models.beam.elements import Elements
-from jumper_sim_node.models.beam.parts import Point, rot, two_point_geometry
+from jumper_sim_node.models.beam.parts import Point, two_point_geometry
 
 
 @dataclass
@@ -101,6 +101,7 @@ class System:
         self.du_weights = np.tile([1.0 / self.length_scale(), 1.0 / self.length_scale(),
                                    1.0], self.n)
         self.assembly = Assembly(self)
+        self._observed = None
 
     # ---------------------------------------------------------------- the Newton matrix
     def pattern(self) -> dict:
@@ -142,22 +143,18 @@ class System:
 
     # ---------------------------------------------------------------- points
     def point_state(self, u, p: Point):
-        """(position, w, w_perp) of a point: p = X + u + w, w = R(r) d, w_perp = dw/dr."""
+        """(position, w, w_perp) of a point: p = X + u + w, w = R(r) d, w_perp = dw/dr
+        (observe.point_position on Python floats)."""
         i = p.node
-        c, s = rot(u[3 * i + 2])
-        w = np.array([c * p.d[0] - s * p.d[1], s * p.d[0] + c * p.d[1]])
-        wp = np.array([-w[1], w[0]])
-        pos = self.X0[i] + u[3 * i:3 * i + 2] + w
-        return pos, w, wp
+        x, z, r = u[3 * i:3 * i + 3].tolist()
+        px, pz, wx, wz = observe.point_position(x, z, r, *self.x0_list[i], *p.d)
+        return np.array([px, pz]), np.array([wx, wz]), np.array([-wz, wx])
 
     def point_kinematics(self, u, v, a, p: Point):
-        """(position, velocity, acceleration) of an attached point."""
-        i = p.node
-        pos, w, wp = self.point_state(u, p)
-        om, al = v[3 * i + 2], a[3 * i + 2]
-        vel = v[3 * i:3 * i + 2] + om * wp
-        acc = a[3 * i:3 * i + 2] + al * wp - om * om * w
-        return pos, vel, acc
+        """(position, velocity, acceleration) of an attached point (observe.point_motion)."""
+        px, pz, vx, vz, ax, az = observe.point_motion(u, v, a, p.node, *self.x0_list[p.node],
+                                                      *p.d)
+        return np.array([px, pz]), np.array([vx, vz]), np.array([ax, az])
 
     def spring_geometry(self, u, sp) -> tuple:
         """A two-point spring at the displacements u (ndof,): its length l, direction
@@ -191,59 +188,50 @@ class System:
         w = np.array([c * p.d[0] - s * p.d[1], s * p.d[0] + c * p.d[1]])
         return self.X0[i][:, None] + u[:, 3 * i:3 * i + 2].T + w, w
 
+    def observed(self) -> observe.ObservedParts:
+        """The springs, tape ends and attached masses as the compiled energies read them
+        (observe.ObservedParts), rebuilt when their lists change (cached on them, as the
+        assembly's pattern on the constraints')."""
+        key = (id(self.springs), len(self.springs), id(self.rotary), len(self.rotary),
+               id(self.attached), len(self.attached))
+        parts = self._observed
+        if parts is None or parts.key != key:
+            parts = self._observed = observe.ObservedParts(self, key)
+        return parts
+
     def potential_energy(self, u):
-        """Strain + springs + constant loads + gravity of attached masses, J
-        (u: (ndof,) -> float, or (m, ndof) -> (m,))."""
-        u = np.asarray(u, dtype=float)
-        val = float if u.ndim == 1 else _floats      # one state on Python floats: the
-        v = self.strain_energy(u) - val(u @ self.f_ext)   # cycle's ledger asks every step
-        for sp in self.springs:
-            v = v + sp.count * val(sp.energy(self.spring_length(u, sp) - sp.l0))
-        for am in self.attached:
-            v = v + am.m * self.gravity * self.height(u, am.point)
-        for rs in self.rotary:
-            v = v + val(rs.energy(val(rs.angle(u))))
-        return v
-
-    def spring_length(self, u, sp):
-        """A two-point spring's length: u (ndof,) -> float (spring_geometry), (m, ndof) ->
-        (m,)."""
-        if u.ndim == 1:
-            return self.spring_geometry(u, sp)[0]
-        pa, _ = self.points(u, sp.a)
-        pb, _ = self.points(u, sp.b)
-        d = pb - pa
-        return np.hypot(d[0], d[1])
-
-    def height(self, u, p: Point):
-        """A point's height: u (ndof,) -> float, (m, ndof) -> (m,)."""
-        if u.ndim == 1:
-            return float(self.point_state(u, p)[0][1])
-        return self.points(u, p)[0][1]
+        """Strain + springs + constant loads + gravity of attached masses + rotary springs,
+        J (u: (ndof,) -> float, or (m, ndof) -> (m,); observe.potential_energy, one
+        compiled call a state)."""
+        u = np.ascontiguousarray(u, dtype=float)
+        if u.ndim > 1:
+            return np.array([self.potential_energy(x) for x in u])
+        p = self.observed()
+        kind, xi = p.laws(self.springs)
+        return observe.potential_energy(u, p.elements, self.f_ext, p.springs, kind, xi,
+                                        p.rotary, p.table, p.attached, self.gravity)
 
     def kinetic_energy(self, u, vel):
-        """Kinetic energy, J (u, vel: (ndof,) -> float, or (m, ndof) -> (m,))."""
-        u = np.asarray(u, dtype=float)
-        if u.ndim == 1 and not self.attached:      # one state of the lumped masses: the
-            v = np.asarray(vel, dtype=float)         # cycle's ledger and samples, per step
-            return float(0.5 * np.sum(self.mass_diag * v * v))
-        U, V = np.atleast_2d(u), np.atleast_2d(np.asarray(vel, dtype=float))
-        t = 0.5 * np.sum(self.mass_diag * V * V, axis=-1)
-        for am in self.attached:
-            i = am.point.node
-            _, w = self.points(U, am.point)
-            om = V[:, 3 * i + 2]
-            pvx = V[:, 3 * i] - om * w[1]
-            pvz = V[:, 3 * i + 1] + om * w[0]
-            t = t + 0.5 * am.m * (pvx * pvx + pvz * pvz) + 0.5 * am.J * om * om
-        return float(t[0]) if u.ndim == 1 else t
+        """Kinetic energy, J (u, vel: (ndof,) -> float, or (m, ndof) -> (m,);
+        observe.kinetic_energy)."""
+        u = np.ascontiguousarray(u, dtype=float)
+        vel = np.ascontiguousarray(vel, dtype=float)
+        if u.ndim > 1:
+            return np.array([self.kinetic_energy(x, w) for x, w in zip(u, vel)])
+        return observe.kinetic_energy(u, vel, self.mass_diag, self.observed().attached)
+
+    def mechanical_energy(self, u, vel) -> float:
+        """potential_energy + kinetic_energy of one state (ndof,), J: one compiled call
+        (observe.half_energy; the stepper's ledger asks it every step)."""
+        u = np.ascontiguousarray(u, dtype=float)
+        p = self.observed()
+        kind, xi = p.laws(self.springs)
+        return observe.half_energy(u, np.ascontiguousarray(vel, dtype=float), p.elements,
+                                   self.f_ext, p.springs, kind, xi, p.rotary, p.table,
+                                   p.attached, self.gravity, self.mass_diag)
 
     def constraint_scale(self):
         return float(np.max(self.EA / self.L))
 
     def length_scale(self):
         return float(np.sum(self.L))
-
-
-def _floats(x) -> np.ndarray:
-    return np.asarray(x, dtype=float)
