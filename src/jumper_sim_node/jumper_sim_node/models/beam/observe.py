@@ -25,14 +25,13 @@ from jumper_sim_node.laws.actuator import law_coefficients, spring_energy_scalar
 from jumper_sim_node.laws.tape import cumulative_energies, energy_scalar, moment_scalar
 from jumper_sim_node.models.beam import kernels
 from jumper_sim_node.models.beam.parts import BeamError, two_point_geometry
+from jumper_sim_node.models.structure import SAMPLE_VALUES
 
-#: the place of each value in :func:`sample_row`'s row: BeamOutputs.sample_values' values
-#: (the cycle engine's sample columns, in its order), then the calm test's inertia and the
-#: kinetic energy
-SAMPLE = ('theta', 'theta_dot', 'theta_ddot', 'z', 'z_dot', 'z_ddot', 'z_bottom',
-          'v_bottom', 'a_bottom', 'z_top', 'v_top', 'a_top', 'z_com', 'v_com', 'a_com',
-          'ke_vertical', 'ground_force', 'x1', 'x1_dot', 'f1', 'x2', 'x2_dot', 'f2',
-          'tape_moment', 'leaf_moment', 'x', 'x_dot', 'inertia', 'kinetic')
+#: the values of :func:`sample_row`'s row: the cycle engine's sample columns (in the order
+#: of BeamOutputs.sample_values), then the calm test's inertia and the kinetic energy
+SAMPLE = (*SAMPLE_VALUES, 'inertia', 'kinetic')
+#: the columns of spring_arrays' data: unstretched length, member count, law_row
+L0, COUNT, LAW = 8, 9, 10
 
 
 def point_position(x, z, r, X, Z, dx, dz):
@@ -134,29 +133,29 @@ _compiled = kernel(FILES)
 
 @_compiled
 def spring_geometry(u, springs, s):
-    """parts.two_point_geometry of spring s of ``springs`` (ends (ns, 2) its nodes, X0 (ns, 4)
-    their reference positions, d (ns, 4) the arms, l0, count, coefs (ns, 4) its law_row)."""
-    ends, X0, d = springs[0], springs[1], springs[2]
+    """parts.two_point_geometry of spring s of ``springs`` (spring_arrays)."""
+    ends, g = springs
     i, j = 3 * ends[s, 0], 3 * ends[s, 1]
     return two_point_geometry(u[i], u[i + 1], u[i + 2], u[j], u[j + 1], u[j + 2],
-                              X0[s, 0], X0[s, 1], X0[s, 2], X0[s, 3],
-                              d[s, 0], d[s, 1], d[s, 2], d[s, 3])
+                              g[s, 0], g[s, 1], g[s, 2], g[s, 3], g[s, 4], g[s, 5], g[s, 6],
+                              g[s, 7])
 
 
 @_compiled
 def spring_energy(u, springs, kind, xi, s):
     """The elastic energy of all members of spring s at u (laws' kind[s], xi[s]), J."""
-    x = spring_geometry(u, springs, s)[0] - springs[3][s]
-    return springs[4][s] * spring_energy_scalar(law_coefficients(springs[5][s]), kind[s], x,
-                                                xi[s])
+    g = springs[1]
+    x = spring_geometry(u, springs, s)[0] - g[s, L0]
+    return g[s, COUNT] * spring_energy_scalar(law_coefficients(g[s, LAW:]), kind[s], x, xi[s])
 
 
 @_compiled
 def tape_energy(u, rotary, table, j):
-    """The energy of rotary spring j, the tape law's at theta = theta0 + sign u[dof], J."""
-    dof, sign, theta0 = rotary
-    r, mo, k, cum = table
-    return energy_scalar(r, mo, k, cum, theta0[j] + sign[j] * u[dof[j]])
+    """The energy of rotary spring j (rotary: dof (nr,), (sign, theta0) (nr, 2)), the tape
+    law's (table: r, mo, k, cum (4, nt)) at theta = theta0 + sign u[dof], J."""
+    dof, g = rotary
+    return energy_scalar(table[0], table[1], table[2], table[3],
+                         g[j, 1] + g[j, 0] * u[dof[j]])
 
 
 @_compiled
@@ -167,11 +166,11 @@ def potential_energy(u, elements, f_ext, springs, kind, xi, rotary, table, attac
     v = kernels.strain_energy(u, elements[0], elements[1]) - np.dot(u, f_ext)
     for s in range(kind.size):
         v += spring_energy(u, springs, kind, xi, s)
-    node, X0, d, m = attached[0], attached[1], attached[2], attached[3]
+    node, g = attached
     for j in range(node.size):
         i = 3 * node[j]
-        z = point_position(u[i], u[i + 1], u[i + 2], X0[j, 0], X0[j, 1], d[j, 0], d[j, 1])[1]
-        v += m[j] * gravity * z
+        z = point_position(u[i], u[i + 1], u[i + 2], g[j, 0], g[j, 1], g[j, 2], g[j, 3])[1]
+        v += g[j, 4] * gravity * z
     for j in range(rotary[0].size):
         v += tape_energy(u, rotary, table, j)
     return v
@@ -187,12 +186,12 @@ def kinetic_energy(u, v, mass, attached):
     for i in range(n):
         t[i] = mass[i] * v[i] * v[i]
     e = 0.5 * pairwise_sum(t, 0, n)
-    node, X0, d, m, J = attached
+    node, g = attached
     for j in range(node.size):
-        _, _, pvx, pvz, _, _ = point_motion(u, v, v, node[j], X0[j, 0], X0[j, 1], d[j, 0],
-                                            d[j, 1])
+        _, _, pvx, pvz, _, _ = point_motion(u, v, v, node[j], g[j, 0], g[j, 1], g[j, 2],
+                                            g[j, 3])
         om = v[3 * node[j] + 2]
-        e = e + 0.5 * m[j] * (pvx * pvx + pvz * pvz) + 0.5 * J[j] * om * om
+        e = e + 0.5 * g[j, 4] * (pvx * pvx + pvz * pvz) + 0.5 * g[j, 5] * om * om
     return e
 
 
@@ -257,10 +256,10 @@ def sample_row(u, v, a, lam, fi, rig, vertical, springs, kind, xi, table, calm, 
     rig: (idx, cst) with idx = (rb, rt, foot node, bottom, top, the middle element's
     nodes), cst = (theta0, foot offset dx, dz, m_half, copies, gravity, the middle
     element's EI and L); vertical: (X0, mz, m_half) of lumped_vertical; springs, kind, xi:
-    F1 and F2 (kind SLACK where one exerts nothing); table: the tape law's (r, mo, k);
-    calm: (theta (nm,), shape (nm, ndof)) the calm test's mode shapes, fi the inertia forces
-    on which they are projected (hht.inertia_force; size 0: none, inertia 0). At rest v and
-    a are zeros."""
+    F1 and F2 (kind SLACK where one exerts nothing); table: the tape law's (r, mo, k)
+    (3, nt); calm: (theta (nm,), shape (nm, ndof)) the calm test's mode shapes, fi the
+    inertia forces on which they are projected (hht.inertia_force; size 0: none, inertia
+    0). At rest v and a are zeros."""
     idx, cst = rig
     out = np.empty(29)
     rb, rt = idx[0], idx[1]
@@ -283,15 +282,16 @@ def sample_row(u, v, a, lam, fi, rig, vertical, springs, kind, xi, table, calm, 
     out[16] = lam
     for s in range(2):
         ln, nx, nz, wax, waz, wbx, wbz = spring_geometry(u, springs, s)
-        ia, ib = 3 * springs[0][s, 0], 3 * springs[0][s, 1]
+        ends, g = springs
+        ia, ib = 3 * ends[s, 0], 3 * ends[s, 1]
         vxa, vza, oa = v[ia], v[ia + 1], v[ia + 2]
         vxb, vzb, ob = v[ib], v[ib + 1], v[ib + 2]
-        x = ln - springs[3][s]
+        x = ln - g[s, L0]
         out[17 + 3 * s] = x
         out[18 + 3 * s] = (nx * (vxb - ob * wbz - vxa + oa * waz)      # p' = u' + r' w_perp
                            + nz * (vzb + ob * wbx - vza - oa * wax))
-        out[19 + 3 * s] = spring_law_scalar(law_coefficients(springs[5][s]), kind[s], x,
-                                            xi[s], False)[0]
+        out[19 + 3 * s] = spring_law_scalar(law_coefficients(g[s, LAW:]), kind[s], x, xi[s],
+                                            False)[0]
     out[23] = moment_scalar(table[0], table[1], table[2], th)
     out[24] = -cst[6] * (u[3 * idx[6] + 2] - u[3 * idx[5] + 2]) / cst[7]
     out[25], out[26] = px, vx
@@ -307,18 +307,17 @@ def sample_row(u, v, a, lam, fi, rig, vertical, springs, kind, xi, table, calm, 
 
 
 def spring_arrays(springs, x0_list) -> tuple:
-    """Two-point springs as the kernels read them: (ends (ns, 2), reference positions of
-    the ends' nodes (ns, 4), arms (ns, 4), l0, count, the laws' law_row (ns, 4))."""
+    """Two-point springs as the kernels read them: (ends (ns, 2), their data (ns, 14): the
+    ends' nodes' reference positions (Xa, Za, Xb, Zb), the arms (da, db), then at L0, COUNT
+    and LAW the unstretched length, the member count and the laws' law_row (4))."""
     n = len(springs)
+    data = np.zeros((n, LAW + 4))
+    for s, sp in enumerate(springs):
+        data[s, :4] = tuple(x0_list[sp.a.node]) + tuple(x0_list[sp.b.node])
+        data[s, 4:8] = tuple(sp.a.d) + tuple(sp.b.d)
+        data[s, L0], data[s, COUNT], data[s, LAW:] = sp.l0, sp.count, sp.coefficients
     return (np.array([(sp.a.node, sp.b.node) for sp in springs], dtype=np.int64).reshape(n, 2),
-            np.array([tuple(x0_list[sp.a.node]) + tuple(x0_list[sp.b.node]) for sp in springs],
-                     dtype=float).reshape(n, 4),
-            np.array([tuple(sp.a.d) + tuple(sp.b.d) for sp in springs],
-                     dtype=float).reshape(n, 4),
-            np.array([sp.l0 for sp in springs], dtype=float),
-            np.array([sp.count for sp in springs], dtype=float),
-            np.array([sp.coefficients for sp in springs], dtype=float).reshape(n, -1)
-            if n else np.zeros((0, 4)))
+            data)
 
 
 class ObservedParts:
@@ -334,20 +333,18 @@ class ObservedParts:
         self.xi = np.zeros(len(sys.springs))
         rs = sys.rotary
         self.rotary = (np.array([r.dof for r in rs], dtype=np.int64),
-                       np.array([r.sign for r in rs], dtype=float),
-                       np.array([r.theta0 for r in rs], dtype=float))
+                       np.array([(r.sign, r.theta0) for r in rs], dtype=float).reshape(-1, 2))
         table = rs[0].table if rs else ((), (), ())
         if any(tuple(map(tuple, r.table)) != tuple(map(tuple, table)) for r in rs):
             raise BeamError('the rotary springs must share one tape law')
         r, mo, k = (np.array(t, dtype=float) for t in table)
-        self.table = (r, mo, k, np.array(cumulative_energies(r, mo), dtype=float)[:r.size])
+        self.table = np.array([r, mo, k, np.array(cumulative_energies(r, mo))[:r.size]])
         am = sys.attached
+        #: (node (na,), (X, Z, dx, dz, m, J) (na, 6)): the point's node, its reference
+        #: position and offset, the mass and its rotary inertia
         self.attached = (np.array([a.point.node for a in am], dtype=np.int64),
-                         np.array([sys.x0_list[a.point.node] for a in am],
-                                  dtype=float).reshape(-1, 2),
-                         np.array([a.point.d for a in am], dtype=float).reshape(-1, 2),
-                         np.array([a.m for a in am], dtype=float),
-                         np.array([a.J for a in am], dtype=float))
+                         np.array([(*sys.x0_list[a.point.node], *a.point.d, a.m, a.J)
+                                   for a in am], dtype=float).reshape(-1, 6))
 
     def laws(self, springs) -> tuple:
         """(kind, xi) of the springs' laws as they are now (their ``state``)."""

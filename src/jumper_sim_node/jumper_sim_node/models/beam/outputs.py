@@ -44,7 +44,7 @@ class BeamOutputs:
                           rig.m_half)
         self._springs = observe.spring_arrays([rig.f1, rig.f2], sys.x0_list)
         self._kind, self._xi = np.zeros(2, dtype=np.int64), np.zeros(2)
-        self._table = tuple(np.ascontiguousarray(t) for t in rig.tape.table[:3])
+        self._table = np.array(rig.tape.table[:3])         # (r, mo, k)
         self._rest = np.zeros(sys.ndof)                 # v and a of a state at rest
         self.calm_shapes = []
 

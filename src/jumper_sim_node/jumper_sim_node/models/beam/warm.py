@@ -2,8 +2,9 @@
 runs ``python -m jumper_sim_node.models.beam.warm`` for the installed and for the source
 tree (numba keys its cache by the source's path), so that neither a user's beam run nor a
 test pays the cold compile (~5 s). It runs what calls every kernel: a paper-mode snap
-(elements, springs, band, the saddle-point checks) and two steps of the cycle model with
-their dense output and a sample."""
+(elements, springs, band, the saddle-point checks, its energy series) and two steps of the
+cycle model with their dense output and the ledger's energies, then what a state shows
+(models.beam.observe): a sample in motion and at rest and the energies by part."""
 from __future__ import annotations
 
 import sys
@@ -25,7 +26,9 @@ def warm_cache() -> str:
     step = model.step(0.0, y, 1e-5, 1e-3, mode, 1e-6)
     step = model.step(step.t, step.y, step.h_next, 1e-3, mode, 1e-6)
     model.sample_values(step(0.5 * (step.t_old + step.t)), mode, False)
+    model.sample_values(step.y, mode, True)
     model.energies(step.y, mode)
+    model.outputs.vertical(step.y.hs.u, step.y.hs.v, step.y.hs.a)
     return str(jit.ROOT)
 
 
