@@ -276,7 +276,10 @@ def sample_row(u, v, a, lam, fi, rig, vertical, springs, kind, xi, table, calm, 
     if attached[0].size == 0:
         lumped_vertical(u, v, a, X0, vertical[1], idx[3], idx[4], vertical[2], vert)
     out[6:14] = vert[:8]
-    # the centre of mass's acceleration by the momentum balance of the half (BeamOutputs)
+    # the centre of mass's acceleration by the momentum balance of the half (gravity and the
+    # foot's force are its only external forces): exact, where the nodal sum of HHT's
+    # accelerations (alpha-shifted balance, a light leaf) scatters by ~0.5 % of g in flight
+    # and would blur the liftoff the analysis locates on it
     out[14] = lam / cst[3] - cst[5]
     out[15] = cst[4] * 0.5 * vert[9]
     out[16] = lam
