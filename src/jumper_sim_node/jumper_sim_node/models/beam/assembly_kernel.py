@@ -76,6 +76,14 @@ def plan(P: dict, elements, X0, rigid_arcs: bool) -> tuple:
 
 
 @_compiled
+def runtime(flag):
+    """``flag`` as a run-time bool. Numba compiles a kernel called from compiled code once
+    per combination of literal arguments: the compiled callers pass their constant flags
+    through this, so that :func:`assemble` is compiled once (a cold compile of ~10 s each)."""
+    return bool(flag)
+
+
+@_compiled
 def add_attached(u, vel, acc, dynamic, grav, att, F, Fi, Kx, want_k, kstat, cm, cv):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """Attached masses: gravity into F and, ``dynamic``, their exact inertia into Fi;
     tangents (kstat x static + inertia) into the special block Kx (ns, ns) with
@@ -123,8 +131,8 @@ def inertia(u, vel, acc, mass, att):
     """The generalised inertia forces (d/dt dT/dv - dT/du) (ndof,): the lumped masses'
     and the attached masses' exact ones (add_attached's, without gravity)."""
     Fi = mass * acc
-    add_attached(u, vel, acc, True, 0.0, att, np.zeros(u.size), Fi, np.zeros((0, 0)), False,
-                 0.0, 0.0, 0.0)
+    add_attached(u, vel, acc, runtime(True), 0.0, att, np.zeros(u.size), Fi, np.zeros((0, 0)),
+                 runtime(False), 0.0, 0.0, 0.0)
     return Fi
 
 

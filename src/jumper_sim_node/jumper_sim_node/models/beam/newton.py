@@ -17,7 +17,7 @@ import numpy as np
 
 from jumper_sim_node.integrators.jit import compile_source, kernel
 from jumper_sim_node.models.beam import assembly_kernel, band_solve
-from jumper_sim_node.models.beam.assembly_kernel import assemble, inertia
+from jumper_sim_node.models.beam.assembly_kernel import assemble, inertia, runtime
 from jumper_sim_node.models.beam.band_solve import gbsv
 from jumper_sim_node.models.beam.kernels import hht_predict, hht_residual, newton_update
 
@@ -73,9 +73,10 @@ def hht(st, h, alpha, guess, w, tol, max_iter, scale, model, plan_, band):  # no
     aFs = alpha * Fs0
     prev = math.inf
     outcome, its = NO_CONVERGENCE, max_iter
+    yes = runtime(True)
     for it in range(1, max_iter + 1):
         a, v = hht_predict(u, base, cm, vbase, gh)
-        Fs, Fi, g, ab = assemble(u, lam, True, v, a, True, True, k1, cm, cv, scale, k1,
+        Fs, Fi, g, ab = assemble(u, lam, yes, v, a, yes, yes, k1, cm, cv, scale, k1,
                                  f_ext, mass, damp, grav, plan_)
         x = hht_residual(Fi, Fs, aFs, k1, g, scale, perm)
         info = gbsv(lower, upper, nrow, ab, x)
@@ -102,9 +103,10 @@ def static(u, lam, scale, w, tol, max_iter, model, plan_, band):  # noqa: PLR091
     perm, inv, lower, upper, nrow = band
     ndof = u.size
     no = np.zeros(0)
+    yes, not_ = runtime(True), runtime(False)
     res = math.inf
     for it in range(1, max_iter + 1):
-        F, _, g, ab = assemble(u, lam, True, no, no, False, True, 1.0, 0.0, 0.0, scale, 1.0,
+        F, _, g, ab = assemble(u, lam, yes, no, no, not_, yes, 1.0, 0.0, 0.0, scale, 1.0,
                                f_ext, mass, damp, grav, plan_)
         x = np.empty(perm.size)              # -[F; scale g] in the band's order
         res = 0.0

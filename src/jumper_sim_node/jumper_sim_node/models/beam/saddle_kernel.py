@@ -11,7 +11,7 @@ import numpy as np
 
 from jumper_sim_node.integrators.jit import kernel
 from jumper_sim_node.models.beam import assembly_kernel, band_solve
-from jumper_sim_node.models.beam.assembly_kernel import assemble
+from jumper_sim_node.models.beam.assembly_kernel import assemble, runtime
 from jumper_sim_node.models.beam.band_solve import gbsv
 from jumper_sim_node.models.beam.kernels import band_matvec
 
@@ -26,7 +26,8 @@ def mass_kkt(u, reg, model, plan_, band):
     f_ext, mass, damp, grav = model
     _, inv, lower, upper, nrow = band
     zero = np.zeros(u.size)
-    F, _, _, ab = assemble(u, np.zeros(0), False, zero, zero, True, True, 0.0, 1.0, 0.0,
+    yes = runtime(True)
+    F, _, _, ab = assemble(u, np.zeros(0), runtime(False), zero, zero, yes, yes, 0.0, 1.0, 0.0,
                            1.0, 1.0, f_ext, mass, damp, grav, plan_)
     ab2 = ab.copy()
     d = lower + upper
@@ -47,7 +48,8 @@ def consistent(u, v, gam, scale, reg, unchecked, model, plan_, band):  # noqa: P
     ndof = u.size
     no = np.zeros(0)
     _, ab2, ab = mass_kkt(u, reg, model, plan_, band)
-    F, Fi, _, _ = assemble(u, no, False, v, np.zeros(ndof), True, False, 1.0, 0.0, 0.0, 1.0,
+    yes, not_ = runtime(True), runtime(False)
+    F, Fi, _, _ = assemble(u, no, not_, v, np.zeros(ndof), yes, not_, 1.0, 0.0, 0.0, 1.0,
                            1.0, f_ext, mass, damp, grav, plan_)
     n = perm.size
     rhs = np.empty(n)
@@ -68,6 +70,6 @@ def consistent(u, v, gam, scale, reg, unchecked, model, plan_, band):  # noqa: P
             resid = max(resid, abs(y[i] - rhs[i]))
     a = x[:ndof].copy()
     lam = x[ndof:] / scale
-    Fs, _, _, _ = assemble(u, lam, True, v, a, True, False, 1.0, 0.0, 0.0, scale, 1.0,
+    Fs, _, _, _ = assemble(u, lam, yes, v, a, yes, not_, 1.0, 0.0, 0.0, scale, 1.0,
                            f_ext, mass, damp, grav, plan_)
     return info, resid, max(fscale, 1e-30), a, lam, Fs
