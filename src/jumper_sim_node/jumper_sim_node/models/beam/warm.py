@@ -1,10 +1,13 @@
-"""The beam core's compiled kernels (models.beam.kernels) into the JIT cache: ``make build``
-runs ``python -m jumper_sim_node.models.beam.warm`` for the installed and for the source
-tree (numba keys its cache by the source's path), so that neither a user's beam run nor a
-test pays the cold compile (~5 s). It runs what calls every kernel: a paper-mode snap
-(elements, springs, band, the saddle-point checks, its energy series) and two steps of the
-cycle model with their dense output and the ledger's energies, then what a state shows
-(models.beam.observe): a sample in motion and at rest and the energies by part."""
+"""The beam core's compiled kernels (models.beam: kernels, assembly_kernel, newton,
+saddle_kernel, band_solve, observe) into the JIT cache: ``make build`` runs ``python -m
+jumper_sim_node.models.beam.warm`` for the installed and for the source tree (numba keys
+its cache by the source's path), so that neither a user's beam run nor a test pays the
+cold compile (~40 s CPU: the assembly and the Newton iterations as whole compiled calls;
+loaded from the cache, the first snap costs ~0.1 s). It runs what calls every kernel: a
+paper-mode snap (the assembly, HHT's and the static Newton iterations, the saddle-point
+solves, its energy series) and two steps of the cycle model with their dense output and the
+ledger's energies, then what a state shows (models.beam.observe): a sample in motion and
+at rest and the energies by part."""
 from __future__ import annotations
 
 import sys
