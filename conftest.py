@@ -1,6 +1,8 @@
 """Fixtures shared by the packages' unit tests (src/*/test) and tests/."""
 from __future__ import annotations
 
+import copy
+
 import pytest
 
 
@@ -92,3 +94,23 @@ def overlays():
             for k in ks])).map(list)
 
     return build
+
+
+@pytest.fixture(scope='session')
+def prb_default_cycle():
+    """``prb_default_cycle(case)``: ``run_full_cycle(load_description(), case=case)`` (the
+    PRB's whole cycle of the default design at the default rates), computed once for the
+    session and shared by the modules that test that one run (test_cycle_figures,
+    test_cycle_ledger, test_cycle_identity). Each call returns a deep copy, so no test can
+    see what another did to its result."""
+    from jumper_description import load_description
+    from jumper_sim_node.cycle.runner import run_full_cycle
+
+    runs: dict = {}
+
+    def run(case: str):
+        if case not in runs:
+            runs[case] = run_full_cycle(load_description(), case=case)
+        return copy.deepcopy(runs[case])
+
+    return run

@@ -33,7 +33,6 @@ import pytest
 from scipy.optimize import brentq
 
 from jumper_description.design.description import load_description
-from jumper_sim_node.cycle.runner import run_full_cycle
 from jumper_sim_node.models.prb.dynamics import PrbParameters, generalized_force
 from jumper_sim_node.models.prb.kinematics import kinematics
 
@@ -65,8 +64,8 @@ RESIDUAL_BOUND_J = SAFETY * 6.05e-10
 
 
 @pytest.fixture(scope='module', params=['with', 'without'])
-def cycle(request):
-    result = run_full_cycle(D, case=request.param)
+def cycle(request, prb_default_cycle):
+    result = prb_default_cycle(request.param)      # run_full_cycle(D, case=...), shared
     assert result.completed, result.failure
     return result
 

@@ -33,12 +33,15 @@ def _close(a, b) -> bool:
 
 @pytest.mark.slow
 @pytest.mark.parametrize('key', sorted(DATA['runs']))
-def test_run_full_cycle_equals_the_figures_stored_before_the_move(key):
+def test_run_full_cycle_equals_the_figures_stored_before_the_move(key, prb_default_cycle):
     model, design, case = key.split('/')
     ref = DATA['runs'][key]
-    d = load_description(overrides=DATA['altered'] if design == 'altered' else None)
-    r = run_full_cycle(d, model=model, case=case,
-                       stop_at_phase='LANDED' if model == 'beam' else None)
+    if (model, design) == ('prb', 'default'):      # this very call, shared with two modules
+        r = prb_default_cycle(case)
+    else:
+        d = load_description(overrides=DATA['altered'] if design == 'altered' else None)
+        r = run_full_cycle(d, model=model, case=case,
+                           stop_at_phase='LANDED' if model == 'beam' else None)
     h = r.history
     assert len(h['t']) == ref['samples']
     assert [p for p, _ in r.phases] == [p for p, _ in ref['phases']]

@@ -32,7 +32,6 @@ from scipy.integrate import quad
 
 from jumper_actuation.laws import niti
 from jumper_description.design.description import load_description
-from jumper_sim_node.cycle.runner import run_full_cycle
 from jumper_sim_node.models.prb.dynamics import PrbParameters, kinetic_energy, potential_energy
 from jumper_sim_node.models.prb.kinematics import generalized_mass, kinematics
 
@@ -49,8 +48,8 @@ RESIDUAL_BOUND_J = 2.09e-9
 
 
 @pytest.fixture(scope='module', params=['with', 'without'])
-def cycle(request):
-    result = run_full_cycle(D, case=request.param)
+def cycle(request, prb_default_cycle):
+    result = prb_default_cycle(request.param)      # run_full_cycle(D, case=...), shared
     assert result.completed, result.failure
     return result
 
