@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Node-graph benchmark (PRB model, start s1, the deterministic coupling of
+"""Node-graph benchmark (PRB model by default, start s1, the deterministic coupling of
 docs/coupling.md). Prints figures; asserts nothing. Run inside the sourced install
 (``make bench``).
 
@@ -13,8 +13,15 @@ docs/coupling.md). Prints figures; asserts nothing. Run inside the sourced insta
 4. Liveness: wall time from SIGKILL of a driver, and of the simulator, to the sequencer's
    FAULT in READY_S1 (goal <= 2 s; default thresholds).
 
-``bench_graph.py [--hogs N]``: with N busy CPU processes beside the graph for the whole
-bench (the load of tests/test_graph_determinism.py is 4).
+Sections 1 and 2 also print the CPU time of the graph's processes over the cycle, and 2 their
+idle cost after it (at rest in READY_S1 at realtime_factor 1, % of one core over
+IDLE_WINDOW_S, the integration tests' DDS profile; bench_idle.py measures it with Fast DDS's
+own settings and the recorder).
+
+``bench_graph.py [--hogs N] [--model prb|beam]``: with N busy CPU processes beside the graph
+for the whole bench (the load of tests/test_graph_determinism.py is 4); ``--model beam``:
+the sim node's nonlinear beam model (``-p model:=beam``), sections 1 and 2 only (3 and 4
+are the graph's, whatever the model).
 """
 from __future__ import annotations
 
@@ -28,6 +35,12 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / 'tests'))
 
 import graph as G
+from bench_idle import cpu_seconds
+
+#: the idle window after section 2's cycle (wall s)
+IDLE_WINDOW_S = 10.0
+#: section 2's goal by model (the beam's: issue 23)
+PACE_GOAL = {'prb': 'within 1 %', 'beam': '>= 0.98'}
 
 
 def clock_probe(probe):
@@ -36,12 +49,22 @@ def clock_probe(probe):
                                                          m.clock.sec + 1e-9 * m.clock.nanosec))
 
 
-def full_cycle(desc_file, log_dir: Path, rtf: float) -> dict:
+def cpu_now(graph) -> dict:
+    """{process: CPU s (user + system)} of the graph's processes now."""
+    return {k: cpu_seconds(p.pid) for k, p in graph.procs.items()}
+
+
+def full_cycle(desc_file, log_dir: Path, rtf: float, model: str = 'prb',
+               idle_s: float = 0.0) -> dict:
+    """One full cycle's figures; ``idle_s`` > 0: then the processes' CPU at rest over that
+    many wall seconds ('idle_pct', % of one core by process)."""
     with G.Graph(log_dir) as graph, G.Probe('bench') as probe:
         seen = G.watch(probe)
         clock = clock_probe(probe)
-        G.start_jumper(graph, desc_file, start='s1', case='with', realtime_factor=rtf)
+        G.start_jumper(graph, desc_file, start='s1', case='with', model=model,
+                       realtime_factor=rtf)
         G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+        cpu0 = cpu_now(graph)
         t0 = time.monotonic()
         ans = probe.trigger('/jumper/snap', timeout=30.0)
         if not ans.success:
@@ -55,15 +78,33 @@ def full_cycle(desc_file, log_dir: Path, rtf: float) -> dict:
             raise RuntimeError(ans.message)
         G.wait_state(probe, seen, 'READY_S1', 600.0, graph)
         t1 = time.monotonic()
+        cpu1 = cpu_now(graph)
         if rtf > 0.0:        # at rest again: a lag from the cycle's dynamics is caught up
             time.sleep(2.5)  # within MAX_LAG_S (a measurement window, not a sync)
         window = [(w, s) for w, s in clock if w >= t0]
         (w_a, s_a), (w_b, s_b) = pace_ends(window, rtf)
         lag = max((w - w_a) * rtf - (s - s_a) for w, s in window) if rtf > 0.0 else 0.0
+        idle = idle_cost(graph, idle_s) if idle_s > 0.0 else {}
         jump = seen['jump'][-1]
         return {'snap_to_jump_s': t_jump - t0, 'cycle_wall_s': t1 - t0, 'jump': jump,
                 'sim_s': s_b - s_a, 'rate': (s_b - s_a) / (w_b - w_a), 'sim_at_jump': sim0,
-                'max_lag_s': lag, 'faults': seen['state'].count('FAULT')}
+                'max_lag_s': lag, 'faults': seen['state'].count('FAULT'),
+                'cpu_s': {k: cpu1[k] - cpu0[k] for k in cpu0}, 'idle_pct': idle}
+
+
+def idle_cost(graph, window_s: float) -> dict:
+    """{process: % of one core} over ``window_s`` wall seconds from now."""
+    c0, w0 = cpu_now(graph), time.monotonic()
+    time.sleep(window_s)                 # the measurement window itself (not a sync)
+    c1, w1 = cpu_now(graph), time.monotonic()
+    return {k: 100.0 * (c1[k] - c0[k]) / (w1 - w0) for k in c0}
+
+
+def cpu_text(r: dict) -> str:
+    """The cycle's CPU: the simulator's and all processes', against its wall time."""
+    cpu = r['cpu_s']
+    return (f'CPU over the cycle: sim {cpu["sim"]:.1f} s, all {len(cpu)} processes '
+            f'{sum(cpu.values()):.1f} s, for {r["cycle_wall_s"]:.1f} s wall')
 
 
 def pace_ends(window, rtf: float, span_s: float = 1.0):
@@ -85,21 +126,23 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--hogs', type=int, default=0, metavar='N',
                     help='busy CPU processes beside the graph (default 0)')
+    ap.add_argument('--model', default='prb', choices=('prb', 'beam'),
+                    help="the sim node's model (default prb); beam: sections 1 and 2")
     args = ap.parse_args()
     if args.hogs < 0:
         ap.error('--hogs must be >= 0')
     with G.cpu_hogs(args.hogs):
-        return run(args.hogs)
+        return run(args.hogs, args.model)
 
 
-def run(n_hogs: int) -> int:
+def run(n_hogs: int, model: str) -> int:
     env = G.setup_environment()
     work = Path(tempfile.mkdtemp(prefix='bench-graph-'))
     fast = G.write_description(work / 'fast.yaml')
-    print(f'node graph bench (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, PRB model, start s1, '
-          f'20 kHz stream, {n_hogs} busy CPU processes beside it, logs in {work})')
+    print(f'node graph bench (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, {model.upper()} model, '
+          f'start s1, 20 kHz stream, {n_hogs} busy CPU processes beside it, logs in {work})')
 
-    r = full_cycle('', work / 'default', 0.0)
+    r = full_cycle('', work / 'default', 0.0, model)
     j = r['jump']
     print('\n1. default design, realtime_factor 0, one full cycle')
     print(f'  snap request -> READY_S1 after reset: {r["cycle_wall_s"]:.1f} s wall for '
@@ -111,14 +154,22 @@ def run(n_hogs: int) -> int:
     print(f'  jump: transition {1e3 * j["transition_time_s"]:.4f} ms, KE '
           f'{j["vertical_ke_j"]:.5f} J, Eq. 17 {1e3 * j["jump_height_eq17_m"]:.2f} mm, COM '
           f'{1e3 * j["jump_height_com_m"]:.2f} mm; FAULTs {r["faults"]}')
+    print(f'  {cpu_text(r)}')
 
-    r = full_cycle(fast, work / 'rt1', 1.0)
+    r = full_cycle(fast, work / 'rt1', 1.0, model, idle_s=IDLE_WINDOW_S)
     print('\n2. FAST_CYCLE design, realtime_factor 1, one full cycle')
     print(f'  sim time / wall time, snap request to 2.5 s after READY_S1 (least-delayed '
           f'/clock receipts of the first and last second): {r["rate"]:.4f} '
-          f'({100 * (r["rate"] - 1):+.2f} %, goal within 1 %); {r["sim_s"]:.2f} s of sim; '
+          f'({100 * (r["rate"] - 1):+.2f} %, goal {PACE_GOAL[model]}); {r["sim_s"]:.2f} s of sim; '
           f'largest lag behind wall time {r["max_lag_s"]:.3f} s (caught up at rest while '
-          f'below MAX_LAG_S)')
+          f'below MAX_LAG_S); FAULTs {r["faults"]}')
+    print(f'  {cpu_text(r)}')
+    idle = r['idle_pct']
+    print(f'  at rest after it (READY_S1, {IDLE_WINDOW_S:g} s): '
+          + ', '.join(f'{k} {v:.2f}' for k, v in idle.items())
+          + f'; total {sum(idle.values()):.2f} % of one core')
+    if model != 'prb':
+        return 0
 
     heights = []
     for i in range(3):

@@ -2,7 +2,9 @@
 give the same design results; failures and bad options are one line."""
 from __future__ import annotations
 
+import concurrent.futures as cf
 import math
+import multiprocessing
 import os
 import subprocess
 import sys
@@ -12,8 +14,14 @@ import pytest
 from distributed import LocalCluster
 
 from jumper_analysis.design import parallel
-from jumper_analysis.design.beam_sweep import beam_point, run_beam_sweep
+from jumper_analysis.design.beam_sweep import (
+    beam_point,
+    design_points,
+    run_beam_sweep,
+    sweep_point,
+)
 from jumper_analysis.design.sweep import COLUMNS, KEYS
+from jumper_description.design.description import load_description
 
 #: two designs either side of the default alpha = 55 deg (the default's beam row is known)
 AXES = [('alpha_deg', np.array([52.0, 58.0]))]
@@ -94,6 +102,17 @@ def _same(a, b):
 def test_local_processes_equal_serial(serial):
     assert np.all(np.isfinite(serial['vertical_ke_j']))
     _same(serial, run_beam_sweep(None, [], AXES, KEYS, COLUMNS, case='with', workers=2))
+
+
+def test_a_spawned_process_computes_the_same_bits(serial):
+    """The sweep's task in a spawned process (where the local pool's workers run it)
+    against the serial sweep: bit-identical."""
+    desc = load_description()
+    _, points = design_points(AXES, KEYS)
+    with cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn')) as pool:
+        out = [pool.submit(sweep_point, desc, p, 'with', 0.0).result() for p in points]
+    for k in ('jump_height_eq17_m', 'transition_time_s', 'vertical_ke_j'):
+        assert np.array_equal(serial[k], [r[k] for r in out]), k
 
 
 def test_dask_local_cluster_equals_serial(serial):

@@ -23,9 +23,14 @@ import warnings
 import numpy as np
 
 from jumper_analysis.design import parallel
-from jumper_description.design.description import DescriptionError, load_description
+from jumper_description.design.description import (
+    Description,
+    DescriptionError,
+    load_description,
+)
 
 METRICS = ('jump_height_eq17_m', 'jump_height_com_m', 'transition_time_s', 'vertical_ke_j')
+NAN = dict.fromkeys(METRICS, math.nan)
 
 
 @contextlib.contextmanager
@@ -45,26 +50,44 @@ def beam_point(description_file, overrides: tuple, case: str, gravity: float,
     (jumper_analysis.design.feasibility: a design the PRB batch refuses is refused here with
     the same reason), or the beam model's. Heights with the description's gravity."""
     from jumper_analysis.design.feasibility import reason_of
-    from jumper_analysis.metrics.jump import jump_metrics
-    from jumper_sim_node.models.beam.parts import BeamError
-    from jumper_sim_node.models.beam.snap import simulate_beam_snap
-    nan = dict.fromkeys(METRICS, math.nan)
     try:
         desc = load_description(description_file, list(overrides) or None)
     except DescriptionError as exc:                 # the design, not our code, failed
-        return {**nan, 'reason': str(exc)}
+        return {**NAN, 'reason': str(exc)}
     why = reason_of(desc, case)
     if why:
-        return {**nan, 'reason': why}
+        return {**NAN, 'reason': why}
+    return snap_metrics(desc, case, gravity, mass_model)
+
+
+def sweep_point(base: Description, overrides: tuple, case: str, gravity: float,
+                mass_model: str = 'simplified') -> dict:
+    """:func:`beam_point` of a design of the sweep's grid, whose checks the sweep ran on the
+    whole grid first: ``base`` (the loaded base description) with the point's
+    ``overrides``, without reading the YAML again (a tenth of a snap) nor the checks (whose
+    scipy import costs a worker more than a snap)."""
+    try:
+        desc = base.with_overrides(list(overrides))
+    except DescriptionError as exc:
+        return {**NAN, 'reason': str(exc)}
+    return snap_metrics(desc, case, gravity, mass_model)
+
+
+def snap_metrics(desc: Description, case: str, gravity: float, mass_model: str) -> dict:
+    """The METRICS of ``desc``'s beam snap and reason '', or NaN and the beam model's
+    reason ('no liftoff', a BeamError's or an overflow's first line)."""
+    from jumper_analysis.metrics.jump import jump_metrics
+    from jumper_sim_node.models.beam.parts import BeamError
+    from jumper_sim_node.models.beam.snap import simulate_beam_snap
     try:
         with warnings_as_errors():
             res = simulate_beam_snap(desc, case, mass_model=mass_model, gravity=gravity)
             j = jump_metrics(res.trajectory, g=desc.environment.gravity,
                              model=f'beam-{mass_model}', case=case)
     except (BeamError, RuntimeWarning) as exc:
-        return {**nan, 'reason': f'{type(exc).__name__}: {exc}'.splitlines()[0]}
+        return {**NAN, 'reason': f'{type(exc).__name__}: {exc}'.splitlines()[0]}
     if j is None:
-        return {**nan, 'reason': 'no liftoff'}
+        return {**NAN, 'reason': 'no liftoff'}
     return {k: float(getattr(j, k)) for k in METRICS} | {'reason': ''}
 
 
@@ -97,17 +120,18 @@ def run_beam_sweep(description_file, base_overrides, axes, keys: dict, columns, 
                    progress=None, desc=None) -> dict:
     """The grid on the executor; the same dict layout as sweep.run_sweep. The designs the
     batch's checks refuse (jumper_analysis.design.feasibility, as ``sweep --model prb``)
-    get its reason and no task. ``desc``: the base description, if already loaded."""
+    get its reason and no task; the others are :func:`sweep_point` calls on the base
+    description (``description_file`` with ``base_overrides``; ``desc``: that description,
+    if already loaded)."""
     from jumper_analysis.design.feasibility import reasons
-    flat, points = design_points(axes, keys)
-    base = tuple(base_overrides or ())
     if desc is None:
-        desc = load_description(description_file, list(base) or None)
+        desc = load_description(description_file, list(base_overrides or ()) or None)
+    flat, points = design_points(axes, keys)
     reason = reasons(desc, flat, keys, case).reason
     run = np.flatnonzero(reason == '')
-    calls = [(description_file, base + points[i], case, gravity) for i in run]
+    calls = [(desc, points[i], case, gravity) for i in run]
     with parallel.executor(workers, scheduler) as ex:
-        results = parallel.run_points(ex, beam_point, calls, progress)
+        results = parallel.run_points(ex, sweep_point, calls, progress)
     out = {k: np.full(len(points), np.nan) for k in columns if k != 'reason'}
     for k in METRICS:
         out[k][run] = np.array([r[k] for r in results], dtype=float)

@@ -37,8 +37,8 @@ class InlineExecutor(cf.Executor):
         fut: cf.Future = cf.Future()
         try:
             fut.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001 - delivered through the future, as a pool
-            fut.set_exception(exc)
+        except Exception as exc:  # noqa: BLE001 - delivered through the future, as a pool
+            fut.set_exception(exc)  # (not Ctrl-C: a KeyboardInterrupt stops the run here)
         return fut
 
 
