@@ -98,6 +98,7 @@ def hht(st, h, alpha, guess, w, tol, max_iter, scale, model, plan_, band):  # no
 def static(u, lam, scale, w, tol, max_iter, model, plan_, band):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
     """Newton on F(u, lam) = 0, scale g(u) = 0 from (u, lam), both updated in place,
     until the displacements' correction max |du| w < tol. model, band: as :func:`hht`.
+    A correction that is not finite leaves (u, lam) as they are and does not converge.
     Returns (outcome, iterations, LAPACK's info, the last residual max |[F; scale g]|)."""
     f_ext, mass, damp, grav = model
     perm, inv, lower, upper, nrow = band
@@ -117,13 +118,6 @@ def static(u, lam, scale, w, tol, max_iter, model, plan_, band):  # noqa: PLR091
         info = gbsv(lower, upper, nrow, ab, x)
         if info != 0:
             return SINGULAR, it, info, res
-        e = 0.0
-        for i in range(ndof):
-            d = x[inv[i]]
-            u[i] += d
-            e = max(e, abs(d) * w[i])
-        for j in range(lam.size):
-            lam[j] += x[inv[ndof + j]]
-        if e < tol:
+        if newton_update(u, lam, x, inv, w) < tol:    # (nan, not finite: not converged)
             return CONVERGED, it, 0, res
     return NO_CONVERGENCE, max_iter, 0, res
