@@ -33,91 +33,70 @@ class Assembly:
         """Sparsity, RCM order and LAPACK band layout of the Newton matrix for the active
         constraints (cached on their identity), with the flat index of every value that
         :meth:`assemble` writes, in the order it writes them."""
+        key = self._key()
+        P = self._pattern
+        if P is not None and P['key'] == key:
+            return P
+        P = self._patterns.get(key)
+        if P is None:
+            P = self._patterns[key] = self._build(key)
+        self._pattern = P
+        return P
+
+    def _key(self) -> tuple:
+        """Which of the structure's constraints are active: their lists, as they are, and
+        the flags (asked at every assembly, so without building the lists)."""
         sys = self.sys
-        # the key: which of the structure's constraints are active (their lists, as they
-        # are, and the flags; asked at every assembly, so without building the lists)
-        key = (id(sys.pconstraints), len(sys.pconstraints), id(sys.lconstraints),
-               len(sys.lconstraints), tuple([c.active for c in sys.pconstraints]),
-               tuple([c.active for c in sys.lconstraints]), len(sys.friction))
-        if self._pattern is not None and self._pattern['key'] == key:
-            return self._pattern
-        if key in self._patterns:
-            self._pattern = self._patterns[key]
-            return self._pattern
+        return (id(sys.pconstraints), len(sys.pconstraints), id(sys.lconstraints),
+                len(sys.lconstraints), tuple([c.active for c in sys.pconstraints]),
+                tuple([c.active for c in sys.lconstraints]), len(sys.friction))
+
+    def _build(self, key) -> dict:
+        """The pattern of :meth:`pattern` for the constraints active now."""
+        sys = self.sys
         pcs, lcs = sys.active_constraints()
-        ndof = sys.ndof
-        ne = len(sys.n1)
+        ndof, ne = sys.ndof, len(sys.n1)
         npl = len(pcs) + len(lcs)
         nc = npl + (2 * ne if sys.rigid_arcs else 0)
         ntot = ndof + nc
-        spec = sys.special_nodes()
-        sdofs = np.array([3 * i + k for i in spec for k in range(3)], dtype=int)
+        sdofs = np.array([3 * i + k for i in sys.special_nodes() for k in range(3)],
+                         dtype=int)
         ns = len(sdofs)
         sidx = {int(dof): k for k, dof in enumerate(sdofs)}
-        rows, cols, off = [], [], {}
-
-        def put(name, r, c):
-            off[name] = (sum(x.size for x in rows), sum(x.size for x in rows) + np.size(r))
-            rows.append(np.asarray(r, dtype=int).ravel())
-            cols.append(np.asarray(c, dtype=int).ravel())
-
+        ent = _Entries()
         e6 = sys.elements.edofs6
-        put('el', e6[I36], e6[J36])                      # (36, ne)
-        put('diag', np.arange(ndof), np.arange(ndof))
-        blk = pieces.special_block(sys, pcs, sidx, ns)
-        spec_i, spec_j = np.nonzero(blk)
-        put('spec', sdofs[spec_i], sdofs[spec_j])
-        # point constraints: the 3 dofs of each node they touch
-        pc_plan, pr, pcc = [], [], []
-        for j, pc in enumerate(pcs):
-            nodes = sorted({t[0].node for t in pc.terms})
-            dofs = [3 * i + k for i in nodes for k in range(3)]
-            terms = [(pt.node, float(pt.d[0]), float(pt.d[1]), int(comp), float(sign),
-                      3 * nodes.index(pt.node)) for (pt, comp, sign) in pc.terms]
-            pc_plan.append((pc, dofs, terms, [sidx[d] for d in dofs]))
-            pr += [ndof + j] * len(dofs)
-            pcc += dofs
-        pc_dofs = np.array(pcc, dtype=np.int64)
-        put('pc_row', pr, pcc)
-        put('pc_col', pcc, pr)
-        # linear constraints (constant gradients)
-        lr, lcd, lco = [], [], []
-        for j, lc in enumerate(lcs):
-            lr += [j] * len(lc.dofs)
-            lcd += [int(x) for x in lc.dofs]
-            lco += [float(x) for x in lc.coefs]
-        lc_row = np.array(lr, dtype=int)
-        lc_dof = np.array(lcd, dtype=int)
-        lc_coef = np.array(lco, dtype=float)
-        put('lc_row', ndof + len(pcs) + lc_row, lc_dof)
-        put('lc_col', lc_dof, ndof + len(pcs) + lc_row)
+        ent.put('el', e6[I36], e6[J36])                      # (36, ne)
+        ent.put('diag', np.arange(ndof), np.arange(ndof))
+        spec_i, spec_j = np.nonzero(pieces.special_block(sys, pcs, sidx, ns))
+        ent.put('spec', sdofs[spec_i], sdofs[spec_j])
+        pc_plan, pr, pcc = pieces.point_constraint_plan(pcs, ndof, sidx)
+        ent.put('pc_row', pr, pcc)
+        ent.put('pc_col', pcc, pr)
+        lc_row, lc_dof, lc_coef = pieces.linear_constraint_arrays(lcs)
+        ent.put('lc_row', ndof + len(pcs) + lc_row, lc_dof)
+        ent.put('lc_col', lc_dof, ndof + len(pcs) + lc_row)
         if sys.rigid_arcs:
             for k, name in enumerate(('S', 'eps')):
                 m = np.broadcast_to(ndof + npl + k * ne + np.arange(ne), (6, ne))
-                put(name + '_row', m, e6)
-                put(name + '_col', e6, m)
-        rows = np.concatenate(rows)
-        cols = np.concatenate(cols)
+                ent.put(name + '_row', m, e6)
+                ent.put(name + '_col', e6, m)
+        rows, cols = np.concatenate(ent.rows), np.concatenate(ent.cols)
         perm, inv, lower, upper, nrow, flat = _band_layout(rows, cols, ntot)
         spring_plan, att_plan, fric_plan = pieces.piece_plans(sys, sidx)
         springs = pieces.spring_arrays(sys, spring_plan)
-        P = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv,
-                             lower=lower, upper=upper, nrow=nrow, flat=flat, off=off,
-                             nvals=rows.size, sdofs=sdofs, ns=ns, pc_plan=pc_plan,
-                             spec_ij=(spec_i, spec_j),
-                             pc_dofs=pc_dofs, lc_row=lc_row, lc_dof=lc_dof, lc_coef=lc_coef,
-                             pcs=pcs, lcs=lcs, spring_plan=spring_plan, att_plan=att_plan,
-                             fric_plan=fric_plan, shape=(nrow, ntot),
-                             spring_pass=pieces.spring_pass(springs), **springs,
-                             **pieces.rotary_arrays(sys),
-                             **pieces.point_constraint_arrays(pc_plan),
-                             pc_values=np.zeros(len(pcs)), lc_values=np.zeros(len(lcs)),
-                             fric_normal=np.zeros(len(sys.friction)))
+        P = dict(key=key, ntot=ntot, nc=nc, npl=npl, perm=perm, inv=inv, lower=lower,
+                 upper=upper, nrow=nrow, flat=flat, off=ent.off, nvals=rows.size,
+                 sdofs=sdofs, ns=ns, pc_plan=pc_plan, spec_ij=(spec_i, spec_j),
+                 pc_dofs=np.array(pcc, dtype=np.int64), lc_row=lc_row, lc_dof=lc_dof,
+                 lc_coef=lc_coef, pcs=pcs, lcs=lcs, spring_plan=spring_plan,
+                 att_plan=att_plan, fric_plan=fric_plan, shape=(nrow, ntot),
+                 spring_pass=pieces.spring_pass(springs), **springs,
+                 **pieces.rotary_arrays(sys), **pieces.point_constraint_arrays(pc_plan),
+                 pc_values=np.zeros(len(pcs)), lc_values=np.zeros(len(lcs)),
+                 fric_normal=np.zeros(len(sys.friction)))
         P['kernel_plan'] = assembly_kernel.plan(P, sys.elements, sys.X0, sys.rigid_arcs)
         P['band'] = (perm, inv, int(lower), int(upper), int(nrow))
-        self._pattern = self._patterns[key] = P
         return P
-
 
     # ---------------------------------------------------------------- assembly
     def assemble(self, u, lam, *, kstat=1.0, vel=None, acc=None, cm=0.0, cv=0.0,  # noqa: PLR0913  (options by keyword, each with its default)
@@ -191,6 +170,21 @@ class Assembly:
             raise BeamError(f'static Newton did not converge{where} after {max_iter} '
                             f'iterations (residual {res:.3e})')
         return u, lam, its
+
+
+class _Entries:
+    """The Newton matrix's (row, col) entries in the order :meth:`Assembly.assemble` writes
+    their values, with each piece's (start, end) in that order."""
+
+    def __init__(self):
+        self.rows, self.cols, self.off, self.n = [], [], {}, 0
+
+    def put(self, name, r, c):
+        r = np.asarray(r, dtype=int).ravel()
+        self.off[name] = (self.n, self.n + r.size)
+        self.n += r.size
+        self.rows.append(r)
+        self.cols.append(np.asarray(c, dtype=int).ravel())
 
 
 def _band_layout(rows, cols, ntot):

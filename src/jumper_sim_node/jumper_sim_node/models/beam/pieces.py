@@ -100,6 +100,33 @@ def friction_power(sys, u, v) -> float:
     return out
 
 
+def point_constraint_plan(pcs, ndof: int, sidx: dict) -> tuple:
+    """The point constraints' plan (pc, its dofs: the 3 of each node it touches, its terms
+    (node, d0, d1, comp, sign, offset of the node's dofs), their places in the special
+    block), and their gradients' rows and columns in the Newton matrix (row ndof + j)."""
+    pc_plan, rows, cols = [], [], []
+    for j, pc in enumerate(pcs):
+        nodes = sorted({t[0].node for t in pc.terms})
+        dofs = [3 * i + k for i in nodes for k in range(3)]
+        terms = [(pt.node, float(pt.d[0]), float(pt.d[1]), int(comp), float(sign),
+                  3 * nodes.index(pt.node)) for (pt, comp, sign) in pc.terms]
+        pc_plan.append((pc, dofs, terms, [sidx[d] for d in dofs]))
+        rows += [ndof + j] * len(dofs)
+        cols += dofs
+    return pc_plan, rows, cols
+
+
+def linear_constraint_arrays(lcs) -> tuple:
+    """The linear constraints' terms: (constraint j, dof, coefficient) arrays."""
+    rows, dofs, coefs = [], [], []
+    for j, lc in enumerate(lcs):
+        rows += [j] * len(lc.dofs)
+        dofs += [int(x) for x in lc.dofs]
+        coefs += [float(x) for x in lc.coefs]
+    return (np.array(rows, dtype=int), np.array(dofs, dtype=int),
+            np.array(coefs, dtype=float))
+
+
 def point_constraint_arrays(pc_plan) -> dict:
     """The point constraints' plan as the arrays of kernels.point_constraints."""
     ti, td, start, length = [], [], [], []
