@@ -228,16 +228,18 @@ def test_model_that_refuses_to_step_is_published_and_faults_with_the_reason(grap
 
 
 def test_direct_pause_and_unpause_are_followed_without_a_fault(jumper):
-    """A direct /jumper/sim/pause mid-cycle (right after an accepted snap: its hold and the
-    heating wait for sim time) and unpause: sim time stands still (no motion timeout runs)
-    while the heartbeats go on (no liveness FAULT) for longer than the liveness timeout,
-    then the cycle goes on and ends cleanly."""
+    """A direct /jumper/sim/pause around a snap (paused, then the snap accepted: its hold
+    and the heating wait for sim time) and unpause: sim time stands still (no motion timeout
+    runs) while the heartbeats go on (no liveness FAULT) for longer than the liveness
+    timeout, then the cycle goes on and ends cleanly. (The pause comes first: at r = 0 the
+    fast design's F1 buckles within ~0.2 s of wall time, and a pause sent after the snap's
+    answer once arrived after it, in COOLING_F1.)"""
     from rosgraph_msgs.msg import Clock
     graph, probe, seen, _desc = jumper
     clock = probe.collect('/clock', Clock, 10, lambda m: m.clock.sec + 1e-9 * m.clock.nanosec)
-    assert probe.trigger('/jumper/snap').success
     ans = probe.trigger('/jumper/sim/pause')
     assert ans.success, ans.message
+    assert probe.trigger('/jumper/snap').success
     n = len(clock)
     # /clock at 5 Hz while paused: 12 messages are over 2 s wall, past sim_timeout_s (1.5 s)
     probe.wait_for(lambda: len(clock) >= n + 12, 30.0, '2 s of /clock while paused')
