@@ -277,6 +277,7 @@ def test_the_sim_node_starts_what_the_batch_runs_over_overlays(overlays):
     @bounded(30)
     @example(['leaf_spring.bending_stiffness_Nmm2=1e6'])
     @example(['leaf_spring.bending_stiffness_Nmm2=6000'])
+    @example(['corner.alpha_deg=82.5'])     # no bare S2; the cold actuators made one
     @given(overlays())
     def run(overlay):
         check_node_start(overlay)

@@ -31,7 +31,8 @@ from jumper_description.design.tree import bound_text, field_of, out_of_domain
 from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb import equilibria as prb_equilibria
 from jumper_sim_node.models.prb.dynamics import PrbParameters
-from jumper_sim_node.models.prb.kinematics import Geometry, leaf_moment_at
+from jumper_sim_node.models.prb.equilibria import equilibria_batch
+from jumper_sim_node.models.prb.kinematics import Geometry
 
 #: designs per slice of the cold-bistability test (its arrays are designs x GRID_POINTS)
 BISTABLE_SLICE = 1000
@@ -88,32 +89,6 @@ def domain_reasons(values: dict, keys: dict, n: int) -> np.ndarray:
             if mask is not None:
                 reason[(reason == '') & mask] = f'{key}: {text}'
     return reason
-
-
-def equilibria_batch(geo: Geometry, tape_law):
-    """(theta_s1, theta_s2, reason) per design, vectorised (Fig. 1a, no actuators). S1 on the
-    rising branch [rotation[0], lock rotation], S2 on the post-buckled branch [regain,
-    straight leaf]; the residual M_tape - EI phi/a increases on both."""
-    straight = geo.straight_leaf_angle
-
-    def r(th):
-        return np.asarray(tape_spring(tape_law).moment(th)) - leaf_moment_at(geo, th)
-
-    n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
-    lo1 = np.full(n, float(tape_law.rotation[0]))
-    hi1 = np.minimum(np.full(n, tape_law.lock_rotation), straight)
-    lo2 = np.full(n, tape_law.regain_stiffness_rotation)
-    hi2 = straight
-    reason = np.full(n, '', dtype=object)
-    with np.errstate(all='ignore'):
-        ok1 = (r(lo1) < 0.0) & (r(hi1) > 0.0)
-        ok2 = (r(lo2) < 0.0) & (hi2 > lo2)
-        s1 = np.where(ok1, prb_equilibria.bisect_increasing(r, lo1, hi1), np.nan)
-        s2 = np.where(ok2, prb_equilibria.bisect_increasing(r, lo2, np.maximum(hi2, lo2)),
-                      np.nan)
-    reason[~ok2] = 'no S2 (leaf moment below M* where the tape regains stiffness)'
-    reason[~ok1] = 'no S1 (tape and leaf curves do not cross before the lock)'
-    return s1, s2, reason
 
 
 def _take(geo: Geometry, idx) -> Geometry:

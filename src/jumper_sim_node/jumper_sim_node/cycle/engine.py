@@ -38,6 +38,8 @@ from jumper_sim_node.cycle.ledger import EnergyLedger, mechanical_energy
 from jumper_sim_node.cycle.phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, PhaseMachine
 from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, new_sample
 from jumper_sim_node.integrators.explicit import IntegrationError
+from jumper_sim_node.models.prb.equilibria import equilibria_batch
+from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.models.structure import KINK_MARGIN, Mode, StructureModel
 
 MODELS = ('prb', 'beam')
@@ -69,6 +71,11 @@ def make_cycle(desc: Description, *, model: str = 'prb', start: str = 's1',
     """The cycle of ``desc`` with the structure model ``model`` ('prb' | 'beam')."""
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
+    # the bare structure's equilibria (Fig. 1a), as every batch checks them first: a design
+    # whose S2 only the cold actuators make is refused here as there
+    why = str(equilibria_batch(Geometry.from_description(desc), desc.tape_law)[2][()])
+    if why:
+        raise CycleError(why)
     if model == 'prb':
         from jumper_sim_node.models.prb.model import PrbModel
         structure = PrbModel(desc, case)

@@ -14,7 +14,7 @@ from scipy.optimize import brentq
 
 from jumper_sim_node.laws.tape import tape_spring
 from jumper_sim_node.models.prb.dynamics import PrbParameters, generalized_force
-from jumper_sim_node.models.prb.kinematics import kinematics
+from jumper_sim_node.models.prb.kinematics import Geometry, kinematics, leaf_moment_at
 
 GRID_POINTS = 400
 
@@ -106,3 +106,31 @@ def equilibrium_angle(p: PrbParameters, branch: str, xi1: float = 0.0, xi2: floa
     else:
         raise ValueError(f"branch must be 's1' or 's2', got {branch!r}")
     return roots[0] if roots else None
+
+
+def equilibria_batch(geo: Geometry, tape_law):
+    """(theta_s1, theta_s2, reason) per design, vectorised (Fig. 1a, no actuators; a
+    Geometry of floats: one design, 0-d arrays): the check of the bare structure that the
+    batches (jumper_analysis.design.feasibility) and the cycle engine's start (make_cycle)
+    both make. S1 on the rising branch [rotation[0], lock rotation], S2 on the post-buckled
+    branch [regain, straight leaf]; the residual M_tape - EI phi/a increases on both."""
+    straight = geo.straight_leaf_angle
+
+    def r(th):
+        return np.asarray(tape_spring(tape_law).moment(th)) - leaf_moment_at(geo, th)
+
+    n = np.broadcast(geo.alpha, geo.ei, geo.a).shape
+    lo1 = np.full(n, float(tape_law.rotation[0]))
+    hi1 = np.minimum(np.full(n, tape_law.lock_rotation), straight)
+    lo2 = np.full(n, tape_law.regain_stiffness_rotation)
+    hi2 = straight
+    reason = np.full(n, '', dtype=object)
+    with np.errstate(all='ignore'):
+        ok1 = (r(lo1) < 0.0) & (r(hi1) > 0.0)
+        ok2 = (r(lo2) < 0.0) & (hi2 > lo2)
+        s1 = np.where(ok1, bisect_increasing(r, lo1, hi1), np.nan)
+        s2 = np.where(ok2, bisect_increasing(r, lo2, np.maximum(hi2, lo2)),
+                      np.nan)
+    reason[~ok2] = 'no S2 (leaf moment below M* where the tape regains stiffness)'
+    reason[~ok1] = 'no S1 (tape and leaf curves do not cross before the lock)'
+    return s1, s2, reason
