@@ -46,6 +46,7 @@ RESEND_S = 1.0                 # wall s before a request is sent again (Session.
 SNAP_S = 120.0                 # default wall s a snap or reset waits for its end state
 HISTORY_DEPTH = 50             # the sequencer's history depth
 RECORDER_SEEN_S = 2.0          # wall s to look for a recorder already on the graph
+JUMP_TOPIC = '/jumper/jump'    # the analysis node's latched jump result
 
 SERVICES = {'snap': '/jumper/snap', 'reset': '/jumper/reset',
             'abort': '/jumper/sequencer/abort', 'clear_fault': '/jumper/sequencer/clear_fault',
@@ -71,7 +72,7 @@ class Commander:
         self._history = s.subscribe(DiagnosticStatus, '/jumper/sequencer/history',
                                     lambda m: v.on_transition(m.name, m.message, key_numbers(m)),
                                     qos_live(HISTORY_DEPTH))
-        s.subscribe(DiagnosticStatus, '/jumper/jump', lambda m: v.on_jump(key_numbers(m)),
+        s.subscribe(DiagnosticStatus, JUMP_TOPIC, lambda m: v.on_jump(key_numbers(m)),
                     qos_latched())
         s.subscribe(String, '/jumper/sim/info', lambda m: v.on_info(m.data), qos_latched())
 
@@ -98,12 +99,18 @@ class Commander:
         return self.connect()[0]
 
     def jump(self, timeout: float | None = None) -> dict | None:
-        """The latest jump result ({key: value}), or None when the graph has none yet
-        (after waiting up to ``timeout`` s, default 1 s, for its latched one)."""
+        """The latest jump result ({key: value}), or None when the graph has none yet:
+        None when no analysis node's /jumper/jump is discovered within
+        ``discovery_timeout`` s, or when ``timeout`` s (default 1 s) after its discovery its
+        latched result has not come (a 1 s wait from the sequencer's answer alone missed a
+        latched result that came later, on a loaded machine)."""
         self.connect()
+        node = self.session.node
         try:
+            self.session.wait_for(lambda: self.view.jump or node.count_publishers(JUMP_TOPIC),
+                                  self.discovery_timeout, 'the analysis node')
             return self.session.wait_for(lambda: self.view.jump, 1.0 if timeout is None
-                                         else timeout, '/jumper/jump')
+                                         else timeout, JUMP_TOPIC)
         except CommandTimeout:
             return None
 

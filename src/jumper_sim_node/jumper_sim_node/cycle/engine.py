@@ -38,8 +38,6 @@ from jumper_sim_node.cycle.ledger import EnergyLedger, mechanical_energy
 from jumper_sim_node.cycle.phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, PhaseMachine
 from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, new_sample
 from jumper_sim_node.integrators.explicit import IntegrationError
-from jumper_sim_node.models.prb.equilibria import equilibria_batch
-from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.models.structure import KINK_MARGIN, Mode, StructureModel
 
 MODELS = ('prb', 'beam')
@@ -72,7 +70,12 @@ def make_cycle(desc: Description, *, model: str = 'prb', start: str = 's1',
     if case not in ('with', 'without'):
         raise ValueError(f"case must be 'with' or 'without', got {case!r}")
     # the bare structure's equilibria (Fig. 1a), as every batch checks them first: a design
-    # whose S2 only the cold actuators make is refused here as there
+    # whose S2 only the cold actuators make is refused here as there. Imported here, as the
+    # models are: scipy.optimize (0.56 s) at the sim node's module import left its new DDS
+    # participant less time to match the analysis node before the first sample, and the
+    # volatile t = 0 sample of paper mode was lost in 4 of 6 runs of test_optimize_loop
+    from jumper_sim_node.models.prb.equilibria import equilibria_batch
+    from jumper_sim_node.models.prb.kinematics import Geometry
     why = str(equilibria_batch(Geometry.from_description(desc), desc.tape_law)[2][()])
     if why:
         raise CycleError(why)
