@@ -185,8 +185,11 @@ def test_player_replays_counts_and_clock(installed, dds, tmp_path):
             # every replayed topic needs a subscriber: --wait-for-subscribers fails else
             '/jumper/sim/info': probe.collect('/jumper/sim/info', String, latched),
         }
+        # the wait ends when every topic has its subscriber: 30 s is only the bound (3 s
+        # failed a fresh clone's run on a loaded machine, the probe's four subscriptions
+        # not yet discovered)
         pl = Proc('player', [str(executable('jumper_analysis', 'player')), str(path),
-                             '--rate', '1', '--wait-for-subscribers', '3'],
+                             '--rate', '1', '--wait-for-subscribers', '30'],
                   g.log_dir / 'player.log')
         g.procs['player'] = pl
         rc = pl.popen.wait(timeout=60)
