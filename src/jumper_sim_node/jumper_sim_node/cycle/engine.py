@@ -298,10 +298,12 @@ class CycleEngine:
         self.books.book('actuator_work', after - before)
 
     # -- evaluation ----------------------------------------------------------------------
+    def _at_rest(self) -> bool:
+        return self._held or (self._qs and self._contact)
+
     def _point(self, y):
         """(sample values, inertial force, kinetic energy) of y in the current mode."""
-        at_rest = self._held or (self._qs and self._contact)
-        return self.model.sample_values(y, self.mode, at_rest)
+        return self.model.sample_values(y, self.mode, self._at_rest())
 
     def _sample_of(self, point, t, phase, shape=None) -> CycleSample:
         vals, _, ke = point
@@ -439,15 +441,17 @@ class CycleEngine:
         entry (the state is then projected) or None."""
         r = self.sample_rate_hz
         contact = self._contact
-        for j in grid_indices(ta, tb, r):
+        grid = grid_indices(ta, tb, r)
+        points = self.model.samples_in(step, [j / r for j in grid], self.mode,
+                                       self._at_rest())
+        for j, point in zip(grid, points):
             t = j / r
-            y = step(t)
-            point = self._point(y)
             vals = point[0]
             settled = self.machine.classify(t, vals[0], contact, point[1], vals[1])
             phase = self.machine.phase
-            out.append(self._sample_of(point, t, phase, self._shape_at(j, y)))
-            if settled and phase in ('S1', 'S2', 'RESETTING') and self._project(y):
+            shape = self.model.shape(step(t)) if self._on_shape_grid(j) else None
+            out.append(self._sample_of(point, t, phase, shape))
+            if settled and phase in ('S1', 'S2', 'RESETTING') and self._project(step(t)):
                 self._qs = True
                 self._t = t
                 return t

@@ -150,3 +150,7 @@ class StructureModel(Protocol):
         (N m: the calm test), kinetic energy of the whole structure J). ``at_rest``: the
         state is held or projected on its equilibrium (velocities and accelerations 0,
         ground force the weight)."""
+
+    def samples_in(self, step: Step, times, mode: Mode, at_rest: bool) -> list:
+        """[:meth:`sample_values` of ``step(t)`` for t in ``times``] (the engine's samples
+        of a step: a model may compute them from the step without building the states)."""

@@ -176,6 +176,9 @@ class BeamModel:
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         return self.outputs.sample_values(y, mode, at_rest)
 
+    def samples_in(self, step, times, mode: Mode, at_rest: bool) -> list:
+        return self.outputs.samples_in(step, times, mode, at_rest)
+
     # -- events, liftoff, impact (StructureModel) ----------------------------------------
     def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
         u = y.hs.u

@@ -23,7 +23,7 @@ import numpy as np
 from jumper_sim_node.integrators.jit import compile_source, kernel
 from jumper_sim_node.laws.actuator import law_coefficients, spring_energy_scalar, spring_law_scalar
 from jumper_sim_node.laws.tape import cumulative_energies, energy_scalar, moment_scalar
-from jumper_sim_node.models.beam import kernels
+from jumper_sim_node.models.beam import assembly_kernel, kernels
 from jumper_sim_node.models.beam.parts import BeamError, two_point_geometry
 from jumper_sim_node.models.structure import SAMPLE_VALUES
 
@@ -127,7 +127,7 @@ FILES = tuple(sorted(set(compile_source(point_position, point_motion, block_sum,
                                         pairwise_sum, strided_dot, two_point_geometry,
                                         law_coefficients, spring_law_scalar,
                                         spring_energy_scalar, energy_scalar, moment_scalar))
-                     | set(kernels.FILES) | {__file__}))
+                     | set(kernels.FILES) | set(assembly_kernel.FILES) | {__file__}))
 _compiled = kernel(FILES)
 
 
@@ -201,6 +201,26 @@ def half_energy(u, v, elements, f_ext, springs, kind, xi, rotary, table, attache
     """potential_energy + kinetic_energy at (u, v), J (BeamRig.energy_half)."""
     return (potential_energy(u, elements, f_ext, springs, kind, xi, rotary, table, attached,
                              gravity) + kinetic_energy(u, v, mass, attached))
+
+
+@_compiled
+def step_books(new, old, light, u_p, h_p, h, rates, massive, massive_rot, arm, c,  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
+               energy):
+    """The end of an accepted-or-rejected HHT step from ``old`` to ``new`` (each (u, v, a);
+    stepper.BeamStepper.try_step) in one call: with ``rates`` the massless dofs' rates
+    (kernels.light_rates, into new's v and a), then the step error's acceleration change
+    (kernels.acceleration_change), the damping's power sums v0 c v0 + v1 c v1 (c: the
+    damping diagonal, size 0: none, 0) and the half model's energy at the end
+    (:func:`half_energy`; ``energy``: its arguments after (u, v)). (da, power sum, energy)."""
+    u1, v1, a1 = new
+    u0, v0, a0 = old
+    if rates:
+        kernels.light_rates(u1, v1, a1, u0, light, u_p, h_p, h)
+    da = kernels.acceleration_change(a1, a0, massive, massive_rot, arm)
+    power = np.dot(v0, c * v0) + np.dot(v1, c * v1) if c.size else 0.0
+    elements, f_ext, springs, kind, xi, rotary, table, attached, gravity, mass = energy
+    return da, power, half_energy(u1, v1, elements, f_ext, springs, kind, xi, rotary, table,
+                                  attached, gravity, mass)
 
 
 @_compiled
@@ -306,6 +326,34 @@ def sample_row(u, v, a, lam, fi, rig, vertical, springs, kind, xi, table, calm, 
                 best = j
         out[27] = np.dot(calm[1][best], fi)
     out[28] = cst[4] * kinetic_energy(u, v, mass, attached)
+    return out
+
+
+@_compiled
+def dense_sample_row(s, h, y0, y1, inert, foot, scale, att, rig, vertical, springs, kind,  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
+                     xi, table, calm, mass, attached):
+    """sample_row of the dense output at the fraction s of an HHT step of size h (y0, y1:
+    its ends' (u, v, a, lam), inert: kernels.dense_state's mask) without building the
+    state (BeamOutputs.samples_in): the ground force per foot minus the interpolated
+    multiplier ``foot`` times ``scale`` (foot < 0: in flight, 0), the calm test's inertia
+    forces (assembly_kernel.inertia, att its attached masses' plan) where there are calm
+    shapes. The same calls as stepper.BeamStep's dense output and BeamOutputs.sample_values
+    make on the state: the same bits."""
+    u, v, a, lam = kernels.dense_state(s, h, y0, y1, inert)
+    n = -lam[foot] * scale if foot >= 0 else 0.0
+    fi = assembly_kernel.inertia(u, v, a, mass, att) if calm[0].size else np.zeros(0)
+    return sample_row(u, v, a, n, fi, rig, vertical, springs, kind, xi, table, calm, mass,
+                      attached)
+
+
+@_compiled
+def dense_sample_rows(fractions, h, y0, y1, inert, foot, scale, att, rig, vertical,  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
+                      springs, kind, xi, table, calm, mass, attached):
+    """:func:`dense_sample_row` at each of the step's ``fractions`` (k,): rows (k, 29)."""
+    out = np.empty((fractions.size, len(SAMPLE)))
+    for k in range(fractions.size):
+        out[k] = dense_sample_row(fractions[k], h, y0, y1, inert, foot, scale, att, rig,
+                                  vertical, springs, kind, xi, table, calm, mass, attached)
     return out
 
 

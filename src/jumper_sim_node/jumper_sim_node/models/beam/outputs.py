@@ -109,6 +109,37 @@ class BeamOutputs:
         pts = sh['points']
         return (leaf,) + tuple((float(pts[k][0]), float(pts[k][1])) for k in SHAPE_POINTS)
 
+    def samples_in(self, step, times, mode: Mode, at_rest: bool) -> list:
+        """:meth:`sample_values` of ``step(t)`` (a stepper.BeamStep) for each t of
+        ``times``: those inside the step, in motion and with lumped masses, by one compiled
+        call for them all (observe.dense_sample_rows: the dense output and its sample,
+        without the states)."""
+        rig, sys = self.rig, self.rig.sys
+        inside = [t for t in times if step.t_old < t < step.t]
+        if at_rest or sys.attached or not inside:
+            return [self.sample_values(step(t), mode, at_rest) for t in times]
+        rig.set_laws(mode)
+        a0, a1 = step.y0.hs, step.y.hs
+        h = step.t - step.t_old
+        kind, xi = self._kind, self._xi
+        kind[0], xi[0] = rig.f1.state()
+        kind[1], xi[1] = rig.f2.state() if rig.f2.count > 0 else (SLACK, 0.0)
+        rows = observe.dense_sample_rows(
+            np.array([(t - step.t_old) / h for t in inside]), h,
+            (a0.u, a0.v, a0.a, a0.lam), (a1.u, a1.v, a1.a, a1.lam), step.inert,
+            rig.foot_index() if mode.contact else -1, rig.scale,
+            sys.pattern()['kernel_plan'][3], self._rig, self._vertical, self._springs, kind,
+            xi, self._table, self._calm, sys.mass_diag, sys.observed().attached).tolist()
+        rows.reverse()
+        out = []
+        for t in times:
+            if step.t_old < t < step.t:
+                vals = rows.pop()
+                out.append((tuple(vals[:27]), vals[27], vals[28]))
+            else:
+                out.append(self.sample_values(step(t), mode, at_rest))
+        return out
+
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         """(values in the order of observe.SAMPLE but the last two, the calm test's
         inertia, the kinetic energy) of the state y in ``mode`` (at rest: v = a = 0, the

@@ -124,9 +124,7 @@ class BeamRig:
         friction force acts): the corner damping, the folds' (desc.losses, always) and the
         structural one (F1 taut) of y's side, and the feet's friction normal forces from y's
         ground force (lagged: the force of the step's start)."""
-        self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
-        self._fr.f1_taut = not mode.f1_slack
-        self.foot.active = bool(mode.contact)
+        self.set_laws(mode)
         fold = self.st.fold_damping                 # always on (desc.losses)
         if mode.f1_slack or self._damp_c is None or y is None:
             self.sys.damp_diag = fold
@@ -135,6 +133,14 @@ class BeamRig:
             self.sys.damp_diag = d if fold is None else d + fold
         if y is not None:
             set_friction_normals(self.st, y.hs.lam, self.scale, y.contact and mode.contact)
+
+    def set_laws(self, mode: Mode):
+        """The part of :meth:`set_mode` a sample reads (the actuators' fractions and F1's
+        state, the feet's constraint): what the damping and friction forces are, each
+        computation that applies them sets itself."""
+        self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
+        self._fr.f1_taut = not mode.f1_slack
+        self.foot.active = bool(mode.contact)
 
     def _damping_at(self, u):
         """The corners' viscous coefficient of theta's side (the trailing corner, as the

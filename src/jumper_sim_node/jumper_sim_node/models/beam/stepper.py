@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from jumper_sim_node.integrators.explicit import IntegrationError
-from jumper_sim_node.models.beam import kernels
+from jumper_sim_node.models.beam import kernels, observe
 from jumper_sim_node.models.beam.hht import HhtState, StepControl, consistent_state, hht_step
 from jumper_sim_node.models.beam.parts import BeamError
 from jumper_sim_node.models.beam.rig import BeamRig, BeamState
@@ -82,27 +82,24 @@ class BeamStepper:
             if new is None:
                 raise BeamError(f'HHT Newton failed at t = {y0.t:.6e} s (h = {h:.3e} s, '
                                 f'{its} iterations)')
-            # dofs without inertia (leaf, end rotations): their Newmark recursion of (v, a)
-            # is HHT's high-frequency limit, which amplifies under changing steps and turns
-            # Newton's tolerance into velocities of 1e3 m/s and more over a flight; their
-            # rate is the second-order backward difference instead (no memory beyond two
-            # steps; they carry no momentum)
-            u_p, h_p = y0.prev if y0.prev is not None else (_NO_HISTORY, 0.0)
-            kernels.light_rates(new.u, new.v, new.a, y0.hs.u, rig.light, u_p, float(h_p),
-                                float(h))
+        # dofs without inertia (leaf, end rotations): their Newmark recursion of (v, a) is
+        # HHT's high-frequency limit, which amplifies under changing steps and turns
+        # Newton's tolerance into velocities of 1e3 m/s and more over a flight; their rate
+        # is the second-order backward difference instead (no memory beyond two steps; they
+        # carry no momentum). Those rates, the error's acceleration change, the damping's
+        # power and the end's energy: one compiled call (observe.step_books)
+        u_p, h_p = y0.prev if y0.prev is not None else (_NO_HISTORY, 0.0)
+        c = rig.sys.damp_diag
+        da, power, e1 = observe.step_books(
+            (new.u, new.v, new.a), (y0.hs.u, y0.hs.v, y0.hs.a), rig.light, u_p, float(h_p),
+            float(h), h >= H_TINY, rig.massive, rig.massive_rot, float(self.corner_arm),
+            _NO_HISTORY if c is None else c, rig.sys.energy_arguments())
         new.t = y0.t + h
-        da = kernels.acceleration_change(new.a, y0.hs.a, rig.massive, rig.massive_rot,
-                                         float(self.corner_arm))
         err = self.control.error(h, da)
-        w_d = 0.0
-        if rig.sys.damp_diag is not None:
-            c = rig.sys.damp_diag
-            w_d = rig.copies * 0.5 * h * float(y0.hs.v @ (c * y0.hs.v)
-                                               + new.v @ (c * new.v))
+        w_d = 0.0 if c is None else rig.copies * 0.5 * h * power
         e0 = y0.cache.get('e')
         if e0 is None:
             e0 = y0.cache['e'] = rig.energy_half(y0.hs.u, y0.hs.v)
-        e1 = rig.energy_half(new.u, new.v)
         w_f = 0.0
         if rig.sys.friction:          # the same lagged normals as the step's forces
             w_f = rig.copies * 0.5 * h * (rig.sys.friction_power(y0.hs.u, y0.hs.v)

@@ -222,13 +222,19 @@ class System:
 
     def mechanical_energy(self, u, vel) -> float:
         """potential_energy + kinetic_energy of one state (ndof,), J: one compiled call
-        (observe.half_energy; the stepper's ledger asks it every step)."""
+        (observe.half_energy)."""
         u = np.ascontiguousarray(u, dtype=float)
+        return observe.half_energy(u, np.ascontiguousarray(vel, dtype=float),
+                                   *self.energy_arguments())
+
+    def energy_arguments(self) -> tuple:
+        """observe.half_energy's arguments after (u, v): the parts as the compiled energies
+        read them, the springs' law states now (the stepper's ledger asks it every step,
+        with its step's other books: observe.step_books)."""
         p = self.observed()
         kind, xi = p.laws(self.springs)
-        return observe.half_energy(u, np.ascontiguousarray(vel, dtype=float), p.elements,
-                                   self.f_ext, p.springs, kind, xi, p.rotary, p.table,
-                                   p.attached, self.gravity, self.mass_diag)
+        return (p.elements, self.f_ext, p.springs, kind, xi, p.rotary, p.table, p.attached,
+                self.gravity, self.mass_diag)
 
     def constraint_scale(self):
         return float(np.max(self.EA / self.L))

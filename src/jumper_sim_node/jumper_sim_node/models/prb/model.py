@@ -221,6 +221,9 @@ class PrbModel:
         """None: the PRB outline is that of theta (outline.structure_lines)."""
         return
 
+    def samples_in(self, step, times, mode: Mode, at_rest: bool) -> list:
+        return [self.sample_values(step(t), mode, at_rest) for t in times]
+
     def sample_values(self, y, mode: Mode, at_rest: bool) -> tuple:
         s = self._scalar(mode, y[0])
         th, thd = y[0], y[1]
