@@ -12,7 +12,7 @@ from jumper_sim_node.models.beam import observe
 from jumper_sim_node.models.beam.hht import inertia_force
 from jumper_sim_node.models.beam.rig import BeamRig
 from jumper_sim_node.models.beam.stepper import BeamStepper
-from jumper_sim_node.models.beam.structure import structure_shape, vertical_state
+from jumper_sim_node.models.beam.structure import vertical_state
 from jumper_sim_node.models.structure import Mode
 
 #: the named points of BeamOutputs.shape after the leaf, in its order
@@ -103,11 +103,15 @@ class BeamOutputs:
     def shape(self, y) -> tuple:
         """The half model's outline (models.structure.StructureModel.shape) at y's
         displacements (a dense-output state's interpolated ones: a picture, not a
-        computation)."""
-        sh = structure_shape(self.rig.st, y.hs.u)
-        leaf = tuple((float(x), float(z)) for x, z in sh['nodes'][sh['leaves'][0]])
-        pts = sh['points']
-        return (leaf,) + tuple((float(pts[k][0]), float(pts[k][1])) for k in SHAPE_POINTS)
+        computation): the leaf's nodes X0 + u and the named points (structure_shape's
+        values; the simulator node asks it on every marker sample, so without the arrays
+        structure_shape builds for every point)."""
+        st, sys = self.rig.st, self.rig.sys
+        u = y.hs.u
+        leaf = st.leaf_nodes[0]
+        xz = sys.X0[leaf] + np.column_stack([u[0::3][leaf], u[1::3][leaf]])
+        return (tuple(map(tuple, xz.tolist())),) + tuple(
+            sys.point_position(u, st.points[k]) for k in SHAPE_POINTS)
 
     def samples_in(self, step, times, mode: Mode, at_rest: bool) -> list:
         """:meth:`sample_values` of ``step(t)`` (a stepper.BeamStep) for each t of

@@ -150,6 +150,12 @@ class System:
         px, pz, wx, wz = observe.point_position(x, z, r, *self.x0_list[i], *p.d)
         return np.array([px, pz]), np.array([wx, wz]), np.array([-wz, wx])
 
+    def point_position(self, u, p: Point) -> tuple:
+        """(px, pz) of a point (point_state's position, as floats)."""
+        i = p.node
+        x, z, r = u[3 * i:3 * i + 3].tolist()
+        return observe.point_position(x, z, r, *self.x0_list[i], *p.d)[:2]
+
     def point_kinematics(self, u, v, a, p: Point):
         """(position, velocity, acceleration) of an attached point (observe.point_motion)."""
         px, pz, vx, vz, ax, az = observe.point_motion(u, v, a, p.node, *self.x0_list[p.node],
