@@ -162,3 +162,34 @@ def test_a_sample_row_equals_its_definitions(beam):
     assert (inertia0, ke0) == (0.0, 0.0)
     assert dict(zip(SAMPLE_VALUES, rest))['ground_force_per_foot'] == pytest.approx(
         0.5 * st_.total_mass * rig.gravity)
+
+
+@pytest.mark.parametrize('contact', [True, False])
+def test_a_steps_samples_are_those_of_its_dense_states_to_the_bit(beam, contact):
+    """samples_in (the engine's samples of a step in one compiled call, no state built)
+    equals sample_values of step(t) for every t, inside the step and at its ends, in
+    contact and in flight, moving and at rest."""
+    mode = Mode(contact, False, 0.4, 0.2)
+    y = beam.equilibrium('s1')     # cold: the step starts from its state consistent with mode
+    step = beam.step(0.0, y, 2e-5, 1e-3, mode, 1e-6)
+    step = beam.step(step.t, step.y, step.h_next, 1e-3, mode, 1e-6)
+    assert step.t > step.t_old
+    times = [step.t_old + f * (step.t - step.t_old) for f in (0.0, 0.1, 0.5, 0.9, 1.0)]
+    for at_rest in (False, True):
+        got = beam.samples_in(step, times, mode, at_rest)
+        ref = [beam.sample_values(step(t), mode, at_rest) for t in times]
+        assert got == ref, at_rest
+
+
+def test_the_outline_is_structure_shapes(beam):
+    """BeamOutputs.shape (the marker samples' outline) has structure_shape's floats."""
+    from jumper_sim_node.models.beam.outputs import SHAPE_POINTS
+    from jumper_sim_node.models.beam.structure import structure_shape
+    y = beam.equilibrium('s1')
+    u0, _, _ = _state(beam.sys, 5)
+    y.hs.u = y.hs.u + u0
+    sh = structure_shape(beam.st, y.hs.u)
+    leaf = tuple((float(x), float(z)) for x, z in sh['nodes'][sh['leaves'][0]])
+    pts = sh['points']
+    assert beam.shape(y) == (leaf,) + tuple((float(pts[k][0]), float(pts[k][1]))
+                                            for k in SHAPE_POINTS)
