@@ -181,22 +181,21 @@ class BeamModel:
 
     # -- events, liftoff, impact (StructureModel) ----------------------------------------
     def event_values(self, y, mode: Mode, turnaround: bool) -> dict:
-        u = y.hs.u
-        corners = self.rig.corners(u)
-        th = min(corners)                              # self.theta(y): the trailing corner
+        th_b, th_t, x1, x2, z = self.outputs.event_geometry(y.hs.u)
+        th = min(th_b, th_t)                           # self.theta(y): the trailing corner
         vals = {('kink', i): th - r for i, r in enumerate(self.kinks)}
-        vals['first_unlock'] = self.lock_rotation - max(corners)
+        vals['first_unlock'] = self.lock_rotation - max(th_b, th_t)
         if not mode.f1_slack:
-            vals['x1_zero'] = self.rig.extension(u, self.rig.f1)
+            vals['x1_zero'] = x1
         if self.rig.f2.count > 0:
-            vals['x2_zero'] = self.rig.extension(u, self.rig.f2)
+            vals['x2_zero'] = x2
         if mode.contact:
             vals['liftoff'] = self.stepper.contact_force(y, mode)
             if turnaround:       # the mean corner rate: the snap's own turning point
                 v = y.hs.v
                 vals['turnaround'] = 0.5 * (float(v[self.rig.rt]) - float(v[self.rig.rb]))
         else:
-            vals['touchdown'] = float(self.sys.point_state(u, self.st.points['foot'])[0][1])
+            vals['touchdown'] = z
         return vals
 
     def lift_off(self, y) -> BeamState:

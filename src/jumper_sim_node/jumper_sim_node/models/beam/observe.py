@@ -357,6 +357,22 @@ def dense_sample_rows(fractions, h, y0, y1, inert, foot, scale, att, rig, vertic
     return out
 
 
+@_compiled
+def event_geometry(u, rig, X0, springs):
+    """The geometric event functions' values at u (BeamModel.event_values): the corner
+    rotations (theta_b, theta_t), the extensions x = l - l0 of springs 0 and 1 (F1, F2) and
+    the foot's height; rig as :func:`sample_row`'s."""
+    idx, cst = rig
+    foot = idx[2]
+    g = springs[1]
+    x1 = spring_geometry(u, springs, 0)[0] - g[0, L0]
+    x2 = spring_geometry(u, springs, 1)[0] - g[1, L0]
+    i = 3 * foot
+    z = point_position(u[i], u[i + 1], u[i + 2], X0[foot, 0], X0[foot, 1], cst[1],
+                       cst[2])[1]
+    return cst[0] - u[idx[0]], cst[0] + u[idx[1]], x1, x2, z
+
+
 def spring_arrays(springs, x0_list) -> tuple:
     """Two-point springs as the kernels read them: (ends (ns, 2), their data (ns, 14): the
     ends' nodes' reference positions (Xa, Za, Xb, Zb), the arms (da, db), then at L0, COUNT

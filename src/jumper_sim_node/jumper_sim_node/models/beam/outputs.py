@@ -74,6 +74,11 @@ class BeamOutputs:
         return {'strain': c * strain, 'actuator_elastic': c * act, 'kinetic': c * ke,
                 'gravity': c * rig.m_half * rig.gravity * z_com}
 
+    def event_geometry(self, u) -> tuple:
+        """(theta_b, theta_t, x1, x2, foot height) at u: one compiled call
+        (observe.event_geometry)."""
+        return observe.event_geometry(u, self._rig, self._vertical[0], self._springs)
+
     def vertical(self, u, v, a) -> dict:
         """beam.structure.vertical_state of one state as floats; without attached masses (the
         simplified model) the same sums on the nodes, compiled (observe.lumped_vertical)."""
