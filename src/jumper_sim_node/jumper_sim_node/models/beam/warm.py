@@ -6,8 +6,9 @@ cold compile (~40 s CPU: the assembly and the Newton iterations as whole compile
 loaded from the cache, the first snap costs ~0.1 s). It runs what calls every kernel: a
 paper-mode snap (the assembly, HHT's and the static Newton iterations, the saddle-point
 solves, its energy series) and two steps of the cycle model with their books, their dense
-output and the samples of a step, the ledger's energies, then what a state shows
-(models.beam.observe): a sample in motion and at rest and the energies by part."""
+output, the samples of a step and its event values, the ledger's energies, then what a
+state shows (models.beam.observe): a sample in motion and at rest and the energies by
+part."""
 from __future__ import annotations
 
 import sys
@@ -30,6 +31,7 @@ def warm_cache() -> str:
     step = model.step(step.t, step.y, step.h_next, 1e-3, mode, 1e-6)
     model.sample_values(step(0.5 * (step.t_old + step.t)), mode, False)
     model.samples_in(step, [0.5 * (step.t_old + step.t)], mode, False)
+    model.event_values(step.y, mode, True)
     model.sample_values(step.y, mode, True)
     model.energies(step.y, mode)
     model.outputs.vertical(step.y.hs.u, step.y.hs.v, step.y.hs.a)
