@@ -130,9 +130,7 @@ class BeamOutputs:
         rig.set_laws(mode)
         a0, a1 = step.y0.hs, step.y.hs
         h = step.t - step.t_old
-        kind, xi = self._kind, self._xi
-        kind[0], xi[0] = rig.f1.state()
-        kind[1], xi[1] = rig.f2.state() if rig.f2.count > 0 else (SLACK, 0.0)
+        kind, xi = self._springs_now()
         rows = observe.dense_sample_rows(
             np.array([(t - step.t_old) / h for t in inside]), h,
             (a0.u, a0.v, a0.a, a0.lam), (a1.u, a1.v, a1.a, a1.lam), step.inert,
@@ -143,8 +141,7 @@ class BeamOutputs:
         out = []
         for t in times:
             if step.t_old < t < step.t:
-                vals = rows.pop()
-                out.append((tuple(vals[:27]), vals[27], vals[28]))
+                out.append(_point(rows.pop()))
             else:
                 out.append(self.sample_values(step(t), mode, at_rest))
         return out
@@ -169,9 +166,7 @@ class BeamOutputs:
         # shape of the nearer cold equilibrium (S1 or S2), normalised to a unit mean corner
         # rotation; with a circular leaf at that equilibrium A thdd + B thd^2
         fi = inertia_force(sys, u, v, a) if not at_rest and self._calm_shapes else _NONE
-        kind, xi = self._kind, self._xi
-        kind[0], xi[0] = rig.f1.state()
-        kind[1], xi[1] = rig.f2.state() if rig.f2.count > 0 else (SLACK, 0.0)
+        kind, xi = self._springs_now()
         p = sys.observed()
         row = observe.sample_row(u, v, a, lam, fi, self._rig, self._vertical, self._springs,
                                  kind, xi, self._table, self._calm, sys.mass_diag,
@@ -180,5 +175,17 @@ class BeamOutputs:
             g = self.vertical(u, v, a)
             row[6:14] = [g[k] for k in VERTICAL[:8]]
             row[15] = g['ke_vertical']
-        vals = row.tolist()
-        return tuple(vals[:27]), vals[27], vals[28]
+        return _point(row.tolist())
+
+    def _springs_now(self) -> tuple:
+        """F1's and F2's law kinds and fractions now (observe.sample_row's kind, xi)."""
+        rig, kind, xi = self.rig, self._kind, self._xi
+        kind[0], xi[0] = rig.f1.state()
+        kind[1], xi[1] = rig.f2.state() if rig.f2.count > 0 else (SLACK, 0.0)
+        return kind, xi
+
+
+def _point(vals: list) -> tuple:
+    """A sample row (observe.SAMPLE) as StructureModel.sample_values' (values, calm test's
+    inertia, kinetic energy)."""
+    return tuple(vals[:-2]), vals[-2], vals[-1]
