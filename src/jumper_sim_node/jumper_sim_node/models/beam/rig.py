@@ -135,9 +135,9 @@ class BeamRig:
             set_friction_normals(self.st, y.hs.lam, self.scale, y.contact and mode.contact)
 
     def set_laws(self, mode: Mode):
-        """The part of :meth:`set_mode` a sample reads (the actuators' fractions and F1's
-        state, the feet's constraint): what the damping and friction forces are, each
-        computation that applies them sets itself."""
+        """The part of :meth:`set_mode` a sample reads: the actuators' fractions, F1's
+        state, the feet's constraint. The damping and the friction normals stay as they
+        are: every computation that applies them sets them first (set_mode)."""
         self._fr.xi1, self._fr.xi2 = float(mode.xi1), float(mode.xi2)
         self._fr.f1_taut = not mode.f1_slack
         self.foot.active = bool(mode.contact)
