@@ -159,13 +159,16 @@ class Probe:
         from std_srvs.srv import Trigger
         return self.call(Trigger, name, Trigger.Request(), timeout, resend_after)
 
-    def set_parameters(self, node_name: str, params: dict, timeout: float = 5.0):
-        """SetParameters on ``node_name`` (fully qualified); list of SetParametersResult."""
+    def set_parameters(self, node_name: str, params: dict, timeout: float = 5.0,
+                       resend_after: float | None = None):
+        """SetParameters on ``node_name`` (fully qualified); list of SetParametersResult
+        (``resend_after``: as for :meth:`call`; setting the same values again is the same)."""
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
         req = SetParameters.Request()
         req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in params.items()]
-        return self.call(SetParameters, f'{node_name}/set_parameters', req, timeout).results
+        return self.call(SetParameters, f'{node_name}/set_parameters', req, timeout,
+                         resend_after).results
 
     def close(self):
         self.session.close()

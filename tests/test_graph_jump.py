@@ -41,7 +41,11 @@ PINNED = {
 }
 PIN_REL = 1e-4            # the pinned figures (a model change shows here)
 LIVE_REL = 1e-6           # live vs core: the deterministic coupling (issue: 1e-3)
-STOP_LIMIT_S = 2.0        # SIGINT -> exit of a busy beam simulator
+#: SIGINT -> exit of a busy beam simulator. Measured 0.62 s (default design, in the landing's
+#: bouts) and 1.32 s (fast design, in its reset) at load 1, 2.03 s at load 9 (a fresh clone's
+#: run beside four CPU hogs of another test): the bound guards a stop that waits for the
+#: bouts or the reset to end (seconds to tens of seconds), not the latency, which is printed
+STOP_LIMIT_S = 5.0
 RATE = 20000.0
 
 

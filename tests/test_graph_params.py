@@ -96,8 +96,10 @@ RUNTIME = {
 
 def _get(probe, node, names):
     from rcl_interfaces.srv import GetParameters
+    # resent after 2 s: a loaded machine can match the service's response writer after
+    # the request arrived, and the response is dropped (Session.call); a get is idempotent
     res = probe.call(GetParameters, f'{node}/get_parameters',
-                     GetParameters.Request(names=list(names)), timeout=20.0)
+                     GetParameters.Request(names=list(names)), timeout=20.0, resend_after=2.0)
     return dict(zip(names, res.values))
 
 
@@ -122,7 +124,8 @@ def test_runtime_refusals_on_sim_driver_and_analysis(graph, probe, tmp_path):
     for node, cases in RUNTIME.items():
         for name, new, accepted, word in cases:
             before = _plain(_get(probe, node, [name])[name])
-            result = probe.set_parameters(node, {name: new}, timeout=20.0)[0]
+            result = probe.set_parameters(node, {name: new}, timeout=20.0,
+                                          resend_after=2.0)[0]     # the same value again
             after = _plain(_get(probe, node, [name])[name])
             where = f'{node} {name}={new!r}: {result.reason!r}'
             assert not graph.dead(), graph.dead()
