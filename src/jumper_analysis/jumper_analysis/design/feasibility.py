@@ -167,4 +167,4 @@ def reason_of(desc: Description, case: str, bistable_in=()) -> str:
 
 
 __all__ = ['BISTABLE_SLICE', 'Designs', 'cold_bistable_batch', 'design_arrays',
-           'domain_reasons', 'equilibria_batch', 'reason_of', 'reasons']
+           'domain_reasons', 'reason_of', 'reasons']

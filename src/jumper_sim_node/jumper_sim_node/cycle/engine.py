@@ -241,7 +241,8 @@ class CycleEngine:
     def state(self) -> CycleSample:
         x = self._t * self.sample_rate_hz
         j = round(x)                       # an outline only on the grid (not at events)
-        shape = self._shape_at(j, self._y) if abs(x - j) < GRID_EPS else None
+        on_grid = abs(x - j) < GRID_EPS and self._on_shape_grid(j)
+        shape = self.model.shape(self._y) if on_grid else None
         return self._sample_of(self._point(self._y), self._t, self.machine.phase, shape)
 
     def release(self) -> None:
@@ -312,12 +313,9 @@ class CycleEngine:
                              self.quasistatic, ke), shape)
 
     def _on_shape_grid(self, j: int) -> bool:
-        """Outlines are asked for on grid index j: every ``shape_ratio``-th (0: never)."""
+        """Outlines (StructureModel.shape) are asked for on grid index j: every
+        ``shape_ratio``-th (0: never); the state is built only there."""
         return bool(self.shape_ratio) and j % self.shape_ratio == 0
-
-    def _shape_at(self, j: int, y):
-        """The model's outline of y (StructureModel.shape) on grid index j, or None."""
-        return self.model.shape(y) if self._on_shape_grid(j) else None
 
     # -- the stepping API ----------------------------------------------------------------
     def advance(self, t_target: float, xi_f1: float, xi_f2: float) -> list:
