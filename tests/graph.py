@@ -298,6 +298,20 @@ def wait_state(probe: Probe, seen: dict, state: str, timeout: float, graph: Grap
                              f'{seen["status"][-1:] }, phases {seen["phase"]}') from None
 
 
+def wait_recording(probe: Probe, recorder, topics, timeout: float = 30.0):
+    """Wait until the recorder process ``recorder`` (a Graph process named 'recorder')
+    subscribes every topic of ``topics``. Its discovery backs off to 2 s while no topic is
+    new, and the simulator's topics appear late (the beam's warm-up): a snap triggered at
+    READY_S1 without this wait once came 0.85 s before the recorder saw /jumper/kinematics,
+    and the bag began after the liftoff (no jump in it)."""
+    def recorded(topic):
+        return any(i.node_name == 'recorder'
+                   for i in probe.node.get_subscriptions_info_by_topic(topic))
+    probe.wait_for(lambda: all(recorded(t) for t in topics) or not recorder.alive(), timeout,
+                   'the recorder to subscribe ' + ', '.join(topics))
+    assert recorder.alive(), recorder.output()
+
+
 def reference_jump(description_file='', case='with', rate=20000.0) -> dict:
     """The "analytic model + gravity (the twin)" row for ``case`` as the installed
     ``report --json`` prints it (what `ros2 run jumper_analysis report --json` runs)."""

@@ -132,12 +132,7 @@ def record_reference(out: Path, case: str = 'with') -> Path:
                                    'compression': 'zstd'},
                       package='jumper_analysis', exe='recorder')
         G.wait_state(probe, seen, 'READY_S1', 60.0, g)
-        def recorded(topic):
-            return any(i.node_name == 'recorder'
-                       for i in probe.node.get_subscriptions_info_by_topic(topic))
-        probe.wait_for(lambda: all(recorded(t) for t in RECORDED) or not rec.alive(), 30,
-                       'the recorder to subscribe ' + ', '.join(RECORDED))
-        assert rec.alive(), rec.output()
+        G.wait_recording(probe, rec, RECORDED)
         answer = probe.trigger('/jumper/snap')
         assert answer.success, answer.message
         probe.wait_for(lambda: seen['jump'], 60.0, '/jumper/jump')

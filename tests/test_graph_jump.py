@@ -105,6 +105,8 @@ def test_live_jump_equals_the_core_and_the_bag(ros_env, tmp_path, model, design)
         G.start_jumper(graph, desc, start='s1', case='with', model=model,
                        sequencer_extra={'sim_timeout_s': 30.0})
         G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
+        G.wait_recording(probe, rec, ('/clock', '/jumper/kinematics', '/jumper/sim/info',
+                                      '/jumper/jump'), 60.0)
         ans = probe.trigger('/jumper/snap', timeout=30.0)
         assert ans.success, ans.message
         probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')

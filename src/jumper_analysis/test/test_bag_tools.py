@@ -161,6 +161,21 @@ def test_split_by_duration_makes_complete_parts(tmp_path):
     assert all(b.end_ns - b.start_ns < 100_000_000 for b in parts)
 
 
+def test_the_drain_ends_when_each_topic_has_caught_up_or_is_quiet():
+    """recorder.drained: a stop at 1000 ns / 10.0 s, quiet 0.3 s. A topic that delivered a
+    message received after the stop has caught up; one still delivering older messages
+    (a starved recorder's backlog) holds the drain however long it takes; a quiet one
+    holds it for 0.3 s after the later of its last callback and the stop."""
+    stop_ns, stop = 1000, 10.0
+    caught_up, backlog, quiet = (10.1, 1001), (12.0, 999), (4.0, 500)
+    assert recorder.drained([caught_up], stop_ns, stop, 10.1, 0.3)
+    assert not recorder.drained([caught_up, backlog], stop_ns, stop, 12.2, 0.3)
+    assert recorder.drained([caught_up, backlog], stop_ns, stop, 12.3, 0.3)
+    assert not recorder.drained([quiet], stop_ns, stop, 10.29, 0.3)   # quiet since the stop
+    assert recorder.drained([quiet], stop_ns, stop, 10.3, 0.3)
+    assert recorder.drained([], stop_ns, stop, 10.0, 0.3)
+
+
 def test_scanner_agrees_with_the_mcap_library(tmp_path):
     """Per-topic counts and times of mcap_scan equal the mcap library's on a bag with
     several topics and chunks; a file cut inside a chunk is refused in strict mode and

@@ -19,9 +19,12 @@ rosbags, through :class:`jumper_analysis.bags.write.BagWriter`.
   previous message of that topic).
 * Callbacks only append to an in-memory queue; a dedicated thread writes the bag.
 * Stop: SIGINT, SIGTERM or the ``/jumper/recorder/stop`` service (std_srvs/Trigger). The
-  recorder then drains what is already delivered (until the subscriptions are quiet for
-  ``drain_quiet_s``, at most ``drain_max_s``), closes the bag, logs the per-topic counts
-  and prints ``bag: <path>``. Once every subscribed topic has a matched publisher it prints
+  recorder then drains what DDS received before the stop (:meth:`RecorderNode.drained`: a
+  topic is drained once it delivers a message received after the stop, or is quiet for
+  ``drain_quiet_s``; at most ``drain_max_s``), closes the bag, logs the per-topic counts
+  and prints ``bag: <path>``. A starved recorder runs behind the graph: a drain that ended
+  on a wall-clock bound while the simulator still published once lost the landing's rows
+  (no jump in the bag). Once every subscribed topic has a matched publisher it prints
   ``ready: <n> topics matched`` (what :func:`demo_recording` waits for).
 * An output directory that cannot be written: one line on stderr, exit 2. An I/O error
   while recording (full disk): logged, writing stops, the bag is closed at once with what
@@ -73,9 +76,10 @@ PARAMS = (
     Param('discovery_period_s', 0.2, 'wall period of topic discovery (doubling up to '
           f'{DISCOVERY_MAX_S:g} s while no new topic appears)', low=0.01,
           read_only=True),
-    Param('drain_quiet_s', 0.3, 'on stop: record until the topics are quiet this long',
-          low=0.0, read_only=True),
-    Param('drain_max_s', 1.0, 'on stop: record at most this long', low=0.0, read_only=True),
+    Param('drain_quiet_s', 0.3, 'on stop: record until every topic has delivered what it '
+          'received before the stop or is quiet this long', low=0.0, read_only=True),
+    Param('drain_max_s', 10.0, 'on stop: record at most this long', low=0.0,
+          read_only=True),
     Param('queue_depth', 10000, 'KEEP_LAST depth of every subscription', low=1,
           read_only=True),
     Param('compression', 'none', "MCAP chunk compression ('zstd': rosbag2's storage "
@@ -148,6 +152,17 @@ class Split:
         return bool((self.size_bytes and writer.bytes_written >= self.size_bytes) or
                     (self.duration_ns and first_t is not None
                      and t - first_t >= self.duration_ns))
+
+
+def drained(topics, stop_ns: int, stop_mono: float, now: float, quiet_s: float) -> bool:
+    """Whether a drain that began at a stop request (``stop_ns``: system clock ns,
+    ``stop_mono``: monotonic s) is complete at ``now`` (monotonic s): each of ``topics``,
+    (monotonic time of its last callback, that message's DDS reception time in ns), has
+    delivered a message received after the request, or none for ``quiet_s`` since the later
+    of its last callback and the request. A topic whose queue still holds messages from
+    before the request delivers them at every spin, so it is neither."""
+    return all(received_ns >= stop_ns or now - max(last_rx, stop_mono) >= quiet_s
+               for last_rx, received_ns in topics)
 
 
 def part_path(base: Path, k: int) -> Path:
@@ -259,7 +274,10 @@ class RecorderNode(LeanEvents, Node):
         self.received = {}
         self.last_t = {}
         self.clock_ns = 0
-        self.last_rx = time.monotonic()
+        #: per topic: monotonic time of its last callback, and that message's DDS reception
+        #: time (system clock ns, rmw's message info): what the drain on stop reads
+        self.last_rx, self.last_received_ns = {}, {}
+        self.stop_ns, self.stop_mono = 0, 0.0          # the stop request (request_stop)
         self.create_service(Trigger, '~/stop', self._on_stop)
         self.discovery_period = period
         self.discovery_timer = self.create_timer(period, self.discover)
@@ -268,7 +286,16 @@ class RecorderNode(LeanEvents, Node):
         print(f'recording to {self.path}', flush=True)
 
     def request_stop(self):
+        if not self.stop_requested.is_set():          # the drain's reference: the request
+            self.stop_ns, self.stop_mono = time.time_ns(), time.monotonic()
         self.stop_requested.set()
+
+    def drained(self) -> bool:
+        """After a stop request: whether every topic has delivered what DDS received before
+        it (:func:`drained`)."""
+        return drained([(self.last_rx[n], self.last_received_ns[n])
+                        for n, sub in self.subs.items() if sub is not None],
+                       self.stop_ns, self.stop_mono, time.monotonic(), self.drain_quiet_s)
 
     def _on_stop(self, _req, resp):
         self.request_stop()
@@ -316,6 +343,7 @@ class RecorderNode(LeanEvents, Node):
             self.bag.q.put(('__add__', name, (msgtype, profiles)))
             self.received[name] = 0
             self.last_t[name] = 0
+            self.last_rx[name], self.last_received_ns[name] = time.monotonic(), 0
             self.subs[name] = self.create_subscription(
                 cls, name, self._callback(name, stamped), qos, raw=True)
             self.get_logger().info(
@@ -327,8 +355,9 @@ class RecorderNode(LeanEvents, Node):
         is_clock = name == '/clock'
         put = self.bag.q.put
         received, last_t = self.received, self.last_t
+        last_rx, last_received_ns = self.last_rx, self.last_received_ns
 
-        def cb(raw):
+        def cb(raw, info):
             t = stamp_ns(raw) if stamped else None
             if is_clock and t is not None:
                 self.clock_ns = max(self.clock_ns, t)
@@ -337,7 +366,8 @@ class RecorderNode(LeanEvents, Node):
             t = max(t, last_t[name])
             last_t[name] = t
             received[name] += 1
-            self.last_rx = time.monotonic()
+            last_rx[name] = time.monotonic()
+            last_received_ns[name] = info['received_timestamp']
             put((name, t, raw))
         return cb
 
@@ -401,11 +431,9 @@ def main(argv=None) -> int:
         try:
             while not node.stop_requested.is_set():
                 ex.spin_once(timeout_sec=STOP_POLL_S)
-            # drain what DDS already delivered: spin until the subscriptions are quiet
-            deadline = time.monotonic() + node.drain_max_s
-            node.last_rx = time.monotonic()
-            while (time.monotonic() - node.last_rx < node.drain_quiet_s
-                   and time.monotonic() < deadline):
+            # drain what DDS received before the stop (RecorderNode.drained)
+            deadline = node.stop_mono + node.drain_max_s
+            while not node.drained() and time.monotonic() < deadline:
                 ex.spin_once(timeout_sec=0.05)
         except ExternalShutdownException:
             pass
