@@ -52,9 +52,15 @@ demo: build
 	source $(VENV)/bin/activate && source install/setup.bash && \
 	    $(PY) scripts/demo.py
 
+# Two pytest workers (pytest-xdist): one test session ran 11.3 min at ~1 core of CPU (the
+# graph tests wait on their node processes), two ran 6.8 min on the 2-core machine. Each
+# worker is its own session: its own DDS domain (tests/graph.py session_domain_id) and
+# fixtures. `make test TEST_WORKERS=0` runs one session in this process.
+TEST_WORKERS ?= 2
+
 test: build lint
 	source $(VENV)/bin/activate && source install/setup.bash && \
-	    $(PY) -m pytest
+	    $(PY) -m pytest -n $(TEST_WORKERS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts
