@@ -41,7 +41,7 @@ def test_circular_beam_outline_is_the_prb_lines_of_theta(snap_samples):
     constraints hold to ~5e-9 m); the leaf's nodes on the PRB arc (through its ends, at the
     arc's radius from its centre) and its end points the arc's."""
     for s in (x for x in snap_samples if x.shape is not None):
-        beam = beam_lines(s.shape)
+        beam = beam_lines(s.shape())
         prb = structure_lines(G, s.theta, s.z)
         assert [p for p, *_ in beam] == [p for p, *_ in prb]
         for (part, beam_pts, *_), (_, prb_pts, *_) in zip(beam, prb):

@@ -12,6 +12,7 @@ from jumper_actuation.laws.heater import TimeConstants
 from jumper_description.design.description import load_description
 from jumper_sim_node.cycle.engine import make_cycle
 from jumper_sim_node.cycle.runner import CycleRunner
+from jumper_sim_node.cycle.samples import Outline
 from jumper_sim_node.models.outline import heat_colour, structure_lines
 from jumper_sim_node.models.prb.kinematics import Geometry
 from jumper_sim_node.models.trajectory import eq15_contact_force
@@ -190,7 +191,8 @@ def test_refilled_marker_frames_equal_fresh_ones_when_the_point_counts_change(sn
         leaf = tuple((0.02 + 0.01 * math.sin(k), 0.01 * k) for k in range(n))
         named = ((0.03, 0.0), (0.03, 0.1), (0.0, 0.0), (0.0, 0.1), (0.04, 0.0),
                  (0.04, 0.1), (0.05, 0.0))
-        return fake(prb.t, 'AIRBORNE', theta=0.4, z_com=0.05, shape=(leaf,) + named)
+        return fake(prb.t, 'AIRBORNE', theta=0.4, z_com=0.05,
+                    shape=Outline(tuple, (leaf,) + named))
 
     frames = so.MarkerFrames(g)
     for s in (prb, beam(11), beam(11), beam(7), prb, prb):
@@ -279,3 +281,17 @@ def test_beam_engine_samples_go_through_the_same_outputs():
     msg = so.samples_msg(s, s.t, D, (0.0, 0.0))
     assert dict(zip(msg.name, msg.position))['z_top_m'] == s.z_top
     assert so.MarkerFrames(g)(s, s.t, (0.0, 0.0)) is not None
+
+
+def test_an_outline_is_computed_once_and_only_when_drawn():
+    """cycle.samples.Outline: the engine marks every sample of its outline grid, the
+    simulator draws a fraction of them; the model's shape runs at the first call only."""
+    calls = []
+
+    def shape_of(step, t):
+        calls.append(t)
+        return ('outline', step, t)
+    outline = Outline(shape_of, 'step', 0.25)
+    assert calls == []
+    assert outline() == ('outline', 'step', 0.25) == outline()
+    assert calls == [0.25]

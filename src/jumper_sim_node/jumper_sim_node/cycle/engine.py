@@ -36,7 +36,7 @@ from jumper_description.design.description import Description
 from jumper_sim_node.cycle.events import first_event
 from jumper_sim_node.cycle.ledger import EnergyLedger, mechanical_energy
 from jumper_sim_node.cycle.phases import BREAKPOINTS, SETTLE_WINDOW_S, TIME_EPS, PhaseMachine
-from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, new_sample
+from jumper_sim_node.cycle.samples import SAMPLE_FIELDS, CycleSample, Outline, new_sample
 from jumper_sim_node.integrators.explicit import IntegrationError
 from jumper_sim_node.models.structure import KINK_MARGIN, Mode, StructureModel
 
@@ -242,7 +242,7 @@ class CycleEngine:
         x = self._t * self.sample_rate_hz
         j = round(x)                       # an outline only on the grid (not at events)
         on_grid = abs(x - j) < GRID_EPS and self._on_shape_grid(j)
-        shape = self.model.shape(self._y) if on_grid else None
+        shape = Outline(self.model.shape, self._y) if on_grid else None
         return self._sample_of(self._point(self._y), self._t, self.machine.phase, shape)
 
     def release(self) -> None:
@@ -311,6 +311,10 @@ class CycleEngine:
         return new_sample((float(t), phase, bool(self._contact)) + tuple(vals)
                           + (float(self._xi[0]), float(self._xi[1]), self._f1_slack,
                              self.quasistatic, ke), shape)
+
+    def _shape_in(self, step, t: float):
+        """The model's outline of a step's dense output at t (an Outline's computation)."""
+        return self.model.shape(step(t))
 
     def _on_shape_grid(self, j: int) -> bool:
         """Outlines (StructureModel.shape) are asked for on grid index j: every
@@ -383,7 +387,7 @@ class CycleEngine:
                     t = j / r
                     shape = None
                     if self._on_shape_grid(j):
-                        outline = shape = outline or self.model.shape(self._y)
+                        outline = shape = outline or Outline(self.model.shape, self._y)
                     out.append(self._sample_of(
                         point, t, 'S1' if t_s1 is not None and t >= t_s1 - TIME_EPS else phase,
                         shape))
@@ -447,7 +451,7 @@ class CycleEngine:
             vals = point[0]
             settled = self.machine.classify(t, vals[0], contact, point[1], vals[1])
             phase = self.machine.phase
-            shape = self.model.shape(step(t)) if self._on_shape_grid(j) else None
+            shape = Outline(self._shape_in, step, t) if self._on_shape_grid(j) else None
             out.append(self._sample_of(point, t, phase, shape))
             if settled and phase in ('S1', 'S2', 'RESETTING') and self._project(step(t)):
                 self._qs = True

@@ -15,6 +15,25 @@ from jumper_sim_node.models.structure import SAMPLE_VALUES
 from jumper_sim_node.models.trajectory import Trajectory
 
 
+class Outline:
+    """A sample's model outline, computed when first called: ``shape_of(*state)``
+    (StructureModel.shape of the sample's state, or of a step's dense output at its time).
+    The engine marks every sample of its outline grid; the simulator draws a fraction of
+    them (the marker grid: at the default rates every 8th in flight, fewer where the
+    markers are thinned), and an outline costs ~40 us of a 40-element beam."""
+
+    __slots__ = ('_args', '_value')
+
+    def __init__(self, shape_of, *state):
+        self._args, self._value = (shape_of, *state), None
+
+    def __call__(self) -> tuple:
+        if self._args is not None:
+            shape_of, *state = self._args
+            self._value, self._args = shape_of(*state), None
+        return self._value
+
+
 @dataclass(frozen=True)
 class CycleSample:
     """One sample of the cycle. Heights above the ground; per-spring actuator forces;
@@ -56,14 +75,15 @@ class CycleSample:
     quasistatic: bool = False
     kinetic_energy: float = 0.0   # whole structure, J (all velocity components)
     #: the model's own outline where it has one and the engine was asked for it on this
-    #: sample (StructureModel.shape: the beam's deformed leaf), else None; not a column
-    shape: tuple | None = field(default=None, compare=False)
+    #: sample (an :class:`Outline`: StructureModel.shape, the beam's deformed leaf, when
+    #: called), else None; not a column
+    shape: Outline | None = field(default=None, compare=False)
 
 
 SAMPLE_FIELDS = tuple(f.name for f in fields(CycleSample) if f.name != 'shape')
 
 
-def new_sample(values, shape: tuple | None = None) -> CycleSample:
+def new_sample(values, shape: Outline | None = None) -> CycleSample:
     """CycleSample(*values, shape=shape) without the frozen dataclass's per-field
     __setattr__ (the samples are built at 20 kHz); equal to the constructor's result."""
     s = object.__new__(CycleSample)
@@ -78,18 +98,24 @@ assert SAMPLE_FIELDS[3:3 + len(SAMPLE_VALUES)] == SAMPLE_VALUES
 # ------------------------------------------------------------------------------------------
 # Trajectory
 # ------------------------------------------------------------------------------------------
+#: the flag columns and the number columns of a sample (the phase is the one text)
+FLAG_FIELDS = ('contact', 'f1_slack', 'quasistatic')
+NUMBER_FIELDS = tuple(n for n in SAMPLE_FIELDS if n not in FLAG_FIELDS and n != 'phase')
+
+
 def sample_arrays(samples) -> dict:
-    out = {}
-    get = operator.attrgetter(*SAMPLE_FIELDS)
-    columns = list(zip(*map(get, samples))) if samples else [()] * len(SAMPLE_FIELDS)
-    for name, vals in zip(SAMPLE_FIELDS, columns):
-        if name == 'phase':
-            out[name] = np.array(vals, dtype=object)
-        elif name in ('contact', 'f1_slack', 'quasistatic'):
-            out[name] = np.array(vals, dtype=bool)
-        else:
-            out[name] = np.array(vals, dtype=float)
-    return out
+    """The samples' columns {field: array} in SAMPLE_FIELDS' order: the phase as objects,
+    the flags as bools, the rest as floats. The numbers and the flags go through one 2-D
+    array each (a cycle's 87k samples: 0.5 s instead of 0.8 s for one array per column)."""
+    samples = list(samples)
+    n = len(samples)
+    num = (np.array(list(map(operator.attrgetter(*NUMBER_FIELDS), samples)), dtype=float)
+           if n else np.zeros((0, len(NUMBER_FIELDS))))
+    flags = (np.array(list(map(operator.attrgetter(*FLAG_FIELDS), samples)), dtype=bool)
+             if n else np.zeros((0, len(FLAG_FIELDS)), dtype=bool))
+    columns = {**dict(zip(NUMBER_FIELDS, num.T.copy())), **dict(zip(FLAG_FIELDS, flags.T.copy())),
+               'phase': np.array([s.phase for s in samples], dtype=object)}
+    return {name: columns[name] for name in SAMPLE_FIELDS}
 
 
 def history_trajectory(h: dict, desc: Description, model, case, release_time, liftoff_time,

@@ -268,7 +268,7 @@ class MarkerFrames:
         """The frame of sample s at node time t; None where the sample has no
         pseudo-rigid configuration (theta NaN)."""
         if s.shape is not None:                 # the model's own outline (the beam)
-            lines = beam_lines(s.shape, *fractions)
+            lines = beam_lines(s.shape(), *fractions)
         elif not math.isfinite(s.theta):
             return None
         else:
