@@ -9,7 +9,12 @@ change of the models' answers is seen here and not only as a live/core disagreem
 
 The beam's simulator is stopped by SIGINT in the middle of its work: during the default
 design's snap (the landing's bouts: the sequencer still SNAPPING) and during the fast
-design's reset; it must exit 0 within STOP_LIMIT_S (issue 21: Ctrl-C always works)."""
+design's reset; it must exit 0 within STOP_LIMIT_S (issue 21: Ctrl-C always works).
+
+While the beam computes at realtime_factor 0 its heartbeat goes out every period: the largest
+gap between two beats sent after the snap request stays below the sequencer's default
+sim_timeout_s (its thread was starved of the GIL for 1.3-1.8 s in every such run, and the
+sequencer's FAULT came in one bench run of four; QuietShutdown.let_beats_run)."""
 from __future__ import annotations
 
 import json
@@ -22,9 +27,11 @@ import graph as G
 import numpy as np
 import pytest
 
+from jumper_actuation.sequencing.sequencer import SequencerConfig
 from jumper_analysis.bags import read as bag_io
 from jumper_analysis.bags import series
 from jumper_description import load_description
+from jumper_description.ros.params import qos_liveness
 
 pytestmark = pytest.mark.integration
 
@@ -99,6 +106,9 @@ def test_live_jump_equals_the_core_and_the_bag(ros_env, tmp_path, model, design)
                            lambda m: {kv.key: kv.value for kv in m.values})
         leaves = probe.collect('/jumper/markers', MarkerArray, 1000,
                                lambda m: [len(k.points) for k in m.markers if k.ns == 'leaf'])
+        beats = probe.collect('/jumper/sim/heartbeat', DiagnosticStatus, qos_liveness(),
+                              lambda m: float({kv.key: kv.value
+                                               for kv in m.values}['sent_steady_s']))
         rec = graph.start('recorder', {'output_dir': str(tmp_path / 'bags'), 'label': 'jump'},
                           package='jumper_analysis', exe='recorder')
         # the beam's landing bouts can hold one chunk for seconds on a loaded machine
@@ -107,6 +117,7 @@ def test_live_jump_equals_the_core_and_the_bag(ros_env, tmp_path, model, design)
         G.wait_state(probe, seen, 'READY_S1', 120.0, graph)
         G.wait_recording(probe, rec, ('/clock', '/jumper/kinematics', '/jumper/sim/info',
                                       '/jumper/jump'), 60.0)
+        snap_steady = time.monotonic()
         ans = probe.trigger('/jumper/snap', timeout=30.0)
         assert ans.success, ans.message
         probe.wait_for(lambda: seen['jump'], 300.0, '/jumper/jump')
@@ -129,6 +140,11 @@ def test_live_jump_equals_the_core_and_the_bag(ros_env, tmp_path, model, design)
     if model == 'beam':
         print(f'{model}-{design}: the simulator stopped {stopped:.2f} s after SIGINT')
         assert stopped <= STOP_LIMIT_S, f'the beam simulator took {stopped:.2f} s to stop'
+        sent = [t for t in beats if t >= snap_steady]
+        gap = max(np.diff(sent))
+        print(f'{model}-{design}: {len(sent)} heartbeats after the snap request, the largest '
+              f'gap {gap:.3f} s')
+        assert gap < SequencerConfig().sim_timeout_s, (gap, len(sent))
     # live = core (the same definition, the engine's event-located figures)
     core = _core_jump(desc, model, _heat_on_time(f1))
     for key, ck in CORE.items():

@@ -25,14 +25,29 @@ heartbeat) in a thread of its own on the steady clock: the executor serves one c
 time, so a long one (the simulator's stepping on a loaded machine) would hold a heartbeat
 timer back and make a live node look dead. A beat only reads the node's state and publishes;
 ``destroy_node`` stops and joins the beats first.
+
+A thread of its own still needs the GIL, and CPython hands it over on request only after a
+switch interval (5 ms) in which the holder never let it go: a main thread that lets it go
+for a moment every few ms (short model chunks between bursts of publishes, each releasing
+the GIL) takes it straight back before a beat thread woken on a busy CPU can run. The
+simulator's beam graph at realtime_factor 0 starved its beat that way for 1.3-1.8 s in
+every run (the sequencer's FAULT after 1.5 s came in one bench run of four).
+:meth:`QuietShutdown.let_beats_run`, called by such a loop, sleeps in short slices while a
+beat is overdue until it has run.
 """
 from __future__ import annotations
 
 import contextlib
 import signal
 import threading
+import time
+from dataclasses import dataclass, field
 
 WAKE_PERIOD_S = 2.0                # the backstop: a node that receives nothing at all
+#: a beat this much later than its period is overdue (QuietShutdown.let_beats_run)
+BEAT_LATE_FRACTION = 0.2
+BEAT_YIELD_SLICE_S = 1e-3          # let_beats_run sleeps in slices this long ...
+BEAT_YIELD_MAX_S = 0.05            # ... at most this long a call
 
 
 _STOP = []            # the signals received
@@ -74,10 +89,25 @@ def _wake() -> None:
         raise KeyboardInterrupt(signal.Signals(_STOP[0]).name)
 
 
+@dataclass
+class Beat:
+    """A periodic callback of :meth:`QuietShutdown.create_beat`: its thread, its stop and
+    when it last ran (monotonic s; ``runs`` counts them)."""
+
+    period_s: float
+    stop: threading.Event = field(default_factory=threading.Event)
+    thread: threading.Thread | None = None
+    last: float = field(default_factory=time.monotonic)
+    runs: int = 0
+
+    def overdue(self, now: float) -> bool:
+        return now - self.last > (1.0 + BEAT_LATE_FRACTION) * self.period_s
+
+
 class QuietShutdown:
     def __init__(self, *args, **kwargs):
         from rclpy.clock import Clock, ClockType
-        self._beats = []                   # (stop event, thread) of create_beat
+        self._beats: list[Beat] = []        # of create_beat
         super().__init__(*args, **kwargs)
         interrupt_on_signals()
         self._wake_timer = self.create_timer(WAKE_PERIOD_S, _wake,
@@ -85,11 +115,11 @@ class QuietShutdown:
 
     def create_beat(self, period_s: float, callback, name: str = 'beat'):
         """Call ``callback`` every ``period_s`` s (steady) from its own daemon thread."""
-        stop = threading.Event()
+        beat = Beat(period_s)
 
         def loop():
             failed = False
-            while not stop.wait(period_s):
+            while not beat.stop.wait(period_s):
                 try:
                     callback()
                 except Exception as exc:  # noqa: BLE001 - a beat must not die silently
@@ -98,16 +128,28 @@ class QuietShutdown:
                     if not failed:
                         self.get_logger().error(f'{name} failed: {type(exc).__name__}: {exc}')
                     failed = True
-        thread = threading.Thread(target=loop, name=name, daemon=True)
-        self._beats.append((stop, thread))
-        thread.start()
-        return thread
+                beat.last, beat.runs = time.monotonic(), beat.runs + 1
+        beat.thread = threading.Thread(target=loop, name=name, daemon=True)
+        self._beats.append(beat)
+        beat.thread.start()
+        return beat.thread
+
+    def let_beats_run(self) -> None:
+        """Sleep in short slices while a beat is overdue, until it has run (at most
+        BEAT_YIELD_MAX_S): for a busy main thread that lets the GIL go only for moments
+        (module doc). Costs one clock read when no beat is overdue."""
+        now = time.monotonic()
+        for beat in self._beats:
+            if beat.overdue(now) and beat.thread.is_alive():
+                runs, deadline = beat.runs, now + BEAT_YIELD_MAX_S
+                while beat.runs == runs and time.monotonic() < deadline:
+                    time.sleep(BEAT_YIELD_SLICE_S)
 
     def destroy_node(self):
-        for stop, _thread in self._beats:
-            stop.set()
-        for _stop, thread in self._beats:
-            thread.join(timeout=2.0)
+        for beat in self._beats:
+            beat.stop.set()
+        for beat in self._beats:
+            beat.thread.join(timeout=2.0)
         return super().destroy_node()
 
     def _quiet(self, callback):

@@ -320,8 +320,10 @@ class SimNode(QuietShutdown, LeanEvents, Node):
         deadline = wall + BUDGET_S
         while time.monotonic() < deadline and self._advance(time.monotonic()):
             moved = True
+            self.let_beats_run()          # the heartbeat's thread needs the GIL too
         self.pacing.keep_up(time.monotonic(), self.stream.t_pub)
         self._flush()
+        self.let_beats_run()
         if moved or self.stream.t_pub > self._clock_sent or \
                 time.monotonic() - self.clock_wall >= KEEPALIVE_S:   # waiting: keepalive
             self._publish_clock()
