@@ -27,12 +27,12 @@ install/.built: $(STAMP) $(SOURCES)
 	# the compiled kernels (numba: the PRB batch, the beam core) into the JIT cache outside
 	# the trees (~/.cache/jumper/numba or $$NUMBA_CACHE_DIR), for the installed tree and for
 	# the source tree the unit tests import (numba keys its cache by the source's path): no
-	# run pays the cold compile
+	# run pays the cold compile. The two trees compile at once (~40 s of CPU each when cold)
 	source $(VENV)/bin/activate && source install/setup.bash && \
-	    for m in jumper_sim_node.models.prb.batch jumper_sim_node.models.beam.warm; do \
-	        $(PY) -m $$m && \
-	        PYTHONPATH=src/jumper_description:src/jumper_actuation:src/jumper_sim_node:$$PYTHONPATH \
-	        $(PY) -m $$m || exit 1; done
+	    warm='$(PY) -m jumper_sim_node.models.prb.batch && $(PY) -m jumper_sim_node.models.beam.warm' && \
+	    { bash -c "$$warm" & installed=$$!; } && \
+	    PYTHONPATH=src/jumper_description:src/jumper_actuation:src/jumper_sim_node:$$PYTHONPATH \
+	        bash -c "$$warm" && wait $$installed
 	@touch $@
 
 # .venv/bin/jumper: this workspace's environment (install/setup.sh), then the console script
