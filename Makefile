@@ -55,12 +55,14 @@ demo: build
 # Two pytest workers (pytest-xdist): one test session ran 11.3 min at ~1 core of CPU (the
 # graph tests wait on their node processes), two ran 6.8 min on the 2-core machine. Each
 # worker is its own session: its own DDS domain (tests/graph.py session_domain_id) and
-# fixtures. `make test TEST_WORKERS=0` runs one session in this process.
+# fixtures; a file's tests run on one worker in their order (--dist loadfile: test_cli's
+# module graph carries its state from test to test). `make test TEST_WORKERS=0` runs one
+# session in this process.
 TEST_WORKERS ?= 2
 
 test: build lint
 	source $(VENV)/bin/activate && source install/setup.bash && \
-	    $(PY) -m pytest -n $(TEST_WORKERS)
+	    $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests bench scripts
