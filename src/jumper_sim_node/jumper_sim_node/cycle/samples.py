@@ -113,8 +113,9 @@ def sample_arrays(samples) -> dict:
            if n else np.zeros((0, len(NUMBER_FIELDS))))
     flags = (np.array(list(map(operator.attrgetter(*FLAG_FIELDS), samples)), dtype=bool)
              if n else np.zeros((0, len(FLAG_FIELDS)), dtype=bool))
-    columns = {**dict(zip(NUMBER_FIELDS, num.T.copy())), **dict(zip(FLAG_FIELDS, flags.T.copy())),
-               'phase': np.array([s.phase for s in samples], dtype=object)}
+    columns = dict(zip(NUMBER_FIELDS, num.T.copy()))
+    columns.update(zip(FLAG_FIELDS, flags.T.copy()))
+    columns['phase'] = np.array([s.phase for s in samples], dtype=object)
     return {name: columns[name] for name in SAMPLE_FIELDS}
 
 
