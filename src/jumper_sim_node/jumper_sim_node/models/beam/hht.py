@@ -76,11 +76,11 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
 
     with Newton iterations on the consistent tangent, stopped by :func:`newton.converged
     <jumper_sim_node.models.beam.newton.converged>`, from
-    a = a_n, lam = lam_n, or with ``guess`` = (dofs, u) from those displacements on the dofs
-    given. Returns (new state, iterations) or (None, iterations) when Newton fails."""
+    a = a_n, lam = lam_n, or with ``guess`` = (dofs, u1, u2, h1, h2) on those dofs (int64)
+    the quadratic through u_n, u1 (h1 before t_n) and u2 (h1 + h2 before) at t_n + h (u1,
+    u2 float arrays). Returns (new state, iterations) or (None, iterations) when Newton fails."""
     P = sys.pattern()
-    g = _NO_GUESS if guess is None else (np.asarray(guess[0], dtype=np.int64),
-                                         np.asarray(guess[1], dtype=float))
+    g = _NO_GUESS if guess is None else guess
     # one compiled call (newton.hht: the step's predictor, the Newton iterations on the
     # assembly, the solve and the update, the state at the step's end)
     outcome, its, info, u, v, a, lam, Fs = newton.hht(
@@ -94,7 +94,7 @@ def hht_step(sys: System, st: HhtState, h: float, alpha: float, *, scale: float,
     return HhtState(st.t + h, u, v, a, lam, Fs), its
 
 
-_NO_GUESS = (np.zeros(0, dtype=np.int64), np.zeros(0))
+_NO_GUESS = (np.zeros(0, dtype=np.int64), np.zeros(0), np.zeros(0), 0.0, 0.0)
 
 
 class StepControl:
@@ -188,24 +188,26 @@ def constraint_gamma(sys: System, u, v):
 
 
 def consistent_state(sys: System, t: float, u, v, scale: float, where: str = '',
-                     unchecked=()):
+                     unchecked=(), *, static_force: bool = True):
     """The HhtState at (u, v) whose accelerations and multipliers satisfy the equations of
     motion and the acceleration-level constraints exactly (see the module doc; one compiled
     call, saddle_kernel.consistent). Rows ``unchecked`` (massless dofs whose small static
     imbalance the regularising mass may take; their accelerations are the caller's to
-    discard) are left out of the check."""
+    discard) are left out of the check. Without ``static_force`` the state's Fs is None
+    (not computed: a state to read, not to step from)."""
     P = sys.pattern()
     mask = np.zeros(sys.ndof, dtype=np.bool_)
     mask[np.asarray(unchecked, dtype=int)] = True
     info, resid, fscale, a, lam, Fs = saddle_kernel.consistent(
         u, v, constraint_gamma(sys, u, v), float(scale), _regularising_mass(sys, P), mask,
-        sys.assembly.kernel_args(P), P['kernel_plan'], P['band'])
+        static_force, sys.assembly.kernel_args(P), P['kernel_plan'], P['band'])
     if info != 0:
         raise BeamError(f'singular tangent (LAPACK gbsv info {info})')
     if resid > 1e-5 * fscale:
         raise BeamError(f'inconsistent accelerations{where} at t = {t:.6e} s: residual '
                         f'{resid:.3e} N (a massless dof carries an unbalanced force)')
-    return HhtState(t, np.array(u, dtype=float), np.array(v, dtype=float), a, lam, Fs)
+    return HhtState(t, np.array(u, dtype=float), np.array(v, dtype=float), a, lam,
+                    Fs if static_force else None)
 
 
 def impulse(sys: System, u, v, target):

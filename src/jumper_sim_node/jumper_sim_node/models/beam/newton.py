@@ -44,8 +44,9 @@ FILES = tuple(sorted(set(assembly_kernel.FILES) | set(band_solve.FILES)
 def hht(st, h, alpha, guess, w, tol, max_iter, scale, model, plan_, band):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """One HHT-alpha step (hht.hht_step) of size h from the state st = (u, v, a, lam, Fs)
     by Newton on M a + k1 F(u, lam) + alpha Fs_n = 0, g(u) = 0 (k1 = 1 - alpha) from
-    u_n + h v_n + h^2 a_n / 2 with the displacements ``guess`` = (dofs, values) put in
-    (none: size 0), lam = lam_n. model: (f_ext, mass, damp, gravity) as
+    u_n + h v_n + h^2 a_n / 2, lam = lam_n, with ``guess`` = (dofs, u1, u2, h1, h2) on the
+    dofs given (none: size 0) the quadratic through their values u_n, u1 one step (h1) and
+    u2 two steps (h1 + h2) before, extrapolated by h. model: (f_ext, mass, damp, gravity) as
     Assembly.kernel_args gives them; band: (perm, inv, lower, upper, nrow). Returns
     (outcome, iterations, LAPACK's info, u, v, a, lam, Fs) at the step's end."""
     u0, v0, a0, lam0, Fs0 = st
@@ -65,9 +66,14 @@ def hht(st, h, alpha, guess, w, tol, max_iter, scale, model, plan_, band):  # no
         base[i] = hv + cb * a0[i]
         vbase[i] = v0[i] + cvb * a0[i]
         u[i] = hv + cu * a0[i]
-    dofs, values = guess
-    for k in range(dofs.size):
-        u[dofs[k]] = values[k]
+    dofs, u1, u2, h1, h2 = guess
+    if dofs.size:                   # Lagrange's weights of the three values at t_n + h
+        l0 = (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2))
+        l1 = -h * (h + h1 + h2) / (h1 * h2)
+        l2 = h * (h + h1) / ((h1 + h2) * h2)
+        for k in range(dofs.size):
+            i = dofs[k]
+            u[i] = l0 * u0[i] + l1 * u1[k] + l2 * u2[k]
     lam = lam0.copy()
     k1 = 1.0 - alpha
     aFs = alpha * Fs0

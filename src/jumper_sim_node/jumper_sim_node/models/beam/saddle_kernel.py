@@ -37,12 +37,14 @@ def mass_kkt(u, reg, model, plan_, band):
 
 
 @kernel(FILES)
-def consistent(u, v, gam, scale, reg, unchecked, model, plan_, band):  # noqa: PLR0917  (plain floats and arrays: compiled by numba)
+def consistent(u, v, gam, scale, reg, unchecked, want_fs, model, plan_, band):  # noqa: PLR0913, PLR0917  (plain floats and arrays: compiled by numba)
     """The state at (u, v) consistent with the equations of motion and the constraints'
     accelerations (hht.consistent_state): [[M + reg, G^T], [G, 0]] [a; lam] =
     [-(F + Fi); -gam], checked against the unregularised matrix on all rows but
     ``unchecked`` (a mask). Returns (LAPACK's info, the check's residual, the force scale
-    max |F + Fi|, a, lam (scaled by 1 / scale), the static force Fs at (u, lam, v, a))."""
+    max |F + Fi|, a, lam (scaled by 1 / scale), the static force Fs at (u, lam, v, a), or
+    without ``want_fs`` size 0: its assembly is a third of the call, and the contact force
+    asks only for lam)."""
     f_ext, mass, damp, grav = model
     perm, inv, lower, upper, nrow = band
     ndof = u.size
@@ -70,6 +72,8 @@ def consistent(u, v, gam, scale, reg, unchecked, model, plan_, band):  # noqa: P
             resid = max(resid, abs(y[i] - rhs[i]))
     a = x[:ndof].copy()
     lam = x[ndof:] / scale
+    if not want_fs:
+        return info, resid, max(fscale, 1e-30), a, lam, no
     Fs, _, _, _ = assemble(u, lam, yes, v, a, yes, not_, 1.0, 0.0, 0.0, scale, 1.0,
                            f_ext, mass, damp, grav, plan_)
     return info, resid, max(fscale, 1e-30), a, lam, Fs

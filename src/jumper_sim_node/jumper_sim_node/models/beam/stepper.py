@@ -76,9 +76,8 @@ class BeamStepper:
         if h < H_TINY:
             new = self._drift(y0.hs, h)
         else:
-            with np.errstate(over='ignore', invalid='ignore'):    # a diverging trial:
-                new, its = hht_step(rig.sys, y0.hs, h, self.alpha,  # rejected below
-                                    scale=rig.scale, guess=self._light_guess(y0, h))
+            new, its = hht_step(rig.sys, y0.hs, h, self.alpha, scale=rig.scale,
+                                guess=self._light_guess(y0))
             if new is None:
                 raise BeamError(f'HHT Newton failed at t = {y0.t:.6e} s (h = {h:.3e} s, '
                                 f'{its} iterations)')
@@ -111,21 +110,17 @@ class BeamStepper:
         out.cache['e'] = e1
         return out, err
 
-    def _light_guess(self, y0: BeamState, h: float):
-        """Newton's start for the dofs without inertia, (dofs, u at t0 + h): the quadratic
-        through their last three values. They follow the massive dofs quasi-statically, and
-        HHT's start at a = a_n (0 for them) left them the largest first correction (~3e-4
-        of the leaf length, against ~2e-6 for the massive dofs); this start takes the mean
-        Newton iterations of the default cycle from 2.89 to 2.72 a step. None without two
-        steps of history (the start of a segment)."""
+    def _light_guess(self, y0: BeamState):
+        """Newton's start for the dofs without inertia (hht_step's guess: the quadratic
+        through their last three values, extrapolated in the compiled step). They follow
+        the massive dofs quasi-statically, and HHT's start at a = a_n (0 for them) left them
+        the largest first correction (~3e-4 of the leaf length, against ~2e-6 for the
+        massive dofs); this start takes the mean Newton iterations of the default cycle from
+        2.89 to 2.72 a step. None without two steps of history (the start of a segment)."""
         if y0.prev is None or y0.prev2 is None:
             return None
         (u1, h1), (u2, h2) = y0.prev, y0.prev2
-        l0 = (h + h1) * (h + h1 + h2) / (h1 * (h1 + h2))
-        l1 = -h * (h + h1 + h2) / (h1 * h2)
-        l2 = h * (h + h1) / ((h1 + h2) * h2)
-        f = self.rig.light
-        return f, l0 * y0.hs.u[f] + l1 * u1 + l2 * u2
+        return self.rig.light, u1, u2, float(h1), float(h2)
 
     def _drift(self, hs: HhtState, h: float) -> HhtState:
         """A step shorter than H_TINY by Taylor expansion at constant acceleration and
@@ -204,7 +199,8 @@ class BeamStepper:
             return n
         self.rig.set_mode(mode, y)
         hs = consistent_state(self.rig.sys, y.t, y.hs.u, y.hs.v, self.rig.scale,
-                              where=' (contact force)', unchecked=self.rig.light)
+                              where=' (contact force)', unchecked=self.rig.light,
+                              static_force=False)
         n = -float(hs.lam[self.rig.foot_index()]) * self.rig.scale
         y.cache['n_cons'] = (mode, n)
         return n
