@@ -13,7 +13,9 @@
    phase times, touchdowns, jump, energy ledger and its residual, wall time (goal <= 60 s
    for 'with') and real-time factor; beside the PRB cycle (wall and CPU of both, their
    ratio: goal beam <= 10 s, ratio <= 4) and the beam with a circular leaf (which should
-   agree with the PRB to 0.5 %).
+   agree with the PRB to 0.5 %). What a process pays once (the imports, the compiled kernels
+   loaded from the JIT cache: ~2 s for the beam) is timed apart, on the cycle up to its
+   snap run first, and printed beside a fresh process's total.
 
 ``python bench/bench_beam.py cycle [with] [without]`` runs section 4 only (default 'with').
 """
@@ -85,8 +87,13 @@ def beam_cycle(d, cases=('with',)):
     print('4. full cycle, default design, gravity on')
     for case in cases:
         print(f'   case {case!r}')
-        cost = {}
+        cost, first = {}, {}
         for model in ('beam', 'prb'):
+            # what a process pays once (the imports the models make when first built, their
+            # compiled kernels loaded from the JIT cache), timed apart: the cycle to its snap
+            t0, c0 = time.perf_counter(), time.process_time()
+            run_full_cycle(d, case=case, model=model, stop_at_phase='SNAPPING')
+            first[model] = (time.perf_counter() - t0, time.process_time() - c0)
             t0, c0 = time.perf_counter(), time.process_time()
             try:
                 res = run_full_cycle(d, case=case, model=model)
@@ -100,6 +107,11 @@ def beam_cycle(d, cases=('with',)):
             print(f'   beam cycle {bw:.1f} s wall ({bc:.1f} s CPU), PRB cycle {pw:.1f} s wall '
                   f'({pc:.1f} s CPU): ratio beam/PRB {bw / pw:.1f} wall, {bc / pc:.1f} CPU '
                   '(goal: beam <= 10 s, ratio <= 4)')
+            (fw, fc), (gw, gc) = first['beam'], first['prb']
+            print(f'   before them, once in this process (imports, the compiled kernels loaded, '
+                  f'the cycle up to the snap): beam {fw:.1f} s wall ({fc:.1f} s CPU), PRB '
+                  f'{gw:.1f} s wall ({gc:.1f} s CPU): a fresh process\'s first beam cycle '
+                  f'<= {fw + bw:.1f} s wall')
     print('   circular leaf (beam) against the PRB, case with, one driver for both')
     rows = {}
     for label, model in (('prb', PrbModel(d, 'with')),
