@@ -17,7 +17,10 @@ SOURCES := $(shell find src -name '*.py' -o -name '*.yaml' -o -name '*.xml' -o -
 $(STAMP): requirements.txt requirements-dev.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -r requirements-dev.txt
+	# the byte-compile on every core: pip's own compiles one file after another (29 s of a
+	# 50 s install on the 2-core machine; compileall -j 0: 12 s)
+	$(PY) -m pip install --quiet --no-compile -r requirements-dev.txt
+	$(PY) -m compileall -q -j 0 "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" > /dev/null
 	@touch $@
 
 install/.built: $(STAMP) $(SOURCES)
