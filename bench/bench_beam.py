@@ -14,7 +14,7 @@
    for 'with') and real-time factor; beside the PRB cycle (wall and CPU of both, their
    ratio: goal beam <= 10 s, ratio <= 4) and the beam with a circular leaf (which should
    agree with the PRB to 0.5 %). What a process pays once (the imports, the compiled kernels
-   loaded from the JIT cache: ~2 s for the beam) is timed apart, on the cycle up to its
+   loaded from the JIT cache: 0.7 s for the beam) is timed apart, on the cycle up to its
    snap run first, and printed beside a fresh process's total.
 
 ``python bench/bench_beam.py cycle [with] [without]`` runs section 4 only (default 'with').
